@@ -1,0 +1,130 @@
+//! Static description of a model, generated at build time from its `modelDescription.xml`
+//! by `fmu-build`, so the XML stays the one source of truth for every variable.
+
+/// Base type of a scalar variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VarType {
+    Real,
+    Integer,
+    Boolean,
+    String,
+    Enumeration,
+}
+
+impl VarType {
+    /// Integers and enumerations share the `fmi2GetInteger`/`fmi2SetInteger` calls.
+    pub fn access(self) -> VarType {
+        match self {
+            VarType::Enumeration => VarType::Integer,
+            t => t,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+    Independent,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}
+
+/// One `ScalarVariable`.
+#[derive(Clone, Copy, Debug)]
+pub struct Variable {
+    pub name: &'static str,
+    pub vr: u32,
+    pub ty: VarType,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub initial: Initial,
+    /// Start value as written in the XML (absent for calculated variables).
+    pub start: Option<&'static str>,
+}
+
+/// What the layer needs to know about a model to serve it through the C ABI.
+#[derive(Debug)]
+pub struct ModelDescription {
+    pub model_name: &'static str,
+    pub model_identifier: &'static str,
+    pub guid: &'static str,
+    pub co_simulation: bool,
+    pub model_exchange: bool,
+    pub can_get_and_set_fmu_state: bool,
+    pub can_serialize_fmu_state: bool,
+    pub number_of_continuous_states: usize,
+    pub number_of_event_indicators: usize,
+    pub log_categories: &'static [&'static str],
+    pub variables: &'static [Variable],
+}
+
+impl ModelDescription {
+    /// Variable by access type and value reference (value references are unique per type).
+    pub fn find(&self, access: VarType, vr: u32) -> Option<&'static Variable> {
+        self.variables
+            .iter()
+            .find(|v| v.vr == vr && v.ty.access() == access)
+    }
+
+    /// Variable by name.
+    pub fn by_name(&self, name: &str) -> Option<&'static Variable> {
+        self.variables.iter().find(|v| v.name == name)
+    }
+}
+
+/// O(1) lookup from (type, value reference) to the variable, built once per instance.
+#[derive(Debug, Clone)]
+pub struct VrIndex {
+    tables: [Vec<u16>; 4],
+}
+
+const NONE: u16 = u16::MAX;
+
+impl VrIndex {
+    pub fn new(md: &ModelDescription) -> Self {
+        let mut tables: [Vec<u16>; 4] = Default::default();
+        for (i, v) in md.variables.iter().enumerate() {
+            let t = &mut tables[Self::slot(v.ty.access())];
+            let vr = v.vr as usize;
+            if t.len() <= vr {
+                t.resize(vr + 1, NONE);
+            }
+            t[vr] = i as u16;
+        }
+        VrIndex { tables }
+    }
+
+    fn slot(t: VarType) -> usize {
+        match t {
+            VarType::Real => 0,
+            VarType::Integer | VarType::Enumeration => 1,
+            VarType::Boolean => 2,
+            VarType::String => 3,
+        }
+    }
+
+    pub fn get(&self, access: VarType, vr: u32) -> Option<usize> {
+        match self.tables[Self::slot(access)].get(vr as usize) {
+            Some(&i) if i != NONE => Some(i as usize),
+            _ => None,
+        }
+    }
+}
