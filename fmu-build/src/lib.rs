@@ -116,7 +116,9 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
         match (parent, name.as_str()) {
             (None, "fmiModelDescription") => {
                 md.model_name = get(&a, "modelName").unwrap_or_default().into();
-                md.guid = get(&a, "guid").ok_or("fmiModelDescription lacks guid")?.into();
+                md.guid = get(&a, "guid")
+                    .ok_or("fmiModelDescription lacks guid")?
+                    .into();
                 md.number_of_event_indicators = get(&a, "numberOfEventIndicators")
                     .unwrap_or("0")
                     .parse()
@@ -139,13 +141,19 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
                     .push(get(&a, "name").ok_or("Category lacks name")?.into());
             }
             (Some("ModelVariables"), "ScalarVariable") => {
-                let vname = get(&a, "name").ok_or("ScalarVariable lacks name")?.to_string();
+                let vname = get(&a, "name")
+                    .ok_or("ScalarVariable lacks name")?
+                    .to_string();
                 let vr = get(&a, "valueReference")
                     .and_then(|v| v.parse().ok())
                     .ok_or(format!("variable '{vname}' lacks a valid valueReference"))?;
                 let causality = get(&a, "causality").unwrap_or("local").to_string();
                 let variability = get(&a, "variability")
-                    .unwrap_or(if causality == "parameter" { "fixed" } else { "continuous" })
+                    .unwrap_or(if causality == "parameter" {
+                        "fixed"
+                    } else {
+                        "continuous"
+                    })
                     .to_string();
                 let initial = get(&a, "initial")
                     .unwrap_or(default_initial(&causality, &variability))
@@ -162,7 +170,9 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
                 });
             }
             (Some("ScalarVariable"), "Real" | "Integer" | "Boolean" | "String" | "Enumeration") => {
-                let v = current.as_mut().ok_or("type element outside ScalarVariable")?;
+                let v = current
+                    .as_mut()
+                    .ok_or("type element outside ScalarVariable")?;
                 v.ty = name.clone();
                 v.start = get(&a, "start").map(String::from);
             }
@@ -192,7 +202,11 @@ fn check(md: &ModelDescription) -> Result<(), String> {
     md.model_identifier()?;
     let mut seen = HashSet::new();
     for v in &md.variables {
-        let access = if v.ty == "Enumeration" { "Integer" } else { v.ty.as_str() };
+        let access = if v.ty == "Enumeration" {
+            "Integer"
+        } else {
+            v.ty.as_str()
+        };
         if !seen.insert((access.to_string(), v.vr)) {
             return Err(format!(
                 "value reference {} of type {access} is used twice (variable '{}')",
@@ -212,7 +226,13 @@ fn check(md: &ModelDescription) -> Result<(), String> {
 pub fn const_name(var: &str) -> String {
     let mut s: String = var
         .chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c.to_ascii_uppercase() } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_uppercase()
+            } else {
+                '_'
+            }
+        })
         .collect();
     if s.starts_with(|c: char| c.is_ascii_digit()) {
         s.insert(0, '_');
@@ -222,10 +242,20 @@ pub fn const_name(var: &str) -> String {
 
 fn variant(kind: &str, value: &str) -> Result<String, String> {
     let mut c = value.chars();
-    let first = c.next().ok_or(format!("empty {kind}"))?.to_ascii_uppercase();
+    let first = c
+        .next()
+        .ok_or(format!("empty {kind}"))?
+        .to_ascii_uppercase();
     let v = format!("{first}{}", c.as_str());
     let known: &[&str] = match kind {
-        "causality" => &["Parameter", "CalculatedParameter", "Input", "Output", "Local", "Independent"],
+        "causality" => &[
+            "Parameter",
+            "CalculatedParameter",
+            "Input",
+            "Output",
+            "Local",
+            "Independent",
+        ],
         "variability" => &["Constant", "Fixed", "Tunable", "Discrete", "Continuous"],
         _ => &["Exact", "Approx", "Calculated"],
     };
@@ -241,12 +271,26 @@ pub fn render(md: &ModelDescription) -> Result<String, String> {
     let mut s = String::new();
     let id = md.model_identifier()?;
     let n_states = md.derivatives.len();
-    writeln!(s, "// Generated from modelDescription.xml by fmu-build. Do not edit.").unwrap();
+    writeln!(
+        s,
+        "// Generated from modelDescription.xml by fmu-build. Do not edit."
+    )
+    .unwrap();
     writeln!(s, "pub const MODEL_IDENTIFIER: &str = {id:?};").unwrap();
     writeln!(s, "pub const GUID: &str = {:?};", md.guid).unwrap();
     writeln!(s, "pub const N_STATES: usize = {n_states};").unwrap();
-    writeln!(s, "pub const N_EVENT_INDICATORS: usize = {};", md.number_of_event_indicators).unwrap();
-    writeln!(s, "pub static VARIABLES: [::fmu_export::Variable; {}] = [", md.variables.len()).unwrap();
+    writeln!(
+        s,
+        "pub const N_EVENT_INDICATORS: usize = {};",
+        md.number_of_event_indicators
+    )
+    .unwrap();
+    writeln!(
+        s,
+        "pub static VARIABLES: [::fmu_export::Variable; {}] = [",
+        md.variables.len()
+    )
+    .unwrap();
     for v in &md.variables {
         writeln!(
             s,
@@ -281,7 +325,11 @@ pub fn render(md: &ModelDescription) -> Result<String, String> {
         md.log_categories,
     )
     .unwrap();
-    writeln!(s, "/// Value references, one constant per variable, named after it.").unwrap();
+    writeln!(
+        s,
+        "/// Value references, one constant per variable, named after it."
+    )
+    .unwrap();
     writeln!(s, "#[allow(dead_code)]\npub mod vr {{").unwrap();
     let mut names = HashSet::new();
     for v in &md.variables {
@@ -295,13 +343,22 @@ pub fn render(md: &ModelDescription) -> Result<String, String> {
         writeln!(s, "    pub const {c}: u32 = {};", v.vr).unwrap();
     }
     writeln!(s, "}}").unwrap();
-    writeln!(s, "/// State vector layout: value references of the states, in derivative order.").unwrap();
+    writeln!(
+        s,
+        "/// State vector layout: value references of the states, in derivative order."
+    )
+    .unwrap();
     let states: Vec<String> = md
         .derivatives
         .iter()
         .map(|&i| format!("{:?}", state_of(md, i)))
         .collect();
-    writeln!(s, "pub const STATE_NAMES: [&str; {n_states}] = [{}];", states.join(", ")).unwrap();
+    writeln!(
+        s,
+        "pub const STATE_NAMES: [&str; {n_states}] = [{}];",
+        states.join(", ")
+    )
+    .unwrap();
     Ok(s)
 }
 
@@ -358,10 +415,16 @@ mod tests {
         assert!(md.can_get_and_set_fmu_state && md.can_serialize_fmu_state);
         assert_eq!(md.variables.len(), 4);
         let d = &md.variables[1];
-        assert_eq!((d.causality.as_str(), d.variability.as_str()), ("local", "continuous"));
+        assert_eq!(
+            (d.causality.as_str(), d.variability.as_str()),
+            ("local", "continuous")
+        );
         assert_eq!(d.initial, "calculated");
         let k = &md.variables[2];
-        assert_eq!((k.initial.as_str(), k.start.as_deref()), ("exact", Some("2.5")));
+        assert_eq!(
+            (k.initial.as_str(), k.start.as_deref()),
+            ("exact", Some("2.5"))
+        );
         assert_eq!(k.description.as_deref(), Some("gain & more"));
         assert_eq!(md.variables[3].variability, "fixed");
         assert_eq!(md.derivatives, vec![2]);
@@ -373,9 +436,15 @@ mod tests {
 
     #[test]
     fn rejects_inconsistent_descriptions() {
-        let dup = XML.replace(r#"name="k" valueReference="2""#, r#"name="k" valueReference="1""#);
+        let dup = XML.replace(
+            r#"name="k" valueReference="2""#,
+            r#"name="k" valueReference="1""#,
+        );
         assert!(parse(&dup).unwrap_err().contains("used twice"));
-        let ids = XML.replace(r#"<CoSimulation modelIdentifier="M""#, r#"<CoSimulation modelIdentifier="N""#);
+        let ids = XML.replace(
+            r#"<CoSimulation modelIdentifier="M""#,
+            r#"<CoSimulation modelIdentifier="N""#,
+        );
         assert!(parse(&ids).unwrap_err().contains("differs"));
         let bad = XML.replace(r#"<Unknown index="2"/>"#, r#"<Unknown index="9"/>"#);
         assert!(parse(&bad).unwrap_err().contains("out of range"));

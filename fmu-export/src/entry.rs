@@ -86,7 +86,9 @@ unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], Fai
         return Ok(&[]);
     }
     if p.is_null() {
-        return Err(Failure::error(format!("{what} is NULL but its length is {n}")));
+        return Err(Failure::error(format!(
+            "{what} is NULL but its length is {n}"
+        )));
     }
     if n > isize::MAX as usize / size_of::<T>().max(1) {
         return Err(Failure::error(format!("{what} length {n} is implausible")));
@@ -104,7 +106,9 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T
         return Ok(&mut []);
     }
     if p.is_null() {
-        return Err(Failure::error(format!("{what} is NULL but its length is {n}")));
+        return Err(Failure::error(format!(
+            "{what} is NULL but its length is {n}"
+        )));
     }
     if n > isize::MAX as usize / size_of::<T>().max(1) {
         return Err(Failure::error(format!("{what} length {n} is implausible")));
@@ -159,7 +163,11 @@ pub unsafe fn instantiate<M: Model>(
             logging_on != fmi2False,
         );
         let fail = |msg: String| {
-            logger.log(fmi2Error, "logStatusError", &format!("fmi2Instantiate: {msg}"));
+            logger.log(
+                fmi2Error,
+                "logStatusError",
+                &format!("fmi2Instantiate: {msg}"),
+            );
             ptr::null_mut()
         };
         if cb.logger.is_none() {
@@ -261,12 +269,24 @@ macro_rules! simple {
     };
 }
 
-simple!(enter_initialization_mode, "fmi2EnterInitializationMode", enter_initialization_mode);
-simple!(exit_initialization_mode, "fmi2ExitInitializationMode", exit_initialization_mode);
+simple!(
+    enter_initialization_mode,
+    "fmi2EnterInitializationMode",
+    enter_initialization_mode
+);
+simple!(
+    exit_initialization_mode,
+    "fmi2ExitInitializationMode",
+    exit_initialization_mode
+);
 simple!(terminate, "fmi2Terminate", terminate);
 simple!(reset, "fmi2Reset", reset);
 simple!(enter_event_mode, "fmi2EnterEventMode", enter_event_mode);
-simple!(enter_continuous_time_mode, "fmi2EnterContinuousTimeMode", enter_continuous_time_mode);
+simple!(
+    enter_continuous_time_mode,
+    "fmi2EnterContinuousTimeMode",
+    enter_continuous_time_mode
+);
 
 /// # Safety
 /// Arguments as for `fmi2SetupExperiment`.
@@ -326,7 +346,15 @@ macro_rules! getset {
     };
 }
 
-getset!(get_real, set_real, "fmi2GetReal", "fmi2SetReal", fmi2Real, get_real, set_real);
+getset!(
+    get_real,
+    set_real,
+    "fmi2GetReal",
+    "fmi2SetReal",
+    fmi2Real,
+    get_real,
+    set_real
+);
 getset!(
     get_integer,
     set_integer,
@@ -630,10 +658,30 @@ macro_rules! me_array {
     };
 }
 
-me_array!(get_derivatives, "fmi2GetDerivatives", "derivatives", get_derivatives);
-me_array!(get_event_indicators, "fmi2GetEventIndicators", "eventIndicators", get_event_indicators);
-me_array!(get_continuous_states, "fmi2GetContinuousStates", "x", get_continuous_states);
-me_array!(get_nominals, "fmi2GetNominalsOfContinuousStates", "x_nominal", get_nominals);
+me_array!(
+    get_derivatives,
+    "fmi2GetDerivatives",
+    "derivatives",
+    get_derivatives
+);
+me_array!(
+    get_event_indicators,
+    "fmi2GetEventIndicators",
+    "eventIndicators",
+    get_event_indicators
+);
+me_array!(
+    get_continuous_states,
+    "fmi2GetContinuousStates",
+    "x",
+    get_continuous_states
+);
+me_array!(
+    get_nominals,
+    "fmi2GetNominalsOfContinuousStates",
+    "x_nominal",
+    get_nominals
+);
 
 // ---- Co-Simulation ----
 
@@ -698,7 +746,9 @@ unsafe fn status_query<M: Model, T>(
             i.check(allowed::CS_STATUS)?;
             let o = out(value, "value")?;
             *o = answer(i, kind).ok_or_else(|| {
-                Failure::error(format!("status kind {kind} is not available through {func}"))
+                Failure::error(format!(
+                    "status kind {kind} is not available through {func}"
+                ))
             })?;
             Ok(fmi2OK)
         })

@@ -61,8 +61,13 @@ macro_rules! phases {
 pub mod allowed {
     use super::*;
     pub const ANY_BUT_FATAL: Allowed = phases!(
-        Instantiated | InitializationMode | StepComplete | EventMode | ContinuousTimeMode
-            | Terminated | Error
+        Instantiated
+            | InitializationMode
+            | StepComplete
+            | EventMode
+            | ContinuousTimeMode
+            | Terminated
+            | Error
     );
     pub const INSTANTIATED: Allowed = phases!(Instantiated);
     pub const INIT: Allowed = phases!(InitializationMode);
@@ -74,7 +79,8 @@ pub mod allowed {
         phases!(Instantiated | InitializationMode | StepComplete | EventMode | ContinuousTimeMode);
     pub const STEP: Allowed = phases!(StepComplete);
     pub const CS_STATUS: Allowed = phases!(StepComplete | Terminated);
-    pub const INPUT_DERIVATIVES: Allowed = phases!(Instantiated | InitializationMode | StepComplete);
+    pub const INPUT_DERIVATIVES: Allowed =
+        phases!(Instantiated | InitializationMode | StepComplete);
     pub const OUTPUT_DERIVATIVES: Allowed = phases!(StepComplete | Terminated | Error);
     pub const ENTER_EVENT: Allowed = phases!(EventMode | ContinuousTimeMode);
     pub const EVENT: Allowed = phases!(EventMode);
@@ -217,12 +223,12 @@ impl<M: Model> Instance<M> {
         if !start.is_finite() {
             return Err(Failure::error(format!("startTime {start} is not finite")));
         }
-        if let Some(s) = stop {
-            if !s.is_finite() || s < start {
-                return Err(Failure::error(format!(
-                    "stopTime {s} is not a finite time after startTime {start}"
-                )));
-            }
+        if let Some(s) = stop
+            && (!s.is_finite() || s < start)
+        {
+            return Err(Failure::error(format!(
+                "stopTime {s} is not a finite time after startTime {start}"
+            )));
         }
         self.start_time = start;
         self.time = start;
@@ -392,7 +398,7 @@ impl<M: Model> Instance<M> {
     pub fn do_step(&mut self, t: f64, h: f64) -> CallResult {
         self.require(Interface::CoSimulation)?;
         self.check(allowed::STEP)?;
-        if !(h > 0.0) || !h.is_finite() {
+        if h.is_nan() || h <= 0.0 || !h.is_finite() {
             return Err(Failure::error(format!(
                 "communicationStepSize {h} must be positive and finite"
             )));
@@ -403,17 +409,18 @@ impl<M: Model> Instance<M> {
                 self.time
             )));
         }
-        if let Some(stop) = self.stop_time {
-            if t + h > stop && !same_time(t + h, stop, h) {
-                return Err(Failure::error(format!(
-                    "step to t = {} goes past the stop time {stop}",
-                    t + h
-                )));
-            }
+        if let Some(stop) = self.stop_time
+            && t + h > stop
+            && !same_time(t + h, stop, h)
+        {
+            return Err(Failure::error(format!(
+                "step to t = {} goes past the stop time {stop}",
+                t + h
+            )));
         }
-        self.model.do_step(t, h).map_err(|e| {
-            Failure::error(format!("step from t = {t} with h = {h} failed: {e}"))
-        })?;
+        self.model
+            .do_step(t, h)
+            .map_err(|e| Failure::error(format!("step from t = {t} with h = {h} failed: {e}")))?;
         self.time = t + h;
         Ok(fmi2OK)
     }
@@ -450,7 +457,10 @@ impl<M: Model> Instance<M> {
         self.check(allowed::EVENT)?;
         let u = self.model.update_discrete();
         if u.states_changed {
-            self.log_event(&format!("event at t = {}: states re-initialised", self.time));
+            self.log_event(&format!(
+                "event at t = {}: states re-initialised",
+                self.time
+            ));
         }
         if u.terminate {
             self.phase = Phase::Terminated;

@@ -76,7 +76,9 @@ macro_rules! __export_fmu_items {
                 logging: a::fmi2Boolean,
             ) -> a::fmi2Component {
                 // SAFETY: forwarded unchanged; the two callback structs have one layout (tested).
-                unsafe { e::instantiate::<M>(name, ty as _, guid, res, f as *const _, visible, logging) }
+                unsafe {
+                    e::instantiate::<M>(name, ty as _, guid, res, f as *const _, visible, logging)
+                }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2FreeInstance(c: a::fmi2Component) {
@@ -93,15 +95,21 @@ macro_rules! __export_fmu_items {
                 stop: a::fmi2Real,
             ) -> a::fmi2Status {
                 // SAFETY: forwarded unchanged; `entry` checks every pointer.
-                unsafe { e::setup_experiment::<M>(c, tol_defined, tol, start, stop_defined, stop) as _ }
+                unsafe {
+                    e::setup_experiment::<M>(c, tol_defined, tol, start, stop_defined, stop) as _
+                }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: a::fmi2Component) -> a::fmi2Status {
+            pub unsafe extern "C" fn fmi2EnterInitializationMode(
+                c: a::fmi2Component,
+            ) -> a::fmi2Status {
                 // SAFETY: forwarded unchanged; `entry` checks every pointer.
                 unsafe { e::enter_initialization_mode::<M>(c) as _ }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2ExitInitializationMode(c: a::fmi2Component) -> a::fmi2Status {
+            pub unsafe extern "C" fn fmi2ExitInitializationMode(
+                c: a::fmi2Component,
+            ) -> a::fmi2Status {
                 // SAFETY: forwarded unchanged; `entry` checks every pointer.
                 unsafe { e::exit_initialization_mode::<M>(c) as _ }
             }
@@ -275,7 +283,9 @@ macro_rules! __export_fmu_items {
                 unsafe { e::new_discrete_states::<M>(c, info as *mut _) as _ }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: a::fmi2Component) -> a::fmi2Status {
+            pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(
+                c: a::fmi2Component,
+            ) -> a::fmi2Status {
                 // SAFETY: forwarded unchanged; `entry` checks every pointer.
                 unsafe { e::enter_continuous_time_mode::<M>(c) as _ }
             }
@@ -287,10 +297,15 @@ macro_rules! __export_fmu_items {
                 terminate: *mut a::fmi2Boolean,
             ) -> a::fmi2Status {
                 // SAFETY: forwarded unchanged; `entry` checks every pointer.
-                unsafe { e::completed_integrator_step::<M>(c, no_prior, enter_event, terminate) as _ }
+                unsafe {
+                    e::completed_integrator_step::<M>(c, no_prior, enter_event, terminate) as _
+                }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetTime(c: a::fmi2Component, t: a::fmi2Real) -> a::fmi2Status {
+            pub unsafe extern "C" fn fmi2SetTime(
+                c: a::fmi2Component,
+                t: a::fmi2Real,
+            ) -> a::fmi2Status {
                 // SAFETY: forwarded unchanged; `entry` checks every pointer.
                 unsafe { e::set_time::<M>(c, t) as _ }
             }

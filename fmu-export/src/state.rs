@@ -70,8 +70,7 @@ impl StateWriter {
 
     pub fn f64s(&mut self, name: &str, v: &[f64]) {
         self.head(name, TAG_F64S);
-        self.body
-            .extend_from_slice(&(v.len() as u32).to_le_bytes());
+        self.body.extend_from_slice(&(v.len() as u32).to_le_bytes());
         for x in v {
             self.body.extend_from_slice(&x.to_bits().to_le_bytes());
         }
@@ -287,7 +286,12 @@ mod tests {
         assert!(e.0.contains("GUID"), "{e}");
         let mut c = b.clone();
         c[20] ^= 0xff;
-        assert!(StateReader::open(&c, "{guid}").unwrap_err().0.contains("checksum"));
+        assert!(
+            StateReader::open(&c, "{guid}")
+                .unwrap_err()
+                .0
+                .contains("checksum")
+        );
         let mut r = StateReader::open(&b, "{guid}").unwrap();
         let e = r.f64("tim").unwrap_err();
         assert!(e.0.contains("'time'") && e.0.contains("'tim'"), "{e}");

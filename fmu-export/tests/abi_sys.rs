@@ -93,6 +93,9 @@ fn hand_declared_structs_have_the_header_layout() {
     assert_eq!(ours::fmi2Pending, sys::fmi2Status_fmi2Pending);
     assert_eq!(ours::fmi2CoSimulation, sys::fmi2Type_fmi2CoSimulation);
     assert_eq!(ours::fmi2ModelExchange, sys::fmi2Type_fmi2ModelExchange);
-    assert_eq!(ours::fmi2LastSuccessfulTime, sys::fmi2StatusKind_fmi2LastSuccessfulTime);
+    assert_eq!(
+        ours::fmi2LastSuccessfulTime,
+        sys::fmi2StatusKind_fmi2LastSuccessfulTime
+    );
     assert_eq!(ours::fmi2Terminated, sys::fmi2StatusKind_fmi2Terminated);
 }

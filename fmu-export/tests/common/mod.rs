@@ -18,7 +18,15 @@ pub const VR_EVENTS: u32 = 0; // Integer
 pub const VR_FLAG: u32 = 0; // Boolean
 
 const fn var(name: &'static str, vr: u32, ty: T, c: C, v: V, i: I) -> Variable {
-    Variable { name, vr, ty, causality: c, variability: v, initial: i, start: None }
+    Variable {
+        name,
+        vr,
+        ty,
+        causality: c,
+        variability: v,
+        initial: i,
+        start: None,
+    }
 }
 
 pub static VARS: [Variable; 8] = [
@@ -26,10 +34,38 @@ pub static VARS: [Variable; 8] = [
     var("u", VR_U, T::Real, C::Input, V::Continuous, I::Exact),
     var("k", VR_K, T::Real, C::Parameter, V::Fixed, I::Exact),
     var("g", VR_G, T::Real, C::Parameter, V::Tunable, I::Exact),
-    var("panic_at", VR_PANIC_AT, T::Real, C::Parameter, V::Fixed, I::Exact),
-    var("der(x)", VR_DER_X, T::Real, C::Local, V::Continuous, I::Calculated),
-    var("events", VR_EVENTS, T::Integer, C::Output, V::Discrete, I::Calculated),
-    var("flag", VR_FLAG, T::Boolean, C::Parameter, V::Tunable, I::Exact),
+    var(
+        "panic_at",
+        VR_PANIC_AT,
+        T::Real,
+        C::Parameter,
+        V::Fixed,
+        I::Exact,
+    ),
+    var(
+        "der(x)",
+        VR_DER_X,
+        T::Real,
+        C::Local,
+        V::Continuous,
+        I::Calculated,
+    ),
+    var(
+        "events",
+        VR_EVENTS,
+        T::Integer,
+        C::Output,
+        V::Discrete,
+        I::Calculated,
+    ),
+    var(
+        "flag",
+        VR_FLAG,
+        T::Boolean,
+        C::Parameter,
+        V::Tunable,
+        I::Exact,
+    ),
 ];
 
 pub static MD: ModelDescription = ModelDescription {
@@ -42,7 +78,13 @@ pub static MD: ModelDescription = ModelDescription {
     can_serialize_fmu_state: true,
     number_of_continuous_states: 1,
     number_of_event_indicators: 1,
-    log_categories: &["logEvents", "logCalls", "logStatusWarning", "logStatusError", "logStatusFatal"],
+    log_categories: &[
+        "logEvents",
+        "logCalls",
+        "logStatusWarning",
+        "logStatusError",
+        "logStatusFatal",
+    ],
     variables: &VARS,
 };
 
@@ -65,7 +107,16 @@ impl Model for Decay {
     const DESCRIPTION: &'static ModelDescription = &MD;
 
     fn new() -> Self {
-        Decay { x: 1.0, u: 0.0, k: 2.0, g: 1.0, panic_at: f64::INFINITY, events: 0, flag: false, t: 0.0 }
+        Decay {
+            x: 1.0,
+            u: 0.0,
+            k: 2.0,
+            g: 1.0,
+            panic_at: f64::INFINITY,
+            events: 0,
+            flag: false,
+            t: 0.0,
+        }
     }
 
     fn get_real(&mut self, vr: u32) -> f64 {
