@@ -23,6 +23,8 @@ pub struct ScalarVariable {
     pub initial: String,
     pub start: Option<String>,
     pub description: Option<String>,
+    /// `derivative="k"`: this variable is the derivative of variable `k` (1-based).
+    pub derivative: Option<usize>,
 }
 
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -167,6 +169,7 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
                     initial,
                     start: None,
                     description: get(&a, "description").map(String::from),
+                    derivative: None,
                 });
             }
             (Some("ScalarVariable"), "Real" | "Integer" | "Boolean" | "String" | "Enumeration") => {
@@ -175,6 +178,12 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
                     .ok_or("type element outside ScalarVariable")?;
                 v.ty = name.clone();
                 v.start = get(&a, "start").map(String::from);
+                v.derivative = match get(&a, "derivative") {
+                    Some(d) => Some(d.parse().map_err(|_| {
+                        format!("variable '{}': derivative=\"{d}\" is not an index", v.name)
+                    })?),
+                    None => None,
+                };
             }
             (Some("Derivatives" | "Outputs"), "Unknown") => {
                 let i: usize = get(&a, "index")
@@ -214,9 +223,18 @@ fn check(md: &ModelDescription) -> Result<(), String> {
             ));
         }
     }
+    let n = md.variables.len();
     for &i in md.derivatives.iter().chain(&md.outputs) {
-        if i == 0 || i > md.variables.len() {
+        if i == 0 || i > n {
             return Err(format!("ModelStructure index {i} is out of range"));
+        }
+    }
+    for &i in &md.derivatives {
+        let d = &md.variables[i - 1];
+        match d.derivative {
+            Some(k) if k >= 1 && k <= n => {}
+            Some(k) => return Err(format!("'{}': derivative index {k} is out of range", d.name)),
+            None => return Err(format!("'{}' is listed as a derivative but has no derivative attribute", d.name)),
         }
     }
     Ok(())
@@ -362,14 +380,10 @@ pub fn render(md: &ModelDescription) -> Result<String, String> {
     Ok(s)
 }
 
-/// Name of the state whose derivative is variable `i` (1-based): FMI 2.0 links them by the
-/// derivative's `derivative="k"` attribute, which we simplify to the naming `der(x)`.
+/// Name of the state whose derivative is variable `i` (1-based), via `derivative="k"`.
 fn state_of(md: &ModelDescription, i: usize) -> String {
-    let d = &md.variables[i - 1].name;
-    d.strip_prefix("der(")
-        .and_then(|s| s.strip_suffix(')'))
-        .unwrap_or(d)
-        .to_string()
+    let k = md.variables[i - 1].derivative.expect("checked by parse");
+    md.variables[k - 1].name.clone()
 }
 
 /// Build-script entry: reads `xml`, writes `$OUT_DIR/<out_name>`, and tells Cargo to rerun
@@ -396,7 +410,7 @@ mod tests {
   <LogCategories><Category name="logEvents"/></LogCategories>
   <ModelVariables>
     <ScalarVariable name="x" valueReference="0" causality="output" variability="continuous" initial="exact"><Real start="1"/></ScalarVariable>
-    <ScalarVariable name="der(x)" valueReference="1"><Real/></ScalarVariable>
+    <ScalarVariable name="der(x)" valueReference="1"><Real derivative="1"/></ScalarVariable>
     <ScalarVariable name="k" valueReference="2" causality="parameter" variability="tunable" description="gain &amp; more"><Real start="2.5"/></ScalarVariable>
     <ScalarVariable name="mode" valueReference="0" causality="parameter"><Integer start="1"/></ScalarVariable>
   </ModelVariables>
@@ -449,5 +463,7 @@ mod tests {
         let bad = XML.replace(r#"<Unknown index="2"/>"#, r#"<Unknown index="9"/>"#);
         assert!(parse(&bad).unwrap_err().contains("out of range"));
         assert!(parse("<fmiModelDescription").is_err());
+        let noder = XML.replace(r#"<Real derivative="1"/>"#, "<Real/>");
+        assert!(parse(&noder).unwrap_err().contains("no derivative attribute"));
     }
 }
