@@ -1,1 +1,28 @@
-//! realtime
+//! Periodic real-time loops on Linux: absolute deadlines on CLOCK_MONOTONIC
+//! (`clock_nanosleep(TIMER_ABSTIME)`), per-cycle timing statistics, an overrun policy,
+//! SCHED_FIFO and mlockall when permitted, and a virtual clock for deterministic runs.
+//!
+//! ```
+//! use std::time::Duration;
+//! use realtime::{OverrunPolicy, PeriodicTimer, VirtualClock};
+//! let clock = VirtualClock::new(0);
+//! let mut timer = PeriodicTimer::with_clock(clock.clone(), Duration::from_millis(1), OverrunPolicy::Count)?;
+//! for _ in 0..10 {
+//!     let tick = timer.wait_next()?;
+//!     assert_eq!(tick.deadline_ns, tick.index * 1_000_000);
+//!     clock.advance(Duration::from_micros(200)); // the cycle's work
+//! }
+//! let stats = timer.finish();
+//! assert_eq!((stats.cycles, stats.missed_deadlines), (10, 0));
+//! # Ok::<(), realtime::TimerError>(())
+//! ```
+
+mod clock;
+mod sched;
+mod stats;
+mod timer;
+
+pub use clock::{Clock, MonotonicClock, VirtualClock};
+pub use sched::{RealtimeStatus, try_realtime};
+pub use stats::{TimingRecorder, TimingStats, percentile};
+pub use timer::{OverrunPolicy, PeriodicTimer, Tick, TimerError};
