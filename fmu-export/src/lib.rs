@@ -40,8 +40,10 @@ macro_rules! export_fmu {
 #[macro_export]
 macro_rules! __export_fmu_items {
     ($model:ty, $abi:path) => {
+        /// The exported C functions (public so benchmarks and tests can call them in-process).
+        #[doc(hidden)]
         #[allow(non_snake_case, unsafe_code, clippy::missing_safety_doc)]
-        mod __fmi2_exports {
+        pub mod __fmi2_exports {
             use super::*;
             use $abi as a;
             use $crate::entry as e;
