@@ -6,7 +6,7 @@
   description="Humusoft CE 150 helicopter: elevation and azimuth with motors, reaction coupling, stiction and end stops"
   generationTool="ce150-fmi"
   variableNamingConvention="structured"
-  numberOfEventIndicators="8">
+  numberOfEventIndicators="4">
   <ModelExchange
     modelIdentifier="CE150Plant"
     canGetAndSetFMUstate="true"
@@ -181,8 +181,8 @@
     <ScalarVariable name="K_phi" valueReference="125" description="Azimuth encoder resolution (0.176 deg per count)" causality="parameter" variability="fixed">
       <Real unit="rad" displayUnit="deg" start="0.00307177948351002"/>
     </ScalarVariable>
-    <ScalarVariable name="solver_step" valueReference="126" description="Fixed step of the internal Co-Simulation integrator (RK4, events located exactly)" causality="parameter" variability="fixed">
-      <Real unit="s" start="0.0001"/>
+    <ScalarVariable name="solver_step" valueReference="126" description="Fixed step of the internal Co-Simulation integrator (RK4 on the grid t0 + n h; events located exactly)" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.001"/>
     </ScalarVariable>
     <ScalarVariable name="quantize" valueReference="0" description="Round psi and phi to encoder counts (K_psi, K_phi), zero at psi_min" causality="parameter" variability="fixed">
       <Boolean start="false"/>

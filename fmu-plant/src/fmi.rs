@@ -1,0 +1,260 @@
+//! FMI binding of the plant: maps the model description's variables onto the physics of
+//! [`crate::Plant`]. No equation lives here, and no `unsafe`: the C ABI is `fmu-export`'s.
+
+use fmu_export::{EventUpdate, Model, ModelDescription, StateError, StateReader, StateWriter};
+
+use crate::{Inputs, N_EVENT_INDICATORS, N_STATES, Params, Plant};
+
+/// The generated table: `DESCRIPTION`, `VARIABLES`, `vr::*`, `N_STATES`, `N_EVENT_INDICATORS`.
+#[allow(clippy::all)]
+pub mod md {
+    include!(concat!(env!("OUT_DIR"), "/model_description.rs"));
+}
+use md::vr;
+
+// The XML and the physics must agree on the sizes; a mismatch does not compile.
+const _: () = assert!(md::N_STATES == N_STATES);
+const _: () = assert!(md::N_EVENT_INDICATORS == N_EVENT_INDICATORS);
+
+/// The CE 150 plant as served through FMI.
+#[derive(Clone)]
+pub struct CE150Plant {
+    plant: Plant,
+}
+
+/// Value references of the states, in the order of the state vector (checked against the XML).
+#[cfg(test)]
+const STATE_VRS: [u32; N_STATES] = [
+    vr::PSI,
+    vr::PSI_DOT,
+    vr::PHI,
+    vr::PHI_DOT,
+    vr::OMEGA1,
+    vr::OMEGA1_DOT,
+    vr::OMEGA2,
+    vr::OMEGA2_DOT,
+    vr::X_R,
+];
+
+/// Value references of the pure derivative variables, with the state index they differentiate.
+const DERIVATIVE_VRS: [(u32, usize); 5] = [
+    (vr::DER_PSI_DOT_, 1),
+    (vr::DER_PHI_DOT_, 3),
+    (vr::DER_OMEGA1_DOT_, 5),
+    (vr::DER_OMEGA2_DOT_, 7),
+    (vr::DER_X_R_, 8),
+];
+
+macro_rules! params {
+    ($m:ident) => {
+        $m!(
+            A_PSI a_psi, B_PSI B_psi, C_PSI C_psi, TAU_G tau_g, A1 a1, B1 b1, A_PHI a_phi,
+            B_PHI B_phi, C_PHI C_phi, A2 a2, B2 b2, K_G K_G, K_C K_c, K K, T_Z T_z, T_P T_p,
+            T1 T1, T2 T2, PSI_MIN psi_min, PSI_MAX psi_max, PHI_MIN phi_min, PHI_MAX phi_max,
+            PSI0 psi0, PHI0 phi0, K_PSI K_psi, K_PHI K_phi, SOLVER_STEP solver_step
+        )
+    };
+}
+
+impl CE150Plant {
+    fn param(&self, r: u32) -> Option<f64> {
+        let p = &self.plant.params;
+        macro_rules! get {
+            ($($c:ident $f:ident),*) => { match r { $(vr::$c => Some(p.$f),)* _ => None } };
+        }
+        params!(get)
+    }
+
+    fn set_param(&mut self, r: u32, v: f64) -> bool {
+        let p = &mut self.plant.params;
+        macro_rules! set {
+            ($($c:ident $f:ident),*) => { match r { $(vr::$c => { p.$f = v; true })* _ => false } };
+        }
+        params!(set)
+    }
+
+    /// Parameters may only change before initialization ends, so the state is rebuilt from
+    /// them (e.g. a new `psi0` moves the body) whenever they form a valid set.
+    fn rebuild(&mut self) {
+        if self.plant.params.validate().is_ok() {
+            let inputs = self.plant.inputs;
+            self.plant = Plant::new(self.plant.params.clone());
+            self.plant.inputs = inputs;
+        }
+    }
+}
+
+impl Model for CE150Plant {
+    const DESCRIPTION: &'static ModelDescription = &md::DESCRIPTION;
+
+    fn new() -> Self {
+        CE150Plant {
+            plant: Plant::new(Params::default()),
+        }
+    }
+
+    fn get_real(&mut self, r: u32) -> f64 {
+        let o = self.plant.outputs();
+        match r {
+            vr::U1 => self.plant.inputs.u1,
+            vr::U2 => self.plant.inputs.u2,
+            vr::D_PSI => self.plant.inputs.d_psi,
+            vr::D_PHI => self.plant.inputs.d_phi,
+            vr::PSI => o.psi,
+            vr::PSI_DOT => o.psi_dot,
+            vr::PHI => o.phi,
+            vr::PHI_DOT => o.phi_dot,
+            vr::OMEGA1 => o.omega1,
+            vr::OMEGA2 => o.omega2,
+            vr::TAU1 => o.tau1,
+            vr::TAU2 => o.tau2,
+            vr::TAU_R => o.tau_r,
+            vr::OMEGA1_DOT => self.plant.x[5],
+            vr::OMEGA2_DOT => self.plant.x[7],
+            vr::X_R => self.plant.x[8],
+            _ => {
+                if let Some(&(_, i)) = DERIVATIVE_VRS.iter().find(|(v, _)| *v == r) {
+                    let mut dx = [0.0; N_STATES];
+                    self.plant.derivatives(&mut dx);
+                    dx[i]
+                } else {
+                    self.param(r).unwrap_or(f64::NAN)
+                }
+            }
+        }
+    }
+
+    fn set_real(&mut self, r: u32, v: f64) -> Result<(), String> {
+        let i = &mut self.plant.inputs;
+        match r {
+            vr::U1 => i.u1 = v,
+            vr::U2 => i.u2 = v,
+            vr::D_PSI => i.d_psi = v,
+            vr::D_PHI => i.d_phi = v,
+            _ if self.set_param(r, v) => self.rebuild(),
+            _ => return Err("not a settable variable of this model".into()),
+        }
+        Ok(())
+    }
+
+    fn get_boolean(&mut self, _r: u32) -> bool {
+        self.plant.params.quantize
+    }
+
+    fn set_boolean(&mut self, _r: u32, v: bool) -> Result<(), String> {
+        self.plant.params.quantize = v;
+        Ok(())
+    }
+
+    fn exit_initialization(&mut self, _t0: f64) -> Result<(), String> {
+        self.plant.params.validate()?;
+        self.rebuild();
+        Ok(())
+    }
+
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
+        self.plant.step(t, h)
+    }
+
+    fn get_states(&self, x: &mut [f64]) {
+        x.copy_from_slice(&self.plant.x);
+    }
+
+    fn set_states(&mut self, x: &[f64]) {
+        self.plant.x.copy_from_slice(x);
+    }
+
+    fn derivatives(&mut self, dx: &mut [f64]) {
+        let mut d = [0.0; N_STATES];
+        self.plant.derivatives(&mut d);
+        dx.copy_from_slice(&d);
+    }
+
+    fn event_indicators(&mut self, z: &mut [f64]) {
+        let mut e = [0.0; N_EVENT_INDICATORS];
+        self.plant.event_indicators(&mut e);
+        z.copy_from_slice(&e);
+    }
+
+    fn nominals(&self, n: &mut [f64]) {
+        n.copy_from_slice(&Plant::nominals());
+    }
+
+    fn update_discrete(&mut self) -> EventUpdate {
+        EventUpdate {
+            states_changed: self.plant.update_modes(),
+            ..EventUpdate::default()
+        }
+    }
+
+    fn save(&self, w: &mut StateWriter) {
+        let p = &self.plant.params;
+        macro_rules! save {
+            ($($c:ident $f:ident),*) => { $(w.f64(stringify!($f), p.$f);)* };
+        }
+        params!(save);
+        w.bool("quantize", p.quantize);
+        let i = &self.plant.inputs;
+        w.f64s("inputs", &[i.u1, i.u2, i.d_psi, i.d_phi]);
+        w.f64s("x", &self.plant.x);
+        let m = self.plant.modes_code();
+        w.f64s("modes", &m.map(f64::from));
+    }
+
+    fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), StateError> {
+        let mut p = Params::default();
+        macro_rules! restore {
+            ($($c:ident $f:ident),*) => { $(p.$f = r.f64(stringify!($f))?;)* };
+        }
+        params!(restore);
+        p.quantize = r.bool("quantize")?;
+        let mut u = [0.0; 4];
+        r.f64s_into("inputs", &mut u)?;
+        let mut plant = Plant::new(p);
+        plant.inputs = Inputs {
+            u1: u[0],
+            u2: u[1],
+            d_psi: u[2],
+            d_phi: u[3],
+        };
+        r.f64s_into("x", &mut plant.x)?;
+        let mut m = [0.0; 4];
+        r.f64s_into("modes", &mut m)?;
+        plant
+            .set_modes_code(m.map(|c| c as i32))
+            .map_err(StateError)?;
+        self.plant = plant;
+        Ok(())
+    }
+}
+
+fmu_export::export_fmu!(CE150Plant);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_variable_of_the_xml_is_served() {
+        let mut m = CE150Plant::new();
+        for v in md::VARIABLES.iter() {
+            match v.ty {
+                fmu_export::VarType::Real => {
+                    assert!(m.get_real(v.vr).is_finite(), "{} has no value", v.name)
+                }
+                fmu_export::VarType::Boolean => assert!(!m.get_boolean(v.vr)),
+                t => panic!("unexpected type {t:?} of {}", v.name),
+            }
+            if let Some(s) = v.start
+                && v.ty == fmu_export::VarType::Real
+            {
+                let start: f64 = s.parse().unwrap();
+                assert_eq!(m.get_real(v.vr), start, "start value of {}", v.name);
+            }
+        }
+        assert_eq!(STATE_VRS.len(), md::STATE_NAMES.len());
+        for (r, name) in STATE_VRS.iter().zip(md::STATE_NAMES) {
+            assert_eq!(md::DESCRIPTION.find(fmu_export::VarType::Real, *r).unwrap().name, name);
+        }
+    }
+}
