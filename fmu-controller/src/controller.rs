@@ -1,0 +1,312 @@
+//! The two-axis controller: one independent DOB loop per axis, sampled at Ts.
+//!
+//! Per axis and sample: shaped reference → error and its rate → desired acceleration
+//! (eq. 24) → torque τ = a_N q̈_des + τ̂_dis (eq. 13) or the PD / PID baselines → inverse
+//! propeller map → saturation. The observer is then fed the torque the saturated command
+//! really produces (through the motor model), so saturation cannot wind it up.
+
+use crate::actuator::{Propeller, saturate};
+use crate::feedforward::{LagCompensator, ReactionModel, coulomb, gravity};
+use crate::motor::MotorModel;
+use crate::observer::DisturbanceObserver;
+use crate::outer_loop::desired_acceleration;
+use crate::params::{AxisParams, ControllerParams, Mode, ParamError};
+use crate::pid::{Pid, PidGains};
+use crate::prefilter::Prefilter;
+use crate::velocity::VelocityFilter;
+
+/// Inputs of one sample [rad].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Measurements {
+    pub psi_ref: f64,
+    pub phi_ref: f64,
+    pub psi: f64,
+    pub phi: f64,
+}
+
+/// Outputs of one sample.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ControlOutput {
+    /// Main motor command after saturation [MU].
+    pub u1: f64,
+    /// Side motor command after saturation [MU].
+    pub u2: f64,
+    /// Static torque of the saturated command, prop(u_sat) [N·m].
+    pub tau_psi: f64,
+    pub tau_phi: f64,
+    /// Disturbance estimate: model feed-forward + observer residual [N·m] (reported in
+    /// every mode; only `dob` uses it).
+    pub tau_dis_hat_psi: f64,
+    pub tau_dis_hat_phi: f64,
+    /// Tracking error q − y_ref against the shaped reference [rad].
+    pub e_psi: f64,
+    pub e_phi: f64,
+    /// Shaped reference y_ref [rad].
+    pub y_ref_psi: f64,
+    pub y_ref_phi: f64,
+}
+
+/// Dynamic state of one axis.
+#[derive(Debug, Clone)]
+pub(crate) struct Axis {
+    p: AxisParams,
+    prop: Propeller,
+    u_min: f64,
+    u_max: f64,
+    prefilter: Prefilter,
+    velocity: VelocityFilter,
+    observer: DisturbanceObserver,
+    motor: MotorModel,
+    pid: Pid,
+    q_prev: f64,
+}
+
+/// Values one axis produces in a sample.
+pub(crate) struct AxisOut {
+    pub u: f64,
+    pub tau: f64,
+    pub tau_dis_hat: f64,
+    pub e: f64,
+    pub y_ref: f64,
+}
+
+/// Number of values per axis in the state vector.
+pub(crate) const AXIS_LEN: usize = 10;
+/// Version tag leading the state vector (bumped when the layout changes).
+const STATE_VERSION: f64 = 1.0;
+/// Version, started flag, two axes, reaction model and its lead.
+const STATE_LEN: usize = 2 + 2 * AXIS_LEN + 3;
+
+impl Axis {
+    pub(crate) fn new(p: AxisParams, prop: Propeller, u_min: f64, u_max: f64, ts: f64) -> Self {
+        Self {
+            p,
+            prop,
+            u_min,
+            u_max,
+            prefilter: Prefilter::new(p.w_ref, ts),
+            velocity: VelocityFilter::new(p.t_vel, ts),
+            observer: DisturbanceObserver::new(p.l1, p.l2, p.a_n, ts),
+            motor: MotorModel::new(p.t_motor, ts),
+            pid: Pid::default(),
+            q_prev: 0.0,
+        }
+    }
+
+    /// Bumpless start at rest at the measured position, motors stopped.
+    pub(crate) fn initialize(&mut self, q: f64) {
+        self.prefilter.initialize(q);
+        self.velocity.initialize(q);
+        self.observer.initialize(q, 0.0);
+        self.motor.initialize(0.0);
+        self.pid.reset();
+        self.q_prev = q;
+    }
+
+    fn on_stop(&self, q: f64) -> bool {
+        self.p.stop_band > 0.0
+            && (q <= self.p.stop_min + self.p.stop_band || q >= self.p.stop_max - self.p.stop_band)
+    }
+
+    /// One sample with measured `q`, raw reference `r` and the nominal disturbance
+    /// `tau_known` compensated by model (gravity or reaction). `tau_ff` is an extra
+    /// feed-forward demand (dob mode only) that the body does not feel at once (the
+    /// lag-compensated part of the reaction feed-forward).
+    pub(crate) fn sample(
+        &mut self,
+        mode: Mode,
+        ts: f64,
+        q: f64,
+        r: f64,
+        tau_known: f64,
+        tau_ff: f64,
+    ) -> AxisOut {
+        let hold = self.on_stop(q);
+        if hold {
+            self.observer.hold(self.q_prev, q);
+        }
+        let reference = self.prefilter.output(r);
+        let v = self.velocity.estimate(q);
+        let e = q - reference.y;
+        let e_dot = v - reference.yd;
+        let qdd_des = desired_acceleration(self.p.k, self.p.k1, e, e_dot, reference.ydd);
+        // Friction is a nominal model term like gravity: compensated and hidden from the
+        // observer, which then estimates only the residual.
+        let tau_known =
+            tau_known + coulomb(self.p.c_ff, qdd_des, self.p.k, self.p.k1, self.p.fc_band);
+        let tau_dis_hat = tau_known + self.observer.estimate(q);
+        let gains = PidGains {
+            kp: self.p.kp,
+            ki: self.p.ki,
+            kd: self.p.kd,
+        };
+        let demand = match mode {
+            Mode::Dob => self.p.a_n * qdd_des + tau_dis_hat + tau_ff,
+            Mode::Pd => self.p.a_n * qdd_des,
+            Mode::Pid => self.pid.output(&gains, e, v),
+        };
+        let u = saturate(self.prop.inverse(demand), self.u_min, self.u_max);
+        let tau = self.prop.torque(u);
+        let tau_observed = self.prop.torque(self.motor.step(u));
+        if !hold {
+            self.observer.update(q, tau_observed - tau_known);
+        }
+        if mode == Mode::Pid {
+            self.pid.integrate(&gains, e, ts, demand - tau);
+        }
+        self.prefilter.update(r);
+        self.q_prev = q;
+        AxisOut {
+            u,
+            tau,
+            tau_dis_hat,
+            e,
+            y_ref: reference.y,
+        }
+    }
+
+    pub(crate) fn write_state(&self, out: &mut Vec<f64>) {
+        out.push(self.q_prev);
+        out.extend_from_slice(&self.prefilter.state());
+        out.push(self.velocity.state());
+        out.extend_from_slice(&self.observer.state());
+        out.extend_from_slice(&self.motor.state());
+        out.push(self.pid.state());
+    }
+
+    pub(crate) fn read_state(&mut self, s: &[f64]) {
+        self.q_prev = s[0];
+        self.prefilter.set_state([s[1], s[2], s[3]]);
+        self.velocity.set_state(s[4]);
+        self.observer.set_state([s[5], s[6]]);
+        self.motor.set_state([s[7], s[8]]);
+        self.pid.set_state(s[9]);
+    }
+}
+
+/// DOB controller of the CE 150 with PD and PID baselines.
+#[derive(Debug, Clone)]
+pub struct Controller {
+    params: ControllerParams,
+    psi: Axis,
+    phi: Axis,
+    reaction: ReactionModel,
+    reaction_lead: LagCompensator,
+    started: bool,
+}
+
+impl Controller {
+    /// Controller with validated `params`, in its initial state.
+    pub fn new(params: ControllerParams) -> Result<Controller, ParamError> {
+        params.validate()?;
+        let p = &params;
+        Ok(Controller {
+            psi: Axis::new(p.psi, Propeller::main(p.a1, p.b1), p.u1_min, p.u1_max, p.ts),
+            phi: Axis::new(p.phi, Propeller::side(p.a2, p.b2), p.u2_min, p.u2_max, p.ts),
+            reaction: ReactionModel::new(p.k_r_ff, p.tz_ff, p.tp_ff, p.ts),
+            reaction_lead: LagCompensator::new(p.phi.t_motor, p.tc_ff, p.ts),
+            started: false,
+            params,
+        })
+    }
+
+    /// The parameters in use.
+    pub fn params(&self) -> &ControllerParams {
+        &self.params
+    }
+
+    /// One sample period: measurements and references at t_k → commands held to t_{k+1}.
+    /// The first sample after construction or [`Self::reset`] initialises every filter at
+    /// the measured angles (bumpless start).
+    pub fn sample(&mut self, m: &Measurements) -> ControlOutput {
+        if !self.started {
+            self.psi.initialize(m.psi);
+            self.phi.initialize(m.phi);
+            self.reaction.initialize(0.0);
+            self.reaction_lead.initialize(0.0);
+            self.started = true;
+        }
+        let p = self.params;
+        let psi = self.psi.sample(
+            p.mode,
+            p.ts,
+            m.psi,
+            m.psi_ref,
+            gravity(p.tau_g_ff, m.psi),
+            0.0,
+        );
+        // The reaction acts on the body at once; its compensation must pass the side motor's
+        // lag. The observer is told the reaction itself, the demand gets its lead-filtered
+        // version minus the reaction (added back inside as a known torque).
+        let tau_r = self.reaction.step(psi.u);
+        let lead = self.reaction_lead.step(tau_r) - tau_r;
+        let phi = self.phi.sample(p.mode, p.ts, m.phi, m.phi_ref, tau_r, lead);
+        ControlOutput {
+            u1: psi.u,
+            u2: phi.u,
+            tau_psi: psi.tau,
+            tau_phi: phi.tau,
+            tau_dis_hat_psi: psi.tau_dis_hat,
+            tau_dis_hat_phi: phi.tau_dis_hat,
+            e_psi: psi.e,
+            e_phi: phi.e,
+            y_ref_psi: psi.y_ref,
+            y_ref_phi: phi.y_ref,
+        }
+    }
+
+    /// Back to the state right after construction.
+    pub fn reset(&mut self) {
+        self.started = false;
+        self.psi.initialize(0.0);
+        self.phi.initialize(0.0);
+        self.reaction.initialize(0.0);
+        self.reaction_lead.initialize(0.0);
+    }
+
+    /// The complete internal state, for FMU state save and serialisation. Layout:
+    /// version, started flag, ψ axis, φ axis (q_prev, prefilter y ẏ ÿ, velocity filter,
+    /// observer z1 z2, motor ω̂ ω̂̇, PID integral), reaction filter, reaction lead (2).
+    pub fn state_vector(&self) -> Vec<f64> {
+        let mut v = Vec::with_capacity(STATE_LEN);
+        v.push(STATE_VERSION);
+        v.push(if self.started { 1.0 } else { 0.0 });
+        self.psi.write_state(&mut v);
+        self.phi.write_state(&mut v);
+        v.push(self.reaction.state());
+        v.extend_from_slice(&self.reaction_lead.state());
+        v
+    }
+
+    /// Restore a state from [`Self::state_vector`] of a controller with the same layout.
+    pub fn set_state_vector(&mut self, v: &[f64]) -> Result<(), String> {
+        if v.len() != STATE_LEN {
+            return Err(format!(
+                "controller state has {} values, expected {STATE_LEN}",
+                v.len()
+            ));
+        }
+        if v[0] != STATE_VERSION {
+            return Err(format!(
+                "controller state version {} is not {STATE_VERSION}",
+                v[0]
+            ));
+        }
+        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+            return Err(format!("controller state value {i} is {}", v[i]));
+        }
+        if v[1] != 0.0 && v[1] != 1.0 {
+            return Err(format!(
+                "controller state flag 'started' is {}, expected 0 or 1",
+                v[1]
+            ));
+        }
+        self.started = v[1] == 1.0;
+        self.psi.read_state(&v[2..2 + AXIS_LEN]);
+        self.phi.read_state(&v[2 + AXIS_LEN..2 + 2 * AXIS_LEN]);
+        self.reaction.set_state(v[STATE_LEN - 3]);
+        self.reaction_lead
+            .set_state([v[STATE_LEN - 2], v[STATE_LEN - 1]]);
+        Ok(())
+    }
+}

@@ -1,0 +1,169 @@
+//! Behaviour of the complete controller on simple plants with known answers.
+
+use fmu_controller::actuator::Propeller;
+use fmu_controller::{AxisParams, Controller, ControllerParams, Measurements, Mode};
+
+const DEG: f64 = std::f64::consts::PI / 180.0;
+
+#[test]
+fn bumpless_start_on_the_stop_commands_the_gravity_hover_value() {
+    // At rest on the stop with the reference there: e = 0, q̈_des = 0, observer residual 0,
+    // so τ = τ_g cos(−45°) and u1 is the propeller inverse of it (≈ 0.455, DESIGN §3).
+    let mut c = Controller::new(ControllerParams::default()).unwrap();
+    let out = c.sample(&Measurements {
+        psi_ref: -45.0 * DEG,
+        phi_ref: 0.0,
+        psi: -45.0 * DEG,
+        phi: 0.0,
+    });
+    let want = Propeller::main(0.047, 0.089).inverse(0.071 * (45.0 * DEG).cos());
+    assert!((out.u1 - want).abs() < 1e-12 && (out.u1 - 0.455).abs() < 0.002);
+    assert_eq!(out.e_psi, 0.0);
+}
+
+/// Ideal double integrator a q̈ = τ − d per axis, exact ZOH over one period.
+fn integrate(q: &mut f64, v: &mut f64, acc: f64, ts: f64) {
+    *q += *v * ts + 0.5 * acc * ts * ts;
+    *v += acc * ts;
+}
+
+#[test]
+fn observer_is_not_wound_up_by_long_saturation() {
+    // Azimuth as an ideal inertia with a constant load d and a side motor limited to
+    // ±0.15 MU, no motor lag: a 90° raw step keeps u2 saturated for seconds. Fed with the
+    // applied torque, τ̂_dis must still converge to d while saturated, and the approach must
+    // not overshoot by more than the linear loop's own response.
+    let d = ControllerParams::default();
+    let p = ControllerParams {
+        phi: AxisParams {
+            t_motor: 0.0,
+            w_ref: 0.0,
+            c_ff: 0.0,
+            l1: 25.0,
+            l2: 10.0,
+            ..d.phi
+        },
+        u2_min: -0.15,
+        u2_max: 0.15,
+        k_r_ff: 0.0,
+        ..d
+    };
+    let (a, load) = (0.002, 0.0115);
+    let mut c = Controller::new(p).unwrap();
+    let (mut q, mut v) = (0.0, 0.0);
+    let (mut saturated_for, mut peak) = (0usize, 0.0_f64);
+    for k in 0..30_000 {
+        let out = c.sample(&Measurements {
+            psi_ref: 0.0,
+            phi_ref: 90.0 * DEG,
+            psi: 0.0,
+            phi: q,
+        });
+        if out.u2.abs() >= 0.15 {
+            saturated_for += 1;
+            if k > 2000 {
+                assert!(
+                    (out.tau_dis_hat_phi - load).abs() < 0.05 * load,
+                    "t={}: {}",
+                    k as f64 * 1e-3,
+                    out.tau_dis_hat_phi
+                );
+            }
+        }
+        peak = peak.max(q);
+        integrate(&mut q, &mut v, (out.tau_phi - load) / a, p.ts);
+    }
+    assert!(
+        saturated_for > 2000,
+        "the test must actually saturate ({saturated_for} samples)"
+    );
+    assert!(
+        peak < 95.0 * DEG,
+        "overshoot after saturation: {}°",
+        peak / DEG
+    );
+    assert!((q - 90.0 * DEG).abs() < 0.01 * DEG);
+}
+
+#[test]
+fn dob_rejects_a_constant_load_that_pd_leaves_as_offset() {
+    // Same inertia, small step within the actuator range: dob reaches zero error, pd stops
+    // at the offset d / (a k k1) predicted by its stiffness.
+    let d = ControllerParams::default();
+    let base = ControllerParams {
+        phi: AxisParams {
+            t_motor: 0.0,
+            c_ff: 0.0,
+            ..d.phi
+        },
+        k_r_ff: 0.0,
+        ..d
+    };
+    let (a, load) = (0.002, 0.003);
+    for mode in [Mode::Dob, Mode::Pd] {
+        let p = ControllerParams { mode, ..base };
+        let mut c = Controller::new(p).unwrap();
+        let (mut q, mut v) = (0.0, 0.0);
+        for _ in 0..20_000 {
+            let out = c.sample(&Measurements {
+                psi_ref: 0.0,
+                phi_ref: 10.0 * DEG,
+                psi: 0.0,
+                phi: q,
+            });
+            integrate(&mut q, &mut v, (out.tau_phi - load) / a, p.ts);
+        }
+        let err = q - 10.0 * DEG;
+        match mode {
+            Mode::Dob => assert!(err.abs() < 1e-5, "dob error {err}"),
+            _ => {
+                let want = -load / (a * p.phi.k * p.phi.k1);
+                assert!(
+                    (err - want).abs() < 1e-3 * want.abs(),
+                    "pd error {err} vs {want}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn state_round_trip_is_bit_identical_and_reset_restarts() {
+    let mut c = Controller::new(ControllerParams::default()).unwrap();
+    let m = |k: usize| Measurements {
+        psi_ref: -20.0 * DEG,
+        phi_ref: 45.0 * DEG,
+        psi: -45.0 * DEG + 1e-4 * k as f64,
+        phi: 2e-4 * k as f64,
+    };
+    let first: Vec<_> = (0..50).map(|k| c.sample(&m(k))).collect();
+    let saved = c.state_vector();
+    let a: Vec<_> = (50..300).map(|k| c.sample(&m(k))).collect();
+    c.set_state_vector(&saved).unwrap();
+    let b: Vec<_> = (50..300).map(|k| c.sample(&m(k))).collect();
+    assert_eq!(a, b);
+    c.reset();
+    let again: Vec<_> = (0..50).map(|k| c.sample(&m(k))).collect();
+    assert_eq!(first, again);
+}
+
+#[test]
+fn bad_state_and_params_are_rejected_with_names() {
+    let mut c = Controller::new(ControllerParams::default()).unwrap();
+    let mut s = c.state_vector();
+    assert!(
+        c.set_state_vector(&s[1..])
+            .unwrap_err()
+            .contains("expected")
+    );
+    s[5] = f64::NAN;
+    assert!(c.set_state_vector(&s).unwrap_err().contains("value 5"));
+    s[5] = 0.0;
+    s[0] = 99.0;
+    assert!(c.set_state_vector(&s).unwrap_err().contains("version"));
+    let bad = ControllerParams {
+        ts: -1e-3,
+        ..ControllerParams::default()
+    };
+    assert_eq!(Controller::new(bad).unwrap_err().name, "Ts");
+}
