@@ -1,1 +1,42 @@
-//! fmi-import
+//! Import of any FMI 2.0 FMU, Co-Simulation and Model Exchange, for the `hil-runner` master.
+//!
+//! Built on the `fmi` crate's bindings to the standard's headers, with that crate's defects
+//! contained: statuses are classified without `unreachable!` (`fmi2Pending`, codes out of
+//! range), every slice length and value reference is checked before a call, FMU log messages
+//! go through an own logger that tolerates NULL strings, units are `Send`, and an unpacked FMU
+//! directory loads as well as a `.fmu` archive. Model Exchange FMUs are integrated with the
+//! `hybrid-ode` solver behind the same [`CoSimUnit`] interface as Co-Simulation FMUs.
+//!
+//! FMU log messages go to the `log` crate with target `"fmu"` as `"[instance] [category] text"`;
+//! `fmi2Warning` results are logged with `log::warn!` and are not errors.
+//!
+//! ```no_run
+//! use fmi_import::{Fmu, Interface, InstanceOptions};
+//! let fmu = Fmu::load("dist/CE150Plant.fmu")?;
+//! let u1 = fmu.info().variable("u1").expect("input u1").vr;
+//! let mut plant = fmu.instantiate("plant", Interface::CoSimulation, &InstanceOptions::default())?;
+//! plant.setup_experiment(0.0, Some(10.0), None)?;
+//! plant.enter_initialization()?;
+//! plant.exit_initialization()?;
+//! plant.set_real(&[u1], &[0.5])?;
+//! plant.do_step(0.0, 0.01)?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+mod cs;
+mod error;
+mod fmu;
+mod instance;
+mod library;
+mod logger;
+mod me;
+mod model_description;
+mod model_info;
+mod unit;
+
+pub use error::{FmuError, ImportError, Status};
+pub use fmu::Fmu;
+pub use model_info::{
+    Causality, DefaultExperiment, Initial, ModelInfo, VarInfo, VarType, Variability,
+};
+pub use unit::{CoSimUnit, InstanceOptions, Interface};

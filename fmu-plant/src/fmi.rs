@@ -254,7 +254,13 @@ mod tests {
         }
         assert_eq!(STATE_VRS.len(), md::STATE_NAMES.len());
         for (r, name) in STATE_VRS.iter().zip(md::STATE_NAMES) {
-            assert_eq!(md::DESCRIPTION.find(fmu_export::VarType::Real, *r).unwrap().name, name);
+            assert_eq!(
+                md::DESCRIPTION
+                    .find(fmu_export::VarType::Real, *r)
+                    .unwrap()
+                    .name,
+                name
+            );
         }
     }
 }

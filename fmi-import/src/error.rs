@@ -1,0 +1,230 @@
+//! Error types: [`ImportError`] for loading and instantiating, [`FmuError`] for calls into a
+//! running instance, and [`Status`], the non-OK FMI 2.0 status codes.
+
+use std::fmt;
+use std::path::PathBuf;
+
+/// A non-OK status returned by an FMI 2.0 function.
+///
+/// `fmi2OK` is not a variant: a call that returned it succeeded. Codes outside the standard's
+/// range are kept as [`Status::Invalid`] instead of being trusted or panicking.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    Warning,
+    Discard,
+    Error,
+    Fatal,
+    Pending,
+    Invalid(i32),
+}
+
+/// `fmi2Status` values of the standard header (`fmi2FunctionTypes.h`).
+pub(crate) mod code {
+    pub const OK: i32 = 0;
+    pub const WARNING: i32 = 1;
+    pub const DISCARD: i32 = 2;
+    pub const ERROR: i32 = 3;
+    pub const FATAL: i32 = 4;
+    pub const PENDING: i32 = 5;
+}
+
+impl Status {
+    /// Classifies a raw `fmi2Status`: `None` for `fmi2OK`, otherwise the status.
+    pub fn from_raw(raw: i32) -> Option<Status> {
+        match raw {
+            code::OK => None,
+            code::WARNING => Some(Status::Warning),
+            code::DISCARD => Some(Status::Discard),
+            code::ERROR => Some(Status::Error),
+            code::FATAL => Some(Status::Fatal),
+            code::PENDING => Some(Status::Pending),
+            other => Some(Status::Invalid(other)),
+        }
+    }
+
+    /// Whether the call failed. Only `fmi2Warning` lets the computation continue; `fmi2Pending`
+    /// is a failure too, because this importer never requests asynchronous steps.
+    pub fn is_failure(self) -> bool {
+        !matches!(self, Status::Warning)
+    }
+}
+
+impl fmt::Display for Status {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Status::Warning => f.write_str("fmi2Warning"),
+            Status::Discard => f.write_str("fmi2Discard"),
+            Status::Error => f.write_str("fmi2Error"),
+            Status::Fatal => f.write_str("fmi2Fatal"),
+            Status::Pending => f.write_str("fmi2Pending"),
+            Status::Invalid(code) => write!(f, "the invalid status code {code}"),
+        }
+    }
+}
+
+/// A failed call into an FMU instance. Names the instance, the FMI call and the simulation time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FmuError {
+    pub instance: String,
+    pub call: &'static str,
+    pub time: Option<f64>,
+    pub status: Status,
+    /// The last message the FMU logged during the call, or the reason the importer gives.
+    pub message: String,
+}
+
+impl fmt::Display for FmuError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "instance '{}': {}", self.instance, self.call)?;
+        if let Some(t) = self.time {
+            write!(f, " at t = {t} s")?;
+        }
+        write!(f, " returned {}: {}", self.status, self.message)
+    }
+}
+
+impl std::error::Error for FmuError {}
+
+/// Loading an FMU or creating an instance failed. Every variant names the file concerned.
+#[derive(Debug, thiserror::Error)]
+pub enum ImportError {
+    #[error("cannot read '{}': {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+
+    #[error("'{}' is not a valid FMU archive (zip): {reason}", path.display())]
+    CorruptArchive { path: PathBuf, reason: String },
+
+    #[error("'{}' contains no modelDescription.xml", path.display())]
+    MissingModelDescription { path: PathBuf },
+
+    #[error("modelDescription.xml of '{}' is invalid: {reason}", path.display())]
+    InvalidModelDescription { path: PathBuf, reason: String },
+
+    #[error("'{}' declares fmiVersion \"{version}\"; only FMI 2.0 is supported", path.display())]
+    UnsupportedFmiVersion { path: PathBuf, version: String },
+
+    #[error("'{}' does not provide {interface}", path.display())]
+    UnsupportedInterface {
+        path: PathBuf,
+        interface: &'static str,
+    },
+
+    #[error("'{}' has no binary for this platform: {} is missing", fmu.display(), expected.display())]
+    MissingBinary { fmu: PathBuf, expected: PathBuf },
+
+    #[error("'{}': cannot load {}: {reason}", fmu.display(), library.display())]
+    LoadLibrary {
+        fmu: PathBuf,
+        library: PathBuf,
+        reason: String,
+    },
+
+    #[error("'{}': {} lacks {} required for {interface}: missing symbol {}",
+        fmu.display(),
+        library.display(),
+        if symbols.len() == 1 { "an FMI 2.0 function" } else { "FMI 2.0 functions" },
+        symbols.join(", "))]
+    MissingSymbols {
+        fmu: PathBuf,
+        library: PathBuf,
+        interface: &'static str,
+        symbols: Vec<&'static str>,
+    },
+
+    #[error("'{}': {} reports {what} \"{found}\", expected \"{expected}\"", fmu.display(), library.display())]
+    PlatformMismatch {
+        fmu: PathBuf,
+        library: PathBuf,
+        what: &'static str,
+        found: String,
+        expected: &'static str,
+    },
+
+    #[error("fmi2Instantiate of '{instance}' ({interface}) from '{}' failed: {message}", path.display())]
+    Instantiation {
+        path: PathBuf,
+        instance: String,
+        interface: &'static str,
+        message: String,
+    },
+
+    #[error("invalid argument for '{}': {reason}", path.display())]
+    InvalidArgument { path: PathBuf, reason: String },
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn raw_status_codes_map_per_the_standard_header() {
+        // Values from fmi2FunctionTypes.h: fmi2OK = 0 ... fmi2Pending = 5.
+        assert_eq!(Status::from_raw(0), None);
+        assert_eq!(Status::from_raw(1), Some(Status::Warning));
+        assert_eq!(Status::from_raw(2), Some(Status::Discard));
+        assert_eq!(Status::from_raw(3), Some(Status::Error));
+        assert_eq!(Status::from_raw(4), Some(Status::Fatal));
+        assert_eq!(Status::from_raw(5), Some(Status::Pending));
+        assert_eq!(Status::from_raw(6), Some(Status::Invalid(6)));
+        assert_eq!(Status::from_raw(-1), Some(Status::Invalid(-1)));
+        assert_eq!(Status::from_raw(i32::MAX), Some(Status::Invalid(i32::MAX)));
+    }
+
+    #[test]
+    fn only_warning_is_not_a_failure() {
+        assert!(!Status::Warning.is_failure());
+        for s in [
+            Status::Discard,
+            Status::Error,
+            Status::Fatal,
+            Status::Pending,
+            Status::Invalid(9),
+        ] {
+            assert!(s.is_failure(), "{s:?}");
+        }
+    }
+
+    #[test]
+    fn fmu_error_display_follows_the_agreed_format() {
+        let e = FmuError {
+            instance: "plant".into(),
+            call: "fmi2DoStep",
+            time: Some(12.345),
+            status: Status::Error,
+            message: "solver diverged".into(),
+        };
+        assert_eq!(
+            e.to_string(),
+            "instance 'plant': fmi2DoStep at t = 12.345 s returned fmi2Error: solver diverged"
+        );
+        let e = FmuError {
+            time: None,
+            status: Status::Invalid(42),
+            call: "fmi2Terminate",
+            ..e
+        };
+        assert_eq!(
+            e.to_string(),
+            "instance 'plant': fmi2Terminate returned the invalid status code 42: solver diverged"
+        );
+    }
+
+    #[test]
+    fn missing_symbol_message_names_file_and_symbol() {
+        let e = ImportError::MissingSymbols {
+            fmu: "/x/M.fmu".into(),
+            library: "binaries/linux64/M.so".into(),
+            interface: "CoSimulation",
+            symbols: vec!["fmi2DoStep"],
+        };
+        let s = e.to_string();
+        assert!(
+            s.contains("'/x/M.fmu'") && s.contains("binaries/linux64/M.so"),
+            "{s}"
+        );
+        assert!(s.contains("missing symbol fmi2DoStep"), "{s}");
+    }
+}

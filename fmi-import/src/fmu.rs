@@ -1,0 +1,283 @@
+//! [`Fmu`]: an FMU on disk, unpacked, described and with its libraries loaded and checked.
+
+use std::collections::HashSet;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use crate::cs::CsUnit;
+use crate::error::ImportError;
+use crate::library::{Library, Needs, library_relpath};
+use crate::me::MeUnit;
+use crate::model_description::{self, Description};
+use crate::model_info::{ModelInfo, ValueKind};
+use crate::unit::{CoSimUnit, InstanceOptions, Interface};
+
+const MODEL_DESCRIPTION: &str = "modelDescription.xml";
+
+/// A loaded FMU: a `.fmu` archive (unpacked to a temporary directory it owns) or an already
+/// unpacked FMU directory. Instances keep what they need alive, so the `Fmu` may be dropped
+/// before them. `Send + Sync`: one `Fmu` can serve instances on several threads.
+pub struct Fmu {
+    shared: Arc<Shared>,
+}
+
+/// What an `Fmu` and all its instances share.
+pub(crate) struct Shared {
+    /// The path the user gave, for messages.
+    pub path: PathBuf,
+    /// The unpacked FMU directory.
+    pub root: PathBuf,
+    pub desc: Description,
+    /// `(kind, value reference)` of every variable, to refuse unknown references.
+    pub vrs: HashSet<(ValueKind, u32)>,
+    // Declared before `_unpacked`: libraries are unloaded before their files are deleted.
+    pub cs_lib: Option<Arc<Library>>,
+    pub me_lib: Option<Arc<Library>>,
+    _unpacked: Option<tempfile::TempDir>,
+}
+
+impl Shared {
+    /// `file://` URI of `<root>/resources`, percent-encoded, as `fmi2Instantiate` expects.
+    pub fn resource_uri(&self) -> String {
+        let dir = self.root.join("resources");
+        let dir = std::path::absolute(&dir).unwrap_or(dir);
+        file_uri(&dir)
+    }
+}
+
+fn file_uri(path: &Path) -> String {
+    let mut uri = String::from("file://");
+    let text = path.to_string_lossy();
+    if !text.starts_with('/') {
+        uri.push('/'); // Windows drive paths: file:///C:/...
+    }
+    for byte in text.replace('\\', "/").bytes() {
+        if byte.is_ascii_alphanumeric() || b"/-._~:".contains(&byte) {
+            uri.push(byte as char);
+        } else {
+            uri.push_str(&format!("%{byte:02X}"));
+        }
+    }
+    uri
+}
+
+impl std::fmt::Debug for Fmu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Fmu")
+            .field("path", &self.shared.path)
+            .field("model_name", &self.shared.desc.info.model_name)
+            .finish()
+    }
+}
+
+impl Fmu {
+    /// Loads a `.fmu` file or an unpacked FMU directory: reads `modelDescription.xml`, loads
+    /// `binaries/<platform>/<modelIdentifier>.so` of each declared interface and checks the
+    /// library exports the functions the importer calls.
+    pub fn load(path: impl AsRef<Path>) -> Result<Fmu, ImportError> {
+        let path = path.as_ref().to_owned();
+        let io = |source| ImportError::Io {
+            path: path.clone(),
+            source,
+        };
+        let meta = fs::metadata(&path).map_err(io)?;
+        let (root, unpacked) = if meta.is_dir() {
+            (path.clone(), None)
+        } else {
+            let dir = unpack(&path)?;
+            (dir.path().to_owned(), Some(dir))
+        };
+
+        let xml = match fs::read(root.join(MODEL_DESCRIPTION)) {
+            Ok(bytes) => bytes,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                return Err(ImportError::MissingModelDescription { path });
+            }
+            Err(e) => {
+                return Err(ImportError::Io {
+                    path: root.join(MODEL_DESCRIPTION),
+                    source: e,
+                });
+            }
+        };
+        let invalid = |reason| ImportError::InvalidModelDescription {
+            path: path.clone(),
+            reason,
+        };
+        let xml = String::from_utf8(xml).map_err(|e| invalid(format!("not UTF-8: {e}")))?;
+        let desc = model_description::parse(&xml).map_err(invalid)?;
+        let info = &desc.info;
+        if !(info.fmi_version == "2.0" || info.fmi_version.starts_with("2.")) {
+            return Err(ImportError::UnsupportedFmiVersion {
+                path,
+                version: info.fmi_version.clone(),
+            });
+        }
+
+        let (cs_lib, me_lib) = load_libraries(&path, &root, info)?;
+        let vrs = info
+            .variables
+            .iter()
+            .map(|v| (v.ty.value_kind(), v.vr))
+            .collect();
+        Ok(Fmu {
+            shared: Arc::new(Shared {
+                path,
+                root,
+                desc,
+                vrs,
+                cs_lib,
+                me_lib,
+                _unpacked: unpacked,
+            }),
+        })
+    }
+
+    pub fn info(&self) -> &ModelInfo {
+        &self.shared.desc.info
+    }
+
+    /// The path the FMU was loaded from.
+    pub fn path(&self) -> &Path {
+        &self.shared.path
+    }
+
+    /// The unpacked FMU directory (the temporary one for a `.fmu` archive).
+    pub fn directory(&self) -> &Path {
+        &self.shared.root
+    }
+
+    /// Instantiates the FMU through `interface`. For ModelExchange the unit integrates the
+    /// model with the master's own solver (`hybrid-ode`'s Dormand–Prince 4(5)).
+    pub fn instantiate(
+        &self,
+        instance_name: &str,
+        interface: Interface,
+        opts: &InstanceOptions,
+    ) -> Result<Box<dyn CoSimUnit>, ImportError> {
+        let unit: Box<dyn CoSimUnit> = self.instantiate_send(instance_name, interface, opts)?;
+        Ok(unit)
+    }
+
+    /// [`Fmu::instantiate`] for a unit that will be moved to another thread (e.g. a real-time
+    /// loop). Calls on one unit never overlap (`&mut self`), which FMI 2.0 permits.
+    pub fn instantiate_send(
+        &self,
+        instance_name: &str,
+        interface: Interface,
+        opts: &InstanceOptions,
+    ) -> Result<Box<dyn CoSimUnit + Send>, ImportError> {
+        Ok(match interface {
+            Interface::CoSimulation => {
+                Box::new(CsUnit::new(self.shared.clone(), instance_name, opts)?)
+            }
+            Interface::ModelExchange => {
+                Box::new(MeUnit::new(self.shared.clone(), instance_name, opts)?)
+            }
+        })
+    }
+}
+
+/// Extracts a `.fmu` archive into a fresh temporary directory.
+fn unpack(path: &Path) -> Result<tempfile::TempDir, ImportError> {
+    let corrupt = |reason: String| ImportError::CorruptArchive {
+        path: path.to_owned(),
+        reason,
+    };
+    let file = fs::File::open(path).map_err(|source| ImportError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    let mut archive = zip::ZipArchive::new(file).map_err(|e| corrupt(e.to_string()))?;
+    if archive.index_for_name(MODEL_DESCRIPTION).is_none() {
+        return Err(ImportError::MissingModelDescription {
+            path: path.to_owned(),
+        });
+    }
+    let dir = tempfile::Builder::new()
+        .prefix("fmi-import-")
+        .tempdir()
+        .map_err(|source| ImportError::Io {
+            path: std::env::temp_dir(),
+            source,
+        })?;
+    archive
+        .extract(dir.path())
+        .map_err(|e| corrupt(format!("cannot extract: {e}")))?;
+    Ok(dir)
+}
+
+/// The library of one interface, if the FMU declares it.
+type LibSlot = Option<Arc<Library>>;
+
+/// Loads the library of each declared interface, once if both share a model identifier.
+fn load_libraries(
+    fmu: &Path,
+    root: &Path,
+    info: &ModelInfo,
+) -> Result<(LibSlot, LibSlot), ImportError> {
+    let relpath = |id: &str| {
+        library_relpath(id).ok_or_else(|| ImportError::LoadLibrary {
+            fmu: fmu.to_owned(),
+            library: PathBuf::from(format!("binaries/?/{id}")),
+            reason: format!(
+                "FMI 2.0 defines no binaries folder for {}/{}",
+                std::env::consts::OS,
+                std::env::consts::ARCH
+            ),
+        })
+    };
+    let cs_id = info.cs_model_identifier.as_deref();
+    let me_id = info.me_model_identifier.as_deref();
+    if cs_id.is_some() && cs_id == me_id {
+        let id = cs_id.unwrap_or_default();
+        let lib = Arc::new(Library::load(
+            fmu,
+            root,
+            &relpath(id)?,
+            Needs { cs: true, me: true },
+        )?);
+        return Ok((Some(lib.clone()), Some(lib)));
+    }
+    let cs = match cs_id {
+        Some(id) => Some(Arc::new(Library::load(
+            fmu,
+            root,
+            &relpath(id)?,
+            Needs {
+                cs: true,
+                me: false,
+            },
+        )?)),
+        None => None,
+    };
+    let me = match me_id {
+        Some(id) => Some(Arc::new(Library::load(
+            fmu,
+            root,
+            &relpath(id)?,
+            Needs {
+                cs: false,
+                me: true,
+            },
+        )?)),
+        None => None,
+    };
+    Ok((cs, me))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::file_uri;
+    use std::path::Path;
+
+    #[test]
+    fn resource_uri_is_percent_encoded() {
+        assert_eq!(
+            file_uri(Path::new("/tmp/a b/ré/resources")),
+            "file:///tmp/a%20b/r%C3%A9/resources"
+        );
+        assert_eq!(file_uri(Path::new("/x/100%")), "file:///x/100%25");
+    }
+}

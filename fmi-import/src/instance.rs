@@ -1,0 +1,503 @@
+//! One FMU instance behind checked calls: every argument length and value reference is
+//! verified before the FFI call, every status is classified without trusting its range, and
+//! failures become [`FmuError`]s carrying the FMU's own last log message.
+
+use std::ffi::CString;
+use std::sync::Arc;
+
+use fmi::fmi2::binding as b;
+
+use crate::error::{FmuError, ImportError, Status};
+use crate::fmu::Shared;
+use crate::library::Library;
+use crate::logger::LogEnv;
+use crate::model_info::ValueKind;
+use crate::unit::Interface;
+
+/// Calls `$name` of the instance's library with the component as first argument. The symbol
+/// was verified at load, so the `Err` arm is unreachable in practice but still no panic.
+macro_rules! ffi {
+    ($self:ident, $name:ident($($arg:expr),* $(,)?)) => {{
+        $self.log.clear();
+        match $self.lib.binding.$name.as_ref() {
+            // SAFETY: the function comes from the FMU library kept loaded by `self.lib`, with
+            // the signature of the standard's header; `self.component` is the live instance
+            // it created; each caller passes pointers valid for the counts it passes.
+            Ok(f) => Ok(unsafe { f($self.component, $($arg),*) }),
+            Err(_) => Err($self.refuse(stringify!($name), "the library does not export it".into())),
+        }
+    }};
+}
+
+pub(crate) struct RawInstance {
+    component: b::fmi2Component,
+    lib: Arc<Library>,
+    log: Box<LogEnv>,
+    /// Boxed so its address stays fixed: some FMUs keep the pointer instead of a copy.
+    _callbacks: Box<b::fmi2CallbackFunctions>,
+    pub fmu: Arc<Shared>,
+    name: String,
+    /// Simulation time for error messages (start time, then the latest step or event time).
+    pub time: Option<f64>,
+    /// Set after fmi2Error/fmi2Fatal (or an unusable status): the standard then allows no
+    /// further calls but fmi2FreeInstance (and not even that after fmi2Fatal).
+    broken: Option<(Status, &'static str)>,
+}
+
+// SAFETY: an FMI 2.0 instance may be called from any thread as long as calls do not overlap;
+// every call here goes through `&mut self`, so moving the instance to another thread is sound.
+// The logger environment is Sync (its mutable part is behind a Mutex).
+unsafe impl Send for RawInstance {}
+
+impl RawInstance {
+    pub fn new(
+        fmu: Arc<Shared>,
+        name: &str,
+        interface: Interface,
+        logging_on: bool,
+    ) -> Result<RawInstance, ImportError> {
+        let lib = match interface {
+            Interface::CoSimulation => fmu.cs_lib.clone(),
+            Interface::ModelExchange => fmu.me_lib.clone(),
+        }
+        .ok_or_else(|| ImportError::UnsupportedInterface {
+            path: fmu.path.clone(),
+            interface: interface.name(),
+        })?;
+        let bad_arg = |reason: String| ImportError::InvalidArgument {
+            path: fmu.path.clone(),
+            reason,
+        };
+        let c_name = CString::new(name)
+            .map_err(|_| bad_arg(format!("instance name {name:?} contains a NUL byte")))?;
+        let info = &fmu.desc.info;
+        let guid = CString::new(info.guid.as_str())
+            .map_err(|_| bad_arg("the GUID contains a NUL byte".into()))?;
+        let resources = CString::new(fmu.resource_uri())
+            .map_err(|_| bad_arg("the FMU path contains a NUL byte".into()))?;
+        let log = LogEnv::new(name);
+        let callbacks = Box::new(log.callbacks());
+        let fmu_type = match interface {
+            Interface::CoSimulation => b::fmi2Type_fmi2CoSimulation,
+            Interface::ModelExchange => b::fmi2Type_fmi2ModelExchange,
+        };
+        let instantiate =
+            lib.binding
+                .fmi2Instantiate
+                .as_ref()
+                .map_err(|e| ImportError::LoadLibrary {
+                    fmu: fmu.path.clone(),
+                    library: "fmi2Instantiate".into(),
+                    reason: e.to_string(),
+                })?;
+        // SAFETY: all strings are NUL-terminated CStrings alive during the call; `callbacks`
+        // and the `log` it points to are boxed and owned by the instance until after
+        // fmi2FreeInstance.
+        let component = unsafe {
+            instantiate(
+                c_name.as_ptr(),
+                fmu_type,
+                guid.as_ptr(),
+                resources.as_ptr(),
+                &*callbacks,
+                0,
+                logging_on as b::fmi2Boolean,
+            )
+        };
+        if component.is_null() {
+            let message = log.take_problem().unwrap_or_else(|| {
+                "it returned NULL without a message (a GUID that differs from the one compiled \
+                 into the binary is a common cause)"
+                    .into()
+            });
+            return Err(ImportError::Instantiation {
+                path: fmu.path.clone(),
+                instance: name.to_owned(),
+                interface: interface.name(),
+                message: format!("{message} [GUID in modelDescription.xml: {}]", info.guid),
+            });
+        }
+        Ok(RawInstance {
+            component,
+            lib,
+            log,
+            _callbacks: callbacks,
+            fmu,
+            name: name.to_owned(),
+            time: None,
+            broken: None,
+        })
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// An error for a call the importer refused to make.
+    pub fn refuse(&self, call: &'static str, reason: String) -> FmuError {
+        FmuError {
+            instance: self.name.clone(),
+            call,
+            time: self.time,
+            status: Status::Error,
+            message: format!("not called: {reason}"),
+        }
+    }
+
+    fn usable(&self, call: &'static str) -> Result<(), FmuError> {
+        match self.broken {
+            None => Ok(()),
+            Some((status, earlier)) => Err(self.refuse(
+                call,
+                format!("the instance is unusable after {earlier} returned {status}"),
+            )),
+        }
+    }
+
+    /// Maps a returned status: Ok for fmi2OK, a logged warning for fmi2Warning, else an error.
+    fn status(&mut self, call: &'static str, raw: b::fmi2Status) -> Result<(), FmuError> {
+        let Some(status) = Status::from_raw(raw as i32) else {
+            return Ok(());
+        };
+        let message = self.log.take_problem();
+        if !status.is_failure() {
+            let at = self
+                .time
+                .map(|t| format!(" at t = {t} s"))
+                .unwrap_or_default();
+            let msg = message.unwrap_or_default();
+            log::warn!(
+                "instance '{}': {call}{at} returned fmi2Warning: {msg}",
+                self.name
+            );
+            return Ok(());
+        }
+        if status != Status::Discard {
+            self.broken = Some((status, call));
+        }
+        Err(FmuError {
+            instance: self.name.clone(),
+            call,
+            time: self.time,
+            status,
+            message: message.unwrap_or_else(|| match status {
+                Status::Pending => "asynchronous stepping was never requested".into(),
+                _ => "the FMU logged no message".into(),
+            }),
+        })
+    }
+
+    fn check_args(
+        &self,
+        call: &'static str,
+        kind: ValueKind,
+        vrs: &[u32],
+        n_values: usize,
+    ) -> Result<(), FmuError> {
+        self.usable(call)?;
+        if vrs.len() != n_values {
+            return Err(self.refuse(
+                call,
+                format!("{} value references but {n_values} values", vrs.len()),
+            ));
+        }
+        if let Some(vr) = vrs.iter().find(|&&vr| !self.fmu.vrs.contains(&(kind, vr))) {
+            return Err(self.refuse(
+                call,
+                format!("no {kind:?} variable has value reference {vr}"),
+            ));
+        }
+        Ok(())
+    }
+
+    fn check_len(
+        &self,
+        call: &'static str,
+        what: &str,
+        got: usize,
+        expected: usize,
+    ) -> Result<(), FmuError> {
+        self.usable(call)?;
+        if got != expected {
+            return Err(self.refuse(
+                call,
+                format!("{what} has length {got}, the model declares {expected}"),
+            ));
+        }
+        Ok(())
+    }
+
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> Result<(), FmuError> {
+        const CALL: &str = "fmi2SetupExperiment";
+        self.usable(CALL)?;
+        self.time = Some(start);
+        let raw = ffi!(
+            self,
+            fmi2SetupExperiment(
+                tolerance.is_some() as b::fmi2Boolean,
+                tolerance.unwrap_or(0.0),
+                start,
+                stop.is_some() as b::fmi2Boolean,
+                stop.unwrap_or(0.0),
+            )
+        )?;
+        self.status(CALL, raw)
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Result<(), FmuError> {
+        const CALL: &str = "fmi2EnterInitializationMode";
+        self.usable(CALL)?;
+        let raw = ffi!(self, fmi2EnterInitializationMode())?;
+        self.status(CALL, raw)
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> Result<(), FmuError> {
+        const CALL: &str = "fmi2ExitInitializationMode";
+        self.usable(CALL)?;
+        let raw = ffi!(self, fmi2ExitInitializationMode())?;
+        self.status(CALL, raw)
+    }
+
+    /// Terminates; after an earlier failure there is nothing left to terminate, so it is a no-op.
+    pub fn terminate(&mut self) -> Result<(), FmuError> {
+        if self.broken.is_some() {
+            return Ok(());
+        }
+        let raw = ffi!(self, fmi2Terminate())?;
+        self.status("fmi2Terminate", raw)
+    }
+
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), FmuError> {
+        const CALL: &str = "fmi2DoStep";
+        self.usable(CALL)?;
+        self.time = Some(t);
+        // noSetFMUStatePriorToCurrentPoint = true: this master never rolls back.
+        let raw = ffi!(self, fmi2DoStep(t, h, 1))?;
+        self.status(CALL, raw)
+    }
+
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmuError> {
+        const CALL: &str = "fmi2SetReal";
+        self.check_args(CALL, ValueKind::Real, vrs, values.len())?;
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        let raw = ffi!(self, fmi2SetReal(vrs.as_ptr(), vrs.len(), values.as_ptr()))?;
+        self.status(CALL, raw)
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), FmuError> {
+        const CALL: &str = "fmi2GetReal";
+        self.check_args(CALL, ValueKind::Real, vrs, values.len())?;
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        let raw = ffi!(
+            self,
+            fmi2GetReal(vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
+        )?;
+        self.status(CALL, raw)
+    }
+
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmuError> {
+        const CALL: &str = "fmi2SetInteger";
+        self.check_args(CALL, ValueKind::Integer, vrs, values.len())?;
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        let raw = ffi!(
+            self,
+            fmi2SetInteger(vrs.as_ptr(), vrs.len(), values.as_ptr())
+        )?;
+        self.status(CALL, raw)
+    }
+
+    pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), FmuError> {
+        const CALL: &str = "fmi2GetInteger";
+        self.check_args(CALL, ValueKind::Integer, vrs, values.len())?;
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        let raw = ffi!(
+            self,
+            fmi2GetInteger(vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
+        )?;
+        self.status(CALL, raw)
+    }
+
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), FmuError> {
+        const CALL: &str = "fmi2SetBoolean";
+        self.check_args(CALL, ValueKind::Boolean, vrs, values.len())?;
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        let ints: Vec<b::fmi2Boolean> = values.iter().map(|&v| v as b::fmi2Boolean).collect();
+        let raw = ffi!(self, fmi2SetBoolean(vrs.as_ptr(), vrs.len(), ints.as_ptr()))?;
+        self.status(CALL, raw)
+    }
+
+    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Result<(), FmuError> {
+        const CALL: &str = "fmi2GetBoolean";
+        self.check_args(CALL, ValueKind::Boolean, vrs, values.len())?;
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        let mut ints: Vec<b::fmi2Boolean> = vec![0; vrs.len()];
+        let raw = ffi!(
+            self,
+            fmi2GetBoolean(vrs.as_ptr(), vrs.len(), ints.as_mut_ptr())
+        )?;
+        self.status(CALL, raw)?;
+        for (v, i) in values.iter_mut().zip(ints) {
+            *v = i != 0;
+        }
+        Ok(())
+    }
+
+    // ---- Model Exchange ----
+
+    pub fn set_time(&mut self, t: f64) -> Result<(), FmuError> {
+        const CALL: &str = "fmi2SetTime";
+        self.usable(CALL)?;
+        self.time = Some(t);
+        let raw = ffi!(self, fmi2SetTime(t))?;
+        self.status(CALL, raw)
+    }
+
+    pub fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), FmuError> {
+        const CALL: &str = "fmi2SetContinuousStates";
+        self.check_len(
+            CALL,
+            "the state vector",
+            x.len(),
+            self.fmu.desc.info.n_states,
+        )?;
+        if x.is_empty() {
+            return Ok(());
+        }
+        let raw = ffi!(self, fmi2SetContinuousStates(x.as_ptr(), x.len()))?;
+        self.status(CALL, raw)
+    }
+
+    pub fn get_continuous_states(&mut self, x: &mut [f64]) -> Result<(), FmuError> {
+        const CALL: &str = "fmi2GetContinuousStates";
+        self.check_len(
+            CALL,
+            "the state vector",
+            x.len(),
+            self.fmu.desc.info.n_states,
+        )?;
+        if x.is_empty() {
+            return Ok(());
+        }
+        let raw = ffi!(self, fmi2GetContinuousStates(x.as_mut_ptr(), x.len()))?;
+        self.status(CALL, raw)
+    }
+
+    pub fn get_nominals(&mut self, nominals: &mut [f64]) -> Result<(), FmuError> {
+        const CALL: &str = "fmi2GetNominalsOfContinuousStates";
+        self.check_len(
+            CALL,
+            "the nominal vector",
+            nominals.len(),
+            self.fmu.desc.info.n_states,
+        )?;
+        if nominals.is_empty() {
+            return Ok(());
+        }
+        let raw = ffi!(
+            self,
+            fmi2GetNominalsOfContinuousStates(nominals.as_mut_ptr(), nominals.len())
+        )?;
+        self.status(CALL, raw)
+    }
+
+    pub fn get_derivatives(&mut self, dx: &mut [f64]) -> Result<(), FmuError> {
+        const CALL: &str = "fmi2GetDerivatives";
+        self.check_len(
+            CALL,
+            "the derivative vector",
+            dx.len(),
+            self.fmu.desc.info.n_states,
+        )?;
+        if dx.is_empty() {
+            return Ok(());
+        }
+        let raw = ffi!(self, fmi2GetDerivatives(dx.as_mut_ptr(), dx.len()))?;
+        self.status(CALL, raw)
+    }
+
+    pub fn get_event_indicators(&mut self, z: &mut [f64]) -> Result<(), FmuError> {
+        const CALL: &str = "fmi2GetEventIndicators";
+        self.check_len(
+            CALL,
+            "the indicator vector",
+            z.len(),
+            self.fmu.desc.info.n_event_indicators,
+        )?;
+        if z.is_empty() {
+            return Ok(());
+        }
+        let raw = ffi!(self, fmi2GetEventIndicators(z.as_mut_ptr(), z.len()))?;
+        self.status(CALL, raw)
+    }
+
+    pub fn enter_event_mode(&mut self) -> Result<(), FmuError> {
+        const CALL: &str = "fmi2EnterEventMode";
+        self.usable(CALL)?;
+        let raw = ffi!(self, fmi2EnterEventMode())?;
+        self.status(CALL, raw)
+    }
+
+    pub fn new_discrete_states(&mut self) -> Result<b::fmi2EventInfo, FmuError> {
+        const CALL: &str = "fmi2NewDiscreteStates";
+        self.usable(CALL)?;
+        let mut info = b::fmi2EventInfo::default();
+        let raw = ffi!(self, fmi2NewDiscreteStates(&mut info))?;
+        self.status(CALL, raw)?;
+        Ok(info)
+    }
+
+    pub fn enter_continuous_time_mode(&mut self) -> Result<(), FmuError> {
+        const CALL: &str = "fmi2EnterContinuousTimeMode";
+        self.usable(CALL)?;
+        let raw = ffi!(self, fmi2EnterContinuousTimeMode())?;
+        self.status(CALL, raw)
+    }
+
+    /// Returns `(enterEventMode, terminateSimulation)`.
+    pub fn completed_integrator_step(&mut self) -> Result<(bool, bool), FmuError> {
+        const CALL: &str = "fmi2CompletedIntegratorStep";
+        self.usable(CALL)?;
+        let (mut enter, mut terminate) = (0, 0);
+        let raw = ffi!(
+            self,
+            fmi2CompletedIntegratorStep(1, &mut enter, &mut terminate)
+        )?;
+        self.status(CALL, raw)?;
+        Ok((enter != 0, terminate != 0))
+    }
+}
+
+impl Drop for RawInstance {
+    fn drop(&mut self) {
+        if let Some((Status::Fatal, call)) = self.broken {
+            // FMI 2.0 §2.1.3: after fmi2Fatal no function may be called, not even this one.
+            log::warn!(
+                "instance '{}': not freed because {call} returned fmi2Fatal",
+                self.name
+            );
+            return;
+        }
+        if let Ok(free) = self.lib.binding.fmi2FreeInstance.as_ref() {
+            // SAFETY: the component is live and freed exactly once; the callbacks it may use
+            // while freeing are still owned by `self`.
+            unsafe { free(self.component) };
+        }
+    }
+}

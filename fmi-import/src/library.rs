@@ -1,0 +1,174 @@
+//! Loading an FMU's shared library and checking it exports what the importer calls.
+//!
+//! The `fmi` crate's binding (`fmi::fmi2::binding::Fmi2Binding`, generated from the standard's
+//! headers) loads every symbol lazily and panics when a missing one is called; here every
+//! symbol the importer uses is checked once at load, so a defective binary is an
+//! [`ImportError`] naming the missing functions instead.
+
+use std::ffi::CStr;
+use std::path::{Path, PathBuf};
+
+use fmi::fmi2::binding as b;
+
+use crate::error::ImportError;
+
+/// The platform folder under `binaries/` (FMI 2.0 §2.1.1, with the usual Linux/aarch64 reuse of
+/// `linux64`) and the shared-library suffix.
+pub(crate) fn platform_folder() -> Option<&'static str> {
+    match (std::env::consts::OS, std::env::consts::ARCH) {
+        ("linux", "x86_64" | "aarch64") => Some("linux64"),
+        ("linux", "x86") => Some("linux32"),
+        ("windows", "x86_64") => Some("win64"),
+        ("windows", "x86") => Some("win32"),
+        ("macos", "x86_64" | "aarch64") => Some("darwin64"),
+        _ => None,
+    }
+}
+
+/// `binaries/<platform>/<model identifier><suffix>`, relative to the FMU root.
+pub(crate) fn library_relpath(model_identifier: &str) -> Option<PathBuf> {
+    let folder = platform_folder()?;
+    let file = format!("{model_identifier}{}", std::env::consts::DLL_SUFFIX);
+    Some(Path::new("binaries").join(folder).join(file))
+}
+
+/// A loaded FMU library whose required symbols were all found.
+pub(crate) struct Library {
+    pub binding: b::Fmi2Binding,
+}
+
+/// Which symbol set a library must provide.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Needs {
+    pub cs: bool,
+    pub me: bool,
+}
+
+macro_rules! missing {
+    ($binding:expr, $out:expr, $($name:ident),+ $(,)?) => {
+        $( if $binding.$name.is_err() { $out.push(stringify!($name)); } )+
+    };
+}
+
+/// The functions the importer calls; an FMU lacking any of them is rejected at load.
+fn missing_symbols(binding: &b::Fmi2Binding, needs: Needs) -> Vec<&'static str> {
+    let mut out = Vec::new();
+    missing!(
+        binding,
+        out,
+        fmi2GetTypesPlatform,
+        fmi2GetVersion,
+        fmi2Instantiate,
+        fmi2FreeInstance,
+        fmi2SetupExperiment,
+        fmi2EnterInitializationMode,
+        fmi2ExitInitializationMode,
+        fmi2Terminate,
+        fmi2GetReal,
+        fmi2GetInteger,
+        fmi2GetBoolean,
+        fmi2SetReal,
+        fmi2SetInteger,
+        fmi2SetBoolean,
+    );
+    if needs.cs {
+        missing!(binding, out, fmi2DoStep);
+    }
+    if needs.me {
+        missing!(
+            binding,
+            out,
+            fmi2EnterEventMode,
+            fmi2NewDiscreteStates,
+            fmi2EnterContinuousTimeMode,
+            fmi2CompletedIntegratorStep,
+            fmi2SetTime,
+            fmi2SetContinuousStates,
+            fmi2GetDerivatives,
+            fmi2GetEventIndicators,
+            fmi2GetContinuousStates,
+            fmi2GetNominalsOfContinuousStates,
+        );
+    }
+    out
+}
+
+impl Library {
+    /// Loads `root/relpath` and validates it; `fmu` is the path the user gave (for messages).
+    pub fn load(
+        fmu: &Path,
+        root: &Path,
+        relpath: &Path,
+        needs: Needs,
+    ) -> Result<Library, ImportError> {
+        let full = root.join(relpath);
+        if !full.is_file() {
+            return Err(ImportError::MissingBinary {
+                fmu: fmu.to_owned(),
+                expected: relpath.to_owned(),
+            });
+        }
+        let interface = match (needs.cs, needs.me) {
+            (true, true) => "CoSimulation and ModelExchange",
+            (true, false) => "CoSimulation",
+            _ => "ModelExchange",
+        };
+        // SAFETY: loading a library runs its initialisers; executing the FMU's code is the
+        // purpose of importing it, and nothing else in this process depends on that library.
+        let binding =
+            unsafe { b::Fmi2Binding::new(&full) }.map_err(|e| ImportError::LoadLibrary {
+                fmu: fmu.to_owned(),
+                library: relpath.to_owned(),
+                reason: e.to_string(),
+            })?;
+        let symbols = missing_symbols(&binding, needs);
+        if !symbols.is_empty() {
+            return Err(ImportError::MissingSymbols {
+                fmu: fmu.to_owned(),
+                library: relpath.to_owned(),
+                interface,
+                symbols,
+            });
+        }
+        let lib = Library { binding };
+        let mismatch = |what, found: String, expected| ImportError::PlatformMismatch {
+            fmu: fmu.to_owned(),
+            library: relpath.to_owned(),
+            what,
+            found,
+            expected,
+        };
+        let version = lib.static_string(|bd| bd.fmi2GetVersion.as_ref().ok().copied());
+        if version.as_deref() != Some("2.0") {
+            return Err(mismatch(
+                "fmi2GetVersion",
+                version.unwrap_or_else(|| "NULL".into()),
+                "2.0",
+            ));
+        }
+        let platform = lib.static_string(|bd| bd.fmi2GetTypesPlatform.as_ref().ok().copied());
+        if platform.as_deref() != Some("default") {
+            return Err(mismatch(
+                "fmi2GetTypesPlatform",
+                platform.unwrap_or_else(|| "NULL".into()),
+                "default",
+            ));
+        }
+        Ok(lib)
+    }
+
+    /// Calls a `const char* f(void)` of the library and copies the result.
+    fn static_string(
+        &self,
+        f: impl FnOnce(&b::Fmi2Binding) -> Option<unsafe extern "C" fn() -> *const std::ffi::c_char>,
+    ) -> Option<String> {
+        let f = f(&self.binding)?;
+        // SAFETY: a symbol of the loaded library with the header's signature, no arguments.
+        let p = unsafe { f() };
+        if p.is_null() {
+            return None;
+        }
+        // SAFETY: non-NULL; the standard requires a static NUL-terminated string.
+        Some(unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
+    }
+}

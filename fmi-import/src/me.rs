@@ -1,0 +1,522 @@
+//! A Model Exchange FMU as a [`CoSimUnit`], integrated by `hybrid-ode`'s [`DormandPrince45`].
+//!
+//! FMI 2.0 ME calling sequence (standard §3.2.1):
+//! - after `fmi2ExitInitializationMode` the FMU is in event mode: `fmi2NewDiscreteStates` until
+//!   `newDiscreteStatesNeeded` is false, `fmi2EnterContinuousTimeMode`, read states and nominals;
+//! - the solver evaluates the model through `fmi2SetTime`, `fmi2SetContinuousStates`,
+//!   `fmi2GetDerivatives` and `fmi2GetEventIndicators`; state events (an indicator changes
+//!   sign, located by the solver) and time events (`nextEventTime`) run the same event
+//!   iteration, re-reading the states if `valuesOfContinuousStatesChanged` and the nominals if
+//!   `nominalsOfContinuousStatesChanged`;
+//! - `fmi2CompletedIntegratorStep` is called at the end of every communication step (the
+//!   solver has no per-step hook) and its `enterEventMode` / `terminateSimulation` honoured.
+//!
+//! Inputs set between steps stay constant over the next step. Continuous Real inputs are set in
+//! continuous-time mode; if that makes an indicator change sign (e.g. a friction break-away
+//! caused by an input step), the event is handled at the communication point before
+//! integrating. Discrete variables and parameters are set in event mode, followed by an event
+//! iteration, as the standard requires.
+
+use std::collections::HashSet;
+use std::sync::Arc;
+
+use hybrid_ode::{DormandPrince45, EventOutcome, HybridSystem, SolverError};
+
+use crate::error::{FmuError, ImportError, Status};
+use crate::fmu::Shared;
+use crate::instance::RawInstance;
+use crate::model_info::{ModelInfo, VarType, Variability};
+use crate::unit::{CoSimUnit, InstanceOptions, Interface};
+
+/// Relative tolerance when neither the master nor the default experiment gives one.
+const DEFAULT_TOLERANCE: f64 = 1e-6;
+
+/// Event iterations (`fmi2NewDiscreteStates` calls) at one instant before giving up.
+const MAX_EVENT_ITERATIONS: usize = 1000;
+
+/// Label for failures of the master's solver itself (no FMI function failed).
+const SOLVER_CALL: &str = "ModelExchange solver";
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    Instantiated,
+    Initialization,
+    ContinuousTime,
+    /// The FMU asked to stop (`terminateSimulation`); the time it asked at.
+    Stopped,
+    Terminated,
+}
+
+pub(crate) struct MeUnit {
+    model: MeModel,
+    solver: DormandPrince45,
+    /// Continuous states at `t`.
+    x: Vec<f64>,
+    t: f64,
+    mode: Mode,
+    opts: InstanceOptions,
+    /// Tolerance given to `setup_experiment`, if any.
+    setup_tolerance: Option<f64>,
+    /// Indicators at `t` before the inputs changed (valid while `inputs_changed`).
+    z_before_inputs: Vec<f64>,
+    inputs_changed: bool,
+    /// Value references of continuous Real variables (settable in continuous-time mode).
+    continuous_reals: HashSet<u32>,
+    completed_step_needed: bool,
+}
+
+/// The FMU seen as a [`HybridSystem`]; caches the (t, x) last sent to it.
+struct MeModel {
+    raw: RawInstance,
+    n_x: usize,
+    n_z: usize,
+    sent_t: Option<f64>,
+    /// States last sent (valid if `sent_x_valid`); reused to avoid allocating per evaluation.
+    sent_x: Vec<f64>,
+    sent_x_valid: bool,
+    nominals: Vec<f64>,
+}
+
+impl MeModel {
+    fn send(&mut self, t: f64, x: &[f64]) -> Result<(), FmuError> {
+        if self.sent_t != Some(t) {
+            self.raw.set_time(t)?;
+            self.sent_t = Some(t);
+        }
+        if !self.sent_x_valid || self.sent_x != x {
+            self.sent_x_valid = false;
+            self.raw.set_continuous_states(x)?;
+            self.remember_sent(x);
+        }
+        Ok(())
+    }
+
+    fn remember_sent(&mut self, x: &[f64]) {
+        self.sent_x.clear();
+        self.sent_x.extend_from_slice(x);
+        self.sent_x_valid = true;
+    }
+
+    /// Event iteration in event mode; ends in continuous-time mode unless the FMU asks to stop.
+    /// Writes changed states into `x`.
+    fn event_iteration(&mut self, x: &mut [f64]) -> Result<EventOutcome, FmuError> {
+        let mut outcome = EventOutcome::default();
+        let mut nominals_changed = false;
+        let mut converged = false;
+        for _ in 0..MAX_EVENT_ITERATIONS {
+            let info = self.raw.new_discrete_states()?;
+            outcome.terminate |= info.terminateSimulation != 0;
+            outcome.states_changed |= info.valuesOfContinuousStatesChanged != 0;
+            nominals_changed |= info.nominalsOfContinuousStatesChanged != 0;
+            outcome.next_time_event =
+                (info.nextEventTimeDefined != 0).then_some(info.nextEventTime);
+            if info.newDiscreteStatesNeeded == 0 || outcome.terminate {
+                converged = true;
+                break;
+            }
+        }
+        if !converged {
+            return Err(self.raw.refuse(
+                "fmi2NewDiscreteStates",
+                format!(
+                    "newDiscreteStatesNeeded is still true after {MAX_EVENT_ITERATIONS} iterations"
+                ),
+            ));
+        }
+        if outcome.terminate {
+            return Ok(outcome);
+        }
+        self.raw.enter_continuous_time_mode()?;
+        if outcome.states_changed {
+            self.sent_x_valid = false;
+            self.raw.get_continuous_states(x)?;
+            self.remember_sent(x);
+        }
+        if nominals_changed {
+            self.raw.get_nominals(&mut self.nominals)?;
+        }
+        Ok(outcome)
+    }
+
+    /// Enters event mode at `(t, x)` and runs the event iteration.
+    fn event_at(&mut self, t: f64, x: &mut [f64]) -> Result<EventOutcome, FmuError> {
+        self.send(t, x)?;
+        self.raw.enter_event_mode()?;
+        self.event_iteration(x)
+    }
+}
+
+impl HybridSystem for MeModel {
+    type Error = FmuError;
+
+    fn n_states(&self) -> usize {
+        self.n_x
+    }
+
+    fn n_indicators(&self) -> usize {
+        self.n_z
+    }
+
+    fn derivatives(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), FmuError> {
+        self.send(t, x)?;
+        self.raw.get_derivatives(dx)
+    }
+
+    fn indicators(&mut self, t: f64, x: &[f64], z: &mut [f64]) -> Result<(), FmuError> {
+        self.send(t, x)?;
+        self.raw.get_event_indicators(z)
+    }
+
+    fn handle_event(&mut self, t: f64, x: &mut [f64]) -> Result<EventOutcome, FmuError> {
+        self.event_at(t, x)
+    }
+}
+
+/// Whether an indicator changed sign from `z0` to `z1`, by `hybrid-ode`'s crossing rule (zero
+/// counts as positive when leaving it upwards).
+fn crossed(z0: f64, z1: f64) -> bool {
+    if z0 > 0.0 {
+        z1 <= 0.0
+    } else if z0 < 0.0 {
+        z1 >= 0.0
+    } else {
+        z1 < 0.0
+    }
+}
+
+impl MeUnit {
+    pub fn new(
+        fmu: Arc<Shared>,
+        name: &str,
+        opts: &InstanceOptions,
+    ) -> Result<MeUnit, ImportError> {
+        let info = &fmu.desc.info;
+        let (n_x, n_z) = (info.n_states, info.n_event_indicators);
+        let continuous_reals = info
+            .variables
+            .iter()
+            .filter(|v| v.ty == VarType::Real && v.variability == Variability::Continuous)
+            .map(|v| v.vr)
+            .collect();
+        let completed_step_needed = !fmu.desc.me_completed_step_not_needed;
+        let raw = RawInstance::new(fmu, name, Interface::ModelExchange, opts.logging_on)?;
+        Ok(MeUnit {
+            model: MeModel {
+                raw,
+                n_x,
+                n_z,
+                sent_t: None,
+                sent_x: Vec::with_capacity(n_x),
+                sent_x_valid: false,
+                nominals: vec![1.0; n_x],
+            },
+            solver: DormandPrince45::default(),
+            x: vec![0.0; n_x],
+            t: 0.0,
+            mode: Mode::Instantiated,
+            opts: *opts,
+            setup_tolerance: None,
+            z_before_inputs: vec![0.0; n_z],
+            inputs_changed: false,
+            continuous_reals,
+            completed_step_needed,
+        })
+    }
+
+    fn raw(&mut self) -> &mut RawInstance {
+        &mut self.model.raw
+    }
+
+    fn stop_error(&self, call: &'static str) -> FmuError {
+        FmuError {
+            instance: self.model.raw.name().to_owned(),
+            call,
+            time: Some(self.t),
+            status: Status::Discard,
+            message: format!(
+                "the FMU requested the end of the simulation (terminateSimulation) at t = {} s",
+                self.t
+            ),
+        }
+    }
+
+    fn require_continuous(&self, call: &'static str) -> Result<(), FmuError> {
+        match self.mode {
+            Mode::ContinuousTime => Ok(()),
+            Mode::Stopped => Err(self.stop_error(call)),
+            other => Err(self.model.raw.refuse(
+                call,
+                format!("illegal call sequence: the unit is in mode {other:?}, not after exit_initialization"),
+            )),
+        }
+    }
+
+    /// Configures the solver from the options, the setup tolerance and the default experiment.
+    fn configure_solver(&mut self) {
+        let de = self
+            .model
+            .raw
+            .fmu
+            .desc
+            .info
+            .default_experiment
+            .unwrap_or_default();
+        let rtol = [self.opts.tolerance, self.setup_tolerance, de.tolerance]
+            .into_iter()
+            .flatten()
+            .find(|t| t.is_finite() && *t > 0.0)
+            .unwrap_or(DEFAULT_TOLERANCE);
+        let h_max = [self.opts.max_solver_step, de.step]
+            .into_iter()
+            .flatten()
+            .find(|h| h.is_finite() && *h > 0.0)
+            .unwrap_or(f64::INFINITY);
+        self.solver.rtol = rtol;
+        self.solver.atol = rtol * self.nominal_scale();
+        self.solver.h_max = h_max;
+        self.solver.h_min = self.solver.h_min.min(h_max);
+    }
+
+    /// The solver has one absolute tolerance: `rtol` times the smallest state nominal, so the
+    /// smallest-scaled state still gets `rtol` relative accuracy near zero.
+    fn nominal_scale(&self) -> f64 {
+        self.model
+            .nominals
+            .iter()
+            .copied()
+            .filter(|n| n.is_finite() && *n > 0.0)
+            .fold(f64::INFINITY, f64::min)
+            .clamp(1e-6, 1.0)
+    }
+
+    /// After an event iteration the master ran (not the solver): sync the solver's time event.
+    fn after_master_event(&mut self, outcome: EventOutcome) -> Result<(), FmuError> {
+        if outcome.terminate {
+            self.mode = Mode::Stopped;
+            return Err(self.stop_error("fmi2NewDiscreteStates"));
+        }
+        self.solver.set_time_event(outcome.next_time_event);
+        self.solver.reset_step_size();
+        self.configure_solver(); // the nominals may have changed
+        Ok(())
+    }
+
+    /// Indicators at the current point, kept to detect sign changes caused by new inputs.
+    fn remember_indicators(&mut self) -> Result<(), FmuError> {
+        if !self.inputs_changed {
+            let (t, x) = (self.t, std::mem::take(&mut self.x));
+            let r = self.model.indicators(t, &x, &mut self.z_before_inputs);
+            self.x = x;
+            r?;
+            self.inputs_changed = true;
+        }
+        Ok(())
+    }
+
+    /// Sets values in event mode with an event iteration (discrete variables, parameters).
+    fn set_in_event_mode(
+        &mut self,
+        set: impl FnOnce(&mut RawInstance) -> Result<(), FmuError>,
+    ) -> Result<(), FmuError> {
+        let (t, mut x) = (self.t, std::mem::take(&mut self.x));
+        let r = (|| {
+            self.model.send(t, &x)?;
+            self.model.raw.enter_event_mode()?;
+            set(&mut self.model.raw)?;
+            self.model.event_iteration(&mut x)
+        })();
+        self.x = x;
+        self.after_master_event(r?)?;
+        self.inputs_changed = false;
+        Ok(())
+    }
+
+    /// Sets values: directly, except discrete ones in continuous-time mode.
+    fn set_values(
+        &mut self,
+        all_continuous: bool,
+        set: impl FnOnce(&mut RawInstance) -> Result<(), FmuError>,
+    ) -> Result<(), FmuError> {
+        match self.mode {
+            Mode::ContinuousTime if all_continuous => {
+                self.remember_indicators()?;
+                set(self.raw())
+            }
+            Mode::ContinuousTime => self.set_in_event_mode(set),
+            _ => set(self.raw()),
+        }
+    }
+
+    fn solver_error(&self, e: SolverError<FmuError>) -> FmuError {
+        let time = match &e {
+            SolverError::TooManyEvents { t, .. }
+            | SolverError::StepSizeTooSmall { t, .. }
+            | SolverError::NonFinite { t, .. } => Some(*t),
+            _ => Some(self.t),
+        };
+        match e {
+            SolverError::System { source, .. } => source,
+            other => FmuError {
+                instance: self.model.raw.name().to_owned(),
+                call: SOLVER_CALL,
+                time,
+                status: Status::Error,
+                message: other.to_string(),
+            },
+        }
+    }
+
+    fn step(&mut self, t: f64, h: f64) -> Result<(), FmuError> {
+        self.require_continuous("fmi2DoStep")?;
+        if !(h > 0.0 && h.is_finite() && t.is_finite()) {
+            return Err(self.model.raw.refuse(
+                SOLVER_CALL,
+                format!("step [{t}, {t} + {h}] is not a finite step with h > 0"),
+            ));
+        }
+        // Masters compute t = t0 + i*h, which may differ from our t + h by rounding only.
+        if (t - self.t).abs() > 1e-6 * h + 4.0 * f64::EPSILON * t.abs() {
+            return Err(self.model.raw.refuse(
+                SOLVER_CALL,
+                format!(
+                    "the step starts at t = {t} s but the unit is at t = {} s",
+                    self.t
+                ),
+            ));
+        }
+        self.t = t;
+        self.model.raw.time = Some(t);
+        let mut x = std::mem::take(&mut self.x);
+        let r = self.step_inner(t, t + h, &mut x);
+        self.x = x;
+        r
+    }
+
+    fn step_inner(&mut self, t0: f64, t1: f64, x: &mut [f64]) -> Result<(), FmuError> {
+        if self.inputs_changed {
+            self.inputs_changed = false;
+            let mut z = vec![0.0; self.model.n_z];
+            self.model.indicators(t0, x, &mut z)?;
+            if self
+                .z_before_inputs
+                .iter()
+                .zip(&z)
+                .any(|(&a, &b)| crossed(a, b))
+            {
+                let outcome = self.model.event_at(t0, x)?;
+                self.after_master_event(outcome)?;
+            }
+        }
+        let outcome = self
+            .solver
+            .integrate(&mut self.model, t0, t1, x)
+            .map_err(|e| self.solver_error(e))?;
+        self.t = outcome.t;
+        if outcome.terminated {
+            self.mode = Mode::Stopped;
+            return Err(self.stop_error("fmi2NewDiscreteStates"));
+        }
+        self.t = t1;
+        self.model.send(t1, x)?;
+        if self.completed_step_needed {
+            let (enter_event, terminate) = self.model.raw.completed_integrator_step()?;
+            if terminate {
+                self.mode = Mode::Stopped;
+                return Err(self.stop_error("fmi2CompletedIntegratorStep"));
+            }
+            if enter_event {
+                self.model.raw.enter_event_mode()?;
+                let outcome = self.model.event_iteration(x)?;
+                self.after_master_event(outcome)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn finish_initialization(&mut self) -> Result<(), FmuError> {
+        let mut x = std::mem::take(&mut self.x);
+        let r = (|| {
+            let outcome = self.model.event_iteration(&mut x)?;
+            if outcome.terminate {
+                return Ok(outcome);
+            }
+            self.model.raw.get_continuous_states(&mut x)?;
+            self.model.raw.get_nominals(&mut self.model.nominals)?;
+            self.model.sent_t = Some(self.t);
+            self.model.remember_sent(&x);
+            Ok(outcome)
+        })();
+        self.x = x;
+        let outcome = r?;
+        self.mode = Mode::ContinuousTime;
+        self.after_master_event(outcome)
+    }
+}
+
+impl CoSimUnit for MeUnit {
+    fn instance_name(&self) -> &str {
+        self.model.raw.name()
+    }
+
+    fn info(&self) -> &ModelInfo {
+        &self.model.raw.fmu.desc.info
+    }
+
+    fn setup_experiment(
+        &mut self,
+        start: f64,
+        stop: Option<f64>,
+        tolerance: Option<f64>,
+    ) -> Result<(), FmuError> {
+        self.t = start;
+        self.setup_tolerance = tolerance;
+        self.configure_solver();
+        let rtol = self.solver.rtol;
+        self.raw().setup_experiment(Some(rtol), start, stop)
+    }
+
+    fn enter_initialization(&mut self) -> Result<(), FmuError> {
+        self.raw().enter_initialization_mode()?;
+        self.mode = Mode::Initialization;
+        Ok(())
+    }
+
+    fn exit_initialization(&mut self) -> Result<(), FmuError> {
+        self.raw().exit_initialization_mode()?;
+        self.finish_initialization()
+    }
+
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmuError> {
+        let all_continuous = vrs.iter().all(|vr| self.continuous_reals.contains(vr));
+        self.set_values(all_continuous, |raw| raw.set_real(vrs, values))
+    }
+
+    fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), FmuError> {
+        self.raw().get_real(vrs, values)
+    }
+
+    fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmuError> {
+        self.set_values(vrs.is_empty(), |raw| raw.set_integer(vrs, values))
+    }
+
+    fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), FmuError> {
+        self.raw().get_integer(vrs, values)
+    }
+
+    fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), FmuError> {
+        self.set_values(vrs.is_empty(), |raw| raw.set_boolean(vrs, values))
+    }
+
+    fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Result<(), FmuError> {
+        self.raw().get_boolean(vrs, values)
+    }
+
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), FmuError> {
+        self.step(t, h)
+    }
+
+    fn terminate(&mut self) -> Result<(), FmuError> {
+        self.mode = Mode::Terminated;
+        self.raw().terminate()
+    }
+}

@@ -1,0 +1,488 @@
+//! Reads `modelDescription.xml` with quick-xml into a [`ModelInfo`].
+//!
+//! A hand-written reader rather than a full schema binding: unknown elements and attributes
+//! (vendor annotations, newer minor versions) are skipped instead of rejected, and every error
+//! names the offending variable or attribute.
+
+use std::collections::HashMap;
+
+use quick_xml::Reader;
+use quick_xml::events::{BytesStart, Event};
+
+use crate::model_info::{
+    Causality, DefaultExperiment, Initial, ModelInfo, VarInfo, VarType, Variability,
+};
+
+/// The model description plus interface flags the importer itself acts on.
+#[derive(Debug, Clone)]
+pub(crate) struct Description {
+    pub info: ModelInfo,
+    /// `<ModelExchange completedIntegratorStepNotNeeded="true">`.
+    pub me_completed_step_not_needed: bool,
+}
+
+/// A variable while its `<ScalarVariable>` element is open.
+struct OpenVar {
+    name: String,
+    vr: u32,
+    causality: Causality,
+    variability: Variability,
+    initial: Option<Initial>,
+    description: Option<String>,
+    ty: Option<TypeElement>,
+}
+
+/// The `<Real>`/`<Integer>`/... child of a `<ScalarVariable>`.
+struct TypeElement {
+    ty: VarType,
+    start: Option<String>,
+    unit: Option<String>,
+    declared_type: Option<String>,
+}
+
+/// Parses the document; the error is a reason that the caller prefixes with the file name.
+pub(crate) fn parse(xml: &str) -> Result<Description, String> {
+    let xml = xml.strip_prefix('\u{feff}').unwrap_or(xml);
+    let mut reader = Reader::from_str(xml);
+    let mut stack: Vec<String> = Vec::new();
+    let mut root: Option<HashMap<String, String>> = None;
+    let mut cs_id = None;
+    let mut me_id = None;
+    let mut me_completed_step_not_needed = false;
+    let mut default_experiment = None;
+    let mut simple_type_units: HashMap<String, Option<String>> = HashMap::new();
+    let mut open_simple_type: Option<String> = None;
+    let mut variables = Vec::new();
+    let mut open_var: Option<OpenVar> = None;
+    let mut n_states = 0;
+
+    loop {
+        let pos = reader.buffer_position();
+        let event = reader
+            .read_event()
+            .map_err(|e| format!("XML syntax error near byte {pos}: {e}"))?;
+        let (element, is_empty) = match &event {
+            Event::Start(e) => (e, false),
+            Event::Empty(e) => (e, true),
+            Event::End(_) => {
+                let closed = stack.pop();
+                match closed.as_deref() {
+                    Some("ScalarVariable")
+                        if stack.last().map(String::as_str) == Some("ModelVariables") =>
+                    {
+                        if let Some(v) = open_var.take() {
+                            variables.push(finish_var(v)?);
+                        }
+                    }
+                    Some("SimpleType") => open_simple_type = None,
+                    _ => {}
+                }
+                continue;
+            }
+            Event::Eof => {
+                if let Some(open) = stack.last() {
+                    return Err(format!("document ends inside <{open}>"));
+                }
+                break;
+            }
+            _ => continue,
+        };
+        let name = element.local_name().into_inner().to_owned();
+        let attrs = attributes(element, &name)?;
+        let parent = stack.last().map(String::as_str);
+        match (parent, name.as_str()) {
+            (None, "fmiModelDescription") => root = Some(attrs),
+            (None, other) => {
+                return Err(format!(
+                    "root element is <{other}>, expected <fmiModelDescription>"
+                ));
+            }
+            (Some("fmiModelDescription"), "CoSimulation") => {
+                cs_id = Some(required(&attrs, "modelIdentifier", "<CoSimulation>")?);
+            }
+            (Some("fmiModelDescription"), "ModelExchange") => {
+                me_id = Some(required(&attrs, "modelIdentifier", "<ModelExchange>")?);
+                me_completed_step_not_needed = parse_bool(
+                    &attrs,
+                    "completedIntegratorStepNotNeeded",
+                    "<ModelExchange>",
+                )?
+                .unwrap_or(false);
+            }
+            (Some("fmiModelDescription"), "DefaultExperiment") => {
+                let f = |key| parse_f64(&attrs, key, "<DefaultExperiment>");
+                default_experiment = Some(DefaultExperiment {
+                    start: f("startTime")?,
+                    stop: f("stopTime")?,
+                    tolerance: f("tolerance")?,
+                    step: f("stepSize")?,
+                });
+            }
+            (Some("TypeDefinitions"), "SimpleType") => {
+                let type_name = required(&attrs, "name", "<SimpleType>")?;
+                simple_type_units.insert(type_name.clone(), None);
+                open_simple_type = Some(type_name);
+            }
+            (Some("SimpleType"), "Real") => {
+                if let Some(t) = &open_simple_type {
+                    simple_type_units.insert(t.clone(), attrs.get("unit").cloned());
+                }
+            }
+            (Some("ModelVariables"), "ScalarVariable") => {
+                let v = open_scalar_variable(&attrs, variables.len())?;
+                if is_empty {
+                    return Err(format!(
+                        "variable '{}' has no type element (Real, Integer, ...)",
+                        v.name
+                    ));
+                }
+                open_var = Some(v);
+            }
+            (
+                Some("ScalarVariable"),
+                ty @ ("Real" | "Integer" | "Boolean" | "String" | "Enumeration"),
+            ) => {
+                if let Some(v) = open_var.as_mut() {
+                    let ty = match ty {
+                        "Real" => VarType::Real,
+                        "Integer" => VarType::Integer,
+                        "Boolean" => VarType::Boolean,
+                        "String" => VarType::String,
+                        _ => VarType::Enumeration,
+                    };
+                    v.ty = Some(TypeElement {
+                        ty,
+                        start: attrs.get("start").cloned(),
+                        unit: attrs.get("unit").cloned(),
+                        declared_type: attrs.get("declaredType").cloned(),
+                    });
+                }
+            }
+            (Some("Derivatives"), "Unknown") => n_states += 1,
+            _ => {}
+        }
+        if !is_empty {
+            stack.push(name);
+        }
+    }
+
+    let root = root.ok_or("no <fmiModelDescription> element")?;
+    let elem = "<fmiModelDescription>";
+    let n_event_indicators = match root.get("numberOfEventIndicators") {
+        None => 0,
+        Some(s) => s.trim().parse::<usize>().map_err(|_| {
+            format!(
+                "{elem} attribute numberOfEventIndicators=\"{s}\" is not a non-negative integer"
+            )
+        })?,
+    };
+    if cs_id.is_none() && me_id.is_none() {
+        return Err("neither <CoSimulation> nor <ModelExchange> is declared".into());
+    }
+    // A Real variable without its own unit takes the unit of its declared type.
+    for v in &mut variables {
+        if v.var.unit.is_none()
+            && let Some(Some(unit)) = v
+                .declared_type
+                .as_ref()
+                .and_then(|t| simple_type_units.get(t))
+        {
+            v.var.unit = Some(unit.clone());
+        }
+    }
+    let info = ModelInfo {
+        model_name: required(&root, "modelName", elem)?,
+        guid: required(&root, "guid", elem)?,
+        fmi_version: required(&root, "fmiVersion", elem)?,
+        description: root.get("description").cloned(),
+        generation_tool: root.get("generationTool").cloned(),
+        cs_model_identifier: cs_id,
+        me_model_identifier: me_id,
+        variables: variables.into_iter().map(|v| v.var).collect(),
+        default_experiment,
+        n_states,
+        n_event_indicators,
+    };
+    Ok(Description {
+        info,
+        me_completed_step_not_needed,
+    })
+}
+
+/// A finished variable and the declared type it refers to (for unit inheritance).
+struct ParsedVar {
+    var: VarInfo,
+    declared_type: Option<String>,
+}
+
+fn finish_var(v: OpenVar) -> Result<ParsedVar, String> {
+    let TypeElement {
+        ty,
+        start,
+        unit,
+        declared_type,
+    } = v.ty.ok_or_else(|| {
+        format!(
+            "variable '{}' has no type element (Real, Integer, ...)",
+            v.name
+        )
+    })?;
+    Ok(ParsedVar {
+        var: VarInfo {
+            name: v.name,
+            vr: v.vr,
+            ty,
+            causality: v.causality,
+            variability: v.variability,
+            initial: v.initial,
+            start,
+            unit,
+            description: v.description,
+        },
+        declared_type,
+    })
+}
+
+fn open_scalar_variable(attrs: &HashMap<String, String>, index: usize) -> Result<OpenVar, String> {
+    let name = attrs
+        .get("name")
+        .cloned()
+        .ok_or_else(|| format!("ScalarVariable #{} has no name", index + 1))?;
+    let what = format!("variable '{name}'");
+    let vr_text = attrs
+        .get("valueReference")
+        .ok_or_else(|| format!("{what} has no valueReference"))?;
+    let vr = vr_text.trim().parse::<u32>().map_err(|_| {
+        format!("{what}: valueReference=\"{vr_text}\" is not an unsigned 32-bit integer")
+    })?;
+    let causality = match attrs.get("causality").map(String::as_str) {
+        None | Some("local") => Causality::Local,
+        Some("parameter") => Causality::Parameter,
+        Some("calculatedParameter") => Causality::CalculatedParameter,
+        Some("input") => Causality::Input,
+        Some("output") => Causality::Output,
+        Some("independent") => Causality::Independent,
+        Some(other) => return Err(format!("{what}: unknown causality \"{other}\"")),
+    };
+    let variability = match attrs.get("variability").map(String::as_str) {
+        None | Some("continuous") => Variability::Continuous,
+        Some("constant") => Variability::Constant,
+        Some("fixed") => Variability::Fixed,
+        Some("tunable") => Variability::Tunable,
+        Some("discrete") => Variability::Discrete,
+        Some(other) => return Err(format!("{what}: unknown variability \"{other}\"")),
+    };
+    let initial = match attrs.get("initial").map(String::as_str) {
+        None => None,
+        Some("exact") => Some(Initial::Exact),
+        Some("approx") => Some(Initial::Approx),
+        Some("calculated") => Some(Initial::Calculated),
+        Some(other) => return Err(format!("{what}: unknown initial \"{other}\"")),
+    };
+    Ok(OpenVar {
+        name,
+        vr,
+        causality,
+        variability,
+        initial,
+        description: attrs.get("description").cloned(),
+        ty: None,
+    })
+}
+
+fn attributes(element: &BytesStart<'_>, name: &str) -> Result<HashMap<String, String>, String> {
+    let mut map = HashMap::new();
+    for attr in element.attributes() {
+        let attr = attr.map_err(|e| format!("<{name}>: malformed attribute: {e}"))?;
+        let key = attr.key.local_name().into_inner().to_owned();
+        let value = attr
+            .normalized_value(quick_xml::XmlVersion::Implicit1_0)
+            .map_err(|e| format!("<{name}> attribute {key}: {e}"))?
+            .into_owned();
+        map.insert(key, value);
+    }
+    Ok(map)
+}
+
+fn required(attrs: &HashMap<String, String>, key: &str, elem: &str) -> Result<String, String> {
+    attrs
+        .get(key)
+        .cloned()
+        .ok_or_else(|| format!("{elem} has no {key} attribute"))
+}
+
+fn parse_f64(
+    attrs: &HashMap<String, String>,
+    key: &str,
+    elem: &str,
+) -> Result<Option<f64>, String> {
+    attrs
+        .get(key)
+        .map(|s| {
+            s.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| format!("{elem} attribute {key}=\"{s}\" is not a finite number"))
+        })
+        .transpose()
+}
+
+fn parse_bool(
+    attrs: &HashMap<String, String>,
+    key: &str,
+    elem: &str,
+) -> Result<Option<bool>, String> {
+    attrs
+        .get(key)
+        .map(|s| match s.trim() {
+            "true" | "1" => Ok(true),
+            "false" | "0" => Ok(false),
+            _ => Err(format!("{elem} attribute {key}=\"{s}\" is not a boolean")),
+        })
+        .transpose()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A description in the style of the FMI 2.0 standard's examples, written out by hand.
+    const XML: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="Bouncing &amp; Ball" guid="{8c4e810f}"
+    description="a ball" generationTool="hand" numberOfEventIndicators="1">
+  <ModelExchange modelIdentifier="bb_me" completedIntegratorStepNotNeeded="true"/>
+  <CoSimulation modelIdentifier="bb_cs" canHandleVariableCommunicationStepSize="true">
+    <SourceFiles><File name="x.c"/></SourceFiles>
+  </CoSimulation>
+  <UnitDefinitions><Unit name="m"/></UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="Height"><Real quantity="Length" unit="m"/></SimpleType>
+  </TypeDefinitions>
+  <DefaultExperiment startTime="0" stopTime="3" tolerance="1e-6"/>
+  <VendorAnnotations><Tool name="t"><Real name="ignored"/></Tool></VendorAnnotations>
+  <ModelVariables>
+    <ScalarVariable name="time" valueReference="0" causality="independent" variability="continuous">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="h" valueReference="1" causality="output" initial="exact" description="height">
+      <Real declaredType="Height" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(h)" valueReference="2">
+      <Real derivative="2" unit="m/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="n" valueReference="1" causality="parameter" variability="fixed">
+      <Integer start="3"/>
+    </ScalarVariable>
+    <ScalarVariable name="on" valueReference="1" causality="input" variability="discrete">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="mode" valueReference="4" causality="calculatedParameter" variability="tunable">
+      <Enumeration declaredType="Mode"/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs><Unknown index="2"/></Outputs>
+    <Derivatives><Unknown index="3"/></Derivatives>
+    <InitialUnknowns><Unknown index="2"/></InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>"#;
+
+    #[test]
+    fn reads_header_interfaces_and_experiment() {
+        let d = parse(XML).unwrap();
+        let i = &d.info;
+        assert_eq!(i.model_name, "Bouncing & Ball");
+        assert_eq!(i.guid, "{8c4e810f}");
+        assert_eq!(i.fmi_version, "2.0");
+        assert_eq!(i.description.as_deref(), Some("a ball"));
+        assert_eq!(i.generation_tool.as_deref(), Some("hand"));
+        assert_eq!(i.me_model_identifier.as_deref(), Some("bb_me"));
+        assert_eq!(i.cs_model_identifier.as_deref(), Some("bb_cs"));
+        assert!(d.me_completed_step_not_needed);
+        let de = i.default_experiment.unwrap();
+        assert_eq!(
+            (de.start, de.stop, de.tolerance, de.step),
+            (Some(0.0), Some(3.0), Some(1e-6), None)
+        );
+        // One <Unknown> under <Derivatives>; the ones under Outputs/InitialUnknowns do not count.
+        assert_eq!(i.n_states, 1);
+        assert_eq!(i.n_event_indicators, 1);
+    }
+
+    #[test]
+    fn reads_variables_with_defaults_and_inherited_unit() {
+        let i = parse(XML).unwrap().info;
+        let names: Vec<_> = i.variables.iter().map(|v| v.name.as_str()).collect();
+        assert_eq!(names, ["time", "h", "der(h)", "n", "on", "mode"]);
+        let h = i.variable("h").unwrap();
+        assert_eq!(
+            (h.vr, h.ty, h.causality, h.variability),
+            (1, VarType::Real, Causality::Output, Variability::Continuous)
+        );
+        assert_eq!(h.initial, Some(Initial::Exact));
+        assert_eq!(h.start.as_deref(), Some("1"));
+        assert_eq!(h.unit.as_deref(), Some("m"), "unit of declared type Height");
+        assert_eq!(h.description.as_deref(), Some("height"));
+        let d = i.variable("der(h)").unwrap();
+        assert_eq!(
+            (d.causality, d.variability, d.unit.as_deref()),
+            (Causality::Local, Variability::Continuous, Some("m/s"))
+        );
+        let n = i.variable("n").unwrap();
+        assert_eq!(
+            (n.ty, n.causality, n.variability, n.start.as_deref()),
+            (
+                VarType::Integer,
+                Causality::Parameter,
+                Variability::Fixed,
+                Some("3")
+            )
+        );
+        assert_eq!(i.variable("on").unwrap().ty, VarType::Boolean);
+        let m = i.variable("mode").unwrap();
+        assert_eq!(
+            (m.ty, m.causality, m.variability),
+            (
+                VarType::Enumeration,
+                Causality::CalculatedParameter,
+                Variability::Tunable
+            )
+        );
+        assert!(i.variable("nope").is_none());
+    }
+
+    #[test]
+    fn errors_name_the_offending_item() {
+        let bad_vr = XML.replace(
+            r#"name="n" valueReference="1""#,
+            r#"name="n" valueReference="-3""#,
+        );
+        let e = parse(&bad_vr).unwrap_err();
+        assert!(e.contains("variable 'n'") && e.contains("-3"), "{e}");
+
+        let bad_causality = XML.replace(r#"causality="output""#, r#"causality="sideways""#);
+        let e = parse(&bad_causality).unwrap_err();
+        assert!(e.contains("variable 'h'") && e.contains("sideways"), "{e}");
+
+        let no_type = XML.replace(r#"<Real derivative="2" unit="m/s"/>"#, "");
+        let e = parse(&no_type).unwrap_err();
+        assert!(
+            e.contains("variable 'der(h)'") && e.contains("no type"),
+            "{e}"
+        );
+
+        let no_guid = XML.replace(r#"guid="{8c4e810f}""#, "");
+        assert!(parse(&no_guid).unwrap_err().contains("guid"));
+
+        let no_interface = XML
+            .replace(r#"<ModelExchange modelIdentifier="bb_me" completedIntegratorStepNotNeeded="true"/>"#, "")
+            .replace(r#"<CoSimulation modelIdentifier="bb_cs" canHandleVariableCommunicationStepSize="true">"#, "<X>")
+            .replace("</CoSimulation>", "</X>");
+        assert!(parse(&no_interface).unwrap_err().contains("neither"));
+
+        let truncated = &XML[..XML.len() / 2];
+        assert!(parse(truncated).is_err());
+        assert!(parse("<html/>").unwrap_err().contains("<html>"));
+    }
+}

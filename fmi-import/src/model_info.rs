@@ -1,0 +1,106 @@
+//! What the master needs to know from `modelDescription.xml`, as plain owned data.
+
+/// The parsed model description of an FMI 2.0 FMU.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelInfo {
+    pub model_name: String,
+    pub guid: String,
+    pub fmi_version: String,
+    pub description: Option<String>,
+    pub generation_tool: Option<String>,
+    pub cs_model_identifier: Option<String>,
+    pub me_model_identifier: Option<String>,
+    pub variables: Vec<VarInfo>,
+    pub default_experiment: Option<DefaultExperiment>,
+    /// Number of continuous states: the `<Unknown>` entries of `<ModelStructure><Derivatives>`.
+    pub n_states: usize,
+    /// The `numberOfEventIndicators` attribute (0 when absent).
+    pub n_event_indicators: usize,
+}
+
+impl ModelInfo {
+    /// The variable called `name`, if any.
+    pub fn variable(&self, name: &str) -> Option<&VarInfo> {
+        self.variables.iter().find(|v| v.name == name)
+    }
+}
+
+/// The `<DefaultExperiment>` element; each attribute is optional in the standard.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DefaultExperiment {
+    pub start: Option<f64>,
+    pub stop: Option<f64>,
+    pub tolerance: Option<f64>,
+    pub step: Option<f64>,
+}
+
+/// One `<ScalarVariable>`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VarInfo {
+    pub name: String,
+    pub vr: u32,
+    pub ty: VarType,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub initial: Option<Initial>,
+    /// The `start` attribute verbatim (its meaning depends on `ty`).
+    pub start: Option<String>,
+    /// The unit, from the variable or else from its declared type.
+    pub unit: Option<String>,
+    pub description: Option<String>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VarType {
+    Real,
+    Integer,
+    Boolean,
+    String,
+    Enumeration,
+}
+
+/// Which family of `fmi2Get/Set*` functions reads a variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub(crate) enum ValueKind {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+impl VarType {
+    pub(crate) fn value_kind(self) -> ValueKind {
+        match self {
+            VarType::Real => ValueKind::Real,
+            VarType::Integer | VarType::Enumeration => ValueKind::Integer,
+            VarType::Boolean => ValueKind::Boolean,
+            VarType::String => ValueKind::String,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+    Independent,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}

@@ -1,0 +1,60 @@
+//! The master's view of one simulation unit, whatever FMI interface backs it.
+
+use crate::error::FmuError;
+use crate::model_info::ModelInfo;
+
+/// Which FMI interface of the FMU to instantiate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interface {
+    CoSimulation,
+    ModelExchange,
+}
+
+impl Interface {
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            Interface::CoSimulation => "CoSimulation",
+            Interface::ModelExchange => "ModelExchange",
+        }
+    }
+}
+
+/// Per-instance settings.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct InstanceOptions {
+    /// Passed to `fmi2Instantiate`: lets the FMU log debug messages.
+    pub logging_on: bool,
+    /// Relative tolerance: for ME the master's solver tolerance, for CS the value handed to
+    /// `fmi2SetupExperiment` when the master gives none. Falls back to the default experiment.
+    pub tolerance: Option<f64>,
+    /// Largest step of the master's ME solver (falls back to the default experiment's
+    /// `stepSize`). A CS FMU chooses its own internal step, so CS ignores it.
+    pub max_solver_step: Option<f64>,
+}
+
+/// One co-simulation unit: a CS FMU, or an ME FMU integrated by the master's own solver.
+///
+/// The call sequence is FMI 2.0 co-simulation's: `setup_experiment`, `enter_initialization`,
+/// set start values, `exit_initialization`, then set inputs / `do_step` / get outputs, and
+/// `terminate`. Dropping the unit frees the instance.
+pub trait CoSimUnit {
+    fn instance_name(&self) -> &str;
+    fn info(&self) -> &ModelInfo;
+    fn setup_experiment(
+        &mut self,
+        start: f64,
+        stop: Option<f64>,
+        tolerance: Option<f64>,
+    ) -> Result<(), FmuError>;
+    fn enter_initialization(&mut self) -> Result<(), FmuError>;
+    fn exit_initialization(&mut self) -> Result<(), FmuError>;
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmuError>;
+    fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), FmuError>;
+    fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmuError>;
+    fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), FmuError>;
+    fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), FmuError>;
+    fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Result<(), FmuError>;
+    /// Advances over the communication step `[t, t + h]`.
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), FmuError>;
+    fn terminate(&mut self) -> Result<(), FmuError>;
+}

@@ -1,0 +1,495 @@
+//! The importer against the probe FMU (`tests/probe/`), whose model has a closed-form solution:
+//! dx/dt = -k (x - u); x reset from `level` to `x_reset` (state event); `ticked` at `t_event`.
+
+mod common;
+
+use std::fs;
+use std::sync::{Mutex, OnceLock};
+
+use common::{copy_dir, scratch, with_probe, zip_dir};
+use fmi_import::{
+    Causality, CoSimUnit, Fmu, ImportError, InstanceOptions, Interface, Status, VarType,
+    Variability,
+};
+
+// Value references from tests/probe/modelDescription.xml.
+const X: u32 = 0;
+const U: u32 = 2;
+const K: u32 = 3;
+const LEVEL: u32 = 4;
+const CROSSINGS: u32 = 0;
+const FAIL: u32 = 1;
+const TICKED: u32 = 0;
+
+/// Instantiates and initialises with the given Real parameters and `fail` mode.
+fn start(
+    fmu: &Fmu,
+    name: &str,
+    interface: Interface,
+    reals: &[(u32, f64)],
+    fail: i32,
+) -> Box<dyn CoSimUnit> {
+    let opts = InstanceOptions {
+        tolerance: Some(1e-9),
+        ..Default::default()
+    };
+    let mut u = fmu.instantiate(name, interface, &opts).unwrap();
+    u.setup_experiment(0.0, None, None).unwrap();
+    u.enter_initialization().unwrap();
+    let (vrs, vals): (Vec<u32>, Vec<f64>) = reals.iter().copied().unzip();
+    u.set_real(&vrs, &vals).unwrap();
+    u.set_integer(&[FAIL], &[fail]).unwrap();
+    u.exit_initialization().unwrap();
+    u
+}
+
+fn real(u: &mut dyn CoSimUnit, vr: u32) -> f64 {
+    let mut v = [f64::NAN];
+    u.get_real(&[vr], &mut v).unwrap();
+    v[0]
+}
+
+/// Steps `[t, t + h]` with `t = i*h` (no accumulated drift) from step `from` to `to`.
+fn run(u: &mut dyn CoSimUnit, h: f64, from: usize, to: usize) {
+    for i in from..to {
+        u.do_step(i as f64 * h, h).unwrap();
+    }
+}
+
+#[test]
+fn directory_and_archive_load_the_same_description() {
+    with_probe(|dir| {
+        let from_dir = Fmu::load(dir).unwrap();
+        let archive = scratch("archive").join("probe.fmu");
+        zip_dir(dir, &archive);
+        let from_zip = Fmu::load(&archive).unwrap();
+        assert_eq!(from_dir.info(), from_zip.info());
+        assert_ne!(
+            from_zip.directory(),
+            dir,
+            "an archive is unpacked to its own directory"
+        );
+
+        // Expectations transcribed from tests/probe/modelDescription.xml.
+        let i = from_zip.info();
+        assert_eq!(
+            (
+                i.model_name.as_str(),
+                i.guid.as_str(),
+                i.fmi_version.as_str()
+            ),
+            ("Probe", "{probe-guid-1}", "2.0")
+        );
+        assert_eq!(i.cs_model_identifier.as_deref(), Some("probe"));
+        assert_eq!(i.me_model_identifier.as_deref(), Some("probe"));
+        assert_eq!(
+            (i.n_states, i.n_event_indicators, i.variables.len()),
+            (1, 1, 11)
+        );
+        let de = i.default_experiment.unwrap();
+        assert_eq!(
+            (de.start, de.stop, de.tolerance, de.step),
+            (Some(0.0), Some(1.0), Some(1e-8), Some(0.01))
+        );
+        let x = i.variable("x").unwrap();
+        assert_eq!(
+            (x.vr, x.ty, x.causality, x.variability),
+            (X, VarType::Real, Causality::Output, Variability::Continuous)
+        );
+        assert_eq!(x.start.as_deref(), Some("1"));
+        let k = i.variable("k").unwrap();
+        assert_eq!(
+            (k.vr, k.causality, k.variability, k.unit.as_deref()),
+            (K, Causality::Parameter, Variability::Fixed, Some("1/s"))
+        );
+        let c = i.variable("crossings").unwrap();
+        assert_eq!(
+            (c.vr, c.ty, c.variability),
+            (CROSSINGS, VarType::Integer, Variability::Discrete)
+        );
+        assert_eq!(i.variable("ticked").unwrap().ty, VarType::Boolean);
+        assert_eq!(i.variable("u").unwrap().causality, Causality::Input);
+    });
+}
+
+#[test]
+fn co_simulation_follows_the_exact_solution() {
+    with_probe(|dir| {
+        let fmu = Fmu::load(dir).unwrap();
+        // level = -1: x stays positive, no resets. x(t) = e^{-t} for u = 0.
+        let mut u = start(&fmu, "cs", Interface::CoSimulation, &[(LEVEL, -1.0)], 0);
+        let h = 0.01;
+        run(&mut *u, h, 0, 20);
+        let mut ticked = [true];
+        u.get_boolean(&[TICKED], &mut ticked).unwrap();
+        assert!(!ticked[0], "t_event = 0.25 not reached at t = 0.2");
+        run(&mut *u, h, 20, 50);
+        u.get_boolean(&[TICKED], &mut ticked).unwrap();
+        assert!(ticked[0]);
+        assert!((real(&mut *u, X) - (-0.5f64).exp()).abs() < 1e-12);
+        // u = 2 from t = 0.5: x(t) = 2 + (x(0.5) - 2) e^{-(t - 0.5)}.
+        u.set_real(&[U], &[2.0]).unwrap();
+        run(&mut *u, h, 50, 100);
+        let expected = 2.0 + ((-0.5f64).exp() - 2.0) * (-0.5f64).exp();
+        assert!((real(&mut *u, X) - expected).abs() < 1e-12);
+        u.terminate().unwrap();
+    });
+}
+
+#[test]
+fn model_exchange_handles_state_and_time_events() {
+    with_probe(|dir| {
+        let fmu = Fmu::load(dir).unwrap();
+        let mut u = start(&fmu, "me", Interface::ModelExchange, &[], 0);
+        let h = 0.01;
+        let mut ticked = [true];
+        run(&mut *u, h, 0, 24);
+        u.get_boolean(&[TICKED], &mut ticked).unwrap();
+        assert!(!ticked[0], "time event at 0.25 must not fire by t = 0.24");
+        run(&mut *u, h, 24, 26);
+        u.get_boolean(&[TICKED], &mut ticked).unwrap();
+        assert!(ticked[0], "time event at 0.25 fired by t = 0.26");
+        assert!((real(&mut *u, X) - (-0.26f64).exp()).abs() < 1e-7);
+        // x reaches 0.5 at t = ln 2 and is reset to 1: at t = 1, x = e^{-(1 - ln 2)}.
+        run(&mut *u, h, 26, 100);
+        let mut n = [0];
+        u.get_integer(&[CROSSINGS], &mut n).unwrap();
+        assert_eq!(n[0], 1);
+        let expected = (-(1.0 - 2f64.ln())).exp();
+        assert!(
+            (real(&mut *u, X) - expected).abs() < 1e-6,
+            "x(1) = {} vs {expected}",
+            real(&mut *u, X)
+        );
+        u.terminate().unwrap();
+    });
+}
+
+#[test]
+fn model_exchange_holds_inputs_over_the_step() {
+    with_probe(|dir| {
+        let fmu = Fmu::load(dir).unwrap();
+        let mut u = start(
+            &fmu,
+            "me-input",
+            Interface::ModelExchange,
+            &[(LEVEL, -1.0), (K, 2.0)],
+            0,
+        );
+        let h = 0.05;
+        run(&mut *u, h, 0, 10);
+        u.set_real(&[U], &[3.0]).unwrap();
+        run(&mut *u, h, 10, 20);
+        // x(0.5) = e^{-1}; then x(t) = 3 + (x(0.5) - 3) e^{-2 (t - 0.5)}.
+        let expected = 3.0 + ((-1.0f64).exp() - 3.0) * (-1.0f64).exp();
+        assert!((real(&mut *u, X) - expected).abs() < 1e-7);
+    });
+}
+
+#[test]
+fn fmi_statuses_become_errors_naming_instance_call_and_time() {
+    with_probe(|dir| {
+        let fmu = Fmu::load(dir).unwrap();
+        let expect = |fail: i32, status: Status| {
+            let mut u = start(
+                &fmu,
+                &format!("fail{fail}"),
+                Interface::CoSimulation,
+                &[],
+                fail,
+            );
+            let e = u.do_step(0.0, 0.1).unwrap_err();
+            assert_eq!(
+                (e.status, e.call, e.time, e.instance.as_str()),
+                (
+                    status,
+                    "fmi2DoStep",
+                    Some(0.0),
+                    format!("fail{fail}").as_str()
+                )
+            );
+            (u, e)
+        };
+        let (mut u, _) = expect(1, Status::Pending);
+        let e = u.do_step(0.0, 0.1).unwrap_err();
+        assert!(e.message.contains("unusable"), "{e}");
+        let (_, e) = expect(2, Status::Invalid(7));
+        assert!(e.to_string().contains("invalid status code 7"), "{e}");
+        // The FMU logs "step failed at t = %g" with a NULL category.
+        let (mut u, e) = expect(3, Status::Error);
+        assert_eq!(
+            e.to_string(),
+            "instance 'fail3': fmi2DoStep at t = 0 s returned fmi2Error: step failed at t = 0"
+        );
+        assert!(
+            u.do_step(0.1, 0.1)
+                .unwrap_err()
+                .message
+                .contains("unusable after fmi2DoStep returned fmi2Error")
+        );
+        u.terminate().unwrap();
+        // Discard leaves the instance usable: the next call reaches the FMU again.
+        let (mut u, _) = expect(4, Status::Discard);
+        assert_eq!(u.do_step(0.0, 0.1).unwrap_err().status, Status::Discard);
+        let (_, _) = expect(8, Status::Fatal);
+        // A warning is not an error.
+        let mut u = start(&fmu, "warn", Interface::CoSimulation, &[], 6);
+        u.do_step(0.0, 0.1).unwrap();
+    });
+}
+
+#[test]
+fn model_exchange_reports_fmu_failures_and_termination() {
+    with_probe(|dir| {
+        let fmu = Fmu::load(dir).unwrap();
+        let mut u = start(&fmu, "me-fail", Interface::ModelExchange, &[], 5);
+        let h = 0.1;
+        run(&mut *u, h, 0, 5);
+        let e = u.do_step(0.5, h).unwrap_err();
+        assert_eq!(
+            (e.call, e.status, e.message.as_str()),
+            ("fmi2GetDerivatives", Status::Error, "derivative blew up")
+        );
+        assert!(e.time.is_some_and(|t| t > 0.5 && t <= 0.6), "{e}");
+
+        // fail = 7: terminateSimulation at the first reset, t = ln 2.
+        let mut u = start(&fmu, "me-stop", Interface::ModelExchange, &[], 7);
+        let err = (0..10)
+            .find_map(|i| u.do_step(i as f64 * h, h).err())
+            .expect("termination");
+        assert_eq!(err.status, Status::Discard);
+        assert!(err.message.contains("terminateSimulation"), "{err}");
+        assert!(
+            err.time.is_some_and(|t| (t - 2f64.ln()).abs() < 1e-6),
+            "{err}"
+        );
+    });
+}
+
+#[test]
+fn bad_arguments_are_refused_without_calling_the_fmu() {
+    with_probe(|dir| {
+        let fmu = Fmu::load(dir).unwrap();
+        let mut u = start(&fmu, "args", Interface::CoSimulation, &[], 0);
+        let mut one = [0i32; 1];
+        let e = u.get_integer(&[CROSSINGS, FAIL], &mut one).unwrap_err();
+        assert_eq!(e.call, "fmi2GetInteger");
+        assert!(e.message.contains("2 value references but 1 values"), "{e}");
+        let mut b = [false; 3];
+        assert!(u.get_boolean(&[TICKED], &mut b).is_err());
+        assert!(u.set_boolean(&[TICKED, TICKED], &[true]).is_err());
+        let e = u.get_real(&[99], &mut [0.0]).unwrap_err();
+        assert!(e.message.contains("value reference 99"), "{e}");
+        assert!(u.do_step(0.0, 0.0).is_err(), "h = 0 is refused");
+        assert!(u.do_step(0.0, f64::NAN).is_err());
+        // Still usable afterwards.
+        u.do_step(0.0, 0.1).unwrap();
+        let mut me = start(&fmu, "me-args", Interface::ModelExchange, &[], 0);
+        let e = me.do_step(0.5, 0.1).unwrap_err();
+        assert!(e.message.contains("unit is at t = 0"), "{e}");
+    });
+}
+
+#[test]
+fn units_can_run_on_another_thread() {
+    with_probe(|dir| {
+        let fmu = Fmu::load(dir).unwrap();
+        let mut u = fmu
+            .instantiate_send(
+                "thread",
+                Interface::ModelExchange,
+                &InstanceOptions::default(),
+            )
+            .unwrap();
+        let x = std::thread::spawn(move || {
+            u.setup_experiment(0.0, None, None).unwrap();
+            u.enter_initialization().unwrap();
+            u.set_real(&[LEVEL], &[-1.0]).unwrap();
+            u.exit_initialization().unwrap();
+            run(&mut *u, 0.1, 0, 10);
+            real(&mut *u, X)
+        })
+        .join()
+        .unwrap();
+        // Default experiment tolerance 1e-8.
+        assert!((x - (-1.0f64).exp()).abs() < 1e-7);
+    });
+}
+
+/// Records of target "fmu", captured by a process-wide test logger.
+fn captured() -> &'static Mutex<Vec<(log::Level, String)>> {
+    struct Capture(Mutex<Vec<(log::Level, String)>>);
+    impl log::Log for Capture {
+        fn enabled(&self, _: &log::Metadata) -> bool {
+            true
+        }
+        fn log(&self, r: &log::Record) {
+            if r.target() == "fmu" {
+                self.0
+                    .lock()
+                    .unwrap()
+                    .push((r.level(), r.args().to_string()));
+            }
+        }
+        fn flush(&self) {}
+    }
+    static LOGGER: OnceLock<&'static Capture> = OnceLock::new();
+    let logger = LOGGER.get_or_init(|| {
+        let l: &'static Capture = Box::leak(Box::new(Capture(Mutex::new(Vec::new()))));
+        let _ = log::set_logger(l);
+        log::set_max_level(log::LevelFilter::Trace);
+        l
+    });
+    &logger.0
+}
+
+#[test]
+fn fmu_messages_reach_the_log_with_instance_and_category() {
+    with_probe(|dir| {
+        let log = captured();
+        let fmu = Fmu::load(dir).unwrap();
+        let mut u = start(&fmu, "logged", Interface::CoSimulation, &[], 6);
+        u.do_step(0.0, 0.1).unwrap();
+        let records = log.lock().unwrap();
+        assert!(
+            records.iter().any(|(l, m)| *l == log::Level::Warn
+                && m == "[logged] [logStatusWarning] just a warning"),
+            "{records:?}"
+        );
+    });
+}
+
+#[test]
+fn import_errors_name_the_file_and_the_problem() {
+    with_probe(|dir| {
+        let root = scratch("errors");
+        let text = |r: Result<Fmu, ImportError>| r.map(|_| ()).unwrap_err().to_string();
+
+        let missing = root.join("nope.fmu");
+        let e = text(Fmu::load(&missing));
+        assert!(e.contains("nope.fmu"), "{e}");
+
+        let corrupt = root.join("corrupt.fmu");
+        fs::write(&corrupt, b"PK\x03\x04 this is not a zip archive").unwrap();
+        let e = Fmu::load(&corrupt).unwrap_err();
+        assert!(matches!(e, ImportError::CorruptArchive { .. }), "{e}");
+        assert!(e.to_string().contains("corrupt.fmu"), "{e}");
+
+        let no_md = root.join("no_md");
+        copy_dir(dir, &no_md);
+        fs::remove_file(no_md.join("modelDescription.xml")).unwrap();
+        let e = Fmu::load(&no_md).unwrap_err();
+        assert!(
+            matches!(e, ImportError::MissingModelDescription { .. })
+                && e.to_string().contains("no_md"),
+            "{e}"
+        );
+        let zipped = root.join("no_md.fmu");
+        zip_dir(&no_md, &zipped);
+        let e = Fmu::load(&zipped).unwrap_err();
+        assert!(
+            matches!(e, ImportError::MissingModelDescription { .. })
+                && e.to_string().contains("no_md.fmu"),
+            "{e}"
+        );
+
+        let no_bin = root.join("no_bin");
+        copy_dir(dir, &no_bin);
+        fs::remove_file(no_bin.join("binaries/linux64/probe.so")).unwrap();
+        let e = Fmu::load(&no_bin).unwrap_err();
+        assert!(matches!(e, ImportError::MissingBinary { .. }), "{e}");
+        let s = e.to_string();
+        assert!(
+            s.contains("no_bin") && s.contains("binaries/linux64/probe.so"),
+            "{s}"
+        );
+
+        let libm = [
+            "/lib/x86_64-linux-gnu/libm.so.6",
+            "/usr/lib/x86_64-linux-gnu/libm.so.6",
+            "/lib64/libm.so.6",
+        ]
+        .into_iter()
+        .find(|p| std::path::Path::new(p).exists());
+        if let Some(libm) = libm {
+            let other = root.join("other_lib");
+            copy_dir(dir, &other);
+            fs::copy(libm, other.join("binaries/linux64/probe.so")).unwrap();
+            let e = Fmu::load(&other).unwrap_err();
+            assert!(matches!(e, ImportError::MissingSymbols { .. }), "{e}");
+            let s = e.to_string();
+            assert!(
+                s.contains("other_lib")
+                    && s.contains("fmi2DoStep")
+                    && s.contains("fmi2Instantiate"),
+                "{s}"
+            );
+        } else {
+            eprintln!("note: no libm.so.6 found; missing-symbol case skipped");
+        }
+
+        let wrong_guid = root.join("wrong_guid");
+        copy_dir(dir, &wrong_guid);
+        let md = wrong_guid.join("modelDescription.xml");
+        fs::write(
+            &md,
+            fs::read_to_string(&md)
+                .unwrap()
+                .replace("{probe-guid-1}", "{other-guid}"),
+        )
+        .unwrap();
+        let fmu = Fmu::load(&wrong_guid).unwrap();
+        let e = fmu
+            .instantiate("g", Interface::CoSimulation, &InstanceOptions::default())
+            .map(|_| ())
+            .unwrap_err();
+        assert!(matches!(e, ImportError::Instantiation { .. }), "{e}");
+        let s = e.to_string();
+        assert!(
+            s.contains("wrong_guid") && s.contains("wrong GUID {other-guid}"),
+            "{s}"
+        );
+
+        let me_only = root.join("me_only");
+        copy_dir(dir, &me_only);
+        let md = me_only.join("modelDescription.xml");
+        let xml = fs::read_to_string(&md).unwrap();
+        let cs_line = xml
+            .lines()
+            .find(|l| l.contains("<CoSimulation"))
+            .unwrap()
+            .to_owned();
+        fs::write(&md, xml.replace(&cs_line, "")).unwrap();
+        let fmu = Fmu::load(&me_only).unwrap();
+        assert_eq!(fmu.info().cs_model_identifier, None);
+        let e = fmu
+            .instantiate("cs", Interface::CoSimulation, &InstanceOptions::default())
+            .map(|_| ())
+            .unwrap_err();
+        assert!(matches!(e, ImportError::UnsupportedInterface { .. }), "{e}");
+        assert!(
+            e.to_string().contains("me_only") && e.to_string().contains("CoSimulation"),
+            "{e}"
+        );
+        assert!(
+            fmu.instantiate("me", Interface::ModelExchange, &InstanceOptions::default())
+                .is_ok()
+        );
+
+        let bad_xml = root.join("bad_xml");
+        copy_dir(dir, &bad_xml);
+        let md = bad_xml.join("modelDescription.xml");
+        fs::write(
+            &md,
+            fs::read_to_string(&md)
+                .unwrap()
+                .replace(r#"valueReference="7""#, r#"valueReference="seven""#),
+        )
+        .unwrap();
+        let s = text(Fmu::load(&bad_xml));
+        assert!(
+            s.contains("bad_xml") && s.contains("variable 'x0'") && s.contains("seven"),
+            "{s}"
+        );
+    });
+}
