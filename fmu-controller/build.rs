@@ -1,5 +1,8 @@
 //! Generates the value-reference table from the model description (the one source of truth).
 fn main() {
     let dir = std::path::PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
-    fmu_build::generate(dir.join("../modelDescription/DOBController.xml"), "model_description.rs");
+    fmu_build::generate(
+        dir.join("../modelDescription/DOBController.xml"),
+        "model_description.rs",
+    );
 }

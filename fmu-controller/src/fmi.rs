@@ -116,7 +116,11 @@ impl Model for DOBController {
             vr::PHI_REF => m.phi_ref = v,
             vr::PSI => m.psi = v,
             vr::PHI => m.phi = v,
-            _ => *self.param(r).ok_or("not a settable variable of this model")? = v,
+            _ => {
+                *self
+                    .param(r)
+                    .ok_or("not a settable variable of this model")? = v
+            }
         }
         Ok(())
     }
@@ -132,7 +136,8 @@ impl Model for DOBController {
     }
 
     fn exit_initialization(&mut self, _t0: f64) -> Result<(), String> {
-        self.params.mode = Mode::from_code(self.mode_code).map_err(|e| format!("parameter mode: {e}"))?;
+        self.params.mode =
+            Mode::from_code(self.mode_code).map_err(|e| format!("parameter mode: {e}"))?;
         self.law = Some(Controller::new(self.params).map_err(|e| e.to_string())?);
         Ok(())
     }
@@ -140,7 +145,9 @@ impl Model for DOBController {
     fn do_step(&mut self, _t: f64, h: f64) -> Result<(), String> {
         let ts = self.params.ts;
         let n = samples_in(h, ts).ok_or_else(|| {
-            format!("communication step {h} s is not a whole multiple of the sample period Ts = {ts} s")
+            format!(
+                "communication step {h} s is not a whole multiple of the sample period Ts = {ts} s"
+            )
         })?;
         for _ in 0..n {
             self.sample();
@@ -160,12 +167,27 @@ impl Model for DOBController {
         w.f64s(
             "outputs",
             &[
-                o.u1, o.u2, o.tau_psi, o.tau_phi, o.tau_dis_hat_psi, o.tau_dis_hat_phi, o.e_psi,
-                o.e_phi, o.y_ref_psi, o.y_ref_phi,
+                o.u1,
+                o.u2,
+                o.tau_psi,
+                o.tau_phi,
+                o.tau_dis_hat_psi,
+                o.tau_dis_hat_phi,
+                o.e_psi,
+                o.e_phi,
+                o.y_ref_psi,
+                o.y_ref_phi,
             ],
         );
         w.bool("initialized", self.law.is_some());
-        w.f64s("law", &self.law.as_ref().map(Controller::state_vector).unwrap_or_default());
+        w.f64s(
+            "law",
+            &self
+                .law
+                .as_ref()
+                .map(Controller::state_vector)
+                .unwrap_or_default(),
+        );
     }
 
     fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), StateError> {
@@ -192,7 +214,12 @@ impl Model for DOBController {
         *self = DOBController {
             params: p,
             mode_code,
-            inputs: Measurements { psi_ref: i[0], phi_ref: i[1], psi: i[2], phi: i[3] },
+            inputs: Measurements {
+                psi_ref: i[0],
+                phi_ref: i[1],
+                psi: i[2],
+                phi: i[3],
+            },
             out: ControlOutput {
                 u1: o[0],
                 u2: o[1],
@@ -246,6 +273,10 @@ mod tests {
         assert_eq!(samples_in(0.01, 1e-3), Some(10));
         assert_eq!(samples_in(0.0015, 1e-3), None);
         assert_eq!(samples_in(1e-4, 1e-3), None);
-        assert_eq!(samples_in(0.1 + 0.2, 0.1), Some(3), "rounding of 0.1 + 0.2 is tolerated");
+        assert_eq!(
+            samples_in(0.1 + 0.2, 0.1),
+            Some(3),
+            "rounding of 0.1 + 0.2 is tolerated"
+        );
     }
 }

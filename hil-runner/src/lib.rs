@@ -1,1 +1,19 @@
-//! hil-runner
+//! Co-simulation master for the CE 150 FMUs: model validation and fixed-step stepping
+//! ([`system`]), master-side reference and disturbance sources ([`scenario`]),
+//! control-quality figures ([`metrics`]), CSV results ([`results`]) and plots ([`plot`]).
+
+pub mod ce150;
+pub mod cli;
+pub mod config;
+pub mod figures;
+pub mod fmi;
+pub mod hil;
+pub mod metrics;
+pub mod plot;
+pub mod report;
+pub mod results;
+pub mod run;
+pub mod scenario;
+pub mod system;
+#[cfg(test)]
+pub(crate) mod testing;

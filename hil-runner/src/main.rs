@@ -1,1 +1,17 @@
-fn main() {}
+//! `hil-runner`: co-simulate the CE 150 plant and controller FMUs (see `hil-runner --help`).
+
+use clap::Parser;
+use hil_runner::cli::{Cli, main_with};
+
+fn main() {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    let cli = Cli::parse();
+    let code = match main_with(&cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            1
+        }
+    };
+    std::process::exit(code);
+}

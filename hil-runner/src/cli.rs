@@ -1,0 +1,327 @@
+//! The `hil-runner` commands: `simulate`, `compare` and `info`.
+//!
+//! Exit status: 0 on success, 1 when the experiment could not start (bad file, invalid
+//! model, unloadable FMU), 2 when a run stopped early (its partial results are written).
+
+use crate::ce150;
+use crate::config::{Config, FmuEntry, InterfaceKind, parse_set};
+use crate::figures;
+use crate::fmi::{Causality, CoSimUnit, Fmu, InstanceOptions, Interface, ModelInfo};
+use crate::metrics::RunMetrics;
+use crate::report;
+use crate::run::{self, RunOptions, UnitLoader, write_json};
+use crate::system::{Order, StartValue};
+use anyhow::{Context, Result, bail};
+use clap::{Args, Parser, Subcommand};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Co-simulation master for the CE 150 helicopter FMUs.
+#[derive(Debug, Parser)]
+#[command(name = "hil-runner", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run one experiment (default: CE 150 loop on the paper scenario).
+    Simulate(SimulateArgs),
+    /// Run the dob, pd and pid controller modes on the same experiment.
+    Compare(CompareArgs),
+    /// Show an FMU's variables, interfaces and default experiment.
+    Info {
+        /// Path to a .fmu file or an unpacked FMU directory.
+        fmu: PathBuf,
+    },
+    /// Run the experiment against the MF624 card, real or emulated (hardware in the loop).
+    Hil(crate::hil::HilArgs),
+}
+
+/// Options shared by `simulate` and `compare`.
+#[derive(Debug, Clone, Args)]
+pub struct ExperimentArgs {
+    /// Plant FMU of the built-in loop.
+    #[arg(long, default_value = ce150::PLANT_FMU)]
+    pub plant: PathBuf,
+    /// Controller FMU of the built-in loop.
+    #[arg(long, default_value = ce150::CONTROLLER_FMU)]
+    pub controller: PathBuf,
+    /// Experiment file (TOML) replacing the built-in loop.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Start value or parameter, `instance.variable=value` (repeatable).
+    #[arg(long = "set", value_name = "INSTANCE.VAR=VALUE")]
+    pub sets: Vec<String>,
+    /// Stop time [s].
+    #[arg(long)]
+    pub stop: Option<f64>,
+    /// Communication step [s].
+    #[arg(long)]
+    pub step: Option<f64>,
+    /// Evaluation order of the units.
+    #[arg(long, value_parser = ["gauss-seidel", "jacobi"])]
+    pub order: Option<String>,
+    /// Interface of the plant FMU (me: integrated by the master's solver).
+    #[arg(long, value_parser = ["cs", "me"])]
+    pub interface: Option<String>,
+    /// Controller gains preset (`paper`: the paper's k, k1, l1, l2 per axis).
+    #[arg(long, value_parser = ["paper"])]
+    pub preset: Option<String>,
+    /// Scale the plant's a_psi, a_phi, tau_g, B_*, C_* by (1 + FRACTION).
+    #[arg(long, value_name = "FRACTION")]
+    pub mismatch: Option<f64>,
+    /// Output directory.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Also print the metrics JSON on stdout (the table then goes to stderr).
+    #[arg(long)]
+    pub json: bool,
+    /// Do not draw figures.
+    #[arg(long)]
+    pub no_plot: bool,
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    pub exp: ExperimentArgs,
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct CompareArgs {
+    #[command(flatten)]
+    pub exp: ExperimentArgs,
+}
+
+/// Loads units from FMU files through `fmi-import`.
+pub struct FmuLoader {
+    pub tolerance: Option<f64>,
+}
+
+impl UnitLoader for FmuLoader {
+    fn load(&mut self, instance: &str, entry: &FmuEntry) -> Result<Box<dyn CoSimUnit>> {
+        let fmu = Fmu::load(&entry.path)?;
+        let interface = match entry.interface {
+            InterfaceKind::Cs => Interface::CoSimulation,
+            InterfaceKind::Me => Interface::ModelExchange,
+        };
+        let opts = InstanceOptions {
+            logging_on: log::log_enabled!(target: "fmu", log::Level::Debug),
+            tolerance: self.tolerance,
+            max_solver_step: None,
+        };
+        Ok(fmu.instantiate(instance, interface, &opts)?)
+    }
+}
+
+/// The experiment the arguments describe, and the command-line adjustments.
+pub fn experiment(args: &ExperimentArgs) -> Result<(Config, RunOptions)> {
+    let mut cfg = match &args.config {
+        Some(path) => Config::load(path)?,
+        None => ce150::paper_config(&args.plant, &args.controller, InterfaceKind::Cs),
+    };
+    if let Some(i) = &args.interface {
+        let kind: InterfaceKind = i.parse().map_err(anyhow::Error::msg)?;
+        match cfg.fmus.get_mut("plant") {
+            Some(p) => p.interface = kind,
+            None => bail!(
+                "--interface applies to the instance 'plant', which the experiment does not have"
+            ),
+        }
+    }
+    if args.preset.as_deref() == Some("paper") {
+        ce150::apply_paper_preset(&mut cfg);
+    }
+    if let Some(m) = args.mismatch {
+        if !m.is_finite() || m <= -1.0 {
+            bail!("--mismatch {m}: the fraction must be finite and greater than -1");
+        }
+        ce150::apply_mismatch(&mut cfg, m);
+    }
+    let sets: Vec<(String, StartValue)> = args
+        .sets
+        .iter()
+        .map(|s| parse_set(s))
+        .collect::<Result<_, _>>()
+        .map_err(anyhow::Error::msg)?;
+    let order = args
+        .order
+        .as_deref()
+        .map(str::parse::<Order>)
+        .transpose()
+        .map_err(anyhow::Error::msg)?;
+    for (what, v) in [("--stop", args.stop), ("--step", args.step)] {
+        if let Some(v) = v
+            && (!v.is_finite() || v <= 0.0)
+        {
+            bail!("{what} {v}: must be a positive number");
+        }
+    }
+    let opts = RunOptions {
+        out_dir: Some(args.out.clone()),
+        plots: !args.no_plot,
+        stop: args.stop,
+        step: args.step,
+        order,
+        sets,
+        progress: true,
+        flush_each_row: false,
+    };
+    Ok((cfg, opts))
+}
+
+fn print_report(json: bool, table: &str, doc: &impl serde::Serialize) -> Result<()> {
+    if json {
+        eprint!("{table}");
+        println!("{}", serde_json::to_string_pretty(doc)?);
+    } else {
+        print!("{table}");
+    }
+    Ok(())
+}
+
+/// `simulate`; returns the exit status.
+pub fn simulate(args: &SimulateArgs) -> Result<i32> {
+    let (cfg, opts) = experiment(&args.exp)?;
+    let mut loader = FmuLoader {
+        tolerance: cfg.tolerance,
+    };
+    let outcome = run::run(&cfg, &mut loader, &opts)?;
+    print_report(
+        args.exp.json,
+        &report::table(&outcome.metrics),
+        &outcome.metrics,
+    )?;
+    eprintln!(
+        "wrote {} file(s) to {}",
+        outcome.files.len(),
+        args.exp.out.display()
+    );
+    Ok(if outcome.metrics.error.is_some() {
+        2
+    } else {
+        0
+    })
+}
+
+/// `compare`; returns the exit status.
+pub fn compare(args: &CompareArgs) -> Result<i32> {
+    let (base, opts) = experiment(&args.exp)?;
+    let mut loader = FmuLoader {
+        tolerance: base.tolerance,
+    };
+    let mut results = Vec::new();
+    for (label, value) in ce150::MODES {
+        let mut cfg = base.clone();
+        ce150::set_mode(&mut cfg, label, value);
+        let mut o = opts.clone();
+        o.out_dir = Some(args.exp.out.join(label));
+        o.plots = false;
+        eprintln!("running mode {label} ...");
+        let outcome = run::run(&cfg, &mut loader, &o).with_context(|| format!("mode {label}"))?;
+        results.push((label, outcome));
+    }
+    let doc: BTreeMap<&str, &RunMetrics> = results.iter().map(|(l, o)| (*l, &o.metrics)).collect();
+    std::fs::create_dir_all(&args.exp.out)?;
+    write_json(&args.exp.out.join("compare.json"), &doc)?;
+    if !args.exp.no_plot {
+        let runs: Vec<(&str, &crate::results::Trace)> =
+            results.iter().map(|(l, o)| (*l, &o.trace)).collect();
+        figures::compare_figures(&args.exp.out, &base.axes, &base.motors, &runs)?;
+    }
+    let rows: Vec<(&str, &RunMetrics)> = results.iter().map(|(l, o)| (*l, &o.metrics)).collect();
+    print_report(args.exp.json, &report::compare_table(&rows), &doc)?;
+    let failed = results.iter().any(|(_, o)| o.metrics.error.is_some());
+    Ok(if failed { 2 } else { 0 })
+}
+
+/// A human-readable summary of a model description.
+pub fn describe(info: &ModelInfo) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "model      {}", info.model_name);
+    let _ = writeln!(s, "FMI        {}", info.fmi_version);
+    let _ = writeln!(s, "GUID       {}", info.guid);
+    if let Some(d) = &info.description {
+        let _ = writeln!(s, "about      {d}");
+    }
+    if let Some(g) = &info.generation_tool {
+        let _ = writeln!(s, "generator  {g}");
+    }
+    let iface = |id: &Option<String>| {
+        id.as_deref()
+            .map_or("no".to_string(), |i| format!("yes ({i})"))
+    };
+    let _ = writeln!(s, "CoSim      {}", iface(&info.cs_model_identifier));
+    let _ = writeln!(s, "ModelExch  {}", iface(&info.me_model_identifier));
+    let _ = writeln!(
+        s,
+        "states     {}   event indicators {}",
+        info.n_states, info.n_event_indicators
+    );
+    match &info.default_experiment {
+        Some(d) => {
+            let f = |v: Option<f64>| v.map_or("-".to_string(), |v| v.to_string());
+            let _ = writeln!(
+                s,
+                "default    start {}  stop {}  step {}  tolerance {}",
+                f(d.start),
+                f(d.stop),
+                f(d.step),
+                f(d.tolerance)
+            );
+        }
+        None => {
+            let _ = writeln!(s, "default    (no default experiment)");
+        }
+    }
+    let _ = writeln!(
+        s,
+        "\n{:<22} {:>5} {:<8} {:<12} {:<11} {:>12} {:<8} description",
+        "variable", "vr", "type", "causality", "variability", "start", "unit"
+    );
+    let order = |c: Causality| match c {
+        Causality::Input => 0,
+        Causality::Output => 1,
+        Causality::Parameter => 2,
+        Causality::CalculatedParameter => 3,
+        Causality::Local => 4,
+        Causality::Independent => 5,
+    };
+    let mut vars: Vec<_> = info.variables.iter().collect();
+    vars.sort_by_key(|v| (order(v.causality), v.vr));
+    for v in vars {
+        let _ = writeln!(
+            s,
+            "{:<22} {:>5} {:<8} {:<12} {:<11} {:>12} {:<8} {}",
+            v.name,
+            v.vr,
+            format!("{:?}", v.ty),
+            format!("{:?}", v.causality),
+            format!("{:?}", v.variability),
+            v.start.as_deref().unwrap_or("-"),
+            v.unit.as_deref().unwrap_or(""),
+            v.description.as_deref().unwrap_or("")
+        );
+    }
+    s
+}
+
+/// `info`.
+pub fn info(path: &Path) -> Result<i32> {
+    let fmu = Fmu::load(path)?;
+    print!("{}", describe(fmu.info()));
+    Ok(0)
+}
+
+/// Runs a parsed command line; returns the exit status.
+pub fn main_with(cli: &Cli) -> Result<i32> {
+    match &cli.command {
+        Command::Simulate(a) => simulate(a),
+        Command::Compare(a) => compare(a),
+        Command::Info { fmu } => info(fmu),
+        Command::Hil(a) => crate::hil::hil(a),
+    }
+}

@@ -1,0 +1,480 @@
+//! The experiment file (TOML): FMUs, connections, start values, sources, timing,
+//! ordering, recorded columns and the signals metrics are computed on.
+//!
+//! ```toml
+//! scenario = "my-run"                 # name written to metrics.json
+//! stop_time = 60.0                    # [s]; else --stop, else the first FMU's default experiment
+//! step = 0.001                        # communication step [s]
+//! order = "gauss-seidel"              # or "jacobi"
+//! sequence = ["controller", "plant"]  # Gauss–Seidel order
+//! record = ["psi_ref", "plant.psi"]   # columns; default: every signal and connected output
+//!
+//! [fmus.plant]
+//! path = "dist/CE150Plant.fmu"        # relative to this file
+//! interface = "cs"                    # or "me" (integrated by the master)
+//! [fmus.controller]
+//! path = "dist/DOBController.fmu"
+//!
+//! [[connections]]
+//! from = "controller.u1"
+//! to = "plant.u1"
+//!
+//! [start]                             # start values and parameters
+//! "controller.mode" = 2
+//! [scale]                             # start = factor × (given or model-description start)
+//! "plant.a_psi" = 1.3
+//!
+//! [[signals]]                         # piecewise-constant sources computed by the master
+//! name = "psi_ref"
+//! to = ["controller.psi_ref"]
+//! times = [0, 15, 30, 45]
+//! values = [-20, 10, -30, 0]
+//! unit = "deg"                        # values given in degrees (stored in rad)
+//!
+//!
+//! [[axes]]                            # tracking metrics: output vs. reference signal
+//! name = "psi"
+//! output = "plant.psi"
+//! reference = "psi_ref"
+//! [[motors]]                          # effort and strain of a recorded input
+//! name = "u1"
+//! signal = "controller.u1"
+//! ```
+
+use crate::scenario::{Signal, Source};
+use crate::system::{Order, StartValue};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Which interface of an FMU the master instantiates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum InterfaceKind {
+    #[default]
+    Cs,
+    Me,
+}
+
+impl std::str::FromStr for InterfaceKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<InterfaceKind, String> {
+        match s {
+            "cs" => Ok(InterfaceKind::Cs),
+            "me" => Ok(InterfaceKind::Me),
+            _ => Err(format!("unknown interface '{s}' (expected cs or me)")),
+        }
+    }
+}
+
+/// One FMU instance.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FmuEntry {
+    pub path: PathBuf,
+    #[serde(default)]
+    pub interface: InterfaceKind,
+}
+
+/// An output → input connection.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConnectionEntry {
+    pub from: String,
+    pub to: String,
+}
+
+/// A piecewise-constant source.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SignalEntry {
+    pub name: String,
+    #[serde(default)]
+    pub to: Vec<String>,
+    pub times: Vec<f64>,
+    pub values: Vec<f64>,
+    /// `"deg"` converts the values to radians.
+    #[serde(default)]
+    pub unit: Option<String>,
+}
+
+/// A tracked axis for the metrics.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxisEntry {
+    pub name: String,
+    pub output: String,
+    pub reference: String,
+    /// `"rad"` plots the axis in degrees.
+    #[serde(default)]
+    pub unit: Option<String>,
+}
+
+/// A motor input for the metrics.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotorEntry {
+    pub name: String,
+    pub signal: String,
+}
+
+/// A whole experiment.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    #[serde(default = "default_scenario")]
+    pub scenario: String,
+    /// Label for metrics.json; derived from `controller.mode` when absent.
+    #[serde(default)]
+    pub mode: Option<String>,
+    #[serde(default)]
+    pub stop_time: Option<f64>,
+    #[serde(default)]
+    pub step: Option<f64>,
+    #[serde(default)]
+    pub start_time: Option<f64>,
+    #[serde(default)]
+    pub tolerance: Option<f64>,
+    #[serde(default = "default_order")]
+    pub order: String,
+    #[serde(default)]
+    pub sequence: Vec<String>,
+    pub fmus: BTreeMap<String, FmuEntry>,
+    #[serde(default)]
+    pub connections: Vec<ConnectionEntry>,
+    #[serde(default)]
+    pub start: BTreeMap<String, toml::Value>,
+    #[serde(default)]
+    pub scale: BTreeMap<String, f64>,
+    #[serde(default)]
+    pub signals: Vec<SignalEntry>,
+    #[serde(default)]
+    pub record: Option<Vec<String>>,
+    /// Drop recorded columns the FMUs lack instead of failing (the built-in loop).
+    #[serde(skip)]
+    pub record_optional: bool,
+    #[serde(default)]
+    pub axes: Vec<AxisEntry>,
+    #[serde(default)]
+    pub motors: Vec<MotorEntry>,
+}
+
+fn default_scenario() -> String {
+    "custom".into()
+}
+
+fn default_order() -> String {
+    "gauss-seidel".into()
+}
+
+/// The experiment file could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("cannot read {path}: {source}")]
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("{path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("{0}")]
+    Invalid(String),
+}
+
+/// Converts a TOML value to a start value; tables and arrays are rejected by name.
+pub fn start_value(name: &str, v: &toml::Value) -> Result<StartValue, ConfigError> {
+    match v {
+        toml::Value::Float(x) => Ok(StartValue::Real(*x)),
+        toml::Value::Integer(i) => Ok(StartValue::Integer(*i)),
+        toml::Value::Boolean(b) => Ok(StartValue::Boolean(*b)),
+        toml::Value::String(s) => Ok(StartValue::Text(s.clone())),
+        other => Err(ConfigError::Invalid(format!(
+            "start value '{name}' must be a number, boolean or string, not {}",
+            other.type_str()
+        ))),
+    }
+}
+
+impl Config {
+    /// Parses a TOML text; `path` only names the file in messages.
+    pub fn from_toml(text: &str, path: &str) -> Result<Config, ConfigError> {
+        let cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            path: path.into(),
+            message: e.to_string(),
+        })?;
+        cfg.check().map_err(|m| ConfigError::Parse {
+            path: path.into(),
+            message: m,
+        })?;
+        Ok(cfg)
+    }
+
+    /// Reads a file; relative FMU paths are taken relative to its directory.
+    pub fn load(path: &Path) -> Result<Config, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+            path: path.display().to_string(),
+            source,
+        })?;
+        let mut cfg = Config::from_toml(&text, &path.display().to_string())?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        for fmu in cfg.fmus.values_mut() {
+            if fmu.path.is_relative() {
+                fmu.path = base.join(&fmu.path);
+            }
+        }
+        Ok(cfg)
+    }
+
+    fn check(&self) -> Result<(), String> {
+        if self.fmus.is_empty() {
+            return Err("no [fmus] given".into());
+        }
+        self.order.parse::<Order>()?;
+        for (what, v) in [
+            ("stop_time", self.stop_time),
+            ("step", self.step),
+            ("start_time", self.start_time),
+        ] {
+            if let Some(v) = v
+                && !v.is_finite()
+            {
+                return Err(format!("{what} must be finite, got {v}"));
+            }
+        }
+        if let Some(h) = self.step
+            && h <= 0.0
+        {
+            return Err(format!("step must be positive, got {h}"));
+        }
+        for (name, f) in &self.scale {
+            if !f.is_finite() {
+                return Err(format!("scale factor of '{name}' must be finite"));
+            }
+        }
+        for s in &self.signals {
+            self.signal_of(s)?;
+        }
+        Ok(())
+    }
+
+    fn signal_of(&self, s: &SignalEntry) -> Result<Signal, String> {
+        let factor = match s.unit.as_deref() {
+            None | Some("rad") | Some("") => 1.0,
+            Some("deg") => std::f64::consts::PI / 180.0,
+            Some(u) => {
+                return Err(format!(
+                    "signal '{}': unknown unit '{u}' (expected deg or rad)",
+                    s.name
+                ));
+            }
+        };
+        Signal::new(s.times.clone(), s.values.clone())
+            .map(|sig| sig.scaled(factor))
+            .map_err(|e| format!("signal '{}': {e}", s.name))
+    }
+
+    /// The master-side sources.
+    pub fn sources(&self) -> Result<Vec<Source>, ConfigError> {
+        self.signals
+            .iter()
+            .map(|s| {
+                Ok(Source {
+                    name: s.name.clone(),
+                    signal: self.signal_of(s).map_err(ConfigError::Invalid)?,
+                    targets: s.to.clone(),
+                })
+            })
+            .collect()
+    }
+
+    /// The start values, in file order.
+    pub fn start_values(&self) -> Result<Vec<(String, StartValue)>, ConfigError> {
+        self.start
+            .iter()
+            .map(|(k, v)| Ok((k.clone(), start_value(k, v)?)))
+            .collect()
+    }
+
+    /// The evaluation order.
+    pub fn order(&self) -> Order {
+        self.order.parse().unwrap_or(Order::GaussSeidel)
+    }
+}
+
+/// Parses `instance.var=value` of `--set`: numbers, `true`/`false`, else text.
+pub fn parse_set(arg: &str) -> Result<(String, StartValue), String> {
+    let (name, value) = arg
+        .split_once('=')
+        .ok_or_else(|| format!("--set '{arg}': expected instance.variable=value"))?;
+    let (name, value) = (name.trim(), value.trim());
+    if !name.contains('.') {
+        return Err(format!(
+            "--set '{arg}': '{name}' is not of the form instance.variable"
+        ));
+    }
+    let v = if let Ok(i) = value.parse::<i64>() {
+        StartValue::Integer(i)
+    } else if let Ok(x) = value.parse::<f64>() {
+        StartValue::Real(x)
+    } else if value == "true" || value == "false" {
+        StartValue::Boolean(value == "true")
+    } else {
+        StartValue::Text(value.to_string())
+    };
+    Ok((name.to_string(), v))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const FULL: &str = r#"
+scenario = "demo"
+stop_time = 2.5
+step = 0.01
+order = "jacobi"
+sequence = ["b", "a"]
+record = ["ref", "a.y"]
+
+[fmus.a]
+path = "a.fmu"
+[fmus.b]
+path = "/abs/b.fmu"
+interface = "me"
+
+[[connections]]
+from = "a.y"
+to = "b.u"
+
+[start]
+"a.k" = 2
+"a.gain" = 0.5
+"a.on" = true
+"b.name" = "x"
+
+[scale]
+"b.m" = 1.3
+
+[[signals]]
+name = "ref"
+to = ["a.r"]
+times = [0, 1]
+values = [0, 90]
+unit = "deg"
+
+[[axes]]
+name = "y"
+output = "a.y"
+reference = "ref"
+"#;
+
+    #[test]
+    fn parses_every_section() {
+        let c = Config::from_toml(FULL, "demo.toml").unwrap();
+        assert_eq!(c.scenario, "demo");
+        assert_eq!((c.stop_time, c.step), (Some(2.5), Some(0.01)));
+        assert_eq!(c.order(), Order::Jacobi);
+        assert_eq!(c.sequence, vec!["b", "a"]);
+        assert_eq!(c.fmus["a"].interface, InterfaceKind::Cs);
+        assert_eq!(c.fmus["b"].interface, InterfaceKind::Me);
+        assert_eq!(
+            c.connections[0],
+            ConnectionEntry {
+                from: "a.y".into(),
+                to: "b.u".into()
+            }
+        );
+        let starts = c.start_values().unwrap();
+        assert!(starts.contains(&("a.k".into(), StartValue::Integer(2))));
+        assert!(starts.contains(&("a.gain".into(), StartValue::Real(0.5))));
+        assert!(starts.contains(&("a.on".into(), StartValue::Boolean(true))));
+        assert!(starts.contains(&("b.name".into(), StartValue::Text("x".into()))));
+        assert_eq!(c.scale["b.m"], 1.3);
+        let src = c.sources().unwrap();
+        assert_eq!(src[0].targets, vec!["a.r"]);
+        assert!((src[0].signal.value(1.0) - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
+        assert_eq!(
+            c.record.as_deref(),
+            Some(&["ref".to_string(), "a.y".to_string()][..])
+        );
+        assert_eq!(c.axes[0].output, "a.y");
+    }
+
+    #[test]
+    fn relative_fmu_paths_follow_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("exp.toml");
+        std::fs::write(&path, FULL).unwrap();
+        let c = Config::load(&path).unwrap();
+        assert_eq!(c.fmus["a"].path, dir.path().join("a.fmu"));
+        assert_eq!(c.fmus["b"].path, PathBuf::from("/abs/b.fmu"));
+    }
+
+    #[test]
+    fn errors_name_the_file_and_item() {
+        let e = Config::from_toml("stop_time = 1.0\n[fmus]\n", "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("x.toml") && e.contains("no [fmus]"), "{e}");
+        let e = Config::from_toml("order = \"sideways\"\n[fmus.a]\npath = \"a\"\n", "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("sideways"), "{e}");
+        let e = Config::from_toml(
+            "[fmus.a]\npath = \"a\"\n[[signals]]\nname = \"r\"\ntimes = [1, 0]\nvalues = [0, 1]\n",
+            "x.toml",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("signal 'r'") && e.contains("increase"), "{e}");
+        let e = Config::from_toml("[fmus.a]\npath = \"a\"\ntypo = 1\n", "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("typo"), "{e}");
+        let e = Config::from_toml("step = -1.0\n[fmus.a]\npath = \"a\"\n", "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("step must be positive"), "{e}");
+        let e = Config::load(Path::new("/nonexistent/exp.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("/nonexistent/exp.toml"), "{e}");
+        let c = Config::from_toml(
+            "[fmus.a]\npath = \"a\"\n[start]\n\"a.t\" = [1, 2]\n",
+            "x.toml",
+        )
+        .unwrap();
+        assert!(
+            c.start_values()
+                .unwrap_err()
+                .to_string()
+                .contains("'a.t' must be")
+        );
+    }
+
+    #[test]
+    fn set_arguments() {
+        assert_eq!(
+            parse_set("controller.mode=2").unwrap(),
+            ("controller.mode".into(), StartValue::Integer(2))
+        );
+        assert_eq!(
+            parse_set("plant.a_psi = 0.006").unwrap(),
+            ("plant.a_psi".into(), StartValue::Real(0.006))
+        );
+        assert_eq!(
+            parse_set("a.b=true").unwrap(),
+            ("a.b".into(), StartValue::Boolean(true))
+        );
+        assert_eq!(
+            parse_set("a.b=hello").unwrap(),
+            ("a.b".into(), StartValue::Text("hello".into()))
+        );
+        assert!(
+            parse_set("a.b")
+                .unwrap_err()
+                .contains("expected instance.variable=value")
+        );
+        assert!(parse_set("mode=2").unwrap_err().contains("'mode'"));
+    }
+}

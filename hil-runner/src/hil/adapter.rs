@@ -1,0 +1,425 @@
+//! [`Mf624Plant`]: the CE 150 behind an MF624 card, presented to the master as a unit with
+//! the plant FMU's interface (inputs `u1`, `u2`, `d_psi`, `d_phi`; outputs `psi`,
+//! `psi_dot`, `phi`, `phi_dot`, with the plant FMU's value references), so the built-in
+//! wiring, scenario, metrics and plots apply unchanged.
+//!
+//! One communication step `[t, t+h]` is one real-time period:
+//! DAC update (both motors together, LDAC) → sleep to the next absolute deadline → (emulated:
+//! the world advances by the period) → read the encoders → safety checks. The master then
+//! logs the sample and steps the controller, which closes the period.
+//!
+//! Safety: the first failure (a check, a card error, the overrun policy, a stop signal)
+//! drives the DACs to 0 V and clears DACEN before the step returns its error; so do
+//! `terminate` and, as a last resort, `Drop` (a failing controller, a panic). The final
+//! register state goes to `card_final.json` when a path is given.
+
+use super::config::HilConfig;
+use super::device::{CardBackend, CardSnapshot};
+use super::rt_loop::Pacer;
+use super::safety::{StallMonitor, StopReason, check_loopback};
+use super::signals;
+use crate::fmi::{Causality, CoSimUnit, FmuError, Initial, ModelInfo, Status, VarInfo, VarType, Variability};
+use mf624::regs::{DAC_ZERO, dac_code_to_volts, volts_to_dac_code};
+use mf624::{Axis, CardOptions, EncoderTracker, Mf624, Motor, WiringConfig};
+use realtime::{TimerError, TimingStats};
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex, MutexGuard};
+
+/// Value references, the same as the plant FMU's (`modelDescription/CE150Plant.xml`).
+pub mod vr {
+    pub const U1: u32 = 0;
+    pub const U2: u32 = 1;
+    pub const D_PSI: u32 = 2;
+    pub const D_PHI: u32 = 3;
+    pub const PSI: u32 = 4;
+    pub const PSI_DOT: u32 = 5;
+    pub const PHI: u32 = 6;
+    pub const PHI_DOT: u32 = 7;
+}
+
+/// Time constant of the low-pass filter on the encoder difference quotient that gives
+/// `psi_dot` and `phi_dot` [s]. One count per 1 ms period is already 2.9 rad/s, so the raw
+/// quotient is mostly quantization noise; 20 ms keeps the ≈ 1 Hz body dynamics.
+pub const RATE_FILTER_TAU_S: f64 = 0.02;
+
+/// What the adapter leaves behind for the command: filled when the card is shut down.
+#[derive(Debug, Clone, Default)]
+pub struct HilReport {
+    pub stop: Option<StopReason>,
+    pub timing: Option<TimingStats>,
+    pub snapshot: Option<CardSnapshot>,
+    /// Master time of the last sample the adapter delivered.
+    pub last_sample_time: Option<f64>,
+    /// Periods stepped.
+    pub periods: u64,
+    /// Non-zero disturbance torques reached a device that cannot apply them.
+    pub disturbances_ignored: bool,
+}
+
+/// The report, shared with the command that reads it after the run.
+pub type SharedReport = Arc<Mutex<HilReport>>;
+
+/// Locks the report; it is plain data, valid even if a holder panicked.
+pub fn lock(report: &SharedReport) -> MutexGuard<'_, HilReport> {
+    report.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn variable(name: &str, vr: u32, causality: Causality, unit: &str, description: &str) -> VarInfo {
+    let input = causality == Causality::Input;
+    VarInfo {
+        name: name.into(),
+        vr,
+        ty: VarType::Real,
+        causality,
+        variability: Variability::Continuous,
+        initial: if input { None } else { Some(Initial::Calculated) },
+        start: input.then(|| "0".into()),
+        unit: Some(unit.into()),
+        description: Some(description.into()),
+    }
+}
+
+/// The adapter's model description.
+pub fn model_info(device: &str) -> ModelInfo {
+    use Causality::{Input, Output};
+    ModelInfo {
+        model_name: "CE150 via MF624".into(),
+        guid: "{ce150-mf624-adapter}".into(),
+        fmi_version: "2.0".into(),
+        description: Some(format!("CE 150 helicopter through the {device}")),
+        generation_tool: None,
+        cs_model_identifier: None,
+        me_model_identifier: None,
+        variables: vec![
+            variable("u1", vr::U1, Input, "1", "Main motor command [MU], to the DAC via volts_per_mu"),
+            variable("u2", vr::U2, Input, "1", "Side motor command [MU], to the DAC via volts_per_mu"),
+            variable("d_psi", vr::D_PSI, Input, "N.m", "Disturbance torque (applied by an emulated plant only)"),
+            variable("d_phi", vr::D_PHI, Input, "N.m", "Disturbance torque (applied by an emulated plant only)"),
+            variable("psi", vr::PSI, Output, "rad", "Elevation from the encoder count"),
+            variable("psi_dot", vr::PSI_DOT, Output, "rad/s", "Elevation rate, filtered encoder difference"),
+            variable("phi", vr::PHI, Output, "rad", "Azimuth from the encoder count"),
+            variable("phi_dot", vr::PHI_DOT, Output, "rad/s", "Azimuth rate, filtered encoder difference"),
+        ],
+        default_experiment: None,
+        n_states: 0,
+        n_event_indicators: 0,
+    }
+}
+
+/// The CE 150 through an MF624 on bus `B`.
+pub struct Mf624Plant<B: CardBackend> {
+    name: String,
+    info: ModelInfo,
+    dev: Mf624<B>,
+    wiring: WiringConfig,
+    loopback: Option<[u8; 2]>,
+    loopback_tolerance_v: f64,
+    pacer: Pacer,
+    trackers: [EncoderTracker; 2],
+    /// Values by value reference.
+    values: [f64; 8],
+    /// Motor voltages as the DAC codes represent them.
+    written_volts: [f64; 2],
+    written_codes: [u16; 8],
+    stall: [StallMonitor; 2],
+    t_done: f64,
+    periods: u64,
+    stopped: bool,
+    warned_disturbances: bool,
+    final_json: Option<PathBuf>,
+    report: SharedReport,
+}
+
+const AXES: [Axis; 2] = [Axis::Psi, Axis::Phi];
+
+impl<B: CardBackend> Mf624Plant<B> {
+    /// Nothing touches the card before `enter_initialization`.
+    pub fn new(name: &str, bus: B, pacer: Pacer, cfg: &HilConfig, final_json: Option<PathBuf>, report: SharedReport) -> Result<Self, String> {
+        cfg.validate()?;
+        let wiring = cfg.wiring.clone();
+        let loopback = cfg.safety.loopback_adc.or_else(|| bus.implied_loopback(&wiring));
+        let threshold = cfg.safety.stall_fraction * 10.0;
+        let stall = [
+            StallMonitor::new(Axis::Psi, Motor::U1, cfg.safety.stall_time_s, threshold),
+            StallMonitor::new(Axis::Phi, Motor::U2, cfg.safety.stall_time_s, threshold),
+        ];
+        let info = model_info(&bus.label());
+        let options = CardOptions { adc_poll_limit: cfg.card.adc_poll_limit, ..CardOptions::default() };
+        Ok(Mf624Plant {
+            name: name.into(),
+            info,
+            dev: Mf624::with_options(bus, options),
+            wiring,
+            loopback,
+            loopback_tolerance_v: cfg.safety.loopback_tolerance_v,
+            pacer,
+            trackers: Default::default(),
+            values: [0.0; 8],
+            written_volts: [0.0; 2],
+            written_codes: [DAC_ZERO; 8],
+            stall,
+            t_done: 0.0,
+            periods: 0,
+            stopped: false,
+            warned_disturbances: false,
+            final_json,
+            report,
+        })
+    }
+
+    /// The driver, e.g. to inspect an emulated card in tests.
+    pub fn device(&self) -> &Mf624<B> {
+        &self.dev
+    }
+
+    fn error(&self, call: &'static str, time: Option<f64>, message: String) -> FmuError {
+        FmuError { instance: self.name.clone(), call, time, status: Status::Error, message }
+    }
+
+    fn read_axes(&mut self, dt: Option<f64>) -> Result<(), StopReason> {
+        let mut angles = [0.0; 2];
+        for (k, axis) in AXES.into_iter().enumerate() {
+            let ch = self.wiring.axis(axis).encoder;
+            let raw = self.dev.read_encoder(ch).map_err(|e| StopReason::Card(e.to_string()))?;
+            let delta = match dt {
+                Some(_) => self.trackers[k].update(raw),
+                None => {
+                    self.trackers[k] = EncoderTracker::new(i64::from(raw));
+                    self.trackers[k].update(raw)
+                }
+            };
+            self.wiring.check_jump(axis, delta).map_err(|e| StopReason::Safety(e.to_string()))?;
+            angles[k] = self.wiring.counts_to_rad(axis, self.trackers[k].position());
+        }
+        let (angle_vr, rate_vr) = ([vr::PSI, vr::PHI], [vr::PSI_DOT, vr::PHI_DOT]);
+        for k in 0..2 {
+            let (a, r) = (angle_vr[k] as usize, rate_vr[k] as usize);
+            match dt {
+                Some(dt) if dt > 0.0 => {
+                    let raw_rate = (angles[k] - self.values[a]) / dt;
+                    self.values[r] += (raw_rate - self.values[r]) * dt / (RATE_FILTER_TAU_S + dt);
+                }
+                Some(_) => {}
+                None => self.values[r] = 0.0,
+            }
+            self.values[a] = angles[k];
+        }
+        self.wiring.check_envelope(angles[0], angles[1]).map_err(|e| StopReason::Safety(e.to_string()))
+    }
+
+    /// One period; an `Err` is the reason to stop.
+    fn period(&mut self, t: f64, h: f64) -> Result<(), StopReason> {
+        if let Some(sig) = signals::pending() {
+            return Err(StopReason::Signal(sig));
+        }
+        self.dev.bus_mut().inject_faults(t, &self.wiring);
+        let volts = [self.values[vr::U1 as usize], self.values[vr::U2 as usize]].map(|u| self.wiring.mu_to_volts(u));
+        let (c1, c2) = (self.wiring.dac_u1, self.wiring.dac_u2);
+        self.dev
+            .write_dacs_synchronous(&[(c1, volts[0]), (c2, volts[1])])
+            .map_err(|e| StopReason::Card(e.to_string()))?;
+        for (ch, v) in [(c1, volts[0]), (c2, volts[1])] {
+            self.written_codes[usize::from(ch)] = volts_to_dac_code(v);
+        }
+        self.written_volts = [c1, c2].map(|ch| dac_code_to_volts(self.written_codes[usize::from(ch)]));
+
+        let dt = self.pacer.wait().map_err(|e| match e {
+            TimerError::Overrun { .. } => StopReason::Overrun(e.to_string()),
+            other => StopReason::Card(other.to_string()),
+        })?;
+        // A signal that arrived during the sleep stops the run now, not a period later.
+        if let Some(sig) = signals::pending() {
+            return Err(StopReason::Signal(sig));
+        }
+        self.dev.bus_mut().advance(dt).map_err(StopReason::World)?;
+        self.read_axes(Some(dt))?;
+
+        if let Some([a, b]) = self.loopback {
+            let adc = self.dev.read_adc((1 << a) | (1 << b)).map_err(|e| StopReason::Card(e.to_string()))?;
+            check_loopback(self.written_volts, [adc[usize::from(a)], adc[usize::from(b)]], self.loopback_tolerance_v)
+                .map_err(StopReason::Safety)?;
+        }
+        for k in 0..2 {
+            self.stall[k]
+                .check(t + h, self.written_volts[k], self.trackers[k].position())
+                .map_err(StopReason::Safety)?;
+        }
+        Ok(())
+    }
+
+    /// Drives the DACs to 0 V and clears DACEN (first, before anything else), then records
+    /// the statistics and the final register state. Only the first call does anything.
+    fn shutdown(&mut self, reason: StopReason) {
+        if self.stopped {
+            return;
+        }
+        self.stopped = true;
+        let shutdown = self.dev.safe_shutdown();
+        self.written_codes = [DAC_ZERO; 8];
+        if let Err(e) = &shutdown {
+            log::error!("{}: safe shutdown of the card failed: {e}", self.name);
+        }
+        let timing = self.pacer.finish();
+        let snapshot = self.dev.bus_mut().snapshot(&self.written_codes);
+        if let Some(path) = &self.final_json {
+            let doc = serde_json::json!({
+                "stop_reason": reason.to_string(),
+                "stop": &reason,
+                "last_sample_time_s": self.t_done,
+                "periods": self.periods,
+                "safe_shutdown_ok": shutdown.is_ok(),
+                "card": &snapshot,
+            });
+            let text = serde_json::to_string_pretty(&doc).unwrap_or_default() + "\n";
+            if let Err(e) = std::fs::write(path, text) {
+                log::error!("cannot write {}: {e}", path.display());
+            }
+        }
+        let mut r = lock(&self.report);
+        r.stop = Some(reason);
+        r.timing = Some(timing);
+        r.snapshot = Some(snapshot);
+        r.last_sample_time = Some(self.t_done);
+        r.periods = self.periods;
+    }
+}
+
+impl<B: CardBackend> CoSimUnit for Mf624Plant<B> {
+    fn instance_name(&self) -> &str {
+        &self.name
+    }
+
+    fn info(&self) -> &ModelInfo {
+        &self.info
+    }
+
+    fn setup_experiment(&mut self, start: f64, _stop: Option<f64>, _tolerance: Option<f64>) -> Result<(), FmuError> {
+        self.t_done = start;
+        Ok(())
+    }
+
+    /// Initializes the card (DACs at 0 V before DACEN, encoders zeroed) and takes the first
+    /// encoder reading.
+    fn enter_initialization(&mut self) -> Result<(), FmuError> {
+        let t = Some(self.t_done);
+        self.dev.init().map_err(|e| self.error("fmi2EnterInitializationMode", t, format!("card init: {e}")))?;
+        if let Err(reason) = self.read_axes(None) {
+            let message = reason.to_string();
+            self.shutdown(reason);
+            return Err(self.error("fmi2EnterInitializationMode", t, message));
+        }
+        Ok(())
+    }
+
+    /// Starts the real-time schedule: period 0 begins now.
+    fn exit_initialization(&mut self) -> Result<(), FmuError> {
+        if let Err(e) = self.pacer.start() {
+            let message = e.to_string();
+            self.shutdown(StopReason::Card(message.clone()));
+            return Err(self.error("fmi2ExitInitializationMode", Some(self.t_done), message));
+        }
+        Ok(())
+    }
+
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmuError> {
+        if vrs.len() != values.len() {
+            return Err(self.error("fmi2SetReal", None, format!("{} value references for {} values", vrs.len(), values.len())));
+        }
+        for (&r, &v) in vrs.iter().zip(values) {
+            let Some(var) = self.info.variables.iter().find(|var| var.vr == r) else {
+                return Err(self.error("fmi2SetReal", None, format!("unknown value reference {r}")));
+            };
+            if var.causality != Causality::Input {
+                return Err(self.error("fmi2SetReal", None, format!("'{}' is an output and cannot be set", var.name)));
+            }
+            if !v.is_finite() {
+                return Err(self.error("fmi2SetReal", None, format!("'{}' = {v} is not finite", var.name)));
+            }
+            self.values[r as usize] = v;
+        }
+        if vrs.iter().any(|&r| r == vr::D_PSI || r == vr::D_PHI) {
+            let d = [self.values[vr::D_PSI as usize], self.values[vr::D_PHI as usize]];
+            if !self.dev.bus_mut().set_disturbances(d) && d != [0.0, 0.0] && !self.warned_disturbances {
+                self.warned_disturbances = true;
+                lock(&self.report).disturbances_ignored = true;
+                log::warn!("{}: the scenario's disturbance torques cannot be applied to a physical plant; ignored", self.name);
+            }
+        }
+        Ok(())
+    }
+
+    fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), FmuError> {
+        if vrs.len() != values.len() {
+            return Err(self.error("fmi2GetReal", None, format!("{} value references for {} values", vrs.len(), values.len())));
+        }
+        for (&r, v) in vrs.iter().zip(values.iter_mut()) {
+            *v = *self
+                .values
+                .get(r as usize)
+                .ok_or_else(|| self.error("fmi2GetReal", None, format!("unknown value reference {r}")))?;
+        }
+        Ok(())
+    }
+
+    fn set_integer(&mut self, vrs: &[u32], _: &[i32]) -> Result<(), FmuError> {
+        no_such("fmi2SetInteger", self, vrs)
+    }
+
+    fn get_integer(&mut self, vrs: &[u32], _: &mut [i32]) -> Result<(), FmuError> {
+        no_such("fmi2GetInteger", self, vrs)
+    }
+
+    fn set_boolean(&mut self, vrs: &[u32], _: &[bool]) -> Result<(), FmuError> {
+        no_such("fmi2SetBoolean", self, vrs)
+    }
+
+    fn get_boolean(&mut self, vrs: &[u32], _: &mut [bool]) -> Result<(), FmuError> {
+        no_such("fmi2GetBoolean", self, vrs)
+    }
+
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), FmuError> {
+        if self.stopped {
+            return Err(self.error("fmi2DoStep", Some(t), "the card has been shut down".into()));
+        }
+        if !(h.is_finite() && h > 0.0) {
+            return Err(self.error("fmi2DoStep", Some(t), format!("communication step {h} must be positive")));
+        }
+        match self.period(t, h) {
+            Ok(()) => {
+                self.t_done = t + h;
+                self.periods += 1;
+                Ok(())
+            }
+            Err(reason) => {
+                let message = reason.to_string();
+                self.shutdown(reason);
+                Err(self.error("fmi2DoStep", Some(t), message))
+            }
+        }
+    }
+
+    fn terminate(&mut self) -> Result<(), FmuError> {
+        self.shutdown(StopReason::Completed);
+        Ok(())
+    }
+}
+
+fn no_such<B: CardBackend>(call: &'static str, p: &Mf624Plant<B>, vrs: &[u32]) -> Result<(), FmuError> {
+    match vrs.first() {
+        None => Ok(()),
+        Some(r) => Err(p.error(call, None, format!("no variable of this type has value reference {r}"))),
+    }
+}
+
+impl<B: CardBackend> Drop for Mf624Plant<B> {
+    fn drop(&mut self) {
+        if !self.stopped {
+            let why = if std::thread::panicking() {
+                "a panic unwound through the control loop"
+            } else {
+                "the master ended the run before its stop time"
+            };
+            self.shutdown(StopReason::Aborted(why.into()));
+        }
+    }
+}

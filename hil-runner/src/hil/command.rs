@@ -1,0 +1,370 @@
+//! `hil-runner hil`: the experiment of `simulate` with the plant instance replaced by the
+//! MF624 adapter, on the real card (`--device /dev/uioN`) or the emulated one
+//! (`--device emulated`, driving the plant FMU given by `--plant`).
+//!
+//! Outputs are those of `simulate` (results.csv, written through row by row; metrics.json;
+//! figures) plus `timing` and `hil` objects in metrics.json and `card_final.json`, the card's
+//! register state after the safe shutdown.
+//!
+//! Exit status: 0 for a completed run and for Ctrl-C (SIGINT, after the safe stop); 143 for
+//! SIGTERM; 2 for every other early stop (safety check, card error, overrun policy, failing
+//! unit); 1 when the run could not start; 101 when a panic unwound through the loop (the
+//! card is shut down on the way).
+
+use super::adapter::{self, HilReport, Mf624Plant, SharedReport};
+use super::config::HilConfig;
+use super::device::{EmulatedBackend, LatencyClock};
+use super::faults::FaultSpec;
+use super::rt_loop::{ClockKind, Pacer, parse_overrun};
+use super::world::PlantWorld;
+use super::signals;
+use crate::cli::{ExperimentArgs, FmuLoader};
+use crate::config::{Config, FmuEntry, InterfaceKind};
+use crate::fmi::{CoSimUnit, Fmu, InstanceOptions, Interface};
+use crate::report;
+use crate::run::{self, DEFAULT_STEP, UnitLoader, write_json};
+use crate::system::{StartValue, steps_between};
+use anyhow::{Context, Result, anyhow, bail};
+use clap::Args;
+use mf624::uio::UioBus;
+use realtime::{OverrunPolicy, RealtimeStatus, VirtualClock, try_realtime};
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+/// The instance the adapter replaces.
+pub const PLANT_INSTANCE: &str = "plant";
+
+/// The register state file written at the end of every run.
+pub const CARD_FINAL: &str = "card_final.json";
+
+/// Variables of the adapter; other `plant.*` settings are parameters of the emulated plant.
+const ADAPTER_VARIABLES: [&str; 8] = ["u1", "u2", "d_psi", "d_phi", "psi", "psi_dot", "phi", "phi_dot"];
+
+#[derive(Debug, Clone, Args)]
+pub struct HilArgs {
+    #[command(flatten)]
+    pub exp: ExperimentArgs,
+    /// `emulated`, or the UIO device node of the `uio_mf624` driver (`/dev/uioN`).
+    #[arg(long, default_value = "emulated")]
+    pub device: String,
+    /// Clock of the emulated card: `virtual` (deterministic, no sleeping) or `wall`. A real
+    /// card always runs on the wall clock.
+    #[arg(long, value_parser = ["virtual", "wall"])]
+    pub clock: Option<String>,
+    /// Missed deadlines: `count`, or `stop:N` after N consecutive ones.
+    #[arg(long, default_value = "count")]
+    pub overrun: String,
+    /// HIL configuration (TOML): `[wiring]`, `[safety]`, `[card]`.
+    #[arg(long, value_name = "FILE")]
+    pub wiring: Option<PathBuf>,
+    /// Fault injected into the emulated card, `KIND@T[:ARG]` (repeatable): encoder-stuck,
+    /// encoder-jump, dac-dead, adc-timeout, delay@T:US, panic.
+    #[arg(long = "fault", value_name = "SPEC")]
+    pub faults: Vec<String>,
+    /// SCHED_FIFO priority of the loop on the wall clock.
+    #[arg(long, default_value_t = 80)]
+    pub priority: i32,
+}
+
+/// Which card.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Device {
+    Emulated,
+    /// `/dev/uioN`.
+    Uio(u32),
+}
+
+impl std::str::FromStr for Device {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Device, String> {
+        if s == "emulated" {
+            return Ok(Device::Emulated);
+        }
+        s.strip_prefix("/dev/uio")
+            .and_then(|n| n.parse().ok())
+            .map(Device::Uio)
+            .ok_or_else(|| format!("--device '{s}': expected emulated or /dev/uioN"))
+    }
+}
+
+/// `plant.*` settings that belong to the emulated plant rather than the adapter.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct WorldSettings {
+    pub values: Vec<(String, StartValue)>,
+    pub scales: Vec<(String, f64)>,
+}
+
+fn world_name(full: &str) -> Option<&str> {
+    full.strip_prefix("plant.").filter(|v| !ADAPTER_VARIABLES.contains(v))
+}
+
+/// Moves the plant-parameter settings (config `start`, `--set`, `scale`/`--mismatch`) out of
+/// the experiment, since the adapter has no parameters.
+pub fn take_world_settings(cfg: &mut Config, sets: &mut Vec<(String, StartValue)>) -> Result<WorldSettings> {
+    let mut w = WorldSettings::default();
+    let keys: Vec<String> = cfg.start.keys().filter(|k| world_name(k).is_some()).cloned().collect();
+    for k in keys {
+        if let Some(v) = cfg.start.remove(&k) {
+            let value = crate::config::start_value(&k, &v)?;
+            w.values.push((world_name(&k).unwrap_or_default().to_string(), value));
+        }
+    }
+    sets.retain(|(k, v)| match world_name(k) {
+        Some(name) => {
+            w.values.push((name.to_string(), v.clone()));
+            false
+        }
+        None => true,
+    });
+    let keys: Vec<String> = cfg.scale.keys().filter(|k| world_name(k).is_some()).cloned().collect();
+    for k in keys {
+        if let Some(f) = cfg.scale.remove(&k) {
+            w.scales.push((world_name(&k).unwrap_or_default().to_string(), f));
+        }
+    }
+    Ok(w)
+}
+
+/// Everything needed to build the adapter when the master asks for the plant unit.
+struct PlantSetup {
+    device: Device,
+    clock: ClockKind,
+    policy: OverrunPolicy,
+    hil: HilConfig,
+    faults: Vec<FaultSpec>,
+    world: WorldSettings,
+    entry: FmuEntry,
+    t0: f64,
+    h: f64,
+    cycles: usize,
+    virtual_clock: VirtualClock,
+    final_json: PathBuf,
+    report: SharedReport,
+}
+
+impl PlantSetup {
+    fn world_unit(&self) -> Result<PlantWorld> {
+        let fmu = Fmu::load(&self.entry.path)?;
+        let interface = match self.entry.interface {
+            InterfaceKind::Cs => Interface::CoSimulation,
+            InterfaceKind::Me => Interface::ModelExchange,
+        };
+        let mut values = self.world.values.clone();
+        for (name, factor) in &self.world.scales {
+            let given = values.iter().rev().find(|(n, _)| n == name).and_then(|(_, v)| match v {
+                StartValue::Real(x) => Some(*x),
+                StartValue::Integer(i) => Some(*i as f64),
+                _ => None,
+            });
+            let base = given
+                .or_else(|| fmu.info().variable(name)?.start.as_deref()?.trim().parse().ok())
+                .ok_or_else(|| anyhow!("cannot scale 'plant.{name}': the emulated plant has no such numeric parameter"))?;
+            values.push((name.clone(), StartValue::Real(base * factor)));
+        }
+        let unit: Box<dyn CoSimUnit> = fmu.instantiate("emulated_plant", interface, &InstanceOptions::default())?;
+        PlantWorld::new(unit, self.hil.wiring.clone(), &values, self.t0)
+            .map_err(|e| anyhow!("emulated plant {}: {e}", self.entry.path.display()))
+    }
+
+    fn build(&self) -> Result<Box<dyn CoSimUnit>> {
+        let pacer = Pacer::new(self.clock, self.h, self.policy, self.virtual_clock.clone(), self.cycles)
+            .map_err(anyhow::Error::msg)?;
+        let final_json = Some(self.final_json.clone());
+        let unit: Box<dyn CoSimUnit> = match self.device {
+            Device::Emulated => {
+                let latency = match self.clock {
+                    ClockKind::Virtual => LatencyClock::Virtual(self.virtual_clock.clone()),
+                    ClockKind::Wall => LatencyClock::Wall,
+                };
+                let bus = EmulatedBackend::new(self.world_unit()?, self.faults.clone(), latency);
+                Box::new(Mf624Plant::new(PLANT_INSTANCE, bus, pacer, &self.hil, final_json, self.report.clone()).map_err(anyhow::Error::msg)?)
+            }
+            Device::Uio(n) => {
+                let bus = UioBus::open_index(n).with_context(|| format!("opening /dev/uio{n}"))?;
+                Box::new(Mf624Plant::new(PLANT_INSTANCE, bus, pacer, &self.hil, final_json, self.report.clone()).map_err(anyhow::Error::msg)?)
+            }
+        };
+        Ok(unit)
+    }
+}
+
+/// FMUs for every instance except the plant, which becomes the adapter.
+struct HilLoader {
+    fmus: FmuLoader,
+    plant: PlantSetup,
+}
+
+impl UnitLoader for HilLoader {
+    fn load(&mut self, instance: &str, entry: &FmuEntry) -> Result<Box<dyn CoSimUnit>> {
+        if instance == PLANT_INSTANCE { self.plant.build() } else { self.fmus.load(instance, entry) }
+    }
+}
+
+fn realtime_json(rt: &Option<RealtimeStatus>) -> serde_json::Value {
+    match rt {
+        Some(s) => serde_json::json!({
+            "sched_fifo": s.sched_fifo, "priority": s.priority, "memory_locked": s.memory_locked, "warning": s.warning,
+        }),
+        None => serde_json::Value::Null,
+    }
+}
+
+/// The `timing` object of DESIGN.md §5 and the `hil` object with the rest of the run.
+pub fn timing_objects(r: &HilReport, device: &str, clock: ClockKind, args_overrun: &str, rt: &Option<RealtimeStatus>, faults: &[FaultSpec]) -> (serde_json::Value, serde_json::Value) {
+    let t = r.timing.unwrap_or_default();
+    let timing = serde_json::json!({
+        "period_s": t.period_s,
+        "latency_p50_us": t.latency_p50_us,
+        "latency_p99_us": t.latency_p99_us,
+        "latency_max_us": t.latency_max_us,
+        "missed_deadlines": t.missed_deadlines,
+        "cycles": t.cycles,
+    });
+    let stop = r.stop.clone();
+    let hil = serde_json::json!({
+        "device": device,
+        "clock": if clock == ClockKind::Wall { "wall" } else { "virtual" },
+        "overrun_policy": args_overrun,
+        "stop_reason": stop.as_ref().map(|s| s.to_string()),
+        "exit_code": stop.as_ref().map_or(2, |s| s.exit_code()),
+        "periods": r.periods,
+        "last_sample_time_s": r.last_sample_time,
+        "compute_p50_us": t.compute_p50_us,
+        "compute_max_us": t.compute_max_us,
+        "jitter_max_us": t.jitter_max_us,
+        "realtime": realtime_json(rt),
+        "faults": faults.iter().map(|f| f.to_string()).collect::<Vec<_>>(),
+        "disturbances_ignored": r.disturbances_ignored,
+    });
+    (timing, hil)
+}
+
+/// Runs `hil`; returns the exit status.
+pub fn hil(args: &HilArgs) -> Result<i32> {
+    let (mut cfg, mut opts) = crate::cli::experiment(&args.exp)?;
+    let device: Device = args.device.parse().map_err(anyhow::Error::msg)?;
+    let clock = match (args.clock.as_deref(), &device) {
+        (Some("virtual"), Device::Uio(_)) => bail!("--clock virtual needs --device emulated: a real card runs on the wall clock"),
+        (Some(c), _) => c.parse().map_err(anyhow::Error::msg)?,
+        (None, Device::Emulated) => ClockKind::Virtual,
+        (None, Device::Uio(_)) => ClockKind::Wall,
+    };
+    let policy = parse_overrun(&args.overrun).map_err(anyhow::Error::msg)?;
+    let faults: Vec<FaultSpec> = args.faults.iter().map(|f| f.parse()).collect::<Result<_, String>>().map_err(anyhow::Error::msg)?;
+    if !faults.is_empty() && device != Device::Emulated {
+        bail!("--fault needs --device emulated: faults are injected into the emulated card");
+    }
+    let hil_cfg = match &args.wiring {
+        Some(p) => HilConfig::load(p).map_err(anyhow::Error::msg)?,
+        None => HilConfig::default(),
+    };
+    let entry = cfg
+        .fmus
+        .get(PLANT_INSTANCE)
+        .cloned()
+        .ok_or_else(|| anyhow!("the experiment has no instance '{PLANT_INSTANCE}' for the card to stand in for"))?;
+    let world = take_world_settings(&mut cfg, &mut opts.sets)?;
+    if device != Device::Emulated && (!world.values.is_empty() || !world.scales.is_empty()) {
+        let names: Vec<&str> = world.values.iter().map(|(n, _)| n.as_str()).chain(world.scales.iter().map(|(n, _)| n.as_str())).collect();
+        bail!("plant parameters cannot be set on a physical plant: plant.{}", names.join(", plant."));
+    }
+
+    // The pacer's period and the master's step must be the same number.
+    let h = opts.step.or(cfg.step).unwrap_or(DEFAULT_STEP);
+    let stop = opts.stop.or(cfg.stop_time).ok_or_else(|| anyhow!("no stop time: give stop_time in the config or --stop"))?;
+    let t0 = cfg.start_time.unwrap_or(0.0);
+    cfg.start_time = Some(t0);
+    opts.step = Some(h);
+    opts.stop = Some(stop);
+    opts.flush_each_row = true;
+    opts.progress = clock == ClockKind::Virtual;
+    let out: &Path = &args.exp.out;
+    std::fs::create_dir_all(out).with_context(|| format!("creating output directory {}", out.display()))?;
+    let final_json = out.join(CARD_FINAL);
+    let _ = std::fs::remove_file(&final_json);
+
+    signals::install().context("installing the SIGINT/SIGTERM handler")?;
+    let rt = (clock == ClockKind::Wall).then(|| try_realtime(args.priority));
+    if let Some(w) = rt.as_ref().and_then(|s| s.warning.as_deref()) {
+        eprintln!("warning: {w}");
+    }
+
+    let report: SharedReport = Arc::new(Mutex::new(HilReport::default()));
+    let mut loader = HilLoader {
+        fmus: FmuLoader { tolerance: cfg.tolerance },
+        plant: PlantSetup {
+            device: device.clone(),
+            clock,
+            policy,
+            hil: hil_cfg,
+            faults: faults.clone(),
+            world,
+            entry,
+            t0,
+            h,
+            cycles: steps_between(t0, stop, h),
+            virtual_clock: VirtualClock::new(0),
+            final_json: final_json.clone(),
+            report: report.clone(),
+        },
+    };
+    let outcome = run::run(&cfg, &mut loader, &opts)?;
+    drop(loader);
+    let r = adapter::lock(&report).clone();
+    let (timing, hil) = timing_objects(&r, &args.device, clock, &args.overrun, &rt, &faults);
+    let mut doc = serde_json::to_value(&outcome.metrics)?;
+    if let Some(map) = doc.as_object_mut() {
+        map.insert("timing".into(), timing.clone());
+        map.insert("hil".into(), hil);
+    }
+    write_json(&out.join("metrics.json"), &doc)?;
+
+    let table = report::table(&outcome.metrics);
+    let t = r.timing.unwrap_or_default();
+    let summary = format!(
+        "timing: {} cycles at {} s, wake-up latency p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs, {} missed deadline(s)\n",
+        t.cycles, t.period_s, t.latency_p50_us, t.latency_p99_us, t.latency_max_us, t.missed_deadlines
+    );
+    if args.exp.json {
+        eprint!("{table}{summary}");
+        println!("{}", serde_json::to_string_pretty(&doc)?);
+    } else {
+        print!("{table}{summary}");
+    }
+    let code = match &r.stop {
+        Some(reason) => {
+            eprintln!("hil: {reason}; card at 0 V, DACEN cleared (see {})", final_json.display());
+            reason.exit_code()
+        }
+        None => 2,
+    };
+    Ok(if outcome.metrics.error.is_some() && code == 0 && !matches!(r.stop, Some(super::safety::StopReason::Signal(_))) { 2 } else { code })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn devices_parse() {
+        assert_eq!("emulated".parse::<Device>(), Ok(Device::Emulated));
+        assert_eq!("/dev/uio3".parse::<Device>(), Ok(Device::Uio(3)));
+        assert!("/dev/ttyS0".parse::<Device>().unwrap_err().contains("/dev/uioN"));
+    }
+
+    #[test]
+    fn plant_parameters_move_to_the_world() {
+        let mut cfg = crate::ce150::paper_config(Path::new("p.fmu"), Path::new("c.fmu"), InterfaceKind::Cs);
+        crate::ce150::apply_mismatch(&mut cfg, 0.2);
+        cfg.start.insert("plant.tau_g".into(), toml::Value::Float(0.08));
+        cfg.start.insert("plant.u1".into(), toml::Value::Float(0.1));
+        cfg.start.insert("controller.k_psi".into(), toml::Value::Float(3.0));
+        let mut sets = vec![("plant.B_psi".to_string(), StartValue::Real(0.02)), ("controller.mode".to_string(), StartValue::Integer(2))];
+        let w = take_world_settings(&mut cfg, &mut sets).unwrap();
+        assert_eq!(w.values, vec![("tau_g".to_string(), StartValue::Real(0.08)), ("B_psi".to_string(), StartValue::Real(0.02))]);
+        assert_eq!(w.scales.len(), 7);
+        assert!(cfg.scale.is_empty());
+        assert!(cfg.start.contains_key("plant.u1") && cfg.start.contains_key("controller.k_psi"));
+        assert_eq!(sets.len(), 1);
+    }
+}

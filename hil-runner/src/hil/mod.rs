@@ -1,0 +1,35 @@
+//! Hardware in the loop: the controller FMU against the CE 150 through an MF624 card, real
+//! or emulated, paced by an absolute-deadline real-time loop.
+//!
+//! The plant is an interface with two implementations, both [`crate::fmi::CoSimUnit`]s with
+//! the same variables: the plant FMU, and [`Mf624Plant`] over any [`CardBackend`] — the
+//! mmapped card ([`mf624::uio::UioBus`]) or [`EmulatedBackend`], the register-faithful
+//! emulated card with the plant FMU behind it ([`PlantWorld`]). The master's loop runs
+//! unchanged against either; the adapter paces it (one period per communication step) and
+//! owns the safety shutdown.
+//!
+//! - [`adapter`]: the unit, the period (DAC → wait → read → checks) and the shutdown;
+//! - [`device`]: real vs. emulated card, fault injection, the final register snapshot;
+//! - [`world`]: the plant FMU behind the emulated card;
+//! - [`rt_loop`]: virtual and wall-clock pacing, overrun policy;
+//! - [`safety`]: stop reasons and exit codes, stall and DAC read-back checks;
+//! - [`faults`]: `--fault` specs; [`config`]: the `--wiring` TOML file;
+//! - [`signals`]: SIGINT/SIGTERM as a polled stop request; [`command`]: `hil-runner hil`.
+
+pub mod adapter;
+pub mod command;
+pub mod config;
+pub mod device;
+pub mod faults;
+pub mod rt_loop;
+pub mod safety;
+pub mod signals;
+pub mod world;
+
+pub use adapter::{HilReport, Mf624Plant, SharedReport};
+pub use command::{HilArgs, hil};
+pub use config::HilConfig;
+pub use device::{CardBackend, CardSnapshot, EmulatedBackend, LatencyClock};
+pub use rt_loop::{ClockKind, Pacer};
+pub use safety::StopReason;
+pub use world::{HilWorld, PlantWorld};

@@ -1,0 +1,251 @@
+//! Recorded results: an in-memory trace for metrics and plots, and an incremental CSV
+//! file in FMPy's result conventions (first column `time`, quoted variable names,
+//! one row per communication point).
+
+use std::fs::File;
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// Column-major samples of named signals; column 0 is `time`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Trace {
+    names: Vec<String>,
+    columns: Vec<Vec<f64>>,
+}
+
+impl Trace {
+    /// An empty trace with `time` followed by `names`.
+    pub fn new(names: &[String]) -> Trace {
+        let mut all = vec!["time".to_string()];
+        all.extend(names.iter().cloned());
+        let columns = vec![Vec::new(); all.len()];
+        Trace {
+            names: all,
+            columns,
+        }
+    }
+
+    /// Column names, `time` first.
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.columns.first().map_or(0, Vec::len)
+    }
+
+    /// True without rows.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The samples of one column.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .map(|i| self.columns[i].as_slice())
+    }
+
+    /// The time column.
+    pub fn time(&self) -> &[f64] {
+        &self.columns[0]
+    }
+
+    /// Appends one row (`time` first); a row of the wrong width is an error.
+    pub fn push(&mut self, row: &[f64]) -> io::Result<()> {
+        if row.len() != self.columns.len() {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!(
+                    "row has {} values for {} columns",
+                    row.len(),
+                    self.columns.len()
+                ),
+            ));
+        }
+        for (c, v) in self.columns.iter_mut().zip(row) {
+            c.push(*v);
+        }
+        Ok(())
+    }
+}
+
+/// Writes rows to a CSV file as they come; every row is complete on disk after `flush`.
+pub struct CsvWriter {
+    path: PathBuf,
+    out: BufWriter<File>,
+    width: usize,
+}
+
+/// Quotes a header name as FMPy does, doubling embedded quotes.
+fn quote(name: &str) -> String {
+    format!("\"{}\"", name.replace('"', "\"\""))
+}
+
+impl CsvWriter {
+    /// Creates `path` and writes the header `"time","a","b",…`.
+    pub fn create(path: &Path, names: &[String]) -> io::Result<CsvWriter> {
+        let file = File::create(path).map_err(|e| {
+            io::Error::new(e.kind(), format!("cannot create {}: {e}", path.display()))
+        })?;
+        let mut out = BufWriter::new(file);
+        let header: Vec<String> = std::iter::once("time")
+            .chain(names.iter().map(String::as_str))
+            .map(quote)
+            .collect();
+        writeln!(out, "{}", header.join(","))?;
+        Ok(CsvWriter {
+            path: path.to_path_buf(),
+            out,
+            width: names.len() + 1,
+        })
+    }
+
+    /// The file being written.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Appends one row (`time` first) with shortest round-trip number formatting.
+    pub fn write_row(&mut self, row: &[f64]) -> io::Result<()> {
+        if row.len() != self.width {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!(
+                    "row has {} values for {} columns of {}",
+                    row.len(),
+                    self.width,
+                    self.path.display()
+                ),
+            ));
+        }
+        for (i, v) in row.iter().enumerate() {
+            if i > 0 {
+                self.out.write_all(b",")?;
+            }
+            write!(self.out, "{v}")?;
+        }
+        self.out.write_all(b"\n")
+    }
+
+    /// Pushes buffered rows to the file.
+    pub fn flush(&mut self) -> io::Result<()> {
+        self.out.flush()
+    }
+}
+
+/// Where the master sends each recorded row: memory, and a CSV file when one is open.
+pub struct ResultSink {
+    pub trace: Trace,
+    pub csv: Option<CsvWriter>,
+    /// Flush the CSV file after every row.
+    pub flush_each_row: bool,
+}
+
+impl ResultSink {
+    /// Memory only.
+    pub fn in_memory(names: &[String]) -> ResultSink {
+        ResultSink {
+            trace: Trace::new(names),
+            csv: None,
+            flush_each_row: false,
+        }
+    }
+
+    /// Memory and `path`.
+    pub fn with_csv(names: &[String], path: &Path) -> io::Result<ResultSink> {
+        Ok(ResultSink {
+            trace: Trace::new(names),
+            csv: Some(CsvWriter::create(path, names)?),
+            flush_each_row: false,
+        })
+    }
+
+    /// Records one row.
+    pub fn record(&mut self, row: &[f64]) -> io::Result<()> {
+        self.trace.push(row)?;
+        if let Some(csv) = &mut self.csv {
+            csv.write_row(row)?;
+            if self.flush_each_row {
+                csv.flush()?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Flushes the CSV file, if any.
+    pub fn flush(&mut self) -> io::Result<()> {
+        match &mut self.csv {
+            Some(csv) => csv.flush(),
+            None => Ok(()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A minimal reader for the written format: quoted header, plain numbers.
+    fn parse(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
+        let mut lines = text.lines();
+        let header = lines
+            .next()
+            .unwrap()
+            .split(',')
+            .map(|h| {
+                assert!(
+                    h.starts_with('"') && h.ends_with('"'),
+                    "unquoted header {h}"
+                );
+                h[1..h.len() - 1].to_string()
+            })
+            .collect();
+        let rows = lines
+            .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
+            .collect();
+        (header, rows)
+    }
+
+    #[test]
+    fn csv_round_trips_and_is_flushed_row_by_row() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("results.csv");
+        let names = vec!["plant.psi".to_string(), "psi_ref".to_string()];
+        let mut sink = ResultSink::with_csv(&names, &path).unwrap();
+        let rows = [
+            [0.0, -std::f64::consts::FRAC_PI_4, 0.1],
+            [0.001, 1e-300, -2.5],
+            [0.002, 12345.678, 0.0],
+        ];
+        for r in &rows {
+            sink.record(r).unwrap();
+        }
+        sink.flush().unwrap();
+        // Read while the writer is still open: flushed rows are on disk.
+        let (header, parsed) = parse(&std::fs::read_to_string(&path).unwrap());
+        assert_eq!(header, vec!["time", "plant.psi", "psi_ref"]);
+        assert_eq!(parsed.len(), 3);
+        for (p, r) in parsed.iter().zip(&rows) {
+            assert_eq!(p.as_slice(), r.as_slice(), "values round-trip exactly");
+        }
+        assert_eq!(sink.trace.column("psi_ref").unwrap(), &[0.1, -2.5, 0.0]);
+        assert_eq!(sink.trace.time(), &[0.0, 0.001, 0.002]);
+        assert!(sink.record(&[1.0]).is_err(), "short row rejected");
+    }
+
+    #[test]
+    fn header_quotes_are_escaped() {
+        assert_eq!(quote("a\"b"), "\"a\"\"b\"");
+    }
+
+    #[test]
+    fn create_in_missing_directory_names_the_file() {
+        let err = CsvWriter::create(Path::new("/nonexistent-dir/x/results.csv"), &[])
+            .err()
+            .unwrap();
+        assert!(err.to_string().contains("/nonexistent-dir/x/results.csv"));
+    }
+}

@@ -1,0 +1,617 @@
+//! One experiment from a [`Config`]: load the units, apply start values, scaling and
+//! overrides, validate, run, and write `results.csv`, `metrics.json` and the figures.
+//!
+//! Units come from a [`UnitLoader`], so the pipeline is the same for FMUs, test units
+//! and, later, hardware adapters.
+
+use crate::ce150;
+use crate::config::{Config, FmuEntry};
+use crate::figures;
+use crate::fmi::CoSimUnit;
+use crate::metrics::{RunMetrics, axis_metrics, motor_metrics};
+use crate::results::{ResultSink, Trace};
+use crate::system::{Order, StartValue, System, SystemSpec, steps_between};
+use anyhow::{Context, Result, anyhow, bail};
+use std::collections::BTreeMap;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// Communication step when neither the config, the command line nor the FMU gives one [s].
+pub const DEFAULT_STEP: f64 = 1e-3;
+
+/// Creates the unit for one `[fmus.NAME]` entry.
+pub trait UnitLoader {
+    fn load(&mut self, instance: &str, entry: &FmuEntry) -> Result<Box<dyn CoSimUnit>>;
+}
+
+/// Command-line adjustments to a config.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    pub out_dir: Option<PathBuf>,
+    pub plots: bool,
+    pub stop: Option<f64>,
+    pub step: Option<f64>,
+    pub order: Option<Order>,
+    /// `--set` values; they win over the config's.
+    pub sets: Vec<(String, StartValue)>,
+    /// Show a progress bar on a terminal for runs longer than a second.
+    pub progress: bool,
+    /// Write every CSV row through to the file at once (HIL: a killed process loses at
+    /// most the last period).
+    pub flush_each_row: bool,
+}
+
+/// What a run produced. `metrics.error` is set when it stopped early.
+#[derive(Debug, Clone)]
+pub struct RunOutcome {
+    pub metrics: RunMetrics,
+    pub trace: Trace,
+    pub files: Vec<PathBuf>,
+}
+
+fn numeric(v: &StartValue) -> Option<f64> {
+    match v {
+        StartValue::Real(x) => Some(*x),
+        StartValue::Integer(i) => Some(*i as f64),
+        StartValue::Text(s) => s.trim().parse().ok(),
+        StartValue::Boolean(_) => None,
+    }
+}
+
+fn find_var<'a>(units: &'a [Box<dyn CoSimUnit>], full: &str) -> Option<&'a crate::fmi::VarInfo> {
+    let (inst, var) = full.split_once('.')?;
+    units
+        .iter()
+        .find(|u| u.instance_name() == inst)?
+        .info()
+        .variable(var)
+}
+
+/// Start values in order: config, then `--set`, then scaled entries.
+fn start_values(
+    cfg: &Config,
+    opts: &RunOptions,
+    units: &[Box<dyn CoSimUnit>],
+) -> Result<Vec<(String, StartValue)>> {
+    let mut starts = cfg.start_values()?;
+    starts.extend(opts.sets.iter().cloned());
+    for (full, factor) in &cfg.scale {
+        let given = starts
+            .iter()
+            .rev()
+            .find(|(n, _)| n == full)
+            .and_then(|(_, v)| numeric(v));
+        let base = match given {
+            Some(b) => b,
+            None => {
+                let var = find_var(units, full)
+                    .ok_or_else(|| anyhow!("cannot scale '{full}': no such variable"))?;
+                var.start
+                    .as_deref()
+                    .and_then(|s| s.trim().parse::<f64>().ok())
+                    .ok_or_else(|| {
+                        anyhow!("cannot scale '{full}': it has no numeric start value")
+                    })?
+            }
+        };
+        starts.push((full.clone(), StartValue::Real(base * factor)));
+    }
+    Ok(starts)
+}
+
+fn mode_label(
+    cfg: &Config,
+    starts: &[(String, StartValue)],
+    units: &[Box<dyn CoSimUnit>],
+) -> String {
+    if let Some(m) = &cfg.mode {
+        return m.clone();
+    }
+    let given = starts
+        .iter()
+        .rev()
+        .find(|(n, _)| n == "controller.mode")
+        .and_then(|(_, v)| numeric(v));
+    let xml = || {
+        find_var(units, "controller.mode")
+            .and_then(|v| v.start.as_deref()?.trim().parse::<f64>().ok())
+    };
+    given
+        .or_else(xml)
+        .and_then(|m| ce150::mode_label(m as i64))
+        .map_or_else(|| "custom".to_string(), String::from)
+}
+
+fn record_list(cfg: &Config, units: &[Box<dyn CoSimUnit>]) -> Vec<String> {
+    let mut list: Vec<String> = match &cfg.record {
+        Some(r) => r.clone(),
+        None => cfg
+            .signals
+            .iter()
+            .map(|s| s.name.clone())
+            .chain(cfg.connections.iter().map(|c| c.from.clone()))
+            .collect(),
+    };
+    let needed = cfg
+        .axes
+        .iter()
+        .flat_map(|a| [a.output.clone(), a.reference.clone()])
+        .chain(cfg.motors.iter().map(|m| m.signal.clone()));
+    for n in needed {
+        if !list.contains(&n) {
+            list.push(n);
+        }
+    }
+    let mut seen = std::collections::HashSet::new();
+    list.retain(|n| seen.insert(n.clone()));
+    if cfg.record_optional {
+        list.retain(|n| {
+            let keep = !n.contains('.') || find_var(units, n).is_some();
+            if !keep {
+                log::warn!("not recording '{n}': the FMU has no such variable");
+            }
+            keep
+        });
+    }
+    list
+}
+
+/// Shows an indicatif bar once a run has taken more than a second, on a terminal only.
+struct Progress {
+    bar: indicatif::ProgressBar,
+    started: Instant,
+    enabled: bool,
+    shown: bool,
+    t0: f64,
+    h: f64,
+}
+
+impl Progress {
+    fn new(enabled: bool, steps: usize, t0: f64, h: f64) -> Progress {
+        let bar = indicatif::ProgressBar::with_draw_target(
+            Some(steps as u64),
+            indicatif::ProgressDrawTarget::hidden(),
+        );
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} steps, {elapsed} elapsed, ETA {eta}",
+        ) {
+            bar.set_style(style);
+        }
+        Progress {
+            bar,
+            started: Instant::now(),
+            enabled: enabled && std::io::stderr().is_terminal(),
+            shown: false,
+            t0,
+            h,
+        }
+    }
+
+    fn update(&mut self, t: f64) {
+        if self.enabled && !self.shown && self.started.elapsed() > Duration::from_secs(1) {
+            self.bar
+                .set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            self.shown = true;
+        }
+        self.bar
+            .set_position(((t - self.t0) / self.h).round().max(0.0) as u64);
+    }
+}
+
+/// Loads, validates and runs one experiment and writes its files into `opts.out_dir`.
+///
+/// Problems before the run (loading, validation) are errors; a run that stops early
+/// still writes everything it has and reports the cause in `metrics.error`.
+pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Result<RunOutcome> {
+    let mut units = Vec::new();
+    for (name, entry) in &cfg.fmus {
+        units.push(
+            loader
+                .load(name, entry)
+                .with_context(|| format!("loading FMU '{name}' from {}", entry.path.display()))?,
+        );
+    }
+    let starts = start_values(cfg, opts, &units)?;
+    let mode = mode_label(cfg, &starts, &units);
+    let record = record_list(cfg, &units);
+    let default_exp = units
+        .iter()
+        .find_map(|u| u.info().default_experiment.clone());
+    let t0 = cfg
+        .start_time
+        .or(default_exp.as_ref().and_then(|d| d.start))
+        .unwrap_or(0.0);
+    let stop = opts
+        .stop
+        .or(cfg.stop_time)
+        .or(default_exp.as_ref().and_then(|d| d.stop))
+        .ok_or_else(|| anyhow!("no stop time: give stop_time in the config or --stop"))?;
+    let h = opts
+        .step
+        .or(cfg.step)
+        .or(default_exp.as_ref().and_then(|d| d.step))
+        .unwrap_or(DEFAULT_STEP);
+    let step_ok = h > 0.0 && h.is_finite();
+    if !step_ok {
+        bail!("the communication step must be positive and finite, got {h}");
+    }
+    let stop_ok = stop > t0 && stop.is_finite();
+    if !stop_ok {
+        bail!("the stop time {stop} s must be finite and after the start time {t0} s");
+    }
+    let order = opts.order.unwrap_or_else(|| cfg.order());
+    let spec = SystemSpec {
+        units,
+        connections: cfg
+            .connections
+            .iter()
+            .map(|c| (c.from.clone(), c.to.clone()))
+            .collect(),
+        sources: cfg.sources()?,
+        start_values: starts,
+        order,
+        sequence: cfg.sequence.clone(),
+        record,
+        tolerance: cfg.tolerance,
+    };
+    let mut system = System::new(spec)?;
+
+    let mut sink = match &opts.out_dir {
+        Some(dir) => {
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("creating output directory {}", dir.display()))?;
+            ResultSink::with_csv(system.column_names(), &dir.join("results.csv"))?
+        }
+        None => ResultSink::in_memory(system.column_names()),
+    };
+    let n = steps_between(t0, stop, h);
+    let mut progress = Progress::new(opts.progress, n, t0, h);
+    let started = Instant::now();
+    sink.flush_each_row = opts.flush_each_row;
+    let result = system.run(t0, stop, h, &mut sink, &mut |t| progress.update(t));
+    // Release the units (FMU instances, hardware) at once: a hardware unit's safe state
+    // must not wait for metrics and plots.
+    drop(system);
+    let wall = started.elapsed().as_secs_f64();
+    progress.bar.finish_and_clear();
+    let error = result.as_ref().err().map(|e| e.to_string());
+    if let Some(e) = &error {
+        log::error!("run stopped: {e}");
+    }
+
+    let trace = sink.trace;
+    let metrics = compute_metrics(cfg, &trace, &mode, stop, h, wall, error);
+    let mut files = Vec::new();
+    if let Some(dir) = &opts.out_dir {
+        files.push(dir.join("results.csv"));
+        files.push(write_json(&dir.join("metrics.json"), &metrics)?);
+        if opts.plots && !trace.is_empty() {
+            let title = format!("{} ({})", cfg.scenario, mode);
+            files.extend(figures::run_figures(
+                dir,
+                &title,
+                &cfg.axes,
+                &cfg.motors,
+                &trace,
+            )?);
+        }
+    }
+    Ok(RunOutcome {
+        metrics,
+        trace,
+        files,
+    })
+}
+
+/// The metrics of a recorded trace per the config's axes and motors.
+pub fn compute_metrics(
+    cfg: &Config,
+    trace: &Trace,
+    mode: &str,
+    stop: f64,
+    h: f64,
+    wall: f64,
+    error: Option<String>,
+) -> RunMetrics {
+    let t = trace.time();
+    let mut axes = BTreeMap::new();
+    for a in &cfg.axes {
+        if let (Some(y), Some(r)) = (trace.column(&a.output), trace.column(&a.reference)) {
+            axes.insert(a.name.clone(), axis_metrics(t, y, r));
+        }
+    }
+    let mut motors = BTreeMap::new();
+    for m in &cfg.motors {
+        if let Some(u) = trace.column(&m.signal) {
+            motors.insert(m.name.clone(), motor_metrics(t, u));
+        }
+    }
+    RunMetrics {
+        scenario: cfg.scenario.clone(),
+        mode: mode.into(),
+        stop_time: stop,
+        step: h,
+        wall_time_s: wall,
+        axes,
+        motors,
+        error,
+    }
+}
+
+/// Writes a JSON document (pretty, trailing newline) and returns its path.
+pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<PathBuf> {
+    let mut text = serde_json::to_string_pretty(value)?;
+    text.push('\n');
+    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
+    Ok(path.to_path_buf())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::InterfaceKind;
+    use crate::testing::{fake_controller, fake_plant};
+
+    /// Builds the fake CE 150 units; remembers the mode each controller was started with.
+    struct FakeLoader {
+        fail_plant_at: Option<f64>,
+    }
+
+    impl UnitLoader for FakeLoader {
+        fn load(&mut self, instance: &str, entry: &FmuEntry) -> Result<Box<dyn CoSimUnit>> {
+            assert_eq!(entry.interface, InterfaceKind::Cs);
+            match entry.path.to_str() {
+                Some("plant.fmu") => {
+                    let mut p = fake_plant(instance);
+                    if let Some(tf) = self.fail_plant_at {
+                        p.step = Box::new(move |v, t, h| {
+                            if t >= tf {
+                                return Err("end stop model failed".into());
+                            }
+                            v[0] += h * v[2];
+                            v[1] += h * v[3];
+                            Ok(())
+                        });
+                    }
+                    Ok(Box::new(p))
+                }
+                Some("controller.fmu") => Ok(Box::new(fake_controller(instance))),
+                other => anyhow::bail!("no such test FMU {other:?}"),
+            }
+        }
+    }
+
+    fn config() -> Config {
+        let mut c = ce150::paper_config(
+            Path::new("plant.fmu"),
+            Path::new("controller.fmu"),
+            InterfaceKind::Cs,
+        );
+        c.stop_time = Some(4.0);
+        c.step = Some(1e-3);
+        // Steps at 0 and 2 s only.
+        for s in &mut c.signals {
+            if s.name.ends_with("_ref") {
+                s.times = vec![0.0, 2.0];
+                s.values = if s.name == "psi_ref" {
+                    vec![-0.5, 0.0]
+                } else {
+                    vec![0.4, -0.2]
+                };
+            }
+        }
+        c
+    }
+
+    #[test]
+    fn built_in_pipeline_writes_csv_metrics_and_figures() {
+        let dir = tempfile::tempdir().unwrap();
+        let opts = RunOptions {
+            out_dir: Some(dir.path().to_path_buf()),
+            plots: true,
+            ..Default::default()
+        };
+        let out = run(
+            &config(),
+            &mut FakeLoader {
+                fail_plant_at: None,
+            },
+            &opts,
+        )
+        .unwrap();
+        let m = &out.metrics;
+        assert_eq!(
+            (m.scenario.as_str(), m.mode.as_str()),
+            ("paper", "dob"),
+            "mode from the controller's start value 1"
+        );
+        assert!(m.error.is_none());
+        assert_eq!((m.stop_time, m.step), (4.0, 1e-3));
+
+        // Closed loop ẏ = k (r − y), k = 2 (continuous limit of the 1 ms sample-and-hold
+        // loop): per segment of length T starting from error e0, IAE = |e0|/k (1 − e^{−kT}).
+        let (k, seg) = (2.0f64, 2.0f64);
+        let e0 = -std::f64::consts::FRAC_PI_4 + 0.5;
+        let e1 = -0.5 + e0 * (-k * seg).exp(); // error right after the step to 0 at 2 s
+        let want_iae = (e0.abs() + e1.abs()) / k * (1.0 - (-k * seg).exp());
+        let psi = &m.axes["psi"];
+        assert!(
+            (psi.iae - want_iae).abs() < 3e-3 * want_iae,
+            "iae {} vs {want_iae}",
+            psi.iae
+        );
+        assert_eq!(psi.segments.len(), 2);
+        assert!(
+            psi.overshoot_pct < 1e-9,
+            "first-order loop does not overshoot"
+        );
+        // 2 % settling of the second step (size 0.5): |e1| e^{−kt} = 0.01.
+        let want_ts = (e1.abs() / 0.01).ln() / k;
+        assert!(
+            (psi.segments[1].settling_time_s - want_ts).abs() < 3e-3,
+            "{} vs {want_ts}",
+            psi.segments[1].settling_time_s
+        );
+        let u1 = &m.motors["u1"];
+        assert!(u1.effort > 0.0 && u1.strain > 0.0);
+
+        // Files: FMPy-style CSV, the fixed metrics.json schema, PNG + SVG figures.
+        let csv = std::fs::read_to_string(dir.path().join("results.csv")).unwrap();
+        let header = csv.lines().next().unwrap();
+        assert!(
+            header.starts_with(
+                "\"time\",\"psi_ref\",\"phi_ref\",\"d_psi\",\"d_phi\",\"plant.psi\",\"plant.phi\""
+            ),
+            "{header}"
+        );
+        assert!(
+            !header.contains("plant.omega1"),
+            "columns the FMU lacks are dropped"
+        );
+        assert_eq!(csv.lines().count(), 1 + 4001);
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join("metrics.json")).unwrap(),
+        )
+        .unwrap();
+        for k in ["scenario", "mode", "stop_time", "step", "wall_time_s"] {
+            assert!(json.get(k).is_some(), "metrics.json lacks {k}");
+        }
+        for axis in ["psi", "phi"] {
+            for k in [
+                "iae",
+                "ise",
+                "max_abs_error",
+                "overshoot_pct",
+                "settling_time_s",
+                "steady_state_error_pct",
+            ] {
+                assert!(json["axes"][axis][k].is_number(), "axes.{axis}.{k}");
+            }
+        }
+        for motor in ["u1", "u2"] {
+            assert!(
+                json["motors"][motor]["effort"].is_number()
+                    && json["motors"][motor]["strain"].is_number()
+            );
+        }
+        for stem in ["elevation", "azimuth", "control", "error"] {
+            for ext in ["png", "svg"] {
+                assert!(
+                    dir.path().join(format!("{stem}.{ext}")).is_file(),
+                    "{stem}.{ext}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn sets_scales_and_mode_labels() {
+        let mut cfg = config();
+        ce150::set_mode(&mut cfg, "pd", 2);
+        cfg.scale.insert("plant.tau_g".into(), 1.3);
+        cfg.scale.insert("controller.k".into(), 2.0);
+        let opts = RunOptions {
+            sets: vec![("controller.k".into(), StartValue::Real(4.0))],
+            stop: Some(1.0),
+            ..Default::default()
+        };
+        let mut loader = FakeLoader {
+            fail_plant_at: None,
+        };
+        let units: Vec<Box<dyn CoSimUnit>> = cfg
+            .fmus
+            .iter()
+            .map(|(n, e)| loader.load(n, e).unwrap())
+            .collect();
+        let starts = start_values(&cfg, &opts, &units).unwrap();
+        let last = |n: &str| {
+            starts
+                .iter()
+                .rev()
+                .find(|(k, _)| k == n)
+                .map(|(_, v)| v.clone())
+        };
+        // tau_g from the model description start 0.071; k from --set 4 (which wins over the file), doubled.
+        assert_eq!(last("plant.tau_g"), Some(StartValue::Real(0.071 * 1.3)));
+        assert_eq!(last("controller.k"), Some(StartValue::Real(8.0)));
+        assert_eq!(last("controller.mode"), Some(StartValue::Integer(2)));
+        let out = run(&cfg, &mut loader, &opts).unwrap();
+        assert_eq!(out.metrics.mode, "pd");
+        assert_eq!(out.metrics.stop_time, 1.0);
+        cfg.scale.insert("plant.nothing".into(), 2.0);
+        let err = run(&cfg, &mut loader, &opts).unwrap_err().to_string();
+        assert!(err.contains("cannot scale 'plant.nothing'"), "{err}");
+    }
+
+    #[test]
+    fn a_failing_run_still_writes_partial_results_and_names_the_cause() {
+        let dir = tempfile::tempdir().unwrap();
+        let opts = RunOptions {
+            out_dir: Some(dir.path().to_path_buf()),
+            plots: false,
+            ..Default::default()
+        };
+        let out = run(
+            &config(),
+            &mut FakeLoader {
+                fail_plant_at: Some(1.5),
+            },
+            &opts,
+        )
+        .unwrap();
+        let err = out.metrics.error.as_deref().expect("stopped early");
+        assert!(
+            err.contains("instance 'plant'")
+                && err.contains("fmi2DoStep")
+                && err.contains("t = 1.5"),
+            "{err}"
+        );
+        let csv = std::fs::read_to_string(dir.path().join("results.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 1 + 1501, "rows up to t = 1.5 s");
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join("metrics.json")).unwrap(),
+        )
+        .unwrap();
+        assert!(json["error"].as_str().unwrap().contains("fmi2DoStep"));
+    }
+
+    #[test]
+    fn invalid_configs_fail_before_running() {
+        let mut cfg = config();
+        cfg.connections.push(crate::config::ConnectionEntry {
+            from: "plant.psi".into(),
+            to: "plant.u1".into(),
+        });
+        let err = run(
+            &cfg,
+            &mut FakeLoader {
+                fail_plant_at: None,
+            },
+            &RunOptions::default(),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            err.contains("input 'plant.u1' has 2 drivers: controller.u1, plant.psi"),
+            "{err}"
+        );
+        let mut cfg = config();
+        cfg.fmus.get_mut("plant").unwrap().path = "missing.fmu".into();
+        let err = format!(
+            "{:#}",
+            run(
+                &cfg,
+                &mut FakeLoader {
+                    fail_plant_at: None
+                },
+                &RunOptions::default()
+            )
+            .unwrap_err()
+        );
+        assert!(
+            err.contains("loading FMU 'plant' from missing.fmu"),
+            "{err}"
+        );
+    }
+}

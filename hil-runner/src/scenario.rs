@@ -1,0 +1,231 @@
+//! Master-side sources: piecewise-constant signal tables and the paper's scenario.
+//!
+//! References and disturbances are computed by the master rather than by FMUs so a
+//! scenario can be changed without rebuilding anything and the same table drives a
+//! simulated or a physical plant.
+
+use std::fmt;
+
+/// A piecewise-constant signal: `value(t)` is the value of the last breakpoint at or
+/// before `t`, and the first value before the first breakpoint.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Signal {
+    times: Vec<f64>,
+    values: Vec<f64>,
+}
+
+/// Why a signal table was rejected.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SignalError(pub String);
+
+impl fmt::Display for SignalError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for SignalError {}
+
+impl Signal {
+    /// Builds a table; times must be finite and strictly increasing, values finite.
+    pub fn new(times: Vec<f64>, values: Vec<f64>) -> Result<Signal, SignalError> {
+        if times.is_empty() {
+            return Err(SignalError("signal table is empty".into()));
+        }
+        if times.len() != values.len() {
+            return Err(SignalError(format!(
+                "signal table has {} times but {} values",
+                times.len(),
+                values.len()
+            )));
+        }
+        if let Some(i) = times.iter().position(|t| !t.is_finite()) {
+            return Err(SignalError(format!("time #{} is not finite", i + 1)));
+        }
+        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+            return Err(SignalError(format!("value #{} is not finite", i + 1)));
+        }
+        if let Some(i) = times.windows(2).position(|w| w[1] <= w[0]) {
+            return Err(SignalError(format!(
+                "times must increase strictly: {} follows {}",
+                times[i + 1],
+                times[i]
+            )));
+        }
+        Ok(Signal { times, values })
+    }
+
+    /// A signal that never changes.
+    pub fn constant(value: f64) -> Signal {
+        Signal {
+            times: vec![0.0],
+            values: vec![value],
+        }
+    }
+
+    /// The value held at time `t`.
+    pub fn value(&self, t: f64) -> f64 {
+        // Index of the first breakpoint strictly after t.
+        let next = self.times.partition_point(|&ti| ti <= t);
+        self.values[next.saturating_sub(1)]
+    }
+
+    /// Breakpoint times.
+    pub fn times(&self) -> &[f64] {
+        &self.times
+    }
+
+    /// Breakpoint values.
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// The same table with every value multiplied by `factor` (unit conversion).
+    pub fn scaled(&self, factor: f64) -> Signal {
+        Signal {
+            times: self.times.clone(),
+            values: self.values.iter().map(|v| v * factor).collect(),
+        }
+    }
+}
+
+/// A named source feeding one or more unit inputs (`instance.variable`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Source {
+    pub name: String,
+    pub signal: Signal,
+    pub targets: Vec<String>,
+}
+
+/// Stop time, communication step and sources of one experiment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    pub name: String,
+    pub stop_time: f64,
+    pub step: f64,
+    pub sources: Vec<Source>,
+}
+
+/// Length of one reference step in the paper scenario [s].
+pub const PAPER_SEGMENT_S: f64 = 15.0;
+
+fn deg(values: &[f64]) -> Vec<f64> {
+    values.iter().map(|v| v.to_radians()).collect()
+}
+
+fn table(times: &[f64], values: Vec<f64>) -> Signal {
+    Signal::new(times.to_vec(), values).expect("built-in table is well formed")
+}
+
+/// The paper-style experiment: from rest on the lower stop (ψ = −45°, φ = 0) the
+/// references step simultaneously every 15 s, ψ_ref −20° → 10° → −30° → 0° and
+/// φ_ref 45° → −45° → 20° → 0°, with step disturbance torques d_ψ = 0.01 N·m from
+/// 37 s and d_φ = 0.005 N·m from 52 s; 60 s at a 1 ms communication step.
+pub fn paper() -> Scenario {
+    let steps = [0.0, 15.0, 30.0, 45.0];
+    Scenario {
+        name: "paper".into(),
+        stop_time: 60.0,
+        step: 1e-3,
+        sources: vec![
+            Source {
+                name: "psi_ref".into(),
+                signal: table(&steps, deg(&[-20.0, 10.0, -30.0, 0.0])),
+                targets: vec!["controller.psi_ref".into()],
+            },
+            Source {
+                name: "phi_ref".into(),
+                signal: table(&steps, deg(&[45.0, -45.0, 20.0, 0.0])),
+                targets: vec!["controller.phi_ref".into()],
+            },
+            Source {
+                name: "d_psi".into(),
+                signal: table(&[0.0, 37.0], vec![0.0, 0.01]),
+                targets: vec!["plant.d_psi".into()],
+            },
+            Source {
+                name: "d_phi".into(),
+                signal: table(&[0.0, 52.0], vec![0.0, 0.005]),
+                targets: vec!["plant.d_phi".into()],
+            },
+        ],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn value_holds_last_breakpoint() {
+        let s = Signal::new(vec![0.0, 1.0, 2.5], vec![3.0, -1.0, 7.0]).unwrap();
+        assert_eq!(s.value(-1.0), 3.0);
+        assert_eq!(s.value(0.0), 3.0);
+        assert_eq!(s.value(0.999), 3.0);
+        assert_eq!(s.value(1.0), -1.0);
+        assert_eq!(s.value(2.4999), -1.0);
+        assert_eq!(s.value(2.5), 7.0);
+        assert_eq!(s.value(1e9), 7.0);
+    }
+
+    #[test]
+    fn rejects_bad_tables() {
+        assert!(Signal::new(vec![], vec![]).is_err());
+        assert!(
+            Signal::new(vec![0.0, 1.0], vec![1.0])
+                .unwrap_err()
+                .0
+                .contains("2 times but 1 values")
+        );
+        assert!(
+            Signal::new(vec![0.0, 0.0], vec![1.0, 2.0])
+                .unwrap_err()
+                .0
+                .contains("increase")
+        );
+        assert!(
+            Signal::new(vec![0.0, f64::NAN], vec![1.0, 2.0])
+                .unwrap_err()
+                .0
+                .contains("time #2")
+        );
+        assert!(
+            Signal::new(vec![0.0], vec![f64::INFINITY])
+                .unwrap_err()
+                .0
+                .contains("value #1")
+        );
+    }
+
+    #[test]
+    fn paper_scenario_matches_the_issue() {
+        let s = paper();
+        assert_eq!(s.stop_time, 60.0);
+        assert_eq!(s.step, 1e-3);
+        let get = |n: &str| s.sources.iter().find(|x| x.name == n).unwrap();
+        let psi = &get("psi_ref").signal;
+        let phi = &get("phi_ref").signal;
+        let d = std::f64::consts::PI / 180.0;
+        for (t, want_psi, want_phi) in [
+            (0.0, -20.0, 45.0),
+            (14.9, -20.0, 45.0),
+            (15.0, 10.0, -45.0),
+            (31.0, -30.0, 20.0),
+            (59.9, 0.0, 0.0),
+        ] {
+            assert!(
+                (psi.value(t) - want_psi * d).abs() < 1e-15,
+                "psi_ref at {t}"
+            );
+            assert!(
+                (phi.value(t) - want_phi * d).abs() < 1e-15,
+                "phi_ref at {t}"
+            );
+        }
+        assert_eq!(get("d_psi").signal.value(36.999), 0.0);
+        assert_eq!(get("d_psi").signal.value(37.0), 0.01);
+        assert_eq!(get("d_phi").signal.value(51.999), 0.0);
+        assert_eq!(get("d_phi").signal.value(52.0), 0.005);
+        assert_eq!(get("d_phi").targets, vec!["plant.d_phi".to_string()]);
+    }
+}

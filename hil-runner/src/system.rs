@@ -1,0 +1,800 @@
+//! The co-simulation model: units, typed connections, master-side sources, start
+//! values; validated as a whole before anything runs, then initialized and stepped at
+//! a fixed communication step.
+//!
+//! The master only talks to units through [`CoSimUnit`], so an FMU, an ME FMU behind
+//! the master's solver, or a hardware adapter are stepped alike.
+//!
+//! Policy on inputs without a driver: an input that keeps a start value (from the model
+//! description or set by the user) is left at that value with an info message; one
+//! without any start value is a model error.
+
+use crate::fmi::{Causality, CoSimUnit, FmuError, Initial, VarInfo, VarType, Variability};
+use crate::results::ResultSink;
+use crate::scenario::Source;
+use std::collections::HashMap;
+use std::fmt;
+
+/// Largest number of output→input sweeps during initialization.
+pub const INIT_SWEEPS: usize = 4;
+
+/// Evaluation order of the units in one communication step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Order {
+    /// Units step one after another in the configured sequence; each sees the outputs
+    /// its predecessors produced in this step.
+    GaussSeidel,
+    /// All units step from the outputs of the previous communication point.
+    Jacobi,
+}
+
+impl std::str::FromStr for Order {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Order, String> {
+        match s {
+            "gauss-seidel" | "gauss_seidel" | "gs" => Ok(Order::GaussSeidel),
+            "jacobi" => Ok(Order::Jacobi),
+            _ => Err(format!(
+                "unknown order '{s}' (expected gauss-seidel or jacobi)"
+            )),
+        }
+    }
+}
+
+/// A value given for a start value or parameter, before it meets the variable's type.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StartValue {
+    Real(f64),
+    Integer(i64),
+    Boolean(bool),
+    Text(String),
+}
+
+impl fmt::Display for StartValue {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            StartValue::Real(v) => write!(f, "{v}"),
+            StartValue::Integer(v) => write!(f, "{v}"),
+            StartValue::Boolean(v) => write!(f, "{v}"),
+            StartValue::Text(v) => write!(f, "'{v}'"),
+        }
+    }
+}
+
+/// A typed scalar as exchanged with a unit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Value {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+}
+
+impl Value {
+    fn as_f64(self) -> f64 {
+        match self {
+            Value::Real(v) => v,
+            Value::Integer(v) => v.into(),
+            Value::Boolean(v) => f64::from(u8::from(v)),
+        }
+    }
+}
+
+/// Everything the master needs to build a [`System`].
+pub struct SystemSpec {
+    pub units: Vec<Box<dyn CoSimUnit>>,
+    /// `(from, to)` as `instance.variable`: an output to an input.
+    pub connections: Vec<(String, String)>,
+    pub sources: Vec<Source>,
+    /// `instance.variable` = value, applied in order (a later one wins).
+    pub start_values: Vec<(String, StartValue)>,
+    pub order: Order,
+    /// Gauss–Seidel sequence by instance name; units not listed follow in declared order.
+    pub sequence: Vec<String>,
+    /// Columns after `time`: a source name or `instance.variable`.
+    pub record: Vec<String>,
+    pub tolerance: Option<f64>,
+}
+
+/// The model is inconsistent; every problem found is listed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelError {
+    pub problems: Vec<String>,
+}
+
+impl fmt::Display for ModelError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "invalid co-simulation model ({} problem(s)):",
+            self.problems.len()
+        )?;
+        for p in &self.problems {
+            write!(f, "\n  - {p}")?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for ModelError {}
+
+/// Why a run stopped before its stop time.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error("{0}")]
+    Fmu(FmuError),
+    #[error("variable '{variable}' of instance '{instance}' is {value} at t = {time} s")]
+    NonFinite {
+        instance: String,
+        variable: String,
+        value: f64,
+        time: f64,
+    },
+    #[error("writing results: {0}")]
+    Record(#[from] std::io::Error),
+}
+
+/// What a finished run did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunStats {
+    pub steps: usize,
+    pub rows: usize,
+    pub end_time: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Real,
+    Integer,
+    Boolean,
+}
+
+/// A resolved variable of one unit.
+#[derive(Debug, Clone)]
+struct Port {
+    unit: usize,
+    vr: u32,
+    kind: Kind,
+    variable: String,
+}
+
+/// Where an input's value comes from.
+#[derive(Debug, Clone, Copy)]
+enum Feed {
+    Link(usize),
+    Source(usize),
+}
+
+struct Link {
+    from: Port,
+    value: Option<Value>,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Column {
+    Source(usize),
+    Probe(usize),
+}
+
+/// A validated co-simulation model, ready to run.
+pub struct System {
+    units: Vec<Box<dyn CoSimUnit>>,
+    sequence: Vec<usize>,
+    order: Order,
+    links: Vec<Link>,
+    sources: Vec<Source>,
+    /// Per unit: its driven inputs and their feeds.
+    inputs: Vec<Vec<(Port, Feed)>>,
+    /// Per unit: the links it drives.
+    outputs: Vec<Vec<usize>>,
+    starts: Vec<(Port, Value)>,
+    probes: Vec<Port>,
+    columns: Vec<Column>,
+    column_names: Vec<String>,
+    tolerance: Option<f64>,
+}
+
+fn kind_of(ty: VarType) -> Option<Kind> {
+    match ty {
+        VarType::Real => Some(Kind::Real),
+        VarType::Integer | VarType::Enumeration => Some(Kind::Integer),
+        VarType::Boolean => Some(Kind::Boolean),
+        VarType::String => None,
+    }
+}
+
+fn causality_name(c: Causality) -> &'static str {
+    match c {
+        Causality::Parameter => "a parameter",
+        Causality::CalculatedParameter => "a calculated parameter",
+        Causality::Input => "an input",
+        Causality::Output => "an output",
+        Causality::Local => "a local variable",
+        Causality::Independent => "the independent variable",
+    }
+}
+
+/// Converts a user value to the variable's type, or says why it does not fit.
+fn convert(var: &VarInfo, full: &str, v: &StartValue) -> Result<Value, String> {
+    let bad = || format!("'{full}' is {:?}; {v} does not fit", var.ty);
+    match kind_of(var.ty) {
+        None => Err(format!(
+            "'{full}' is a String variable; only Real, Integer and Boolean are supported"
+        )),
+        Some(Kind::Real) => match v {
+            StartValue::Real(x) if x.is_finite() => Ok(Value::Real(*x)),
+            StartValue::Integer(i) => Ok(Value::Real(*i as f64)),
+            StartValue::Text(s) => s
+                .trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .map(Value::Real)
+                .ok_or_else(bad),
+            _ => Err(bad()),
+        },
+        Some(Kind::Integer) => {
+            let i = match v {
+                StartValue::Integer(i) => Some(*i),
+                StartValue::Real(x) if x.fract() == 0.0 && x.abs() < 2.2e9 => Some(*x as i64),
+                StartValue::Text(s) => s.trim().parse::<i64>().ok(),
+                _ => None,
+            };
+            i.and_then(|i| i32::try_from(i).ok())
+                .map(Value::Integer)
+                .ok_or_else(bad)
+        }
+        Some(Kind::Boolean) => match v {
+            StartValue::Boolean(b) => Ok(Value::Boolean(*b)),
+            StartValue::Integer(0) => Ok(Value::Boolean(false)),
+            StartValue::Integer(1) => Ok(Value::Boolean(true)),
+            StartValue::Text(s) => match s.trim() {
+                "true" | "1" => Ok(Value::Boolean(true)),
+                "false" | "0" => Ok(Value::Boolean(false)),
+                _ => Err(bad()),
+            },
+            _ => Err(bad()),
+        },
+    }
+}
+
+/// Whether a start value may be set on this variable before initialization.
+fn settable(var: &VarInfo) -> bool {
+    if var.variability == Variability::Constant {
+        return false;
+    }
+    match var.causality {
+        Causality::Parameter | Causality::Input => true,
+        _ => matches!(var.initial, Some(Initial::Exact | Initial::Approx)),
+    }
+}
+
+struct Resolver<'a> {
+    units: &'a [Box<dyn CoSimUnit>],
+    index: HashMap<String, usize>,
+}
+
+impl Resolver<'_> {
+    /// Resolves `instance.variable`.
+    fn var(&self, full: &str) -> Result<(usize, &VarInfo), String> {
+        let Some((inst, name)) = full.split_once('.') else {
+            return Err(format!("'{full}' is not of the form instance.variable"));
+        };
+        let Some(&u) = self.index.get(inst) else {
+            let mut known: Vec<&str> = self.index.keys().map(String::as_str).collect();
+            known.sort_unstable();
+            return Err(format!(
+                "'{full}': unknown instance '{inst}' (instances: {})",
+                known.join(", ")
+            ));
+        };
+        let info = self.units[u].info();
+        info.variable(name).map(|v| (u, v)).ok_or_else(|| {
+            format!(
+                "'{full}': instance '{inst}' ({}) has no variable '{name}'",
+                info.model_name
+            )
+        })
+    }
+
+    fn port(&self, full: &str, want: Causality, role: &str) -> Result<Port, String> {
+        let (unit, var) = self.var(full)?;
+        if var.causality != want {
+            return Err(format!(
+                "'{full}' is {}; {role} must be {}",
+                causality_name(var.causality),
+                causality_name(want)
+            ));
+        }
+        let kind = kind_of(var.ty).ok_or_else(|| {
+            format!(
+                "'{full}' is a String variable; only Real, Integer and Boolean can be connected"
+            )
+        })?;
+        Ok(Port {
+            unit,
+            vr: var.vr,
+            kind,
+            variable: var.name.clone(),
+        })
+    }
+}
+
+impl System {
+    /// Validates the whole model and resolves every name; lists all problems at once.
+    pub fn new(spec: SystemSpec) -> Result<System, ModelError> {
+        let SystemSpec {
+            units,
+            connections,
+            sources,
+            start_values,
+            order,
+            sequence,
+            record,
+            tolerance,
+        } = spec;
+        let mut problems = Vec::new();
+        let mut index = HashMap::new();
+        for (i, u) in units.iter().enumerate() {
+            let name = u.instance_name().to_string();
+            if name.contains('.') {
+                problems.push(format!("instance name '{name}' must not contain '.'"));
+            }
+            if index.insert(name.clone(), i).is_some() {
+                problems.push(format!("two units are named '{name}'"));
+            }
+        }
+        let r = Resolver {
+            units: &units,
+            index,
+        };
+
+        // Drivers of every input, keyed by (unit, vr), with a description for messages.
+        let mut drivers: HashMap<(usize, u32), Vec<String>> = HashMap::new();
+        let mut inputs: Vec<Vec<(Port, Feed)>> = vec![Vec::new(); units.len()];
+        let mut outputs: Vec<Vec<usize>> = vec![Vec::new(); units.len()];
+        let mut links = Vec::new();
+        for (from, to) in &connections {
+            let src = r.port(from, Causality::Output, "the start of a connection");
+            let dst = r.port(to, Causality::Input, "the end of a connection");
+            match (src, dst) {
+                (Ok(s), Ok(d)) => {
+                    if s.kind != d.kind {
+                        problems.push(format!(
+                            "connection {from} -> {to}: {:?} output cannot drive {:?} input",
+                            s.kind, d.kind
+                        ));
+                        continue;
+                    }
+                    drivers
+                        .entry((d.unit, d.vr))
+                        .or_default()
+                        .push(from.clone());
+                    outputs[s.unit].push(links.len());
+                    inputs[d.unit].push((d, Feed::Link(links.len())));
+                    links.push(Link {
+                        from: s,
+                        value: None,
+                    });
+                }
+                (s, d) => problems.extend(s.err().into_iter().chain(d.err())),
+            }
+        }
+        for (k, src) in sources.iter().enumerate() {
+            for to in &src.targets {
+                match r.port(
+                    to,
+                    Causality::Input,
+                    &format!("the target of source '{}'", src.name),
+                ) {
+                    Ok(d) if d.kind != Kind::Real => problems.push(format!(
+                        "source '{}' is Real but '{to}' is {:?}",
+                        src.name, d.kind
+                    )),
+                    Ok(d) => {
+                        drivers
+                            .entry((d.unit, d.vr))
+                            .or_default()
+                            .push(format!("source '{}'", src.name));
+                        inputs[d.unit].push((d, Feed::Source(k)));
+                    }
+                    Err(e) => problems.push(e),
+                }
+            }
+        }
+        let mut dups: Vec<String> = drivers
+            .iter()
+            .filter(|(_, d)| d.len() > 1)
+            .map(|(&(u, vr), d)| {
+                let var = units[u]
+                    .info()
+                    .variables
+                    .iter()
+                    .find(|v| v.vr == vr)
+                    .map_or("?", |v| v.name.as_str());
+                format!(
+                    "input '{}.{var}' has {} drivers: {}",
+                    units[u].instance_name(),
+                    d.len(),
+                    d.join(", ")
+                )
+            })
+            .collect();
+        dups.sort();
+        problems.extend(dups);
+
+        // Start values: last one per variable wins.
+        let mut starts: Vec<(Port, Value)> = Vec::new();
+        for (full, v) in &start_values {
+            match r.var(full) {
+                Ok((_, var)) if !settable(var) => problems.push(format!(
+                    "cannot set '{full}': it is {}{}",
+                    causality_name(var.causality),
+                    if var.variability == Variability::Constant {
+                        " and constant"
+                    } else {
+                        " without an exact start"
+                    }
+                )),
+                Ok((unit_idx, var)) => match convert(var, full, v) {
+                    Ok(val) => {
+                        let kind = kind_of(var.ty).unwrap_or(Kind::Real);
+                        starts.retain(|(p, _)| !(p.unit == unit_idx && p.vr == var.vr));
+                        starts.push((
+                            Port {
+                                unit: unit_idx,
+                                vr: var.vr,
+                                kind,
+                                variable: var.name.clone(),
+                            },
+                            val,
+                        ));
+                    }
+                    Err(e) => problems.push(e),
+                },
+                Err(e) => problems.push(e),
+            }
+        }
+
+        for (u, unit) in units.iter().enumerate() {
+            for var in unit
+                .info()
+                .variables
+                .iter()
+                .filter(|v| v.causality == Causality::Input)
+            {
+                if drivers.contains_key(&(u, var.vr)) {
+                    continue;
+                }
+                let user_start = starts.iter().any(|(p, _)| p.unit == u && p.vr == var.vr);
+                let full = format!("{}.{}", unit.instance_name(), var.name);
+                if user_start || var.start.is_some() {
+                    log::info!("input '{full}' is not connected; it keeps its start value");
+                } else {
+                    problems.push(format!("input '{full}' has no driver and no start value"));
+                }
+            }
+        }
+
+        let mut seq = Vec::new();
+        for name in &sequence {
+            match r.index.get(name) {
+                Some(&u) if seq.contains(&u) => {
+                    problems.push(format!("sequence names '{name}' twice"))
+                }
+                Some(&u) => seq.push(u),
+                None => problems.push(format!("sequence names unknown instance '{name}'")),
+            }
+        }
+        seq.extend(
+            (0..units.len()).filter(|u| !sequence.iter().any(|n| r.index.get(n) == Some(u))),
+        );
+
+        let mut probes = Vec::new();
+        let mut columns = Vec::new();
+        for name in &record {
+            if let Some(k) = sources.iter().position(|s| &s.name == name) {
+                columns.push(Column::Source(k));
+                continue;
+            }
+            match r.var(name) {
+                Ok((unit, var)) => match kind_of(var.ty) {
+                    Some(kind) => {
+                        columns.push(Column::Probe(probes.len()));
+                        probes.push(Port {
+                            unit,
+                            vr: var.vr,
+                            kind,
+                            variable: var.name.clone(),
+                        });
+                    }
+                    None => problems.push(format!("cannot record String variable '{name}'")),
+                },
+                Err(_) if !name.contains('.') => {
+                    problems.push(format!("cannot record '{name}': no source of that name"))
+                }
+                Err(e) => problems.push(format!("cannot record {e}")),
+            }
+        }
+
+        if !problems.is_empty() {
+            return Err(ModelError { problems });
+        }
+        Ok(System {
+            units,
+            sequence: seq,
+            order,
+            links,
+            sources,
+            inputs,
+            outputs,
+            starts,
+            probes,
+            columns,
+            column_names: record,
+            tolerance,
+        })
+    }
+
+    /// The recorded column names after `time`.
+    pub fn column_names(&self) -> &[String] {
+        &self.column_names
+    }
+
+    /// The instance name of every unit in stepping order.
+    pub fn sequence(&self) -> Vec<&str> {
+        self.sequence
+            .iter()
+            .map(|&u| self.units[u].instance_name())
+            .collect()
+    }
+
+    fn at(err: FmuError, t: f64) -> RunError {
+        let mut err = err;
+        if err.time.is_none() {
+            err.time = Some(t);
+        }
+        RunError::Fmu(err)
+    }
+
+    /// Sets a unit's driven inputs from link caches and sources at time `t`.
+    fn feed(&mut self, u: usize, t: f64) -> Result<(), RunError> {
+        let (mut rv, mut rx, mut iv, mut ix, mut bv, mut bx) =
+            (vec![], vec![], vec![], vec![], vec![], vec![]);
+        for (port, feed) in &self.inputs[u] {
+            let value = match *feed {
+                Feed::Link(l) => match self.links[l].value {
+                    Some(v) => v,
+                    None => continue,
+                },
+                Feed::Source(s) => Value::Real(self.sources[s].signal.value(t)),
+            };
+            match value {
+                Value::Real(x) => {
+                    rv.push(port.vr);
+                    rx.push(x)
+                }
+                Value::Integer(x) => {
+                    iv.push(port.vr);
+                    ix.push(x)
+                }
+                Value::Boolean(x) => {
+                    bv.push(port.vr);
+                    bx.push(x)
+                }
+            }
+        }
+        let unit = &mut self.units[u];
+        if !rv.is_empty() {
+            unit.set_real(&rv, &rx).map_err(|e| Self::at(e, t))?;
+        }
+        if !iv.is_empty() {
+            unit.set_integer(&iv, &ix).map_err(|e| Self::at(e, t))?;
+        }
+        if !bv.is_empty() {
+            unit.set_boolean(&bv, &bx).map_err(|e| Self::at(e, t))?;
+        }
+        Ok(())
+    }
+
+    /// Reads one typed, finite value.
+    fn read(unit: &mut dyn CoSimUnit, port: &Port, t: f64) -> Result<Value, RunError> {
+        let v = match port.kind {
+            Kind::Real => {
+                let mut x = [0.0];
+                unit.get_real(&[port.vr], &mut x)
+                    .map_err(|e| Self::at(e, t))?;
+                if !x[0].is_finite() {
+                    return Err(RunError::NonFinite {
+                        instance: unit.instance_name().to_string(),
+                        variable: port.variable.clone(),
+                        value: x[0],
+                        time: t,
+                    });
+                }
+                Value::Real(x[0])
+            }
+            Kind::Integer => {
+                let mut x = [0];
+                unit.get_integer(&[port.vr], &mut x)
+                    .map_err(|e| Self::at(e, t))?;
+                Value::Integer(x[0])
+            }
+            Kind::Boolean => {
+                let mut x = [false];
+                unit.get_boolean(&[port.vr], &mut x)
+                    .map_err(|e| Self::at(e, t))?;
+                Value::Boolean(x[0])
+            }
+        };
+        Ok(v)
+    }
+
+    /// Reads the outputs unit `u` drives; returns (link, value) pairs.
+    fn outputs_of(&mut self, u: usize, t: f64) -> Result<Vec<(usize, Value)>, RunError> {
+        let mut out = Vec::with_capacity(self.outputs[u].len());
+        for &l in &self.outputs[u] {
+            let v = Self::read(self.units[u].as_mut(), &self.links[l].from, t)?;
+            out.push((l, v));
+        }
+        Ok(out)
+    }
+
+    fn row(&mut self, t: f64) -> Result<Vec<f64>, RunError> {
+        let mut probe_values = Vec::with_capacity(self.probes.len());
+        for p in &self.probes {
+            probe_values.push(Self::read(self.units[p.unit].as_mut(), p, t)?.as_f64());
+        }
+        let mut row = Vec::with_capacity(self.columns.len() + 1);
+        row.push(t);
+        for c in &self.columns {
+            row.push(match *c {
+                Column::Source(s) => self.sources[s].signal.value(t),
+                Column::Probe(p) => probe_values[p],
+            });
+        }
+        Ok(row)
+    }
+
+    fn initialize(&mut self, t0: f64, stop: f64) -> Result<(), RunError> {
+        let tol = self.tolerance;
+        for unit in &mut self.units {
+            unit.setup_experiment(t0, Some(stop), tol)
+                .map_err(|e| Self::at(e, t0))?;
+        }
+        for (port, value) in &self.starts {
+            let unit = &mut self.units[port.unit];
+            match *value {
+                Value::Real(x) => unit.set_real(&[port.vr], &[x]),
+                Value::Integer(x) => unit.set_integer(&[port.vr], &[x]),
+                Value::Boolean(x) => unit.set_boolean(&[port.vr], &[x]),
+            }
+            .map_err(|e| Self::at(e, t0))?;
+        }
+        for unit in &mut self.units {
+            unit.enter_initialization().map_err(|e| Self::at(e, t0))?;
+        }
+        // Propagate outputs to inputs until nothing changes (algebraic chains settle in
+        // as many sweeps as they are long).
+        for sweep in 0..INIT_SWEEPS {
+            let mut changed = false;
+            for k in 0..self.sequence.len() {
+                let u = self.sequence[k];
+                self.feed(u, t0)?;
+                for (l, v) in self.outputs_of(u, t0)? {
+                    changed |= self.links[l].value != Some(v);
+                    self.links[l].value = Some(v);
+                }
+            }
+            if !changed {
+                log::debug!("initialization converged after {} sweep(s)", sweep + 1);
+                break;
+            }
+        }
+        for unit in &mut self.units {
+            unit.exit_initialization().map_err(|e| Self::at(e, t0))?;
+        }
+        for k in 0..self.sequence.len() {
+            let u = self.sequence[k];
+            for (l, v) in self.outputs_of(u, t0)? {
+                self.links[l].value = Some(v);
+            }
+        }
+        Ok(())
+    }
+
+    fn step(&mut self, t: f64, h: f64) -> Result<(), RunError> {
+        let mut pending = Vec::new();
+        for k in 0..self.sequence.len() {
+            let u = self.sequence[k];
+            self.feed(u, t)?;
+            self.units[u].do_step(t, h).map_err(|e| Self::at(e, t))?;
+            let outs = self.outputs_of(u, t + h)?;
+            match self.order {
+                Order::GaussSeidel => outs
+                    .into_iter()
+                    .for_each(|(l, v)| self.links[l].value = Some(v)),
+                Order::Jacobi => pending.extend(outs),
+            }
+        }
+        for (l, v) in pending {
+            self.links[l].value = Some(v);
+        }
+        Ok(())
+    }
+
+    /// Runs from `t0` to `stop` at step `h` (t = t0 + i·h, never accumulated), recording
+    /// one row at t0 and after every step. Results recorded so far are flushed whatever
+    /// happens; units are terminated after a complete run.
+    pub fn run(
+        &mut self,
+        t0: f64,
+        stop: f64,
+        h: f64,
+        sink: &mut ResultSink,
+        progress: &mut dyn FnMut(f64),
+    ) -> Result<RunStats, RunError> {
+        let result = self.run_inner(t0, stop, h, sink, progress);
+        let flushed = sink.flush();
+        let stats = result?;
+        flushed?;
+        Ok(stats)
+    }
+
+    fn run_inner(
+        &mut self,
+        t0: f64,
+        stop: f64,
+        h: f64,
+        sink: &mut ResultSink,
+        progress: &mut dyn FnMut(f64),
+    ) -> Result<RunStats, RunError> {
+        let n = steps_between(t0, stop, h);
+        self.initialize(t0, stop)?;
+        let row = self.row(t0)?;
+        sink.record(&row)?;
+        let mut rows = 1;
+        for i in 0..n {
+            let t = t0 + i as f64 * h;
+            self.step(t, h)?;
+            let t_next = t0 + (i + 1) as f64 * h;
+            let row = self.row(t_next)?;
+            sink.record(&row)?;
+            rows += 1;
+            if i % 1000 == 999 {
+                progress(t_next);
+            }
+        }
+        for unit in &mut self.units {
+            unit.terminate()
+                .map_err(|e| Self::at(e, t0 + n as f64 * h))?;
+        }
+        Ok(RunStats {
+            steps: n,
+            rows,
+            end_time: t0 + n as f64 * h,
+        })
+    }
+}
+
+/// Number of whole steps of length `h` from `t0` to `stop` (a last partial step is
+/// dropped unless it is a rounding artefact).
+pub fn steps_between(t0: f64, stop: f64, h: f64) -> usize {
+    let valid = h > 0.0 && stop > t0 && h.is_finite() && stop.is_finite();
+    if !valid {
+        return 0;
+    }
+    let x = (stop - t0) / h;
+    let n = x.round();
+    if (x - n).abs() <= 1e-9 * x.max(1.0) {
+        n as usize
+    } else {
+        log::warn!(
+            "stop time {stop} s is not a whole number of {h} s steps from {t0} s; \
+             the run ends at the last whole step"
+        );
+        x.floor() as usize
+    }
+}
+
+#[cfg(test)]
+mod tests;

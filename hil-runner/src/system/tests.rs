@@ -1,0 +1,290 @@
+//! The master against small in-crate units with known closed-loop solutions.
+
+use super::*;
+use crate::scenario::Signal;
+use crate::testing::{gain, integrator};
+
+fn loop_spec(order: Order, k: f64, x0: f64) -> SystemSpec {
+    let mut plant = integrator("plant");
+    plant.values[0] = x0; // y starts at x0 (as the FMU's start would)
+    SystemSpec {
+        units: vec![Box::new(plant), Box::new(gain("ctrl", k))],
+        connections: vec![
+            ("ctrl.u".into(), "plant.u".into()),
+            ("plant.y".into(), "ctrl.y".into()),
+        ],
+        sources: vec![],
+        start_values: vec![],
+        order,
+        sequence: vec!["ctrl".into(), "plant".into()],
+        record: vec!["plant.y".into(), "ctrl.u".into()],
+        tolerance: None,
+    }
+}
+
+#[test]
+fn gauss_seidel_closed_loop_matches_the_discrete_solution() {
+    let (k, x0, h) = (2.0, 1.5, 0.01);
+    let mut sys = System::new(loop_spec(Order::GaussSeidel, k, x0)).unwrap();
+    assert_eq!(sys.sequence(), vec!["ctrl", "plant"]);
+    let mut sink = ResultSink::in_memory(sys.column_names());
+    let stats = sys.run(0.0, 1.0, h, &mut sink, &mut |_| ()).unwrap();
+    assert_eq!(stats.steps, 100);
+    assert_eq!(sink.trace.len(), 101);
+    let y = sink.trace.column("plant.y").unwrap();
+    let u = sink.trace.column("ctrl.u").unwrap();
+    for (i, (&yi, &ui)) in y.iter().zip(u).enumerate() {
+        // Controller first: u_i = −k y_i, y_{i+1} = y_i + h u_i = (1 − k h) y_i.
+        let want = x0 * (1.0 - k * h).powi(i as i32);
+        assert!((yi - want).abs() < 1e-12, "y[{i}] = {yi}, want {want}");
+        // The recorded u at t_{i+1} is the one computed from y_i (sample and hold).
+        let want_u = if i == 0 {
+            -k * x0
+        } else {
+            -k * x0 * (1.0 - k * h).powi(i as i32 - 1)
+        };
+        assert!((ui - want_u).abs() < 1e-12, "u[{i}] = {ui}, want {want_u}");
+    }
+    // Close to the continuous solution x0 e^{−k t} (first-order method).
+    assert!((y[100] - x0 * (-k * 1.0f64).exp()).abs() < 0.01);
+}
+
+#[test]
+fn jacobi_closed_loop_has_one_step_delay() {
+    let (k, x0, h) = (2.0, 1.5, 0.01);
+    let mut sys = System::new(loop_spec(Order::Jacobi, k, x0)).unwrap();
+    let mut sink = ResultSink::in_memory(sys.column_names());
+    sys.run(0.0, 0.5, h, &mut sink, &mut |_| ()).unwrap();
+    let y = sink.trace.column("plant.y").unwrap();
+    // Both read the outputs of t_i: the plant sees u = −k y_{i−1} (u from init at step 0).
+    let mut want = vec![x0, x0 - k * h * x0];
+    for i in 1..50 {
+        let next = want[i] - k * h * want[i - 1];
+        want.push(next);
+    }
+    for (i, (a, b)) in y.iter().zip(&want).enumerate() {
+        assert!((a - b).abs() < 1e-12, "y[{i}] = {a}, want {b}");
+    }
+}
+
+#[test]
+fn communication_points_are_not_accumulated() {
+    let (t0, h) = (0.3, 0.1);
+    let mut sys = System::new(loop_spec(Order::GaussSeidel, 1.0, 1.0)).unwrap();
+    let mut sink = ResultSink::in_memory(sys.column_names());
+    let stats = sys
+        .run(t0, t0 + 1000.0 * h, h, &mut sink, &mut |_| ())
+        .unwrap();
+    assert_eq!(stats.steps, 1000);
+    for (i, &t) in sink.trace.time().iter().enumerate() {
+        assert_eq!(
+            t.to_bits(),
+            (t0 + i as f64 * h).to_bits(),
+            "time of row {i}"
+        );
+    }
+    // Accumulating t += h would drift: 0.3 + 0.1 + … differs from 0.3 + 1000·0.1.
+    let acc = (0..1000).fold(t0, |t, _| t + h);
+    assert_ne!(acc.to_bits(), (t0 + 1000.0 * h).to_bits());
+}
+
+#[test]
+fn start_values_sources_and_initialization_propagation() {
+    // A source drives the integrator input; the parameter x0 is set twice (last one wins).
+    let plant = integrator("plant");
+    let spec = SystemSpec {
+        units: vec![Box::new(plant)],
+        connections: vec![],
+        sources: vec![Source {
+            name: "u_src".into(),
+            signal: Signal::new(vec![0.0, 0.5], vec![1.0, -2.0]).unwrap(),
+            targets: vec!["plant.u".into()],
+        }],
+        start_values: vec![
+            ("plant.x0".into(), StartValue::Real(3.0)),
+            ("plant.x0".into(), StartValue::Integer(4)),
+        ],
+        order: Order::GaussSeidel,
+        sequence: vec![],
+        record: vec!["u_src".into(), "plant.y".into(), "plant.x0".into()],
+        tolerance: None,
+    };
+    let mut sys = System::new(spec).unwrap();
+    let mut sink = ResultSink::in_memory(sys.column_names());
+    sys.run(0.0, 1.0, 0.1, &mut sink, &mut |_| ()).unwrap();
+    // Last start value wins.
+    assert_eq!(sink.trace.column("plant.x0").unwrap()[0], 4.0);
+    // ∫u: 0.5·1 + 0.5·(−2) = −0.5 from y(0) = 0.
+    let y = sink.trace.column("plant.y").unwrap();
+    assert!((y[10] - (-0.5)).abs() < 1e-12, "{}", y[10]);
+    assert_eq!(sink.trace.column("u_src").unwrap()[5], -2.0);
+    assert_eq!(sink.trace.column("u_src").unwrap()[4], 1.0);
+}
+
+#[test]
+fn initialization_propagates_feedthrough_outputs() {
+    // y(0) = 2 reaches the gain during initialization: the t0 row has u = −k·2.
+    let mut sys = System::new(loop_spec(Order::GaussSeidel, 3.0, 2.0)).unwrap();
+    let mut sink = ResultSink::in_memory(sys.column_names());
+    sys.run(0.0, 0.1, 0.1, &mut sink, &mut |_| ()).unwrap();
+    assert_eq!(sink.trace.column("ctrl.u").unwrap()[0], -6.0);
+}
+
+#[test]
+fn invalid_models_list_every_problem_by_name() {
+    let spec = SystemSpec {
+        units: vec![
+            Box::new(integrator("plant")),
+            Box::new(gain("ctrl", 1.0)),
+            Box::new(integrator("other")),
+        ],
+        connections: vec![
+            ("ctrl.u".into(), "plant.u".into()),
+            ("other.y".into(), "plant.u".into()), // second driver of plant.u
+            ("nobody.u".into(), "plant.u".into()), // unknown instance
+            ("ctrl.zz".into(), "plant.u".into()), // unknown variable
+            ("plant.u".into(), "ctrl.y".into()),  // input as source
+            ("ctrl.n".into(), "other.u".into()),  // Integer -> Real
+            ("ctrlu".into(), "other.u".into()),   // malformed
+        ],
+        sources: vec![],
+        start_values: vec![
+            ("plant.y".into(), StartValue::Real(1.0)),
+            ("plant.x0".into(), StartValue::Boolean(true)),
+        ],
+        order: Order::GaussSeidel,
+        sequence: vec!["ghost".into()],
+        record: vec!["plant.nope".into(), "no_source".into()],
+        tolerance: None,
+    };
+    let err = System::new(spec).err().expect("invalid");
+    let text = err.to_string();
+    let expect = [
+        "input 'plant.u' has 2 drivers: ctrl.u, other.y",
+        "'nobody.u': unknown instance 'nobody'",
+        "instance 'ctrl' (ctrlModel) has no variable 'zz'",
+        "'plant.u' is an input; the start of a connection must be an output",
+        "connection ctrl.n -> other.u: Integer output cannot drive Real input",
+        "'ctrlu' is not of the form instance.variable",
+        "cannot set 'plant.y': it is an output",
+        "'plant.x0' is Real; true does not fit",
+        "sequence names unknown instance 'ghost'",
+        "cannot record 'plant.nope'",
+        "cannot record 'no_source'",
+        "input 'ctrl.y' has no driver and no start value",
+    ];
+    for e in expect {
+        assert!(text.contains(e), "missing «{e}» in:\n{text}");
+    }
+}
+
+#[test]
+fn unconnected_input_with_start_is_accepted() {
+    // The integrator's u has a start value: a lone integrator is a valid model.
+    let spec = SystemSpec {
+        units: vec![Box::new(integrator("plant"))],
+        connections: vec![],
+        sources: vec![],
+        start_values: vec![],
+        order: Order::Jacobi,
+        sequence: vec![],
+        record: vec!["plant.y".into()],
+        tolerance: None,
+    };
+    assert!(System::new(spec).is_ok());
+    // The gain's y has none: an error.
+    let spec = SystemSpec {
+        units: vec![Box::new(gain("ctrl", 1.0))],
+        connections: vec![],
+        sources: vec![],
+        start_values: vec![],
+        order: Order::Jacobi,
+        sequence: vec![],
+        record: vec![],
+        tolerance: None,
+    };
+    let err = System::new(spec).err().unwrap();
+    assert_eq!(
+        err.problems,
+        vec!["input 'ctrl.y' has no driver and no start value".to_string()]
+    );
+}
+
+#[test]
+fn failing_unit_stops_the_run_naming_it_and_keeps_partial_results() {
+    let mut plant = integrator("plant");
+    plant.step = Box::new(|v, t, h| {
+        if t >= 0.25 - 1e-12 {
+            return Err("solver diverged".into());
+        }
+        v[0] += h * v[1];
+        Ok(())
+    });
+    let mut spec = loop_spec(Order::GaussSeidel, 1.0, 1.0);
+    spec.units[0] = Box::new(plant);
+    let mut sys = System::new(spec).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("results.csv");
+    let mut sink = ResultSink::with_csv(sys.column_names(), &path).unwrap();
+    let err = sys.run(0.0, 1.0, 0.05, &mut sink, &mut |_| ()).unwrap_err();
+    let text = err.to_string();
+    assert!(
+        text.contains("instance 'plant'")
+            && text.contains("fmi2DoStep")
+            && text.contains("t = 0.25"),
+        "{text}"
+    );
+    assert!(text.contains("solver diverged"), "{text}");
+    // Rows at 0, 0.05, …, 0.25 (the step from 0.25 failed), all on disk without closing.
+    let csv = std::fs::read_to_string(&path).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 6, "{csv}");
+    assert!(csv.lines().last().unwrap().starts_with("0.25,"));
+}
+
+#[test]
+fn non_finite_output_is_named_with_its_time() {
+    let mut plant = integrator("plant");
+    plant.step = Box::new(|v, t, h| {
+        v[0] = if t + h >= 0.3 - 1e-12 {
+            f64::NAN
+        } else {
+            v[0] + h * v[1]
+        };
+        Ok(())
+    });
+    let mut spec = loop_spec(Order::GaussSeidel, 1.0, 1.0);
+    spec.units[0] = Box::new(plant);
+    let mut sys = System::new(spec).unwrap();
+    let mut sink = ResultSink::in_memory(sys.column_names());
+    let err = sys.run(0.0, 1.0, 0.1, &mut sink, &mut |_| ()).unwrap_err();
+    match &err {
+        RunError::NonFinite {
+            instance,
+            variable,
+            value,
+            time,
+        } => {
+            assert_eq!((instance.as_str(), variable.as_str()), ("plant", "y"));
+            assert!(value.is_nan());
+            assert!((time - 0.3).abs() < 1e-12);
+        }
+        other => panic!("unexpected {other}"),
+    }
+    assert!(
+        err.to_string()
+            .contains("variable 'y' of instance 'plant' is NaN at t = 0.3"),
+        "{err}"
+    );
+    assert_eq!(sink.trace.len(), 3, "rows at 0, 0.1, 0.2");
+}
+
+#[test]
+fn order_parses_and_steps_count() {
+    assert_eq!("jacobi".parse::<Order>(), Ok(Order::Jacobi));
+    assert_eq!("gauss-seidel".parse::<Order>(), Ok(Order::GaussSeidel));
+    assert!("random".parse::<Order>().unwrap_err().contains("random"));
+    assert_eq!(steps_between(0.0, 60.0, 1e-3), 60_000);
+    assert_eq!(steps_between(0.0, 1.0, 0.3), 3);
+    assert_eq!(steps_between(0.0, 1.0, 0.0), 0);
+    assert_eq!(steps_between(1.0, 0.0, 0.1), 0);
+}
