@@ -28,6 +28,9 @@ pub struct DOBController {
     out: ControlOutput,
     /// Built from `params` when initialization ends.
     law: Option<Controller>,
+    /// No step taken yet: the outputs show what the first sample would command with the
+    /// current inputs (so a master records a consistent row at the start time).
+    before_first_step: bool,
 }
 
 macro_rules! params {
@@ -66,6 +69,15 @@ impl DOBController {
             self.out = law.sample(&self.inputs);
         }
     }
+
+    /// Outputs as seen by the importer: before the first step, a preview of the first sample
+    /// on a copy of the law, which leaves the controller's state untouched.
+    fn outputs(&self) -> ControlOutput {
+        match (&self.law, self.before_first_step) {
+            (Some(law), true) => law.clone().sample(&self.inputs),
+            _ => self.out,
+        }
+    }
 }
 
 /// Number of samples of period `ts` in a step `h`, if `h` is a whole multiple of it.
@@ -85,11 +97,13 @@ impl Model for DOBController {
             inputs: Measurements::default(),
             out: ControlOutput::default(),
             law: None,
+            before_first_step: true,
         }
     }
 
     fn get_real(&mut self, r: u32) -> f64 {
-        let (m, o) = (&self.inputs, &self.out);
+        let o = &self.outputs();
+        let m = &self.inputs;
         match r {
             vr::PSI_REF => m.psi_ref,
             vr::PHI_REF => m.phi_ref,
@@ -152,6 +166,7 @@ impl Model for DOBController {
         for _ in 0..n {
             self.sample();
         }
+        self.before_first_step = false;
         Ok(())
     }
 
@@ -180,6 +195,7 @@ impl Model for DOBController {
             ],
         );
         w.bool("initialized", self.law.is_some());
+        w.bool("before_first_step", self.before_first_step);
         w.f64s(
             "law",
             &self
@@ -202,6 +218,7 @@ impl Model for DOBController {
         let mut o = [0.0; 10];
         r.f64s_into("outputs", &mut o)?;
         let initialized = r.bool("initialized")?;
+        let before_first_step = r.bool("before_first_step")?;
         let law_state = r.f64s("law")?;
         let law = if initialized {
             p.mode = Mode::from_code(mode_code).map_err(StateError)?;
@@ -233,6 +250,7 @@ impl Model for DOBController {
                 y_ref_phi: o[9],
             },
             law,
+            before_first_step,
         };
         Ok(())
     }
