@@ -46,7 +46,7 @@ unsafe fn with<M: Model>(
     if inst.magic != INSTANCE_MAGIC {
         return fmi2Error;
     }
-    if inst.logger.enabled(LOG_CALLS) {
+    if inst.logger.log_calls() {
         inst.logger.log(fmi2OK, LOG_CALLS, func);
     }
     match catch_unwind(AssertUnwindSafe(|| f(inst))) {

@@ -137,6 +137,8 @@ pub struct Instance<M: Model> {
     pub interface: Interface,
     pub logger: Logger,
     index: VrIndex,
+    /// Per variable (in description order): the phases in which it may be set.
+    settable: Vec<u16>,
     pub time: f64,
     start_time: f64,
     stop_time: Option<f64>,
@@ -163,6 +165,11 @@ impl<M: Model> Instance<M> {
             interface,
             logger,
             index: VrIndex::new(M::DESCRIPTION),
+            settable: M::DESCRIPTION
+                .variables
+                .iter()
+                .map(Self::settable_mask)
+                .collect(),
             time: 0.0,
             start_time: 0.0,
             stop_time: None,
@@ -273,19 +280,14 @@ impl<M: Model> Instance<M> {
     // ---- variables ----
 
     fn lookup(&self, access: VarType, vr: u32) -> Result<&'static Variable, Failure> {
-        self.index
-            .get(access, vr)
-            .map(|i| &M::DESCRIPTION.variables[i])
-            .ok_or_else(|| {
-                Failure::error(format!("unknown value reference {vr} for type {access:?}"))
-            })
+        self.index_of(access, vr).map(|i| &M::DESCRIPTION.variables[i])
     }
 
-    /// The standard's rules for which variables `fmi2Set*` may change in the current state.
-    fn check_settable(&self, v: &Variable) -> Result<(), Failure> {
+    /// The standard's rules for which variables `fmi2Set*` may change in `phase`.
+    fn settable_in(phase: Phase, v: &Variable) -> bool {
         use Causality as C;
         use Variability as V;
-        let ok = match (self.phase, v.causality, v.variability) {
+        match (phase, v.causality, v.variability) {
             (_, _, V::Constant) => false,
             (_, C::CalculatedParameter | C::Output | C::Independent, _) => false,
             (Phase::Instantiated, _, _) => {
@@ -298,10 +300,26 @@ impl<M: Model> Instance<M> {
             (Phase::StepComplete | Phase::EventMode, C::Parameter, V::Tunable) => true,
             (Phase::ContinuousTimeMode, C::Input, V::Continuous) => true,
             _ => false,
-        };
-        if ok {
-            return Ok(());
         }
+    }
+
+    /// The phases in which `v` may be set, as a mask of `Phase` bits (computed once per
+    /// instance, so the check on the hot path is one AND).
+    pub(crate) fn settable_mask(v: &Variable) -> u16 {
+        use Phase::*;
+        [Instantiated, InitializationMode, StepComplete, EventMode, ContinuousTimeMode]
+            .into_iter()
+            .filter(|&p| Self::settable_in(p, v))
+            .fold(0, |m, p| m | p as u16)
+    }
+
+    fn check_settable(&self, i: usize) -> Result<&'static Variable, Failure> {
+        let v = &M::DESCRIPTION.variables[i];
+        if self.settable[i] & self.phase as u16 != 0 {
+            return Ok(v);
+        }
+        use Causality as C;
+        use Variability as V;
         let why = match (v.causality, v.variability) {
             (_, V::Constant) => "it is a constant".to_string(),
             (C::Parameter, V::Fixed) => {
@@ -313,6 +331,12 @@ impl<M: Model> Instance<M> {
             ),
         };
         Err(Failure::error(format!("cannot set {}: {why}", describe(v))))
+    }
+
+    fn index_of(&self, access: VarType, vr: u32) -> Result<usize, Failure> {
+        self.index.get(access, vr).ok_or_else(|| {
+            Failure::error(format!("unknown value reference {vr} for type {access:?}"))
+        })
     }
 
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> CallResult {
@@ -327,8 +351,7 @@ impl<M: Model> Instance<M> {
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> CallResult {
         self.check(allowed::SET)?;
         for (vr, &x) in vrs.iter().zip(values) {
-            let v = self.lookup(VarType::Real, *vr)?;
-            self.check_settable(v)?;
+            let v = self.check_settable(self.index_of(VarType::Real, *vr)?)?;
             if !x.is_finite() {
                 return Err(Failure::error(format!(
                     "non-finite value {x} for {}",
@@ -354,8 +377,7 @@ impl<M: Model> Instance<M> {
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> CallResult {
         self.check(allowed::SET)?;
         for (vr, &x) in vrs.iter().zip(values) {
-            let v = self.lookup(VarType::Integer, *vr)?;
-            self.check_settable(v)?;
+            let v = self.check_settable(self.index_of(VarType::Integer, *vr)?)?;
             self.model
                 .set_integer(*vr, x)
                 .map_err(|e| Failure::error(format!("cannot set {} to {x}: {e}", describe(v))))?;
@@ -375,8 +397,7 @@ impl<M: Model> Instance<M> {
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[fmi2Boolean]) -> CallResult {
         self.check(allowed::SET)?;
         for (vr, &x) in vrs.iter().zip(values) {
-            let v = self.lookup(VarType::Boolean, *vr)?;
-            self.check_settable(v)?;
+            let v = self.check_settable(self.index_of(VarType::Boolean, *vr)?)?;
             self.model
                 .set_boolean(*vr, x != fmi2False)
                 .map_err(|e| Failure::error(format!("cannot set {} to {x}: {e}", describe(v))))?;

@@ -30,6 +30,8 @@ pub struct Logger {
     logging_on: bool,
     /// Enabled categories; empty with `logging_on` means all.
     enabled: Vec<String>,
+    /// `enabled(LOG_CALLS)`, cached: it is asked on every call.
+    log_calls: bool,
 }
 
 // SAFETY: the environment pointer is opaque to us and only handed back to the importer's
@@ -49,7 +51,13 @@ impl Logger {
             instance_name: c_string(instance_name),
             logging_on,
             enabled: Vec::new(),
+            log_calls: logging_on,
         }
+    }
+
+    /// Whether every FMI call is to be logged (category `logCalls`).
+    pub fn log_calls(&self) -> bool {
+        self.log_calls
     }
 
     /// `fmi2SetDebugLogging`: turn debug logging on or off for the given categories (all if none).
@@ -73,6 +81,7 @@ impl Logger {
                 self.logging_on = false;
             }
         }
+        self.log_calls = self.enabled(LOG_CALLS);
     }
 
     /// Whether a debug message of this category would be emitted.

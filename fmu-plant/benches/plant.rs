@@ -12,8 +12,11 @@ use fmu_plant::fmi::md;
 use fmu_plant::{N_STATES, Params, Plant};
 
 /// A climbing, turning flight: both axes slide, no stop is touched during the measurement.
-fn flying() -> Plant {
-    let mut p = Plant::new(Params::default());
+fn flying(solver_step: f64) -> Plant {
+    let mut p = Plant::new(Params {
+        solver_step,
+        ..Params::default()
+    });
     p.inputs.u1 = 0.62;
     p.inputs.u2 = 0.25;
     for i in 0..2000 {
@@ -23,15 +26,23 @@ fn flying() -> Plant {
 }
 
 fn bench(c: &mut Criterion) {
-    let plant = flying();
+    let plant = flying(1e-3);
     let mut dx = [0.0; N_STATES];
     c.bench_function("plant/derivatives", |b| {
         b.iter(|| black_box(&plant).derivatives(black_box(&mut dx)))
     });
+    // default internal step (1 RK4 step per 1 ms) and a 10× finer one
+    for solver_step in [1e-3, 1e-4] {
+        step_benches(c, solver_step);
+    }
+}
 
+fn step_benches(c: &mut Criterion, solver_step: f64) {
+    let plant = flying(solver_step);
+    let tag = format!("solver_step={solver_step}");
     let mut direct = plant.clone();
     let mut t = 2.0;
-    c.bench_function("plant/cs_step_1ms/direct", |b| {
+    c.bench_function(&format!("plant/cs_step_1ms/{tag}/direct"), |b| {
         b.iter(|| {
             // the same work as a master's communication step: inputs in, step, outputs out
             direct.inputs.u1 = black_box(0.62);
@@ -80,6 +91,8 @@ fn bench(c: &mut Criterion) {
         );
         assert!(!inst.is_null());
         assert_eq!(fmi::fmi2SetupExperiment(inst, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+        let vr_h = md::vr::SOLVER_STEP;
+        assert_eq!(fmi::fmi2SetReal(inst, &vr_h, 1, &solver_step), fmi2OK);
         assert_eq!(fmi::fmi2EnterInitializationMode(inst), fmi2OK);
         assert_eq!(fmi::fmi2ExitInitializationMode(inst), fmi2OK);
         let mut t = 0.0;
@@ -96,7 +109,9 @@ fn bench(c: &mut Criterion) {
         for _ in 0..2000 {
             step();
         }
-        c.bench_function("plant/cs_step_1ms/fmi_c_abi", |b| b.iter(&mut step));
+        c.bench_function(&format!("plant/cs_step_1ms/{tag}/fmi_c_abi"), |b| {
+            b.iter(&mut step)
+        });
         fmi::fmi2FreeInstance(inst);
     }
 }

@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# Installs what building and testing this project need, and nothing that is already there:
+#   - Debian packages: libclang-dev (bindgen in fmi-sys) and a TTF font (the plots' text);
+#   - with no option: the pytest suite's Python environment in .venv, pinned by
+#     tests/requirements.txt and re-created only when that file or the Python version changes.
+# Usage: scripts/bootstrap.sh [--rust-only]
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+python_part=1
+case "${1:-}" in
+  "") ;;
+  --rust-only) python_part=0 ;;
+  *) echo "bootstrap: unknown option '$1' (expected --rust-only)" >&2; exit 2 ;;
+esac
+
+debian_packages=(libclang-dev fonts-dejavu-core)
+
+installed() { dpkg-query -W -f='${Status}' "$1" 2>/dev/null | grep -q 'install ok installed'; }
+
+apt_install() {
+  local sudo=()
+  if [ "$(id -u)" -ne 0 ]; then
+    command -v sudo >/dev/null || { echo "bootstrap: need root (or sudo) to install: $*" >&2; exit 1; }
+    sudo=(sudo)
+  fi
+  echo "bootstrap: installing Debian packages: $*"
+  "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive apt-get update -qq
+  "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "$@"
+}
+
+if command -v dpkg-query >/dev/null; then
+  missing=()
+  for p in "${debian_packages[@]}"; do installed "$p" || missing+=("$p"); done
+  if [ "${#missing[@]}" -gt 0 ]; then apt_install "${missing[@]}"; fi
+else
+  echo "bootstrap: not a Debian system; make sure these are installed: ${debian_packages[*]}" >&2
+fi
+
+[ "$python_part" -eq 1 ] || exit 0
+
+python=${PYTHON:-python3}
+command -v "$python" >/dev/null || { echo "bootstrap: $python not found (set PYTHON)" >&2; exit 1; }
+if ! "$python" -c 'import venv, ensurepip' 2>/dev/null; then
+  if command -v dpkg-query >/dev/null; then apt_install python3-venv; fi
+fi
+
+requirements=tests/requirements.txt
+stamp=.venv/requirements.stamp
+want="$( { "$python" --version 2>&1; cat "$requirements"; } | sha256sum | cut -d' ' -f1)"
+if [ -x .venv/bin/python ] && [ "$(cat "$stamp" 2>/dev/null)" = "$want" ]; then
+  echo "bootstrap: .venv is up to date"
+  exit 0
+fi
+
+echo "bootstrap: creating .venv from $requirements"
+rm -rf .venv
+"$python" -m venv .venv
+.venv/bin/python -m pip install --quiet --disable-pip-version-check --no-input -r "$requirements"
+echo "$want" > "$stamp"
+echo "bootstrap: .venv ready ($(.venv/bin/python -m pip --version | cut -d' ' -f1-2), $(.venv/bin/python --version))"

@@ -1,0 +1,94 @@
+"""The controller FMU alone, driven by prescribed signals in FMPy (no plant: the measured
+angles are inputs the test chooses)."""
+
+import math
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+
+import ce150_reference as ref
+from fmu_session import Slave
+
+DOB, PD, PID = 1, 2, 3
+TS = 0.001
+
+
+def table(**columns):
+    """Structured input array from equal-length columns (time first)."""
+    names = ["time"] + [n for n in columns if n != "time"]
+    return np.array(list(zip(*(columns[n] for n in names))), dtype=[(n, np.float64) for n in names])
+
+
+def run_held(md, unzip_dir, mode, psi, steps):
+    """Steps the controller with psi = psi_ref and phi = phi_ref = 0 held; returns the outputs
+    after each sample."""
+    slave = Slave(md, unzip_dir)
+    slave.initialize({"mode": mode, "psi_ref": psi, "psi": psi, "phi_ref": 0.0, "phi": 0.0})
+    names = ["u1", "u2", "tau_psi", "tau_phi", "e_psi", "e_phi", "tau_dis_hat_psi"]
+    rows = []
+    for k in range(steps):
+        slave.step(k * TS, TS)
+        rows.append(slave.get(*names))
+    slave.free()
+    return dict(zip(names, np.array(rows).T))
+
+
+@pytest.mark.parametrize("mode", [PD, PID])
+def test_baselines_with_zero_error_settle_to_the_reference_feed_forward(controller_md, controller_dir, mode):
+    """PD: tau = a_N (y_ref'' - (k + k1) e' - k k1 e) (eq. 24 without the observer); with the
+    measurement on a constant reference every term is 0, so the command is the feed-forward
+    a_N y_ref'' = 0 and the motors get u = 0 (PID: all of P, I, D act on e = 0)."""
+    out = run_held(controller_md, controller_dir, mode, math.radians(-12.0), steps=5000)
+    assert np.all(out["e_psi"] == 0.0) and np.all(out["e_phi"] == 0.0)
+    for name in ("u1", "u2", "tau_psi", "tau_phi"):
+        assert abs(out[name][-1]) < 1e-12, (name, out[name][-1])
+
+
+def test_dob_starts_from_the_gravity_feed_forward(controller_md, controller_dir):
+    """In dob mode the disturbance estimate starts at the modelled gravity tau_g cos psi (the
+    observer's residual is still 0), so the first command is the hover thrust at psi."""
+    psi = math.radians(-12.0)
+    out = run_held(controller_md, controller_dir, DOB, psi, steps=1)
+    assert out["tau_dis_hat_psi"][0] == pytest.approx(ref.gravity(psi), rel=1e-9)
+    assert out["u1"][0] == pytest.approx(ref.hover_u1(psi), rel=1e-9)
+
+
+def ramp_signals(offset_deg):
+    t = np.linspace(0.0, 10.0, 101)
+    psi_ref = np.radians(-20.0 + 3.0 * t)        # -20 deg .. +10 deg
+    phi_ref = np.radians(-60.0 + 15.0 * t)       # -60 deg .. +90 deg
+    return table(
+        time=t, psi_ref=psi_ref, psi=psi_ref + math.radians(offset_deg),
+        phi_ref=phi_ref, phi=phi_ref + math.radians(5.0),
+    )
+
+
+@pytest.mark.parametrize("mode", [DOB, PD, PID])
+def test_ramps_give_finite_outputs_within_actuator_limits(controller_fmu, mode):
+    outputs = ["u1", "u2", "tau_psi", "tau_phi", "tau_dis_hat_psi", "tau_dis_hat_phi", "e_psi", "e_phi"]
+    result = simulate_fmu(
+        str(controller_fmu), stop_time=10.0, output_interval=TS, input=ramp_signals(-3.0),
+        start_values={"mode": mode}, output=outputs,
+    )
+    for name in outputs:
+        assert np.all(np.isfinite(result[name])), name
+    assert result["u1"].min() >= 0.0 and result["u1"].max() <= 1.0
+    assert result["u2"].min() >= -1.0 and result["u2"].max() <= 1.0
+
+
+@pytest.mark.parametrize("offset_deg", [-8.0, 8.0])
+def test_pd_pushes_against_the_error(controller_fmu, offset_deg):
+    """On a steady ramp e' = 0 and y_ref'' = 0, so the PD torque is -a_N k k1 e: thrust when the
+    body is below the shaped reference, none (u1 at its lower limit 0) when above."""
+    result = simulate_fmu(
+        str(controller_fmu), stop_time=10.0, output_interval=TS, input=ramp_signals(offset_deg),
+        start_values={"mode": PD}, output=["u1", "e_psi"],
+    )
+    late = result["time"] >= 8.0
+    e, u1 = result["e_psi"][late], result["u1"][late]
+    assert np.all(np.sign(e) == math.copysign(1.0, offset_deg)), "e kept the sign of the offset"
+    if offset_deg < 0:
+        assert np.all(u1 > 0.0)
+    else:
+        assert np.all(u1 == 0.0)

@@ -1,0 +1,112 @@
+"""The packed FMUs against the FMI 2.0 standard (FMPy's validator) and against the variable
+interface the project publishes (names, causality, units, Table II start values)."""
+
+import math
+import subprocess
+import sys
+import zipfile
+
+import pytest
+from fmpy.validation import validate_fmu
+
+from ce150_reference import TABLE_II
+
+PLANT_INPUTS = {"u1": "MU", "u2": "MU", "d_psi": "N.m", "d_phi": "N.m"}
+PLANT_OUTPUTS = {
+    "psi": "rad", "phi": "rad", "psi_dot": "rad/s", "phi_dot": "rad/s",
+    "omega1": "MU", "omega2": "MU", "tau1": "N.m", "tau2": "N.m", "tau_r": "N.m",
+}
+PLANT_PARAMETERS = set(TABLE_II) | {
+    "psi_min", "psi_max", "phi_min", "phi_max", "psi0", "phi0", "solver_step", "quantize",
+    "K_psi", "K_phi",  # encoder resolutions, used by quantize
+}
+CONTROLLER_INPUTS = {"psi_ref": "rad", "phi_ref": "rad", "psi": "rad", "phi": "rad"}
+CONTROLLER_OUTPUTS = {
+    "u1": "MU", "u2": "MU", "tau_psi": "N.m", "tau_phi": "N.m",
+    "tau_dis_hat_psi": "N.m", "tau_dis_hat_phi": "N.m", "e_psi": "rad", "e_phi": "rad",
+    "y_ref_psi": "rad", "y_ref_phi": "rad",  # the shaped references, for plots
+}
+
+
+def unit_of(variable):
+    if variable.unit:
+        return variable.unit
+    return variable.declaredType.unit if variable.declaredType is not None else None
+
+
+def display_unit_of(variable):
+    if variable.displayUnit:
+        return variable.displayUnit
+    return variable.declaredType.displayUnit if variable.declaredType is not None else None
+
+
+def by_causality(md, causality):
+    return {v.name: v for v in md.modelVariables if v.causality == causality}
+
+
+@pytest.mark.parametrize("which", ["plant_fmu", "controller_fmu"])
+def test_fmpy_validator_finds_no_problem(which, request):
+    fmu = request.getfixturevalue(which)
+    assert validate_fmu(str(fmu)) == []
+    cli = subprocess.run(
+        [sys.executable, "-m", "fmpy", "validate", str(fmu)],
+        capture_output=True, text=True, timeout=120,
+    )
+    assert cli.returncode == 0, cli.stdout + cli.stderr
+    assert "No problems found" in cli.stdout
+
+
+@pytest.mark.parametrize("which", ["plant", "controller"])
+def test_archive_layout(which, request):
+    md = request.getfixturevalue(f"{which}_md")
+    fmu = request.getfixturevalue(f"{which}_fmu")
+    names = set(zipfile.ZipFile(fmu).namelist())
+    identifiers = {i.modelIdentifier for i in (md.coSimulation, md.modelExchange) if i}
+    for identifier in identifiers:
+        assert f"binaries/linux64/{identifier}.so" in names
+    assert {"modelDescription.xml", "documentation/index.html"} <= names
+    assert not any(n.startswith("sources/") for n in names)
+    assert md.fmiVersion == "2.0" and md.guid
+
+
+def test_plant_interfaces(plant_md):
+    assert plant_md.coSimulation is not None and plant_md.modelExchange is not None
+    assert plant_md.coSimulation.canGetAndSetFMUstate
+    assert plant_md.coSimulation.canSerializeFMUstate
+    # Nine continuous states (DESIGN.md section 3): psi, psi_dot, phi, phi_dot, two per motor, x_r.
+    assert len(plant_md.derivatives) == 9
+
+
+def test_plant_variables(plant_md):
+    inputs = by_causality(plant_md, "input")
+    outputs = by_causality(plant_md, "output")
+    parameters = by_causality(plant_md, "parameter")
+    assert {n: unit_of(v) for n, v in inputs.items()} == PLANT_INPUTS
+    assert {n: unit_of(v) for n, v in outputs.items()} == PLANT_OUTPUTS
+    assert set(parameters) == PLANT_PARAMETERS
+    for name in ("psi", "phi"):
+        assert display_unit_of(outputs[name]) == "deg", name
+    for name in ("d_psi", "d_phi"):
+        assert float(inputs[name].start) == 0.0, name
+
+
+def test_plant_parameters_start_at_table_ii(plant_md):
+    parameters = by_causality(plant_md, "parameter")
+    for name, value in TABLE_II.items():
+        assert float(parameters[name].start) == pytest.approx(value, rel=1e-12), name
+    limits = {"psi_min": -45, "psi_max": 45, "phi_min": -130, "phi_max": 130, "psi0": -45, "phi0": 0}
+    for name, degrees in limits.items():
+        assert float(parameters[name].start) == pytest.approx(math.radians(degrees), abs=1e-12), name
+
+
+def test_controller_variables(controller_md):
+    assert controller_md.coSimulation is not None
+    inputs = by_causality(controller_md, "input")
+    outputs = by_causality(controller_md, "output")
+    parameters = by_causality(controller_md, "parameter")
+    assert {n: unit_of(v) for n, v in inputs.items()} == CONTROLLER_INPUTS
+    assert {n: unit_of(v) for n, v in outputs.items()} == CONTROLLER_OUTPUTS
+    assert {"mode", "Ts"} <= set(parameters)
+    assert int(parameters["mode"].start) == 1  # dob, the paper's controller
+    assert float(parameters["Ts"].start) == 0.001
+    assert unit_of(parameters["Ts"]) == "s"
