@@ -25,6 +25,7 @@ pub struct ScalarVariable {
     pub description: Option<String>,
     /// `derivative="k"`: this variable is the derivative of variable `k` (1-based).
     pub derivative: Option<usize>,
+    pub unit: Option<String>,
 }
 
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -170,6 +171,7 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
                     start: None,
                     description: get(&a, "description").map(String::from),
                     derivative: None,
+                    unit: None,
                 });
             }
             (Some("ScalarVariable"), "Real" | "Integer" | "Boolean" | "String" | "Enumeration") => {
@@ -178,6 +180,7 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
                     .ok_or("type element outside ScalarVariable")?;
                 v.ty = name.clone();
                 v.start = get(&a, "start").map(String::from);
+                v.unit = get(&a, "unit").map(String::from);
                 v.derivative = match get(&a, "derivative") {
                     Some(d) => Some(d.parse().map_err(|_| {
                         format!("variable '{}': derivative=\"{d}\" is not an index", v.name)
@@ -233,8 +236,18 @@ fn check(md: &ModelDescription) -> Result<(), String> {
         let d = &md.variables[i - 1];
         match d.derivative {
             Some(k) if k >= 1 && k <= n => {}
-            Some(k) => return Err(format!("'{}': derivative index {k} is out of range", d.name)),
-            None => return Err(format!("'{}' is listed as a derivative but has no derivative attribute", d.name)),
+            Some(k) => {
+                return Err(format!(
+                    "'{}': derivative index {k} is out of range",
+                    d.name
+                ));
+            }
+            None => {
+                return Err(format!(
+                    "'{}' is listed as a derivative but has no derivative attribute",
+                    d.name
+                ));
+            }
         }
     }
     Ok(())
@@ -386,6 +399,45 @@ fn state_of(md: &ModelDescription, i: usize) -> String {
     md.variables[k - 1].name.clone()
 }
 
+fn escape_html(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// The variables as an HTML table, for the FMU's documentation (so the page cannot drift
+/// from the model description it ships with).
+pub fn variables_html(md: &ModelDescription) -> String {
+    let mut s = String::from(
+        "<table>\n<tr><th>name</th><th>causality</th><th>variability</th><th>type</th>\
+         <th>unit</th><th>start</th><th>description</th></tr>\n",
+    );
+    let mut rows: Vec<&ScalarVariable> = md.variables.iter().collect();
+    let rank = |c: &str| match c {
+        "input" => 0,
+        "output" => 1,
+        "parameter" => 2,
+        _ => 3,
+    };
+    rows.sort_by_key(|v| rank(&v.causality));
+    for v in rows {
+        writeln!(
+            s,
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            escape_html(&v.name),
+            v.causality,
+            v.variability,
+            v.ty,
+            escape_html(v.unit.as_deref().unwrap_or("")),
+            escape_html(v.start.as_deref().unwrap_or("")),
+            escape_html(v.description.as_deref().unwrap_or("")),
+        )
+        .unwrap();
+    }
+    s.push_str("</table>\n");
+    s
+}
+
 /// Build-script entry: reads `xml`, writes `$OUT_DIR/<out_name>`, and tells Cargo to rerun
 /// when the XML changes.
 pub fn generate(xml: impl AsRef<Path>, out_name: &str) {
@@ -444,6 +496,12 @@ mod tests {
         assert_eq!(md.derivatives, vec![2]);
         assert_eq!(md.outputs, vec![1]);
         let src = render(&md).unwrap();
+        let html = variables_html(&md);
+        assert!(html.contains("<td><code>k</code></td><td>parameter</td><td>tunable</td><td>Real</td><td></td><td>2.5</td><td>gain &amp; more</td>"), "{html}");
+        assert!(
+            html.find("<code>x</code>").unwrap() < html.find("<code>k</code>").unwrap(),
+            "outputs before parameters"
+        );
         assert!(src.contains("pub const DER_X_: u32 = 1;"));
         assert!(src.contains("pub const STATE_NAMES: [&str; 1] = [\"x\"];"));
     }
@@ -464,6 +522,10 @@ mod tests {
         assert!(parse(&bad).unwrap_err().contains("out of range"));
         assert!(parse("<fmiModelDescription").is_err());
         let noder = XML.replace(r#"<Real derivative="1"/>"#, "<Real/>");
-        assert!(parse(&noder).unwrap_err().contains("no derivative attribute"));
+        assert!(
+            parse(&noder)
+                .unwrap_err()
+                .contains("no derivative attribute")
+        );
     }
 }

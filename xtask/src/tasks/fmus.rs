@@ -23,6 +23,24 @@ pub fn run(root: &Path) -> Result<Vec<PathBuf>> {
         .collect()
 }
 
+/// The FMU's `index.html` with its `<!-- VARIABLES -->` placeholder replaced by the table of the
+/// model description, written below the target directory.
+fn documentation_page(
+    root: &Path,
+    spec: &FmuSpec,
+    md: &fmu_build::ModelDescription,
+) -> Result<PathBuf> {
+    let source = root.join(spec.doc_dir).join("index.html");
+    let html =
+        fs::read_to_string(&source).with_context(|| format!("reading {}", source.display()))?;
+    let page = html.replace("<!-- VARIABLES -->", &fmu_build::variables_html(md));
+    let out_dir = target_dir(root).join("fmu-doc").join(spec.name);
+    fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+    let out = out_dir.join("index.html");
+    fs::write(&out, page).with_context(|| format!("writing {}", out.display()))?;
+    Ok(out)
+}
+
 /// Cargo's target directory, honouring `CARGO_TARGET_DIR` like cargo itself.
 fn target_dir(root: &Path) -> PathBuf {
     match std::env::var_os("CARGO_TARGET_DIR") {
@@ -40,7 +58,7 @@ fn pack_one(root: &Path, release: &Path, spec: &FmuSpec) -> Result<PathBuf> {
             xml.display()
         )
     })?;
-    let interfaces = model_identifier::parse(&text, spec.xml)?;
+    let (interfaces, md) = model_identifier::parse(&text, spec.xml)?;
     let library = release.join(spec.lib_file);
     if !library.is_file() {
         anyhow::bail!(
@@ -56,8 +74,10 @@ fn pack_one(root: &Path, release: &Path, spec: &FmuSpec) -> Result<PathBuf> {
             spec.lib_file
         );
     }
-    let contents = pack::layout(&xml, &library, &interfaces, &root.join(spec.doc_dir))
+    let mut contents = pack::layout(&xml, &library, &interfaces, &root.join(spec.doc_dir))
         .with_context(|| spec.name.to_string())?;
+    let page = documentation_page(root, spec, &md)?;
+    contents.insert("documentation/index.html".into(), page);
     let out = root.join("dist").join(format!("{}.fmu", spec.name));
     pack::write_archive(&contents, &out)?;
     println!(
