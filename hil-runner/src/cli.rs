@@ -1,4 +1,4 @@
-//! The `hil-runner` commands: `simulate`, `compare` and `info`.
+//! The `hil-runner` commands: `simulate`, `compare`, `info`, `hil` and `bench`.
 //!
 //! Exit status: 0 on success, 1 when the experiment could not start (bad file, invalid
 //! model, unloadable FMU), 2 when a run stopped early (its partial results are written).
@@ -38,6 +38,8 @@ pub enum Command {
     },
     /// Run the experiment against the MF624 card, real or emulated (hardware in the loop).
     Hil(crate::hil::HilArgs),
+    /// Time the closed-loop paper scenario: this master, a direct Rust loop, an FMPy script.
+    Bench(crate::bench::BenchArgs),
 }
 
 /// Options shared by `simulate` and `compare`.
@@ -323,5 +325,6 @@ pub fn main_with(cli: &Cli) -> Result<i32> {
         Command::Compare(a) => compare(a),
         Command::Info { fmu } => info(fmu),
         Command::Hil(a) => crate::hil::hil(a),
+        Command::Bench(a) => crate::bench::bench(a),
     }
 }

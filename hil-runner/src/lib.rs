@@ -2,6 +2,7 @@
 //! ([`system`]), master-side reference and disturbance sources ([`scenario`]),
 //! control-quality figures ([`metrics`]), CSV results ([`results`]) and plots ([`plot`]).
 
+pub mod bench;
 pub mod ce150;
 pub mod cli;
 pub mod config;

@@ -2,6 +2,7 @@
 //! file in FMPy's result conventions (first column `time`, quoted variable names,
 //! one row per communication point).
 
+use std::fmt::Write as _;
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -77,6 +78,7 @@ pub struct CsvWriter {
     path: PathBuf,
     out: BufWriter<File>,
     width: usize,
+    line: String,
 }
 
 /// Quotes a header name as FMPy does, doubling embedded quotes.
@@ -100,6 +102,7 @@ impl CsvWriter {
             path: path.to_path_buf(),
             out,
             width: names.len() + 1,
+            line: String::new(),
         })
     }
 
@@ -121,13 +124,17 @@ impl CsvWriter {
                 ),
             ));
         }
+        // One line formatted in a reused buffer, then one write: cheaper than a
+        // formatted write per value through the io adapter.
+        self.line.clear();
         for (i, v) in row.iter().enumerate() {
             if i > 0 {
-                self.out.write_all(b",")?;
+                self.line.push(',');
             }
-            write!(self.out, "{v}")?;
+            let _ = write!(self.line, "{v}");
         }
-        self.out.write_all(b"\n")
+        self.line.push('\n');
+        self.out.write_all(self.line.as_bytes())
     }
 
     /// Pushes buffered rows to the file.

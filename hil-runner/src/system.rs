@@ -166,13 +166,89 @@ enum Feed {
 
 struct Link {
     from: Port,
+    /// Where the step-end readout of the driving unit holds the value.
+    slot: Slot,
     value: Option<Value>,
 }
 
 #[derive(Debug, Clone, Copy)]
 enum Column {
     Source(usize),
-    Probe(usize),
+    /// Unit and readout slot.
+    Probe(usize, Slot),
+}
+
+/// Position of a variable in its unit's [`Readout`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Slot {
+    kind: Kind,
+    index: usize,
+}
+
+/// Every variable read from one unit after its step (link outputs and recorded columns,
+/// each once), with the latest values: one get call per type and step instead of one
+/// per variable, and no allocation on the stepping path. A unit's inputs are set only
+/// right before its own step, so the values read then are still current when the row
+/// of the communication point is recorded.
+#[derive(Debug, Clone, Default)]
+struct Readout {
+    real_vrs: Vec<u32>,
+    /// Variable names for the non-finite check's message.
+    real_names: Vec<String>,
+    reals: Vec<f64>,
+    int_vrs: Vec<u32>,
+    ints: Vec<i32>,
+    bool_vrs: Vec<u32>,
+    bools: Vec<bool>,
+}
+
+impl Readout {
+    /// The slot of `port`, added on first use.
+    fn slot(&mut self, port: &Port) -> Slot {
+        let vrs = match port.kind {
+            Kind::Real => &mut self.real_vrs,
+            Kind::Integer => &mut self.int_vrs,
+            Kind::Boolean => &mut self.bool_vrs,
+        };
+        let index = match vrs.iter().position(|&v| v == port.vr) {
+            Some(i) => i,
+            None => {
+                vrs.push(port.vr);
+                match port.kind {
+                    Kind::Real => {
+                        self.real_names.push(port.variable.clone());
+                        self.reals.push(f64::NAN);
+                    }
+                    Kind::Integer => self.ints.push(0),
+                    Kind::Boolean => self.bools.push(false),
+                }
+                vrs.len() - 1
+            }
+        };
+        Slot {
+            kind: port.kind,
+            index,
+        }
+    }
+
+    fn value(&self, s: Slot) -> Value {
+        match s.kind {
+            Kind::Real => Value::Real(self.reals[s.index]),
+            Kind::Integer => Value::Integer(self.ints[s.index]),
+            Kind::Boolean => Value::Boolean(self.bools[s.index]),
+        }
+    }
+}
+
+/// Reusable argument buffers of one unit's set calls (cleared, never shrunk).
+#[derive(Debug, Clone, Default)]
+struct InputBuffers {
+    real_vrs: Vec<u32>,
+    reals: Vec<f64>,
+    int_vrs: Vec<u32>,
+    ints: Vec<i32>,
+    bool_vrs: Vec<u32>,
+    bools: Vec<bool>,
 }
 
 /// A validated co-simulation model, ready to run.
@@ -186,9 +262,14 @@ pub struct System {
     inputs: Vec<Vec<(Port, Feed)>>,
     /// Per unit: the links it drives.
     outputs: Vec<Vec<usize>>,
+    /// Per unit: what is read after its step.
+    readouts: Vec<Readout>,
+    /// Per unit: buffers for setting its inputs.
+    buffers: Vec<InputBuffers>,
     starts: Vec<(Port, Value)>,
-    probes: Vec<Port>,
     columns: Vec<Column>,
+    /// The row being recorded (`time` first), reused every step.
+    row_buf: Vec<f64>,
     column_names: Vec<String>,
     tolerance: Option<f64>,
 }
@@ -373,6 +454,10 @@ impl System {
                     inputs[d.unit].push((d, Feed::Link(links.len())));
                     links.push(Link {
                         from: s,
+                        slot: Slot {
+                            kind: Kind::Real,
+                            index: 0,
+                        },
                         value: None,
                     });
                 }
@@ -489,7 +574,10 @@ impl System {
             (0..units.len()).filter(|u| !sequence.iter().any(|n| r.index.get(n) == Some(u))),
         );
 
-        let mut probes = Vec::new();
+        let mut readouts = vec![Readout::default(); units.len()];
+        for link in &mut links {
+            link.slot = readouts[link.from.unit].slot(&link.from);
+        }
         let mut columns = Vec::new();
         for name in &record {
             if let Some(k) = sources.iter().position(|s| &s.name == name) {
@@ -499,13 +587,13 @@ impl System {
             match r.var(name) {
                 Ok((unit, var)) => match kind_of(var.ty) {
                     Some(kind) => {
-                        columns.push(Column::Probe(probes.len()));
-                        probes.push(Port {
+                        let port = Port {
                             unit,
                             vr: var.vr,
                             kind,
                             variable: var.name.clone(),
-                        });
+                        };
+                        columns.push(Column::Probe(unit, readouts[unit].slot(&port)));
                     }
                     None => problems.push(format!("cannot record String variable '{name}'")),
                 },
@@ -520,6 +608,7 @@ impl System {
             return Err(ModelError { problems });
         }
         Ok(System {
+            buffers: vec![InputBuffers::default(); units.len()],
             units,
             sequence: seq,
             order,
@@ -527,8 +616,9 @@ impl System {
             sources,
             inputs,
             outputs,
+            readouts,
             starts,
-            probes,
+            row_buf: Vec::with_capacity(columns.len() + 1),
             columns,
             column_names: record,
             tolerance,
@@ -556,10 +646,16 @@ impl System {
         RunError::Fmu(err)
     }
 
-    /// Sets a unit's driven inputs from link caches and sources at time `t`.
+    /// Sets a unit's driven inputs from link caches and sources at time `t` (links not
+    /// yet read, during initialization, leave their input alone).
     fn feed(&mut self, u: usize, t: f64) -> Result<(), RunError> {
-        let (mut rv, mut rx, mut iv, mut ix, mut bv, mut bx) =
-            (vec![], vec![], vec![], vec![], vec![], vec![]);
+        let b = &mut self.buffers[u];
+        b.real_vrs.clear();
+        b.reals.clear();
+        b.int_vrs.clear();
+        b.ints.clear();
+        b.bool_vrs.clear();
+        b.bools.clear();
         for (port, feed) in &self.inputs[u] {
             let value = match *feed {
                 Feed::Link(l) => match self.links[l].value {
@@ -570,30 +666,69 @@ impl System {
             };
             match value {
                 Value::Real(x) => {
-                    rv.push(port.vr);
-                    rx.push(x)
+                    b.real_vrs.push(port.vr);
+                    b.reals.push(x)
                 }
                 Value::Integer(x) => {
-                    iv.push(port.vr);
-                    ix.push(x)
+                    b.int_vrs.push(port.vr);
+                    b.ints.push(x)
                 }
                 Value::Boolean(x) => {
-                    bv.push(port.vr);
-                    bx.push(x)
+                    b.bool_vrs.push(port.vr);
+                    b.bools.push(x)
                 }
             }
         }
         let unit = &mut self.units[u];
-        if !rv.is_empty() {
-            unit.set_real(&rv, &rx).map_err(|e| Self::at(e, t))?;
+        if !b.real_vrs.is_empty() {
+            unit.set_real(&b.real_vrs, &b.reals)
+                .map_err(|e| Self::at(e, t))?;
         }
-        if !iv.is_empty() {
-            unit.set_integer(&iv, &ix).map_err(|e| Self::at(e, t))?;
+        if !b.int_vrs.is_empty() {
+            unit.set_integer(&b.int_vrs, &b.ints)
+                .map_err(|e| Self::at(e, t))?;
         }
-        if !bv.is_empty() {
-            unit.set_boolean(&bv, &bx).map_err(|e| Self::at(e, t))?;
+        if !b.bool_vrs.is_empty() {
+            unit.set_boolean(&b.bool_vrs, &b.bools)
+                .map_err(|e| Self::at(e, t))?;
         }
         Ok(())
+    }
+
+    /// Reads everything unit `u` shows the others and the results (its [`Readout`]) at
+    /// time `t`, checking that Real values are finite.
+    fn read_unit(&mut self, u: usize, t: f64) -> Result<(), RunError> {
+        let r = &mut self.readouts[u];
+        let unit = self.units[u].as_mut();
+        if !r.real_vrs.is_empty() {
+            unit.get_real(&r.real_vrs, &mut r.reals)
+                .map_err(|e| Self::at(e, t))?;
+            if let Some(k) = r.reals.iter().position(|x| !x.is_finite()) {
+                return Err(RunError::NonFinite {
+                    instance: unit.instance_name().to_string(),
+                    variable: r.real_names[k].clone(),
+                    value: r.reals[k],
+                    time: t,
+                });
+            }
+        }
+        if !r.int_vrs.is_empty() {
+            unit.get_integer(&r.int_vrs, &mut r.ints)
+                .map_err(|e| Self::at(e, t))?;
+        }
+        if !r.bool_vrs.is_empty() {
+            unit.get_boolean(&r.bool_vrs, &mut r.bools)
+                .map_err(|e| Self::at(e, t))?;
+        }
+        Ok(())
+    }
+
+    /// Copies unit `u`'s freshly read outputs into the links it drives.
+    fn publish(&mut self, u: usize) {
+        for &l in &self.outputs[u] {
+            let v = self.readouts[u].value(self.links[l].slot);
+            self.links[l].value = Some(v);
+        }
     }
 
     /// Reads one typed, finite value.
@@ -629,7 +764,8 @@ impl System {
         Ok(v)
     }
 
-    /// Reads the outputs unit `u` drives; returns (link, value) pairs.
+    /// Reads the outputs unit `u` drives, one call each; returns (link, value) pairs. For
+    /// initialization only, where recorded variables need not be valid yet.
     fn outputs_of(&mut self, u: usize, t: f64) -> Result<Vec<(usize, Value)>, RunError> {
         let mut out = Vec::with_capacity(self.outputs[u].len());
         for &l in &self.outputs[u] {
@@ -639,20 +775,18 @@ impl System {
         Ok(out)
     }
 
-    fn row(&mut self, t: f64) -> Result<Vec<f64>, RunError> {
-        let mut probe_values = Vec::with_capacity(self.probes.len());
-        for p in &self.probes {
-            probe_values.push(Self::read(self.units[p.unit].as_mut(), p, t)?.as_f64());
-        }
-        let mut row = Vec::with_capacity(self.columns.len() + 1);
-        row.push(t);
+    /// Records the row of communication point `t` from the sources and the readouts.
+    fn record(&mut self, t: f64, sink: &mut ResultSink) -> Result<(), RunError> {
+        self.row_buf.clear();
+        self.row_buf.push(t);
         for c in &self.columns {
-            row.push(match *c {
+            self.row_buf.push(match *c {
                 Column::Source(s) => self.sources[s].signal.value(t),
-                Column::Probe(p) => probe_values[p],
+                Column::Probe(u, slot) => self.readouts[u].value(slot).as_f64(),
             });
         }
-        Ok(row)
+        sink.record(&self.row_buf)?;
+        Ok(())
     }
 
     fn initialize(&mut self, t0: f64, stop: f64) -> Result<(), RunError> {
@@ -695,29 +829,28 @@ impl System {
         }
         for k in 0..self.sequence.len() {
             let u = self.sequence[k];
-            for (l, v) in self.outputs_of(u, t0)? {
-                self.links[l].value = Some(v);
-            }
+            self.read_unit(u, t0)?;
+            self.publish(u);
         }
         Ok(())
     }
 
+    /// One communication step: Gauss–Seidel publishes each unit's outputs before the
+    /// next unit is fed; Jacobi feeds every unit from the previous point's values.
     fn step(&mut self, t: f64, h: f64) -> Result<(), RunError> {
-        let mut pending = Vec::new();
         for k in 0..self.sequence.len() {
             let u = self.sequence[k];
             self.feed(u, t)?;
             self.units[u].do_step(t, h).map_err(|e| Self::at(e, t))?;
-            let outs = self.outputs_of(u, t + h)?;
-            match self.order {
-                Order::GaussSeidel => outs
-                    .into_iter()
-                    .for_each(|(l, v)| self.links[l].value = Some(v)),
-                Order::Jacobi => pending.extend(outs),
+            self.read_unit(u, t + h)?;
+            if self.order == Order::GaussSeidel {
+                self.publish(u);
             }
         }
-        for (l, v) in pending {
-            self.links[l].value = Some(v);
+        if self.order == Order::Jacobi {
+            for k in 0..self.sequence.len() {
+                self.publish(self.sequence[k]);
+            }
         }
         Ok(())
     }
@@ -750,15 +883,13 @@ impl System {
     ) -> Result<RunStats, RunError> {
         let n = steps_between(t0, stop, h);
         self.initialize(t0, stop)?;
-        let row = self.row(t0)?;
-        sink.record(&row)?;
+        self.record(t0, sink)?;
         let mut rows = 1;
         for i in 0..n {
             let t = t0 + i as f64 * h;
             self.step(t, h)?;
             let t_next = t0 + (i + 1) as f64 * h;
-            let row = self.row(t_next)?;
-            sink.record(&row)?;
+            self.record(t_next, sink)?;
             rows += 1;
             if i % 1000 == 999 {
                 progress(t_next);

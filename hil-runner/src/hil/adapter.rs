@@ -18,7 +18,9 @@ use super::device::{CardBackend, CardSnapshot};
 use super::rt_loop::Pacer;
 use super::safety::{StallMonitor, StopReason, check_loopback};
 use super::signals;
-use crate::fmi::{Causality, CoSimUnit, FmuError, Initial, ModelInfo, Status, VarInfo, VarType, Variability};
+use crate::fmi::{
+    Causality, CoSimUnit, FmuError, Initial, ModelInfo, Status, VarInfo, VarType, Variability,
+};
 use mf624::regs::{DAC_ZERO, dac_code_to_volts, volts_to_dac_code};
 use mf624::{Axis, CardOptions, EncoderTracker, Mf624, Motor, WiringConfig};
 use realtime::{TimerError, TimingStats};
@@ -72,7 +74,11 @@ fn variable(name: &str, vr: u32, causality: Causality, unit: &str, description: 
         ty: VarType::Real,
         causality,
         variability: Variability::Continuous,
-        initial: if input { None } else { Some(Initial::Calculated) },
+        initial: if input {
+            None
+        } else {
+            Some(Initial::Calculated)
+        },
         start: input.then(|| "0".into()),
         unit: Some(unit.into()),
         description: Some(description.into()),
@@ -91,19 +97,78 @@ pub fn model_info(device: &str) -> ModelInfo {
         cs_model_identifier: None,
         me_model_identifier: None,
         variables: vec![
-            variable("u1", vr::U1, Input, "1", "Main motor command [MU], to the DAC via volts_per_mu"),
-            variable("u2", vr::U2, Input, "1", "Side motor command [MU], to the DAC via volts_per_mu"),
-            variable("d_psi", vr::D_PSI, Input, "N.m", "Disturbance torque (applied by an emulated plant only)"),
-            variable("d_phi", vr::D_PHI, Input, "N.m", "Disturbance torque (applied by an emulated plant only)"),
-            variable("psi", vr::PSI, Output, "rad", "Elevation from the encoder count"),
-            variable("psi_dot", vr::PSI_DOT, Output, "rad/s", "Elevation rate, filtered encoder difference"),
-            variable("phi", vr::PHI, Output, "rad", "Azimuth from the encoder count"),
-            variable("phi_dot", vr::PHI_DOT, Output, "rad/s", "Azimuth rate, filtered encoder difference"),
+            variable(
+                "u1",
+                vr::U1,
+                Input,
+                "1",
+                "Main motor command [MU], to the DAC via volts_per_mu",
+            ),
+            variable(
+                "u2",
+                vr::U2,
+                Input,
+                "1",
+                "Side motor command [MU], to the DAC via volts_per_mu",
+            ),
+            variable(
+                "d_psi",
+                vr::D_PSI,
+                Input,
+                "N.m",
+                "Disturbance torque (applied by an emulated plant only)",
+            ),
+            variable(
+                "d_phi",
+                vr::D_PHI,
+                Input,
+                "N.m",
+                "Disturbance torque (applied by an emulated plant only)",
+            ),
+            variable(
+                "psi",
+                vr::PSI,
+                Output,
+                "rad",
+                "Elevation from the encoder count",
+            ),
+            variable(
+                "psi_dot",
+                vr::PSI_DOT,
+                Output,
+                "rad/s",
+                "Elevation rate, filtered encoder difference",
+            ),
+            variable(
+                "phi",
+                vr::PHI,
+                Output,
+                "rad",
+                "Azimuth from the encoder count",
+            ),
+            variable(
+                "phi_dot",
+                vr::PHI_DOT,
+                Output,
+                "rad/s",
+                "Azimuth rate, filtered encoder difference",
+            ),
         ],
         default_experiment: None,
         n_states: 0,
         n_event_indicators: 0,
     }
+}
+
+/// The largest believable encoder change over a period that lasted `dt` instead of `h`:
+/// `max_jump_counts` per nominal period, scaled up (never down) with the period's length.
+pub fn jump_limit(max_jump_counts: u32, dt: f64, h: f64) -> u64 {
+    let stretch = if dt.is_finite() && h > 0.0 {
+        (dt / h).max(1.0)
+    } else {
+        1.0
+    };
+    (f64::from(max_jump_counts) * stretch).ceil() as u64
 }
 
 /// The CE 150 through an MF624 on bus `B`.
@@ -134,17 +199,30 @@ const AXES: [Axis; 2] = [Axis::Psi, Axis::Phi];
 
 impl<B: CardBackend> Mf624Plant<B> {
     /// Nothing touches the card before `enter_initialization`.
-    pub fn new(name: &str, bus: B, pacer: Pacer, cfg: &HilConfig, final_json: Option<PathBuf>, report: SharedReport) -> Result<Self, String> {
+    pub fn new(
+        name: &str,
+        bus: B,
+        pacer: Pacer,
+        cfg: &HilConfig,
+        final_json: Option<PathBuf>,
+        report: SharedReport,
+    ) -> Result<Self, String> {
         cfg.validate()?;
         let wiring = cfg.wiring.clone();
-        let loopback = cfg.safety.loopback_adc.or_else(|| bus.implied_loopback(&wiring));
+        let loopback = cfg
+            .safety
+            .loopback_adc
+            .or_else(|| bus.implied_loopback(&wiring));
         let threshold = cfg.safety.stall_fraction * 10.0;
         let stall = [
             StallMonitor::new(Axis::Psi, Motor::U1, cfg.safety.stall_time_s, threshold),
             StallMonitor::new(Axis::Phi, Motor::U2, cfg.safety.stall_time_s, threshold),
         ];
         let info = model_info(&bus.label());
-        let options = CardOptions { adc_poll_limit: cfg.card.adc_poll_limit, ..CardOptions::default() };
+        let options = CardOptions {
+            adc_poll_limit: cfg.card.adc_poll_limit,
+            ..CardOptions::default()
+        };
         Ok(Mf624Plant {
             name: name.into(),
             info,
@@ -172,15 +250,33 @@ impl<B: CardBackend> Mf624Plant<B> {
         &self.dev
     }
 
-    fn error(&self, call: &'static str, time: Option<f64>, message: String) -> FmuError {
-        FmuError { instance: self.name.clone(), call, time, status: Status::Error, message }
+    pub fn device_mut(&mut self) -> &mut Mf624<B> {
+        &mut self.dev
     }
 
-    fn read_axes(&mut self, dt: Option<f64>) -> Result<(), StopReason> {
+    fn error(&self, call: &'static str, time: Option<f64>, message: String) -> FmuError {
+        FmuError {
+            instance: self.name.clone(),
+            call,
+            time,
+            status: Status::Error,
+            message,
+        }
+    }
+
+    /// Reads both encoders. `dt` is the time since the last reading (`None` at
+    /// initialization) and `h` the nominal period: the jump limit is per nominal period and
+    /// grows in proportion when a period lasted longer (a host stall must not look like an
+    /// encoder fault).
+    fn read_axes(&mut self, dt: Option<f64>, h: f64) -> Result<(), StopReason> {
+        let limit = jump_limit(self.wiring.max_jump_counts, dt.unwrap_or(h), h);
         let mut angles = [0.0; 2];
         for (k, axis) in AXES.into_iter().enumerate() {
             let ch = self.wiring.axis(axis).encoder;
-            let raw = self.dev.read_encoder(ch).map_err(|e| StopReason::Card(e.to_string()))?;
+            let raw = self
+                .dev
+                .read_encoder(ch)
+                .map_err(|e| StopReason::Card(e.to_string()))?;
             let delta = match dt {
                 Some(_) => self.trackers[k].update(raw),
                 None => {
@@ -188,7 +284,12 @@ impl<B: CardBackend> Mf624Plant<B> {
                     self.trackers[k].update(raw)
                 }
             };
-            self.wiring.check_jump(axis, delta).map_err(|e| StopReason::Safety(e.to_string()))?;
+            if delta.unsigned_abs() > limit {
+                return Err(StopReason::Safety(format!(
+                    "{axis} encoder jumped {delta} counts in {:.2} ms (limit {limit})",
+                    dt.unwrap_or(h) * 1e3
+                )));
+            }
             angles[k] = self.wiring.counts_to_rad(axis, self.trackers[k].position());
         }
         let (angle_vr, rate_vr) = ([vr::PSI, vr::PHI], [vr::PSI_DOT, vr::PHI_DOT]);
@@ -204,7 +305,9 @@ impl<B: CardBackend> Mf624Plant<B> {
             }
             self.values[a] = angles[k];
         }
-        self.wiring.check_envelope(angles[0], angles[1]).map_err(|e| StopReason::Safety(e.to_string()))
+        self.wiring
+            .check_envelope(angles[0], angles[1])
+            .map_err(|e| StopReason::Safety(e.to_string()))
     }
 
     /// One period; an `Err` is the reason to stop.
@@ -213,7 +316,8 @@ impl<B: CardBackend> Mf624Plant<B> {
             return Err(StopReason::Signal(sig));
         }
         self.dev.bus_mut().inject_faults(t, &self.wiring);
-        let volts = [self.values[vr::U1 as usize], self.values[vr::U2 as usize]].map(|u| self.wiring.mu_to_volts(u));
+        let volts = [self.values[vr::U1 as usize], self.values[vr::U2 as usize]]
+            .map(|u| self.wiring.mu_to_volts(u));
         let (c1, c2) = (self.wiring.dac_u1, self.wiring.dac_u2);
         self.dev
             .write_dacs_synchronous(&[(c1, volts[0]), (c2, volts[1])])
@@ -221,7 +325,8 @@ impl<B: CardBackend> Mf624Plant<B> {
         for (ch, v) in [(c1, volts[0]), (c2, volts[1])] {
             self.written_codes[usize::from(ch)] = volts_to_dac_code(v);
         }
-        self.written_volts = [c1, c2].map(|ch| dac_code_to_volts(self.written_codes[usize::from(ch)]));
+        self.written_volts =
+            [c1, c2].map(|ch| dac_code_to_volts(self.written_codes[usize::from(ch)]));
 
         let dt = self.pacer.wait().map_err(|e| match e {
             TimerError::Overrun { .. } => StopReason::Overrun(e.to_string()),
@@ -232,12 +337,19 @@ impl<B: CardBackend> Mf624Plant<B> {
             return Err(StopReason::Signal(sig));
         }
         self.dev.bus_mut().advance(dt).map_err(StopReason::World)?;
-        self.read_axes(Some(dt))?;
+        self.read_axes(Some(dt), h)?;
 
         if let Some([a, b]) = self.loopback {
-            let adc = self.dev.read_adc((1 << a) | (1 << b)).map_err(|e| StopReason::Card(e.to_string()))?;
-            check_loopback(self.written_volts, [adc[usize::from(a)], adc[usize::from(b)]], self.loopback_tolerance_v)
-                .map_err(StopReason::Safety)?;
+            let adc = self
+                .dev
+                .read_adc((1 << a) | (1 << b))
+                .map_err(|e| StopReason::Card(e.to_string()))?;
+            check_loopback(
+                self.written_volts,
+                [adc[usize::from(a)], adc[usize::from(b)]],
+                self.loopback_tolerance_v,
+            )
+            .map_err(StopReason::Safety)?;
         }
         for k in 0..2 {
             self.stall[k]
@@ -293,7 +405,12 @@ impl<B: CardBackend> CoSimUnit for Mf624Plant<B> {
         &self.info
     }
 
-    fn setup_experiment(&mut self, start: f64, _stop: Option<f64>, _tolerance: Option<f64>) -> Result<(), FmuError> {
+    fn setup_experiment(
+        &mut self,
+        start: f64,
+        _stop: Option<f64>,
+        _tolerance: Option<f64>,
+    ) -> Result<(), FmuError> {
         self.t_done = start;
         Ok(())
     }
@@ -302,8 +419,10 @@ impl<B: CardBackend> CoSimUnit for Mf624Plant<B> {
     /// encoder reading.
     fn enter_initialization(&mut self) -> Result<(), FmuError> {
         let t = Some(self.t_done);
-        self.dev.init().map_err(|e| self.error("fmi2EnterInitializationMode", t, format!("card init: {e}")))?;
-        if let Err(reason) = self.read_axes(None) {
+        self.dev
+            .init()
+            .map_err(|e| self.error("fmi2EnterInitializationMode", t, format!("card init: {e}")))?;
+        if let Err(reason) = self.read_axes(None, 1.0) {
             let message = reason.to_string();
             self.shutdown(reason);
             return Err(self.error("fmi2EnterInitializationMode", t, message));
@@ -323,26 +442,51 @@ impl<B: CardBackend> CoSimUnit for Mf624Plant<B> {
 
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmuError> {
         if vrs.len() != values.len() {
-            return Err(self.error("fmi2SetReal", None, format!("{} value references for {} values", vrs.len(), values.len())));
+            return Err(self.error(
+                "fmi2SetReal",
+                None,
+                format!("{} value references for {} values", vrs.len(), values.len()),
+            ));
         }
         for (&r, &v) in vrs.iter().zip(values) {
             let Some(var) = self.info.variables.iter().find(|var| var.vr == r) else {
-                return Err(self.error("fmi2SetReal", None, format!("unknown value reference {r}")));
+                return Err(self.error(
+                    "fmi2SetReal",
+                    None,
+                    format!("unknown value reference {r}"),
+                ));
             };
             if var.causality != Causality::Input {
-                return Err(self.error("fmi2SetReal", None, format!("'{}' is an output and cannot be set", var.name)));
+                return Err(self.error(
+                    "fmi2SetReal",
+                    None,
+                    format!("'{}' is an output and cannot be set", var.name),
+                ));
             }
             if !v.is_finite() {
-                return Err(self.error("fmi2SetReal", None, format!("'{}' = {v} is not finite", var.name)));
+                return Err(self.error(
+                    "fmi2SetReal",
+                    None,
+                    format!("'{}' = {v} is not finite", var.name),
+                ));
             }
             self.values[r as usize] = v;
         }
         if vrs.iter().any(|&r| r == vr::D_PSI || r == vr::D_PHI) {
-            let d = [self.values[vr::D_PSI as usize], self.values[vr::D_PHI as usize]];
-            if !self.dev.bus_mut().set_disturbances(d) && d != [0.0, 0.0] && !self.warned_disturbances {
+            let d = [
+                self.values[vr::D_PSI as usize],
+                self.values[vr::D_PHI as usize],
+            ];
+            if !self.dev.bus_mut().set_disturbances(d)
+                && d != [0.0, 0.0]
+                && !self.warned_disturbances
+            {
                 self.warned_disturbances = true;
                 lock(&self.report).disturbances_ignored = true;
-                log::warn!("{}: the scenario's disturbance torques cannot be applied to a physical plant; ignored", self.name);
+                log::warn!(
+                    "{}: the scenario's disturbance torques cannot be applied to a physical plant; ignored",
+                    self.name
+                );
             }
         }
         Ok(())
@@ -350,13 +494,16 @@ impl<B: CardBackend> CoSimUnit for Mf624Plant<B> {
 
     fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), FmuError> {
         if vrs.len() != values.len() {
-            return Err(self.error("fmi2GetReal", None, format!("{} value references for {} values", vrs.len(), values.len())));
+            return Err(self.error(
+                "fmi2GetReal",
+                None,
+                format!("{} value references for {} values", vrs.len(), values.len()),
+            ));
         }
         for (&r, v) in vrs.iter().zip(values.iter_mut()) {
-            *v = *self
-                .values
-                .get(r as usize)
-                .ok_or_else(|| self.error("fmi2GetReal", None, format!("unknown value reference {r}")))?;
+            *v = *self.values.get(r as usize).ok_or_else(|| {
+                self.error("fmi2GetReal", None, format!("unknown value reference {r}"))
+            })?;
         }
         Ok(())
     }
@@ -382,7 +529,11 @@ impl<B: CardBackend> CoSimUnit for Mf624Plant<B> {
             return Err(self.error("fmi2DoStep", Some(t), "the card has been shut down".into()));
         }
         if !(h.is_finite() && h > 0.0) {
-            return Err(self.error("fmi2DoStep", Some(t), format!("communication step {h} must be positive")));
+            return Err(self.error(
+                "fmi2DoStep",
+                Some(t),
+                format!("communication step {h} must be positive"),
+            ));
         }
         match self.period(t, h) {
             Ok(()) => {
@@ -404,10 +555,18 @@ impl<B: CardBackend> CoSimUnit for Mf624Plant<B> {
     }
 }
 
-fn no_such<B: CardBackend>(call: &'static str, p: &Mf624Plant<B>, vrs: &[u32]) -> Result<(), FmuError> {
+fn no_such<B: CardBackend>(
+    call: &'static str,
+    p: &Mf624Plant<B>,
+    vrs: &[u32],
+) -> Result<(), FmuError> {
     match vrs.first() {
         None => Ok(()),
-        Some(r) => Err(p.error(call, None, format!("no variable of this type has value reference {r}"))),
+        Some(r) => Err(p.error(
+            call,
+            None,
+            format!("no variable of this type has value reference {r}"),
+        )),
     }
 }
 
@@ -423,3 +582,6 @@ impl<B: CardBackend> Drop for Mf624Plant<B> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -3,8 +3,21 @@
 //! (`--device emulated`, driving the plant FMU given by `--plant`).
 //!
 //! Outputs are those of `simulate` (results.csv, written through row by row; metrics.json;
-//! figures) plus `timing` and `hil` objects in metrics.json and `card_final.json`, the card's
-//! register state after the safe shutdown.
+//! figures) plus, in metrics.json, the `timing` object of DESIGN.md §5 and a `hil` object
+//! (device, clock, overrun policy, stop reason, exit code, compute and jitter figures,
+//! SCHED_FIFO/mlockall outcome, faults), and `card_final.json`, the card's state after the
+//! safe shutdown, written on every exit path including a panic:
+//!
+//! ```text
+//! {"stop_reason": "safety stop: …", "stop": {"kind": "safety", "detail": "…"},
+//!  "last_sample_time_s": 3.9, "periods": 3900, "safe_shutdown_ok": true,
+//!  "card": {"device": "emulated MF624", "gpioc": 37750464, "dacen": false, "ldac_hold": false,
+//!           "dac": [{"channel": 0, "code": 8192, "volts": 0.0, "output_volts": 0.0}, …]}}
+//! ```
+//!
+//! On the emulated card `code` is the DAC data register and `output_volts` the output pin;
+//! a real card's DAC registers cannot be read, so there `code` is the last code written and
+//! `output_volts` is null, while `gpioc` (DACEN, LDAC) is read back from the card.
 //!
 //! Exit status: 0 for a completed run and for Ctrl-C (SIGINT, after the safe stop); 143 for
 //! SIGTERM; 2 for every other early stop (safety check, card error, overrun policy, failing
@@ -16,8 +29,8 @@ use super::config::HilConfig;
 use super::device::{EmulatedBackend, LatencyClock};
 use super::faults::FaultSpec;
 use super::rt_loop::{ClockKind, Pacer, parse_overrun};
-use super::world::PlantWorld;
 use super::signals;
+use super::world::PlantWorld;
 use crate::cli::{ExperimentArgs, FmuLoader};
 use crate::config::{Config, FmuEntry, InterfaceKind};
 use crate::fmi::{CoSimUnit, Fmu, InstanceOptions, Interface};
@@ -38,7 +51,9 @@ pub const PLANT_INSTANCE: &str = "plant";
 pub const CARD_FINAL: &str = "card_final.json";
 
 /// Variables of the adapter; other `plant.*` settings are parameters of the emulated plant.
-const ADAPTER_VARIABLES: [&str; 8] = ["u1", "u2", "d_psi", "d_phi", "psi", "psi_dot", "phi", "phi_dot"];
+const ADAPTER_VARIABLES: [&str; 8] = [
+    "u1", "u2", "d_psi", "d_phi", "psi", "psi_dot", "phi", "phi_dot",
+];
 
 #[derive(Debug, Clone, Args)]
 pub struct HilArgs {
@@ -95,18 +110,28 @@ pub struct WorldSettings {
 }
 
 fn world_name(full: &str) -> Option<&str> {
-    full.strip_prefix("plant.").filter(|v| !ADAPTER_VARIABLES.contains(v))
+    full.strip_prefix("plant.")
+        .filter(|v| !ADAPTER_VARIABLES.contains(v))
 }
 
 /// Moves the plant-parameter settings (config `start`, `--set`, `scale`/`--mismatch`) out of
 /// the experiment, since the adapter has no parameters.
-pub fn take_world_settings(cfg: &mut Config, sets: &mut Vec<(String, StartValue)>) -> Result<WorldSettings> {
+pub fn take_world_settings(
+    cfg: &mut Config,
+    sets: &mut Vec<(String, StartValue)>,
+) -> Result<WorldSettings> {
     let mut w = WorldSettings::default();
-    let keys: Vec<String> = cfg.start.keys().filter(|k| world_name(k).is_some()).cloned().collect();
+    let keys: Vec<String> = cfg
+        .start
+        .keys()
+        .filter(|k| world_name(k).is_some())
+        .cloned()
+        .collect();
     for k in keys {
         if let Some(v) = cfg.start.remove(&k) {
             let value = crate::config::start_value(&k, &v)?;
-            w.values.push((world_name(&k).unwrap_or_default().to_string(), value));
+            w.values
+                .push((world_name(&k).unwrap_or_default().to_string(), value));
         }
     }
     sets.retain(|(k, v)| match world_name(k) {
@@ -116,10 +141,16 @@ pub fn take_world_settings(cfg: &mut Config, sets: &mut Vec<(String, StartValue)
         }
         None => true,
     });
-    let keys: Vec<String> = cfg.scale.keys().filter(|k| world_name(k).is_some()).cloned().collect();
+    let keys: Vec<String> = cfg
+        .scale
+        .keys()
+        .filter(|k| world_name(k).is_some())
+        .cloned()
+        .collect();
     for k in keys {
         if let Some(f) = cfg.scale.remove(&k) {
-            w.scales.push((world_name(&k).unwrap_or_default().to_string(), f));
+            w.scales
+                .push((world_name(&k).unwrap_or_default().to_string(), f));
         }
     }
     Ok(w)
@@ -151,24 +182,35 @@ impl PlantSetup {
         };
         let mut values = self.world.values.clone();
         for (name, factor) in &self.world.scales {
-            let given = values.iter().rev().find(|(n, _)| n == name).and_then(|(_, v)| match v {
-                StartValue::Real(x) => Some(*x),
-                StartValue::Integer(i) => Some(*i as f64),
-                _ => None,
-            });
+            let given = values
+                .iter()
+                .rev()
+                .find(|(n, _)| n == name)
+                .and_then(|(_, v)| match v {
+                    StartValue::Real(x) => Some(*x),
+                    StartValue::Integer(i) => Some(*i as f64),
+                    _ => None,
+                });
             let base = given
                 .or_else(|| fmu.info().variable(name)?.start.as_deref()?.trim().parse().ok())
                 .ok_or_else(|| anyhow!("cannot scale 'plant.{name}': the emulated plant has no such numeric parameter"))?;
             values.push((name.clone(), StartValue::Real(base * factor)));
         }
-        let unit: Box<dyn CoSimUnit> = fmu.instantiate("emulated_plant", interface, &InstanceOptions::default())?;
+        let unit: Box<dyn CoSimUnit> =
+            fmu.instantiate("emulated_plant", interface, &InstanceOptions::default())?;
         PlantWorld::new(unit, self.hil.wiring.clone(), &values, self.t0)
             .map_err(|e| anyhow!("emulated plant {}: {e}", self.entry.path.display()))
     }
 
     fn build(&self) -> Result<Box<dyn CoSimUnit>> {
-        let pacer = Pacer::new(self.clock, self.h, self.policy, self.virtual_clock.clone(), self.cycles)
-            .map_err(anyhow::Error::msg)?;
+        let pacer = Pacer::new(
+            self.clock,
+            self.h,
+            self.policy,
+            self.virtual_clock.clone(),
+            self.cycles,
+        )
+        .map_err(anyhow::Error::msg)?;
         let final_json = Some(self.final_json.clone());
         let unit: Box<dyn CoSimUnit> = match self.device {
             Device::Emulated => {
@@ -177,11 +219,31 @@ impl PlantSetup {
                     ClockKind::Wall => LatencyClock::Wall,
                 };
                 let bus = EmulatedBackend::new(self.world_unit()?, self.faults.clone(), latency);
-                Box::new(Mf624Plant::new(PLANT_INSTANCE, bus, pacer, &self.hil, final_json, self.report.clone()).map_err(anyhow::Error::msg)?)
+                Box::new(
+                    Mf624Plant::new(
+                        PLANT_INSTANCE,
+                        bus,
+                        pacer,
+                        &self.hil,
+                        final_json,
+                        self.report.clone(),
+                    )
+                    .map_err(anyhow::Error::msg)?,
+                )
             }
             Device::Uio(n) => {
                 let bus = UioBus::open_index(n).with_context(|| format!("opening /dev/uio{n}"))?;
-                Box::new(Mf624Plant::new(PLANT_INSTANCE, bus, pacer, &self.hil, final_json, self.report.clone()).map_err(anyhow::Error::msg)?)
+                Box::new(
+                    Mf624Plant::new(
+                        PLANT_INSTANCE,
+                        bus,
+                        pacer,
+                        &self.hil,
+                        final_json,
+                        self.report.clone(),
+                    )
+                    .map_err(anyhow::Error::msg)?,
+                )
             }
         };
         Ok(unit)
@@ -196,7 +258,11 @@ struct HilLoader {
 
 impl UnitLoader for HilLoader {
     fn load(&mut self, instance: &str, entry: &FmuEntry) -> Result<Box<dyn CoSimUnit>> {
-        if instance == PLANT_INSTANCE { self.plant.build() } else { self.fmus.load(instance, entry) }
+        if instance == PLANT_INSTANCE {
+            self.plant.build()
+        } else {
+            self.fmus.load(instance, entry)
+        }
     }
 }
 
@@ -210,7 +276,14 @@ fn realtime_json(rt: &Option<RealtimeStatus>) -> serde_json::Value {
 }
 
 /// The `timing` object of DESIGN.md §5 and the `hil` object with the rest of the run.
-pub fn timing_objects(r: &HilReport, device: &str, clock: ClockKind, args_overrun: &str, rt: &Option<RealtimeStatus>, faults: &[FaultSpec]) -> (serde_json::Value, serde_json::Value) {
+pub fn timing_objects(
+    r: &HilReport,
+    device: &str,
+    clock: ClockKind,
+    args_overrun: &str,
+    rt: &Option<RealtimeStatus>,
+    faults: &[FaultSpec],
+) -> (serde_json::Value, serde_json::Value) {
     let t = r.timing.unwrap_or_default();
     let timing = serde_json::json!({
         "period_s": t.period_s,
@@ -244,13 +317,20 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
     let (mut cfg, mut opts) = crate::cli::experiment(&args.exp)?;
     let device: Device = args.device.parse().map_err(anyhow::Error::msg)?;
     let clock = match (args.clock.as_deref(), &device) {
-        (Some("virtual"), Device::Uio(_)) => bail!("--clock virtual needs --device emulated: a real card runs on the wall clock"),
+        (Some("virtual"), Device::Uio(_)) => {
+            bail!("--clock virtual needs --device emulated: a real card runs on the wall clock")
+        }
         (Some(c), _) => c.parse().map_err(anyhow::Error::msg)?,
         (None, Device::Emulated) => ClockKind::Virtual,
         (None, Device::Uio(_)) => ClockKind::Wall,
     };
     let policy = parse_overrun(&args.overrun).map_err(anyhow::Error::msg)?;
-    let faults: Vec<FaultSpec> = args.faults.iter().map(|f| f.parse()).collect::<Result<_, String>>().map_err(anyhow::Error::msg)?;
+    let faults: Vec<FaultSpec> = args
+        .faults
+        .iter()
+        .map(|f| f.parse())
+        .collect::<Result<_, String>>()
+        .map_err(anyhow::Error::msg)?;
     if !faults.is_empty() && device != Device::Emulated {
         bail!("--fault needs --device emulated: faults are injected into the emulated card");
     }
@@ -258,20 +338,29 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
         Some(p) => HilConfig::load(p).map_err(anyhow::Error::msg)?,
         None => HilConfig::default(),
     };
-    let entry = cfg
-        .fmus
-        .get(PLANT_INSTANCE)
-        .cloned()
-        .ok_or_else(|| anyhow!("the experiment has no instance '{PLANT_INSTANCE}' for the card to stand in for"))?;
+    let entry = cfg.fmus.get(PLANT_INSTANCE).cloned().ok_or_else(|| {
+        anyhow!("the experiment has no instance '{PLANT_INSTANCE}' for the card to stand in for")
+    })?;
     let world = take_world_settings(&mut cfg, &mut opts.sets)?;
     if device != Device::Emulated && (!world.values.is_empty() || !world.scales.is_empty()) {
-        let names: Vec<&str> = world.values.iter().map(|(n, _)| n.as_str()).chain(world.scales.iter().map(|(n, _)| n.as_str())).collect();
-        bail!("plant parameters cannot be set on a physical plant: plant.{}", names.join(", plant."));
+        let names: Vec<&str> = world
+            .values
+            .iter()
+            .map(|(n, _)| n.as_str())
+            .chain(world.scales.iter().map(|(n, _)| n.as_str()))
+            .collect();
+        bail!(
+            "plant parameters cannot be set on a physical plant: plant.{}",
+            names.join(", plant.")
+        );
     }
 
     // The pacer's period and the master's step must be the same number.
     let h = opts.step.or(cfg.step).unwrap_or(DEFAULT_STEP);
-    let stop = opts.stop.or(cfg.stop_time).ok_or_else(|| anyhow!("no stop time: give stop_time in the config or --stop"))?;
+    let stop = opts
+        .stop
+        .or(cfg.stop_time)
+        .ok_or_else(|| anyhow!("no stop time: give stop_time in the config or --stop"))?;
     let t0 = cfg.start_time.unwrap_or(0.0);
     cfg.start_time = Some(t0);
     opts.step = Some(h);
@@ -279,19 +368,18 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
     opts.flush_each_row = true;
     opts.progress = clock == ClockKind::Virtual;
     let out: &Path = &args.exp.out;
-    std::fs::create_dir_all(out).with_context(|| format!("creating output directory {}", out.display()))?;
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("creating output directory {}", out.display()))?;
     let final_json = out.join(CARD_FINAL);
     let _ = std::fs::remove_file(&final_json);
 
     signals::install().context("installing the SIGINT/SIGTERM handler")?;
-    let rt = (clock == ClockKind::Wall).then(|| try_realtime(args.priority));
-    if let Some(w) = rt.as_ref().and_then(|s| s.warning.as_deref()) {
-        eprintln!("warning: {w}");
-    }
 
     let report: SharedReport = Arc::new(Mutex::new(HilReport::default()));
     let mut loader = HilLoader {
-        fmus: FmuLoader { tolerance: cfg.tolerance },
+        fmus: FmuLoader {
+            tolerance: cfg.tolerance,
+        },
         plant: PlantSetup {
             device: device.clone(),
             clock,
@@ -308,8 +396,37 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
             report: report.clone(),
         },
     };
-    let outcome = run::run(&cfg, &mut loader, &opts)?;
+    // The loop runs on its own thread so that SCHED_FIFO ends with it: the figures are drawn
+    // afterwards at normal priority.
+    let plots = opts.plots;
+    opts.plots = false;
+    let (outcome, rt) = std::thread::scope(|scope| {
+        let worker = std::thread::Builder::new()
+            .name("hil-loop".into())
+            .spawn_scoped(scope, || {
+                let rt = (clock == ClockKind::Wall).then(|| try_realtime(args.priority));
+                if let Some(w) = rt.as_ref().and_then(|s| s.warning.as_deref()) {
+                    eprintln!("warning: {w}");
+                }
+                (run::run(&cfg, &mut loader, &opts), rt)
+            })?;
+        // A panic in the loop (the card is already shut down by then) stays a panic.
+        Ok::<_, std::io::Error>(
+            worker
+                .join()
+                .unwrap_or_else(|p| std::panic::resume_unwind(p)),
+        )
+    })
+    .context("starting the HIL loop thread")?;
+    let outcome = outcome?;
     drop(loader);
+    if plots && !outcome.trace.is_empty() {
+        let title = format!(
+            "{} ({}, HIL {})",
+            cfg.scenario, outcome.metrics.mode, args.device
+        );
+        crate::figures::run_figures(out, &title, &cfg.axes, &cfg.motors, &outcome.trace)?;
+    }
     let r = adapter::lock(&report).clone();
     let (timing, hil) = timing_objects(&r, &args.device, clock, &args.overrun, &rt, &faults);
     let mut doc = serde_json::to_value(&outcome.metrics)?;
@@ -323,7 +440,12 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
     let t = r.timing.unwrap_or_default();
     let summary = format!(
         "timing: {} cycles at {} s, wake-up latency p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs, {} missed deadline(s)\n",
-        t.cycles, t.period_s, t.latency_p50_us, t.latency_p99_us, t.latency_max_us, t.missed_deadlines
+        t.cycles,
+        t.period_s,
+        t.latency_p50_us,
+        t.latency_p99_us,
+        t.latency_max_us,
+        t.missed_deadlines
     );
     if args.exp.json {
         eprint!("{table}{summary}");
@@ -331,14 +453,20 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
     } else {
         print!("{table}{summary}");
     }
-    let code = match &r.stop {
+    match &r.stop {
         Some(reason) => {
-            eprintln!("hil: {reason}; card at 0 V, DACEN cleared (see {})", final_json.display());
-            reason.exit_code()
+            let safe = r.snapshot.as_ref().is_some_and(|s| !s.dacen);
+            let state = if safe {
+                "card at 0 V, DACEN cleared"
+            } else {
+                "CARD SHUTDOWN NOT CONFIRMED"
+            };
+            eprintln!("hil: {reason}; {state} (see {})", final_json.display());
+            Ok(reason.exit_code())
         }
-        None => 2,
-    };
-    Ok(if outcome.metrics.error.is_some() && code == 0 && !matches!(r.stop, Some(super::safety::StopReason::Signal(_))) { 2 } else { code })
+        // The adapter was never built or never shut down: the run did not take place.
+        None => Ok(2),
+    }
 }
 
 #[cfg(test)]
@@ -349,19 +477,36 @@ mod tests {
     fn devices_parse() {
         assert_eq!("emulated".parse::<Device>(), Ok(Device::Emulated));
         assert_eq!("/dev/uio3".parse::<Device>(), Ok(Device::Uio(3)));
-        assert!("/dev/ttyS0".parse::<Device>().unwrap_err().contains("/dev/uioN"));
+        assert!(
+            "/dev/ttyS0"
+                .parse::<Device>()
+                .unwrap_err()
+                .contains("/dev/uioN")
+        );
     }
 
     #[test]
     fn plant_parameters_move_to_the_world() {
-        let mut cfg = crate::ce150::paper_config(Path::new("p.fmu"), Path::new("c.fmu"), InterfaceKind::Cs);
+        let mut cfg =
+            crate::ce150::paper_config(Path::new("p.fmu"), Path::new("c.fmu"), InterfaceKind::Cs);
         crate::ce150::apply_mismatch(&mut cfg, 0.2);
-        cfg.start.insert("plant.tau_g".into(), toml::Value::Float(0.08));
+        cfg.start
+            .insert("plant.tau_g".into(), toml::Value::Float(0.08));
         cfg.start.insert("plant.u1".into(), toml::Value::Float(0.1));
-        cfg.start.insert("controller.k_psi".into(), toml::Value::Float(3.0));
-        let mut sets = vec![("plant.B_psi".to_string(), StartValue::Real(0.02)), ("controller.mode".to_string(), StartValue::Integer(2))];
+        cfg.start
+            .insert("controller.k_psi".into(), toml::Value::Float(3.0));
+        let mut sets = vec![
+            ("plant.B_psi".to_string(), StartValue::Real(0.02)),
+            ("controller.mode".to_string(), StartValue::Integer(2)),
+        ];
         let w = take_world_settings(&mut cfg, &mut sets).unwrap();
-        assert_eq!(w.values, vec![("tau_g".to_string(), StartValue::Real(0.08)), ("B_psi".to_string(), StartValue::Real(0.02))]);
+        assert_eq!(
+            w.values,
+            vec![
+                ("tau_g".to_string(), StartValue::Real(0.08)),
+                ("B_psi".to_string(), StartValue::Real(0.02))
+            ]
+        );
         assert_eq!(w.scales.len(), 7);
         assert!(cfg.scale.is_empty());
         assert!(cfg.start.contains_key("plant.u1") && cfg.start.contains_key("controller.k_psi"));

@@ -90,7 +90,8 @@ impl HilConfig {
 
     /// Reads a file.
     pub fn load(path: &Path) -> Result<HilConfig, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
         Self::from_toml(&text, &path.display().to_string())
     }
 
@@ -99,20 +100,33 @@ impl HilConfig {
         self.wiring.validate().map_err(|e| e.to_string())?;
         let s = &self.safety;
         if !(s.stall_time_s.is_finite() && s.stall_time_s > 0.0) {
-            return Err(format!("safety.stall_time_s = {} must be finite and > 0", s.stall_time_s));
+            return Err(format!(
+                "safety.stall_time_s = {} must be finite and > 0",
+                s.stall_time_s
+            ));
         }
         if !(s.stall_fraction > 0.0 && s.stall_fraction <= 1.0) {
-            return Err(format!("safety.stall_fraction = {} must be in (0, 1]", s.stall_fraction));
+            return Err(format!(
+                "safety.stall_fraction = {} must be in (0, 1]",
+                s.stall_fraction
+            ));
         }
         if !(s.loopback_tolerance_v.is_finite() && s.loopback_tolerance_v > 0.0) {
-            return Err(format!("safety.loopback_tolerance_v = {} must be finite and > 0", s.loopback_tolerance_v));
+            return Err(format!(
+                "safety.loopback_tolerance_v = {} must be finite and > 0",
+                s.loopback_tolerance_v
+            ));
         }
         if let Some([a, b]) = s.loopback_adc {
             if a >= 8 || b >= 8 {
-                return Err(format!("safety.loopback_adc = [{a}, {b}]: the card has ADC inputs 0..8"));
+                return Err(format!(
+                    "safety.loopback_adc = [{a}, {b}]: the card has ADC inputs 0..8"
+                ));
             }
             if a == b {
-                return Err(format!("safety.loopback_adc = [{a}, {b}]: the two motors need two inputs"));
+                return Err(format!(
+                    "safety.loopback_adc = [{a}, {b}]: the two motors need two inputs"
+                ));
             }
         }
         if self.card.adc_poll_limit == 0 {
@@ -130,7 +144,10 @@ mod tests {
     fn empty_file_gives_the_documented_defaults() {
         let c = HilConfig::from_toml("", "x.toml").unwrap();
         assert_eq!(c.wiring, WiringConfig::default());
-        assert_eq!((c.wiring.dac_u1, c.wiring.dac_u2, c.wiring.volts_per_mu), (0, 1, 10.0));
+        assert_eq!(
+            (c.wiring.dac_u1, c.wiring.dac_u2, c.wiring.volts_per_mu),
+            (0, 1, 10.0)
+        );
         assert_eq!(c.wiring.psi.deg_per_count, 0.167);
         assert_eq!(c.wiring.phi.deg_per_count, 0.176);
         assert_eq!(c.wiring.psi.zero_deg, -45.0);
@@ -140,11 +157,18 @@ mod tests {
 
     #[test]
     fn fields_override_and_errors_name_the_field() {
-        let c = HilConfig::from_toml("[wiring]\ndac_u1 = 3\n[safety]\nloopback_adc = [4, 5]\n", "x").unwrap();
+        let c = HilConfig::from_toml(
+            "[wiring]\ndac_u1 = 3\n[safety]\nloopback_adc = [4, 5]\n",
+            "x",
+        )
+        .unwrap();
         assert_eq!(c.wiring.dac_u1, 3);
         assert_eq!(c.safety.loopback_adc, Some([4, 5]));
         let e = HilConfig::from_toml("[safety]\nstall_time_s = -1.0\n", "h.toml").unwrap_err();
-        assert!(e.contains("h.toml") && e.contains("safety.stall_time_s"), "{e}");
+        assert!(
+            e.contains("h.toml") && e.contains("safety.stall_time_s"),
+            "{e}"
+        );
         let e = HilConfig::from_toml("[safety]\nloopback_adc = [2, 9]\n", "h").unwrap_err();
         assert!(e.contains("loopback_adc"), "{e}");
         let e = HilConfig::from_toml("[wiring]\ndac_u1 = 1\n", "h").unwrap_err();

@@ -5,11 +5,11 @@
 
 use super::faults::{FaultKind, FaultSchedule, FaultSpec};
 use super::world::HilWorld;
+use mf624::WiringConfig;
 use mf624::bus::{Bar, BusError, RegisterBus};
 use mf624::emulated::EmulatedCard;
 use mf624::regs::{bar0, dac_code_to_volts, gpioc};
 use mf624::uio::UioBus;
-use mf624::WiringConfig;
 use realtime::VirtualClock;
 use serde::Serialize;
 use std::time::{Duration, Instant};
@@ -69,7 +69,12 @@ pub trait CardBackend: RegisterBus {
             dac: (0..8u8)
                 .map(|ch| {
                     let code = written[usize::from(ch)];
-                    DacState { channel: ch, code, volts: dac_code_to_volts(code), output_volts: None }
+                    DacState {
+                        channel: ch,
+                        code,
+                        volts: dac_code_to_volts(code),
+                        output_volts: None,
+                    }
                 })
                 .collect(),
         }
@@ -136,11 +141,17 @@ impl<W: HilWorld> EmulatedBackend<W> {
         log::warn!("injecting fault {fault}");
         let f = self.card.faults_mut();
         match fault.kind {
-            FaultKind::EncoderStuck(axis) => f.encoder_stuck[usize::from(wiring.axis(axis).encoder)] = true,
-            FaultKind::EncoderJump(axis, n) => f.encoder_jump[usize::from(wiring.axis(axis).encoder)] += n,
+            FaultKind::EncoderStuck(axis) => {
+                f.encoder_stuck[usize::from(wiring.axis(axis).encoder)] = true
+            }
+            FaultKind::EncoderJump(axis, n) => {
+                f.encoder_jump[usize::from(wiring.axis(axis).encoder)] += n
+            }
             FaultKind::DacDead(motor) => f.dac_dead[usize::from(wiring.dac_channel(motor))] = true,
             FaultKind::AdcTimeout => f.adc_timeout = true,
-            FaultKind::Delay(us) => self.access_delay = Duration::from_nanos((us * 1e3).round() as u64),
+            FaultKind::Delay(us) => {
+                self.access_delay = Duration::from_nanos((us * 1e3).round() as u64)
+            }
             FaultKind::Panic => panic!("injected fault {fault}: panic inside the control loop"),
         }
     }
@@ -214,16 +225,21 @@ impl<W: HilWorld> CardBackend for EmulatedBackend<W> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use mf624::emulated::IntegratorWorld;
     use mf624::Mf624;
+    use mf624::emulated::IntegratorWorld;
 
     #[test]
     fn faults_switch_on_at_their_time_on_the_wired_channels() {
         let mut wiring = WiringConfig::default();
         wiring.phi.encoder = 3;
         wiring.dac_u2 = 5;
-        let faults = ["encoder-stuck@1:phi", "dac-dead@2:u2", "adc-timeout@3"].map(|s| s.parse().unwrap());
-        let mut b = EmulatedBackend::new(IntegratorWorld::new([0.0; 4]), faults.to_vec(), LatencyClock::Wall);
+        let faults =
+            ["encoder-stuck@1:phi", "dac-dead@2:u2", "adc-timeout@3"].map(|s| s.parse().unwrap());
+        let mut b = EmulatedBackend::new(
+            IntegratorWorld::new([0.0; 4]),
+            faults.to_vec(),
+            LatencyClock::Wall,
+        );
         b.inject_faults(0.5, &wiring);
         assert_eq!(*b.card().faults(), mf624::Faults::default());
         b.inject_faults(2.0, &wiring);
@@ -258,11 +274,18 @@ mod tests {
         let s = dev.bus_mut().snapshot(&[0; 8]);
         assert!(s.dacen && !s.ldac_hold);
         // +5 V = 0x3000 and −2.5 V = 0x2000 − 2048 = 0x1800 in offset binary.
-        assert_eq!((s.dac[0].code, s.dac[1].code, s.dac[2].code), (0x3000, 0x1800, 0x2000));
+        assert_eq!(
+            (s.dac[0].code, s.dac[1].code, s.dac[2].code),
+            (0x3000, 0x1800, 0x2000)
+        );
         assert_eq!(s.dac[0].output_volts, Some(5.0));
         dev.safe_shutdown().unwrap();
         let s = dev.bus_mut().snapshot(&[0; 8]);
         assert!(!s.dacen);
-        assert!(s.dac.iter().all(|d| d.code == 0x2000 && d.volts == 0.0 && d.output_volts == Some(0.0)));
+        assert!(
+            s.dac
+                .iter()
+                .all(|d| d.code == 0x2000 && d.volts == 0.0 && d.output_volts == Some(0.0))
+        );
     }
 }

@@ -56,7 +56,9 @@ impl std::str::FromStr for FaultSpec {
 
     fn from_str(spec: &str) -> Result<FaultSpec, String> {
         let bad = |why: &str| format!("--fault '{spec}': {why}");
-        let (kind, rest) = spec.split_once('@').ok_or_else(|| bad("expected KIND@TIME[:ARG]"))?;
+        let (kind, rest) = spec
+            .split_once('@')
+            .ok_or_else(|| bad("expected KIND@TIME[:ARG]"))?;
         let mut parts = rest.split(':');
         let at: f64 = parts
             .next()
@@ -92,7 +94,11 @@ impl std::str::FromStr for FaultSpec {
             "adc-timeout" => FaultKind::AdcTimeout,
             "delay" => match number {
                 Some(us) if us > 0.0 && us <= 1e6 => FaultKind::Delay(us),
-                _ => return Err(bad("delay needs the extra latency in µs, 0 < US <= 1e6 (delay@T:US)")),
+                _ => {
+                    return Err(bad(
+                        "delay needs the extra latency in µs, 0 < US <= 1e6 (delay@T:US)",
+                    ));
+                }
             },
             "panic" => FaultKind::Panic,
             other => {
@@ -135,10 +141,25 @@ mod tests {
     #[test]
     fn parses_every_kind_with_defaults() {
         let p = |s: &str| s.parse::<FaultSpec>().unwrap();
-        assert_eq!(p("encoder-stuck@2.5"), FaultSpec { kind: FaultKind::EncoderStuck(Axis::Psi), at: 2.5 });
-        assert_eq!(p("encoder-stuck@1:phi").kind, FaultKind::EncoderStuck(Axis::Phi));
-        assert_eq!(p("encoder-jump@3").kind, FaultKind::EncoderJump(Axis::Psi, 1000));
-        assert_eq!(p("encoder-jump@3:phi:-200").kind, FaultKind::EncoderJump(Axis::Phi, -200));
+        assert_eq!(
+            p("encoder-stuck@2.5"),
+            FaultSpec {
+                kind: FaultKind::EncoderStuck(Axis::Psi),
+                at: 2.5
+            }
+        );
+        assert_eq!(
+            p("encoder-stuck@1:phi").kind,
+            FaultKind::EncoderStuck(Axis::Phi)
+        );
+        assert_eq!(
+            p("encoder-jump@3").kind,
+            FaultKind::EncoderJump(Axis::Psi, 1000)
+        );
+        assert_eq!(
+            p("encoder-jump@3:phi:-200").kind,
+            FaultKind::EncoderJump(Axis::Phi, -200)
+        );
         assert_eq!(p("dac-dead@0:u2").kind, FaultKind::DacDead(Motor::U2));
         assert_eq!(p("adc-timeout@4").kind, FaultKind::AdcTimeout);
         assert_eq!(p("delay@1:250").kind, FaultKind::Delay(250.0));
@@ -167,7 +188,10 @@ mod tests {
             "panic@1".parse().unwrap(),
         ]);
         assert!(s.due(0.999).is_empty());
-        assert_eq!(s.due(1.0).iter().map(|f| f.kind).collect::<Vec<_>>(), vec![FaultKind::Panic]);
+        assert_eq!(
+            s.due(1.0).iter().map(|f| f.kind).collect::<Vec<_>>(),
+            vec![FaultKind::Panic]
+        );
         assert!(s.due(1.5).is_empty());
         assert_eq!(s.due(10.0).len(), 1);
         assert!(s.is_empty());

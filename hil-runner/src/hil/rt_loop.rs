@@ -2,7 +2,9 @@
 //! clock (CLOCK_MONOTONIC, `clock_nanosleep(TIMER_ABSTIME)`) or on a virtual clock that
 //! never sleeps, so that an emulated run is deterministic and as fast as the host allows.
 
-use realtime::{MonotonicClock, OverrunPolicy, PeriodicTimer, TimerError, TimingStats, VirtualClock};
+use realtime::{
+    MonotonicClock, OverrunPolicy, PeriodicTimer, TimerError, TimingStats, VirtualClock,
+};
 use std::time::Duration;
 
 /// Which clock paces the loop.
@@ -30,7 +32,9 @@ pub fn parse_overrun(s: &str) -> Result<OverrunPolicy, String> {
     }
     match s.strip_prefix("stop:").map(str::parse::<u32>) {
         Some(Ok(n)) if n > 0 => Ok(OverrunPolicy::StopAfter(n)),
-        _ => Err(format!("--overrun '{s}': expected count or stop:N with N >= 1")),
+        _ => Err(format!(
+            "--overrun '{s}': expected count or stop:N with N >= 1"
+        )),
     }
 }
 
@@ -49,17 +53,29 @@ pub struct Pacer {
 
 impl Pacer {
     /// A pacer with period `h` [s]. With [`ClockKind::Virtual`] it runs on `clock`.
-    pub fn new(kind: ClockKind, h: f64, policy: OverrunPolicy, clock: VirtualClock, cycles: usize) -> Result<Pacer, String> {
+    pub fn new(
+        kind: ClockKind,
+        h: f64,
+        policy: OverrunPolicy,
+        clock: VirtualClock,
+        cycles: usize,
+    ) -> Result<Pacer, String> {
         if !(h.is_finite() && h > 0.0 && h < 1e6) {
             return Err(format!("HIL period {h} s must be positive and finite"));
         }
         let period = Duration::from_nanos((h * 1e9).round() as u64);
         let err = |e: TimerError| e.to_string();
         let timer = match kind {
-            ClockKind::Virtual => Timer::Virtual(PeriodicTimer::with_clock(clock, period, policy).map_err(err)?),
+            ClockKind::Virtual => {
+                Timer::Virtual(PeriodicTimer::with_clock(clock, period, policy).map_err(err)?)
+            }
             ClockKind::Wall => Timer::Wall(PeriodicTimer::new(period, policy).map_err(err)?),
         };
-        let mut pacer = Pacer { timer, period_s: h, last_wake_ns: 0 };
+        let mut pacer = Pacer {
+            timer,
+            period_s: h,
+            last_wake_ns: 0,
+        };
         match &mut pacer.timer {
             Timer::Virtual(t) => t.reserve(cycles + 1),
             Timer::Wall(t) => t.reserve(cycles + 1),
@@ -130,18 +146,32 @@ mod tests {
     #[test]
     fn virtual_pacer_counts_periods_and_detects_overruns() {
         let clock = VirtualClock::new(5_000);
-        let mut p = Pacer::new(ClockKind::Virtual, 1e-3, OverrunPolicy::StopAfter(2), clock.clone(), 10).unwrap();
+        let mut p = Pacer::new(
+            ClockKind::Virtual,
+            1e-3,
+            OverrunPolicy::StopAfter(2),
+            clock.clone(),
+            10,
+        )
+        .unwrap();
         p.start().unwrap();
         for _ in 0..3 {
             assert_eq!(p.wait().unwrap(), 1e-3);
         }
-        assert_eq!(clock.now(), 5_000 + 3_000_000, "the virtual clock sits on deadline 3");
+        assert_eq!(
+            clock.now(),
+            5_000 + 3_000_000,
+            "the virtual clock sits on deadline 3"
+        );
         // Two periods whose work takes 1.5 ms each miss two deadlines in a row.
         clock.advance(Duration::from_micros(1500));
         p.wait().unwrap();
         clock.advance(Duration::from_micros(1500));
         let e = p.wait().unwrap_err();
-        assert!(matches!(e, TimerError::Overrun { consecutive: 2, .. }), "{e}");
+        assert!(
+            matches!(e, TimerError::Overrun { consecutive: 2, .. }),
+            "{e}"
+        );
         let s = p.finish();
         assert_eq!(s.missed_deadlines, 2);
         assert_eq!(s.period_s, 1e-3);
@@ -149,11 +179,27 @@ mod tests {
 
     #[test]
     fn wall_pacer_sleeps_one_period() {
-        let mut p = Pacer::new(ClockKind::Wall, 2e-3, OverrunPolicy::Count, VirtualClock::default(), 4).unwrap();
+        let mut p = Pacer::new(
+            ClockKind::Wall,
+            2e-3,
+            OverrunPolicy::Count,
+            VirtualClock::default(),
+            4,
+        )
+        .unwrap();
         p.start().unwrap();
         let dt = p.wait().unwrap();
         assert!(dt > 0.0 && dt.is_finite(), "{dt}");
         assert_eq!(p.finish().cycles, 2, "tick 0 and tick 1");
-        assert!(Pacer::new(ClockKind::Wall, 0.0, OverrunPolicy::Count, VirtualClock::default(), 1).is_err());
+        assert!(
+            Pacer::new(
+                ClockKind::Wall,
+                0.0,
+                OverrunPolicy::Count,
+                VirtualClock::default(),
+                1
+            )
+            .is_err()
+        );
     }
 }

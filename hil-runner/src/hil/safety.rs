@@ -69,7 +69,13 @@ pub struct StallMonitor {
 impl StallMonitor {
     /// `threshold_v`: the |voltage| from which the motor counts as saturated.
     pub fn new(axis: Axis, motor: Motor, limit_s: f64, threshold_v: f64) -> Self {
-        StallMonitor { axis, motor, limit_s, threshold_v, since: None }
+        StallMonitor {
+            axis,
+            motor,
+            limit_s,
+            threshold_v,
+            since: None,
+        }
     }
 
     /// One period: the voltage held on the motor and the axis's count afterwards at time `t`.
@@ -98,7 +104,8 @@ impl StallMonitor {
 /// Compares the read-back voltages of the motor DACs with those written.
 pub fn check_loopback(written: [f64; 2], read: [f64; 2], tolerance_v: f64) -> Result<(), String> {
     for (k, (w, r)) in written.iter().zip(read).enumerate() {
-        if !((w - r).abs() <= tolerance_v) {
+        let diff = (w - r).abs();
+        if diff.is_nan() || diff > tolerance_v {
             return Err(format!(
                 "DAC read-back of u{}: wrote {w:.3} V, the ADC reads {r:.3} V (dead DAC channel or amplifier input)",
                 k + 1
@@ -119,7 +126,10 @@ mod tests {
         assert_eq!(StopReason::Signal(libc::SIGTERM).exit_code(), 143);
         assert_eq!(StopReason::Safety("x".into()).exit_code(), 2);
         assert_eq!(StopReason::Aborted("x".into()).exit_code(), 2);
-        assert_eq!(StopReason::Signal(libc::SIGTERM).to_string(), "stopped by SIGTERM");
+        assert_eq!(
+            StopReason::Signal(libc::SIGTERM).to_string(),
+            "stopped by SIGTERM"
+        );
     }
 
     #[test]
@@ -145,7 +155,10 @@ mod tests {
         }
         assert_eq!(tripped, Some(1000));
         let e = m.check(1.0, 10.0, 7).unwrap_err();
-        assert!(e.starts_with("psi encoder shows no motion") && e.contains("u1"), "{e}");
+        assert!(
+            e.starts_with("psi encoder shows no motion") && e.contains("u1"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -48,7 +48,10 @@ fn real_vr(unit: &dyn CoSimUnit, name: &str) -> Result<u32, String> {
     match unit.info().variable(name) {
         Some(v) if v.ty == VarType::Real => Ok(v.vr),
         Some(_) => Err(format!("plant variable '{name}' is not Real")),
-        None => Err(format!("the plant unit '{}' has no variable '{name}'", unit.instance_name())),
+        None => Err(format!(
+            "the plant unit '{}' has no variable '{name}'",
+            unit.instance_name()
+        )),
     }
 }
 
@@ -70,22 +73,35 @@ impl PlantWorld {
             psi: real_vr(u, "psi")?,
             phi: real_vr(u, "phi")?,
         };
-        unit.setup_experiment(t0, None, None).map_err(|e| e.to_string())?;
+        unit.setup_experiment(t0, None, None)
+            .map_err(|e| e.to_string())?;
         for (name, value) in params {
             set_param(unit.as_mut(), name, value)?;
         }
         unit.enter_initialization().map_err(|e| e.to_string())?;
         unit.exit_initialization().map_err(|e| e.to_string())?;
-        let mut world = PlantWorld { unit, wiring, refs, t: t0, disturbances: [0.0; 2], origin: [0; 2] };
+        let mut world = PlantWorld {
+            unit,
+            wiring,
+            refs,
+            t: t0,
+            disturbances: [0.0; 2],
+            origin: [0; 2],
+        };
         let [psi, phi] = world.angles()?;
-        world.origin = [world.wiring.rad_to_counts(Axis::Psi, psi), world.wiring.rad_to_counts(Axis::Phi, phi)];
+        world.origin = [
+            world.wiring.rad_to_counts(Axis::Psi, psi),
+            world.wiring.rad_to_counts(Axis::Phi, phi),
+        ];
         Ok(world)
     }
 
     /// The plant's true (unquantized) angles ψ, φ [rad].
     pub fn angles(&mut self) -> Result<[f64; 2], String> {
         let mut y = [0.0; 2];
-        self.unit.get_real(&[self.refs.psi, self.refs.phi], &mut y).map_err(|e| e.to_string())?;
+        self.unit
+            .get_real(&[self.refs.psi, self.refs.phi], &mut y)
+            .map_err(|e| e.to_string())?;
         Ok(y)
     }
 
@@ -101,7 +117,12 @@ fn set_param(unit: &mut dyn CoSimUnit, name: &str, value: &StartValue) -> Result
         .variable(name)
         .ok_or_else(|| format!("the emulated plant has no parameter '{name}'"))?
         .clone();
-    let bad = || format!("emulated plant parameter '{name}' is {:?}; {value} does not fit", var.ty);
+    let bad = || {
+        format!(
+            "emulated plant parameter '{name}' is {:?}; {value} does not fit",
+            var.ty
+        )
+    };
     let number = match value {
         StartValue::Real(x) => Some(*x),
         StartValue::Integer(i) => Some(*i as f64),
@@ -114,7 +135,9 @@ fn set_param(unit: &mut dyn CoSimUnit, name: &str, value: &StartValue) -> Result
             unit.set_real(&[var.vr], &[x])
         }
         VarType::Integer | VarType::Enumeration => {
-            let x = number.filter(|x| x.fract() == 0.0 && x.abs() < 2e9).ok_or_else(bad)?;
+            let x = number
+                .filter(|x| x.fract() == 0.0 && x.abs() < 2e9)
+                .ok_or_else(bad)?;
             unit.set_integer(&[var.vr], &[x as i32])
         }
         VarType::Boolean => {
@@ -127,13 +150,20 @@ fn set_param(unit: &mut dyn CoSimUnit, name: &str, value: &StartValue) -> Result
 }
 
 impl AnalogWorld for PlantWorld {
-    fn advance(&mut self, dt: f64, dac_volts: &[f64; 8], sensors: &mut Sensors) -> Result<(), String> {
+    fn advance(
+        &mut self,
+        dt: f64,
+        dac_volts: &[f64; 8],
+        sensors: &mut Sensors,
+    ) -> Result<(), String> {
         let w = &self.wiring;
         let u1 = w.volts_to_mu(dac_volts[usize::from(w.dac_channel(Motor::U1))]);
         let u2 = w.volts_to_mu(dac_volts[usize::from(w.dac_channel(Motor::U2))]);
         let r = self.refs;
         let [d_psi, d_phi] = self.disturbances;
-        self.unit.set_real(&[r.u1, r.u2, r.d_psi, r.d_phi], &[u1, u2, d_psi, d_phi]).map_err(|e| e.to_string())?;
+        self.unit
+            .set_real(&[r.u1, r.u2, r.d_psi, r.d_phi], &[u1, u2, d_psi, d_phi])
+            .map_err(|e| e.to_string())?;
         if dt > 0.0 {
             self.unit.do_step(self.t, dt).map_err(|e| e.to_string())?;
             self.t += dt;
@@ -168,7 +198,8 @@ mod tests {
     fn dac_volts_drive_the_plant_and_angles_become_counts() {
         // The fake plant integrates: ψ̇ = u1, φ̇ = u2 (rad/s per MU).
         let wiring = WiringConfig::default();
-        let mut w = PlantWorld::new(Box::new(fake_plant("plant")), wiring.clone(), &[], 0.0).unwrap();
+        let mut w =
+            PlantWorld::new(Box::new(fake_plant("plant")), wiring.clone(), &[], 0.0).unwrap();
         let mut volts = [0.0; 8];
         volts[0] = 2.0; // u1 = 0.2 MU
         volts[1] = -5.0; // u2 = -0.5 MU
@@ -176,13 +207,19 @@ mod tests {
         w.advance(0.5, &volts, &mut s).unwrap();
         // ψ rose by 0.1 rad = 5.7296° = 34.3 counts of 0.167°; φ fell by 0.25 rad = 14.3239°
         // = 81.4 counts of 0.176°.
-        assert_eq!(s.encoder_counts[0], (0.1f64.to_degrees() / 0.167).round() as i64);
+        assert_eq!(
+            s.encoder_counts[0],
+            (0.1f64.to_degrees() / 0.167).round() as i64
+        );
         assert_eq!(s.encoder_counts[0], 34);
         assert_eq!(s.encoder_counts[1], -81);
         assert_eq!(s.adc_volts, volts, "ADC n reads DAC n back");
         assert!((w.time() - 0.5).abs() < 1e-15);
         let [psi, phi] = w.angles().unwrap();
-        assert!((psi - (-std::f64::consts::FRAC_PI_4 + 0.1)).abs() < 1e-12 && (phi + 0.25).abs() < 1e-12);
+        assert!(
+            (psi - (-std::f64::consts::FRAC_PI_4 + 0.1)).abs() < 1e-12
+                && (phi + 0.25).abs() < 1e-12
+        );
     }
 
     #[test]

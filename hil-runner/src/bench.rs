@@ -1,0 +1,521 @@
+//! `hil-runner bench`: wall time of the closed-loop paper scenario (60 s at 1 ms, both
+//! FMUs stepped 60 000 times) in three masters that record the same outputs (ψ, φ, u1,
+//! u2 every step):
+//!
+//! - this master, through [`run::run`] exactly as `simulate` drives it;
+//! - a direct Rust loop over [`fmu_plant::Plant`] and [`fmu_controller::Controller`]
+//!   without FMI: the physical limit of this design;
+//! - an FMPy script stepping `FMU2Slave`s (`tests/tools/fmpy_master.py`).
+//!
+//! Each timing covers initialization, the steps and the recording, not unpacking or
+//! loading the FMUs. The traces are compared too: a fast loop that computes something
+//! else would be no benchmark.
+
+use crate::ce150;
+use crate::cli::FmuLoader;
+use crate::config::{Config, InterfaceKind};
+use crate::results::Trace;
+use crate::run::{self, RunOptions};
+use crate::scenario::{self, Scenario, Signal};
+use crate::system::steps_between;
+use anyhow::{Context, Result, anyhow, bail};
+use clap::Args;
+use fmu_controller::{ControlOutput, Controller, ControllerParams, Measurements};
+use fmu_plant::{Inputs, Outputs, Params, Plant};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+/// Recorded columns after `time`, as the master names them.
+pub const COLUMNS: [&str; 4] = [
+    "plant.psi",
+    "plant.phi",
+    "controller.u1",
+    "controller.u2",
+];
+
+/// Speed targets of the issue: this master against the direct loop and the FMPy script.
+pub const TARGET_VS_DIRECT: f64 = 0.7;
+pub const TARGET_VS_FMPY: f64 = 200.0;
+
+/// Options of `hil-runner bench`.
+#[derive(Debug, Clone, Args)]
+pub struct BenchArgs {
+    /// Plant FMU.
+    #[arg(long, default_value = ce150::PLANT_FMU)]
+    pub plant: PathBuf,
+    /// Controller FMU.
+    #[arg(long, default_value = ce150::CONTROLLER_FMU)]
+    pub controller: PathBuf,
+    /// Timed runs of each master; the best one counts.
+    #[arg(long, default_value_t = 3)]
+    pub runs: usize,
+    /// Skip the FMPy script.
+    #[arg(long)]
+    pub no_fmpy: bool,
+    /// Python interpreter with FMPy.
+    #[arg(long, default_value = ".venv/bin/python")]
+    pub python: PathBuf,
+    /// The FMPy master script.
+    #[arg(long, default_value = "tests/tools/fmpy_master.py")]
+    pub fmpy_script: PathBuf,
+    /// Stop time [s] (the paper scenario lasts 60 s).
+    #[arg(long, default_value_t = 60.0)]
+    pub stop: f64,
+}
+
+/// Wall times of one master over its runs [s].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Timing {
+    pub label: String,
+    pub walls: Vec<f64>,
+}
+
+impl Timing {
+    /// The fastest run (the least disturbed by other load on the machine).
+    pub fn best(&self) -> f64 {
+        self.walls.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
+    /// The median run.
+    pub fn median(&self) -> f64 {
+        let mut w = self.walls.clone();
+        w.sort_by(f64::total_cmp);
+        match w.len() {
+            0 => f64::NAN,
+            n if n % 2 == 1 => w[n / 2],
+            n => 0.5 * (w[n / 2 - 1] + w[n / 2]),
+        }
+    }
+}
+
+/// Largest |difference| per recorded column between two traces of the same grid.
+pub fn max_differences(a: &Trace, b: &Trace) -> Result<Vec<(String, f64)>> {
+    if a.len() != b.len() {
+        bail!("traces have {} and {} rows", a.len(), b.len());
+    }
+    let dt = a
+        .time()
+        .iter()
+        .zip(b.time())
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    if dt > 1e-9 {
+        bail!("traces are on different time grids (up to {dt} s apart)");
+    }
+    COLUMNS
+        .iter()
+        .map(|c| {
+            let (x, y) = a
+                .column(c)
+                .zip(b.column(c))
+                .ok_or_else(|| anyhow!("column '{c}' missing from a trace"))?;
+            let d = x
+                .iter()
+                .zip(y)
+                .map(|(p, q)| (p - q).abs())
+                .fold(0.0, |m: f64, d| if d.is_nan() { f64::NAN } else { m.max(d) });
+            Ok((c.to_string(), d))
+        })
+        .collect()
+}
+
+fn signal<'a>(sc: &'a Scenario, name: &str) -> Result<&'a Signal> {
+    sc.sources
+        .iter()
+        .find(|s| s.name == name)
+        .map(|s| &s.signal)
+        .ok_or_else(|| anyhow!("the scenario has no source '{name}'"))
+}
+
+/// The closed loop as plain Rust, with the FMUs' timing: the controller samples at t_i
+/// from ψ(t_i), φ(t_i) and the references at t_i, the plant then integrates
+/// [t_i, t_i + h] with that command held and the disturbances of t_i. Returns the trace
+/// and the wall time of construction, stepping and recording.
+pub fn direct_loop(sc: &Scenario, stop: f64, h: f64) -> Result<(Trace, f64)> {
+    let (psi_ref, phi_ref) = (signal(sc, "psi_ref")?, signal(sc, "phi_ref")?);
+    let (d_psi, d_phi) = (signal(sc, "d_psi")?, signal(sc, "d_phi")?);
+    let n = steps_between(0.0, stop, h);
+    let names: Vec<String> = COLUMNS.iter().map(|s| s.to_string()).collect();
+    let started = Instant::now();
+    let mut plant = Plant::new(Params::default());
+    let mut ctrl = Controller::new(ControllerParams::default())
+        .map_err(|e| anyhow!("controller parameters: {e}"))?;
+    let samples = (h / ctrl.params().ts).round();
+    if samples < 1.0 || (samples * ctrl.params().ts - h).abs() > 1e-9 * h {
+        bail!(
+            "step {h} s is not a whole multiple of the controller period {} s",
+            ctrl.params().ts
+        );
+    }
+    let measure = |t: f64, y: &Outputs| Measurements {
+        psi_ref: psi_ref.value(t),
+        phi_ref: phi_ref.value(t),
+        psi: y.psi,
+        phi: y.phi,
+    };
+    let mut trace = Trace::new(&names);
+    let mut y = plant.outputs();
+    // At t0 the controller FMU shows what its first sample will command.
+    let first = ctrl.clone().sample(&measure(0.0, &y));
+    trace.push(&[0.0, y.psi, y.phi, first.u1, first.u2])?;
+    for i in 0..n {
+        let t = i as f64 * h;
+        let m = measure(t, &y);
+        let mut c = ControlOutput::default();
+        for _ in 0..samples as u64 {
+            c = ctrl.sample(&m);
+        }
+        plant.inputs = Inputs {
+            u1: c.u1,
+            u2: c.u2,
+            d_psi: d_psi.value(t),
+            d_phi: d_phi.value(t),
+        };
+        plant.step(t, h).map_err(|e| anyhow!("plant at t = {t} s: {e}"))?;
+        y = plant.outputs();
+        trace.push(&[(i + 1) as f64 * h, y.psi, y.phi, c.u1, c.u2])?;
+    }
+    Ok((trace, started.elapsed().as_secs_f64()))
+}
+
+/// The built-in CE 150 experiment recording only [`COLUMNS`].
+pub fn bench_config(plant: &Path, controller: &Path, stop: f64) -> Config {
+    let mut cfg = ce150::paper_config(plant, controller, InterfaceKind::Cs);
+    cfg.stop_time = Some(stop);
+    cfg.record = Some(COLUMNS.iter().map(|s| s.to_string()).collect());
+    cfg.record_optional = false;
+    cfg.axes.clear();
+    cfg.motors.clear();
+    cfg
+}
+
+/// One run of this master as `simulate` does it (results in memory, and in `csv_dir`'s
+/// `results.csv` when given); returns the trace and the wall time of the run itself.
+pub fn master_loop(cfg: &Config, csv_dir: Option<&Path>) -> Result<(Trace, f64)> {
+    let opts = RunOptions {
+        out_dir: csv_dir.map(Path::to_path_buf),
+        plots: false,
+        progress: false,
+        ..Default::default()
+    };
+    let mut loader = FmuLoader {
+        tolerance: cfg.tolerance,
+    };
+    let out = run::run(cfg, &mut loader, &opts)?;
+    if let Some(e) = out.metrics.error {
+        bail!("the run stopped early: {e}");
+    }
+    Ok((out.trace, out.metrics.wall_time_s))
+}
+
+/// The scenario as the FMPy script reads it (`tests/tools/fmpy_master.py`).
+pub fn scenario_json(sc: &Scenario, stop: f64) -> serde_json::Value {
+    let sources: Vec<serde_json::Value> = sc
+        .sources
+        .iter()
+        .map(|s| {
+            serde_json::json!({
+                "name": s.name,
+                "targets": s.targets,
+                "times": s.signal.times(),
+                "values": s.signal.values(),
+            })
+        })
+        .collect();
+    serde_json::json!({"start_time": 0.0, "stop_time": stop, "step": sc.step, "sources": sources})
+}
+
+/// Reads a results CSV in this crate's (and FMPy's) conventions into a trace.
+pub fn read_csv(path: &Path) -> Result<Trace> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .ok_or_else(|| anyhow!("{} is empty", path.display()))?
+        .split(',')
+        .map(|h| h.trim().trim_matches('"').to_string())
+        .collect();
+    if header.first().map(String::as_str) != Some("time") {
+        bail!("{}: the first column is not 'time'", path.display());
+    }
+    let mut trace = Trace::new(&header[1..]);
+    for (i, line) in lines.enumerate() {
+        let row: Vec<f64> = line
+            .split(',')
+            .map(|v| v.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .with_context(|| format!("{} line {}", path.display(), i + 2))?;
+        trace
+            .push(&row)
+            .with_context(|| format!("{} line {}", path.display(), i + 2))?;
+    }
+    Ok(trace)
+}
+
+/// One run of the FMPy script; returns its trace and the wall time it measured.
+pub fn fmpy_loop(args: &BenchArgs, scenario_file: &Path, csv: &Path) -> Result<(Trace, f64)> {
+    let out = Command::new(&args.python)
+        .arg(&args.fmpy_script)
+        .arg("--plant")
+        .arg(&args.plant)
+        .arg("--controller")
+        .arg(&args.controller)
+        .arg("--scenario")
+        .arg(scenario_file)
+        .arg("--out")
+        .arg(csv)
+        .output()
+        .with_context(|| format!("starting {}", args.python.display()))?;
+    if !out.status.success() {
+        bail!(
+            "{} {} failed ({}):\n{}",
+            args.python.display(),
+            args.fmpy_script.display(),
+            out.status,
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).with_context(|| {
+        format!(
+            "{} did not print its JSON report: {}",
+            args.fmpy_script.display(),
+            String::from_utf8_lossy(&out.stdout)
+        )
+    })?;
+    let wall = report["wall_time_s"]
+        .as_f64()
+        .ok_or_else(|| anyhow!("the FMPy report lacks wall_time_s: {report}"))?;
+    Ok((read_csv(csv)?, wall))
+}
+
+/// The printed table: wall times, time per step and speed relative to the direct loop.
+pub fn table(steps: usize, runs: usize, timings: &[Timing]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "closed-loop paper scenario: {steps} steps of both models, psi, phi, u1, u2 recorded \
+         every step; best (median) of {runs} run(s)"
+    );
+    let _ = writeln!(
+        s,
+        "{:<34} {:>10} {:>10} {:>14} {:>12}",
+        "master", "best [s]", "median [s]", "per step [us]", "vs direct"
+    );
+    let direct = timings.first().map(Timing::best).unwrap_or(f64::NAN);
+    for t in timings {
+        let _ = writeln!(
+            s,
+            "{:<34} {:>10.4} {:>10.4} {:>14.3} {:>11.3}x",
+            t.label,
+            t.best(),
+            t.median(),
+            t.best() / steps.max(1) as f64 * 1e6,
+            direct / t.best()
+        );
+    }
+    s
+}
+
+/// A ratio line: `name = x (target >= y): met|MISSED`.
+pub fn ratio_line(name: &str, ratio: f64, target: f64) -> String {
+    let verdict = if ratio >= target { "met" } else { "MISSED" };
+    format!("{name} = {ratio:.3}x (target >= {target}x): {verdict}")
+}
+
+fn agreement_line(what: &str, diffs: &[(String, f64)]) -> String {
+    let parts: Vec<String> = diffs.iter().map(|(c, d)| format!("{c} {d:.1e}")).collect();
+    format!("max |difference| {what}: {}", parts.join(", "))
+}
+
+/// `bench`; returns the exit status (1 when the masters disagree).
+pub fn bench(args: &BenchArgs) -> Result<i32> {
+    if args.runs == 0 {
+        bail!("--runs 0: at least one run is needed");
+    }
+    if !(args.stop.is_finite() && args.stop > 0.0) {
+        bail!("--stop {}: must be a positive number", args.stop);
+    }
+    if cfg!(debug_assertions) {
+        eprintln!(
+            "warning: unoptimized build; the direct loop is not compiled like the FMUs. \
+             Measure with `cargo run --release -p hil-runner -- bench`."
+        );
+    }
+    let sc = scenario::paper();
+    let h = sc.step;
+    let steps = steps_between(0.0, args.stop, h);
+    let cfg = bench_config(&args.plant, &args.controller, args.stop);
+    let tmp = tempfile::tempdir().context("creating a temporary directory")?;
+
+    let mut direct = Timing {
+        label: "direct Rust loop (no FMI)".into(),
+        walls: vec![],
+    };
+    let mut memory = Timing {
+        label: "hil-runner (in memory)".into(),
+        walls: vec![],
+    };
+    let mut csv = Timing {
+        label: "hil-runner (in memory + CSV file)".into(),
+        walls: vec![],
+    };
+    let (mut direct_trace, mut master_trace) = (None, None);
+    for run in 0..args.runs {
+        eprintln!("run {}/{} ...", run + 1, args.runs);
+        let (tr, w) = direct_loop(&sc, args.stop, h)?;
+        direct.walls.push(w);
+        direct_trace = Some(tr);
+        let (tr, w) = master_loop(&cfg, None)?;
+        memory.walls.push(w);
+        master_trace = Some(tr);
+        let (_, w) = master_loop(&cfg, Some(tmp.path()))?;
+        csv.walls.push(w);
+    }
+    let (direct_trace, master_trace) = (
+        direct_trace.ok_or_else(|| anyhow!("no run"))?,
+        master_trace.ok_or_else(|| anyhow!("no run"))?,
+    );
+    let mut timings = vec![direct, memory, csv];
+    let mut fmpy_trace = None;
+    if !args.no_fmpy {
+        let mut fmpy = Timing {
+            label: "FMPy script (FMU2Slave)".into(),
+            walls: vec![],
+        };
+        let sc_file = tmp.path().join("scenario.json");
+        std::fs::write(&sc_file, scenario_json(&sc, args.stop).to_string())?;
+        for run in 0..args.runs {
+            eprintln!("FMPy run {}/{} ...", run + 1, args.runs);
+            let (tr, w) = fmpy_loop(args, &sc_file, &tmp.path().join("fmpy.csv"))?;
+            fmpy.walls.push(w);
+            fmpy_trace = Some(tr);
+        }
+        timings.push(fmpy);
+    }
+
+    print!("{}", table(steps, args.runs, &timings));
+    let master = timings[1].best();
+    println!(
+        "{}",
+        ratio_line(
+            "hil-runner / direct loop speed",
+            timings[0].best() / master,
+            TARGET_VS_DIRECT
+        )
+    );
+    if let Some(f) = timings.get(3) {
+        println!(
+            "{}",
+            ratio_line(
+                "hil-runner / FMPy script speed",
+                f.best() / master,
+                TARGET_VS_FMPY
+            )
+        );
+    }
+    let mut agree = true;
+    let mut check = |what: &str, other: &Trace| -> Result<()> {
+        let d = max_differences(&master_trace, other)?;
+        agree &= d.iter().all(|(_, x)| *x <= 1e-9);
+        println!("{}", agreement_line(what, &d));
+        Ok(())
+    };
+    check("hil-runner vs direct loop", &direct_trace)?;
+    if let Some(f) = &fmpy_trace {
+        check("hil-runner vs FMPy script", f)?;
+    }
+    if !agree {
+        eprintln!("error: the masters computed different trajectories (tolerance 1e-9)");
+        return Ok(1);
+    }
+    Ok(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn best_and_median() {
+        let t = Timing {
+            label: "x".into(),
+            walls: vec![3.0, 1.0, 2.0, 10.0],
+        };
+        assert_eq!(t.best(), 1.0);
+        assert_eq!(t.median(), 2.5);
+        let t = Timing {
+            label: "x".into(),
+            walls: vec![0.5, 0.2, 0.9],
+        };
+        assert_eq!(t.median(), 0.5);
+    }
+
+    #[test]
+    fn table_reports_per_step_time_and_speed_relative_to_the_first_row() {
+        let timings = [
+            Timing {
+                label: "direct".into(),
+                walls: vec![0.06],
+            },
+            Timing {
+                label: "master".into(),
+                walls: vec![0.08, 0.12],
+            },
+        ];
+        let s = table(60_000, 2, &timings);
+        let master = s.lines().find(|l| l.starts_with("master")).unwrap();
+        let cols: Vec<&str> = master.split_whitespace().collect();
+        // 0.08 s / 60 000 steps = 1.333 us; speed 0.06 / 0.08 = 0.75.
+        assert_eq!(cols[1..], ["0.0800", "0.1000", "1.333", "0.750x"]);
+        assert!(s.contains("60000 steps"));
+        assert!(ratio_line("r", 0.75, 0.7).ends_with("met"));
+        assert!(ratio_line("r", 150.0, 200.0).ends_with("MISSED"));
+    }
+
+    #[test]
+    fn differences_need_the_same_grid_and_see_nan() {
+        let names: Vec<String> = COLUMNS.iter().map(|s| s.to_string()).collect();
+        let mut a = Trace::new(&names);
+        let mut b = Trace::new(&names);
+        a.push(&[0.0, 1.0, 2.0, 3.0, 4.0]).unwrap();
+        b.push(&[0.0, 1.5, 2.0, 3.0, -4.0]).unwrap();
+        let d = max_differences(&a, &b).unwrap();
+        assert_eq!(
+            d.iter().map(|(_, x)| *x).collect::<Vec<_>>(),
+            [0.5, 0.0, 0.0, 8.0]
+        );
+        a.push(&[0.001, f64::NAN, 0.0, 0.0, 0.0]).unwrap();
+        b.push(&[0.001, 0.0, 0.0, 0.0, 0.0]).unwrap();
+        assert!(max_differences(&a, &b).unwrap()[0].1.is_nan());
+        b.push(&[0.002, 0.0, 0.0, 0.0, 0.0]).unwrap();
+        assert!(max_differences(&a, &b).is_err());
+    }
+
+    #[test]
+    fn csv_reader_reads_the_written_format() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("r.csv");
+        std::fs::write(&p, "\"time\",\"a\"\n0,1.5\n0.001,-2e-3\n").unwrap();
+        let t = read_csv(&p).unwrap();
+        assert_eq!(t.time(), &[0.0, 0.001]);
+        assert_eq!(t.column("a").unwrap(), &[1.5, -0.002]);
+        std::fs::write(&p, "\"time\",\"a\"\n0,x\n").unwrap();
+        let e = format!("{:#}", read_csv(&p).unwrap_err());
+        assert!(e.contains("line 2"), "{e}");
+    }
+
+    #[test]
+    fn direct_loop_starts_on_the_stop_and_follows_the_grid() {
+        let (tr, _) = direct_loop(&scenario::paper(), 0.5, 1e-3).unwrap();
+        assert_eq!(tr.len(), 501);
+        assert_eq!(tr.time()[500], 0.5);
+        let psi = tr.column("plant.psi").unwrap();
+        assert!((psi[0] + std::f64::consts::FRAC_PI_4).abs() < 1e-12);
+        // The command moves the body off the stop towards -20 deg within half a second.
+        assert!(tr.column("controller.u1").unwrap()[1] > 0.0);
+    }
+}
+

@@ -1,0 +1,370 @@
+//! End-to-end runs of `hil-runner hil` on the emulated card: tracking against the
+//! co-simulation, the wall-clock timing summary, and the safe stop on every injected fault
+//! and on SIGINT/SIGTERM. They need the packed FMUs (`cargo xtask fmus`) and are skipped
+//! with a note without them.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+const H: f64 = 1e-3;
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
+}
+
+fn fmus_present() -> bool {
+    let ok = ["dist/CE150Plant.fmu", "dist/DOBController.fmu"]
+        .iter()
+        .all(|f| workspace().join(f).is_file());
+    if !ok {
+        eprintln!(
+            "note: dist/*.fmu missing (run `cargo xtask fmus`); skipping this end-to-end test"
+        );
+    }
+    ok
+}
+
+fn command(args: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_hil-runner"));
+    c.current_dir(workspace())
+        .args(args)
+        .env("RUST_BACKTRACE", "0");
+    c
+}
+
+fn run(args: &[&str]) -> Output {
+    command(args).output().expect("hil-runner runs")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    let s = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&s).unwrap()
+}
+
+/// The CSV's header and rows.
+fn csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let s = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = s.lines();
+    let header = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(|h| h.trim_matches('"').to_string())
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+fn column(header: &[String], rows: &[Vec<f64>], name: &str) -> Vec<f64> {
+    let i = header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name}"));
+    rows.iter().map(|r| r[i]).collect()
+}
+
+/// `card_final.json` says both the data registers and the outputs are at 0 V and DACEN is
+/// clear; returns the document.
+fn assert_card_safe(dir: &Path) -> serde_json::Value {
+    let doc = json(&dir.join("card_final.json"));
+    let card = &doc["card"];
+    assert_eq!(card["dacen"], false, "{doc}");
+    for d in card["dac"].as_array().unwrap() {
+        // 0x2000 is 0 V in the DAC's offset binary.
+        assert_eq!(d["code"], 0x2000, "{doc}");
+        assert_eq!(d["volts"], 0.0, "{doc}");
+        assert_eq!(d["output_volts"], 0.0, "{doc}");
+    }
+    doc
+}
+
+/// The CSV holds one row per period, t = k·h, from 0 up to the last sample the adapter
+/// delivered before the stop.
+fn assert_rows_up_to_the_stop(dir: &Path, last_sample_time: f64) {
+    let (header, rows) = csv(&dir.join("results.csv"));
+    let t = column(&header, &rows, "time");
+    for (k, &tk) in t.iter().enumerate() {
+        assert!((tk - k as f64 * H).abs() < 1e-9, "row {k} has t = {tk}");
+    }
+    let last = *t.last().unwrap();
+    assert!(
+        (last - last_sample_time).abs() < 1e-9,
+        "CSV ends at {last}, the loop at {last_sample_time}"
+    );
+}
+
+/// Mean of `y` over the last second of each 15 s reference segment of the paper scenario.
+fn segment_ends(t: &[f64], y: &[f64]) -> Vec<f64> {
+    (1..=4)
+        .map(|seg| {
+            let (lo, hi) = (15.0 * seg as f64 - 1.0, 15.0 * seg as f64);
+            let v: Vec<f64> = t
+                .iter()
+                .zip(y)
+                .filter(|(t, _)| **t >= lo && **t < hi)
+                .map(|(_, y)| *y)
+                .collect();
+            v.iter().sum::<f64>() / v.len() as f64
+        })
+        .collect()
+}
+
+/// Runs the paper scenario in co-simulation and on the emulated card (virtual clock, twice)
+/// and checks `axis`: each segment settles within 0.5° of where the co-simulation settles,
+/// and the steady-state error stays below 1.5 %.
+fn tracks_the_cosimulation(axis: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let (sim, hil, again) = (
+        dir.path().join("sim"),
+        dir.path().join("hil"),
+        dir.path().join("again"),
+    );
+    let out = run(&["simulate", "--no-plot", "--out", sim.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    for d in [&hil, &again] {
+        let out = run(&[
+            "hil",
+            "--device",
+            "emulated",
+            "--clock",
+            "virtual",
+            "--no-plot",
+            "--out",
+            d.to_str().unwrap(),
+        ]);
+        assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    }
+    // Deterministic: a second run writes the same samples.
+    assert_eq!(
+        std::fs::read(hil.join("results.csv")).unwrap(),
+        std::fs::read(again.join("results.csv")).unwrap()
+    );
+
+    let m = json(&hil.join("metrics.json"));
+    assert_eq!(m["timing"]["cycles"], 60_001);
+    assert_eq!(m["timing"]["missed_deadlines"], 0);
+    assert_eq!(m["hil"]["stop_reason"], "completed");
+    assert_card_safe(&hil);
+    assert_rows_up_to_the_stop(&hil, 60.0);
+
+    let (hs, rs) = csv(&sim.join("results.csv"));
+    let (hh, rh) = csv(&hil.join("results.csv"));
+    let name = format!("plant.{axis}");
+    let ends_sim = segment_ends(&column(&hs, &rs, "time"), &column(&hs, &rs, &name));
+    let ends_hil = segment_ends(&column(&hh, &rh, "time"), &column(&hh, &rh, &name));
+    for (k, (s, h)) in ends_sim.iter().zip(&ends_hil).enumerate() {
+        let diff = (h - s).abs().to_degrees();
+        assert!(
+            diff <= 0.5,
+            "{axis}, segment {}: HIL settles {diff:.3}° from the co-simulation",
+            k + 1
+        );
+    }
+    let sse = m["axes"][axis]["steady_state_error_pct"].as_f64().unwrap();
+    assert!(sse < 1.5, "{axis}: steady-state error {sse} %");
+    // Samples are whole encoder counts from the power-up zero (ψ −45°, 0.167°/count; φ 0,
+    // 0.176°/count).
+    let (zero, res) = if axis == "psi" {
+        (-45.0, 0.167)
+    } else {
+        (0.0, 0.176)
+    };
+    for y in column(&hh, &rh, &name) {
+        let counts = (y.to_degrees() - zero) / res;
+        assert!(
+            (counts - counts.round()).abs() < 1e-6,
+            "{axis} = {y} rad is not on the count grid"
+        );
+    }
+}
+
+#[test]
+fn elevation_on_the_virtual_clock_tracks_the_cosimulation_within_quantization() {
+    if fmus_present() {
+        tracks_the_cosimulation("psi");
+    }
+}
+
+/// With the controller FMU of this tree the co-simulation's azimuth does not settle either
+/// (steady-state error ≈ 6 %, the body reaches the −130° stop), and under encoder
+/// quantization it ends segments up to 19° away. Run with `--ignored` once the controller
+/// settles φ.
+#[test]
+#[ignore = "the controller does not yet settle the azimuth in the co-simulation itself"]
+fn azimuth_on_the_virtual_clock_tracks_the_cosimulation_within_quantization() {
+    if fmus_present() {
+        tracks_the_cosimulation("phi");
+    }
+}
+
+#[test]
+fn wall_clock_run_produces_the_timing_summary() {
+    if !fmus_present() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let out = run(&[
+        "hil",
+        "--clock",
+        "wall",
+        "--stop",
+        "10",
+        "--overrun",
+        "count",
+        "--no-plot",
+        "--out",
+        d,
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let m = json(&dir.path().join("metrics.json"));
+    let t = &m["timing"];
+    for k in [
+        "period_s",
+        "latency_p50_us",
+        "latency_p99_us",
+        "latency_max_us",
+        "missed_deadlines",
+        "cycles",
+    ] {
+        assert!(t[k].is_number(), "timing.{k} in {m}");
+    }
+    assert_eq!(t["period_s"], 0.001);
+    assert_eq!(t["cycles"], 10_001, "one wake-up per period plus the first");
+    assert_eq!(m["hil"]["clock"], "wall");
+    for k in ["sched_fifo", "memory_locked"] {
+        assert!(
+            m["hil"]["realtime"][k].is_boolean(),
+            "hil.realtime.{k} in {m}"
+        );
+    }
+    assert!(text(&out.stdout).contains("wake-up latency p50"));
+    assert_card_safe(dir.path());
+    assert_rows_up_to_the_stop(dir.path(), 10.0);
+}
+
+#[test]
+fn every_injected_fault_stops_with_the_card_safe() {
+    if !fmus_present() {
+        return;
+    }
+    let wiring = tempfile::NamedTempFile::new().unwrap();
+    let narrow = "[wiring.psi]\nencoder = 0\nsign = 1\ndeg_per_count = 0.167\nzero_deg = -45.0\nmin_deg = -50.0\nmax_deg = -30.0\n";
+    std::fs::write(wiring.path(), narrow).unwrap();
+    let w = wiring.path().to_str().unwrap();
+    let cases: [(&[&str], i32, &str); 7] = [
+        (
+            &["--fault", "encoder-stuck@1"],
+            2,
+            "psi encoder shows no motion",
+        ),
+        (&["--fault", "encoder-jump@1"], 2, "jumped 1000 counts"),
+        (&["--fault", "dac-dead@1"], 2, "DAC read-back of u1"),
+        (
+            &["--fault", "adc-timeout@1"],
+            2,
+            "ADC conversion (mask 0x03) did not finish",
+        ),
+        (
+            &["--fault", "delay@1:300", "--overrun", "stop:5"],
+            2,
+            "5 consecutive missed deadlines",
+        ),
+        (
+            &["--fault", "panic@1"],
+            101,
+            "a panic unwound through the control loop",
+        ),
+        (&["--wiring", w], 2, "left the safe envelope"),
+    ];
+    for (extra, code, reason) in cases {
+        let dir = tempfile::tempdir().unwrap();
+        let mut args = vec![
+            "hil",
+            "--stop",
+            "8",
+            "--no-plot",
+            "--out",
+            dir.path().to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let out = run(&args);
+        assert_eq!(
+            out.status.code(),
+            Some(code),
+            "{extra:?}: {}",
+            text(&out.stderr)
+        );
+        let doc = assert_card_safe(dir.path());
+        assert!(
+            doc["stop_reason"].as_str().unwrap().contains(reason),
+            "{extra:?}: {doc}"
+        );
+        let last = doc["last_sample_time_s"].as_f64().unwrap();
+        assert!((1.0..8.0).contains(&last), "{extra:?} stopped at {last}");
+        assert_rows_up_to_the_stop(dir.path(), last);
+    }
+}
+
+/// Starts a wall-clock run, waits until it has logged `rows` samples, sends `signal`.
+fn interrupt(signal: &str, rows: usize) -> (Option<i32>, tempfile::TempDir, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let child = command(&[
+        "hil",
+        "--clock",
+        "wall",
+        "--stop",
+        "30",
+        "--no-plot",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ])
+    .stdout(Stdio::null())
+    .stderr(Stdio::piped())
+    .spawn()
+    .unwrap();
+    let csv = dir.path().join("results.csv");
+    let started = Instant::now();
+    while std::fs::read_to_string(&csv).map_or(0, |s| s.lines().count()) < rows {
+        assert!(
+            started.elapsed() < Duration::from_secs(25),
+            "the run never logged {rows} rows"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let sent = Command::new("kill")
+        .args(["-s", signal, &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success(), "kill -s {signal}");
+    let out = child.wait_with_output().unwrap();
+    (out.status.code(), dir, text(&out.stderr))
+}
+
+#[test]
+fn sigint_and_sigterm_stop_a_running_loop_safely() {
+    if !fmus_present() {
+        return;
+    }
+    for (signal, code, name) in [("INT", 0, "SIGINT"), ("TERM", 143, "SIGTERM")] {
+        let (status, dir, stderr) = interrupt(signal, 300);
+        assert_eq!(status, Some(code), "{name}: {stderr}");
+        let doc = assert_card_safe(dir.path());
+        assert_eq!(doc["stop_reason"], format!("stopped by {name}"));
+        let last = doc["last_sample_time_s"].as_f64().unwrap();
+        assert!(last > 0.2 && last < 30.0, "{name} at {last}");
+        assert_rows_up_to_the_stop(dir.path(), last);
+        let m = json(&dir.path().join("metrics.json"));
+        assert!(m["timing"]["cycles"].as_u64().unwrap() > 200, "{m}");
+    }
+}
