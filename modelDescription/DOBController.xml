@@ -17,6 +17,7 @@
     <Unit name="1/s"><BaseUnit s="-1"/></Unit>
     <Unit name="1/s2"><BaseUnit s="-2"/></Unit>
     <Unit name="MU"/>
+    <Unit name="MU/s"><BaseUnit s="-1"/></Unit>
     <Unit name="N.m"><BaseUnit kg="1" m="2" s="-2"/></Unit>
     <Unit name="N.m.s/rad"><BaseUnit kg="1" m="2" s="-1" rad="-1"/></Unit>
     <Unit name="N.m/(rad.s)"><BaseUnit kg="1" m="2" s="-3" rad="-1"/></Unit>
@@ -117,7 +118,7 @@
       <Real unit="s" start="0.75"/>
     </ScalarVariable>
     <ScalarVariable name="Tc_ff" valueReference="113" description="Target lag of the reaction feed-forward's motor-lag compensator (0 = none)" causality="parameter" variability="fixed">
-      <Real unit="s" start="0.1"/>
+      <Real unit="s" start="0.15"/>
     </ScalarVariable>
     <ScalarVariable name="k_psi" valueReference="114" description="Outer loop: convergence rate k (eq. 24) (elevation)" causality="parameter" variability="fixed">
       <Real unit="1/s" start="2.0"/>
@@ -138,7 +139,7 @@
       <Real unit="rad/s" start="3.0"/>
     </ScalarVariable>
     <ScalarVariable name="Tv_psi" valueReference="120" description="Velocity filter time constant (0 = plain difference) (elevation)" causality="parameter" variability="fixed">
-      <Real unit="s" start="0.01"/>
+      <Real unit="s" start="0.02"/>
     </ScalarVariable>
     <ScalarVariable name="Tm_psi" valueReference="121" description="Motor time constant of the observer's motor model (0 = observer fed prop(u_sat)) (elevation)" causality="parameter" variability="fixed">
       <Real unit="s" start="0.1"/>
@@ -162,7 +163,7 @@
       <Real unit="rad" displayUnit="deg" start="0.008726646259971648"/>
     </ScalarVariable>
     <ScalarVariable name="Cff_psi" valueReference="128" description="Coulomb friction compensation (0 = off) (elevation)" causality="parameter" variability="fixed">
-      <Real unit="N.m" start="0.0016"/>
+      <Real unit="N.m" start="0.002"/>
     </ScalarVariable>
     <ScalarVariable name="fc_band_psi" valueReference="129" description="Error band over which the friction compensation fades in (elevation)" causality="parameter" variability="fixed">
       <Real unit="rad" displayUnit="deg" start="0.0017453292519943296"/>
@@ -210,10 +211,22 @@
       <Real unit="rad" displayUnit="deg" start="0.008726646259971648"/>
     </ScalarVariable>
     <ScalarVariable name="Cff_phi" valueReference="144" description="Coulomb friction compensation (0 = off) (azimuth)" causality="parameter" variability="fixed">
-      <Real unit="N.m" start="0.0008"/>
+      <Real unit="N.m" start="0.001"/>
     </ScalarVariable>
     <ScalarVariable name="fc_band_phi" valueReference="145" description="Error band over which the friction compensation fades in (azimuth)" causality="parameter" variability="fixed">
       <Real unit="rad" displayUnit="deg" start="0.0017453292519943296"/>
+    </ScalarVariable>
+    <ScalarVariable name="Trest_psi" valueReference="146" description="Rest time after which an unchanged measurement holds the observer (0 = never) (elevation)" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="dumax_psi" valueReference="147" description="Slew-rate limit of the motor command (0 = none) (elevation)" causality="parameter" variability="fixed">
+      <Real unit="MU/s" start="0.25"/>
+    </ScalarVariable>
+    <ScalarVariable name="Trest_phi" valueReference="148" description="Rest time after which an unchanged measurement holds the observer (0 = never) (azimuth)" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.2"/>
+    </ScalarVariable>
+    <ScalarVariable name="dumax_phi" valueReference="149" description="Slew-rate limit of the motor command (0 = none) (azimuth)" causality="parameter" variability="fixed">
+      <Real unit="MU/s" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="mode" valueReference="0" description="Control law: 1 = dob (paper), 2 = pd (observer off), 3 = pid" causality="parameter" variability="fixed">
       <Integer start="1" min="1" max="3"/>

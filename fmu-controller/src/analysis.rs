@@ -3,7 +3,7 @@
 //!
 //! The controller side is the production axis code itself, made linear by substituting a
 //! unit propeller (its inverse cancels the plant's linearised propeller slope), infinite
-//! actuator limits, no stop hold and no prefilter (the reference does not enter the loop).
+//! actuator limits and rate limit, no stop or rest hold and no prefilter (the reference does not enter the loop).
 //! It is probed state by state to get its exact discrete state-space. The plant side is
 //!   a q̈ = τ − B q̇ − κ q,   τ = u / (T s + 1)²   (T = motor time constant)
 //! discretised with ZOH, with `delay_samples` extra periods of computation delay. The loop
@@ -119,6 +119,8 @@ impl LinearController {
             w_ref: 0.0,
             stop_band: 0.0,
             c_ff: 0.0,
+            t_rest: 0.0,
+            du_max: 0.0,
             ..*p
         };
         let mut axis = Axis::new(

@@ -59,6 +59,14 @@ pub(crate) struct Axis {
     motor: MotorModel,
     pid: Pid,
     q_prev: f64,
+    /// Samples the measurement must stay unchanged before the axis counts as at rest.
+    rest_samples: u64,
+    /// Samples since the measurement last changed.
+    still: u64,
+    /// Observer state at the last change of the measurement (before any rest).
+    snapshot: [f64; 2],
+    /// Command of the previous sample (rate limit) [MU].
+    u_prev: f64,
 }
 
 /// Values one axis produces in a sample.
@@ -71,9 +79,9 @@ pub(crate) struct AxisOut {
 }
 
 /// Number of values per axis in the state vector.
-pub(crate) const AXIS_LEN: usize = 10;
+pub(crate) const AXIS_LEN: usize = 14;
 /// Version tag leading the state vector (bumped when the layout changes).
-const STATE_VERSION: f64 = 1.0;
+const STATE_VERSION: f64 = 2.0;
 /// Version, started flag, two axes, reaction model and its lead.
 const STATE_LEN: usize = 2 + 2 * AXIS_LEN + 3;
 
@@ -90,6 +98,14 @@ impl Axis {
             motor: MotorModel::new(p.t_motor, ts),
             pid: Pid::default(),
             q_prev: 0.0,
+            rest_samples: if p.t_rest > 0.0 {
+                ((p.t_rest / ts).round() as u64).max(1)
+            } else {
+                0
+            },
+            still: 0,
+            snapshot: [0.0; 2],
+            u_prev: 0.0,
         }
     }
 
@@ -101,6 +117,31 @@ impl Axis {
         self.motor.initialize(0.0);
         self.pid.reset();
         self.q_prev = q;
+        self.still = 0;
+        self.snapshot = self.observer.state();
+        self.u_prev = 0.0;
+    }
+
+    /// Rest detection: the measurement unchanged for `rest_samples` samples (stiction holds
+    /// the axis, or it moves by less than one encoder count in that time).
+    ///
+    /// What the observer learns at rest is the stiction's holding torque, which vanishes at
+    /// breakaway (sliding friction is the Coulomb term's job). So when the measurement
+    /// changes after a rest, the observer returns to its state at the last change before the
+    /// rest, shifted to the new position: without that, the push built up at rest adds to
+    /// the Coulomb term after breakaway and the axis overshoots into the next stick.
+    fn at_rest(&mut self, q: f64) -> bool {
+        if q != self.q_prev {
+            if self.rest_samples > 0 && self.still >= self.rest_samples {
+                self.observer.set_state(self.snapshot);
+                self.observer.hold(self.q_prev, q);
+            }
+            self.still = 0;
+            self.snapshot = self.observer.state();
+            return false;
+        }
+        self.still = self.still.saturating_add(1);
+        self.rest_samples > 0 && self.still >= self.rest_samples
     }
 
     fn on_stop(&self, q: f64) -> bool {
@@ -121,6 +162,7 @@ impl Axis {
         tau_known: f64,
         tau_ff: f64,
     ) -> AxisOut {
+        let resting = self.at_rest(q);
         let hold = self.on_stop(q);
         if hold {
             self.observer.hold(self.q_prev, q);
@@ -132,9 +174,9 @@ impl Axis {
         let qdd_des = desired_acceleration(self.p.k, self.p.k1, e, e_dot, reference.ydd);
         // Friction is a nominal model term like gravity: compensated and hidden from the
         // observer, which then estimates only the residual.
-        let tau_known =
-            tau_known + coulomb(self.p.c_ff, qdd_des, self.p.k, self.p.k1, self.p.fc_band);
-        let tau_dis_hat = tau_known + self.observer.estimate(q);
+        let v_des = reference.yd - self.p.k1 * e;
+        let tau_c = coulomb(self.p.c_ff, v_des, self.p.k1, self.p.fc_band);
+        let tau_dis_hat = tau_known + tau_c + self.observer.estimate(q);
         let gains = PidGains {
             kp: self.p.kp,
             ki: self.p.ki,
@@ -145,17 +187,35 @@ impl Axis {
             Mode::Pd => self.p.a_n * qdd_des,
             Mode::Pid => self.pid.output(&gains, e, v),
         };
-        let u = saturate(self.prop.inverse(demand), self.u_min, self.u_max);
+        let mut u = saturate(self.prop.inverse(demand), self.u_min, self.u_max);
+        if hold && self.p.du_max > 0.0 {
+            // Lift-off ramp: on a stop the command may rise only at du_max (the motors
+            // start at rest), so the main rotor's reaction, K T_z/T_p ≈ 3.6× its static
+            // value on a u1 step, grows slowly enough for the side motor to follow it.
+            let step = self.p.du_max * ts;
+            u = u.clamp(self.u_prev - step, self.u_prev + step);
+        }
         let tau = self.prop.torque(u);
         let tau_observed = self.prop.torque(self.motor.step(u));
         if !hold {
-            self.observer.update(q, tau_observed - tau_known);
+            // Held by stiction, a DOB converges to the torque it applies and so only
+            // integrates a·q̈_des, creeping out of the stiction band C/(a k k1) at the rate
+            // a k k1 |e| / (2 T_m + 2/l2). At rest the Coulomb term is therefore not told to
+            // the observer: it is integrated too, and the push towards the target grows by
+            // about C every 2 T_m + 2/l2 until the axis breaks away.
+            let known = if resting {
+                tau_known
+            } else {
+                tau_known + tau_c
+            };
+            self.observer.update(q, tau_observed - known);
         }
         if mode == Mode::Pid {
             self.pid.integrate(&gains, e, ts, demand - tau);
         }
         self.prefilter.update(r);
         self.q_prev = q;
+        self.u_prev = u;
         AxisOut {
             u,
             tau,
@@ -172,6 +232,9 @@ impl Axis {
         out.extend_from_slice(&self.observer.state());
         out.extend_from_slice(&self.motor.state());
         out.push(self.pid.state());
+        out.push(self.still as f64);
+        out.extend_from_slice(&self.snapshot);
+        out.push(self.u_prev);
     }
 
     pub(crate) fn read_state(&mut self, s: &[f64]) {
@@ -181,6 +244,9 @@ impl Axis {
         self.observer.set_state([s[5], s[6]]);
         self.motor.set_state([s[7], s[8]]);
         self.pid.set_state(s[9]);
+        self.still = s[10] as u64;
+        self.snapshot = [s[11], s[12]];
+        self.u_prev = s[13];
     }
 }
 
@@ -266,7 +332,8 @@ impl Controller {
 
     /// The complete internal state, for FMU state save and serialisation. Layout:
     /// version, started flag, ψ axis, φ axis (q_prev, prefilter y ẏ ÿ, velocity filter,
-    /// observer z1 z2, motor ω̂ ω̂̇, PID integral), reaction filter, reaction lead (2).
+    /// observer z1 z2, motor ω̂ ω̂̇, PID integral, samples at rest, observer
+    /// state before the rest z1 z2, previous command), reaction filter, reaction lead (2).
     pub fn state_vector(&self) -> Vec<f64> {
         let mut v = Vec::with_capacity(STATE_LEN);
         v.push(STATE_VERSION);

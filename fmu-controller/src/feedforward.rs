@@ -6,18 +6,23 @@
 //! K T_z/T_p ≈ 3.6× the static value kicks the azimuth at every u1 change. The observer
 //! then only estimates the residual (friction, coupling, model error).
 
-/// Coulomb-friction compensation C·tanh(q̈_des / (k k1 e_band)): pushes with the nominal
-/// friction in the direction the outer loop wants to accelerate. A body stuck by stiction
-/// with error e > e_band is pushed with ≈ C and breaks away at once instead of waiting for
-/// the observer to creep out; the tanh makes it fade smoothly inside ±e_band.
-pub fn coulomb(c: f64, qdd_des: f64, k: f64, k1: f64, e_band: f64) -> f64 {
+/// Coulomb-friction compensation C·tanh(v_des / (k1 e_band)) with the desired velocity
+/// v_des = ẏ_ref − k1 e of the sliding surface σ = ė + k1 e (eq. 15).
+///
+/// While the axis follows the loop, v_des has the sign of the motion, so the term cancels
+/// the sliding friction C·sgn(q̇) for the whole approach (compensating by sgn q̈_des instead
+/// brakes with 2C while the loop decelerates, and the axis sticks short of the target).
+/// At rest with the reference settled it pushes with C towards the target, so a body stuck
+/// with |e| > e_band breaks away at once instead of waiting for the observer to creep out of
+/// the stiction band C/(a k k1); inside ±e_band it fades smoothly to 0.
+pub fn coulomb(c: f64, v_des: f64, k1: f64, e_band: f64) -> f64 {
     if c == 0.0 {
         return 0.0;
     }
     if e_band <= 0.0 {
-        return c * qdd_des.signum() * f64::from(u8::from(qdd_des != 0.0));
+        return c * v_des.signum() * f64::from(u8::from(v_des != 0.0));
     }
-    c * (qdd_des / (k * k1 * e_band)).tanh()
+    c * (v_des / (k1 * e_band)).tanh()
 }
 
 /// Nominal gravity torque on the elevation axis, `tau_g · cos ψ` [N·m].
@@ -165,11 +170,12 @@ mod tests {
 
     #[test]
     fn coulomb_compensation_saturates_at_c_and_fades_inside_band() {
-        assert!((coulomb(0.001, 100.0, 2.0, 3.0, 0.001) - 0.001).abs() < 1e-9);
-        assert!((coulomb(0.001, -100.0, 2.0, 3.0, 0.001) + 0.001).abs() < 1e-9);
-        // At q̈_des = k k1 e_band the compensation is C tanh(1).
-        assert!((coulomb(0.002, 6.0 * 0.01, 2.0, 3.0, 0.01) - 0.002 * 1f64.tanh()).abs() < 1e-15);
-        assert_eq!(coulomb(0.0, 5.0, 2.0, 3.0, 0.01), 0.0);
+        assert!((coulomb(0.001, 100.0, 3.0, 0.001) - 0.001).abs() < 1e-9);
+        assert!((coulomb(0.001, -100.0, 3.0, 0.001) + 0.001).abs() < 1e-9);
+        // At rest with error e = −e_band (v_des = k1 e_band) the compensation is C tanh(1).
+        assert!((coulomb(0.002, 3.0 * 0.01, 3.0, 0.01) - 0.002 * 1f64.tanh()).abs() < 1e-15);
+        assert_eq!(coulomb(0.0, 5.0, 3.0, 0.01), 0.0);
+        assert_eq!(coulomb(0.002, -0.5, 3.0, 0.0), -0.002);
     }
 
     #[test]

@@ -77,6 +77,10 @@ pub struct AxisParams {
     pub c_ff: f64,
     /// Error band over which the friction compensation fades in [rad].
     pub fc_band: f64,
+    /// Rest time after which an unchanged measurement holds the observer [s]; 0 = never.
+    pub t_rest: f64,
+    /// Slew-rate limit of the motor command [MU/s]; 0 = none.
+    pub du_max: f64,
 }
 
 /// Parameters of the whole controller.
@@ -149,6 +153,8 @@ pub(crate) struct AxisNames {
     pub stop_band: &'static str,
     pub c_ff: &'static str,
     pub fc_band: &'static str,
+    pub t_rest: &'static str,
+    pub du_max: &'static str,
 }
 
 pub(crate) const PSI_NAMES: AxisNames = AxisNames {
@@ -168,6 +174,8 @@ pub(crate) const PSI_NAMES: AxisNames = AxisNames {
     stop_band: "stop_band_psi",
     c_ff: "Cff_psi",
     fc_band: "fc_band_psi",
+    t_rest: "Trest_psi",
+    du_max: "dumax_psi",
 };
 
 pub(crate) const PHI_NAMES: AxisNames = AxisNames {
@@ -187,6 +195,8 @@ pub(crate) const PHI_NAMES: AxisNames = AxisNames {
     stop_band: "stop_band_phi",
     c_ff: "Cff_phi",
     fc_band: "fc_band_phi",
+    t_rest: "Trest_phi",
+    du_max: "dumax_phi",
 };
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -203,7 +213,7 @@ impl Default for ControllerParams {
             l2: 40.0,
             a_n: 0.005435,
             w_ref: 3.0,
-            t_vel: 0.01,
+            t_vel: 0.02,
             t_motor: 0.1,
             kp: 0.005435 * 3.0 * 4.0,
             ki: 0.005435 * 4.0,
@@ -211,8 +221,10 @@ impl Default for ControllerParams {
             stop_min: -45.0 * DEG,
             stop_max: 45.0 * DEG,
             stop_band: 0.5 * DEG,
-            c_ff: 0.0016,
+            c_ff: 0.002,
             fc_band: 0.1 * DEG,
+            t_rest: 0.0,
+            du_max: 0.25,
         };
         let phi = AxisParams {
             k: 1.5,
@@ -229,8 +241,10 @@ impl Default for ControllerParams {
             stop_min: -130.0 * DEG,
             stop_max: 130.0 * DEG,
             stop_band: 0.5 * DEG,
-            c_ff: 0.0008,
+            c_ff: 0.001,
             fc_band: 0.1 * DEG,
+            t_rest: 0.2,
+            du_max: 0.0,
         };
         Self {
             psi,
@@ -249,7 +263,7 @@ impl Default for ControllerParams {
             k_r_ff: 0.0352,
             tz_ff: 2.7,
             tp_ff: 0.75,
-            tc_ff: 0.1,
+            tc_ff: 0.15,
         }
     }
 }
@@ -265,6 +279,8 @@ impl ControllerParams {
             t_motor: 0.0,
             stop_band: 0.0,
             c_ff: 0.0,
+            t_rest: 0.0,
+            du_max: 0.0,
             ..a
         };
         Self {
@@ -329,6 +345,8 @@ fn validate_axis(a: &AxisParams, n: &AxisNames) -> Result<(), ParamError> {
     non_negative(n.stop_band, a.stop_band)?;
     non_negative(n.c_ff, a.c_ff)?;
     non_negative(n.fc_band, a.fc_band)?;
+    non_negative(n.t_rest, a.t_rest)?;
+    non_negative(n.du_max, a.du_max)?;
     Ok(())
 }
 

@@ -9,7 +9,26 @@ const DEG: f64 = std::f64::consts::PI / 180.0;
 fn bumpless_start_on_the_stop_commands_the_gravity_hover_value() {
     // At rest on the stop with the reference there: e = 0, q̈_des = 0, observer residual 0,
     // so τ = τ_g cos(−45°) and u1 is the propeller inverse of it (≈ 0.455, DESIGN §3).
-    let mut c = Controller::new(ControllerParams::default()).unwrap();
+    // Without the lift-off ramp it is commanded at once; with it u1 rises from the stopped
+    // motor at du_max: du_max·Ts after the first sample.
+    let ramped = Controller::new(ControllerParams::default())
+        .unwrap()
+        .sample(&Measurements {
+            psi_ref: -45.0 * DEG,
+            phi_ref: 0.0,
+            psi: -45.0 * DEG,
+            phi: 0.0,
+        });
+    assert!((ramped.u1 - 0.25 * 1e-3).abs() < 1e-15, "{}", ramped.u1);
+    let d = ControllerParams::default();
+    let mut c = Controller::new(ControllerParams {
+        psi: AxisParams {
+            du_max: 0.0,
+            ..d.psi
+        },
+        ..d
+    })
+    .unwrap();
     let out = c.sample(&Measurements {
         psi_ref: -45.0 * DEG,
         phi_ref: 0.0,
@@ -166,4 +185,51 @@ fn bad_state_and_params_are_rejected_with_names() {
         ..ControllerParams::default()
     };
     assert_eq!(Controller::new(bad).unwrap_err().name, "Ts");
+}
+
+#[test]
+fn stiction_escape_grows_the_push_at_rest_and_releases_it_at_breakaway() {
+    // Azimuth held by stiction 0.5° short of its reference (measurement constant), no
+    // reaction. A DOB alone integrates only a k k1 e through the motor-model lag
+    // (≈ 6.5e-5 N·m per 0.6 s); with rest detection the Coulomb term C is integrated too,
+    // so within 1.5 s the push towards the target grows by about C.
+    let d = ControllerParams::default();
+    let q = -0.5 * DEG;
+    let push_after = |t_rest: f64| {
+        let p = ControllerParams {
+            phi: AxisParams { t_rest, ..d.phi },
+            k_r_ff: 0.0,
+            ..d
+        };
+        let mut c = Controller::new(p).unwrap();
+        let m = Measurements {
+            psi_ref: 0.0,
+            phi_ref: 0.0,
+            psi: 0.0,
+            phi: q,
+        };
+        let first = c.sample(&m).tau_dis_hat_phi;
+        let mut last = first;
+        for _ in 0..1500 {
+            last = c.sample(&m).tau_dis_hat_phi;
+        }
+        (last - first, c)
+    };
+    let (without, _) = push_after(0.0);
+    let (with, mut c) = push_after(0.2);
+    assert!(
+        without.abs() < 0.3 * 0.001,
+        "without rest detection: {without}"
+    );
+    assert!(with > 0.7 * 0.001, "with rest detection: {with}");
+    // Breakaway (the measurement changes): the estimate falls back to its value before the
+    // rest, the built-up push is released.
+    let moved = c.sample(&Measurements {
+        psi_ref: 0.0,
+        phi_ref: 0.0,
+        psi: 0.0,
+        phi: q + 0.1 * DEG,
+    });
+    let coulomb = moved.tau_dis_hat_phi;
+    assert!(coulomb.abs() <= 0.001 + 1e-9, "after breakaway: {coulomb}");
 }
