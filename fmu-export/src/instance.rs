@@ -280,7 +280,8 @@ impl<M: Model> Instance<M> {
     // ---- variables ----
 
     fn lookup(&self, access: VarType, vr: u32) -> Result<&'static Variable, Failure> {
-        self.index_of(access, vr).map(|i| &M::DESCRIPTION.variables[i])
+        self.index_of(access, vr)
+            .map(|i| &M::DESCRIPTION.variables[i])
     }
 
     /// The standard's rules for which variables `fmi2Set*` may change in `phase`.
@@ -307,10 +308,16 @@ impl<M: Model> Instance<M> {
     /// instance, so the check on the hot path is one AND).
     pub(crate) fn settable_mask(v: &Variable) -> u16 {
         use Phase::*;
-        [Instantiated, InitializationMode, StepComplete, EventMode, ContinuousTimeMode]
-            .into_iter()
-            .filter(|&p| Self::settable_in(p, v))
-            .fold(0, |m, p| m | p as u16)
+        [
+            Instantiated,
+            InitializationMode,
+            StepComplete,
+            EventMode,
+            ContinuousTimeMode,
+        ]
+        .into_iter()
+        .filter(|&p| Self::settable_in(p, v))
+        .fold(0, |m, p| m | p as u16)
     }
 
     fn check_settable(&self, i: usize) -> Result<&'static Variable, Failure> {

@@ -11,6 +11,7 @@
 pub mod abi;
 pub mod description;
 pub mod entry;
+pub mod harness;
 pub mod instance;
 pub mod logger;
 pub mod model;

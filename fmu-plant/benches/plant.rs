@@ -1,14 +1,12 @@
 //! Cost of the plant: one derivative evaluation, and one 1 ms co-simulation step called
-//! directly in Rust and through the exported FMI 2.0 C functions (the same code an importer
-//! runs, minus the dynamic-library call). The difference is what the FMI layer adds.
+//! directly in Rust and through the FMI 2.0 C entry points (the code behind the exported
+//! symbols, minus the dynamic-library call). The difference is what the FMI layer adds.
 
-use std::ffi::c_void;
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use fmu_export::abi::*;
-use fmu_plant::fmi::__fmi2_exports as fmi;
-use fmu_plant::fmi::md;
+use fmu_export::harness::Session;
+use fmu_plant::fmi::{CE150Plant, md::vr};
 use fmu_plant::{N_STATES, Params, Plant};
 
 /// A climbing, turning flight: both axes slide, no stop is touched during the measurement.
@@ -38,9 +36,8 @@ fn bench(c: &mut Criterion) {
 }
 
 fn step_benches(c: &mut Criterion, solver_step: f64) {
-    let plant = flying(solver_step);
     let tag = format!("solver_step={solver_step}");
-    let mut direct = plant.clone();
+    let mut direct = flying(solver_step);
     let mut t = 2.0;
     c.bench_function(&format!("plant/cs_step_1ms/{tag}/direct"), |b| {
         b.iter(|| {
@@ -54,66 +51,23 @@ fn step_benches(c: &mut Criterion, solver_step: f64) {
         })
     });
 
-    let cb = fmi2CallbackFunctions {
-        // SAFETY: the C shim has the fmi2CallbackLogger signature; only the pointer type differs.
-        logger: Some(unsafe {
-            std::mem::transmute::<
-                *const c_void,
-                unsafe extern "C" fn(
-                    *mut c_void,
-                    fmi2String,
-                    fmi2Status,
-                    fmi2String,
-                    fmi2String,
-                    ...
-                ),
-            >(fmi_sys::fmi2::logger::callback_logger_handler as *const c_void)
-        }),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::null_mut(),
-    };
-    let guid = std::ffi::CString::new(md::GUID).unwrap();
-    let (vr_u, u) = ([md::vr::U1, md::vr::U2], [0.62, 0.25]);
-    let vr_y = [md::vr::PSI, md::vr::PHI];
-    let mut y = [0.0; 2];
-    // SAFETY: valid arguments throughout; the instance is freed at the end.
-    unsafe {
-        let inst = fmi::fmi2Instantiate(
-            c"bench".as_ptr(),
-            fmi2CoSimulation,
-            guid.as_ptr(),
-            std::ptr::null(),
-            &cb,
-            0,
-            0,
-        );
-        assert!(!inst.is_null());
-        assert_eq!(fmi::fmi2SetupExperiment(inst, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
-        let vr_h = md::vr::SOLVER_STEP;
-        assert_eq!(fmi::fmi2SetReal(inst, &vr_h, 1, &solver_step), fmi2OK);
-        assert_eq!(fmi::fmi2EnterInitializationMode(inst), fmi2OK);
-        assert_eq!(fmi::fmi2ExitInitializationMode(inst), fmi2OK);
-        let mut t = 0.0;
-        let mut step = || {
-            // one communication step as a master does it: inputs in, step, outputs out
-            assert_eq!(fmi::fmi2SetReal(inst, vr_u.as_ptr(), 2, u.as_ptr()), fmi2OK);
-            assert_eq!(fmi::fmi2DoStep(inst, t, 1e-3, 1), fmi2OK);
-            assert_eq!(
-                fmi::fmi2GetReal(inst, vr_y.as_ptr(), 2, y.as_mut_ptr()),
-                fmi2OK
-            );
-            t += 1e-3;
-        };
-        for _ in 0..2000 {
-            step();
-        }
-        c.bench_function(&format!("plant/cs_step_1ms/{tag}/fmi_c_abi"), |b| {
-            b.iter(&mut step)
-        });
-        fmi::fmi2FreeInstance(inst);
+    let mut s = Session::<CE150Plant>::co_simulation(logger(), &[(vr::SOLVER_STEP, solver_step)]);
+    let (vr_u, u, vr_y, mut y) = ([vr::U1, vr::U2], [0.62, 0.25], [vr::PSI, vr::PHI], [0.0; 2]);
+    for _ in 0..2000 {
+        s.exchange(&vr_u, &u, 1e-3, &vr_y, &mut y);
     }
+    c.bench_function(&format!("plant/cs_step_1ms/{tag}/fmi_c_abi"), |b| {
+        b.iter(|| s.exchange(&vr_u, &u, 1e-3, &vr_y, black_box(&mut y)))
+    });
+}
+
+/// The variadic logger of the standard's C shim (from `fmi-sys`): stable Rust cannot define a
+/// variadic function itself.
+fn logger() -> fmu_export::abi::fmi2CallbackLogger {
+    // SAFETY: the shim has the fmi2CallbackLogger signature; only the pointer type differs.
+    Some(unsafe {
+        std::mem::transmute(fmi_sys::fmi2::logger::callback_logger_handler as *const ())
+    })
 }
 
 criterion_group!(benches, bench);

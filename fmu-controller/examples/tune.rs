@@ -1,0 +1,59 @@
+#[path = "../tests/scenario/mod.rs"]
+mod scenario;
+
+use fmu_controller::ControllerParams;
+use fmu_plant::Params;
+
+fn set(c: &mut ControllerParams, k: &str, v: f64) {
+    let (name, axis) = match k.rsplit_once('_') {
+        Some((n, a)) if a == "psi" || a == "phi" => (n, Some(a)),
+        _ => (k, None),
+    };
+    if let Some(a) = axis {
+        let p = if a == "psi" { &mut c.psi } else { &mut c.phi };
+        match name {
+            "k" => p.k = v,
+            "k1" => p.k1 = v,
+            "l1" => p.l1 = v,
+            "l2" => p.l2 = v,
+            "tv" => p.t_vel = v,
+            "tm" => p.t_motor = v,
+            "cff" => p.c_ff = v,
+            "fcb" => p.fc_band = v.to_radians(),
+            "trest" => p.t_rest = v,
+            "dumax" => p.du_max = v,
+            "wref" => p.w_ref = v,
+            _ => panic!("unknown {k}"),
+        }
+    } else {
+        match name {
+            "tc" => c.tc_ff = v,
+            "kr" => c.k_r_ff = v,
+            _ => panic!("unknown {k}"),
+        }
+    }
+}
+
+fn main() {
+    let mut c = ControllerParams::default();
+    let mut plant = Params::default();
+    for a in std::env::args().skip(1) {
+        if a == "q" {
+            plant.quantize = true;
+        } else if a == "paper" {
+            c = ControllerParams::paper();
+        } else if let Some((k, v)) = a.split_once('=') {
+            set(&mut c, k, v.parse().unwrap());
+        }
+    }
+    let tr = scenario::simulate(c, plant);
+    let f = scenario::figures(&tr);
+    println!("{}", scenario::summary("run", &f));
+    let strain = |u: &[f64]| u.windows(2).map(|w| (w[1] - w[0]).abs()).sum::<f64>();
+    println!(
+        "strain u1 {:.2} u2 {:.2}  lift {:.1}°",
+        strain(&tr.u1),
+        strain(&tr.u2),
+        scenario::liftoff_phi_excursion_deg(&f)
+    );
+}
