@@ -42,7 +42,9 @@ fn bench(c: &mut Criterion) {
 fn logger() -> fmu_export::abi::fmi2CallbackLogger {
     // SAFETY: the shim has the fmi2CallbackLogger signature; only the pointer type differs.
     Some(unsafe {
-        std::mem::transmute(fmi_sys::fmi2::logger::callback_logger_handler as *const ())
+        std::mem::transmute::<*const (), fmu_export::abi::fmi2CallbackLoggerFn>(
+            fmi_sys::fmi2::logger::callback_logger_handler as *const (),
+        )
     })
 }
 

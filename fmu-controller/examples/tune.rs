@@ -50,6 +50,30 @@ fn main() {
     let f = scenario::figures(&tr);
     println!("{}", scenario::summary("run", &f));
     let strain = |u: &[f64]| u.windows(2).map(|w| (w[1] - w[0]).abs()).sum::<f64>();
+    let changes = |y: &[f64]| y.windows(2).filter(|w| w[1] != w[0]).count();
+    println!("changes psi {} phi {}", changes(&tr.psi), changes(&tr.phi));
+    let win = |u: &[f64], a: f64, b: f64| {
+        let (i, j) = ((a / 1e-3) as usize, (b / 1e-3) as usize);
+        strain(&u[i..j])
+    };
+    for (a, b) in [
+        (0.0, 5.0),
+        (5.0, 15.0),
+        (15.0, 20.0),
+        (20.0, 30.0),
+        (30.0, 35.0),
+        (35.0, 45.0),
+        (45.0, 50.0),
+        (50.0, 60.0),
+    ] {
+        println!(
+            "  [{a:>4}, {b:>4}) u1 {:7.2} u2 {:7.2} dpsi {} dphi {}",
+            win(&tr.u1, a, b),
+            win(&tr.u2, a, b),
+            changes(&tr.psi[(a / 1e-3) as usize..(b / 1e-3) as usize]),
+            changes(&tr.phi[(a / 1e-3) as usize..(b / 1e-3) as usize])
+        );
+    }
     println!(
         "strain u1 {:.2} u2 {:.2}  lift {:.1}°",
         strain(&tr.u1),

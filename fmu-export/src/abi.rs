@@ -42,16 +42,15 @@ pub const fmi2False: fmi2Boolean = 0;
 
 /// The variadic logger: we always pass the text as the format string (with `%` escaped) and no
 /// further arguments, so importers whose logger cannot read varargs still print it right.
-pub type fmi2CallbackLogger = Option<
-    unsafe extern "C" fn(
-        fmi2ComponentEnvironment,
-        fmi2String,
-        fmi2Status,
-        fmi2String,
-        fmi2String,
-        ...
-    ),
->;
+pub type fmi2CallbackLogger = Option<fmi2CallbackLoggerFn>;
+pub type fmi2CallbackLoggerFn = unsafe extern "C" fn(
+    fmi2ComponentEnvironment,
+    fmi2String,
+    fmi2Status,
+    fmi2String,
+    fmi2String,
+    ...
+);
 pub type fmi2CallbackAllocateMemory = Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>;
 pub type fmi2CallbackFreeMemory = Option<unsafe extern "C" fn(*mut c_void)>;
 pub type fmi2StepFinished = Option<unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2Status)>;

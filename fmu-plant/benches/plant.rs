@@ -66,7 +66,9 @@ fn step_benches(c: &mut Criterion, solver_step: f64) {
 fn logger() -> fmu_export::abi::fmi2CallbackLogger {
     // SAFETY: the shim has the fmi2CallbackLogger signature; only the pointer type differs.
     Some(unsafe {
-        std::mem::transmute(fmi_sys::fmi2::logger::callback_logger_handler as *const ())
+        std::mem::transmute::<*const (), fmu_export::abi::fmi2CallbackLoggerFn>(
+            fmi_sys::fmi2::logger::callback_logger_handler as *const (),
+        )
     })
 }
 
