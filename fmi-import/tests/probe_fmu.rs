@@ -1,5 +1,6 @@
-//! The importer against the probe FMU (`tests/probe/`), whose model has a closed-form solution:
-//! dx/dt = -k (x - u); x reset from `level` to `x_reset` (state event); `ticked` at `t_event`.
+//! The importer against the probe FMU (the workspace's `tests/fixtures/probe/`), whose model has
+//! a closed-form solution: dx/dt = -k (x - u); x reset from `level` to `x_reset` (state event);
+//! `ticked` at `t_event`.
 
 mod common;
 
@@ -12,7 +13,7 @@ use fmi_import::{
     Variability,
 };
 
-// Value references from tests/probe/modelDescription.xml.
+// Value references from tests/fixtures/probe/modelDescription.xml.
 const X: u32 = 0;
 const U: u32 = 2;
 const K: u32 = 3;
@@ -70,7 +71,7 @@ fn directory_and_archive_load_the_same_description() {
             "an archive is unpacked to its own directory"
         );
 
-        // Expectations transcribed from tests/probe/modelDescription.xml.
+        // Expectations transcribed from tests/fixtures/probe/modelDescription.xml.
         let i = from_zip.info();
         assert_eq!(
             (

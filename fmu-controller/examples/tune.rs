@@ -23,6 +23,9 @@ fn set(c: &mut ControllerParams, k: &str, v: f64) {
             "trest" => p.t_rest = v,
             "dumax" => p.du_max = v,
             "wref" => p.w_ref = v,
+            "vobs" => p.v_obs = v,
+            "tu" => p.t_u = v,
+            "db" => p.db = v.to_radians(),
             _ => panic!("unknown {k}"),
         }
     } else {
@@ -37,17 +40,39 @@ fn set(c: &mut ControllerParams, k: &str, v: f64) {
 fn main() {
     let mut c = ControllerParams::default();
     let mut plant = Params::default();
+    let mut dump: Option<String> = None;
     for a in std::env::args().skip(1) {
         if a == "q" {
             plant.quantize = true;
+        } else if let Some(d) = a.strip_prefix("dump:") {
+            dump = Some(d.to_string());
         } else if a == "paper" {
             c = ControllerParams::paper();
         } else if let Some((k, v)) = a.split_once('=') {
             set(&mut c, k, v.parse().unwrap());
         }
     }
+    use fmu_controller::analysis::{LoopPlant, loop_margins};
+    use fmu_controller::Mode;
+    for mode in [Mode::Dob, Mode::Pd, Mode::Pid] {
+        let a = loop_margins(&c.psi, mode, c.ts, &LoopPlant::elevation());
+        let b = loop_margins(&c.phi, mode, c.ts, &LoopPlant::azimuth());
+        println!("{mode:?}: psi PM {:.1} wc {:.2} GM {:.1} | phi PM {:.1} wc {:.2} GM {:.1}",
+            a.phase_margin_deg, a.crossover_rad_s, a.gain_margin_db, b.phase_margin_deg, b.crossover_rad_s, b.gain_margin_db);
+    }
     let tr = scenario::simulate(c, plant);
     let f = scenario::figures(&tr);
+    if let Some(d) = dump {
+        use std::io::Write;
+        let mut w = std::io::BufWriter::new(std::fs::File::create(d).unwrap());
+        writeln!(w, "t,psi,phi,psi_ref,phi_ref,u1,u2,yref_psi,yref_phi,dhat_psi,dhat_phi,omega2,tau_r").unwrap();
+        for i in (0..tr.t.len()).step_by(10) {
+            let o = &tr.out[i];
+            writeln!(w, "{},{},{},{},{},{},{},{},{},{},{},{},{}", tr.t[i], tr.psi[i].to_degrees(), tr.phi[i].to_degrees(),
+                tr.psi_ref[i].to_degrees(), tr.phi_ref[i].to_degrees(), tr.u1[i], tr.u2[i], o.y_ref_psi.to_degrees(), o.y_ref_phi.to_degrees(),
+                o.tau_dis_hat_psi, o.tau_dis_hat_phi, tr.plant[i].omega2, tr.plant[i].tau_r).unwrap();
+        }
+    }
     println!("{}", scenario::summary("run", &f));
     let strain = |u: &[f64]| u.windows(2).map(|w| (w[1] - w[0]).abs()).sum::<f64>();
     let changes = |y: &[f64]| y.windows(2).filter(|w| w[1] != w[0]).count();

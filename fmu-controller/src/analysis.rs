@@ -121,6 +121,7 @@ impl LinearController {
             c_ff: 0.0,
             t_rest: 0.0,
             du_max: 0.0,
+            db: 0.0,
             ..*p
         };
         let mut axis = Axis::new(
@@ -138,6 +139,9 @@ impl LinearController {
         }
         if mode == Mode::Pid {
             active.push(9);
+        }
+        if p.t_u > 0.0 {
+            active.push(13);
         }
         Self {
             axis,

@@ -65,8 +65,10 @@ pub(crate) struct Axis {
     still: u64,
     /// Observer state at the last change of the measurement (before any rest).
     snapshot: [f64; 2],
-    /// Command of the previous sample (rate limit) [MU].
+    /// Command of the previous sample (rate limit, command low-pass state) [MU].
     u_prev: f64,
+    /// Pole e^{−Ts/T_u} of the command low-pass (0 = none).
+    cmd_alpha: f64,
 }
 
 /// Values one axis produces in a sample.
@@ -106,6 +108,11 @@ impl Axis {
             still: 0,
             snapshot: [0.0; 2],
             u_prev: 0.0,
+            cmd_alpha: if p.t_u > 0.0 {
+                (-ts / p.t_u).exp()
+            } else {
+                0.0
+            },
         }
     }
 
@@ -164,18 +171,27 @@ impl Axis {
     ) -> AxisOut {
         let resting = self.at_rest(q);
         let hold = self.on_stop(q);
-        if hold {
+        let reference = self.prefilter.output(r);
+        let settled = self.p.db > 0.0
+            && (self.rest_samples == 0 || resting)
+            && (q - r).abs() <= self.p.db
+            && (reference.y - r).abs() <= self.p.db;
+        if hold || settled {
             self.observer.hold(self.q_prev, q);
         }
-        let reference = self.prefilter.output(r);
-        let v = self.velocity.estimate(q);
+        let v_diff = self.velocity.estimate(q);
+        let v = (1.0 - self.p.v_obs) * v_diff + self.p.v_obs * self.observer.velocity(q);
         let e = q - reference.y;
         let e_dot = v - reference.yd;
         let qdd_des = desired_acceleration(self.p.k, self.p.k1, e, e_dot, reference.ydd);
         // Friction is a nominal model term like gravity: compensated and hidden from the
         // observer, which then estimates only the residual.
         let v_des = reference.yd - self.p.k1 * e;
-        let tau_c = coulomb(self.p.c_ff, v_des, self.p.k1, self.p.fc_band);
+        let tau_c = if settled {
+            0.0
+        } else {
+            coulomb(self.p.c_ff, v_des, self.p.k1, self.p.fc_band)
+        };
         let tau_dis_hat = tau_known + tau_c + self.observer.estimate(q);
         let gains = PidGains {
             kp: self.p.kp,
@@ -188,6 +204,9 @@ impl Axis {
             Mode::Pid => self.pid.output(&gains, e, v),
         };
         let mut u = saturate(self.prop.inverse(demand), self.u_min, self.u_max);
+        if self.cmd_alpha > 0.0 {
+            u = self.cmd_alpha * self.u_prev + (1.0 - self.cmd_alpha) * u;
+        }
         if hold && self.p.du_max > 0.0 {
             // Lift-off ramp: on a stop the command may rise only at du_max (the motors
             // start at rest), so the main rotor's reaction, K T_z/T_p ≈ 3.6× its static
@@ -197,7 +216,7 @@ impl Axis {
         }
         let tau = self.prop.torque(u);
         let tau_observed = self.prop.torque(self.motor.step(u));
-        if !hold {
+        if !(hold || settled) {
             // Held by stiction, a DOB converges to the torque it applies and so only
             // integrates a·q̈_des, creeping out of the stiction band C/(a k k1) at the rate
             // a k k1 |e| / (2 T_m + 2/l2). At rest the Coulomb term is therefore not told to

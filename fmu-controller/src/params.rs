@@ -81,6 +81,13 @@ pub struct AxisParams {
     pub t_rest: f64,
     /// Slew-rate limit of the motor command [MU/s]; 0 = none.
     pub du_max: f64,
+    /// Share of the observer's model-based velocity ẑ2 + l2 q in ė (the rest from the
+    /// filtered difference) [1]; 0 = filtered difference only.
+    pub v_obs: f64,
+    /// Time constant of the first-order low-pass on the motor command [s]; 0 = none.
+    pub t_u: f64,
+    /// Settle band around a settled reference [rad]; 0 = none.
+    pub db: f64,
 }
 
 /// Parameters of the whole controller.
@@ -155,6 +162,9 @@ pub(crate) struct AxisNames {
     pub fc_band: &'static str,
     pub t_rest: &'static str,
     pub du_max: &'static str,
+    pub v_obs: &'static str,
+    pub t_u: &'static str,
+    pub db: &'static str,
 }
 
 pub(crate) const PSI_NAMES: AxisNames = AxisNames {
@@ -176,6 +186,9 @@ pub(crate) const PSI_NAMES: AxisNames = AxisNames {
     fc_band: "fc_band_psi",
     t_rest: "Trest_psi",
     du_max: "dumax_psi",
+    v_obs: "vobs_psi",
+    t_u: "Tu_psi",
+    db: "db_psi",
 };
 
 pub(crate) const PHI_NAMES: AxisNames = AxisNames {
@@ -197,6 +210,9 @@ pub(crate) const PHI_NAMES: AxisNames = AxisNames {
     fc_band: "fc_band_phi",
     t_rest: "Trest_phi",
     du_max: "dumax_phi",
+    v_obs: "vobs_phi",
+    t_u: "Tu_phi",
+    db: "db_phi",
 };
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -225,6 +241,9 @@ impl Default for ControllerParams {
             fc_band: 0.1 * DEG,
             t_rest: 0.0,
             du_max: 0.25,
+            v_obs: 0.0,
+            t_u: 0.0,
+            db: 0.0,
         };
         let phi = AxisParams {
             k: 1.5,
@@ -245,6 +264,9 @@ impl Default for ControllerParams {
             fc_band: 0.1 * DEG,
             t_rest: 0.2,
             du_max: 0.0,
+            v_obs: 0.0,
+            t_u: 0.0,
+            db: 0.0,
         };
         Self {
             psi,
@@ -281,6 +303,9 @@ impl ControllerParams {
             c_ff: 0.0,
             t_rest: 0.0,
             du_max: 0.0,
+            v_obs: 0.0,
+            t_u: 0.0,
+            db: 0.0,
             ..a
         };
         Self {
@@ -347,6 +372,9 @@ fn validate_axis(a: &AxisParams, n: &AxisNames) -> Result<(), ParamError> {
     non_negative(n.fc_band, a.fc_band)?;
     non_negative(n.t_rest, a.t_rest)?;
     non_negative(n.du_max, a.du_max)?;
+    unit_interval(n.v_obs, a.v_obs)?;
+    non_negative(n.t_u, a.t_u)?;
+    non_negative(n.db, a.db)?;
     Ok(())
 }
 
@@ -377,6 +405,15 @@ fn non_negative(name: &'static str, v: f64) -> Result<(), ParamError> {
         Ok(())
     } else {
         Err(err(name, format!("{v} must be >= 0")))
+    }
+}
+
+fn unit_interval(name: &'static str, v: f64) -> Result<(), ParamError> {
+    finite(name, v)?;
+    if (0.0..=1.0).contains(&v) {
+        Ok(())
+    } else {
+        Err(err(name, format!("{v} must lie in [0, 1]")))
     }
 }
 

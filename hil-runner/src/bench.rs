@@ -28,12 +28,7 @@ use std::process::Command;
 use std::time::Instant;
 
 /// Recorded columns after `time`, as the master names them.
-pub const COLUMNS: [&str; 4] = [
-    "plant.psi",
-    "plant.phi",
-    "controller.u1",
-    "controller.u2",
-];
+pub const COLUMNS: [&str; 4] = ["plant.psi", "plant.phi", "controller.u1", "controller.u2"];
 
 /// Speed targets of the issue: this master against the direct loop and the FMPy script.
 pub const TARGET_VS_DIRECT: f64 = 0.7;
@@ -115,7 +110,10 @@ pub fn max_differences(a: &Trace, b: &Trace) -> Result<Vec<(String, f64)>> {
                 .iter()
                 .zip(y)
                 .map(|(p, q)| (p - q).abs())
-                .fold(0.0, |m: f64, d| if d.is_nan() { f64::NAN } else { m.max(d) });
+                .fold(
+                    0.0,
+                    |m: f64, d| if d.is_nan() { f64::NAN } else { m.max(d) },
+                );
             Ok((c.to_string(), d))
         })
         .collect()
@@ -173,7 +171,9 @@ pub fn direct_loop(sc: &Scenario, stop: f64, h: f64) -> Result<(Trace, f64)> {
             d_psi: d_psi.value(t),
             d_phi: d_phi.value(t),
         };
-        plant.step(t, h).map_err(|e| anyhow!("plant at t = {t} s: {e}"))?;
+        plant
+            .step(t, h)
+            .map_err(|e| anyhow!("plant at t = {t} s: {e}"))?;
         y = plant.outputs();
         trace.push(&[(i + 1) as f64 * h, y.psi, y.phi, c.u1, c.u2])?;
     }
@@ -461,13 +461,13 @@ mod tests {
                 walls: vec![0.06],
             },
             Timing {
-                label: "master".into(),
+                label: "candidate".into(),
                 walls: vec![0.08, 0.12],
             },
         ];
         let s = table(60_000, 2, &timings);
-        let master = s.lines().find(|l| l.starts_with("master")).unwrap();
-        let cols: Vec<&str> = master.split_whitespace().collect();
+        let row = s.lines().find(|l| l.starts_with("candidate")).unwrap();
+        let cols: Vec<&str> = row.split_whitespace().collect();
         // 0.08 s / 60 000 steps = 1.333 us; speed 0.06 / 0.08 = 0.75.
         assert_eq!(cols[1..], ["0.0800", "0.1000", "1.333", "0.750x"]);
         assert!(s.contains("60000 steps"));
@@ -518,4 +518,3 @@ mod tests {
         assert!(tr.column("controller.u1").unwrap()[1] > 0.0);
     }
 }
-

@@ -215,9 +215,7 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     let starts = start_values(cfg, opts, &units)?;
     let mode = mode_label(cfg, &starts, &units);
     let record = record_list(cfg, &units);
-    let default_exp = units
-        .iter()
-        .find_map(|u| u.info().default_experiment.clone());
+    let default_exp = units.iter().find_map(|u| u.info().default_experiment);
     let t0 = cfg
         .start_time
         .or(default_exp.as_ref().and_then(|d| d.start))

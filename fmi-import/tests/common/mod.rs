@@ -1,5 +1,5 @@
-//! Test fixtures: the probe FMU (built from `tests/probe/` with the system C compiler), FMU
-//! directory copies and zipping.
+//! Test fixtures: the probe FMU (built from the workspace's `tests/fixtures/probe/` with the
+//! system C compiler), FMU directory copies and zipping.
 #![allow(dead_code)]
 
 use std::fs;
@@ -13,7 +13,7 @@ use std::sync::OnceLock;
 pub fn probe_dir() -> Option<&'static Path> {
     static DIR: OnceLock<Option<PathBuf>> = OnceLock::new();
     DIR.get_or_init(|| {
-        let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/probe");
+        let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/probe");
         let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("probe-fmu");
         let _ = fs::remove_dir_all(&dir);
         let bin = dir.join("binaries/linux64");

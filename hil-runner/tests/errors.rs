@@ -1,0 +1,247 @@
+//! Error paths of `hil-runner simulate` with the probe FMU (`tests/fixtures/probe/`): FMUs
+//! that cannot be loaded, a model that cannot be built, and runs that fail part-way. Each
+//! must say what went wrong and where, exit non-zero, and (for a run that started) leave
+//! the results up to the failure.
+
+#[path = "../../tests/fixtures/probe_fmu.rs"]
+mod probe_fmu;
+
+use probe_fmu::{Build, fail, scratch, with_probe, zip_dir, zip_dir_without};
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn hil(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+        .args(args)
+        .env("RUST_LOG", "warn")
+        .output()
+        .expect("runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Writes an experiment with the probe alone at `fmu` (x recorded, no resets: level = -1)
+/// plus `extra` TOML lines, and runs it; returns the output and the results directory.
+fn simulate(dir: &Path, fmu: &Path, start: &str, extra: &str) -> (Output, std::path::PathBuf) {
+    let cfg = dir.join("experiment.toml");
+    std::fs::write(
+        &cfg,
+        format!(
+            r#"
+stop_time = 1.0
+step = 0.01
+record = ["probe.x"]
+{extra}
+[fmus.probe]
+path = "{}"
+[start]
+"probe.level" = -1.0
+{start}
+"#,
+            fmu.display()
+        ),
+    )
+    .unwrap();
+    let out_dir = dir.join("out");
+    let out = hil(&[
+        "simulate",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--no-plot",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    (out, out_dir)
+}
+
+/// Time and x of every row of a results file.
+fn rows(csv: &Path) -> Vec<(f64, f64)> {
+    let text = std::fs::read_to_string(csv).unwrap_or_else(|e| panic!("{}: {e}", csv.display()));
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("\"time\",\"probe.x\""));
+    lines
+        .map(|l| {
+            let (t, x) = l.split_once(',').unwrap();
+            (t.parse().unwrap(), x.parse().unwrap())
+        })
+        .collect()
+}
+
+fn assert_not_started(out: &Output, out_dir: &Path, wants: &[&str]) {
+    let err = stderr(out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    for w in wants {
+        assert!(err.contains(w), "missing «{w}» in: {err}");
+    }
+    assert!(
+        !out_dir.join("results.csv").exists(),
+        "no results for a run that never started"
+    );
+}
+
+#[test]
+fn a_corrupt_archive_is_named() {
+    let dir = scratch("corrupt");
+    let fmu = dir.join("corrupt.fmu");
+    std::fs::write(&fmu, b"PK\x03\x04 this is not a zip archive").unwrap();
+    let (out, out_dir) = simulate(&dir, &fmu, "", "");
+    assert_not_started(
+        &out,
+        &out_dir,
+        &[
+            "loading FMU 'probe'",
+            "corrupt.fmu",
+            "is not a valid FMU archive",
+        ],
+    );
+}
+
+#[test]
+fn a_missing_model_description_is_named() {
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("no-md");
+        let fmu = dir.join("no_md.fmu");
+        zip_dir_without(probe, &fmu, &|name| name == "modelDescription.xml");
+        let (out, out_dir) = simulate(&dir, &fmu, "", "");
+        assert_not_started(
+            &out,
+            &out_dir,
+            &["no_md.fmu", "contains no modelDescription.xml"],
+        );
+    });
+}
+
+#[test]
+fn a_missing_linux64_binary_is_named() {
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("no-bin");
+        let fmu = dir.join("no_bin.fmu");
+        zip_dir_without(probe, &fmu, &|name| name.starts_with("binaries/"));
+        let (out, out_dir) = simulate(&dir, &fmu, "", "");
+        assert_not_started(
+            &out,
+            &out_dir,
+            &[
+                "no_bin.fmu",
+                "has no binary for this platform",
+                "binaries/linux64/probe.so",
+            ],
+        );
+    });
+}
+
+#[test]
+fn a_missing_symbol_is_named() {
+    with_probe(Build::WithoutDoStep, |probe| {
+        let dir = scratch("no-symbol");
+        let fmu = dir.join("no_do_step.fmu");
+        zip_dir(probe, &fmu);
+        let (out, out_dir) = simulate(&dir, &fmu, "", "");
+        assert_not_started(
+            &out,
+            &out_dir,
+            &[
+                "no_do_step.fmu",
+                "probe.so",
+                "CoSimulation",
+                "missing symbol fmi2DoStep",
+            ],
+        );
+    });
+}
+
+#[test]
+fn an_unknown_variable_in_a_connection_is_named() {
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("unknown-var");
+        let fmu = dir.join("probe.fmu");
+        zip_dir(probe, &fmu);
+        let extra = r#"
+[fmus.second]
+path = "probe.fmu"
+[[connections]]
+from = "probe.x"
+to = "second.speed"
+[[connections]]
+from = "probe.x"
+to = "ghost.u"
+"#;
+        let (out, out_dir) = simulate(&dir, &fmu, "", extra);
+        assert_not_started(
+            &out,
+            &out_dir,
+            &[
+                "invalid co-simulation model",
+                "'second.speed': instance 'second' (Probe) has no variable 'speed'",
+                "'ghost.u': unknown instance 'ghost'",
+            ],
+        );
+    });
+}
+
+#[test]
+fn fmi2error_mid_run_names_instance_call_and_time_and_keeps_the_rows_before() {
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("fmi2error");
+        let fmu = dir.join("probe.fmu");
+        zip_dir(probe, &fmu);
+        // The probe fails from the step starting at t_event = 0.25 s.
+        let (out, out_dir) = simulate(
+            &dir,
+            &fmu,
+            &format!("\"probe.fail\" = {}", fail::ERROR_FROM_T_EVENT),
+            "",
+        );
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        let want = "instance 'probe': fmi2DoStep at t = 0.25 s returned fmi2Error: \
+                    step failed at t = 0.25";
+        assert!(err.contains(want), "missing «{want}» in: {err}");
+        // Rows 0, 0.01, …, 0.25, on the decay x = e^{-t} of the probe (k = 1, u = 0).
+        let r = rows(&out_dir.join("results.csv"));
+        assert_eq!(r.len(), 26);
+        let (t_last, x_last) = *r.last().unwrap();
+        assert_eq!(t_last, 0.25);
+        assert!(
+            (x_last - (-0.25f64).exp()).abs() < 1e-12,
+            "x(0.25) = {x_last}"
+        );
+        let m: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out_dir.join("metrics.json")).unwrap())
+                .unwrap();
+        assert!(m["error"].as_str().unwrap().contains(want), "{m}");
+    });
+}
+
+#[test]
+fn a_nan_output_is_named_with_its_time_and_keeps_the_rows_before() {
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("nan");
+        let fmu = dir.join("probe.fmu");
+        zip_dir(probe, &fmu);
+        // x turns NaN with the step that reaches t_event = 0.3 s.
+        let (out, out_dir) = simulate(
+            &dir,
+            &fmu,
+            &format!(
+                "\"probe.fail\" = {}\n\"probe.t_event\" = 0.3",
+                fail::NAN_FROM_T_EVENT
+            ),
+            "",
+        );
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        let want = "variable 'x' of instance 'probe' is NaN at t = 0.3 s";
+        assert!(err.contains(want), "missing «{want}» in: {err}");
+        let r = rows(&out_dir.join("results.csv"));
+        assert_eq!(r.len(), 30, "rows 0 … 0.29");
+        let (t_last, x_last) = *r.last().unwrap();
+        assert_eq!(t_last, 0.29);
+        assert!(
+            (x_last - (-0.29f64).exp()).abs() < 1e-12,
+            "x(0.29) = {x_last}"
+        );
+    });
+}

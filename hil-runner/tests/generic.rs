@@ -1,0 +1,169 @@
+//! The master is not tied to this project's FMUs: the hand-written C probe FMU
+//! (`tests/fixtures/probe/`, no code of this workspace in it) runs through `hil-runner
+//! simulate --config` as Co-Simulation and as Model Exchange (state and time events handled
+//! by the master's solver) and follows its closed-form solution; and the CE 150 FMUs in the
+//! master reproduce the plain Rust composition of the same models step for step.
+//! (The comparison with FMPy on a third-party-built FMU is in `tests/test_master.py`.)
+
+#[path = "../../tests/fixtures/probe_fmu.rs"]
+mod probe_fmu;
+
+use hil_runner::bench;
+use hil_runner::results::Trace;
+use hil_runner::scenario;
+use probe_fmu::{Build, scratch, with_probe, zip_dir};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
+}
+
+/// Runs `simulate` on an experiment file for the probe and reads `results.csv`.
+fn simulate(dir: &Path, toml: &str) -> Trace {
+    let cfg = dir.join("experiment.toml");
+    std::fs::write(&cfg, toml).unwrap();
+    let out_dir = dir.join("out");
+    let out = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+        .args(["simulate", "--config", cfg.to_str().unwrap(), "--no-plot"])
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    bench::read_csv(&out_dir.join("results.csv")).unwrap()
+}
+
+fn probe_archive(dir: &Path, probe: &Path) -> PathBuf {
+    let fmu = dir.join("probe.fmu");
+    zip_dir(probe, &fmu);
+    fmu
+}
+
+#[test]
+fn probe_follows_its_exact_solution_with_an_input_step_in_cs_and_me() {
+    with_probe(Build::Full, |probe| {
+        for (iface, tol) in [("cs", 1e-12), ("me", 1e-6)] {
+            let dir = scratch(&format!("input-step-{iface}"));
+            let fmu = probe_archive(&dir, probe);
+            // dx/dt = -k (x - u), k = 2, x(0) = 1, no resets (level -1); u: 0, then 3 from 0.5 s.
+            let trace = simulate(
+                &dir,
+                &format!(
+                    r#"
+stop_time = 1.0
+step = 0.01
+tolerance = 1e-10
+record = ["u_src", "probe.x"]
+[fmus.probe]
+path = "{}"
+interface = "{iface}"
+[start]
+"probe.k" = 2.0
+"probe.level" = -1.0
+[[signals]]
+name = "u_src"
+to = ["probe.u"]
+times = [0, 0.5]
+values = [0, 3]
+"#,
+                    fmu.display()
+                ),
+            );
+            assert_eq!(trace.len(), 101);
+            let x = trace.column("probe.x").unwrap();
+            for (i, (&t, &xi)) in trace.time().iter().zip(x).enumerate() {
+                let want = if t <= 0.5 {
+                    (-2.0 * t).exp()
+                } else {
+                    3.0 + ((-1.0f64).exp() - 3.0) * (-2.0 * (t - 0.5)).exp()
+                };
+                assert!(
+                    (xi - want).abs() < tol,
+                    "{iface}: x[{i}] at t = {t}: {xi} vs {want}"
+                );
+            }
+            assert_eq!(trace.column("u_src").unwrap()[50], 3.0, "u(0.5) = 3");
+        }
+    });
+}
+
+#[test]
+fn probe_state_and_time_events_in_model_exchange() {
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("events-me");
+        let fmu = probe_archive(&dir, probe);
+        // Defaults: k = 1, u = 0, x reset from 0.5 to 1 (period ln 2), ticked from 0.25 s.
+        let trace = simulate(
+            &dir,
+            &format!(
+                r#"
+stop_time = 2.0
+step = 0.01
+tolerance = 1e-10
+record = ["probe.x", "probe.crossings", "probe.ticked"]
+[fmus.probe]
+path = "{}"
+interface = "me"
+"#,
+                fmu.display()
+            ),
+        );
+        assert_eq!(trace.len(), 201);
+        let period = 2f64.ln();
+        let x = trace.column("probe.x").unwrap();
+        let n = trace.column("probe.crossings").unwrap();
+        let ticked = trace.column("probe.ticked").unwrap();
+        for (i, &t) in trace.time().iter().enumerate() {
+            let resets = (t / period).floor();
+            let want = (-(t - resets * period)).exp();
+            assert!((x[i] - want).abs() < 1e-6, "x({t}) = {} vs {want}", x[i]);
+            assert_eq!(n[i], resets, "crossings at t = {t}");
+            assert_eq!(
+                ticked[i],
+                if t >= 0.25 { 1.0 } else { 0.0 },
+                "ticked at {t}"
+            );
+        }
+    });
+}
+
+#[test]
+fn ce150_fmus_in_the_master_equal_the_direct_rust_loop() {
+    let dist = workspace().join("dist");
+    let (plant, controller) = (dist.join("CE150Plant.fmu"), dist.join("DOBController.fmu"));
+    if !plant.is_file() || !controller.is_file() {
+        eprintln!("note: dist/*.fmu missing (run `cargo xtask fmus`); skipping");
+        return;
+    }
+    // Two seconds of the paper scenario: lift-off from the stop and the first transients.
+    let stop = 2.0;
+    let sc = scenario::paper();
+    let (direct, _) = bench::direct_loop(&sc, stop, sc.step).unwrap();
+    let (master, _) =
+        bench::master_loop(&bench::bench_config(&plant, &controller, stop), None).unwrap();
+    assert_eq!(master.len(), 2001);
+    // Not a trivial comparison: the command changes and the body leaves the lower stop.
+    let psi = master.column("plant.psi").unwrap();
+    let u1 = master.column("controller.u1").unwrap();
+    assert!(psi[2000] > psi[0], "psi {} -> {}", psi[0], psi[2000]);
+    assert!(
+        u1.iter().any(|&u| (u - u1[0]).abs() > 1e-3),
+        "u1 stays at {}",
+        u1[0]
+    );
+    for (column, d) in bench::max_differences(&master, &direct).unwrap() {
+        assert!(
+            d <= 1e-12,
+            "{column} differs by {d} between the FMUs and the crates they are built from \
+             (dist/ stale? run `cargo xtask fmus`)"
+        );
+    }
+}

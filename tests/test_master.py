@@ -1,0 +1,259 @@
+"""hil-runner against FMPy: the same FMU, the same input table and step give the same results.
+
+- the plant FMU alone, driven by u1/u2 step tables (`simulate --config plant_only.toml`),
+  against FMPy's `simulate_fmu` (Co-Simulation, same step);
+- an FMU built by a third-party exporter (PythonFMU, from a Python class at test time),
+  against FMPy and against its closed-form solution;
+- the built-in CE 150 loop against the FMPy-scripted master `tools/fmpy_master.py`, which
+  `hil-runner bench` uses as its FMPy baseline.
+"""
+
+import json
+import math
+import os
+import subprocess
+import sys
+import sysconfig
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+
+ROOT = Path(__file__).resolve().parent.parent
+TOOLS = Path(__file__).resolve().parent / "tools"
+
+
+@pytest.fixture(scope="session")
+def hil_runner() -> Path:
+    """The hil-runner executable: $HIL_RUNNER, else built (or found up to date) by cargo."""
+    if os.environ.get("HIL_RUNNER"):
+        return Path(os.environ["HIL_RUNNER"])
+    r = subprocess.run(
+        ["cargo", "build", "--quiet", "-p", "hil-runner", "--message-format=json"],
+        cwd=ROOT, capture_output=True, text=True,
+    )
+    if r.returncode != 0:
+        pytest.fail(f"cargo build -p hil-runner failed:\n{r.stderr}")
+    for line in r.stdout.splitlines():
+        msg = json.loads(line)
+        target = msg.get("target", {})
+        if (msg.get("reason") == "compiler-artifact" and target.get("name") == "hil-runner"
+                and "bin" in target.get("kind", []) and msg.get("executable")):
+            return Path(msg["executable"])
+    pytest.fail("cargo reported no hil-runner executable")
+
+
+def read_results(path: Path) -> dict:
+    """A results CSV (quoted header, first column time) as {name: array}."""
+    with open(path) as f:
+        names = [h.strip().strip('"') for h in f.readline().split(",")]
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return {n: data[:, i] for i, n in enumerate(names)}
+
+
+def simulate(exe: Path, config: Path, out_dir: Path, env=None) -> dict:
+    r = subprocess.run(
+        [str(exe), "simulate", "--config", str(config), "--no-plot", "--out", str(out_dir)],
+        capture_output=True, text=True, env=env, timeout=300,
+    )
+    assert r.returncode == 0, f"hil-runner simulate failed ({r.returncode}):\n{r.stderr}"
+    return read_results(out_dir / "results.csv")
+
+
+def step_table(signals: dict, stop: float) -> np.ndarray:
+    """FMPy input for piecewise-constant signals {name: [(t, value), ...]} (value held from t):
+    every breakpoint appears twice, the value before and after, as FMPy expects steps."""
+    def value(points, t, after):
+        v = points[0][1]
+        for ti, vi in points:
+            if ti < t or (after and ti == t):
+                v = vi
+        return v
+
+    events = sorted({t for points in signals.values() for t, _ in points if 0.0 < t < stop})
+    rows = [(0.0, False)] + [(t, a) for t in events for a in (False, True)] + [(stop, True)]
+    dtype = [("time", np.float64)] + [(n, np.float64) for n in signals]
+    return np.array([(t,) + tuple(value(p, t, a) for p in signals.values()) for t, a in rows],
+                    dtype=dtype)
+
+
+def toml_signals(signals: dict, targets: dict) -> str:
+    out = []
+    for name, points in signals.items():
+        out.append(textwrap.dedent(f"""
+            [[signals]]
+            name = "{name}_src"
+            to = ["{targets[name]}"]
+            times = {[t for t, _ in points]}
+            values = {[v for _, v in points]}
+        """))
+    return "".join(out)
+
+
+def test_plant_alone_matches_fmpy(hil_runner, plant_fmu, tmp_path):
+    stop, h = 4.0, 1e-3
+    # Off the lower stop (0.62 MU exceeds the ~0.605 MU of level flight), then less thrust;
+    # the side motor turns the body one way, then the other.
+    signals = {
+        "u1": [(0.0, 0.0), (1.0, 0.62), (2.5, 0.55)],
+        "u2": [(0.0, 0.0), (0.5, 0.3), (2.0, -0.2)],
+    }
+    config = tmp_path / "plant_only.toml"
+    config.write_text(textwrap.dedent(f"""
+        scenario = "plant-only"
+        stop_time = {stop}
+        step = {h}
+        record = ["plant.psi", "plant.phi"]
+        [fmus.plant]
+        path = "{plant_fmu}"
+    """) + toml_signals(signals, {"u1": "plant.u1", "u2": "plant.u2"}))
+    ours = simulate(hil_runner, config, tmp_path / "out")
+
+    theirs = simulate_fmu(str(plant_fmu), fmi_type="CoSimulation", stop_time=stop,
+                          output_interval=h, input=step_table(signals, stop),
+                          output=["psi", "phi"])
+
+    assert len(ours["time"]) == len(theirs) == 4001
+    assert np.max(np.abs(ours["time"] - theirs["time"])) < 1e-12
+    for var in ["psi", "phi"]:
+        diff = np.max(np.abs(ours[f"plant.{var}"] - theirs[var]))
+        assert diff <= 1e-6, f"{var}: hil-runner and FMPy differ by {diff} rad"
+    # Not a trivial agreement: the body left the stop and turned.
+    assert ours["plant.psi"][-1] > ours["plant.psi"][0] + 0.1
+    assert np.ptp(ours["plant.phi"]) > 1e-3
+
+
+OSCILLATOR = '''
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
+
+
+class Oscillator(Fmi2Slave):
+    """Undamped oscillator x'' = -w^2 x + f, RK4 with 10 substeps per communication step."""
+
+    author = "ce150-fmi tests"
+    description = "harmonic oscillator with a force input"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.w = 3.0
+        self.f = 0.0
+        self.x = 1.0
+        self.v = 0.0
+        self.register_variable(Real("w", causality=Fmi2Causality.parameter,
+                                    variability=Fmi2Variability.fixed))
+        self.register_variable(Real("f", causality=Fmi2Causality.input))
+        self.register_variable(Real("x", causality=Fmi2Causality.output))
+        self.register_variable(Real("v", causality=Fmi2Causality.output))
+
+    def do_step(self, current_time, step_size):
+        n = 10
+        dt = step_size / n
+        w2, f = self.w * self.w, self.f
+
+        def d(x, v):
+            return v, -w2 * x + f
+
+        x, v = self.x, self.v
+        for _ in range(n):
+            k1 = d(x, v)
+            k2 = d(x + dt / 2 * k1[0], v + dt / 2 * k1[1])
+            k3 = d(x + dt / 2 * k2[0], v + dt / 2 * k2[1])
+            k4 = d(x + dt * k3[0], v + dt * k3[1])
+            x += dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+            v += dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+        self.x, self.v = x, v
+        return True
+'''
+
+
+def embedded_python_env() -> dict:
+    """What a non-Python host needs to run a PythonFMU FMU. Its binary embeds CPython but is
+    not linked against libpython (symbols are meant to come from the host process), so the
+    library is preloaded; PYTHONHOME points the embedded interpreter at this Python's stdlib."""
+    libdir, soname = sysconfig.get_config_var("LIBDIR"), sysconfig.get_config_var("INSTSONAME")
+    lib = Path(libdir or "") / (soname or "")
+    if not sysconfig.get_config_var("Py_ENABLE_SHARED") or not lib.is_file():
+        pytest.skip(f"this Python has no shared libpython ({lib}); PythonFMU FMUs need one")
+    env = dict(os.environ)
+    env["LD_PRELOAD"] = " ".join(filter(None, [str(lib), env.get("LD_PRELOAD")]))
+    env["PYTHONHOME"] = sys.base_prefix
+    return env
+
+
+def test_third_party_pythonfmu_fmu_matches_fmpy_and_its_exact_solution(hil_runner, tmp_path):
+    script = tmp_path / "Oscillator.py"
+    script.write_text(OSCILLATOR)
+    r = subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(script),
+                        "-d", str(tmp_path)], capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    fmu = tmp_path / "Oscillator.fmu"
+    assert fmu.is_file()
+
+    stop, h, t1, force = 2.0, 0.01, 0.5, 4.5
+    signals = {"f": [(0.0, 0.0), (t1, force)]}
+    config = tmp_path / "oscillator.toml"
+    config.write_text(textwrap.dedent(f"""
+        stop_time = {stop}
+        step = {h}
+        record = ["osc.x", "osc.v"]
+        [fmus.osc]
+        path = "{fmu}"
+    """) + toml_signals(signals, {"f": "osc.f"}))
+    ours = simulate(hil_runner, config, tmp_path / "out", env=embedded_python_env())
+
+    theirs = simulate_fmu(str(fmu), fmi_type="CoSimulation", stop_time=stop, output_interval=h,
+                          input=step_table(signals, stop), output=["x", "v"])
+
+    assert len(ours["time"]) == len(theirs) == 201
+    for var in ["x", "v"]:
+        diff = np.max(np.abs(ours[f"osc.{var}"] - theirs[var]))
+        assert diff <= 1e-12, f"{var}: hil-runner and FMPy differ by {diff}"
+
+    # x(0) = 1, v(0) = 0, w = 3; force F from t1: x = F/w^2 + A cos w(t - t1) + B sin w(t - t1).
+    w = 3.0
+    t = ours["time"]
+    x1, v1 = math.cos(w * t1), -w * math.sin(w * t1)
+    a, b = x1 - force / w**2, v1 / w
+    exact = np.where(t <= t1, np.cos(w * t),
+                     force / w**2 + a * np.cos(w * (t - t1)) + b * np.sin(w * (t - t1)))
+    assert np.max(np.abs(ours["osc.x"] - exact)) < 1e-8
+
+
+def test_built_in_loop_matches_the_fmpy_scripted_master(hil_runner, plant_fmu, controller_fmu,
+                                                        tmp_path):
+    stop = 3.0
+    out = tmp_path / "hil"
+    r = subprocess.run([str(hil_runner), "simulate", "--plant", str(plant_fmu), "--controller",
+                        str(controller_fmu), "--stop", str(stop), "--no-plot", "--out", str(out)],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    ours = read_results(out / "results.csv")
+
+    # The paper scenario as the issue states it (only its first segment matters here).
+    deg = math.radians
+    scenario = {"start_time": 0.0, "stop_time": stop, "step": 1e-3, "sources": [
+        {"name": "psi_ref", "targets": ["controller.psi_ref"], "times": [0, 15, 30, 45],
+         "values": [deg(-20), deg(10), deg(-30), deg(0)]},
+        {"name": "phi_ref", "targets": ["controller.phi_ref"], "times": [0, 15, 30, 45],
+         "values": [deg(45), deg(-45), deg(20), deg(0)]},
+        {"name": "d_psi", "targets": ["plant.d_psi"], "times": [0, 37], "values": [0, 0.01]},
+        {"name": "d_phi", "targets": ["plant.d_phi"], "times": [0, 52], "values": [0, 0.005]},
+    ]}
+    scenario_file = tmp_path / "scenario.json"
+    scenario_file.write_text(json.dumps(scenario))
+    csv = tmp_path / "fmpy.csv"
+    r = subprocess.run([sys.executable, str(TOOLS / "fmpy_master.py"), "--plant", str(plant_fmu),
+                        "--controller", str(controller_fmu), "--scenario", str(scenario_file),
+                        "--out", str(csv)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    report = json.loads(r.stdout)
+    assert report["steps"] == 3000 and report["wall_time_s"] > 0
+    theirs = read_results(csv)
+
+    assert len(ours["time"]) == len(theirs["time"]) == 3001
+    for col in ["plant.psi", "plant.phi", "controller.u1", "controller.u2"]:
+        diff = np.max(np.abs(ours[col] - theirs[col]))
+        assert diff <= 1e-9, f"{col}: hil-runner and the FMPy script differ by {diff}"
+    assert np.ptp(ours["controller.u1"]) > 1e-3  # the loop did something
