@@ -173,7 +173,7 @@ impl Axis {
         let hold = self.on_stop(q);
         let reference = self.prefilter.output(r);
         let settled = self.p.db > 0.0
-            && (self.rest_samples == 0 || resting)
+            && (self.rest_samples == 0 || resting || std::env::var("NOREST").is_ok())
             && (q - r).abs() <= self.p.db
             && (reference.y - r).abs() <= self.p.db;
         if hold || settled {
@@ -223,7 +223,8 @@ impl Axis {
             // the observer: it is integrated too, and the push towards the target grows by
             // about C every 2 T_m + 2/l2 until the axis breaks away.
             let known = if resting {
-                tau_known
+                let k: f64 = std::env::var("PUSH").ok().and_then(|v| v.parse().ok()).unwrap_or(1.0);
+                tau_known + (1.0 - k) * tau_c
             } else {
                 tau_known + tau_c
             };

@@ -3,7 +3,7 @@
 
 use fmu_export::{EventUpdate, Model, ModelDescription, StateError, StateReader, StateWriter};
 
-use crate::{Inputs, N_EVENT_INDICATORS, N_STATES, Params, Plant};
+use ce150_physics::{Inputs, N_EVENT_INDICATORS, N_STATES, Params, Plant};
 
 /// The generated table: `DESCRIPTION`, `VARIABLES`, `vr::*`, `N_STATES`, `N_EVENT_INDICATORS`.
 #[allow(clippy::all)]

@@ -1,6 +1,6 @@
 //! Co-simulation accuracy: step-size independence and agreement with model exchange.
 
-use fmu_plant::{N_EVENT_INDICATORS, N_STATES, Params, Plant, idx};
+use ce150_physics::{N_EVENT_INDICATORS, N_STATES, Params, Plant, idx};
 use hybrid_ode::{DormandPrince45, EventOutcome, HybridSystem};
 
 const COMM: f64 = 0.01;

@@ -1,6 +1,6 @@
 //! CE 150 physics against analytic expectations.
 
-use fmu_plant::{AxisMode, Inputs, N_STATES, Params, Plant, idx};
+use ce150_physics::{AxisMode, Inputs, N_STATES, Params, Plant, idx};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 const COMM: f64 = 0.01;
