@@ -1,6 +1,5 @@
 //! [`Fmu`]: an FMU on disk, unpacked, described and with its libraries loaded and checked.
 
-use std::collections::HashSet;
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -22,6 +21,38 @@ pub struct Fmu {
     shared: Arc<Shared>,
 }
 
+/// The value references of each kind, sorted: a membership test is a binary search, cheap
+/// enough to run on every value of every call.
+#[derive(Debug, Default)]
+pub(crate) struct VrSet([Vec<u32>; 4]);
+
+impl VrSet {
+    fn slot(kind: ValueKind) -> usize {
+        match kind {
+            ValueKind::Real => 0,
+            ValueKind::Integer => 1,
+            ValueKind::Boolean => 2,
+            ValueKind::String => 3,
+        }
+    }
+
+    pub fn new(items: impl IntoIterator<Item = (ValueKind, u32)>) -> Self {
+        let mut s = VrSet::default();
+        for (kind, vr) in items {
+            s.0[Self::slot(kind)].push(vr);
+        }
+        for v in &mut s.0 {
+            v.sort_unstable();
+            v.dedup();
+        }
+        s
+    }
+
+    pub fn contains(&self, kind: ValueKind, vr: u32) -> bool {
+        self.0[Self::slot(kind)].binary_search(&vr).is_ok()
+    }
+}
+
 /// What an `Fmu` and all its instances share.
 pub(crate) struct Shared {
     /// The path the user gave, for messages.
@@ -30,7 +61,7 @@ pub(crate) struct Shared {
     pub root: PathBuf,
     pub desc: Description,
     /// `(kind, value reference)` of every variable, to refuse unknown references.
-    pub vrs: HashSet<(ValueKind, u32)>,
+    pub vrs: VrSet,
     // Declared before `_unpacked`: libraries are unloaded before their files are deleted.
     pub cs_lib: Option<Arc<Library>>,
     pub me_lib: Option<Arc<Library>>,
@@ -116,11 +147,7 @@ impl Fmu {
         }
 
         let (cs_lib, me_lib) = load_libraries(&path, &root, info)?;
-        let vrs = info
-            .variables
-            .iter()
-            .map(|v| (v.ty.value_kind(), v.vr))
-            .collect();
+        let vrs = VrSet::new(info.variables.iter().map(|v| (v.ty.value_kind(), v.vr)));
         Ok(Fmu {
             shared: Arc::new(Shared {
                 path,

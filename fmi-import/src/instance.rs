@@ -201,7 +201,7 @@ impl RawInstance {
                 format!("{} value references but {n_values} values", vrs.len()),
             ));
         }
-        if let Some(vr) = vrs.iter().find(|&&vr| !self.fmu.vrs.contains(&(kind, vr))) {
+        if let Some(vr) = vrs.iter().find(|&&vr| !self.fmu.vrs.contains(kind, vr)) {
             return Err(self.refuse(
                 call,
                 format!("no {kind:?} variable has value reference {vr}"),

@@ -6,6 +6,7 @@
 
 use std::ffi::{CStr, c_char, c_int, c_void};
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use fmi::fmi2::binding as b;
 
@@ -37,6 +38,8 @@ pub(crate) struct LogEnv {
     /// The latest message at fmi2Warning or worse since [`LogEnv::clear`]: the explanation
     /// attached to an [`crate::FmuError`].
     last_problem: Mutex<Option<String>>,
+    /// Whether `last_problem` holds something: lets `clear` skip the lock on every call.
+    has_problem: AtomicBool,
 }
 
 impl LogEnv {
@@ -45,6 +48,7 @@ impl LogEnv {
             sink,
             instance: instance.to_owned(),
             last_problem: Mutex::new(None),
+            has_problem: AtomicBool::new(false),
         })
     }
 
@@ -62,7 +66,9 @@ impl LogEnv {
 
     /// Forgets the previous problem; called before each FMI call.
     pub fn clear(&self) {
-        if let Ok(mut last) = self.last_problem.lock() {
+        if self.has_problem.swap(false, Ordering::AcqRel)
+            && let Ok(mut last) = self.last_problem.lock()
+        {
             *last = None;
         }
     }
@@ -86,6 +92,7 @@ impl LogEnv {
             && let Ok(mut last) = self.last_problem.lock()
         {
             *last = Some(message.to_owned());
+            self.has_problem.store(true, Ordering::Release);
         }
     }
 }
