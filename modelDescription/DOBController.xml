@@ -127,10 +127,10 @@
       <Real unit="1/s" start="3.0"/>
     </ScalarVariable>
     <ScalarVariable name="l1_psi" valueReference="116" description="Observer coefficient l1 (eqs. 29-34): product of the pole magnitudes (elevation)" causality="parameter" variability="fixed">
-      <Real unit="1/s2" start="400.0"/>
+      <Real unit="1/s2" start="100.0"/>
     </ScalarVariable>
     <ScalarVariable name="l2_psi" valueReference="117" description="Observer coefficient l2: sum of the pole magnitudes (elevation)" causality="parameter" variability="fixed">
-      <Real unit="1/s" start="40.0"/>
+      <Real unit="1/s" start="20.0"/>
     </ScalarVariable>
     <ScalarVariable name="aN_psi" valueReference="118" description="Nominal inertia a_N (elevation)" causality="parameter" variability="fixed">
       <Real unit="kg.m2" start="0.005435"/>
@@ -223,10 +223,28 @@
       <Real unit="MU/s" start="0.25"/>
     </ScalarVariable>
     <ScalarVariable name="Trest_phi" valueReference="148" description="Rest time after which an unchanged measurement holds the observer (0 = never) (azimuth)" causality="parameter" variability="fixed">
-      <Real unit="s" start="0.2"/>
+      <Real unit="s" start="0.3"/>
     </ScalarVariable>
     <ScalarVariable name="dumax_phi" valueReference="149" description="Slew-rate limit of the motor command (0 = none) (azimuth)" causality="parameter" variability="fixed">
       <Real unit="MU/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="vobs_psi" valueReference="150" description="Share of the observer's model-based velocity in the error rate, the rest from the velocity filter (0 = filter only) (elevation)" causality="parameter" variability="fixed">
+      <Real start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="Tu_psi" valueReference="151" description="Time constant of the motor command low-pass (0 = none) (elevation)" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.02"/>
+    </ScalarVariable>
+    <ScalarVariable name="db_psi" valueReference="152" description="Settle band: at rest within it around a settled reference the observer is held and the Coulomb push is off (0 = none) (elevation)" causality="parameter" variability="fixed">
+      <Real unit="rad" displayUnit="deg" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="vobs_phi" valueReference="153" description="Share of the observer's model-based velocity in the error rate, the rest from the velocity filter (0 = filter only) (azimuth)" causality="parameter" variability="fixed">
+      <Real start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="Tu_phi" valueReference="154" description="Time constant of the motor command low-pass (0 = none) (azimuth)" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.02"/>
+    </ScalarVariable>
+    <ScalarVariable name="db_phi" valueReference="155" description="Settle band: at rest within it around a settled reference the observer is held and the Coulomb push is off (0 = none) (azimuth)" causality="parameter" variability="fixed">
+      <Real unit="rad" displayUnit="deg" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="mode" valueReference="0" description="Control law: 1 = dob (paper), 2 = pd (observer off), 3 = pid" causality="parameter" variability="fixed">
       <Integer start="1" min="1" max="3"/>

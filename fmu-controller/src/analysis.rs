@@ -140,7 +140,7 @@ impl LinearController {
         if mode == Mode::Pid {
             active.push(9);
         }
-        if p.t_u > 0.0 {
+        if p.t_u > 0.0 && mode == Mode::Dob {
             active.push(13);
         }
         Self {
@@ -364,6 +364,8 @@ mod tests {
             a_n,
             t_vel: 0.0,
             t_motor: 0.0,
+            v_obs: 0.0,
+            t_u: 0.0,
             ..ControllerParams::default().psi
         }
     }

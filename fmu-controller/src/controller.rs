@@ -172,13 +172,18 @@ impl Axis {
         let resting = self.at_rest(q);
         let hold = self.on_stop(q);
         let reference = self.prefilter.output(r);
+        // Settled: at rest (when rest detection is on) within ±db of a settled reference.
+        // The loop then stops pushing, so it does not hunt between two encoder counts
+        // neither of which is the target: observer held, no Coulomb push.
         let settled = self.p.db > 0.0
-            && (self.rest_samples == 0 || resting || std::env::var("NOREST").is_ok())
+            && (self.rest_samples == 0 || resting)
             && (q - r).abs() <= self.p.db
             && (reference.y - r).abs() <= self.p.db;
         if hold || settled {
             self.observer.hold(self.q_prev, q);
         }
+        // The observer's velocity follows the torque model between encoder counts, so its
+        // noise gain on a count step is l2 instead of 1/T_f of the filtered difference.
         let v_diff = self.velocity.estimate(q);
         let v = (1.0 - self.p.v_obs) * v_diff + self.p.v_obs * self.observer.velocity(q);
         let e = q - reference.y;
@@ -201,10 +206,14 @@ impl Axis {
         let demand = match mode {
             Mode::Dob => self.p.a_n * qdd_des + tau_dis_hat + tau_ff,
             Mode::Pd => self.p.a_n * qdd_des,
-            Mode::Pid => self.pid.output(&gains, e, v),
+            // The classical baseline keeps its derivative on the filtered measurement.
+            Mode::Pid => self.pid.output(&gains, e, v_diff),
         };
         let mut u = saturate(self.prop.inverse(demand), self.u_min, self.u_max);
-        if self.cmd_alpha > 0.0 {
+        if self.cmd_alpha > 0.0 && mode == Mode::Dob {
+            // Command low-pass: the count steps that still reach u are smoothed before the
+            // motor (and, for u1, before the reaction's lead kicks the azimuth). The
+            // baselines keep their bare law.
             u = self.cmd_alpha * self.u_prev + (1.0 - self.cmd_alpha) * u;
         }
         if hold && self.p.du_max > 0.0 {
@@ -223,8 +232,7 @@ impl Axis {
             // the observer: it is integrated too, and the push towards the target grows by
             // about C every 2 T_m + 2/l2 until the axis breaks away.
             let known = if resting {
-                let k: f64 = std::env::var("PUSH").ok().and_then(|v| v.parse().ok()).unwrap_or(1.0);
-                tau_known + (1.0 - k) * tau_c
+                tau_known
             } else {
                 tau_known + tau_c
             };

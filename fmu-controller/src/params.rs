@@ -225,8 +225,8 @@ impl Default for ControllerParams {
         let psi = AxisParams {
             k: 2.0,
             k1: 3.0,
-            l1: 400.0,
-            l2: 40.0,
+            l1: 100.0,
+            l2: 20.0,
             a_n: 0.005435,
             w_ref: 3.0,
             t_vel: 0.02,
@@ -241,8 +241,8 @@ impl Default for ControllerParams {
             fc_band: 0.1 * DEG,
             t_rest: 0.0,
             du_max: 0.25,
-            v_obs: 0.0,
-            t_u: 0.0,
+            v_obs: 1.0,
+            t_u: 0.02,
             db: 0.0,
         };
         let phi = AxisParams {
@@ -262,10 +262,10 @@ impl Default for ControllerParams {
             stop_band: 0.5 * DEG,
             c_ff: 0.001,
             fc_band: 0.1 * DEG,
-            t_rest: 0.2,
+            t_rest: 0.3,
             du_max: 0.0,
             v_obs: 0.0,
-            t_u: 0.0,
+            t_u: 0.02,
             db: 0.0,
         };
         Self {

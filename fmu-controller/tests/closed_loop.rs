@@ -65,13 +65,21 @@ fn default_dob_meets_the_steady_state_target_in_every_segment() {
     assert!(lift < 60.0, "azimuth swing {lift:.1}°");
 }
 
+/// Motor strain ∫|du/dt| dt of a recorded command: the total variation Σ|u_k − u_{k−1}|.
+fn strain(u: &[f64]) -> f64 {
+    u.windows(2).map(|w| (w[1] - w[0]).abs()).sum()
+}
+
 #[test]
-fn quantized_encoders_keep_the_elevation_within_target_and_the_azimuth_bounded() {
+fn quantized_encoders_keep_the_targets_and_the_motor_strain_bounded() {
     let plant = Params {
         quantize: true,
         ..Params::default()
     };
-    let (f, lift) = run("dob/quantized", ControllerParams::default(), plant);
+    let smooth = simulate(ControllerParams::default(), Params::default());
+    let counts = simulate(ControllerParams::default(), plant);
+    let f = figures(&counts);
+    println!("{}", summary("dob/quantized", &f));
     for (j, s) in f.psi.segments.iter().enumerate() {
         assert!(
             s.steady_state_error_pct < 1.5,
@@ -80,7 +88,7 @@ fn quantized_encoders_keep_the_elevation_within_target_and_the_azimuth_bounded()
             s.steady_state_error_pct
         );
     }
-    for (j, s) in f.phi.segments.iter().take(2).enumerate() {
+    for (j, s) in f.phi.segments.iter().take(3).enumerate() {
         assert!(
             s.steady_state_error_pct < 1.5,
             "phi segment {}: {:.2} %",
@@ -88,13 +96,30 @@ fn quantized_encoders_keep_the_elevation_within_target_and_the_azimuth_bounded()
             s.steady_state_error_pct
         );
     }
-    // No azimuth blow-up: far off the ±130° stops.
-    assert!(lift < 65.0, "azimuth swing {lift:.1}°");
+    // Encoder counts must not turn into motor hunting: each motor's strain stays within
+    // about 3× the run with exact angles (measured 2.2× and 3.3×; before the velocity and
+    // command remedies 40× and 70×).
+    for (name, q, e) in [
+        ("u1", &counts.u1, &smooth.u1),
+        ("u2", &counts.u2, &smooth.u2),
+    ] {
+        let (q, e) = (strain(q), strain(e));
+        println!("strain {name}: quantized {q:.2}, exact {e:.2}");
+        assert!(
+            q < 3.5 * e,
+            "{name}: strain {q:.2} vs {e:.2} with exact angles"
+        );
+    }
+    // No overshoot blow-up in the last segment (elevation step at 45 s, d_φ at 52 s):
+    // before the remedies the azimuth swung 80 % of its step.
+    assert!(f.phi.segments[3].overshoot_pct < 40.0, "{f:?}");
+    let lift = liftoff_phi_excursion_deg(&f);
+    assert!(lift < 45.0, "azimuth swing {lift:.1}°");
     assert!(f.phi.min > -100f64.to_radians() && f.phi.max < 100f64.to_radians());
 }
 
-/// The full quantized target, not met yet by the azimuth's last two segments (≈ 2 %):
-/// kept as the open goal.
+/// The full quantized target, not met yet by the azimuth's last segment (≈ 1.8 %: it
+/// sticks a few counts off after the elevation step and the disturbance): the open goal.
 #[test]
 #[ignore]
 fn quantized_azimuth_meets_the_target_in_every_segment() {

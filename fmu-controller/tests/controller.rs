@@ -21,22 +21,31 @@ fn bumpless_start_on_the_stop_commands_the_gravity_hover_value() {
         });
     assert!((ramped.u1 - 0.25 * 1e-3).abs() < 1e-15, "{}", ramped.u1);
     let d = ControllerParams::default();
-    let mut c = Controller::new(ControllerParams {
-        psi: AxisParams {
-            du_max: 0.0,
-            ..d.psi
-        },
-        ..d
-    })
-    .unwrap();
-    let out = c.sample(&Measurements {
-        psi_ref: -45.0 * DEG,
-        phi_ref: 0.0,
-        psi: -45.0 * DEG,
-        phi: 0.0,
-    });
+    let first = |t_u: f64| {
+        Controller::new(ControllerParams {
+            psi: AxisParams {
+                du_max: 0.0,
+                t_u,
+                ..d.psi
+            },
+            ..d
+        })
+        .unwrap()
+        .sample(&Measurements {
+            psi_ref: -45.0 * DEG,
+            phi_ref: 0.0,
+            psi: -45.0 * DEG,
+            phi: 0.0,
+        })
+    };
+    let out = first(0.0);
     let want = Propeller::main(0.047, 0.089).inverse(0.071 * (45.0 * DEG).cos());
     assert!((out.u1 - want).abs() < 1e-12 && (out.u1 - 0.455).abs() < 0.002);
+    // With the command low-pass the stopped motor's command moves (1 − e^{−Ts/T_u}) of
+    // the way in the first sample.
+    let filtered = first(d.psi.t_u).u1;
+    let share = 1.0 - (-d.ts / d.psi.t_u).exp();
+    assert!((filtered - share * want).abs() < 1e-12, "{filtered}");
     assert_eq!(out.e_psi, 0.0);
 }
 
@@ -56,6 +65,7 @@ fn observer_is_not_wound_up_by_long_saturation() {
     let p = ControllerParams {
         phi: AxisParams {
             t_motor: 0.0,
+            t_u: 0.0,
             w_ref: 0.0,
             c_ff: 0.0,
             l1: 25.0,

@@ -262,41 +262,52 @@ fn every_injected_fault_stops_with_the_card_safe() {
     let narrow = "[wiring.psi]\nencoder = 0\nsign = 1\ndeg_per_count = 0.167\nzero_deg = -45.0\nmin_deg = -50.0\nmax_deg = -30.0\n";
     std::fs::write(wiring.path(), narrow).unwrap();
     let w = wiring.path().to_str().unwrap();
+    // A frozen encoder is only observable through its effect: the controller winds up to full
+    // scale against an axis that "does not move". It is injected during the climb of the second
+    // segment (on the stop, or holding still in hover, it is indistinguishable from stiction).
     let cases: [(&[&str], i32, &str); 7] = [
         (
-            &["--fault", "encoder-stuck@1"],
+            &["--fault", "encoder-stuck@16", "--stop", "22"],
             2,
             "psi encoder shows no motion",
         ),
-        (&["--fault", "encoder-jump@1"], 2, "jumped 1000 counts"),
-        (&["--fault", "dac-dead@1"], 2, "DAC read-back of u1"),
         (
-            &["--fault", "adc-timeout@1"],
+            &["--fault", "encoder-jump@1", "--stop", "8"],
+            2,
+            "jumped 1000 counts",
+        ),
+        (
+            &["--fault", "dac-dead@1", "--stop", "8"],
+            2,
+            "DAC read-back of u1",
+        ),
+        (
+            &["--fault", "adc-timeout@1", "--stop", "8"],
             2,
             "ADC conversion (mask 0x03) did not finish",
         ),
         (
-            &["--fault", "delay@1:300", "--overrun", "stop:5"],
+            &[
+                "--fault",
+                "delay@1:300",
+                "--overrun",
+                "stop:5",
+                "--stop",
+                "8",
+            ],
             2,
             "5 consecutive missed deadlines",
         ),
         (
-            &["--fault", "panic@1"],
+            &["--fault", "panic@1", "--stop", "8"],
             101,
             "a panic unwound through the control loop",
         ),
-        (&["--wiring", w], 2, "left the safe envelope"),
+        (&["--wiring", w, "--stop", "8"], 2, "left the safe envelope"),
     ];
     for (extra, code, reason) in cases {
         let dir = tempfile::tempdir().unwrap();
-        let mut args = vec![
-            "hil",
-            "--stop",
-            "8",
-            "--no-plot",
-            "--out",
-            dir.path().to_str().unwrap(),
-        ];
+        let mut args = vec!["hil", "--no-plot", "--out", dir.path().to_str().unwrap()];
         args.extend_from_slice(extra);
         let out = run(&args);
         assert_eq!(
@@ -311,7 +322,10 @@ fn every_injected_fault_stops_with_the_card_safe() {
             "{extra:?}: {doc}"
         );
         let last = doc["last_sample_time_s"].as_f64().unwrap();
-        assert!((1.0..8.0).contains(&last), "{extra:?} stopped at {last}");
+        let stop: f64 = extra[extra.iter().position(|a| *a == "--stop").unwrap() + 1]
+            .parse()
+            .unwrap();
+        assert!(last >= 1.0 && last < stop, "{extra:?} stopped at {last}");
         assert_rows_up_to_the_stop(dir.path(), last);
     }
 }

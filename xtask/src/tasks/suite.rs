@@ -59,7 +59,8 @@ pub fn run(root: &Path, scope: Scope) -> Result<()> {
         // Rust tests do not need the archives, so they still run when packing failed.
         timed(&mut outcomes, "cargo test --workspace", || {
             let mut cmd = process::cargo(root);
-            cmd.args(["test", "--workspace"]);
+            // every test binary runs even after a failure, so one run reports all of them
+            cmd.args(["test", "--workspace", "--no-fail-fast"]);
             tests_step(&mut cmd, Runner::CargoTest, &mut std::io::stdout())
         });
     }
