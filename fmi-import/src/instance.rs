@@ -42,6 +42,9 @@ pub(crate) struct RawInstance {
     /// Set after fmi2Error/fmi2Fatal (or an unusable status): the standard then allows no
     /// further calls but fmi2FreeInstance (and not even that after fmi2Fatal).
     broken: Option<(Status, &'static str)>,
+    /// Per value kind, the references last found valid: a master passes the same list every
+    /// step, and comparing it is cheaper than looking each reference up again.
+    checked: [Vec<u32>; 4],
 }
 
 // SAFETY: an FMI 2.0 instance may be called from any thread as long as calls do not overlap;
@@ -126,6 +129,7 @@ impl RawInstance {
             name: name.to_owned(),
             time: None,
             broken: None,
+            checked: Default::default(),
         })
     }
 
@@ -188,7 +192,7 @@ impl RawInstance {
     }
 
     fn check_args(
-        &self,
+        &mut self,
         call: &'static str,
         kind: ValueKind,
         vrs: &[u32],
@@ -201,12 +205,18 @@ impl RawInstance {
                 format!("{} value references but {n_values} values", vrs.len()),
             ));
         }
+        let slot = kind as usize;
+        if self.checked[slot] == vrs {
+            return Ok(());
+        }
         if let Some(vr) = vrs.iter().find(|&&vr| !self.fmu.vrs.contains(kind, vr)) {
             return Err(self.refuse(
                 call,
                 format!("no {kind:?} variable has value reference {vr}"),
             ));
         }
+        self.checked[slot].clear();
+        self.checked[slot].extend_from_slice(vrs);
         Ok(())
     }
 

@@ -66,7 +66,9 @@ impl LogEnv {
 
     /// Forgets the previous problem; called before each FMI call.
     pub fn clear(&self) {
-        if self.has_problem.swap(false, Ordering::AcqRel)
+        // a plain load first: the flag is almost always clear, and a swap is a locked instruction
+        if self.has_problem.load(Ordering::Acquire)
+            && self.has_problem.swap(false, Ordering::AcqRel)
             && let Ok(mut last) = self.last_problem.lock()
         {
             *last = None;
