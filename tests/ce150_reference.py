@@ -1,6 +1,6 @@
 """The CE 150 model written out independently of the FMUs' code, for test expectations.
 
-Values are Table II of the paper (DESIGN.md section 3); formulas are the static parts of the
+Values are Table II of the paper (docs/design.md section 3); formulas are the static parts of the
 equations there, solved by hand. Elevation psi is measured from the horizontal (rest -45 deg),
 so gravity is tau_g cos(psi); omega is in machine units and equals u at steady state.
 """

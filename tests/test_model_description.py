@@ -73,7 +73,7 @@ def test_plant_interfaces(plant_md):
     assert plant_md.coSimulation is not None and plant_md.modelExchange is not None
     assert plant_md.coSimulation.canGetAndSetFMUstate
     assert plant_md.coSimulation.canSerializeFMUstate
-    # Nine continuous states (DESIGN.md section 3): psi, psi_dot, phi, phi_dot, two per motor, x_r.
+    # Nine continuous states (docs/design.md section 3): psi, psi_dot, phi, phi_dot, two per motor, x_r.
     assert len(plant_md.derivatives) == 9
 
 

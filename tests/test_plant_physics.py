@@ -1,4 +1,4 @@
-"""The plant FMU against statics solved by hand from DESIGN.md section 3 (ce150_reference):
+"""The plant FMU against statics solved by hand from docs/design.md section 3 (ce150_reference):
 where the body lifts off the lower stop, where it comes to rest, that it does not move without
 thrust, and which way the main rotor's reaction turns it."""
 
@@ -30,7 +30,7 @@ def deg(x):
 
 
 def test_reference_statics_match_the_published_sanity_points():
-    # DESIGN.md: u1 ~ 0.455 holds -45 deg, u1 ~ 0.605 holds level flight.
+    # docs/design.md: u1 ~ 0.455 holds -45 deg, u1 ~ 0.605 holds level flight.
     assert ref.lift_off_u1(with_stiction=False) == pytest.approx(0.455, abs=5e-4)
     assert ref.hover_u1(0.0) == pytest.approx(0.605, abs=5e-4)
 

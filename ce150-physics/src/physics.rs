@@ -1,4 +1,4 @@
-//! The CE 150 equations (DESIGN.md §3) on a plain state array.
+//! The CE 150 equations (docs/design.md §3) on a plain state array.
 //!
 //! Interpretation choices (the paper's formulas are ambiguous here):
 //! - Elevation ψ is measured from the horizontal (rest −45°, nose up positive). The paper's

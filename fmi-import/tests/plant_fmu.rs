@@ -133,7 +133,7 @@ fn plant_archive_and_directory_give_the_xml_variable_table() {
         assert_eq!(info.model_name, "CE150Plant");
         assert_eq!(info.cs_model_identifier.as_deref(), Some("CE150Plant"));
         assert_eq!(info.me_model_identifier.as_deref(), Some("CE150Plant"));
-        // DESIGN.md §3: 9 states (ψ, ψ̇, φ, φ̇, ω1, ω̇1, ω2, ω̇2, x_r).
+        // docs/design.md §3: 9 states (ψ, ψ̇, φ, φ̇, ω1, ω̇1, ω2, ω̇2, x_r).
         assert_eq!(info.n_states, 9);
         assert_eq!(
             info.n_event_indicators.to_string(),

@@ -100,7 +100,7 @@ mod tests {
 
     #[test]
     fn design_sanity_values() {
-        // DESIGN §3: u1 ≈ 0.455 holds ψ = −45° (τ_g cos 45°), u1 ≈ 0.605 holds level flight.
+        // docs/design.md §3: u1 ≈ 0.455 holds ψ = −45° (τ_g cos 45°), u1 ≈ 0.605 holds level flight.
         let tau_g = 0.071;
         assert!((MAIN.inverse(tau_g * std::f64::consts::FRAC_1_SQRT_2) - 0.455).abs() < 0.002);
         assert!((MAIN.inverse(tau_g) - 0.605).abs() < 0.002);

@@ -459,7 +459,7 @@ mod tests {
 
     #[test]
     fn unstable_loop_has_spectral_radius_above_one() {
-        // The paper's azimuth gains with the 0.25 s motor lag (DESIGN §4: unstable).
+        // The paper's azimuth gains with the 0.25 s motor lag (docs/design.md §4: unstable).
         let p = ControllerParams::paper();
         let m = loop_margins(&p.phi, Mode::Pd, p.ts, &LoopPlant::azimuth());
         assert!(m.phase_margin_deg < 0.0);

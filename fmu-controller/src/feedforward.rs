@@ -1,6 +1,6 @@
 //! Known parts of the disturbance, compensated by model instead of by the observer.
 //!
-//! Elevation: gravity τ_g cos ψ (DESIGN §3). Without it the observer must learn ≈ 0.05 N·m
+//! Elevation: gravity τ_g cos ψ (docs/design.md §3). Without it the observer must learn ≈ 0.05 N·m
 //! at lift-off through its slow poles. Azimuth: the main-rotor reaction
 //! τ_r = K (T_z s + 1)/(T_p s + 1) u1, driven by the controller's own u1, whose lead
 //! K T_z/T_p ≈ 3.6× the static value kicks the azimuth at every u1 change. The observer

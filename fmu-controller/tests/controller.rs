@@ -8,7 +8,7 @@ const DEG: f64 = std::f64::consts::PI / 180.0;
 #[test]
 fn bumpless_start_on_the_stop_commands_the_gravity_hover_value() {
     // At rest on the stop with the reference there: e = 0, q̈_des = 0, observer residual 0,
-    // so τ = τ_g cos(−45°) and u1 is the propeller inverse of it (≈ 0.455, DESIGN §3).
+    // so τ = τ_g cos(−45°) and u1 is the propeller inverse of it (≈ 0.455, docs/design.md §3).
     // Without the lift-off ramp it is commanded at once; with it u1 rises from the stopped
     // motor at du_max: du_max·Ts after the first sample.
     let ramped = Controller::new(ControllerParams::default())

@@ -3,7 +3,7 @@
 use fmu_controller::analysis::{LoopPlant, loop_margins};
 use fmu_controller::{AxisParams, ControllerParams, Mode};
 
-/// DESIGN §4 prototype: PD part only on 1/(a s² + B s) with the motor lag and one sample
+/// docs/design.md §4 prototype: PD part only on 1/(a s² + B s) with the motor lag and one sample
 /// of delay, ideal derivative (plain difference): elevation (4, 6) ≈ 26°, azimuth (5, 20) ≈ −36°, elevation
 /// (3, 4) ≈ 47°, azimuth (2, 3) ≈ 49°.
 #[test]

@@ -7,7 +7,7 @@
 //! measurement at t is held over [t, t + h); one row is recorded at t = 0 and after every
 //! step (60 001 rows).
 //!
-//! Metrics (hil-runner `metrics.rs`, DESIGN §5): a segment starts at every sample where the
+//! Metrics (hil-runner `metrics.rs`, docs/design.md §5): a segment starts at every sample where the
 //! reference changes and at the first sample; its step runs from the previous reference (the
 //! first segment: from the output at t = 0) to the new one. Steady-state error = mean |y − r|
 //! over the segment's last second as % of the step, overshoot = largest excursion beyond the

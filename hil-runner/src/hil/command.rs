@@ -3,7 +3,7 @@
 //! (`--device emulated`, driving the plant FMU given by `--plant`).
 //!
 //! Outputs are those of `simulate` (results.csv, written through row by row; metrics.json;
-//! figures) plus, in metrics.json, the `timing` object of DESIGN.md §5 and a `hil` object
+//! figures) plus, in metrics.json, the `timing` object of docs/design.md §5 and a `hil` object
 //! (device, clock, overrun policy, stop reason, exit code, compute and jitter figures,
 //! SCHED_FIFO/mlockall outcome, faults), and `card_final.json`, the card's state after the
 //! safe shutdown, written on every exit path including a panic:
@@ -275,7 +275,7 @@ fn realtime_json(rt: &Option<RealtimeStatus>) -> serde_json::Value {
     }
 }
 
-/// The `timing` object of DESIGN.md §5 and the `hil` object with the rest of the run.
+/// The `timing` object of docs/design.md §5 and the `hil` object with the rest of the run.
 pub fn timing_objects(
     r: &HilReport,
     device: &str,
