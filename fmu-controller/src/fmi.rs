@@ -82,6 +82,23 @@ impl DOBController {
     }
 }
 
+/// Every real parameter of `p` under its FMI variable name, in model-description terms: lets a
+/// master set a whole [`ControllerParams`] (e.g. [`ControllerParams::paper`]) on the FMU.
+pub fn parameter_values(p: &ControllerParams) -> Vec<(&'static str, f64)> {
+    let name = |r: u32| {
+        md::VARIABLES
+            .iter()
+            .find(|v| v.vr == r && v.ty == fmu_export::VarType::Real)
+            .map_or("?", |v| v.name)
+    };
+    let mut out = Vec::new();
+    macro_rules! list {
+        ($($c:ident => $($f:ident).+),*) => { $(out.push((name(vr::$c), p.$($f).+));)* };
+    }
+    params!(list);
+    out
+}
+
 /// Number of samples of period `ts` in a step `h`, if `h` is a whole multiple of it.
 fn samples_in(h: f64, ts: f64) -> Option<u64> {
     let n = (h / ts).round();
@@ -285,6 +302,25 @@ mod tests {
                 t => panic!("unexpected type {t:?} of {}", v.name),
             }
         }
+    }
+
+    #[test]
+    fn parameter_values_name_every_real_parameter_of_the_xml() {
+        let values = parameter_values(&ControllerParams::default());
+        let mut m = DOBController::new();
+        let xml_params: Vec<_> = md::VARIABLES
+            .iter()
+            .filter(|v| {
+                v.causality == fmu_export::Causality::Parameter && v.ty == fmu_export::VarType::Real
+            })
+            .collect();
+        assert_eq!(values.len(), xml_params.len());
+        for v in xml_params {
+            let (_, x) = values.iter().find(|(n, _)| *n == v.name).expect(v.name);
+            assert_eq!(*x, m.get_real(v.vr), "{}", v.name);
+        }
+        let paper = parameter_values(&ControllerParams::paper());
+        assert!(paper.contains(&("k1_phi", 20.0)) && paper.contains(&("l1_psi", 0.6)));
     }
 
     #[test]

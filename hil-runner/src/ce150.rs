@@ -21,16 +21,20 @@ pub const MODES: [(&str, i64); 3] = [("dob", 1), ("pd", 2), ("pid", 3)];
 
 /// The paper's gains (Section III): elevation k 4, k1 6, l1 0.6, l2 1.7; azimuth k 5,
 /// k1 20, l1 1.2, l2 1.7.
-pub const PAPER_GAINS: [(&str, f64); 8] = [
-    ("k_psi", 4.0),
-    ("k1_psi", 6.0),
-    ("l1_psi", 0.6),
-    ("l2_psi", 1.7),
-    ("k_phi", 5.0),
-    ("k1_phi", 20.0),
-    ("l1_phi", 1.2),
-    ("l2_phi", 1.7),
-];
+/// The paper's pure law (`ControllerParams::paper()`: the published k, k1, l1, l2 per axis and
+/// every remedy of the default tuning off), as the controller parameters that differ from the
+/// FMU's defaults.
+pub fn paper_preset() -> Vec<(&'static str, f64)> {
+    use fmu_controller::ControllerParams;
+    use fmu_controller::fmi::parameter_values;
+    let default = parameter_values(&ControllerParams::default());
+    parameter_values(&ControllerParams::paper())
+        .into_iter()
+        .zip(default)
+        .filter(|((_, p), (_, d))| p != d)
+        .map(|(p, _)| p)
+        .collect()
+}
 
 /// Plant parameters scaled by `--mismatch` so the controller's nominal model is wrong.
 pub const MISMATCH_PARAMS: [&str; 7] = [
@@ -146,9 +150,9 @@ pub fn paper_config(plant: &Path, controller: &Path, interface: InterfaceKind) -
     }
 }
 
-/// Sets the controller to the paper's gains.
+/// Sets the controller to the paper's pure law.
 pub fn apply_paper_preset(cfg: &mut Config) {
-    for (name, v) in PAPER_GAINS {
+    for (name, v) in paper_preset() {
         cfg.start
             .insert(format!("controller.{name}"), toml::Value::Float(v));
     }

@@ -69,7 +69,8 @@ pub struct ExperimentArgs {
     /// Interface of the plant FMU (me: integrated by the master's solver).
     #[arg(long, value_parser = ["cs", "me"])]
     pub interface: Option<String>,
-    /// Controller gains preset (`paper`: the paper's k, k1, l1, l2 per axis).
+    /// Controller preset (`paper`: the paper's pure law, its k, k1, l1, l2 per axis with every
+    /// remedy of the default tuning off, as `ControllerParams::paper()`).
     #[arg(long, value_parser = ["paper"])]
     pub preset: Option<String>,
     /// Scale the plant's a_psi, a_phi, tau_g, B_*, C_* by (1 + FRACTION).
