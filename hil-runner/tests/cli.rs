@@ -320,3 +320,93 @@ values = [0.0, 0.62]
     }
     assert!((end[0] - end[1]).abs() < 1e-2, "CS and ME agree: {end:?}");
 }
+
+/// Worst steady-state error over the segments of one axis of a metrics object, in %.
+fn worst_steady_state(m: &serde_json::Value, axis: &str) -> f64 {
+    m["axes"][axis]["segments"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["steady_state_error_pct"].as_f64().unwrap())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn paper_scenario_settles_every_segment_within_the_papers_figure() {
+    if !fmus_present() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = hil(&[
+        "simulate",
+        "--no-plot",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let m = json(&dir.path().join("metrics.json"));
+    assert_eq!(m["stop_time"], 60.0);
+    for axis in ["psi", "phi"] {
+        assert_eq!(
+            m["axes"][axis]["segments"].as_array().unwrap().len(),
+            4,
+            "{axis}"
+        );
+        // the paper's experiments report about 1.5 % steady-state error
+        let worst = worst_steady_state(&m, axis);
+        assert!(worst <= 1.5, "{axis}: worst segment {worst} %");
+    }
+}
+
+#[test]
+fn with_plant_mismatch_the_observer_beats_both_baselines() {
+    if !fmus_present() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = hil(&[
+        "compare",
+        "--mismatch",
+        "0.3",
+        "--no-plot",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let c = json(&dir.path().join("compare.json"));
+    for axis in ["psi", "phi"] {
+        let iae = |mode: &str| c[mode]["axes"][axis]["iae"].as_f64().unwrap();
+        assert!(
+            iae("dob") < iae("pd") && iae("dob") < iae("pid"),
+            "{axis}: {c}"
+        );
+    }
+}
+
+#[test]
+fn paper_preset_runs_the_papers_own_gains() {
+    if !fmus_present() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = hil(&[
+        "simulate",
+        "--preset",
+        "paper",
+        "--stop",
+        "5",
+        "--no-plot",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let rows = std::fs::read_to_string(dir.path().join("results.csv")).unwrap();
+    assert_eq!(
+        rows.lines().count(),
+        5001 + 1,
+        "header + t = 0 … 5 s at 1 ms"
+    );
+    // the paper's azimuth gains are unstable with the side-motor lag: the azimuth never settles
+    let m = json(&dir.path().join("metrics.json"));
+    assert!(worst_steady_state(&m, "phi") > 20.0, "{m}");
+}
