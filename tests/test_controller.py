@@ -38,20 +38,27 @@ def run_held(md, unzip_dir, mode, psi, steps):
 def test_baselines_with_zero_error_settle_to_the_reference_feed_forward(controller_md, controller_dir, mode):
     """PD: tau = a_N (y_ref'' - (k + k1) e' - k k1 e) (eq. 24 without the observer); with the
     measurement on a constant reference every term is 0, so the command is the feed-forward
-    a_N y_ref'' = 0 and the motors get u = 0 (PID: all of P, I, D act on e = 0)."""
+    a_N y_ref'' = 0 and the motors get u = 0 (PID: all of P, I, D act on e = 0). The elevation's
+    rate estimate comes from the observer (vobs_psi = 1), whose start-up transient (it learns
+    the unopposed gravity) decays exponentially: after 5 s the command is zero to 1e-8."""
     out = run_held(controller_md, controller_dir, mode, math.radians(-12.0), steps=5000)
     assert np.all(out["e_psi"] == 0.0) and np.all(out["e_phi"] == 0.0)
     for name in ("u1", "u2", "tau_psi", "tau_phi"):
-        assert abs(out[name][-1]) < 1e-12, (name, out[name][-1])
+        assert abs(out[name][-1]) < 1e-8, (name, out[name][-1])
+        assert abs(out[name][-1]) <= abs(out[name][2500]) + 1e-15, (name, "must decay")
 
 
 def test_dob_starts_from_the_gravity_feed_forward(controller_md, controller_dir):
     """In dob mode the disturbance estimate starts at the modelled gravity tau_g cos psi (the
-    observer's residual is still 0), so the first command is the hover thrust at psi."""
+    observer's residual is still 0), so the demanded command is the hover thrust at psi; the
+    command low-pass 1/(Tu s + 1) (exact at Ts, starting from stopped motors) passes the share
+    1 - exp(-Ts/Tu) of it in the first sample."""
     psi = math.radians(-12.0)
     out = run_held(controller_md, controller_dir, DOB, psi, steps=1)
     assert out["tau_dis_hat_psi"][0] == pytest.approx(ref.gravity(psi), rel=1e-9)
-    assert out["u1"][0] == pytest.approx(ref.hover_u1(psi), rel=1e-9)
+    start = {v.name: float(v.start) for v in controller_md.modelVariables if v.name in ("Tu_psi", "Ts")}
+    share = 1.0 - math.exp(-start["Ts"] / start["Tu_psi"])
+    assert out["u1"][0] == pytest.approx(share * ref.hover_u1(psi), rel=1e-9)
 
 
 def ramp_signals(offset_deg):
