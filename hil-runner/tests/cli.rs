@@ -2,46 +2,9 @@
 //! (`dist/CE150Plant.fmu`, `dist/DOBController.fmu`, built by `cargo xtask fmus`) are
 //! skipped with a note when the files are missing.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .unwrap()
-        .to_path_buf()
-}
-
-fn hil(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hil-runner"))
-        .current_dir(workspace())
-        .args(args)
-        .output()
-        .expect("runs")
-}
-
-fn fmus_present() -> bool {
-    let ok = ["dist/CE150Plant.fmu", "dist/DOBController.fmu"]
-        .iter()
-        .all(|f| workspace().join(f).is_file());
-    if !ok {
-        eprintln!(
-            "note: dist/*.fmu missing (run `cargo xtask fmus`); skipping this end-to-end test"
-        );
-    }
-    ok
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
-
-fn json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(
-        &std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())),
-    )
-    .unwrap()
-}
+use common::{fmus_present, hil, json, text, workspace};
 
 const M_KEYS: [&str; 6] = [
     "iae",

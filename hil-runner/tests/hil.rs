@@ -3,46 +3,14 @@
 //! and on SIGINT/SIGTERM. They need the packed FMUs (`cargo xtask fmus`) and are skipped
 //! with a note without them.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+mod common;
+
+use common::{command, fmus_present, hil as run, text};
+use std::path::Path;
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 const H: f64 = 1e-3;
-
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .unwrap()
-        .to_path_buf()
-}
-
-fn fmus_present() -> bool {
-    let ok = ["dist/CE150Plant.fmu", "dist/DOBController.fmu"]
-        .iter()
-        .all(|f| workspace().join(f).is_file());
-    if !ok {
-        eprintln!(
-            "note: dist/*.fmu missing (run `cargo xtask fmus`); skipping this end-to-end test"
-        );
-    }
-    ok
-}
-
-fn command(args: &[&str]) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_hil-runner"));
-    c.current_dir(workspace())
-        .args(args)
-        .env("RUST_BACKTRACE", "0");
-    c
-}
-
-fn run(args: &[&str]) -> Output {
-    command(args).output().expect("hil-runner runs")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
 
 fn json(path: &Path) -> serde_json::Value {
     let s = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));

@@ -1,0 +1,51 @@
+//! Helpers shared by the end-to-end tests of the `hil-runner` binary.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The workspace root, where `dist/` lives.
+pub fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
+}
+
+/// Whether the packed FMUs exist; prints a note when a test is skipped without them.
+pub fn fmus_present() -> bool {
+    let ok = ["dist/CE150Plant.fmu", "dist/DOBController.fmu"]
+        .iter()
+        .all(|f| workspace().join(f).is_file());
+    if !ok {
+        eprintln!(
+            "note: dist/*.fmu missing (run `cargo xtask fmus`); skipping this end-to-end test"
+        );
+    }
+    ok
+}
+
+/// The binary, run from the workspace root.
+pub fn command(args: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_hil-runner"));
+    c.current_dir(workspace())
+        .args(args)
+        .env("RUST_BACKTRACE", "0");
+    c
+}
+
+/// Runs the binary to its end.
+pub fn hil(args: &[&str]) -> Output {
+    command(args).output().expect("hil-runner runs")
+}
+
+pub fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+pub fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(
+        &std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())),
+    )
+    .unwrap()
+}
