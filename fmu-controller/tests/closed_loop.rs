@@ -4,8 +4,8 @@
 
 mod scenario;
 
+use ce150_physics::Params;
 use fmu_controller::{ControllerParams, Mode};
-use fmu_plant::Params;
 use scenario::{Figures, figures, liftoff_phi_excursion_deg, simulate, summary};
 
 fn run(name: &str, c: ControllerParams, plant: Params) -> (Figures, f64) {

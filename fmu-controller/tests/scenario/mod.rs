@@ -15,8 +15,8 @@
 
 #![allow(dead_code)]
 
+use ce150_physics::{Params, Plant};
 use fmu_controller::{Controller, ControllerParams, Measurements};
-use fmu_plant::{Params, Plant};
 
 pub const TS: f64 = 1e-3;
 pub const STOP: f64 = 60.0;
@@ -59,7 +59,7 @@ pub struct Trace {
     /// Controller outputs of each sample (the last row repeats the last sample).
     pub out: Vec<fmu_controller::ControlOutput>,
     /// Plant signals of each row.
-    pub plant: Vec<fmu_plant::Outputs>,
+    pub plant: Vec<ce150_physics::Outputs>,
 }
 
 /// Runs the scenario with controller `c` on a plant with parameters `plant`.
@@ -69,7 +69,7 @@ pub fn simulate(c: ControllerParams, plant: Params) -> Trace {
     let n = (STOP / TS).round() as usize;
     let mut tr = Trace::default();
     let record =
-        |tr: &mut Trace, t: f64, y: &fmu_plant::Outputs, o: &fmu_controller::ControlOutput| {
+        |tr: &mut Trace, t: f64, y: &ce150_physics::Outputs, o: &fmu_controller::ControlOutput| {
             tr.t.push(t);
             tr.psi.push(y.psi);
             tr.phi.push(y.phi);
