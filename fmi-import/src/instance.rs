@@ -42,9 +42,10 @@ pub(crate) struct RawInstance {
     /// Set after fmi2Error/fmi2Fatal (or an unusable status): the standard then allows no
     /// further calls but fmi2FreeInstance (and not even that after fmi2Fatal).
     broken: Option<(Status, &'static str)>,
-    /// Per value kind, the references last found valid: a master passes the same list every
-    /// step, and comparing it is cheaper than looking each reference up again.
-    checked: [Vec<u32>; 4],
+    /// Per value kind and direction (get, set), the references last found valid: a master
+    /// passes the same lists every step, and comparing one is cheaper than looking each
+    /// reference up again.
+    checked: [[Vec<u32>; 2]; 4],
 }
 
 // SAFETY: an FMI 2.0 instance may be called from any thread as long as calls do not overlap;
@@ -205,8 +206,8 @@ impl RawInstance {
                 format!("{} value references but {n_values} values", vrs.len()),
             ));
         }
-        let slot = kind as usize;
-        if self.checked[slot] == vrs {
+        let slot = &self.checked[kind as usize][call.starts_with("fmi2Set") as usize];
+        if slot.as_slice() == vrs {
             return Ok(());
         }
         if let Some(vr) = vrs.iter().find(|&&vr| !self.fmu.vrs.contains(kind, vr)) {
@@ -215,8 +216,9 @@ impl RawInstance {
                 format!("no {kind:?} variable has value reference {vr}"),
             ));
         }
-        self.checked[slot].clear();
-        self.checked[slot].extend_from_slice(vrs);
+        let slot = &mut self.checked[kind as usize][call.starts_with("fmi2Set") as usize];
+        slot.clear();
+        slot.extend_from_slice(vrs);
         Ok(())
     }
 
