@@ -8,11 +8,11 @@ mod common;
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use fmi_import::{CoSimUnit, Fmu, InstanceOptions, Interface};
+use fmi_import::{CoSimUnit, Fmu, Interface, UnitOptions};
 
 fn started(fmu: &Fmu, interface: Interface) -> Box<dyn CoSimUnit> {
     let mut u = fmu
-        .instantiate("bench", interface, &InstanceOptions::default())
+        .instantiate("bench", interface, &UnitOptions::default())
         .unwrap();
     u.setup_experiment(0.0, None, None).unwrap();
     u.enter_initialization().unwrap();

@@ -6,7 +6,7 @@ use crate::error::{FmuError, ImportError};
 use crate::fmu::Shared;
 use crate::instance::RawInstance;
 use crate::model_info::ModelInfo;
-use crate::unit::{CoSimUnit, InstanceOptions, Interface};
+use crate::unit::{CoSimUnit, Interface, UnitOptions};
 
 pub(crate) struct CsUnit {
     raw: RawInstance,
@@ -15,11 +15,7 @@ pub(crate) struct CsUnit {
 }
 
 impl CsUnit {
-    pub fn new(
-        fmu: Arc<Shared>,
-        name: &str,
-        opts: &InstanceOptions,
-    ) -> Result<CsUnit, ImportError> {
+    pub fn new(fmu: Arc<Shared>, name: &str, opts: &UnitOptions) -> Result<CsUnit, ImportError> {
         let tolerance = opts.tolerance;
         let raw = RawInstance::new(fmu, name, Interface::CoSimulation, opts.logging_on)?;
         Ok(CsUnit { raw, tolerance })

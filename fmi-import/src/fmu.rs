@@ -10,7 +10,7 @@ use crate::library::{Library, Needs, library_relpath};
 use crate::me::MeUnit;
 use crate::model_description::{self, Description};
 use crate::model_info::{ModelInfo, ValueKind};
-use crate::unit::{CoSimUnit, InstanceOptions, Interface};
+use crate::unit::{CoSimUnit, Interface, UnitOptions};
 
 const MODEL_DESCRIPTION: &str = "modelDescription.xml";
 
@@ -181,7 +181,7 @@ impl Fmu {
         &self,
         instance_name: &str,
         interface: Interface,
-        opts: &InstanceOptions,
+        opts: &UnitOptions,
     ) -> Result<Box<dyn CoSimUnit>, ImportError> {
         let unit: Box<dyn CoSimUnit> = self.instantiate_send(instance_name, interface, opts)?;
         Ok(unit)
@@ -193,7 +193,7 @@ impl Fmu {
         &self,
         instance_name: &str,
         interface: Interface,
-        opts: &InstanceOptions,
+        opts: &UnitOptions,
     ) -> Result<Box<dyn CoSimUnit + Send>, ImportError> {
         Ok(match interface {
             Interface::CoSimulation => {

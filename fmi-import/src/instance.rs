@@ -29,6 +29,21 @@ macro_rules! ffi {
     }};
 }
 
+/// A Model Exchange getter of one array whose length the model description fixes.
+macro_rules! me_array_getter {
+    ($name:ident, $fmi:ident, $what:literal, $len:ident) => {
+        pub fn $name(&mut self, out: &mut [f64]) -> Result<(), FmuError> {
+            const CALL: &str = stringify!($fmi);
+            self.check_len(CALL, $what, out.len(), self.fmu.desc.info.$len)?;
+            if out.is_empty() {
+                return Ok(());
+            }
+            let raw = ffi!(self, $fmi(out.as_mut_ptr(), out.len()))?;
+            self.status(CALL, raw)
+        }
+    };
+}
+
 pub(crate) struct RawInstance {
     component: b::fmi2Component,
     lib: Arc<Library>,
@@ -396,68 +411,30 @@ impl RawInstance {
         self.status(CALL, raw)
     }
 
-    pub fn get_continuous_states(&mut self, x: &mut [f64]) -> Result<(), FmuError> {
-        const CALL: &str = "fmi2GetContinuousStates";
-        self.check_len(
-            CALL,
-            "the state vector",
-            x.len(),
-            self.fmu.desc.info.n_states,
-        )?;
-        if x.is_empty() {
-            return Ok(());
-        }
-        let raw = ffi!(self, fmi2GetContinuousStates(x.as_mut_ptr(), x.len()))?;
-        self.status(CALL, raw)
-    }
-
-    pub fn get_nominals(&mut self, nominals: &mut [f64]) -> Result<(), FmuError> {
-        const CALL: &str = "fmi2GetNominalsOfContinuousStates";
-        self.check_len(
-            CALL,
-            "the nominal vector",
-            nominals.len(),
-            self.fmu.desc.info.n_states,
-        )?;
-        if nominals.is_empty() {
-            return Ok(());
-        }
-        let raw = ffi!(
-            self,
-            fmi2GetNominalsOfContinuousStates(nominals.as_mut_ptr(), nominals.len())
-        )?;
-        self.status(CALL, raw)
-    }
-
-    pub fn get_derivatives(&mut self, dx: &mut [f64]) -> Result<(), FmuError> {
-        const CALL: &str = "fmi2GetDerivatives";
-        self.check_len(
-            CALL,
-            "the derivative vector",
-            dx.len(),
-            self.fmu.desc.info.n_states,
-        )?;
-        if dx.is_empty() {
-            return Ok(());
-        }
-        let raw = ffi!(self, fmi2GetDerivatives(dx.as_mut_ptr(), dx.len()))?;
-        self.status(CALL, raw)
-    }
-
-    pub fn get_event_indicators(&mut self, z: &mut [f64]) -> Result<(), FmuError> {
-        const CALL: &str = "fmi2GetEventIndicators";
-        self.check_len(
-            CALL,
-            "the indicator vector",
-            z.len(),
-            self.fmu.desc.info.n_event_indicators,
-        )?;
-        if z.is_empty() {
-            return Ok(());
-        }
-        let raw = ffi!(self, fmi2GetEventIndicators(z.as_mut_ptr(), z.len()))?;
-        self.status(CALL, raw)
-    }
+    me_array_getter!(
+        get_continuous_states,
+        fmi2GetContinuousStates,
+        "the state vector",
+        n_states
+    );
+    me_array_getter!(
+        get_nominals,
+        fmi2GetNominalsOfContinuousStates,
+        "the nominal vector",
+        n_states
+    );
+    me_array_getter!(
+        get_derivatives,
+        fmi2GetDerivatives,
+        "the derivative vector",
+        n_states
+    );
+    me_array_getter!(
+        get_event_indicators,
+        fmi2GetEventIndicators,
+        "the indicator vector",
+        n_event_indicators
+    );
 
     pub fn enter_event_mode(&mut self) -> Result<(), FmuError> {
         const CALL: &str = "fmi2EnterEventMode";

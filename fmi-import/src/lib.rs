@@ -11,10 +11,10 @@
 //! `fmi2Warning` results are logged with `log::warn!` and are not errors.
 //!
 //! ```no_run
-//! use fmi_import::{Fmu, Interface, InstanceOptions};
+//! use fmi_import::{Fmu, Interface, UnitOptions};
 //! let fmu = Fmu::load("dist/CE150Plant.fmu")?;
 //! let u1 = fmu.info().variable("u1").expect("input u1").vr;
-//! let mut plant = fmu.instantiate("plant", Interface::CoSimulation, &InstanceOptions::default())?;
+//! let mut plant = fmu.instantiate("plant", Interface::CoSimulation, &UnitOptions::default())?;
 //! plant.setup_experiment(0.0, Some(10.0), None)?;
 //! plant.enter_initialization()?;
 //! plant.exit_initialization()?;
@@ -39,4 +39,4 @@ pub use fmu::Fmu;
 pub use model_info::{
     Causality, DefaultExperiment, Initial, ModelInfo, VarInfo, VarType, Variability,
 };
-pub use unit::{CoSimUnit, InstanceOptions, Interface};
+pub use unit::{CoSimUnit, Interface, UnitOptions};

@@ -26,7 +26,7 @@ use crate::error::{FmuError, ImportError, Status};
 use crate::fmu::Shared;
 use crate::instance::RawInstance;
 use crate::model_info::{ModelInfo, VarType, Variability};
-use crate::unit::{CoSimUnit, InstanceOptions, Interface};
+use crate::unit::{CoSimUnit, Interface, UnitOptions};
 
 /// Relative tolerance when neither the master nor the default experiment gives one.
 const DEFAULT_TOLERANCE: f64 = 1e-6;
@@ -54,7 +54,7 @@ pub(crate) struct MeUnit {
     x: Vec<f64>,
     t: f64,
     mode: Mode,
-    opts: InstanceOptions,
+    opts: UnitOptions,
     /// Tolerance given to `setup_experiment`, if any.
     setup_tolerance: Option<f64>,
     /// Indicators at `t` before the inputs changed (valid while `inputs_changed`).
@@ -185,11 +185,7 @@ fn crossed(z0: f64, z1: f64) -> bool {
 }
 
 impl MeUnit {
-    pub fn new(
-        fmu: Arc<Shared>,
-        name: &str,
-        opts: &InstanceOptions,
-    ) -> Result<MeUnit, ImportError> {
+    pub fn new(fmu: Arc<Shared>, name: &str, opts: &UnitOptions) -> Result<MeUnit, ImportError> {
         let info = &fmu.desc.info;
         let (n_x, n_z) = (info.n_states, info.n_event_indicators);
         let continuous_reals = info

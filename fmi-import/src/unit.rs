@@ -21,7 +21,7 @@ impl Interface {
 
 /// Per-instance settings.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct InstanceOptions {
+pub struct UnitOptions {
     /// Passed to `fmi2Instantiate`: lets the FMU log debug messages.
     pub logging_on: bool,
     /// Relative tolerance: for ME the master's solver tolerance, for CS the value handed to

@@ -11,8 +11,7 @@ use std::sync::OnceLock;
 
 use common::scratch;
 use fmi_import::{
-    Causality, CoSimUnit, Fmu, ImportError, Initial, InstanceOptions, Interface, VarType,
-    Variability,
+    Causality, CoSimUnit, Fmu, ImportError, Initial, Interface, UnitOptions, VarType, Variability,
 };
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -77,14 +76,14 @@ fn vr(fmu: &Fmu, name: &str) -> u32 {
 }
 
 fn start(fmu: &Fmu, name: &str, interface: Interface) -> Box<dyn CoSimUnit> {
-    start_with(fmu, name, interface, &InstanceOptions::default())
+    start_with(fmu, name, interface, &UnitOptions::default())
 }
 
 fn start_with(
     fmu: &Fmu,
     name: &str,
     interface: Interface,
-    opts: &InstanceOptions,
+    opts: &UnitOptions,
 ) -> Box<dyn CoSimUnit> {
     let mut u = fmu.instantiate(name, interface, opts).unwrap();
     u.setup_experiment(0.0, None, None).unwrap();
@@ -253,7 +252,7 @@ fn model_exchange_and_co_simulation_agree_within_a_hundredth_degree() {
         let mut cs = start(fmu, "cs", Interface::CoSimulation);
         let h = 0.01;
         // Steps up to the communication step: the adaptive solver, not a 1 ms grid like CS's.
-        let opts = InstanceOptions {
+        let opts = UnitOptions {
             max_solver_step: Some(h),
             ..Default::default()
         };

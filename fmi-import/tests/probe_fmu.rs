@@ -9,8 +9,7 @@ use std::sync::{Mutex, OnceLock};
 
 use common::{copy_dir, scratch, with_probe, zip_dir};
 use fmi_import::{
-    Causality, CoSimUnit, Fmu, ImportError, InstanceOptions, Interface, Status, VarType,
-    Variability,
+    Causality, CoSimUnit, Fmu, ImportError, Interface, Status, UnitOptions, VarType, Variability,
 };
 
 // Value references from tests/fixtures/probe/modelDescription.xml.
@@ -30,7 +29,7 @@ fn start(
     reals: &[(u32, f64)],
     fail: i32,
 ) -> Box<dyn CoSimUnit> {
-    let opts = InstanceOptions {
+    let opts = UnitOptions {
         tolerance: Some(1e-9),
         ..Default::default()
     };
@@ -296,11 +295,7 @@ fn units_can_run_on_another_thread() {
     with_probe(|dir| {
         let fmu = Fmu::load(dir).unwrap();
         let mut u = fmu
-            .instantiate_send(
-                "thread",
-                Interface::ModelExchange,
-                &InstanceOptions::default(),
-            )
+            .instantiate_send("thread", Interface::ModelExchange, &UnitOptions::default())
             .unwrap();
         let x = std::thread::spawn(move || {
             u.setup_experiment(0.0, None, None).unwrap();
@@ -441,7 +436,7 @@ fn import_errors_name_the_file_and_the_problem() {
         .unwrap();
         let fmu = Fmu::load(&wrong_guid).unwrap();
         let e = fmu
-            .instantiate("g", Interface::CoSimulation, &InstanceOptions::default())
+            .instantiate("g", Interface::CoSimulation, &UnitOptions::default())
             .map(|_| ())
             .unwrap_err();
         assert!(matches!(e, ImportError::Instantiation { .. }), "{e}");
@@ -464,7 +459,7 @@ fn import_errors_name_the_file_and_the_problem() {
         let fmu = Fmu::load(&me_only).unwrap();
         assert_eq!(fmu.info().cs_model_identifier, None);
         let e = fmu
-            .instantiate("cs", Interface::CoSimulation, &InstanceOptions::default())
+            .instantiate("cs", Interface::CoSimulation, &UnitOptions::default())
             .map(|_| ())
             .unwrap_err();
         assert!(matches!(e, ImportError::UnsupportedInterface { .. }), "{e}");
@@ -473,7 +468,7 @@ fn import_errors_name_the_file_and_the_problem() {
             "{e}"
         );
         assert!(
-            fmu.instantiate("me", Interface::ModelExchange, &InstanceOptions::default())
+            fmu.instantiate("me", Interface::ModelExchange, &UnitOptions::default())
                 .is_ok()
         );
 

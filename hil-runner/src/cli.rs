@@ -6,7 +6,7 @@
 use crate::ce150;
 use crate::config::{Config, FmuEntry, InterfaceKind, parse_set};
 use crate::figures;
-use crate::fmi::{Causality, CoSimUnit, Fmu, InstanceOptions, Interface, ModelInfo};
+use crate::fmi::{Causality, CoSimUnit, Fmu, UnitOptions, Interface, ModelInfo};
 use crate::metrics::RunMetrics;
 use crate::report;
 use crate::run::{self, RunOptions, UnitLoader, write_json};
@@ -111,7 +111,7 @@ impl UnitLoader for FmuLoader {
             InterfaceKind::Cs => Interface::CoSimulation,
             InterfaceKind::Me => Interface::ModelExchange,
         };
-        let opts = InstanceOptions {
+        let opts = UnitOptions {
             logging_on: log::log_enabled!(target: "fmu", log::Level::Debug),
             tolerance: self.tolerance,
             max_solver_step: None,

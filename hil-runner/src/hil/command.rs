@@ -33,7 +33,7 @@ use super::signals;
 use super::world::PlantWorld;
 use crate::cli::{ExperimentArgs, FmuLoader};
 use crate::config::{Config, FmuEntry, InterfaceKind};
-use crate::fmi::{CoSimUnit, Fmu, InstanceOptions, Interface};
+use crate::fmi::{CoSimUnit, Fmu, UnitOptions, Interface};
 use crate::report;
 use crate::run::{self, DEFAULT_STEP, UnitLoader, write_json};
 use crate::system::{StartValue, steps_between};
@@ -197,7 +197,7 @@ impl PlantSetup {
             values.push((name.clone(), StartValue::Real(base * factor)));
         }
         let unit: Box<dyn CoSimUnit> =
-            fmu.instantiate("emulated_plant", interface, &InstanceOptions::default())?;
+            fmu.instantiate("emulated_plant", interface, &UnitOptions::default())?;
         PlantWorld::new(unit, self.hil.wiring.clone(), &values, self.t0)
             .map_err(|e| anyhow!("emulated plant {}: {e}", self.entry.path.display()))
     }
