@@ -6,7 +6,7 @@
 use crate::ce150;
 use crate::config::{Config, FmuEntry, InterfaceKind, parse_set};
 use crate::figures;
-use crate::fmi::{Causality, CoSimUnit, Fmu, UnitOptions, Interface, ModelInfo};
+use crate::fmi::{Causality, CoSimUnit, Fmu, Interface, ModelInfo, UnitOptions};
 use crate::metrics::RunMetrics;
 use crate::report;
 use crate::run::{self, RunOptions, UnitLoader, write_json};

@@ -2,6 +2,6 @@
 //! crate names `crate::fmi::…` only, so the import layer is swapped in one place.
 
 pub use fmi_import::{
-    Causality, CoSimUnit, DefaultExperiment, Fmu, FmuError, ImportError, Initial, UnitOptions,
-    Interface, ModelInfo, Status, VarInfo, VarType, Variability,
+    Causality, CoSimUnit, DefaultExperiment, Fmu, FmuError, ImportError, Initial, Interface,
+    ModelInfo, Status, UnitOptions, VarInfo, VarType, Variability,
 };

@@ -26,14 +26,14 @@
 
 use super::adapter::{self, HilReport, Mf624Plant, SharedReport};
 use super::config::HilConfig;
-use super::device::{EmulatedBackend, LatencyClock};
+use super::device::{CardBackend, EmulatedBackend, LatencyClock};
 use super::faults::FaultSpec;
 use super::rt_loop::{ClockKind, Pacer, parse_overrun};
 use super::signals;
 use super::world::PlantWorld;
 use crate::cli::{ExperimentArgs, FmuLoader};
 use crate::config::{Config, FmuEntry, InterfaceKind};
-use crate::fmi::{CoSimUnit, Fmu, UnitOptions, Interface};
+use crate::fmi::{CoSimUnit, Fmu, Interface, UnitOptions};
 use crate::report;
 use crate::run::{self, DEFAULT_STEP, UnitLoader, write_json};
 use crate::system::{StartValue, steps_between};
@@ -212,41 +212,39 @@ impl PlantSetup {
         )
         .map_err(anyhow::Error::msg)?;
         let final_json = Some(self.final_json.clone());
-        let unit: Box<dyn CoSimUnit> = match self.device {
+        match self.device {
             Device::Emulated => {
                 let latency = match self.clock {
                     ClockKind::Virtual => LatencyClock::Virtual(self.virtual_clock.clone()),
                     ClockKind::Wall => LatencyClock::Wall,
                 };
                 let bus = EmulatedBackend::new(self.world_unit()?, self.faults.clone(), latency);
-                Box::new(
-                    Mf624Plant::new(
-                        PLANT_INSTANCE,
-                        bus,
-                        pacer,
-                        &self.hil,
-                        final_json,
-                        self.report.clone(),
-                    )
-                    .map_err(anyhow::Error::msg)?,
-                )
+                self.adapter(bus, pacer, final_json)
             }
             Device::Uio(n) => {
                 let bus = UioBus::open_index(n).with_context(|| format!("opening /dev/uio{n}"))?;
-                Box::new(
-                    Mf624Plant::new(
-                        PLANT_INSTANCE,
-                        bus,
-                        pacer,
-                        &self.hil,
-                        final_json,
-                        self.report.clone(),
-                    )
-                    .map_err(anyhow::Error::msg)?,
-                )
+                self.adapter(bus, pacer, final_json)
             }
-        };
-        Ok(unit)
+        }
+    }
+
+    /// The same adapter over either card: only how the registers are reached differs.
+    fn adapter<B: CardBackend + 'static>(
+        &self,
+        bus: B,
+        pacer: Pacer,
+        final_json: Option<PathBuf>,
+    ) -> Result<Box<dyn CoSimUnit>> {
+        let plant = Mf624Plant::new(
+            PLANT_INSTANCE,
+            bus,
+            pacer,
+            &self.hil,
+            final_json,
+            self.report.clone(),
+        )
+        .map_err(anyhow::Error::msg)?;
+        Ok(Box::new(plant))
     }
 }
 
