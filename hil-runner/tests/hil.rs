@@ -222,6 +222,43 @@ fn wall_clock_run_produces_the_timing_summary() {
 }
 
 #[test]
+fn wall_clock_run_reports_spin_pinning_and_timer_slack() {
+    if !fmus_present() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let out = run(&[
+        "hil",
+        "--clock",
+        "wall",
+        "--stop",
+        "1",
+        "--spin-us",
+        "200",
+        "--cpu",
+        "0",
+        "--no-plot",
+        "--out",
+        d,
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let m = json(&dir.path().join("metrics.json"));
+    let rt = &m["hil"]["realtime"];
+    assert_eq!(rt["spin_us"], 200, "{rt}");
+    assert!(rt["timer_slack_ns"].is_u64(), "{rt}");
+    // CPU 0 is granted unless a cpuset excludes it, which the warning then says.
+    let warning = rt["warning"].as_str().unwrap_or("");
+    assert!(
+        rt["cpu"] == 0 || (rt["cpu"].is_null() && warning.contains("could not pin")),
+        "{rt}"
+    );
+    assert_eq!(m["timing"]["cycles"], 1001);
+    assert_card_safe(dir.path());
+    assert_rows_up_to_the_stop(dir.path(), 1.0);
+}
+
+#[test]
 fn every_injected_fault_stops_with_the_card_safe() {
     if !fmus_present() {
         return;

@@ -1,10 +1,11 @@
 //! Measures the timer on this machine: `cargo run -p realtime --example jitter -- [cycles]
-//! [period_us] [priority]`; priority 0 keeps normal scheduling. Prints what real-time treatment
-//! was granted and the statistics.
+//! [period_us] [priority] [spin_us]`; priority 0 keeps normal scheduling, spin_us busy-waits
+//! that long before each deadline. Prints what real-time treatment was granted and the
+//! statistics.
 
 use std::time::Duration;
 
-use realtime::{OverrunPolicy, PeriodicTimer, try_realtime};
+use realtime::{MonotonicClock, OverrunPolicy, PeriodicTimer, try_realtime};
 
 fn main() {
     let mut args = std::env::args().skip(1).map(|a| a.parse::<u64>());
@@ -19,9 +20,10 @@ fn main() {
     let cycles = next(2000, "cycles");
     let period_us = next(1000, "period_us");
     let priority = next(80, "priority") as i32;
+    let spin_us = next(0, "spin_us");
 
     if priority > 0 {
-        let status = try_realtime(priority);
+        let status = try_realtime(priority, None);
         if let Some(w) = &status.warning {
             eprintln!("warning: {w}");
         }
@@ -30,8 +32,12 @@ fn main() {
             status.sched_fifo, status.priority, status.memory_locked
         );
     }
-    let mut timer = match PeriodicTimer::new(Duration::from_micros(period_us), OverrunPolicy::Count)
-    {
+    let clock = MonotonicClock::with_spin(Duration::from_micros(spin_us));
+    let mut timer = match PeriodicTimer::with_clock(
+        clock,
+        Duration::from_micros(period_us),
+        OverrunPolicy::Count,
+    ) {
         Ok(t) => t,
         Err(e) => {
             eprintln!("{e}");

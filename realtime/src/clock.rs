@@ -15,44 +15,86 @@ pub trait Clock {
 
 /// CLOCK_MONOTONIC with `clock_nanosleep(TIMER_ABSTIME)`: sleeping to an absolute deadline
 /// does not accumulate the error a relative sleep would.
+///
+/// With a spin margin the clock sleeps only until `deadline − margin` and busy-waits the rest:
+/// the wake-up latency of the kernel timer (interrupt, scheduler, on a VM the hypervisor) is
+/// then hidden up to the margin, at the cost of one core busy for that long every period.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct MonotonicClock;
+pub struct MonotonicClock {
+    spin_ns: u64,
+}
 
 const NS_PER_S: u64 = 1_000_000_000;
 
+impl MonotonicClock {
+    /// Sleeps all the way to each deadline.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Sleeps to `margin` before each deadline, then busy-waits to it.
+    pub fn with_spin(margin: Duration) -> Self {
+        Self {
+            spin_ns: margin.as_nanos().min(u128::from(u64::MAX)) as u64,
+        }
+    }
+
+    /// The busy-wait margin before each deadline.
+    pub fn spin(&self) -> Duration {
+        Duration::from_nanos(self.spin_ns)
+    }
+}
+
+/// Current CLOCK_MONOTONIC time [ns].
+fn monotonic_ns() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; CLOCK_MONOTONIC always exists on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    ts.tv_sec as u64 * NS_PER_S + ts.tv_nsec as u64
+}
+
 impl Clock for MonotonicClock {
     fn now_ns(&mut self) -> u64 {
-        let mut ts = libc::timespec {
-            tv_sec: 0,
-            tv_nsec: 0,
-        };
-        // SAFETY: `ts` is a valid, writable timespec; CLOCK_MONOTONIC always exists on Linux.
-        unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
-        ts.tv_sec as u64 * NS_PER_S + ts.tv_nsec as u64
+        monotonic_ns()
     }
 
     fn sleep_until_ns(&mut self, deadline_ns: u64) -> io::Result<()> {
-        let ts = libc::timespec {
-            tv_sec: (deadline_ns / NS_PER_S) as libc::time_t,
-            tv_nsec: (deadline_ns % NS_PER_S) as libc::c_long,
-        };
-        loop {
-            // SAFETY: `ts` is a valid timespec; the remaining-time pointer may be null with
-            // TIMER_ABSTIME.
-            let rc = unsafe {
-                libc::clock_nanosleep(
-                    libc::CLOCK_MONOTONIC,
-                    libc::TIMER_ABSTIME,
-                    &ts,
-                    std::ptr::null_mut(),
-                )
-            };
-            match rc {
-                0 => return Ok(()),
-                // A signal interrupted the sleep; the deadline is absolute, so just retry.
-                libc::EINTR => continue,
-                err => return Err(io::Error::from_raw_os_error(err)),
+        if self.spin_ns > 0 {
+            sleep_until(deadline_ns.saturating_sub(self.spin_ns))?;
+            while monotonic_ns() < deadline_ns {
+                std::hint::spin_loop();
             }
+            return Ok(());
+        }
+        sleep_until(deadline_ns)
+    }
+}
+
+/// `clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME)` to `deadline_ns`, retried on signals.
+fn sleep_until(deadline_ns: u64) -> io::Result<()> {
+    let ts = libc::timespec {
+        tv_sec: (deadline_ns / NS_PER_S) as libc::time_t,
+        tv_nsec: (deadline_ns % NS_PER_S) as libc::c_long,
+    };
+    loop {
+        // SAFETY: `ts` is a valid timespec; the remaining-time pointer may be null with
+        // TIMER_ABSTIME.
+        let rc = unsafe {
+            libc::clock_nanosleep(
+                libc::CLOCK_MONOTONIC,
+                libc::TIMER_ABSTIME,
+                &ts,
+                std::ptr::null_mut(),
+            )
+        };
+        match rc {
+            0 => return Ok(()),
+            // A signal interrupted the sleep; the deadline is absolute, so just retry.
+            libc::EINTR => continue,
+            err => return Err(io::Error::from_raw_os_error(err)),
         }
     }
 }

@@ -1,6 +1,7 @@
 //! Periodic real-time loops on Linux: absolute deadlines on CLOCK_MONOTONIC
 //! (`clock_nanosleep(TIMER_ABSTIME)`), per-cycle timing statistics, an overrun policy,
-//! SCHED_FIFO and mlockall when permitted, and a virtual clock for deterministic runs.
+//! SCHED_FIFO, mlockall, minimal timer slack and CPU pinning when permitted, an optional
+//! busy-wait margin before each deadline, and a virtual clock for deterministic runs.
 //!
 //! ```
 //! use std::time::Duration;
@@ -23,6 +24,6 @@ mod stats;
 mod timer;
 
 pub use clock::{Clock, MonotonicClock, VirtualClock};
-pub use sched::{RealtimeStatus, try_realtime};
+pub use sched::{RealtimeStatus, allowed_cpus, pin_to_cpu, try_realtime};
 pub use stats::{TimingRecorder, TimingStats, percentile};
 pub use timer::{OverrunPolicy, PeriodicTimer, Tick, TimerError};

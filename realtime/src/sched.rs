@@ -1,6 +1,7 @@
 //! Asking Linux for real-time treatment: SCHED_FIFO for the calling thread and locked memory
-//! for the process. Both need privileges (root, CAP_SYS_NICE / CAP_IPC_LOCK, or rtprio and
-//! memlock limits); without them the loop still runs, with a warning.
+//! for the process (both need privileges: root, CAP_SYS_NICE / CAP_IPC_LOCK, or rtprio and
+//! memlock limits), the smallest timer slack, and optionally one CPU for the thread. Without
+//! them the loop still runs, with a warning.
 
 use std::io;
 
@@ -12,14 +13,21 @@ pub struct RealtimeStatus {
     pub priority: i32,
     /// All current and future pages of the process are locked in RAM.
     pub memory_locked: bool,
+    /// The thread's timer slack as read back [ns]. Linux lets a normal thread's sleep end
+    /// up to this late (50 µs by default) to batch wake-ups; recent kernels report 0 for a
+    /// SCHED_FIFO thread.
+    pub timer_slack_ns: Option<u64>,
+    /// The one CPU the thread is pinned to, when asked for and granted.
+    pub cpu: Option<usize>,
     /// What was not obtained and how to get it; `None` when everything succeeded.
     pub warning: Option<String>,
 }
 
-/// Switches the calling thread to SCHED_FIFO at `priority` (clamped to the valid range) and
-/// locks the process memory (`mlockall(MCL_CURRENT | MCL_FUTURE)`). Never fails: whatever was
-/// not permitted is described in `warning`. Call it from the thread that runs the loop.
-pub fn try_realtime(priority: i32) -> RealtimeStatus {
+/// Switches the calling thread to SCHED_FIFO at `priority` (clamped to the valid range),
+/// locks the process memory (`mlockall(MCL_CURRENT | MCL_FUTURE)`), sets the thread's timer
+/// slack to 1 ns and, with `cpu`, pins the thread to that CPU. Never fails: whatever was not
+/// permitted is described in `warning`. Call it from the thread that runs the loop.
+pub fn try_realtime(priority: i32, cpu: Option<usize>) -> RealtimeStatus {
     let mut warnings = Vec::new();
     // SAFETY: plain queries without pointers.
     let (min, max) = unsafe {
@@ -56,14 +64,68 @@ pub fn try_realtime(priority: i32) -> RealtimeStatus {
              raise the memlock limit (ulimit -l)"
         ));
     }
+    // SAFETY: PR_SET_TIMERSLACK takes an integer; PR_GET_TIMERSLACK returns it.
+    let timer_slack_ns = unsafe {
+        libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong);
+        libc::prctl(libc::PR_GET_TIMERSLACK)
+    };
+    let timer_slack_ns = u64::try_from(timer_slack_ns).ok();
+    let cpu = cpu.and_then(|c| match pin_to_cpu(c) {
+        Ok(()) => Some(c),
+        Err(e) => {
+            warnings.push(format!("could not pin the loop to CPU {c}: {e}"));
+            None
+        }
+    });
     RealtimeStatus {
         sched_fifo,
         priority: prio,
         memory_locked,
+        timer_slack_ns,
+        cpu,
         warning: if warnings.is_empty() {
             None
         } else {
             Some(warnings.join("; "))
         },
     }
+}
+
+/// Restricts the calling thread to CPU `cpu` (`sched_setaffinity`). Fails for a CPU number
+/// beyond the kernel's set size or one the process may not use (offline, outside its cpuset).
+pub fn pin_to_cpu(cpu: usize) -> io::Result<()> {
+    // SAFETY: cpu_set_t is plain data; all-zero bytes are the empty set.
+    let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+    if cpu >= 8 * std::mem::size_of::<libc::cpu_set_t>() {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            format!("CPU {cpu} is beyond the largest CPU number this build can address"),
+        ));
+    }
+    // SAFETY: `cpu` is within the set's bit range (checked above).
+    unsafe { libc::CPU_SET(cpu, &mut set) };
+    // SAFETY: `set` is a valid cpu_set_t of the size passed; pid 0 is the calling thread.
+    let rc = unsafe { libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) };
+    if rc == 0 {
+        Ok(())
+    } else {
+        Err(io::Error::last_os_error())
+    }
+}
+
+/// The CPUs the calling thread may run on (`sched_getaffinity`).
+pub fn allowed_cpus() -> io::Result<Vec<usize>> {
+    // SAFETY: cpu_set_t is plain data; all-zero bytes are the empty set.
+    let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+    // SAFETY: `set` is a writable cpu_set_t of the size passed; pid 0 is the calling thread.
+    let rc =
+        unsafe { libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) };
+    if rc != 0 {
+        return Err(io::Error::last_os_error());
+    }
+    let bits = 8 * std::mem::size_of::<libc::cpu_set_t>();
+    // SAFETY: every index is within the set's bit range.
+    Ok((0..bits)
+        .filter(|&c| unsafe { libc::CPU_ISSET(c, &set) })
+        .collect())
 }

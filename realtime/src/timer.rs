@@ -90,7 +90,7 @@ pub struct PeriodicTimer<C: Clock = MonotonicClock> {
 impl PeriodicTimer<MonotonicClock> {
     /// A timer on CLOCK_MONOTONIC.
     pub fn new(period: Duration, policy: OverrunPolicy) -> Result<Self, TimerError> {
-        Self::with_clock(MonotonicClock, period, policy)
+        Self::with_clock(MonotonicClock::new(), period, policy)
     }
 }
 

@@ -4,8 +4,8 @@
 use std::time::Duration;
 
 use realtime::{
-    OverrunPolicy, PeriodicTimer, TimerError, TimingRecorder, VirtualClock, percentile,
-    try_realtime,
+    Clock, MonotonicClock, OverrunPolicy, PeriodicTimer, TimerError, TimingRecorder, VirtualClock,
+    allowed_cpus, percentile, pin_to_cpu, try_realtime,
 };
 
 const MS: u64 = 1_000_000;
@@ -180,7 +180,9 @@ fn real_run_of_200_cycles() {
 #[test]
 fn try_realtime_reports_instead_of_failing() {
     // In a thread of its own, so a granted SCHED_FIFO ends with it.
-    let status = std::thread::spawn(|| try_realtime(1000)).join().unwrap();
+    let status = std::thread::spawn(|| try_realtime(1000, None))
+        .join()
+        .unwrap();
     assert_eq!(
         status.priority, 99,
         "Linux SCHED_FIFO priorities are 1..=99"
@@ -199,4 +201,84 @@ fn try_realtime_reports_instead_of_failing() {
         w.contains("mlockall not permitted"),
         "{w}"
     );
+}
+
+#[test]
+fn spinning_clock_never_returns_before_the_deadline() {
+    let mut clock = MonotonicClock::with_spin(Duration::from_micros(300));
+    assert_eq!(clock.spin(), Duration::from_micros(300));
+    let mut timer =
+        PeriodicTimer::with_clock(clock, Duration::from_micros(500), OverrunPolicy::Count).unwrap();
+    for _ in 0..100 {
+        let tick = timer.wait_next().unwrap();
+        assert!(tick.wake_ns >= tick.deadline_ns, "{tick:?}");
+    }
+    // A deadline in the past (or inside the margin) returns at once, without sleeping to it.
+    let now = clock.now_ns();
+    clock.sleep_until_ns(now.saturating_sub(1_000_000)).unwrap();
+    let d = clock.now_ns() + 100_000; // 100 µs ahead: entirely inside the 300 µs margin
+    clock.sleep_until_ns(d).unwrap();
+    assert!(clock.now_ns() >= d);
+    assert_eq!(timer.finish().cycles, 100);
+}
+
+/// The calling thread's timer slack as the kernel reports it [ns].
+fn thread_timer_slack() -> i32 {
+    // SAFETY: PR_GET_TIMERSLACK takes no pointer.
+    unsafe { libc::prctl(libc::PR_GET_TIMERSLACK) }
+}
+
+#[test]
+fn try_realtime_sets_the_smallest_timer_slack() {
+    let before = thread_timer_slack();
+    let (status, after) = std::thread::spawn(|| (try_realtime(10, None), thread_timer_slack()))
+        .join()
+        .unwrap();
+    // 1 ns as asked; a SCHED_FIFO thread has none at all on recent kernels.
+    let want: &[u64] = if status.sched_fifo { &[0, 1] } else { &[1] };
+    let slack = status.timer_slack_ns.expect("PR_GET_TIMERSLACK answers");
+    assert!(want.contains(&slack), "{status:?}");
+    assert_eq!(u64::try_from(after), Ok(slack));
+    assert_eq!(status.cpu, None);
+    // Only the loop's thread changed.
+    assert_eq!(thread_timer_slack(), before);
+}
+
+#[test]
+fn pinning_restricts_the_thread_to_one_cpu() {
+    let cpus = allowed_cpus().unwrap();
+    assert!(!cpus.is_empty());
+    let last = *cpus.last().unwrap();
+    let (status, now) = std::thread::spawn(move || {
+        let s = try_realtime(10, Some(last));
+        (s, allowed_cpus().unwrap())
+    })
+    .join()
+    .unwrap();
+    assert_eq!(status.cpu, Some(last), "{status:?}");
+    assert_eq!(now, vec![last]);
+    // The test thread keeps its own set.
+    assert_eq!(allowed_cpus().unwrap(), cpus);
+}
+
+#[test]
+fn pinning_to_a_cpu_that_is_not_there_is_reported() {
+    let e = std::thread::spawn(|| pin_to_cpu(1 << 20))
+        .join()
+        .unwrap()
+        .unwrap_err();
+    assert_eq!(e.kind(), std::io::ErrorKind::InvalidInput, "{e}");
+    // A CPU number the set can hold but this machine does not have (the last bit).
+    let absent = 8 * 128 - 1;
+    if !allowed_cpus().unwrap().contains(&absent) {
+        let s = std::thread::spawn(move || try_realtime(10, Some(absent)))
+            .join()
+            .unwrap();
+        assert_eq!(s.cpu, None);
+        let w = s.warning.expect("a refused CPU is reported");
+        assert!(
+            w.contains(&format!("could not pin the loop to CPU {absent}")),
+            "{w}"
+        );
+    }
 }

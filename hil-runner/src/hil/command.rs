@@ -43,6 +43,7 @@ use mf624::uio::UioBus;
 use realtime::{OverrunPolicy, RealtimeStatus, VirtualClock, try_realtime};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
+use std::time::Duration;
 
 /// The instance the adapter replaces.
 pub const PLANT_INSTANCE: &str = "plant";
@@ -79,6 +80,13 @@ pub struct HilArgs {
     /// SCHED_FIFO priority of the loop on the wall clock.
     #[arg(long, default_value_t = 80)]
     pub priority: i32,
+    /// Pin the loop's thread to this CPU (wall clock).
+    #[arg(long, value_name = "N")]
+    pub cpu: Option<usize>,
+    /// Busy-wait this long before each deadline instead of sleeping to it [µs] (wall clock):
+    /// hides the kernel timer's wake-up latency up to that margin, keeping one core busy.
+    #[arg(long, value_name = "US", default_value_t = 0)]
+    pub spin_us: u64,
 }
 
 /// Which card.
@@ -169,6 +177,7 @@ struct PlantSetup {
     h: f64,
     cycles: usize,
     virtual_clock: VirtualClock,
+    spin: Duration,
     final_json: PathBuf,
     report: SharedReport,
 }
@@ -208,6 +217,7 @@ impl PlantSetup {
             self.h,
             self.policy,
             self.virtual_clock.clone(),
+            self.spin,
             self.cycles,
         )
         .map_err(anyhow::Error::msg)?;
@@ -264,10 +274,12 @@ impl UnitLoader for HilLoader {
     }
 }
 
-fn realtime_json(rt: &Option<RealtimeStatus>) -> serde_json::Value {
+fn realtime_json(rt: &Option<RealtimeStatus>, spin_us: u64) -> serde_json::Value {
     match rt {
         Some(s) => serde_json::json!({
-            "sched_fifo": s.sched_fifo, "priority": s.priority, "memory_locked": s.memory_locked, "warning": s.warning,
+            "sched_fifo": s.sched_fifo, "priority": s.priority, "memory_locked": s.memory_locked,
+            "timer_slack_ns": s.timer_slack_ns, "cpu": s.cpu, "spin_us": spin_us,
+            "warning": s.warning,
         }),
         None => serde_json::Value::Null,
     }
@@ -280,6 +292,7 @@ pub fn timing_objects(
     clock: ClockKind,
     args_overrun: &str,
     rt: &Option<RealtimeStatus>,
+    spin_us: u64,
     faults: &[FaultSpec],
 ) -> (serde_json::Value, serde_json::Value) {
     let t = r.timing.unwrap_or_default();
@@ -303,7 +316,7 @@ pub fn timing_objects(
         "compute_p50_us": t.compute_p50_us,
         "compute_max_us": t.compute_max_us,
         "jitter_max_us": t.jitter_max_us,
-        "realtime": realtime_json(rt),
+        "realtime": realtime_json(rt, spin_us),
         "faults": faults.iter().map(|f| f.to_string()).collect::<Vec<_>>(),
         "disturbances_ignored": r.disturbances_ignored,
     });
@@ -390,6 +403,7 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
             h,
             cycles: steps_between(t0, stop, h),
             virtual_clock: VirtualClock::new(0),
+            spin: Duration::from_micros(args.spin_us),
             final_json: final_json.clone(),
             report: report.clone(),
         },
@@ -402,7 +416,7 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
         let worker = std::thread::Builder::new()
             .name("hil-loop".into())
             .spawn_scoped(scope, || {
-                let rt = (clock == ClockKind::Wall).then(|| try_realtime(args.priority));
+                let rt = (clock == ClockKind::Wall).then(|| try_realtime(args.priority, args.cpu));
                 if let Some(w) = rt.as_ref().and_then(|s| s.warning.as_deref()) {
                     eprintln!("warning: {w}");
                 }
@@ -426,7 +440,15 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
         crate::figures::run_figures(out, &title, &cfg.axes, &cfg.motors, &outcome.trace)?;
     }
     let r = adapter::lock(&report).clone();
-    let (timing, hil) = timing_objects(&r, &args.device, clock, &args.overrun, &rt, &faults);
+    let (timing, hil) = timing_objects(
+        &r,
+        &args.device,
+        clock,
+        &args.overrun,
+        &rt,
+        args.spin_us,
+        &faults,
+    );
     let mut doc = serde_json::to_value(&outcome.metrics)?;
     if let Some(map) = doc.as_object_mut() {
         map.insert("timing".into(), timing.clone());

@@ -58,6 +58,7 @@ impl Pacer {
         h: f64,
         policy: OverrunPolicy,
         clock: VirtualClock,
+        spin: Duration,
         cycles: usize,
     ) -> Result<Pacer, String> {
         if !(h.is_finite() && h > 0.0 && h < 1e6) {
@@ -69,7 +70,10 @@ impl Pacer {
             ClockKind::Virtual => {
                 Timer::Virtual(PeriodicTimer::with_clock(clock, period, policy).map_err(err)?)
             }
-            ClockKind::Wall => Timer::Wall(PeriodicTimer::new(period, policy).map_err(err)?),
+            ClockKind::Wall => Timer::Wall(
+                PeriodicTimer::with_clock(MonotonicClock::with_spin(spin), period, policy)
+                    .map_err(err)?,
+            ),
         };
         let mut pacer = Pacer {
             timer,
@@ -151,6 +155,7 @@ mod tests {
             1e-3,
             OverrunPolicy::StopAfter(2),
             clock.clone(),
+            Duration::ZERO,
             10,
         )
         .unwrap();
@@ -184,6 +189,7 @@ mod tests {
             2e-3,
             OverrunPolicy::Count,
             VirtualClock::default(),
+            Duration::from_micros(500),
             4,
         )
         .unwrap();
@@ -197,6 +203,7 @@ mod tests {
                 0.0,
                 OverrunPolicy::Count,
                 VirtualClock::default(),
+                Duration::ZERO,
                 1
             )
             .is_err()

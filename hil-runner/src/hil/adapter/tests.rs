@@ -11,6 +11,7 @@ use crate::run::{self, RunOptions, UnitLoader};
 use crate::testing::{fake_controller, fake_plant};
 use realtime::{OverrunPolicy, VirtualClock};
 use std::path::Path;
+use std::time::Duration;
 
 type Emulated = Mf624Plant<EmulatedBackend<PlantWorld>>;
 
@@ -29,7 +30,7 @@ fn adapter(
         PlantWorld::new(Box::new(fake_plant("plant")), cfg.wiring.clone(), &[], 0.0).unwrap();
     let faults = faults.iter().map(|f| f.parse().unwrap()).collect();
     let bus = EmulatedBackend::new(world, faults, LatencyClock::Virtual(clock.clone()));
-    let pacer = Pacer::new(ClockKind::Virtual, H, policy, clock, 10_000).unwrap();
+    let pacer = Pacer::new(ClockKind::Virtual, H, policy, clock, Duration::ZERO, 10_000).unwrap();
     let report = SharedReport::default();
     let p = Mf624Plant::new(
         "plant",
@@ -307,8 +308,15 @@ impl UnitLoader for Loader {
         let world = PlantWorld::new(Box::new(fake_plant("p")), cfg.wiring.clone(), &[], 0.0)
             .map_err(anyhow::Error::msg)?;
         let bus = EmulatedBackend::new(world, vec![], LatencyClock::Virtual(clock.clone()));
-        let pacer = Pacer::new(ClockKind::Virtual, H, OverrunPolicy::Count, clock, 5000)
-            .map_err(anyhow::Error::msg)?;
+        let pacer = Pacer::new(
+            ClockKind::Virtual,
+            H,
+            OverrunPolicy::Count,
+            clock,
+            Duration::ZERO,
+            5000,
+        )
+        .map_err(anyhow::Error::msg)?;
         let p = Mf624Plant::new(
             instance,
             bus,
