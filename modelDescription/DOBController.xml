@@ -118,7 +118,7 @@
       <Real unit="s" start="0.75"/>
     </ScalarVariable>
     <ScalarVariable name="Tc_ff" valueReference="113" description="Target lag of the reaction feed-forward's motor-lag compensator (0 = none)" causality="parameter" variability="fixed">
-      <Real unit="s" start="0.15"/>
+      <Real unit="s" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="k_psi" valueReference="114" description="Outer loop: convergence rate k (eq. 24) (elevation)" causality="parameter" variability="fixed">
       <Real unit="1/s" start="2.0"/>
@@ -169,16 +169,16 @@
       <Real unit="rad" displayUnit="deg" start="0.0017453292519943296"/>
     </ScalarVariable>
     <ScalarVariable name="k_phi" valueReference="130" description="Outer loop: convergence rate k (eq. 24) (azimuth)" causality="parameter" variability="fixed">
-      <Real unit="1/s" start="1.5"/>
-    </ScalarVariable>
-    <ScalarVariable name="k1_phi" valueReference="131" description="Outer loop: sliding-surface slope k1 (eq. 15) (azimuth)" causality="parameter" variability="fixed">
       <Real unit="1/s" start="2.5"/>
     </ScalarVariable>
+    <ScalarVariable name="k1_phi" valueReference="131" description="Outer loop: sliding-surface slope k1 (eq. 15) (azimuth)" causality="parameter" variability="fixed">
+      <Real unit="1/s" start="3.0"/>
+    </ScalarVariable>
     <ScalarVariable name="l1_phi" valueReference="132" description="Observer coefficient l1 (eqs. 29-34): product of the pole magnitudes (azimuth)" causality="parameter" variability="fixed">
-      <Real unit="1/s2" start="400.0"/>
+      <Real unit="1/s2" start="100.0"/>
     </ScalarVariable>
     <ScalarVariable name="l2_phi" valueReference="133" description="Observer coefficient l2: sum of the pole magnitudes (azimuth)" causality="parameter" variability="fixed">
-      <Real unit="1/s" start="40.0"/>
+      <Real unit="1/s" start="20.0"/>
     </ScalarVariable>
     <ScalarVariable name="aN_phi" valueReference="134" description="Nominal inertia a_N (azimuth)" causality="parameter" variability="fixed">
       <Real unit="kg.m2" start="0.002"/>
@@ -223,7 +223,7 @@
       <Real unit="MU/s" start="0.25"/>
     </ScalarVariable>
     <ScalarVariable name="Trest_phi" valueReference="148" description="Rest time after which an unchanged measurement holds the observer (0 = never) (azimuth)" causality="parameter" variability="fixed">
-      <Real unit="s" start="0.3"/>
+      <Real unit="s" start="0.2"/>
     </ScalarVariable>
     <ScalarVariable name="dumax_phi" valueReference="149" description="Slew-rate limit of the motor command (0 = none) (azimuth)" causality="parameter" variability="fixed">
       <Real unit="MU/s" start="0.0"/>
@@ -238,13 +238,19 @@
       <Real unit="rad" displayUnit="deg" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="vobs_phi" valueReference="153" description="Share of the observer's model-based velocity in the error rate, the rest from the velocity filter (0 = filter only) (azimuth)" causality="parameter" variability="fixed">
-      <Real start="0.0"/>
+      <Real start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="Tu_phi" valueReference="154" description="Time constant of the motor command low-pass (0 = none) (azimuth)" causality="parameter" variability="fixed">
       <Real unit="s" start="0.02"/>
     </ScalarVariable>
     <ScalarVariable name="db_phi" valueReference="155" description="Settle band: at rest within it around a settled reference the observer is held and the Coulomb push is off (0 = none) (azimuth)" causality="parameter" variability="fixed">
       <Real unit="rad" displayUnit="deg" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="Tc_psi" valueReference="156" description="Target lag of the motor-lag compensator on the command, dob and pd modes (0 = none) (elevation)" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="Tc_phi" valueReference="157" description="Target lag of the motor-lag compensator on the command, dob and pd modes (0 = none) (azimuth)" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.1"/>
     </ScalarVariable>
     <ScalarVariable name="mode" valueReference="0" description="Control law: 1 = dob (paper), 2 = pd (observer off), 3 = pid" causality="parameter" variability="fixed">
       <Integer start="1" min="1" max="3"/>

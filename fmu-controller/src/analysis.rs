@@ -143,6 +143,9 @@ impl LinearController {
         if p.t_u > 0.0 && mode == Mode::Dob {
             active.push(13);
         }
+        if p.t_motor > 0.0 && p.tc > 0.0 && mode != Mode::Pid {
+            active.extend([14, 15]);
+        }
         Self {
             axis,
             mode,

@@ -2,8 +2,9 @@
 //!
 //! Per axis and sample: shaped reference → error and its rate → desired acceleration
 //! (eq. 24) → torque τ = a_N q̈_des + τ̂_dis (eq. 13) or the PD / PID baselines → inverse
-//! propeller map → saturation. The observer is then fed the torque the saturated command
-//! really produces (through the motor model), so saturation cannot wind it up.
+//! propeller map → saturation → motor-lag compensation (optional) → command low-pass. The
+//! observer is then fed the torque the saturated command really produces (through the motor
+//! model), so saturation cannot wind it up.
 
 use crate::actuator::{Propeller, saturate};
 use crate::feedforward::{LagCompensator, ReactionModel, coulomb, gravity};
@@ -69,6 +70,8 @@ pub(crate) struct Axis {
     u_prev: f64,
     /// Pole e^{−Ts/T_u} of the command low-pass (0 = none).
     cmd_alpha: f64,
+    /// Lead (T_m s + 1)²/(T_c s + 1)² on the motor speed command (pass-through for T_c = 0).
+    lead: LagCompensator,
 }
 
 /// Values one axis produces in a sample.
@@ -81,9 +84,9 @@ pub(crate) struct AxisOut {
 }
 
 /// Number of values per axis in the state vector.
-pub(crate) const AXIS_LEN: usize = 14;
+pub(crate) const AXIS_LEN: usize = 16;
 /// Version tag leading the state vector (bumped when the layout changes).
-const STATE_VERSION: f64 = 2.0;
+const STATE_VERSION: f64 = 3.0;
 /// Version, started flag, two axes, reaction model and its lead.
 const STATE_LEN: usize = 2 + 2 * AXIS_LEN + 3;
 
@@ -113,6 +116,7 @@ impl Axis {
             } else {
                 0.0
             },
+            lead: LagCompensator::new(p.t_motor, p.tc, ts),
         }
     }
 
@@ -122,6 +126,7 @@ impl Axis {
         self.velocity.initialize(q);
         self.observer.initialize(q, 0.0);
         self.motor.initialize(0.0);
+        self.lead.initialize(0.0);
         self.pid.reset();
         self.q_prev = q;
         self.still = 0;
@@ -210,6 +215,14 @@ impl Axis {
             Mode::Pid => self.pid.output(&gains, e, v_diff),
         };
         let mut u = saturate(self.prop.inverse(demand), self.u_min, self.u_max);
+        if mode != Mode::Pid {
+            // Motor-lag compensation: the speed command is led through (T_m s + 1)²/(T_c s + 1)²
+            // so that the motor, 1/(T_m s + 1)², delivers it with the faster lag
+            // 1/(T_c s + 1)²; the loop gains can then be those of a fast actuator. It acts on
+            // the speed (the propeller map is static), and the observer still sees the torque
+            // of the motor model driven by the final command.
+            u = saturate(self.lead.step(u), self.u_min, self.u_max);
+        }
         if self.cmd_alpha > 0.0 && mode == Mode::Dob {
             // Command low-pass: the count steps that still reach u are smoothed before the
             // motor (and, for u1, before the reaction's lead kicks the azimuth). The
@@ -263,6 +276,7 @@ impl Axis {
         out.push(self.still as f64);
         out.extend_from_slice(&self.snapshot);
         out.push(self.u_prev);
+        out.extend_from_slice(&self.lead.state());
     }
 
     pub(crate) fn read_state(&mut self, s: &[f64]) {
@@ -275,6 +289,7 @@ impl Axis {
         self.still = s[10] as u64;
         self.snapshot = [s[11], s[12]];
         self.u_prev = s[13];
+        self.lead.set_state([s[14], s[15]]);
     }
 }
 
@@ -361,7 +376,8 @@ impl Controller {
     /// The complete internal state, for FMU state save and serialisation. Layout:
     /// version, started flag, ψ axis, φ axis (q_prev, prefilter y ẏ ÿ, velocity filter,
     /// observer z1 z2, motor ω̂ ω̂̇, PID integral, samples at rest, observer
-    /// state before the rest z1 z2, previous command), reaction filter, reaction lead (2).
+    /// state before the rest z1 z2, previous command, motor-lag lead (2)), reaction filter,
+    /// reaction lead (2).
     pub fn state_vector(&self) -> Vec<f64> {
         let mut v = Vec::with_capacity(STATE_LEN);
         v.push(STATE_VERSION);

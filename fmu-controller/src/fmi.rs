@@ -44,13 +44,13 @@ macro_rules! params {
             KP_PSI => psi.kp, KI_PSI => psi.ki, KD_PSI => psi.kd, PSI_STOP_MIN => psi.stop_min,
             PSI_STOP_MAX => psi.stop_max, STOP_BAND_PSI => psi.stop_band, CFF_PSI => psi.c_ff,
             FC_BAND_PSI => psi.fc_band, TREST_PSI => psi.t_rest, DUMAX_PSI => psi.du_max,
-            VOBS_PSI => psi.v_obs, TU_PSI => psi.t_u, DB_PSI => psi.db,
+            VOBS_PSI => psi.v_obs, TU_PSI => psi.t_u, DB_PSI => psi.db, TC_PSI => psi.tc,
             K_PHI => phi.k, K1_PHI => phi.k1, L1_PHI => phi.l1, L2_PHI => phi.l2,
             AN_PHI => phi.a_n, WREF_PHI => phi.w_ref, TV_PHI => phi.t_vel, TM_PHI => phi.t_motor,
             KP_PHI => phi.kp, KI_PHI => phi.ki, KD_PHI => phi.kd, PHI_STOP_MIN => phi.stop_min,
             PHI_STOP_MAX => phi.stop_max, STOP_BAND_PHI => phi.stop_band, CFF_PHI => phi.c_ff,
             FC_BAND_PHI => phi.fc_band, TREST_PHI => phi.t_rest, DUMAX_PHI => phi.du_max,
-            VOBS_PHI => phi.v_obs, TU_PHI => phi.t_u, DB_PHI => phi.db
+            VOBS_PHI => phi.v_obs, TU_PHI => phi.t_u, DB_PHI => phi.db, TC_PHI => phi.tc
         )
     };
 }

@@ -88,6 +88,9 @@ pub struct AxisParams {
     pub t_u: f64,
     /// Settle band around a settled reference [rad]; 0 = none.
     pub db: f64,
+    /// Target lag T_c of the motor-lag compensator on the command (dob and pd modes): the
+    /// motor model's lag T_m is led to T_c [s]; 0 = none.
+    pub tc: f64,
 }
 
 /// Parameters of the whole controller.
@@ -165,6 +168,7 @@ pub(crate) struct AxisNames {
     pub v_obs: &'static str,
     pub t_u: &'static str,
     pub db: &'static str,
+    pub tc: &'static str,
 }
 
 pub(crate) const PSI_NAMES: AxisNames = AxisNames {
@@ -189,6 +193,7 @@ pub(crate) const PSI_NAMES: AxisNames = AxisNames {
     v_obs: "vobs_psi",
     t_u: "Tu_psi",
     db: "db_psi",
+    tc: "Tc_psi",
 };
 
 pub(crate) const PHI_NAMES: AxisNames = AxisNames {
@@ -213,6 +218,7 @@ pub(crate) const PHI_NAMES: AxisNames = AxisNames {
     v_obs: "vobs_phi",
     t_u: "Tu_phi",
     db: "db_phi",
+    tc: "Tc_phi",
 };
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -244,12 +250,13 @@ impl Default for ControllerParams {
             v_obs: 1.0,
             t_u: 0.02,
             db: 0.0,
+            tc: 0.0,
         };
         let phi = AxisParams {
-            k: 1.5,
-            k1: 2.5,
-            l1: 400.0,
-            l2: 40.0,
+            k: 2.5,
+            k1: 3.0,
+            l1: 100.0,
+            l2: 20.0,
             a_n: 0.002,
             w_ref: 2.0,
             t_vel: 0.01,
@@ -262,11 +269,12 @@ impl Default for ControllerParams {
             stop_band: 0.5 * DEG,
             c_ff: 0.001,
             fc_band: 0.1 * DEG,
-            t_rest: 0.3,
+            t_rest: 0.2,
             du_max: 0.0,
-            v_obs: 0.0,
+            v_obs: 1.0,
             t_u: 0.02,
             db: 0.0,
+            tc: 0.1,
         };
         Self {
             psi,
@@ -285,7 +293,7 @@ impl Default for ControllerParams {
             k_r_ff: 0.0352,
             tz_ff: 2.7,
             tp_ff: 0.75,
-            tc_ff: 0.15,
+            tc_ff: 0.0,
         }
     }
 }
@@ -306,6 +314,7 @@ impl ControllerParams {
             v_obs: 0.0,
             t_u: 0.0,
             db: 0.0,
+            tc: 0.0,
             ..a
         };
         Self {
@@ -349,6 +358,16 @@ impl ControllerParams {
         non_negative("Tz_ff", self.tz_ff)?;
         non_negative("Tp_ff", self.tp_ff)?;
         non_negative("Tc_ff", self.tc_ff)?;
+        if self.tc_ff > 0.0 && self.phi.tc > 0.0 && self.phi.t_motor > 0.0 {
+            return Err(err(
+                "Tc_ff",
+                format!(
+                    "{} and Tc_phi = {} both lead the side motor's lag: the reaction \
+                     feed-forward already passes the azimuth's compensator, set one to 0",
+                    self.tc_ff, self.phi.tc
+                ),
+            ));
+        }
         Ok(())
     }
 }
@@ -375,6 +394,7 @@ fn validate_axis(a: &AxisParams, n: &AxisNames) -> Result<(), ParamError> {
     unit_interval(n.v_obs, a.v_obs)?;
     non_negative(n.t_u, a.t_u)?;
     non_negative(n.db, a.db)?;
+    non_negative(n.tc, a.tc)?;
     Ok(())
 }
 

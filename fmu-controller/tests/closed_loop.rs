@@ -118,10 +118,9 @@ fn quantized_encoders_keep_the_targets_and_the_motor_strain_bounded() {
     assert!(f.phi.min > -100f64.to_radians() && f.phi.max < 100f64.to_radians());
 }
 
-/// The full quantized target, not met yet by the azimuth's last segment (≈ 1.8 %: it
-/// sticks a few counts off after the elevation step and the disturbance): the open goal.
+/// The full quantized target on the azimuth, last segment included (elevation step at 45 s,
+/// d_φ at 52 s): it settles within one encoder count.
 #[test]
-#[ignore]
 fn quantized_azimuth_meets_the_target_in_every_segment() {
     let plant = Params {
         quantize: true,

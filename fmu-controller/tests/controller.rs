@@ -200,9 +200,10 @@ fn bad_state_and_params_are_rejected_with_names() {
 #[test]
 fn stiction_escape_grows_the_push_at_rest_and_releases_it_at_breakaway() {
     // Azimuth held by stiction 0.5° short of its reference (measurement constant), no
-    // reaction. A DOB alone integrates only a k k1 e through the motor-model lag
-    // (≈ 6.5e-5 N·m per 0.6 s); with rest detection the Coulomb term C is integrated too,
-    // so within 1.5 s the push towards the target grows by about C.
+    // reaction. At rest a DOB integrates what does not move the body through the lag its
+    // motor model shows, 2 T + 2/l2 with T = T_c once the command is lag-compensated: alone
+    // it integrates a k k1 e (here 1.3e-4 N·m per 0.3 s); with rest detection the Coulomb
+    // term C is integrated too, so the push grows by several C within 1.5 s.
     let d = ControllerParams::default();
     let q = -0.5 * DEG;
     let push_after = |t_rest: f64| {
@@ -225,13 +226,17 @@ fn stiction_escape_grows_the_push_at_rest_and_releases_it_at_breakaway() {
         }
         (last - first, c)
     };
+    let a = d.phi;
+    let lag = 2.0 * a.tc + 2.0 / a.l2;
+    let pd_rate = a.a_n * a.k * a.k1 * q.abs() / lag;
     let (without, _) = push_after(0.0);
     let (with, mut c) = push_after(0.2);
     assert!(
-        without.abs() < 0.3 * 0.001,
-        "without rest detection: {without}"
+        (without / (pd_rate * 1.5) - 1.0).abs() < 0.3,
+        "without rest detection: {without} vs {}",
+        pd_rate * 1.5
     );
-    assert!(with > 0.7 * 0.001, "with rest detection: {with}");
+    assert!(with - without > 2.0 * a.c_ff, "with rest detection: {with}");
     // Breakaway (the measurement changes): the estimate falls back to its value before the
     // rest, the built-up push is released.
     let moved = c.sample(&Measurements {

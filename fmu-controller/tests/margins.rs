@@ -13,6 +13,8 @@ fn pd_only_margins_match_the_design_prototype() {
         k,
         k1,
         t_vel: 0.0,
+        v_obs: 0.0,
+        tc: 0.0,
         ..a
     };
     let cases = [

@@ -163,12 +163,7 @@ fn elevation_on_the_virtual_clock_tracks_the_cosimulation_within_quantization() 
     }
 }
 
-/// With the controller FMU of this tree the co-simulation's azimuth does not settle either
-/// (steady-state error ≈ 6 %, the body reaches the −130° stop), and under encoder
-/// quantization it ends segments up to 19° away. Run with `--ignored` once the controller
-/// settles φ.
 #[test]
-#[ignore = "the controller does not yet settle the azimuth in the co-simulation itself"]
 fn azimuth_on_the_virtual_clock_tracks_the_cosimulation_within_quantization() {
     if fmus_present() {
         tracks_the_cosimulation("phi");
