@@ -38,14 +38,20 @@ def run_held(md, unzip_dir, mode, psi, steps):
 def test_baselines_with_zero_error_settle_to_the_reference_feed_forward(controller_md, controller_dir, mode):
     """PD: tau = a_N (y_ref'' - (k + k1) e' - k k1 e) (eq. 24 without the observer); with the
     measurement on a constant reference every term is 0, so the command is the feed-forward
-    a_N y_ref'' = 0 and the motors get u = 0 (PID: all of P, I, D act on e = 0). The elevation's
-    rate estimate comes from the observer (vobs_psi = 1), whose start-up transient (it learns
-    the unopposed gravity) decays exponentially: after 5 s the command is zero to 1e-8."""
-    out = run_held(controller_md, controller_dir, mode, math.radians(-12.0), steps=5000)
+    a_N y_ref'' = 0 and the motors get u = 0 (PID: all of P, I, D act on e = 0). Both rate
+    estimates come from the observers (vobs = 1). The elevation's start-up transient (it learns
+    the unopposed gravity) decays with its double pole; the azimuth's observer is told the
+    modelled reaction torque of that brief u1, K (Tz s + 1)/(Tp s + 1) u1, whose tail decays as
+    exp(-t/Tp): after 12 s the commands are zero to 1e-8, and u2's tail follows that pole."""
+    out = run_held(controller_md, controller_dir, mode, math.radians(-12.0), steps=12000)
     assert np.all(out["e_psi"] == 0.0) and np.all(out["e_phi"] == 0.0)
     for name in ("u1", "u2", "tau_psi", "tau_phi"):
         assert abs(out[name][-1]) < 1e-8, (name, out[name][-1])
-        assert abs(out[name][-1]) <= abs(out[name][2500]) + 1e-15, (name, "must decay")
+        assert abs(out[name][-1]) <= abs(out[name][6000]) + 1e-15, (name, "must decay")
+    if mode == PD:
+        tp = next(float(v.start) for v in controller_md.modelVariables if v.name == "Tp_ff")
+        ratio = out["u2"][8999] / out["u2"][7999]
+        assert ratio == pytest.approx(math.exp(-1.0 / tp), rel=0.02)
 
 
 def test_dob_starts_from_the_gravity_feed_forward(controller_md, controller_dir):
