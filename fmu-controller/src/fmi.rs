@@ -33,37 +33,15 @@ pub struct DOBController {
     before_first_step: bool,
 }
 
-macro_rules! params {
-    ($m:ident) => {
-        $m!(
-            TS => ts, U1_MIN => u1_min, U1_MAX => u1_max, U2_MIN => u2_min, U2_MAX => u2_max,
-            A1 => a1, B1 => b1, A2 => a2, B2 => b2, TAU_G_FF => tau_g_ff, K_R_FF => k_r_ff,
-            TZ_FF => tz_ff, TP_FF => tp_ff, TC_FF => tc_ff,
-            K_PSI => psi.k, K1_PSI => psi.k1, L1_PSI => psi.l1, L2_PSI => psi.l2,
-            AN_PSI => psi.a_n, WREF_PSI => psi.w_ref, TV_PSI => psi.t_vel, TM_PSI => psi.t_motor,
-            KP_PSI => psi.kp, KI_PSI => psi.ki, KD_PSI => psi.kd, PSI_STOP_MIN => psi.stop_min,
-            PSI_STOP_MAX => psi.stop_max, STOP_BAND_PSI => psi.stop_band, CFF_PSI => psi.c_ff,
-            FC_BAND_PSI => psi.fc_band, TREST_PSI => psi.t_rest, DUMAX_PSI => psi.du_max,
-            VOBS_PSI => psi.v_obs, TU_PSI => psi.t_u, DB_PSI => psi.db, TC_PSI => psi.tc,
-            K_PHI => phi.k, K1_PHI => phi.k1, L1_PHI => phi.l1, L2_PHI => phi.l2,
-            AN_PHI => phi.a_n, WREF_PHI => phi.w_ref, TV_PHI => phi.t_vel, TM_PHI => phi.t_motor,
-            KP_PHI => phi.kp, KI_PHI => phi.ki, KD_PHI => phi.kd, PHI_STOP_MIN => phi.stop_min,
-            PHI_STOP_MAX => phi.stop_max, STOP_BAND_PHI => phi.stop_band, CFF_PHI => phi.c_ff,
-            FC_BAND_PHI => phi.fc_band, TREST_PHI => phi.t_rest, DUMAX_PHI => phi.du_max,
-            VOBS_PHI => phi.v_obs, TU_PHI => phi.t_u, DB_PHI => phi.db, TC_PHI => phi.tc
-        )
-    };
-}
-
 impl DOBController {
+    /// The real parameter of value reference `r`, found by its variable name in the law's one
+    /// parameter table (only parameters get here: inputs and outputs are matched first).
     fn param(&mut self, r: u32) -> Option<&mut f64> {
-        let p = &mut self.params;
-        macro_rules! field {
-            ($($c:ident => $($f:ident).+),*) => {
-                match r { $(vr::$c => Some(&mut p.$($f).+),)* _ => None }
-            };
-        }
-        params!(field)
+        let name = md::VARIABLES
+            .iter()
+            .find(|v| v.vr == r && v.ty == fmu_export::VarType::Real)?
+            .name;
+        self.params.real_mut(name)
     }
 
     fn sample(&mut self) {
@@ -80,23 +58,6 @@ impl DOBController {
             _ => self.out,
         }
     }
-}
-
-/// Every real parameter of `p` under its FMI variable name, in model-description terms: lets a
-/// master set a whole [`ControllerParams`] (e.g. [`ControllerParams::paper`]) on the FMU.
-pub fn parameter_values(p: &ControllerParams) -> Vec<(&'static str, f64)> {
-    let name = |r: u32| {
-        md::VARIABLES
-            .iter()
-            .find(|v| v.vr == r && v.ty == fmu_export::VarType::Real)
-            .map_or("?", |v| v.name)
-    };
-    let mut out = Vec::new();
-    macro_rules! list {
-        ($($c:ident => $($f:ident).+),*) => { $(out.push((name(vr::$c), p.$($f).+));)* };
-    }
-    params!(list);
-    out
 }
 
 /// Number of samples of period `ts` in a step `h`, if `h` is a whole multiple of it.
@@ -190,11 +151,9 @@ impl Model for DOBController {
     }
 
     fn save(&self, w: &mut StateWriter) {
-        let p = &self.params;
-        macro_rules! save {
-            ($($c:ident => $($f:ident).+),*) => { $(w.f64(stringify!($c), p.$($f).+);)* };
+        for (name, v) in self.params.named_values() {
+            w.f64(name, v);
         }
-        params!(save);
         w.i64("mode", self.mode_code as i64);
         let (m, o) = (&self.inputs, &self.out);
         w.f64s("inputs", &[m.psi_ref, m.phi_ref, m.psi, m.phi]);
@@ -227,10 +186,11 @@ impl Model for DOBController {
 
     fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), StateError> {
         let mut p = ControllerParams::default();
-        macro_rules! restore {
-            ($($c:ident => $($f:ident).+),*) => { $(p.$($f).+ = r.f64(stringify!($c))?;)* };
+        for (name, _) in ControllerParams::default().named_values() {
+            if let Some(field) = p.real_mut(name) {
+                *field = r.f64(name)?;
+            }
         }
-        params!(restore);
         let mode_code = r.i64("mode")? as i32;
         let mut i = [0.0; 4];
         r.f64s_into("inputs", &mut i)?;
@@ -305,8 +265,8 @@ mod tests {
     }
 
     #[test]
-    fn parameter_values_name_every_real_parameter_of_the_xml() {
-        let values = parameter_values(&ControllerParams::default());
+    fn the_parameter_table_names_every_real_parameter_of_the_xml() {
+        let values = ControllerParams::default().named_values();
         let mut m = DOBController::new();
         let xml_params: Vec<_> = md::VARIABLES
             .iter()
@@ -319,7 +279,7 @@ mod tests {
             let (_, x) = values.iter().find(|(n, _)| *n == v.name).expect(v.name);
             assert_eq!(*x, m.get_real(v.vr), "{}", v.name);
         }
-        let paper = parameter_values(&ControllerParams::paper());
+        let paper = ControllerParams::paper().named_values();
         assert!(paper.contains(&("k1_phi", 20.0)) && paper.contains(&("l1_psi", 0.6)));
     }
 

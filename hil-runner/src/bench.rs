@@ -3,7 +3,7 @@
 //! u2 every step):
 //!
 //! - this master, through [`run::run`] exactly as `simulate` drives it;
-//! - a direct Rust loop over [`ce150_physics::Plant`] and [`fmu_controller::Controller`]
+//! - a direct Rust loop over [`ce150_physics::Plant`] and [`dob_control::Controller`]
 //!   without FMI: the physical limit of this design;
 //! - an FMPy script stepping `FMU2Slave`s (`tests/tools/fmpy_master.py`).
 //!
@@ -21,7 +21,7 @@ use crate::system::steps_between;
 use anyhow::{Context, Result, anyhow, bail};
 use ce150_physics::{Inputs, Outputs, Params, Plant};
 use clap::Args;
-use fmu_controller::{ControlOutput, Controller, ControllerParams, Measurements};
+use dob_control::{ControlOutput, Controller, ControllerParams, Measurements};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -19,16 +19,14 @@ pub const CONTROLLER_FMU: &str = "dist/DOBController.fmu";
 /// Controller modes of the `mode` parameter, in `compare` order.
 pub const MODES: [(&str, i64); 3] = [("dob", 1), ("pd", 2), ("pid", 3)];
 
-/// The paper's gains (Section III): elevation k 4, k1 6, l1 0.6, l2 1.7; azimuth k 5,
-/// k1 20, l1 1.2, l2 1.7.
-/// The paper's pure law (`ControllerParams::paper()`: the published k, k1, l1, l2 per axis and
-/// every remedy of the default tuning off), as the controller parameters that differ from the
-/// FMU's defaults.
+/// The paper's pure law (`ControllerParams::paper()`: the published k, k1, l1, l2 per axis —
+/// elevation 4, 6, 0.6, 1.7; azimuth 5, 20, 1.2, 1.7 — and every remedy of the default tuning
+/// off), as the controller parameters that differ from the FMU's defaults.
 pub fn paper_preset() -> Vec<(&'static str, f64)> {
-    use fmu_controller::ControllerParams;
-    use fmu_controller::fmi::parameter_values;
-    let default = parameter_values(&ControllerParams::default());
-    parameter_values(&ControllerParams::paper())
+    use dob_control::ControllerParams;
+    let default = ControllerParams::default().named_values();
+    ControllerParams::paper()
+        .named_values()
         .into_iter()
         .zip(default)
         .filter(|((_, p), (_, d))| p != d)

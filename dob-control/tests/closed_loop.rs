@@ -5,7 +5,7 @@
 mod scenario;
 
 use ce150_physics::Params;
-use fmu_controller::{ControllerParams, Mode};
+use dob_control::{ControllerParams, Mode};
 use scenario::{Figures, figures, liftoff_phi_excursion_deg, simulate, summary};
 
 fn run(name: &str, c: ControllerParams, plant: Params) -> (Figures, f64) {

@@ -1,7 +1,7 @@
 //! Behaviour of the complete controller on simple plants with known answers.
 
-use fmu_controller::actuator::Propeller;
-use fmu_controller::{AxisParams, Controller, ControllerParams, Measurements, Mode};
+use dob_control::actuator::Propeller;
+use dob_control::{AxisParams, Controller, ControllerParams, Measurements, Mode};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 

@@ -1,7 +1,9 @@
 //! Controller parameters, the documented default tuning, the paper's preset, validation.
 //!
-//! Every field maps to one FMI parameter; [`ParamError::name`] is that variable's name.
-//! The default tuning and its margins are derived in `doc/index.html`.
+//! Every field maps to one FMI parameter, named in one table ([`ControllerParams::named_values`],
+//! [`ControllerParams::real_mut`]); [`ParamError::name`] is that variable's name.
+//! The default tuning and its margins are derived in the FMU's documentation
+//! (`fmu-controller/doc/index.html`).
 
 use std::fmt;
 
@@ -220,6 +222,63 @@ pub(crate) const PHI_NAMES: AxisNames = AxisNames {
     db: "db_phi",
     tc: "Tc_phi",
 };
+
+/// The per-axis half of the parameter table: every [`AxisParams`] field, whose FMI name is the
+/// same field of [`AxisNames`].
+macro_rules! axis_param_table {
+    ($($f:ident),* $(,)?) => {
+        impl AxisParams {
+            fn named(&self, n: &AxisNames, out: &mut Vec<(&'static str, f64)>) {
+                $(out.push((n.$f, self.$f));)*
+            }
+
+            fn field_mut(&mut self, n: &AxisNames, name: &str) -> Option<&mut f64> {
+                $(if name == n.$f {
+                    return Some(&mut self.$f);
+                })*
+                None
+            }
+        }
+    };
+}
+
+axis_param_table!(
+    k, k1, l1, l2, a_n, w_ref, t_vel, t_motor, kp, ki, kd, stop_min, stop_max, stop_band, c_ff,
+    fc_band, t_rest, du_max, v_obs, t_u, db, tc,
+);
+
+/// The whole-controller half of the parameter table: FMI name → field.
+macro_rules! param_table {
+    ($($n:literal => $f:ident),* $(,)?) => {
+        impl ControllerParams {
+            /// Every real parameter under its FMI variable name (`mode` is the one integer
+            /// parameter): lets a master set a whole parameter set on the FMU by name.
+            pub fn named_values(&self) -> Vec<(&'static str, f64)> {
+                let mut out = vec![$(($n, self.$f)),*];
+                self.psi.named(&PSI_NAMES, &mut out);
+                self.phi.named(&PHI_NAMES, &mut out);
+                out
+            }
+
+            /// The real parameter of FMI name `name`, if there is one.
+            pub fn real_mut(&mut self, name: &str) -> Option<&mut f64> {
+                $(if name == $n {
+                    return Some(&mut self.$f);
+                })*
+                self.psi
+                    .field_mut(&PSI_NAMES, name)
+                    .or_else(|| self.phi.field_mut(&PHI_NAMES, name))
+            }
+        }
+    };
+}
+
+param_table!(
+    "Ts" => ts, "u1_min" => u1_min, "u1_max" => u1_max, "u2_min" => u2_min,
+    "u2_max" => u2_max, "a1" => a1, "b1" => b1, "a2" => a2, "b2" => b2,
+    "tau_g_ff" => tau_g_ff, "K_r_ff" => k_r_ff, "Tz_ff" => tz_ff, "Tp_ff" => tp_ff,
+    "Tc_ff" => tc_ff,
+);
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
@@ -468,6 +527,45 @@ mod tests {
     fn presets_validate() {
         ControllerParams::default().validate().unwrap();
         ControllerParams::paper().validate().unwrap();
+    }
+
+    #[test]
+    fn both_side_motor_leads_at_once_are_rejected() {
+        let p = ControllerParams {
+            tc_ff: 0.15,
+            ..ControllerParams::default()
+        };
+        let e = p.validate().unwrap_err();
+        assert_eq!(e.name, "Tc_ff");
+        assert!(e.reason.contains("Tc_phi"), "{e}");
+        // Either one alone is fine.
+        ControllerParams {
+            phi: AxisParams { tc: 0.0, ..p.phi },
+            ..p
+        }
+        .validate()
+        .unwrap();
+    }
+
+    #[test]
+    fn each_name_of_the_table_reaches_its_own_field() {
+        let d = ControllerParams::default();
+        let names: Vec<_> = d.named_values().into_iter().map(|(n, _)| n).collect();
+        assert_eq!(names.len(), 14 + 2 * 22);
+        for (i, name) in names.iter().enumerate() {
+            let mut p = d;
+            *p.real_mut(name).expect(name) = 1e6 + i as f64;
+            // Exactly this entry changed: names are unique and map to distinct fields.
+            for ((n, v), (_, v0)) in p.named_values().into_iter().zip(d.named_values()) {
+                if n == *name {
+                    assert_eq!(v, 1e6 + i as f64, "{n}");
+                } else {
+                    assert_eq!(v.to_bits(), v0.to_bits(), "{n} changed with {name}");
+                }
+            }
+        }
+        let mut p = d;
+        assert!(p.real_mut("mode").is_none() && p.real_mut("k_theta").is_none());
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! Stability margins of the linearised loops: default tuning vs the paper's preset.
 
-use fmu_controller::analysis::{LoopPlant, loop_margins};
-use fmu_controller::{AxisParams, ControllerParams, Mode};
+use dob_control::analysis::{LoopPlant, loop_margins};
+use dob_control::{AxisParams, ControllerParams, Mode};
 
 /// docs/design.md §4 prototype: PD part only on 1/(a s² + B s) with the motor lag and one sample
 /// of delay, ideal derivative (plain difference): elevation (4, 6) ≈ 26°, azimuth (5, 20) ≈ −36°, elevation

@@ -16,7 +16,7 @@
 #![allow(dead_code)]
 
 use ce150_physics::{Params, Plant};
-use fmu_controller::{Controller, ControllerParams, Measurements};
+use dob_control::{Controller, ControllerParams, Measurements};
 
 pub const TS: f64 = 1e-3;
 pub const STOP: f64 = 60.0;
@@ -57,7 +57,7 @@ pub struct Trace {
     pub u1: Vec<f64>,
     pub u2: Vec<f64>,
     /// Controller outputs of each sample (the last row repeats the last sample).
-    pub out: Vec<fmu_controller::ControlOutput>,
+    pub out: Vec<dob_control::ControlOutput>,
     /// Plant signals of each row.
     pub plant: Vec<ce150_physics::Outputs>,
 }
@@ -69,7 +69,7 @@ pub fn simulate(c: ControllerParams, plant: Params) -> Trace {
     let n = (STOP / TS).round() as usize;
     let mut tr = Trace::default();
     let record =
-        |tr: &mut Trace, t: f64, y: &ce150_physics::Outputs, o: &fmu_controller::ControlOutput| {
+        |tr: &mut Trace, t: f64, y: &ce150_physics::Outputs, o: &dob_control::ControlOutput| {
             tr.t.push(t);
             tr.psi.push(y.psi);
             tr.phi.push(y.phi);
