@@ -170,27 +170,35 @@ fn azimuth_on_the_virtual_clock_tracks_the_cosimulation_within_quantization() {
     }
 }
 
+/// `hil --clock wall --stop STOP` with `extra` options; checks the exit status, the card's
+/// final state and the CSV, and returns the stdout and metrics.json.
+fn wall_run(stop: &str, extra: &[&str]) -> (String, serde_json::Value) {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let mut args = vec![
+        "hil",
+        "--clock",
+        "wall",
+        "--stop",
+        stop,
+        "--no-plot",
+        "--out",
+        d,
+    ];
+    args.extend_from_slice(extra);
+    let out = run(&args);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert_card_safe(dir.path());
+    assert_rows_up_to_the_stop(dir.path(), stop.parse().unwrap());
+    (text(&out.stdout), json(&dir.path().join("metrics.json")))
+}
+
 #[test]
 fn wall_clock_run_produces_the_timing_summary() {
     if !fmus_present() {
         return;
     }
-    let dir = tempfile::tempdir().unwrap();
-    let d = dir.path().to_str().unwrap();
-    let out = run(&[
-        "hil",
-        "--clock",
-        "wall",
-        "--stop",
-        "10",
-        "--overrun",
-        "count",
-        "--no-plot",
-        "--out",
-        d,
-    ]);
-    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
-    let m = json(&dir.path().join("metrics.json"));
+    let (stdout, m) = wall_run("10", &["--overrun", "count"]);
     let t = &m["timing"];
     for k in [
         "period_s",
@@ -211,9 +219,8 @@ fn wall_clock_run_produces_the_timing_summary() {
             "hil.realtime.{k} in {m}"
         );
     }
-    assert!(text(&out.stdout).contains("wake-up latency p50"));
-    assert_card_safe(dir.path());
-    assert_rows_up_to_the_stop(dir.path(), 10.0);
+    assert_eq!(m["hil"]["realtime"]["spin_us"], 0);
+    assert!(stdout.contains("wake-up latency p50"));
 }
 
 #[test]
@@ -221,24 +228,7 @@ fn wall_clock_run_reports_spin_pinning_and_timer_slack() {
     if !fmus_present() {
         return;
     }
-    let dir = tempfile::tempdir().unwrap();
-    let d = dir.path().to_str().unwrap();
-    let out = run(&[
-        "hil",
-        "--clock",
-        "wall",
-        "--stop",
-        "1",
-        "--spin-us",
-        "200",
-        "--cpu",
-        "0",
-        "--no-plot",
-        "--out",
-        d,
-    ]);
-    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
-    let m = json(&dir.path().join("metrics.json"));
+    let (_, m) = wall_run("1", &["--spin-us", "200", "--cpu", "0"]);
     let rt = &m["hil"]["realtime"];
     assert_eq!(rt["spin_us"], 200, "{rt}");
     assert!(rt["timer_slack_ns"].is_u64(), "{rt}");
@@ -249,8 +239,6 @@ fn wall_clock_run_reports_spin_pinning_and_timer_slack() {
         "{rt}"
     );
     assert_eq!(m["timing"]["cycles"], 1001);
-    assert_card_safe(dir.path());
-    assert_rows_up_to_the_stop(dir.path(), 1.0);
 }
 
 #[test]
