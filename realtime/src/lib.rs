@@ -1,7 +1,8 @@
 //! Periodic real-time loops on Linux: absolute deadlines on CLOCK_MONOTONIC
 //! (`clock_nanosleep(TIMER_ABSTIME)`), per-cycle timing statistics, an overrun policy,
 //! SCHED_FIFO, mlockall, minimal timer slack and CPU pinning when permitted, an optional
-//! busy-wait margin before each deadline, and a virtual clock for deterministic runs.
+//! busy-wait margin before each deadline, the host's steal time, and a virtual clock for
+//! deterministic runs.
 //!
 //! ```
 //! use std::time::Duration;
@@ -21,9 +22,11 @@
 mod clock;
 mod sched;
 mod stats;
+mod steal;
 mod timer;
 
 pub use clock::{Clock, MonotonicClock, VirtualClock};
 pub use sched::{RealtimeStatus, allowed_cpus, pin_to_cpu, try_realtime};
 pub use stats::{TimingRecorder, TimingStats, percentile};
+pub use steal::{parse_steal_ticks, steal_time};
 pub use timer::{OverrunPolicy, PeriodicTimer, Tick, TimerError};

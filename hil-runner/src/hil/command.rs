@@ -40,7 +40,7 @@ use crate::system::{StartValue, steps_between};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use mf624::uio::UioBus;
-use realtime::{OverrunPolicy, RealtimeStatus, VirtualClock, try_realtime};
+use realtime::{OverrunPolicy, RealtimeStatus, VirtualClock, steal_time, try_realtime};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -274,12 +274,23 @@ impl UnitLoader for HilLoader {
     }
 }
 
-fn realtime_json(rt: &Option<RealtimeStatus>, spin_us: u64) -> serde_json::Value {
-    match rt {
+/// What the wall-clock loop was granted and what the host took from it.
+#[derive(Debug, Clone, Default)]
+pub struct RealtimeReport {
+    /// `None` on the virtual clock.
+    pub status: Option<RealtimeStatus>,
+    pub spin_us: u64,
+    /// Steal time of the loop's CPU (all CPUs when not pinned) during the run [ms]: the
+    /// hypervisor ran something else while the machine had work.
+    pub host_steal_ms: Option<f64>,
+}
+
+fn realtime_json(rt: &RealtimeReport) -> serde_json::Value {
+    match &rt.status {
         Some(s) => serde_json::json!({
             "sched_fifo": s.sched_fifo, "priority": s.priority, "memory_locked": s.memory_locked,
-            "timer_slack_ns": s.timer_slack_ns, "cpu": s.cpu, "spin_us": spin_us,
-            "warning": s.warning,
+            "timer_slack_ns": s.timer_slack_ns, "cpu": s.cpu, "spin_us": rt.spin_us,
+            "host_steal_ms": rt.host_steal_ms, "warning": s.warning,
         }),
         None => serde_json::Value::Null,
     }
@@ -291,8 +302,7 @@ pub fn timing_objects(
     device: &str,
     clock: ClockKind,
     args_overrun: &str,
-    rt: &Option<RealtimeStatus>,
-    spin_us: u64,
+    rt: &RealtimeReport,
     faults: &[FaultSpec],
 ) -> (serde_json::Value, serde_json::Value) {
     let t = r.timing.unwrap_or_default();
@@ -316,7 +326,7 @@ pub fn timing_objects(
         "compute_p50_us": t.compute_p50_us,
         "compute_max_us": t.compute_max_us,
         "jitter_max_us": t.jitter_max_us,
-        "realtime": realtime_json(rt, spin_us),
+        "realtime": realtime_json(rt),
         "faults": faults.iter().map(|f| f.to_string()).collect::<Vec<_>>(),
         "disturbances_ignored": r.disturbances_ignored,
     });
@@ -416,11 +426,23 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
         let worker = std::thread::Builder::new()
             .name("hil-loop".into())
             .spawn_scoped(scope, || {
-                let rt = (clock == ClockKind::Wall).then(|| try_realtime(args.priority, args.cpu));
-                if let Some(w) = rt.as_ref().and_then(|s| s.warning.as_deref()) {
+                let status =
+                    (clock == ClockKind::Wall).then(|| try_realtime(args.priority, args.cpu));
+                if let Some(w) = status.as_ref().and_then(|s| s.warning.as_deref()) {
                     eprintln!("warning: {w}");
                 }
-                (run::run(&cfg, &mut loader, &opts), rt)
+                let cpu = status.as_ref().and_then(|s| s.cpu);
+                let steal_before = status.as_ref().and_then(|_| steal_time(cpu).ok());
+                let outcome = run::run(&cfg, &mut loader, &opts);
+                let host_steal_ms = steal_before
+                    .zip(steal_time(cpu).ok())
+                    .map(|(a, b)| b.saturating_sub(a).as_secs_f64() * 1e3);
+                let rt = RealtimeReport {
+                    status,
+                    spin_us: args.spin_us,
+                    host_steal_ms,
+                };
+                (outcome, rt)
             })?;
         // A panic in the loop (the card is already shut down by then) stays a panic.
         Ok::<_, std::io::Error>(
@@ -440,15 +462,7 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
         crate::figures::run_figures(out, &title, &cfg.axes, &cfg.motors, &outcome.trace)?;
     }
     let r = adapter::lock(&report).clone();
-    let (timing, hil) = timing_objects(
-        &r,
-        &args.device,
-        clock,
-        &args.overrun,
-        &rt,
-        args.spin_us,
-        &faults,
-    );
+    let (timing, hil) = timing_objects(&r, &args.device, clock, &args.overrun, &rt, &faults);
     let mut doc = serde_json::to_value(&outcome.metrics)?;
     if let Some(map) = doc.as_object_mut() {
         map.insert("timing".into(), timing.clone());
@@ -458,8 +472,11 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
 
     let table = report::table(&outcome.metrics);
     let t = r.timing.unwrap_or_default();
+    let steal = rt
+        .host_steal_ms
+        .map_or(String::new(), |ms| format!("; host steal time {ms:.1} ms"));
     let summary = format!(
-        "timing: {} cycles at {} s, wake-up latency p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs, {} missed deadline(s)\n",
+        "timing: {} cycles at {} s, wake-up latency p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs, {} missed deadline(s){steal}\n",
         t.cycles,
         t.period_s,
         t.latency_p50_us,
