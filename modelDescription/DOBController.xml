@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="DOBController"
-  guid="{9d3e7a41-ce15-4c2b-8f60-d0bc0c150002}"
+  guid="{9d3e7a41-ce15-4c2b-8f60-d0bc0c150003}"
   description="Disturbance-observer based controller of the CE 150 (PD + feed-forward outer loop, DOB inner loop per axis), with PD and PID baselines"
   generationTool="ce150-fmi"
   variableNamingConvention="flat"

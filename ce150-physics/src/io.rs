@@ -3,9 +3,9 @@
 /// Inputs, held constant over a co-simulation step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Inputs {
-    /// Main motor command [MU].
+    /// Main motor command \[MU\].
     pub u1: f64,
-    /// Side motor command [MU].
+    /// Side motor command \[MU\].
     pub u2: f64,
     /// External disturbance torque on the elevation axis [N·m].
     pub d_psi: f64,
@@ -16,17 +16,17 @@ pub struct Inputs {
 /// Measured and internal signals.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Outputs {
-    /// Elevation from the horizontal [rad] (encoder-quantized if enabled).
+    /// Elevation from the horizontal \[rad\] (encoder-quantized if enabled).
     pub psi: f64,
-    /// Azimuth [rad] (encoder-quantized if enabled).
+    /// Azimuth \[rad\] (encoder-quantized if enabled).
     pub phi: f64,
     /// Elevation rate [rad/s].
     pub psi_dot: f64,
     /// Azimuth rate [rad/s].
     pub phi_dot: f64,
-    /// Main motor speed [MU].
+    /// Main motor speed \[MU\].
     pub omega1: f64,
-    /// Side motor speed [MU].
+    /// Side motor speed \[MU\].
     pub omega2: f64,
     /// Main propeller torque [N·m].
     pub tau1: f64,

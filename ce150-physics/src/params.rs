@@ -42,31 +42,31 @@ pub struct Params {
     pub K_c: f64,
     /// Main-motor reaction gain K [N·m/MU].
     pub K: f64,
-    /// Reaction filter zero time constant T_z [s].
+    /// Reaction filter zero time constant T_z \[s\].
     pub T_z: f64,
-    /// Reaction filter pole time constant T_p [s].
+    /// Reaction filter pole time constant T_p \[s\].
     pub T_p: f64,
-    /// Main motor time constant T1 [s] (double pole).
+    /// Main motor time constant T1 \[s\] (double pole).
     pub T1: f64,
-    /// Side motor time constant T2 [s] (double pole).
+    /// Side motor time constant T2 \[s\] (double pole).
     pub T2: f64,
-    /// Lower elevation stop [rad].
+    /// Lower elevation stop \[rad\].
     pub psi_min: f64,
-    /// Upper elevation stop [rad].
+    /// Upper elevation stop \[rad\].
     pub psi_max: f64,
-    /// Lower azimuth stop [rad].
+    /// Lower azimuth stop \[rad\].
     pub phi_min: f64,
-    /// Upper azimuth stop [rad].
+    /// Upper azimuth stop \[rad\].
     pub phi_max: f64,
-    /// Initial elevation [rad].
+    /// Initial elevation \[rad\].
     pub psi0: f64,
-    /// Initial azimuth [rad].
+    /// Initial azimuth \[rad\].
     pub phi0: f64,
     /// Elevation encoder resolution [rad per count] (Table II K_ψ = 0.167°).
     pub K_psi: f64,
     /// Azimuth encoder resolution [rad per count] (Table II K_φ = 0.176°).
     pub K_phi: f64,
-    /// Internal fixed RK4 step of the co-simulation `step` [s].
+    /// Internal fixed RK4 step of the co-simulation `step` \[s\].
     pub solver_step: f64,
     /// Quantize the angle outputs to encoder counts.
     pub quantize: bool,

@@ -32,23 +32,23 @@ pub const N_EVENT_INDICATORS: usize = 4;
 
 /// Indices into the state vector `[ψ, ψ̇, φ, φ̇, ω1, ω̇1, ω2, ω̇2, x_r]`.
 pub mod idx {
-    /// Elevation [rad].
+    /// Elevation \[rad\].
     pub const PSI: usize = 0;
     /// Elevation rate [rad/s].
     pub const PSI_DOT: usize = 1;
-    /// Azimuth [rad].
+    /// Azimuth \[rad\].
     pub const PHI: usize = 2;
     /// Azimuth rate [rad/s].
     pub const PHI_DOT: usize = 3;
-    /// Main motor speed [MU].
+    /// Main motor speed \[MU\].
     pub const OMEGA1: usize = 4;
     /// Main motor acceleration [MU/s].
     pub const OMEGA1_DOT: usize = 5;
-    /// Side motor speed [MU].
+    /// Side motor speed \[MU\].
     pub const OMEGA2: usize = 6;
     /// Side motor acceleration [MU/s].
     pub const OMEGA2_DOT: usize = 7;
-    /// Reaction filter state [MU].
+    /// Reaction filter state \[MU\].
     pub const X_R: usize = 8;
 }
 

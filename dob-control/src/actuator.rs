@@ -26,7 +26,7 @@ impl Propeller {
         Self { a, b, odd: true }
     }
 
-    /// Torque produced at steady speed `u` [MU].
+    /// Torque produced at steady speed `u` \[MU\].
     pub fn torque(&self, u: f64) -> f64 {
         if self.odd {
             self.a * u * u.abs() + self.b * u

@@ -26,7 +26,7 @@ pub struct LoopPlant {
     pub stiffness: f64,
     /// Slope of the model torque the controller compensates, d τ_known/dq [N·m/rad].
     pub known_stiffness: f64,
-    /// Motor time constant T of 1/(T s + 1)² [s]; 0 = no lag.
+    /// Motor time constant T of 1/(T s + 1)² \[s\]; 0 = no lag.
     pub motor_t: f64,
     /// Whole periods of delay between sampling and actuation.
     pub delay_samples: usize,
@@ -62,11 +62,11 @@ impl LoopPlant {
 /// Stability margins of a loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Margins {
-    /// Smallest phase margin over all gain crossovers [deg].
+    /// Smallest phase margin over all gain crossovers \[deg\].
     pub phase_margin_deg: f64,
     /// Gain crossover of that margin [rad/s].
     pub crossover_rad_s: f64,
-    /// Smallest gain margin over all phase crossovers [dB] (+∞ when none).
+    /// Smallest gain margin over all phase crossovers \[dB\] (+∞ when none).
     pub gain_margin_db: f64,
     /// Largest |eigenvalue| of the closed-loop matrix (< 1: stable).
     pub spectral_radius: f64,

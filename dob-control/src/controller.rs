@@ -16,7 +16,7 @@ use crate::pid::{Pid, PidGains};
 use crate::prefilter::Prefilter;
 use crate::velocity::VelocityFilter;
 
-/// Inputs of one sample [rad].
+/// Inputs of one sample \[rad\].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Measurements {
     pub psi_ref: f64,
@@ -28,9 +28,9 @@ pub struct Measurements {
 /// Outputs of one sample.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ControlOutput {
-    /// Main motor command after saturation [MU].
+    /// Main motor command after saturation \[MU\].
     pub u1: f64,
-    /// Side motor command after saturation [MU].
+    /// Side motor command after saturation \[MU\].
     pub u2: f64,
     /// Static torque of the saturated command, prop(u_sat) [N·m].
     pub tau_psi: f64,
@@ -39,10 +39,10 @@ pub struct ControlOutput {
     /// every mode; only `dob` uses it).
     pub tau_dis_hat_psi: f64,
     pub tau_dis_hat_phi: f64,
-    /// Tracking error q − y_ref against the shaped reference [rad].
+    /// Tracking error q − y_ref against the shaped reference \[rad\].
     pub e_psi: f64,
     pub e_phi: f64,
-    /// Shaped reference y_ref [rad].
+    /// Shaped reference y_ref \[rad\].
     pub y_ref_psi: f64,
     pub y_ref_phi: f64,
 }
@@ -66,7 +66,7 @@ pub(crate) struct Axis {
     still: u64,
     /// Observer state at the last change of the measurement (before any rest).
     snapshot: [f64; 2],
-    /// Command of the previous sample (rate limit, command low-pass state) [MU].
+    /// Command of the previous sample (rate limit, command low-pass state) \[MU\].
     u_prev: f64,
     /// Pole e^{−Ts/T_u} of the command low-pass (0 = none).
     cmd_alpha: f64,

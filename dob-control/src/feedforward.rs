@@ -42,7 +42,7 @@ pub struct ReactionModel {
 }
 
 impl ReactionModel {
-    /// Model with gain `k` [N·m/MU], zero `tz` [s], pole `tp` [s] at period `ts`.
+    /// Model with gain `k` [N·m/MU], zero `tz` \[s\], pole `tp` \[s\] at period `ts`.
     /// `tp <= 0` makes it static (τ_r = K u1).
     pub fn new(k: f64, tz: f64, tp: f64, ts: f64) -> Self {
         if tp > 0.0 {

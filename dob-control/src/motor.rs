@@ -30,7 +30,7 @@ struct Disc {
 }
 
 impl MotorModel {
-    /// Model with time constant `t` [s] at period `ts` [s]; the motor starts at rest.
+    /// Model with time constant `t` \[s\] at period `ts` \[s\]; the motor starts at rest.
     pub fn new(t: f64, ts: f64) -> Self {
         if t <= 0.0 {
             return Self {

@@ -59,9 +59,9 @@ pub struct AxisParams {
     pub a_n: f64,
     /// Prefilter bandwidth ω of ω³/(s + ω)³ [rad/s]; 0 = raw steps.
     pub w_ref: f64,
-    /// Velocity filter time constant T_f [s]; 0 = plain difference.
+    /// Velocity filter time constant T_f \[s\]; 0 = plain difference.
     pub t_vel: f64,
-    /// Motor time constant of the observer's motor model [s]; 0 = observer fed prop(u_sat).
+    /// Motor time constant of the observer's motor model \[s\]; 0 = observer fed prop(u_sat).
     pub t_motor: f64,
     /// PID proportional gain [N·m/rad].
     pub kp: f64,
@@ -69,29 +69,29 @@ pub struct AxisParams {
     pub ki: f64,
     /// PID derivative gain [N·m·s/rad].
     pub kd: f64,
-    /// Lower end stop [rad].
+    /// Lower end stop \[rad\].
     pub stop_min: f64,
-    /// Upper end stop [rad].
+    /// Upper end stop \[rad\].
     pub stop_max: f64,
-    /// Observer hold band at the stops [rad]; 0 = never hold.
+    /// Observer hold band at the stops \[rad\]; 0 = never hold.
     pub stop_band: f64,
     /// Coulomb friction compensation [N·m]; 0 = off.
     pub c_ff: f64,
-    /// Error band over which the friction compensation fades in [rad].
+    /// Error band over which the friction compensation fades in \[rad\].
     pub fc_band: f64,
-    /// Rest time after which an unchanged measurement holds the observer [s]; 0 = never.
+    /// Rest time after which an unchanged measurement holds the observer \[s\]; 0 = never.
     pub t_rest: f64,
     /// Slew-rate limit of the motor command [MU/s]; 0 = none.
     pub du_max: f64,
     /// Share of the observer's model-based velocity ẑ2 + l2 q in ė (the rest from the
-    /// filtered difference) [1]; 0 = filtered difference only.
+    /// filtered difference) \[1\]; 0 = filtered difference only.
     pub v_obs: f64,
-    /// Time constant of the first-order low-pass on the motor command [s]; 0 = none.
+    /// Time constant of the first-order low-pass on the motor command \[s\]; 0 = none.
     pub t_u: f64,
-    /// Settle band around a settled reference [rad]; 0 = none.
+    /// Settle band around a settled reference \[rad\]; 0 = none.
     pub db: f64,
     /// Target lag T_c of the motor-lag compensator on the command (dob and pd modes): the
-    /// motor model's lag T_m is led to T_c [s]; 0 = none.
+    /// motor model's lag T_m is led to T_c \[s\]; 0 = none.
     pub tc: f64,
 }
 
@@ -102,12 +102,12 @@ pub struct ControllerParams {
     pub psi: AxisParams,
     /// Azimuth axis.
     pub phi: AxisParams,
-    /// Sample period [s].
+    /// Sample period \[s\].
     pub ts: f64,
-    /// Main motor command range [MU].
+    /// Main motor command range \[MU\].
     pub u1_min: f64,
     pub u1_max: f64,
-    /// Side motor command range [MU].
+    /// Side motor command range \[MU\].
     pub u2_min: f64,
     pub u2_max: f64,
     /// Main propeller τ1 = a1 ω² + b1 ω [N·m/MU², N·m/MU].
@@ -122,11 +122,11 @@ pub struct ControllerParams {
     pub tau_g_ff: f64,
     /// Reaction feed-forward gain K on the azimuth [N·m/MU]; 0 = off.
     pub k_r_ff: f64,
-    /// Reaction model zero T_z [s].
+    /// Reaction model zero T_z \[s\].
     pub tz_ff: f64,
-    /// Reaction model pole T_p [s].
+    /// Reaction model pole T_p \[s\].
     pub tp_ff: f64,
-    /// Target lag T_c of the reaction feed-forward's motor-lag compensator [s]; 0 = none.
+    /// Target lag T_c of the reaction feed-forward's motor-lag compensator \[s\]; 0 = none.
     pub tc_ff: f64,
 }
 
@@ -229,6 +229,9 @@ macro_rules! axis_param_table {
     ($($f:ident),* $(,)?) => {
         impl AxisParams {
             fn named(&self, n: &AxisNames, out: &mut Vec<(&'static str, f64)>) {
+                // No `..`: a field missing from the table is a compile error.
+                let AxisParams { $($f: _),* } = self;
+                let AxisNames { $($f: _),* } = n;
                 $(out.push((n.$f, self.$f));)*
             }
 
@@ -254,6 +257,8 @@ macro_rules! param_table {
             /// Every real parameter under its FMI variable name (`mode` is the one integer
             /// parameter): lets a master set a whole parameter set on the FMU by name.
             pub fn named_values(&self) -> Vec<(&'static str, f64)> {
+                // No `..`: a field missing from the table is a compile error.
+                let ControllerParams { $($f: _,)* psi: _, phi: _, mode: _ } = self;
                 let mut out = vec![$(($n, self.$f)),*];
                 self.psi.named(&PSI_NAMES, &mut out);
                 self.phi.named(&PHI_NAMES, &mut out);
@@ -283,7 +288,7 @@ param_table!(
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
 impl Default for ControllerParams {
-    /// The stable documented tuning (doc/index.html): gains with ≥ 45° phase margin on the
+    /// The stable documented tuning (`fmu-controller/doc/index.html`): gains with ≥ 45° phase margin on the
     /// loop with motor lag and one-sample delay, fast observer fed by a motor model,
     /// gravity and reaction feed-forward, observer hold on the end stops.
     fn default() -> Self {

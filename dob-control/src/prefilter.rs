@@ -27,7 +27,7 @@ pub struct Prefilter {
 }
 
 impl Prefilter {
-    /// Filter with bandwidth `omega` [rad/s] sampled at `ts` [s].
+    /// Filter with bandwidth `omega` [rad/s] sampled at `ts` \[s\].
     pub fn new(omega: f64, ts: f64) -> Self {
         if omega <= 0.0 {
             return Self {

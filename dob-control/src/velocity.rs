@@ -16,7 +16,7 @@ pub struct VelocityFilter {
 }
 
 impl VelocityFilter {
-    /// Filter with time constant `t_f` [s] at sample period `ts` [s].
+    /// Filter with time constant `t_f` \[s\] at sample period `ts` \[s\].
     pub fn new(t_f: f64, ts: f64) -> Self {
         if t_f > 0.0 {
             Self {

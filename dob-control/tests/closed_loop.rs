@@ -59,10 +59,11 @@ fn default_dob_meets_the_steady_state_target_in_every_segment() {
         }
     }
     // Lift-off: no violent overshoot, no crash into the upper stop; the azimuth, kicked by
-    // the main rotor's reaction, stays far off its −130° stop (≈ 51° against its step).
+    // the main rotor's reaction, swings 4.9° against its step with the side motor's lag
+    // compensated (51° without, to the −130° stop before the lift-off ramp).
     assert!(f.psi.segments[0].overshoot_pct < 20.0, "{f:?}");
     assert!(f.psi.max < 40f64.to_radians(), "{f:?}");
-    assert!(lift < 60.0, "azimuth swing {lift:.1}°");
+    assert!(lift < 10.0, "azimuth swing {lift:.1}°");
 }
 
 /// Motor strain ∫|du/dt| dt of a recorded command: the total variation Σ|u_k − u_{k−1}|.
@@ -97,7 +98,7 @@ fn quantized_encoders_keep_the_targets_and_the_motor_strain_bounded() {
         );
     }
     // Encoder counts must not turn into motor hunting: each motor's strain stays within
-    // about 3× the run with exact angles (measured 2.2× and 3.3×; before the velocity and
+    // about 3× the run with exact angles (measured 2.5× and 2.3×; before the velocity and
     // command remedies 40× and 70×).
     for (name, q, e) in [
         ("u1", &counts.u1, &smooth.u1),
@@ -114,7 +115,7 @@ fn quantized_encoders_keep_the_targets_and_the_motor_strain_bounded() {
     // before the remedies the azimuth swung 80 % of its step.
     assert!(f.phi.segments[3].overshoot_pct < 40.0, "{f:?}");
     let lift = liftoff_phi_excursion_deg(&f);
-    assert!(lift < 45.0, "azimuth swing {lift:.1}°");
+    assert!(lift < 10.0, "azimuth swing {lift:.1}°");
     assert!(f.phi.min > -100f64.to_radians() && f.phi.max < 100f64.to_radians());
 }
 

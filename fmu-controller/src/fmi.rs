@@ -39,7 +39,11 @@ impl DOBController {
     fn param(&mut self, r: u32) -> Option<&mut f64> {
         let name = md::VARIABLES
             .iter()
-            .find(|v| v.vr == r && v.ty == fmu_export::VarType::Real)?
+            .find(|v| {
+                v.vr == r
+                    && v.ty == fmu_export::VarType::Real
+                    && v.causality == fmu_export::Causality::Parameter
+            })?
             .name;
         self.params.real_mut(name)
     }
@@ -187,9 +191,9 @@ impl Model for DOBController {
     fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), StateError> {
         let mut p = ControllerParams::default();
         for (name, _) in ControllerParams::default().named_values() {
-            if let Some(field) = p.real_mut(name) {
-                *field = r.f64(name)?;
-            }
+            let value = r.f64(name)?;
+            *p.real_mut(name)
+                .ok_or_else(|| StateError(format!("no parameter {name}")))? = value;
         }
         let mode_code = r.i64("mode")? as i32;
         let mut i = [0.0; 4];

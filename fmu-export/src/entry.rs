@@ -208,7 +208,7 @@ pub unsafe fn instantiate<M: Model>(
 }
 
 /// # Safety
-/// `c` as for [`with`].
+/// `c` as for `with`.
 pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
     if c.is_null() {
         return;

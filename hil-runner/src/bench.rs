@@ -55,12 +55,12 @@ pub struct BenchArgs {
     /// The FMPy master script.
     #[arg(long, default_value = "tests/tools/fmpy_master.py")]
     pub fmpy_script: PathBuf,
-    /// Stop time [s] (the paper scenario lasts 60 s).
+    /// Stop time \[s\] (the paper scenario lasts 60 s).
     #[arg(long, default_value_t = 60.0)]
     pub stop: f64,
 }
 
-/// Wall times of one master over its runs [s].
+/// Wall times of one master over its runs \[s\].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Timing {
     pub label: String,

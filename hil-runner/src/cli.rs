@@ -57,10 +57,10 @@ pub struct ExperimentArgs {
     /// Start value or parameter, `instance.variable=value` (repeatable).
     #[arg(long = "set", value_name = "INSTANCE.VAR=VALUE")]
     pub sets: Vec<String>,
-    /// Stop time [s].
+    /// Stop time \[s\].
     #[arg(long)]
     pub stop: Option<f64>,
-    /// Communication step [s].
+    /// Communication step \[s\].
     #[arg(long)]
     pub step: Option<f64>,
     /// Evaluation order of the units.

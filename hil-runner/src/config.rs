@@ -3,8 +3,8 @@
 //!
 //! ```toml
 //! scenario = "my-run"                 # name written to metrics.json
-//! stop_time = 60.0                    # [s]; else --stop, else the first FMU's default experiment
-//! step = 0.001                        # communication step [s]
+//! stop_time = 60.0                    # \[s\]; else --stop, else the first FMU's default experiment
+//! step = 0.001                        # communication step \[s\]
 //! order = "gauss-seidel"              # or "jacobi"
 //! sequence = ["controller", "plant"]  # Gauss–Seidel order
 //! record = ["psi_ref", "plant.psi"]   # columns; default: every signal and connected output

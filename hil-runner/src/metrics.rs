@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 
 /// The 2 % band of the settling time, as a fraction of the step size.
 pub const SETTLING_BAND: f64 = 0.02;
-/// Length of the window at the end of each segment for the steady-state error [s].
+/// Length of the window at the end of each segment for the steady-state error \[s\].
 pub const STEADY_STATE_WINDOW_S: f64 = 1.0;
 /// Steps smaller than this (in the signal's unit) carry no percentage figures.
 const MIN_STEP: f64 = 1e-12;

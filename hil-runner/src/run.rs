@@ -17,7 +17,7 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-/// Communication step when neither the config, the command line nor the FMU gives one [s].
+/// Communication step when neither the config, the command line nor the FMU gives one \[s\].
 pub const DEFAULT_STEP: f64 = 1e-3;
 
 /// Creates the unit for one `[fmus.NAME]` entry.

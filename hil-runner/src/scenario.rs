@@ -106,7 +106,7 @@ pub struct Scenario {
     pub sources: Vec<Source>,
 }
 
-/// Length of one reference step in the paper scenario [s].
+/// Length of one reference step in the paper scenario \[s\].
 pub const PAPER_SEGMENT_S: f64 = 15.0;
 
 fn deg(values: &[f64]) -> Vec<f64> {

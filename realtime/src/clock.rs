@@ -45,7 +45,7 @@ impl MonotonicClock {
     }
 }
 
-/// Current CLOCK_MONOTONIC time [ns].
+/// Current CLOCK_MONOTONIC time \[ns\].
 fn monotonic_ns() -> u64 {
     let mut ts = libc::timespec {
         tv_sec: 0,

@@ -13,7 +13,7 @@ pub struct RealtimeStatus {
     pub priority: i32,
     /// All current and future pages of the process are locked in RAM.
     pub memory_locked: bool,
-    /// The thread's timer slack as read back [ns]. Linux lets a normal thread's sleep end
+    /// The thread's timer slack as read back \[ns\]. Linux lets a normal thread's sleep end
     /// up to this late (50 µs by default) to batch wake-ups; recent kernels report 0 for a
     /// SCHED_FIFO thread.
     pub timer_slack_ns: Option<u64>,
@@ -64,11 +64,13 @@ pub fn try_realtime(priority: i32, cpu: Option<usize>) -> RealtimeStatus {
              raise the memlock limit (ulimit -l)"
         ));
     }
-    // SAFETY: PR_SET_TIMERSLACK takes an integer; PR_GET_TIMERSLACK returns it.
-    let timer_slack_ns = unsafe {
-        libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong);
-        libc::prctl(libc::PR_GET_TIMERSLACK)
-    };
+    // SAFETY: PR_SET_TIMERSLACK takes an integer argument, no pointer.
+    if unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong) } != 0 {
+        let e = io::Error::last_os_error();
+        warnings.push(format!("could not set the timer slack to 1 ns ({e})"));
+    }
+    // SAFETY: PR_GET_TIMERSLACK takes no argument and returns the slack.
+    let timer_slack_ns = unsafe { libc::prctl(libc::PR_GET_TIMERSLACK) };
     let timer_slack_ns = u64::try_from(timer_slack_ns).ok();
     let cpu = cpu.and_then(|c| match pin_to_cpu(c) {
         Ok(()) => Some(c),

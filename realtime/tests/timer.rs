@@ -222,7 +222,7 @@ fn spinning_clock_never_returns_before_the_deadline() {
     assert_eq!(timer.finish().cycles, 100);
 }
 
-/// The calling thread's timer slack as the kernel reports it [ns].
+/// The calling thread's timer slack as the kernel reports it \[ns\].
 fn thread_timer_slack() -> i32 {
     // SAFETY: PR_GET_TIMERSLACK takes no pointer.
     unsafe { libc::prctl(libc::PR_GET_TIMERSLACK) }

@@ -114,7 +114,7 @@ pub struct Segment {
     pub to: f64,
     pub overshoot_pct: f64,
     pub steady_state_error_pct: f64,
-    /// Largest |y − from| against the direction of the step [rad] (undershoot).
+    /// Largest |y − from| against the direction of the step \[rad\] (undershoot).
     pub wrong_way: f64,
 }
 
@@ -209,7 +209,7 @@ pub fn figures(tr: &Trace) -> Figures {
     }
 }
 
-/// Largest azimuth swing against its first step (towards negative φ) [deg]: the lift-off
+/// Largest azimuth swing against its first step (towards negative φ) \[deg\]: the lift-off
 /// kick of the main rotor's reaction.
 pub fn liftoff_phi_excursion_deg(f: &Figures) -> f64 {
     f.phi.segments[0].wrong_way.to_degrees()

@@ -40,7 +40,7 @@ pub mod vr {
 }
 
 /// Time constant of the low-pass filter on the encoder difference quotient that gives
-/// `psi_dot` and `phi_dot` [s]. One count per 1 ms period is already 2.9 rad/s, so the raw
+/// `psi_dot` and `phi_dot` \[s\]. One count per 1 ms period is already 2.9 rad/s, so the raw
 /// quotient is mostly quantization noise; 20 ms keeps the ≈ 1 Hz body dynamics.
 pub const RATE_FILTER_TAU_S: f64 = 0.02;
 

@@ -83,7 +83,7 @@ pub struct HilArgs {
     /// Pin the loop's thread to this CPU (wall clock).
     #[arg(long, value_name = "N")]
     pub cpu: Option<usize>,
-    /// Busy-wait this long before each deadline instead of sleeping to it [µs] (wall clock):
+    /// Busy-wait this long before each deadline instead of sleeping to it \[µs\] (wall clock):
     /// hides the kernel timer's wake-up latency up to that margin, keeping one core busy.
     #[arg(long, value_name = "US", default_value_t = 0)]
     pub spin_us: u64,
@@ -280,7 +280,7 @@ pub struct RealtimeReport {
     /// `None` on the virtual clock.
     pub status: Option<RealtimeStatus>,
     pub spin_us: u64,
-    /// Steal time of the loop's CPU (all CPUs when not pinned) during the run [ms]: the
+    /// Steal time of the loop's CPU (summed over all CPUs when not pinned) during the run \[ms\]: the
     /// hypervisor ran something else while the machine had work.
     pub host_steal_ms: Option<f64>,
 }
@@ -472,9 +472,14 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
 
     let table = report::table(&outcome.metrics);
     let t = r.timing.unwrap_or_default();
-    let steal = rt
-        .host_steal_ms
-        .map_or(String::new(), |ms| format!("; host steal time {ms:.1} ms"));
+    let steal = rt.host_steal_ms.map_or(String::new(), |ms| {
+        let on = rt
+            .status
+            .as_ref()
+            .and_then(|s| s.cpu)
+            .map_or("all CPUs".to_string(), |c| format!("CPU {c}"));
+        format!("; host steal time {ms:.1} ms ({on})")
+    });
     let summary = format!(
         "timing: {} cycles at {} s, wake-up latency p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs, {} missed deadline(s){steal}\n",
         t.cycles,

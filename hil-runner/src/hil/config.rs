@@ -38,7 +38,7 @@ pub struct SafetyConfig {
     /// input. Default: none on a real card (the wiring is site-specific); the emulated card
     /// wires ADC n to DAC n, so there the check uses the motors' DAC channels.
     pub loopback_adc: Option<[u8; 2]>,
-    /// Largest accepted |read-back − written| [V].
+    /// Largest accepted |read-back − written| \[V\].
     pub loopback_tolerance_v: f64,
 }
 

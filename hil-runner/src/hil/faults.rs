@@ -22,7 +22,7 @@ pub enum FaultKind {
     EncoderJump(Axis, i64),
     DacDead(Motor),
     AdcTimeout,
-    /// Extra latency of every register access [µs].
+    /// Extra latency of every register access \[µs\].
     Delay(f64),
     Panic,
 }
@@ -34,7 +34,7 @@ pub struct FaultSpec {
     pub at: f64,
 }
 
-/// Default size of an injected encoder jump [counts].
+/// Default size of an injected encoder jump \[counts\].
 pub const DEFAULT_JUMP_COUNTS: i64 = 1000;
 
 impl fmt::Display for FaultSpec {

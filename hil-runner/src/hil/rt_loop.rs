@@ -52,7 +52,7 @@ pub struct Pacer {
 }
 
 impl Pacer {
-    /// A pacer with period `h` [s]. With [`ClockKind::Virtual`] it runs on `clock`.
+    /// A pacer with period `h` \[s\]. With [`ClockKind::Virtual`] it runs on `clock`.
     pub fn new(
         kind: ClockKind,
         h: f64,
@@ -65,6 +65,15 @@ impl Pacer {
             return Err(format!("HIL period {h} s must be positive and finite"));
         }
         let period = Duration::from_nanos((h * 1e9).round() as u64);
+        if kind == ClockKind::Wall && spin >= period {
+            // A margin of a whole period never sleeps: Linux then throttles the SCHED_FIFO
+            // thread (by default 50 ms in every second), the opposite of what spinning is for.
+            return Err(format!(
+                "--spin-us {} must be shorter than the period {} µs",
+                spin.as_micros(),
+                period.as_micros()
+            ));
+        }
         let err = |e: TimerError| e.to_string();
         let timer = match kind {
             ClockKind::Virtual => {
@@ -111,7 +120,7 @@ impl Pacer {
     }
 
     /// Closes the current period (the overrun policy may stop here), sleeps to the next
-    /// deadline and returns the length of the period that passed [s]: exactly `h` on the
+    /// deadline and returns the length of the period that passed \[s\]: exactly `h` on the
     /// virtual clock, the measured wake-to-wake time on the wall clock.
     pub fn wait(&mut self) -> Result<f64, TimerError> {
         let tick = match &mut self.timer {
@@ -197,6 +206,17 @@ mod tests {
         let dt = p.wait().unwrap();
         assert!(dt > 0.0 && dt.is_finite(), "{dt}");
         assert_eq!(p.finish().cycles, 2, "tick 0 and tick 1");
+        let e = Pacer::new(
+            ClockKind::Wall,
+            1e-3,
+            OverrunPolicy::Count,
+            VirtualClock::default(),
+            Duration::from_micros(1000),
+            1,
+        )
+        .err()
+        .expect("a spin margin of a whole period is refused");
+        assert!(e.contains("--spin-us 1000") && e.contains("1000 µs"), "{e}");
         assert!(
             Pacer::new(
                 ClockKind::Wall,

@@ -96,7 +96,7 @@ impl PlantWorld {
         Ok(world)
     }
 
-    /// The plant's true (unquantized) angles ψ, φ [rad].
+    /// The plant's true (unquantized) angles ψ, φ \[rad\].
     pub fn angles(&mut self) -> Result<[f64; 2], String> {
         let mut y = [0.0; 2];
         self.unit
@@ -105,7 +105,7 @@ impl PlantWorld {
         Ok(y)
     }
 
-    /// World time [s].
+    /// World time \[s\].
     pub fn time(&self) -> f64 {
         self.t
     }
