@@ -9,7 +9,7 @@
 use crate::actuator::{Propeller, saturate};
 use crate::feedforward::{LagCompensator, ReactionModel, coulomb, gravity};
 use crate::motor::MotorModel;
-use crate::observer::DisturbanceObserver;
+use crate::observer::DisturbanceTorqueObserver;
 use crate::outer_loop::desired_acceleration;
 use crate::params::{AxisParams, ControllerParams, Mode, ParamError};
 use crate::pid::{Pid, PidGains};
@@ -56,7 +56,7 @@ pub(crate) struct Axis {
     u_max: f64,
     prefilter: Prefilter,
     velocity: VelocityFilter,
-    observer: DisturbanceObserver,
+    observer: DisturbanceTorqueObserver,
     motor: MotorModel,
     pid: Pid,
     q_prev: f64,
@@ -99,7 +99,7 @@ impl Axis {
             u_max,
             prefilter: Prefilter::new(p.w_ref, ts),
             velocity: VelocityFilter::new(p.t_vel, ts),
-            observer: DisturbanceObserver::new(p.l1, p.l2, p.a_n, ts),
+            observer: DisturbanceTorqueObserver::new(p.l1, p.l2, p.a_n, ts),
             motor: MotorModel::new(p.t_motor, ts),
             pid: Pid::default(),
             q_prev: 0.0,

@@ -12,7 +12,7 @@ use nalgebra::{DMatrix, Matrix2, Vector2};
 
 /// Discrete disturbance observer for one axis.
 #[derive(Debug, Clone)]
-pub struct DisturbanceObserver {
+pub struct DisturbanceTorqueObserver {
     l1: f64,
     l2: f64,
     a_n: f64,
@@ -22,7 +22,7 @@ pub struct DisturbanceObserver {
     z: Vector2<f64>,
 }
 
-impl DisturbanceObserver {
+impl DisturbanceTorqueObserver {
     /// Number of state values in [`Self::state`].
     pub const STATE_LEN: usize = 2;
 
@@ -97,7 +97,7 @@ mod tests {
         // q = −d t² / (2a). τ̂_dis must follow d · step response of l1/(s² + l2 s + l1),
         // poles −0.5 and −1.2 for l1 = 0.6, l2 = 1.7.
         let (a, d, ts) = (0.005435, 0.03, 1e-3);
-        let mut obs = DisturbanceObserver::new(0.6, 1.7, a, ts);
+        let mut obs = DisturbanceTorqueObserver::new(0.6, 1.7, a, ts);
         obs.initialize(0.0, 0.0);
         let mut worst = 0.0_f64;
         for k in 0..=12_000 {
@@ -115,7 +115,7 @@ mod tests {
         // A disturbance opposing the torque (a q̈ + τ_dis = τ) with τ = τ_dis keeps the body
         // at rest; the estimate must converge to +τ_dis (here gravity-like 0.05 N·m).
         let (a, ts) = (0.005435, 1e-3);
-        let mut obs = DisturbanceObserver::new(100.0, 20.0, a, ts);
+        let mut obs = DisturbanceTorqueObserver::new(100.0, 20.0, a, ts);
         obs.initialize(-0.7, 0.0);
         for _ in 0..3000 {
             obs.update(-0.7, 0.05);
@@ -128,7 +128,7 @@ mod tests {
     fn estimates_velocity_of_a_ramp() {
         // q = v t with no torque and no disturbance: ϑ = 0 and ẑ2 + l2 q → v.
         let (a, ts, v) = (0.002, 1e-3, 0.4);
-        let mut obs = DisturbanceObserver::new(100.0, 20.0, a, ts);
+        let mut obs = DisturbanceTorqueObserver::new(100.0, 20.0, a, ts);
         obs.initialize(0.0, 0.0);
         for k in 0..4000 {
             obs.update(v * k as f64 * ts, 0.0);
@@ -147,7 +147,7 @@ mod tests {
 
     #[test]
     fn hold_keeps_estimate_and_zeroes_velocity() {
-        let mut obs = DisturbanceObserver::new(100.0, 20.0, 0.005, 1e-3);
+        let mut obs = DisturbanceTorqueObserver::new(100.0, 20.0, 0.005, 1e-3);
         obs.initialize(-0.78, 0.02);
         obs.hold(-0.78, -0.781);
         assert!((obs.estimate(-0.781) - 0.02).abs() < 1e-15);
@@ -156,11 +156,11 @@ mod tests {
 
     #[test]
     fn initialize_sets_estimate_and_state_round_trips() {
-        let mut obs = DisturbanceObserver::new(0.6, 1.7, 0.002, 1e-3);
+        let mut obs = DisturbanceTorqueObserver::new(0.6, 1.7, 0.002, 1e-3);
         obs.initialize(0.3, 0.017);
         assert!((obs.estimate(0.3) - 0.017).abs() < 1e-15);
         let s = obs.state();
-        let mut other = DisturbanceObserver::new(0.6, 1.7, 0.002, 1e-3);
+        let mut other = DisturbanceTorqueObserver::new(0.6, 1.7, 0.002, 1e-3);
         other.set_state(s);
         assert_eq!(other.estimate(0.3), obs.estimate(0.3));
     }
