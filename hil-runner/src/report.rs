@@ -17,17 +17,16 @@ fn axes_in_order(m: &RunMetrics) -> Vec<(&String, &AxisMetrics)> {
     v
 }
 
-/// One run: a row per axis and per motor.
-pub fn table(m: &RunMetrics) -> String {
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "scenario {} | mode {} | stop {} s | step {} s | wall {:.3} s",
-        m.scenario, m.mode, m.stop_time, m.step, m.wall_time_s
-    );
-    if let Some(e) = &m.error {
-        let _ = writeln!(s, "STOPPED EARLY: {e}");
-    }
+/// Rows per axis then per motor of `runs`; each run's label (the mode) leads its rows when
+/// given. Shared by the one-run table and the comparison.
+fn rows(s: &mut String, runs: &[(Option<&str>, &RunMetrics)]) {
+    let labelled = runs.iter().any(|(l, _)| l.is_some());
+    let lead = |s: &mut String, label: &str| {
+        if labelled {
+            let _ = write!(s, "{label:<6} ");
+        }
+    };
+    lead(s, "mode");
     let _ = writeln!(
         s,
         "{:<6} {:>12} {:>12} {:>12} {:>11} {:>11} {:>11}",
@@ -39,47 +38,12 @@ pub fn table(m: &RunMetrics) -> String {
         "settle [s]",
         "steady %"
     );
-    for (name, a) in axes_in_order(m) {
-        let _ = writeln!(
-            s,
-            "{:<6} {:>12.5} {:>12.6} {:>12.3} {:>11.2} {:>11.3} {:>11.3}",
-            name,
-            a.iae,
-            a.ise,
-            a.max_abs_error * DEG,
-            a.overshoot_pct,
-            a.settling_time_s,
-            a.steady_state_error_pct
-        );
-    }
-    let _ = writeln!(s, "{:<6} {:>12} {:>12}", "motor", "effort", "strain");
-    for (name, mo) in &m.motors {
-        let _ = writeln!(s, "{:<6} {:>12.4} {:>12.4}", name, mo.effort, mo.strain);
-    }
-    s
-}
-
-/// Several runs side by side: one row per run and axis, then per run and motor.
-pub fn compare_table(runs: &[(&str, &RunMetrics)]) -> String {
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "{:<6} {:<6} {:>12} {:>12} {:>12} {:>11} {:>11} {:>11}",
-        "mode",
-        "axis",
-        "IAE [rad s]",
-        "ISE [rad2 s]",
-        "max|e| [deg]",
-        "overshoot%",
-        "settle [s]",
-        "steady %"
-    );
-    for (mode, m) in runs {
+    for (label, m) in runs {
         for (name, a) in axes_in_order(m) {
+            lead(s, label.unwrap_or(""));
             let _ = writeln!(
                 s,
-                "{:<6} {:<6} {:>12.5} {:>12.6} {:>12.3} {:>11.2} {:>11.3} {:>11.3}",
-                mode,
+                "{:<6} {:>12.5} {:>12.6} {:>12.3} {:>11.2} {:>11.3} {:>11.3}",
                 name,
                 a.iae,
                 a.ise,
@@ -90,22 +54,119 @@ pub fn compare_table(runs: &[(&str, &RunMetrics)]) -> String {
             );
         }
     }
+    lead(s, "mode");
+    let _ = writeln!(s, "{:<6} {:>12} {:>12}", "motor", "effort", "strain");
+    for (label, m) in runs {
+        for (name, mo) in &m.motors {
+            lead(s, label.unwrap_or(""));
+            let _ = writeln!(s, "{:<6} {:>12.4} {:>12.4}", name, mo.effort, mo.strain);
+        }
+    }
+}
+
+/// One run: a row per axis and per motor.
+pub fn table(m: &RunMetrics) -> String {
+    let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<6} {:<6} {:>12} {:>12}",
-        "mode", "motor", "effort", "strain"
+        "scenario {} | mode {} | stop {} s | step {} s | wall {:.3} s",
+        m.scenario, m.mode, m.stop_time, m.step, m.wall_time_s
     );
+    if let Some(e) = &m.error {
+        let _ = writeln!(s, "STOPPED EARLY: {e}");
+    }
+    rows(&mut s, &[(None, m)]);
+    s
+}
+
+/// Several runs side by side: one row per run and axis, then per run and motor.
+pub fn compare_table(runs: &[(&str, &RunMetrics)]) -> String {
+    let mut s = String::new();
+    let labelled: Vec<_> = runs.iter().map(|(l, m)| (Some(*l), *m)).collect();
+    rows(&mut s, &labelled);
     for (mode, m) in runs {
-        for (name, mo) in &m.motors {
-            let _ = writeln!(
-                s,
-                "{:<6} {:<6} {:>12.4} {:>12.4}",
-                mode, name, mo.effort, mo.strain
-            );
-        }
         if let Some(e) = &m.error {
             let _ = writeln!(s, "{mode}: STOPPED EARLY: {e}");
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metrics::MotorMetrics;
+
+    fn run(iae: f64) -> RunMetrics {
+        let axis = AxisMetrics {
+            iae,
+            ise: 0.25,
+            max_abs_error: 0.5,
+            overshoot_pct: 12.5,
+            settling_time_s: 3.0,
+            steady_state_error_pct: 0.4,
+            segments: vec![],
+        };
+        RunMetrics {
+            scenario: "paper".into(),
+            mode: "dob".into(),
+            stop_time: 60.0,
+            step: 1e-3,
+            wall_time_s: 0.25,
+            axes: [("phi".to_string(), axis.clone()), ("psi".to_string(), axis)].into(),
+            motors: [(
+                "u1".to_string(),
+                MotorMetrics {
+                    effort: 2.0,
+                    strain: 0.5,
+                },
+            )]
+            .into(),
+            error: None,
+        }
+    }
+
+    #[test]
+    fn one_run_lists_psi_first_with_the_error_in_degrees() {
+        let t = table(&run(1.5));
+        let lines: Vec<&str> = t.lines().collect();
+        assert!(lines[0].starts_with("scenario paper | mode dob | stop 60 s"));
+        assert!(lines[1].starts_with("axis "), "{t}");
+        // 0.5 rad = 28.648°.
+        let psi: Vec<&str> = lines[2].split_whitespace().collect();
+        assert_eq!(
+            psi,
+            [
+                "psi", "1.50000", "0.250000", "28.648", "12.50", "3.000", "0.400"
+            ]
+        );
+        assert!(lines[3].starts_with("phi "));
+        assert_eq!(
+            lines[5].split_whitespace().collect::<Vec<_>>(),
+            ["u1", "2.0000", "0.5000"]
+        );
+    }
+
+    #[test]
+    fn comparison_leads_every_row_with_its_mode() {
+        let (a, mut b) = (run(1.0), run(2.0));
+        b.error = Some("step 7 failed".into());
+        let t = compare_table(&[("dob", &a), ("pd", &b)]);
+        let lines: Vec<&str> = t.lines().collect();
+        assert!(lines[0].starts_with("mode   axis "), "{t}");
+        let firsts: Vec<(&str, &str)> = lines[1..5]
+            .iter()
+            .map(|l| {
+                let mut w = l.split_whitespace();
+                (w.next().unwrap(), w.next().unwrap())
+            })
+            .collect();
+        assert_eq!(
+            firsts,
+            [("dob", "psi"), ("dob", "phi"), ("pd", "psi"), ("pd", "phi")]
+        );
+        assert!(lines[1].contains("1.00000") && lines[3].contains("2.00000"));
+        assert!(lines[5].starts_with("mode   motor "));
+        assert_eq!(lines.last(), Some(&"pd: STOPPED EARLY: step 7 failed"));
+    }
 }
