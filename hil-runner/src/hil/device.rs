@@ -38,6 +38,29 @@ pub struct CardSnapshot {
     pub dac: Vec<DacState>,
 }
 
+impl CardSnapshot {
+    /// From a GPIOC read-back and each DAC channel's code (and measured output, if known).
+    fn new(device: String, gpioc: u32, dac: impl Fn(u8) -> (u16, Option<f64>)) -> Self {
+        CardSnapshot {
+            device,
+            gpioc,
+            dacen: gpioc & gpioc::DACEN != 0,
+            ldac_hold: gpioc & gpioc::LDAC != 0,
+            dac: (0..8u8)
+                .map(|channel| {
+                    let (code, output_volts) = dac(channel);
+                    DacState {
+                        channel,
+                        code,
+                        volts: dac_code_to_volts(code),
+                        output_volts,
+                    }
+                })
+                .collect(),
+        }
+    }
+}
+
 /// A card the adapter can drive.
 pub trait CardBackend: RegisterBus {
     /// Short description for messages and reports.
@@ -61,23 +84,7 @@ pub trait CardBackend: RegisterBus {
     /// The final register state; `written` are the DAC codes the driver last wrote.
     fn snapshot(&mut self, written: &[u16; 8]) -> CardSnapshot {
         let gpioc = self.read32(Bar::Bar0, bar0::GPIOC).unwrap_or(0);
-        CardSnapshot {
-            device: self.label(),
-            gpioc,
-            dacen: gpioc & gpioc::DACEN != 0,
-            ldac_hold: gpioc & gpioc::LDAC != 0,
-            dac: (0..8u8)
-                .map(|ch| {
-                    let code = written[usize::from(ch)];
-                    DacState {
-                        channel: ch,
-                        code,
-                        volts: dac_code_to_volts(code),
-                        output_volts: None,
-                    }
-                })
-                .collect(),
-        }
+        CardSnapshot::new(self.label(), gpioc, |ch| (written[usize::from(ch)], None))
     }
 }
 
@@ -202,23 +209,13 @@ impl<W: HilWorld> CardBackend for EmulatedBackend<W> {
     fn snapshot(&mut self, _written: &[u16; 8]) -> CardSnapshot {
         // GPIOC has no read side effect outside a conversion; the latency fault is bypassed.
         let gpioc = self.card.read32(Bar::Bar0, bar0::GPIOC).unwrap_or(0);
-        CardSnapshot {
-            device: self.label(),
-            gpioc,
-            dacen: gpioc & gpioc::DACEN != 0,
-            ldac_hold: gpioc & gpioc::LDAC != 0,
-            dac: (0..8u8)
-                .map(|ch| {
-                    let code = self.card.dac_data_register(ch).unwrap_or(0);
-                    DacState {
-                        channel: ch,
-                        code,
-                        volts: dac_code_to_volts(code),
-                        output_volts: Some(self.card.dac_output_volts(ch)),
-                    }
-                })
-                .collect(),
-        }
+        let card = &self.card;
+        CardSnapshot::new(self.label(), gpioc, |ch| {
+            (
+                card.dac_data_register(ch).unwrap_or(0),
+                Some(card.dac_output_volts(ch)),
+            )
+        })
     }
 }
 
