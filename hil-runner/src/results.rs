@@ -2,7 +2,6 @@
 //! file in FMPy's result conventions (first column `time`, quoted variable names,
 //! one row per communication point).
 
-use std::fmt::Write as _;
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -79,6 +78,7 @@ pub struct CsvWriter {
     out: BufWriter<File>,
     width: usize,
     line: String,
+    digits: zmij::Buffer,
 }
 
 /// Quotes a header name as FMPy does, doubling embedded quotes.
@@ -103,6 +103,7 @@ impl CsvWriter {
             out,
             width: names.len() + 1,
             line: String::new(),
+            digits: zmij::Buffer::new(),
         })
     }
 
@@ -111,7 +112,8 @@ impl CsvWriter {
         &self.path
     }
 
-    /// Appends one row (`time` first) with shortest round-trip number formatting.
+    /// Appends one row (`time` first). Numbers are written in the shortest form that reads back
+    /// to the same bits, with an exponent where that is shorter (`2.2e-308`, not 310 digits).
     pub fn write_row(&mut self, row: &[f64]) -> io::Result<()> {
         if row.len() != self.width {
             return Err(io::Error::new(
@@ -131,7 +133,7 @@ impl CsvWriter {
             if i > 0 {
                 self.line.push(',');
             }
-            let _ = write!(self.line, "{v}");
+            self.line.push_str(self.digits.format(*v));
         }
         self.line.push('\n');
         self.out.write_all(self.line.as_bytes())
@@ -241,6 +243,57 @@ mod tests {
         assert_eq!(sink.trace.column("psi_ref").unwrap(), &[0.1, -2.5, 0.0]);
         assert_eq!(sink.trace.time(), &[0.0, 0.001, 0.002]);
         assert!(sink.record(&[1.0]).is_err(), "short row rejected");
+    }
+
+    #[test]
+    fn numbers_are_short_with_exponents_and_read_back_bit_for_bit() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("results.csv");
+        let names = vec!["x".to_string()];
+        let mut csv = CsvWriter::create(&path, &names).unwrap();
+        // Extremes of the range, a subnormal, negative zero and a spread of arbitrary bit
+        // patterns (a fixed xorshift sequence, so the test is reproducible).
+        let mut values = vec![
+            2.2e-308,
+            f64::MIN_POSITIVE,
+            5e-324,
+            f64::MAX,
+            -f64::MAX,
+            -0.0,
+            0.1,
+            1e21,
+            123456789.0,
+        ];
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        while values.len() < 2000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let v = f64::from_bits(state);
+            if v.is_finite() {
+                values.push(v);
+            }
+        }
+        for (i, v) in values.iter().enumerate() {
+            csv.write_row(&[i as f64, *v]).unwrap();
+        }
+        csv.flush().unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let mut longest = 0;
+        for (line, want) in text.lines().skip(1).zip(&values) {
+            let field = line.split(',').nth(1).unwrap();
+            let back: f64 = field.parse().unwrap();
+            assert_eq!(
+                back.to_bits(),
+                want.to_bits(),
+                "{field} reads back as {back}"
+            );
+            longest = longest.max(field.len());
+        }
+        // 17 significant digits, sign, point, 'e', sign and 3 exponent digits at most.
+        assert!(longest <= 24, "a field of {longest} characters");
+        let first = text.lines().nth(1).unwrap();
+        assert_eq!(first, "0.0,2.2e-308", "shortest form with an exponent");
     }
 
     #[test]

@@ -141,20 +141,45 @@ pub struct RunStats {
     pub end_time: f64,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Kind {
+/// Which family of `fmi2Get*`/`fmi2Set*` calls reaches a variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Kind {
     Real,
+    /// Integer and Enumeration variables.
     Integer,
     Boolean,
 }
 
-/// A resolved variable of one unit.
+/// One variable of one unit. FMI 2.0 value references are unique per type only (§2.2.7: a
+/// Real and a Boolean may both be vr 0), so every table of the master — start values, input
+/// drivers, connections, recorded columns — is keyed by all three.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct VarKey {
+    pub unit: usize,
+    pub kind: Kind,
+    pub vr: u32,
+}
+
+/// A resolved variable of one unit, with its name for messages.
 #[derive(Debug, Clone)]
 struct Port {
-    unit: usize,
-    vr: u32,
-    kind: Kind,
+    key: VarKey,
     variable: String,
+}
+
+impl Port {
+    /// The port of `var` of unit `unit`; `None` for String variables, which the master does
+    /// not exchange.
+    fn of(unit: usize, var: &VarInfo) -> Option<Port> {
+        Some(Port {
+            key: VarKey {
+                unit,
+                kind: kind_of(var.ty)?,
+                vr: var.vr,
+            },
+            variable: var.name.clone(),
+        })
+    }
 }
 
 /// Where an input's value comes from.
@@ -205,16 +230,16 @@ struct Readout {
 impl Readout {
     /// The slot of `port`, added on first use.
     fn slot(&mut self, port: &Port) -> Slot {
-        let vrs = match port.kind {
+        let vrs = match port.key.kind {
             Kind::Real => &mut self.real_vrs,
             Kind::Integer => &mut self.int_vrs,
             Kind::Boolean => &mut self.bool_vrs,
         };
-        let index = match vrs.iter().position(|&v| v == port.vr) {
+        let index = match vrs.iter().position(|&v| v == port.key.vr) {
             Some(i) => i,
             None => {
-                vrs.push(port.vr);
-                match port.kind {
+                vrs.push(port.key.vr);
+                match port.key.kind {
                     Kind::Real => {
                         self.real_names.push(port.variable.clone());
                         self.reals.push(f64::NAN);
@@ -226,7 +251,7 @@ impl Readout {
             }
         };
         Slot {
-            kind: port.kind,
+            kind: port.key.kind,
             index,
         }
     }
@@ -274,7 +299,8 @@ pub struct System {
     tolerance: Option<f64>,
 }
 
-fn kind_of(ty: VarType) -> Option<Kind> {
+/// The call family of a variable type; `None` for String.
+pub(crate) fn kind_of(ty: VarType) -> Option<Kind> {
     match ty {
         VarType::Real => Some(Kind::Real),
         VarType::Integer | VarType::Enumeration => Some(Kind::Integer),
@@ -386,16 +412,10 @@ impl Resolver<'_> {
                 causality_name(want)
             ));
         }
-        let kind = kind_of(var.ty).ok_or_else(|| {
+        Port::of(unit, var).ok_or_else(|| {
             format!(
                 "'{full}' is a String variable; only Real, Integer and Boolean can be connected"
             )
-        })?;
-        Ok(Port {
-            unit,
-            vr: var.vr,
-            kind,
-            variable: var.name.clone(),
         })
     }
 }
@@ -429,8 +449,8 @@ impl System {
             index,
         };
 
-        // Drivers of every input, keyed by (unit, vr), with a description for messages.
-        let mut drivers: HashMap<(usize, u32), Vec<String>> = HashMap::new();
+        // Drivers of every input, with a description for messages.
+        let mut drivers: HashMap<VarKey, (String, Vec<String>)> = HashMap::new();
         let mut inputs: Vec<Vec<(Port, Feed)>> = vec![Vec::new(); units.len()];
         let mut outputs: Vec<Vec<usize>> = vec![Vec::new(); units.len()];
         let mut links = Vec::new();
@@ -439,19 +459,20 @@ impl System {
             let dst = r.port(to, Causality::Input, "the end of a connection");
             match (src, dst) {
                 (Ok(s), Ok(d)) => {
-                    if s.kind != d.kind {
+                    if s.key.kind != d.key.kind {
                         problems.push(format!(
                             "connection {from} -> {to}: {:?} output cannot drive {:?} input",
-                            s.kind, d.kind
+                            s.key.kind, d.key.kind
                         ));
                         continue;
                     }
                     drivers
-                        .entry((d.unit, d.vr))
-                        .or_default()
+                        .entry(d.key)
+                        .or_insert_with(|| (to.clone(), Vec::new()))
+                        .1
                         .push(from.clone());
-                    outputs[s.unit].push(links.len());
-                    inputs[d.unit].push((d, Feed::Link(links.len())));
+                    outputs[s.key.unit].push(links.len());
+                    inputs[d.key.unit].push((d, Feed::Link(links.len())));
                     links.push(Link {
                         from: s,
                         slot: Slot {
@@ -471,38 +492,26 @@ impl System {
                     Causality::Input,
                     &format!("the target of source '{}'", src.name),
                 ) {
-                    Ok(d) if d.kind != Kind::Real => problems.push(format!(
+                    Ok(d) if d.key.kind != Kind::Real => problems.push(format!(
                         "source '{}' is Real but '{to}' is {:?}",
-                        src.name, d.kind
+                        src.name, d.key.kind
                     )),
                     Ok(d) => {
                         drivers
-                            .entry((d.unit, d.vr))
-                            .or_default()
+                            .entry(d.key)
+                            .or_insert_with(|| (to.clone(), Vec::new()))
+                            .1
                             .push(format!("source '{}'", src.name));
-                        inputs[d.unit].push((d, Feed::Source(k)));
+                        inputs[d.key.unit].push((d, Feed::Source(k)));
                     }
                     Err(e) => problems.push(e),
                 }
             }
         }
         let mut dups: Vec<String> = drivers
-            .iter()
+            .values()
             .filter(|(_, d)| d.len() > 1)
-            .map(|(&(u, vr), d)| {
-                let var = units[u]
-                    .info()
-                    .variables
-                    .iter()
-                    .find(|v| v.vr == vr)
-                    .map_or("?", |v| v.name.as_str());
-                format!(
-                    "input '{}.{var}' has {} drivers: {}",
-                    units[u].instance_name(),
-                    d.len(),
-                    d.join(", ")
-                )
-            })
+            .map(|(to, d)| format!("input '{to}' has {} drivers: {}", d.len(), d.join(", ")))
             .collect();
         dups.sort();
         problems.extend(dups);
@@ -520,21 +529,14 @@ impl System {
                         " without an exact start"
                     }
                 )),
-                Ok((unit_idx, var)) => match convert(var, full, v) {
-                    Ok(val) => {
-                        let kind = kind_of(var.ty).unwrap_or(Kind::Real);
-                        starts.retain(|(p, _)| !(p.unit == unit_idx && p.vr == var.vr));
-                        starts.push((
-                            Port {
-                                unit: unit_idx,
-                                vr: var.vr,
-                                kind,
-                                variable: var.name.clone(),
-                            },
-                            val,
-                        ));
+                Ok((unit_idx, var)) => match (convert(var, full, v), Port::of(unit_idx, var)) {
+                    (Ok(val), Some(port)) => {
+                        starts.retain(|(p, _)| p.key != port.key);
+                        starts.push((port, val));
                     }
-                    Err(e) => problems.push(e),
+                    (Err(e), _) => problems.push(e),
+                    // `convert` refuses String variables, so this arm is not reached.
+                    (Ok(_), None) => problems.push(format!("cannot set String variable '{full}'")),
                 },
                 Err(e) => problems.push(e),
             }
@@ -547,10 +549,11 @@ impl System {
                 .iter()
                 .filter(|v| v.causality == Causality::Input)
             {
-                if drivers.contains_key(&(u, var.vr)) {
+                let key = Port::of(u, var).map(|p| p.key);
+                if key.is_some_and(|k| drivers.contains_key(&k)) {
                     continue;
                 }
-                let user_start = starts.iter().any(|(p, _)| p.unit == u && p.vr == var.vr);
+                let user_start = starts.iter().any(|(p, _)| Some(p.key) == key);
                 let full = format!("{}.{}", unit.instance_name(), var.name);
                 if user_start || var.start.is_some() {
                     log::info!("input '{full}' is not connected; it keeps its start value");
@@ -576,7 +579,7 @@ impl System {
 
         let mut readouts = vec![Readout::default(); units.len()];
         for link in &mut links {
-            link.slot = readouts[link.from.unit].slot(&link.from);
+            link.slot = readouts[link.from.key.unit].slot(&link.from);
         }
         let mut columns = Vec::new();
         for name in &record {
@@ -585,14 +588,8 @@ impl System {
                 continue;
             }
             match r.var(name) {
-                Ok((unit, var)) => match kind_of(var.ty) {
-                    Some(kind) => {
-                        let port = Port {
-                            unit,
-                            vr: var.vr,
-                            kind,
-                            variable: var.name.clone(),
-                        };
+                Ok((unit, var)) => match Port::of(unit, var) {
+                    Some(port) => {
                         columns.push(Column::Probe(unit, readouts[unit].slot(&port)));
                     }
                     None => problems.push(format!("cannot record String variable '{name}'")),
@@ -666,15 +663,15 @@ impl System {
             };
             match value {
                 Value::Real(x) => {
-                    b.real_vrs.push(port.vr);
+                    b.real_vrs.push(port.key.vr);
                     b.reals.push(x)
                 }
                 Value::Integer(x) => {
-                    b.int_vrs.push(port.vr);
+                    b.int_vrs.push(port.key.vr);
                     b.ints.push(x)
                 }
                 Value::Boolean(x) => {
-                    b.bool_vrs.push(port.vr);
+                    b.bool_vrs.push(port.key.vr);
                     b.bools.push(x)
                 }
             }
@@ -733,10 +730,10 @@ impl System {
 
     /// Reads one typed, finite value.
     fn read(unit: &mut dyn CoSimUnit, port: &Port, t: f64) -> Result<Value, RunError> {
-        let v = match port.kind {
+        let v = match port.key.kind {
             Kind::Real => {
                 let mut x = [0.0];
-                unit.get_real(&[port.vr], &mut x)
+                unit.get_real(&[port.key.vr], &mut x)
                     .map_err(|e| Self::at(e, t))?;
                 if !x[0].is_finite() {
                     return Err(RunError::NonFinite {
@@ -750,13 +747,13 @@ impl System {
             }
             Kind::Integer => {
                 let mut x = [0];
-                unit.get_integer(&[port.vr], &mut x)
+                unit.get_integer(&[port.key.vr], &mut x)
                     .map_err(|e| Self::at(e, t))?;
                 Value::Integer(x[0])
             }
             Kind::Boolean => {
                 let mut x = [false];
-                unit.get_boolean(&[port.vr], &mut x)
+                unit.get_boolean(&[port.key.vr], &mut x)
                     .map_err(|e| Self::at(e, t))?;
                 Value::Boolean(x[0])
             }
@@ -796,11 +793,11 @@ impl System {
                 .map_err(|e| Self::at(e, t0))?;
         }
         for (port, value) in &self.starts {
-            let unit = &mut self.units[port.unit];
+            let (unit, vr) = (&mut self.units[port.key.unit], port.key.vr);
             match *value {
-                Value::Real(x) => unit.set_real(&[port.vr], &[x]),
-                Value::Integer(x) => unit.set_integer(&[port.vr], &[x]),
-                Value::Boolean(x) => unit.set_boolean(&[port.vr], &[x]),
+                Value::Real(x) => unit.set_real(&[vr], &[x]),
+                Value::Integer(x) => unit.set_integer(&[vr], &[x]),
+                Value::Boolean(x) => unit.set_boolean(&[vr], &[x]),
             }
             .map_err(|e| Self::at(e, t0))?;
         }

@@ -3,6 +3,7 @@
 use crate::fmi::{
     Causality, CoSimUnit, FmuError, ModelInfo, Status, VarInfo, VarType, Variability,
 };
+use crate::system::{Kind, kind_of};
 
 pub fn var(name: &str, vr: u32, ty: VarType, causality: Causality, start: Option<&str>) -> VarInfo {
     VarInfo {
@@ -22,7 +23,8 @@ pub fn var(name: &str, vr: u32, ty: VarType, causality: Causality, start: Option
     }
 }
 
-/// A scriptable unit: `vars[vr]` hold values; `step` updates them.
+/// A scriptable unit: `values[i]` holds the value of variable `i` (in declaration order, which
+/// the fakes below keep equal to the value reference); `step` updates them.
 /// do_step behaviour: (values, t, h) → Ok or a failure message.
 pub type StepFn = Box<dyn FnMut(&mut [f64], f64, f64) -> Result<(), String>>;
 /// Output update after inputs change (direct feedthrough).
@@ -74,6 +76,31 @@ impl Fake {
         }
     }
 
+    /// Position in `values` of the variable of type `kind` with reference `vr`: value
+    /// references are unique per type only, as in FMI 2.0.
+    fn index(&self, kind: Kind, call: &'static str, vr: u32) -> Result<usize, FmuError> {
+        self.info
+            .variables
+            .iter()
+            .position(|v| v.vr == vr && kind_of(v.ty) == Some(kind))
+            .ok_or_else(|| self.err(call, None, format!("no {kind:?} variable has vr {vr}")))
+    }
+
+    fn set_as(
+        &mut self,
+        kind: Kind,
+        call: &'static str,
+        vrs: &[u32],
+        values: &[f64],
+    ) -> Result<(), FmuError> {
+        for (vr, v) in vrs.iter().zip(values) {
+            let i = self.index(kind, call, *vr)?;
+            self.values[i] = *v;
+        }
+        (self.feedthrough)(&mut self.values);
+        Ok(())
+    }
+
     fn err(&self, call: &'static str, t: Option<f64>, message: String) -> FmuError {
         FmuError {
             instance: self.name.clone(),
@@ -105,35 +132,31 @@ impl CoSimUnit for Fake {
         Ok(())
     }
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmuError> {
-        for (vr, v) in vrs.iter().zip(values) {
-            self.values[*vr as usize] = *v;
-        }
-        (self.feedthrough)(&mut self.values);
-        Ok(())
+        self.set_as(Kind::Real, "fmi2SetReal", vrs, values)
     }
     fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), FmuError> {
         for (vr, v) in vrs.iter().zip(values.iter_mut()) {
-            *v = self.values[*vr as usize];
+            *v = self.values[self.index(Kind::Real, "fmi2GetReal", *vr)?];
         }
         Ok(())
     }
     fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmuError> {
         let v: Vec<f64> = values.iter().map(|&x| x.into()).collect();
-        self.set_real(vrs, &v)
+        self.set_as(Kind::Integer, "fmi2SetInteger", vrs, &v)
     }
     fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), FmuError> {
         for (vr, v) in vrs.iter().zip(values.iter_mut()) {
-            *v = self.values[*vr as usize] as i32;
+            *v = self.values[self.index(Kind::Integer, "fmi2GetInteger", *vr)?] as i32;
         }
         Ok(())
     }
     fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), FmuError> {
         let v: Vec<f64> = values.iter().map(|&x| f64::from(u8::from(x))).collect();
-        self.set_real(vrs, &v)
+        self.set_as(Kind::Boolean, "fmi2SetBoolean", vrs, &v)
     }
     fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Result<(), FmuError> {
         for (vr, v) in vrs.iter().zip(values.iter_mut()) {
-            *v = self.values[*vr as usize] != 0.0;
+            *v = self.values[self.index(Kind::Boolean, "fmi2GetBoolean", *vr)?] != 0.0;
         }
         Ok(())
     }

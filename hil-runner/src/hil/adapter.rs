@@ -449,7 +449,12 @@ impl<B: CardBackend> CoSimUnit for Mf624Plant<B> {
             ));
         }
         for (&r, &v) in vrs.iter().zip(values) {
-            let Some(var) = self.info.variables.iter().find(|var| var.vr == r) else {
+            let Some(var) = self
+                .info
+                .variables
+                .iter()
+                .find(|var| var.vr == r && var.ty == VarType::Real)
+            else {
                 return Err(self.error(
                     "fmi2SetReal",
                     None,

@@ -2,7 +2,7 @@
 
 use super::*;
 use crate::scenario::Signal;
-use crate::testing::{gain, integrator};
+use crate::testing::{Fake, gain, integrator, var};
 
 fn loop_spec(order: Order, k: f64, x0: f64) -> SystemSpec {
     let mut plant = integrator("plant");
@@ -119,6 +119,106 @@ fn start_values_sources_and_initialization_propagation() {
     assert!((y[10] - (-0.5)).abs() < 1e-12, "{}", y[10]);
     assert_eq!(sink.trace.column("u_src").unwrap()[5], -2.0);
     assert_eq!(sink.trace.column("u_src").unwrap()[4], 1.0);
+}
+
+/// A unit whose Real, Integer and Boolean variables share value references (unique per type
+/// only, FMI 2.0 §2.2.7): y = u + 10·n + 100·on after each step.
+fn shared_vrs(name: &str) -> Fake {
+    use Causality::*;
+    let mut f = Fake::new(
+        name,
+        vec![
+            var("u", 0, VarType::Real, Input, Some("0")),
+            var("n", 0, VarType::Integer, Input, Some("0")),
+            var("on", 0, VarType::Boolean, Parameter, Some("0")),
+            var("y", 1, VarType::Real, Output, None),
+            var("m", 1, VarType::Integer, Output, None),
+            var("b", 1, VarType::Boolean, Output, None),
+        ],
+    );
+    f.step = Box::new(|v, _, _| {
+        v[3] = v[0] + 10.0 * v[1] + 100.0 * v[2];
+        v[4] = v[1];
+        v[5] = v[2];
+        Ok(())
+    });
+    f
+}
+
+#[test]
+fn start_values_of_different_types_with_one_value_reference_all_apply() {
+    let sets = [
+        ("s.on", StartValue::Boolean(true)),
+        ("s.u", StartValue::Real(0.25)),
+        ("s.n", StartValue::Integer(3)),
+    ];
+    // Every order of the three settings gives the same run.
+    for order in [[0, 1, 2], [1, 0, 2], [2, 1, 0], [1, 2, 0]] {
+        let spec = SystemSpec {
+            units: vec![Box::new(shared_vrs("s"))],
+            connections: vec![],
+            sources: vec![],
+            start_values: order
+                .iter()
+                .map(|&i| (sets[i].0.to_string(), sets[i].1.clone()))
+                .collect(),
+            order: Order::GaussSeidel,
+            sequence: vec![],
+            record: vec!["s.y".into(), "s.m".into(), "s.b".into()],
+            tolerance: None,
+        };
+        let mut sys = System::new(spec).unwrap();
+        let mut sink = ResultSink::in_memory(sys.column_names());
+        sys.run(0.0, 0.1, 0.1, &mut sink, &mut |_| ()).unwrap();
+        let last = |c: &str| sink.trace.column(c).unwrap()[1];
+        assert_eq!(
+            (last("s.y"), last("s.m"), last("s.b")),
+            (130.25, 3.0, 1.0),
+            "settings in order {order:?}"
+        );
+    }
+}
+
+#[test]
+fn connections_of_different_types_with_one_value_reference_are_distinct() {
+    use Causality::*;
+    // The source unit's outputs share vr 0 across the three types, and so do the inputs.
+    let mut src = Fake::new(
+        "src",
+        vec![
+            var("x", 0, VarType::Real, Output, Some("0.5")),
+            var("k", 0, VarType::Integer, Output, Some("4")),
+            var("ok", 0, VarType::Boolean, Output, Some("1")),
+        ],
+    );
+    src.step = Box::new(|_, _, _| Ok(()));
+    let spec = SystemSpec {
+        units: vec![Box::new(src), Box::new(shared_vrs("s"))],
+        connections: vec![
+            ("src.x".into(), "s.u".into()),
+            ("src.k".into(), "s.n".into()),
+        ],
+        sources: vec![],
+        start_values: vec![("s.on".into(), StartValue::Boolean(true))],
+        order: Order::GaussSeidel,
+        sequence: vec!["src".into(), "s".into()],
+        record: vec![
+            "src.x".into(),
+            "src.k".into(),
+            "src.ok".into(),
+            "s.y".into(),
+        ],
+        tolerance: None,
+    };
+    let mut sys = System::new(spec).expect("one driver per input, whatever the shared vr");
+    let mut sink = ResultSink::in_memory(sys.column_names());
+    sys.run(0.0, 0.2, 0.1, &mut sink, &mut |_| ()).unwrap();
+    let at = |c: &str, i: usize| sink.trace.column(c).unwrap()[i];
+    assert_eq!(
+        (at("src.x", 0), at("src.k", 0), at("src.ok", 0)),
+        (0.5, 4.0, 1.0)
+    );
+    assert_eq!(at("s.y", 2), 0.5 + 40.0 + 100.0);
 }
 
 #[test]
