@@ -16,6 +16,9 @@ pub const PLANT_FMU: &str = "dist/CE150Plant.fmu";
 /// Default controller FMU, relative to the working directory.
 pub const CONTROLLER_FMU: &str = "dist/DOBController.fmu";
 
+/// The controller parameter that selects the mode.
+pub const MODE_VARIABLE: &str = "controller.mode";
+
 /// Controller modes of the `mode` parameter, in `compare` order.
 pub const MODES: [(&str, i64); 3] = [("dob", 1), ("pd", 2), ("pid", 3)];
 
@@ -127,12 +130,14 @@ pub fn paper_config(plant: &Path, controller: &Path, interface: InterfaceKind) -
                 output: "plant.psi".into(),
                 reference: "psi_ref".into(),
                 unit: Some("rad".into()),
+                min_segment_s: None,
             },
             AxisEntry {
                 name: "phi".into(),
                 output: "plant.phi".into(),
                 reference: "phi_ref".into(),
                 unit: Some("rad".into()),
+                min_segment_s: None,
             },
         ],
         motors: vec![
@@ -166,7 +171,7 @@ pub fn apply_mismatch(cfg: &mut Config, fraction: f64) {
 /// Selects a controller mode.
 pub fn set_mode(cfg: &mut Config, label: &str, value: i64) {
     cfg.start
-        .insert("controller.mode".into(), toml::Value::Integer(value));
+        .insert(MODE_VARIABLE.into(), toml::Value::Integer(value));
     cfg.mode = Some(label.into());
 }
 

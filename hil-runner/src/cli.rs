@@ -213,6 +213,12 @@ pub fn simulate(args: &SimulateArgs) -> Result<i32> {
 /// `compare`; returns the exit status.
 pub fn compare(args: &CompareArgs) -> Result<i32> {
     let (base, opts) = experiment(&args.exp)?;
+    if let Some((name, value)) = opts.sets.iter().find(|(n, _)| n == ce150::MODE_VARIABLE) {
+        bail!(
+            "--set {name}={value}: compare runs every controller mode itself (dob, pd, pid); \
+             drop the --set, or run one mode with `simulate --set {name}={value}`"
+        );
+    }
     let mut loader = FmuLoader {
         tolerance: base.tolerance,
     };

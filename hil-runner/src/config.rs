@@ -36,6 +36,7 @@
 //! name = "psi"
 //! output = "plant.psi"
 //! reference = "psi_ref"
+//! min_segment_s = 2.0                 # shorter reference segments are not assessed
 //! [[motors]]                          # effort and strain of a recorded input
 //! name = "u1"
 //! signal = "controller.u1"
@@ -108,6 +109,10 @@ pub struct AxisEntry {
     /// `"rad"` plots the axis in degrees.
     #[serde(default)]
     pub unit: Option<String>,
+    /// Shortest reference segment whose figures count \[s\] (default
+    /// [`crate::metrics::MIN_SEGMENT_S`]); shorter ones are reported as `too_short`.
+    #[serde(default)]
+    pub min_segment_s: Option<f64>,
 }
 
 /// A motor input for the metrics.
@@ -253,6 +258,16 @@ impl Config {
         }
         for s in &self.signals {
             self.signal_of(s)?;
+        }
+        for a in &self.axes {
+            if let Some(m) = a.min_segment_s
+                && !(m.is_finite() && m >= 0.0)
+            {
+                return Err(format!(
+                    "axis '{}': min_segment_s must be a finite number >= 0, got {m}",
+                    a.name
+                ));
+            }
         }
         Ok(())
     }

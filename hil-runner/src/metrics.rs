@@ -12,6 +12,10 @@ pub const SETTLING_BAND: f64 = 0.02;
 pub const STEADY_STATE_WINDOW_S: f64 = 1.0;
 /// Steps smaller than this (in the signal's unit) carry no percentage figures.
 const MIN_STEP: f64 = 1e-12;
+/// Default shortest segment whose figures count \[s\]: a second of transient before the
+/// steady-state window. A run that stops at (or just after) a reference change would otherwise
+/// report the new step's unsettled error as its result.
+pub const MIN_SEGMENT_S: f64 = 2.0 * STEADY_STATE_WINDOW_S;
 
 /// Figures of one reference step (from one reference change to the next).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -28,17 +32,23 @@ pub struct SegmentMetrics {
     pub settling_time_s: f64,
     pub settled: bool,
     pub steady_state_error_pct: f64,
+    /// Shorter than the axis's shortest assessable segment (the run stopped before this step
+    /// could settle): reported, but left out of the axis figures.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub too_short: bool,
 }
 
-/// Per-axis figures; the transient ones are the worst segment's.
+/// Per-axis figures. IAE and ISE cover the whole run; the others are taken over the segments
+/// long enough to assess (`too_short` false), the transient ones as the worst segment's that
+/// has a step. A figure with no segment to take it from is `None` (JSON `null`), never 0.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AxisMetrics {
     pub iae: f64,
     pub ise: f64,
-    pub max_abs_error: f64,
-    pub overshoot_pct: f64,
-    pub settling_time_s: f64,
-    pub steady_state_error_pct: f64,
+    pub max_abs_error: Option<f64>,
+    pub overshoot_pct: Option<f64>,
+    pub settling_time_s: Option<f64>,
+    pub steady_state_error_pct: Option<f64>,
     pub segments: Vec<SegmentMetrics>,
 }
 
@@ -86,20 +96,24 @@ pub fn motor_metrics(t: &[f64], u: &[f64]) -> MotorMetrics {
 /// Axis figures of an output `y(t)` tracking a piecewise-constant reference `r(t)`.
 ///
 /// Segments start at every sample where `r` changes (and at the first sample); the
-/// error is e = y − r.
-pub fn axis_metrics(t: &[f64], y: &[f64], r: &[f64]) -> AxisMetrics {
+/// error is e = y − r. Segments shorter than `min_segment_s` are marked `too_short` and
+/// their samples left out of every figure but IAE and ISE.
+pub fn axis_metrics(t: &[f64], y: &[f64], r: &[f64], min_segment_s: f64) -> AxisMetrics {
     let n = t.len().min(y.len()).min(r.len());
     let (t, y, r) = (&t[..n], &y[..n], &r[..n]);
     let e: Vec<f64> = y.iter().zip(r).map(|(y, r)| y - r).collect();
     let abs_e: Vec<f64> = e.iter().map(|v| v.abs()).collect();
     let sq_e: Vec<f64> = e.iter().map(|v| v * v).collect();
-    let segments = segments(t, y, r, &abs_e);
-    let stepped = || segments.iter().filter(|s| (s.to - s.from).abs() > MIN_STEP);
-    let worst = |f: fn(&SegmentMetrics) -> f64| stepped().map(f).fold(0.0, f64::max);
+    let (segments, ranges) = segments(t, y, r, &abs_e, min_segment_s);
+    let assessed = || segments.iter().zip(&ranges).filter(|(s, _)| !s.too_short);
+    let stepped = || assessed().filter(|(s, _)| (s.to - s.from).abs() > MIN_STEP);
+    let worst = |f: fn(&SegmentMetrics) -> f64| stepped().map(|(s, _)| f(s)).reduce(f64::max);
     AxisMetrics {
         iae: trapezoid(t, &abs_e),
         ise: trapezoid(t, &sq_e),
-        max_abs_error: abs_e.iter().copied().fold(0.0, f64::max),
+        max_abs_error: assessed()
+            .flat_map(|(_, range)| abs_e[range.clone()].iter().copied())
+            .reduce(f64::max),
         overshoot_pct: worst(|s| s.overshoot_pct),
         settling_time_s: worst(|s| s.settling_time_s),
         steady_state_error_pct: worst(|s| s.steady_state_error_pct),
@@ -107,22 +121,34 @@ pub fn axis_metrics(t: &[f64], y: &[f64], r: &[f64]) -> AxisMetrics {
     }
 }
 
-fn segments(t: &[f64], y: &[f64], r: &[f64], abs_e: &[f64]) -> Vec<SegmentMetrics> {
+/// The segments and the sample range of each.
+fn segments(
+    t: &[f64],
+    y: &[f64],
+    r: &[f64],
+    abs_e: &[f64],
+    min_segment_s: f64,
+) -> (Vec<SegmentMetrics>, Vec<std::ops::Range<usize>>) {
     let n = t.len();
     if n == 0 {
-        return Vec::new();
+        return (Vec::new(), Vec::new());
     }
     let mut starts: Vec<usize> = vec![0];
     starts.extend((1..n).filter(|&i| r[i] != r[i - 1]));
     let mut out = Vec::with_capacity(starts.len());
+    let mut ranges = Vec::with_capacity(starts.len());
     for (k, &a) in starts.iter().enumerate() {
         // Samples [a, b); the last segment keeps the final sample.
         let b = starts.get(k + 1).copied().unwrap_or(n);
         let end_s = if b < n { t[b] } else { t[n - 1] };
         let from = if k == 0 { y[0] } else { r[a - 1] };
-        out.push(segment(t, y, abs_e, a, b, from, r[a], end_s));
+        let mut seg = segment(t, y, abs_e, a, b, from, r[a], end_s);
+        // A little slack: a segment of exactly the minimum on a sampled grid still counts.
+        seg.too_short = seg.end_s - seg.start_s < min_segment_s * (1.0 - 1e-9);
+        out.push(seg);
+        ranges.push(a..b);
     }
-    out
+    (out, ranges)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -148,6 +174,7 @@ fn segment(
         settling_time_s: 0.0,
         settled: true,
         steady_state_error_pct: 0.0,
+        too_short: false,
     };
     if size <= MIN_STEP {
         return seg;
@@ -198,10 +225,10 @@ mod tests {
         let t = grid(20.0, 1e-4);
         let r = vec![0.0; t.len()];
         let y: Vec<f64> = t.iter().map(|t| amp * (-t / tau).exp()).collect();
-        let m = axis_metrics(&t, &y, &r);
+        let m = axis_metrics(&t, &y, &r, MIN_SEGMENT_S);
         assert!(close(m.iae, amp * tau, 1e-6), "iae {}", m.iae);
         assert!(close(m.ise, amp * amp * tau / 2.0, 1e-6), "ise {}", m.ise);
-        assert!(close(m.max_abs_error, amp, 1e-12));
+        assert_eq!(m.max_abs_error, Some(amp));
     }
 
     #[test]
@@ -220,12 +247,12 @@ mod tests {
             })
             .collect();
         let r = vec![1.0; t.len()];
-        let m = axis_metrics(&t, &y, &r);
+        let m = axis_metrics(&t, &y, &r, MIN_SEGMENT_S);
+        let overshoot = m.overshoot_pct.unwrap();
         let want_os = 100.0 * (-PI * zeta / (1.0 - zeta * zeta).sqrt()).exp();
         assert!(
-            close(m.overshoot_pct, want_os, 1e-3),
-            "overshoot {} vs {want_os}",
-            m.overshoot_pct
+            close(overshoot, want_os, 1e-3),
+            "overshoot {overshoot} vs {want_os}"
         );
         // Independent settling time: last crossing of the 2 % band found by bisection on the
         // analytic envelope-crossing condition |y − 1| = 0.02.
@@ -242,10 +269,10 @@ mod tests {
             }
             tt += 1e-5;
         }
+        let settling = m.settling_time_s.unwrap();
         assert!(
-            close(m.settling_time_s, t_last, 2.0 * h),
-            "settling {} vs {t_last}",
-            m.settling_time_s
+            close(settling, t_last, 2.0 * h),
+            "settling {settling} vs {t_last}"
         );
         assert_eq!(m.segments.len(), 1);
         assert!(m.segments[0].settled);
@@ -269,7 +296,7 @@ mod tests {
             .collect();
         let mut y0 = y.clone();
         y0[0] = 0.0; // starts from rest at 0
-        let m = axis_metrics(&t, &y0, &r);
+        let m = axis_metrics(&t, &y0, &r, MIN_SEGMENT_S);
         assert_eq!(m.segments.len(), 2);
         let (s1, s2) = (&m.segments[0], &m.segments[1]);
         assert_eq!((s1.from, s1.to, s1.start_s, s1.end_s), (0.0, 2.0, 0.0, 5.0));
@@ -289,9 +316,73 @@ mod tests {
         assert_eq!(s2.overshoot_pct, 0.0);
         assert!(close(s1.overshoot_pct, 100.0 * 0.01 / 2.0, 1e-9));
         // Run figures are the worst segment's.
-        assert!(close(m.steady_state_error_pct, 5.0, 1e-9));
-        assert!(close(m.settling_time_s, 5.0, 1e-12));
-        assert!(close(m.overshoot_pct, 0.5, 1e-9));
+        assert!(close(m.steady_state_error_pct.unwrap(), 5.0, 1e-9));
+        assert!(close(m.settling_time_s.unwrap(), 5.0, 1e-12));
+        assert!(close(m.overshoot_pct.unwrap(), 0.5, 1e-9));
+        // max |e|: the initial offset 2 − 0 of the first sample.
+        assert_eq!(m.max_abs_error, Some(2.0));
+    }
+
+    #[test]
+    fn a_segment_cut_short_by_the_stop_time_is_reported_but_not_counted() {
+        // Reference 0 → 1 held for 10 s (y tracks it with an offset of 0.003), then a step to
+        // 4 at t = 10 s. Stopping at 10 s leaves the new step one sample; at 11 s one second.
+        let h = 1e-3;
+        for (stop, min_len) in [(10.0, MIN_SEGMENT_S), (11.0, MIN_SEGMENT_S), (11.0, 0.5)] {
+            let t = grid(stop, h);
+            let r: Vec<f64> = t
+                .iter()
+                .map(|&t| if t < 10.0 { 1.0 } else { 4.0 })
+                .collect();
+            // From rest at 0.
+            let y: Vec<f64> = t
+                .iter()
+                .map(|&t| match t {
+                    0.0 => 0.0,
+                    t if t < 10.0 => 1.003,
+                    t => 1.003 + 0.1 * (t - 10.0),
+                })
+                .collect();
+            let m = axis_metrics(&t, &y, &r, min_len);
+            assert_eq!(m.segments.len(), 2);
+            let last = &m.segments[1];
+            let cut = stop - 10.0 < min_len;
+            assert_eq!(last.too_short, cut, "stop {stop}, minimum {min_len}");
+            assert!(!m.segments[0].too_short);
+            if cut {
+                // Only the settled first segment counts: 0.3 % error, max |e| 1 at t = 0.
+                assert!(close(m.steady_state_error_pct.unwrap(), 0.3, 1e-9));
+                assert_eq!(m.max_abs_error, Some(1.0));
+                assert!(
+                    last.steady_state_error_pct > 50.0,
+                    "the cut step is still reported"
+                );
+            } else {
+                // The second step counts: |e| = 3 − 0.1 τ, mean over its last second ~ 2.95.
+                let want = 100.0 * (3.0 - 0.1 * 0.5 - 0.003) / 3.0;
+                let got = m.steady_state_error_pct.unwrap();
+                assert!(close(got, want, 0.01), "{got} vs {want}");
+                assert!(close(m.max_abs_error.unwrap(), 2.997, 1e-12));
+            }
+        }
+        // Nothing long enough to assess: the figures are absent, not zero.
+        let t = grid(1.0, h);
+        let r = vec![1.0; t.len()];
+        let m = axis_metrics(&t, &vec![0.5; t.len()], &r, MIN_SEGMENT_S);
+        assert!(m.segments[0].too_short);
+        assert_eq!(
+            (
+                m.max_abs_error,
+                m.overshoot_pct,
+                m.settling_time_s,
+                m.steady_state_error_pct
+            ),
+            (None, None, None, None)
+        );
+        assert!((m.iae - 0.5).abs() < 1e-12, "IAE still covers the run");
+        let json = serde_json::to_value(&m).unwrap();
+        assert!(json["steady_state_error_pct"].is_null());
+        assert_eq!(json["segments"][0]["too_short"], true);
     }
 
     #[test]
@@ -306,24 +397,34 @@ mod tests {
 
     #[test]
     fn empty_and_flat_inputs_do_not_panic() {
-        let m = axis_metrics(&[], &[], &[]);
+        let m = axis_metrics(&[], &[], &[], MIN_SEGMENT_S);
         assert_eq!(m.iae, 0.0);
         assert!(m.segments.is_empty());
-        let t = grid(1.0, 0.1);
+        assert_eq!(m.max_abs_error, None);
+        // A flat reference has no step: no transient figures, but max |e| of the regulation.
+        let t = grid(3.0, 0.1);
         let flat = vec![1.0; t.len()];
-        let m = axis_metrics(&t, &flat, &flat);
+        let mut y: Vec<f64> = flat.iter().map(|v| v + 0.25).collect();
+        y[0] = 1.0; // starts on the reference: the first segment is no step either
+        let m = axis_metrics(&t, &y, &flat, MIN_SEGMENT_S);
         assert_eq!(
             (m.overshoot_pct, m.settling_time_s, m.steady_state_error_pct),
-            (0.0, 0.0, 0.0)
+            (None, None, None)
         );
+        assert_eq!(m.max_abs_error, Some(0.25));
+        let s = &m.segments[0];
+        assert_eq!((s.overshoot_pct, s.steady_state_error_pct), (0.0, 0.0));
+        assert!(s.overshoot_pct.is_finite() && s.settling_time_s.is_finite());
     }
 
     #[test]
     fn json_has_the_fixed_keys() {
-        let t = grid(1.0, 0.1);
+        // A unit step the output never follows: every figure has a segment to come from.
+        let t = grid(3.0, 0.1);
         let z = vec![0.0; t.len()];
+        let one = vec![1.0; t.len()];
         let mut axes = BTreeMap::new();
-        axes.insert("psi".to_string(), axis_metrics(&t, &z, &z));
+        axes.insert("psi".to_string(), axis_metrics(&t, &z, &one, MIN_SEGMENT_S));
         let mut motors = BTreeMap::new();
         motors.insert("u1".to_string(), motor_metrics(&t, &z));
         let doc = RunMetrics {
@@ -359,6 +460,13 @@ mod tests {
         ] {
             assert!(v["axes"]["psi"][k].is_number(), "missing axes.psi.{k}");
         }
+        // |e| = 1 throughout 3 s: IAE 3, ISE 3, max 1, 100 % steady-state error, unsettled.
+        let psi = &v["axes"]["psi"];
+        assert!((psi["iae"].as_f64().unwrap() - 3.0).abs() < 1e-12);
+        assert!((psi["ise"].as_f64().unwrap() - 3.0).abs() < 1e-12);
+        assert_eq!(psi["max_abs_error"], 1.0);
+        assert_eq!(psi["steady_state_error_pct"], 100.0);
+        assert_eq!(psi["settling_time_s"], 3.0);
         assert!(v["motors"]["u1"]["effort"].is_number() && v["motors"]["u1"]["strain"].is_number());
     }
 }

@@ -5,6 +5,11 @@ use std::fmt::Write;
 
 const DEG: f64 = 180.0 / std::f64::consts::PI;
 
+/// A figure with `decimals` places, or `-` when there was nothing to take it from.
+fn figure(v: Option<f64>, decimals: usize) -> String {
+    v.map_or_else(|| "-".to_string(), |v| format!("{v:.decimals$}"))
+}
+
 /// Axes in display order: elevation, azimuth, then any others by name.
 fn axes_in_order(m: &RunMetrics) -> Vec<(&String, &AxisMetrics)> {
     let rank = |n: &str| match n {
@@ -43,15 +48,28 @@ fn rows(s: &mut String, runs: &[(Option<&str>, &RunMetrics)]) {
             lead(s, label.unwrap_or(""));
             let _ = writeln!(
                 s,
-                "{:<6} {:>12.5} {:>12.6} {:>12.3} {:>11.2} {:>11.3} {:>11.3}",
+                "{:<6} {:>12.5} {:>12.6} {:>12} {:>11} {:>11} {:>11}",
                 name,
                 a.iae,
                 a.ise,
-                a.max_abs_error * DEG,
-                a.overshoot_pct,
-                a.settling_time_s,
-                a.steady_state_error_pct
+                figure(a.max_abs_error.map(|e| e * DEG), 3),
+                figure(a.overshoot_pct, 2),
+                figure(a.settling_time_s, 3),
+                figure(a.steady_state_error_pct, 3)
             );
+        }
+    }
+    for (label, m) in runs {
+        for (name, a) in axes_in_order(m) {
+            for seg in a.segments.iter().filter(|g| g.too_short) {
+                let _ = writeln!(
+                    s,
+                    "{}{name}: the segment from {} s to {} s is too short to settle; not counted",
+                    label.map_or(String::new(), |l| format!("{l}: ")),
+                    seg.start_s,
+                    seg.end_s
+                );
+            }
         }
     }
     lead(s, "mode");
@@ -101,10 +119,10 @@ mod tests {
         let axis = AxisMetrics {
             iae,
             ise: 0.25,
-            max_abs_error: 0.5,
-            overshoot_pct: 12.5,
-            settling_time_s: 3.0,
-            steady_state_error_pct: 0.4,
+            max_abs_error: Some(0.5),
+            overshoot_pct: Some(12.5),
+            settling_time_s: Some(3.0),
+            steady_state_error_pct: Some(0.4),
             segments: vec![],
         };
         RunMetrics {

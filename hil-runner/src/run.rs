@@ -8,7 +8,7 @@ use crate::ce150;
 use crate::config::{Config, FmuEntry};
 use crate::figures;
 use crate::fmi::CoSimUnit;
-use crate::metrics::{RunMetrics, axis_metrics, motor_metrics};
+use crate::metrics::{MIN_SEGMENT_S, RunMetrics, axis_metrics, motor_metrics};
 use crate::results::{ResultSink, Trace};
 use crate::system::{Order, StartValue, System, SystemSpec, steps_between};
 use anyhow::{Context, Result, anyhow, bail};
@@ -100,27 +100,38 @@ fn start_values(
     Ok(starts)
 }
 
+/// The mode label of metrics.json: the config's `mode`, else the label of the effective
+/// `controller.mode`, else "custom". A config label naming one mode while `controller.mode`
+/// selects another is refused: the rows of a comparison would be mislabelled.
 fn mode_label(
     cfg: &Config,
     starts: &[(String, StartValue)],
     units: &[Box<dyn CoSimUnit>],
-) -> String {
-    if let Some(m) = &cfg.mode {
-        return m.clone();
-    }
+) -> Result<String> {
     let given = starts
         .iter()
         .rev()
-        .find(|(n, _)| n == "controller.mode")
+        .find(|(n, _)| n == ce150::MODE_VARIABLE)
         .and_then(|(_, v)| numeric(v));
     let xml = || {
-        find_var(units, "controller.mode")
+        find_var(units, ce150::MODE_VARIABLE)
             .and_then(|v| v.start.as_deref()?.trim().parse::<f64>().ok())
     };
-    given
-        .or_else(xml)
-        .and_then(|m| ce150::mode_label(m as i64))
-        .map_or_else(|| "custom".to_string(), String::from)
+    let value = given.or_else(xml);
+    let effective = value.and_then(|m| ce150::mode_label(m as i64));
+    match (&cfg.mode, effective) {
+        (Some(label), Some(actual))
+            if ce150::MODES.iter().any(|(l, _)| l == label) && label != actual =>
+        {
+            bail!(
+                "the experiment is labelled mode '{label}' but controller.mode = {} selects '{actual}'",
+                value.unwrap_or_default()
+            )
+        }
+        (Some(label), _) => Ok(label.clone()),
+        (None, Some(actual)) => Ok(actual.to_string()),
+        (None, None) => Ok("custom".to_string()),
+    }
 }
 
 fn record_list(cfg: &Config, units: &[Box<dyn CoSimUnit>]) -> Vec<String> {
@@ -213,7 +224,7 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
         );
     }
     let starts = start_values(cfg, opts, &units)?;
-    let mode = mode_label(cfg, &starts, &units);
+    let mode = mode_label(cfg, &starts, &units)?;
     let record = record_list(cfg, &units);
     let default_exp = units.iter().find_map(|u| u.info().default_experiment);
     let t0 = cfg
@@ -316,7 +327,8 @@ pub fn compute_metrics(
     let mut axes = BTreeMap::new();
     for a in &cfg.axes {
         if let (Some(y), Some(r)) = (trace.column(&a.output), trace.column(&a.reference)) {
-            axes.insert(a.name.clone(), axis_metrics(t, y, r));
+            let min_segment = a.min_segment_s.unwrap_or(MIN_SEGMENT_S);
+            axes.insert(a.name.clone(), axis_metrics(t, y, r, min_segment));
         }
     }
     let mut motors = BTreeMap::new();
@@ -441,7 +453,7 @@ mod tests {
         );
         assert_eq!(psi.segments.len(), 2);
         assert!(
-            psi.overshoot_pct < 1e-9,
+            psi.overshoot_pct.unwrap() < 1e-9,
             "first-order loop does not overshoot"
         );
         // 2 % settling of the second step (size 0.5): |e1| e^{−kt} = 0.01.
@@ -533,13 +545,47 @@ mod tests {
         // tau_g from the model description start 0.071; k from --set 4 (which wins over the file), doubled.
         assert_eq!(last("plant.tau_g"), Some(StartValue::Real(0.071 * 1.3)));
         assert_eq!(last("controller.k"), Some(StartValue::Real(8.0)));
-        assert_eq!(last("controller.mode"), Some(StartValue::Integer(2)));
+        assert_eq!(last(ce150::MODE_VARIABLE), Some(StartValue::Integer(2)));
         let out = run(&cfg, &mut loader, &opts).unwrap();
         assert_eq!(out.metrics.mode, "pd");
         assert_eq!(out.metrics.stop_time, 1.0);
         cfg.scale.insert("plant.nothing".into(), 2.0);
         let err = run(&cfg, &mut loader, &opts).unwrap_err().to_string();
         assert!(err.contains("cannot scale 'plant.nothing'"), "{err}");
+    }
+
+    #[test]
+    fn a_mode_label_contradicting_the_mode_parameter_is_refused() {
+        let mut cfg = config();
+        ce150::set_mode(&mut cfg, "dob", 1);
+        let mut loader = FakeLoader {
+            fail_plant_at: None,
+        };
+        let opts = |mode: i64| RunOptions {
+            sets: vec![(ce150::MODE_VARIABLE.into(), StartValue::Integer(mode))],
+            stop: Some(0.01),
+            ..Default::default()
+        };
+        let err = run(&cfg, &mut loader, &opts(2)).unwrap_err().to_string();
+        assert!(
+            err.contains("labelled mode 'dob' but controller.mode = 2 selects 'pd'"),
+            "{err}"
+        );
+        // A label of its own is the user's; an agreeing one is fine.
+        assert_eq!(
+            run(&cfg, &mut loader, &opts(1)).unwrap().metrics.mode,
+            "dob"
+        );
+        cfg.mode = Some("tuned".into());
+        assert_eq!(
+            run(&cfg, &mut loader, &opts(2)).unwrap().metrics.mode,
+            "tuned"
+        );
+        cfg.mode = None;
+        assert_eq!(
+            run(&cfg, &mut loader, &opts(3)).unwrap().metrics.mode,
+            "pid"
+        );
     }
 
     #[test]

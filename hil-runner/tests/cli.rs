@@ -41,6 +41,28 @@ fn missing_config_is_an_error_naming_the_file() {
 }
 
 #[test]
+fn compare_refuses_to_set_the_mode_it_varies() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = hil(&[
+        "compare",
+        "--set",
+        "controller.mode=2",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = text(&out.stderr);
+    assert!(
+        err.contains("--set controller.mode=2: compare runs every controller mode itself"),
+        "{err}"
+    );
+    assert!(
+        !dir.path().join("compare.json").exists(),
+        "nothing is written"
+    );
+}
+
+#[test]
 fn missing_fmu_is_an_error_naming_it() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path().to_str().unwrap();
