@@ -2,11 +2,11 @@
 
 use std::sync::Arc;
 
-use crate::error::{FmuError, ImportError};
+use crate::error::{FmuError, ImportError, Status};
 use crate::fmu::Shared;
 use crate::instance::RawInstance;
 use crate::model_info::ModelInfo;
-use crate::unit::{CoSimUnit, Interface, UnitOptions};
+use crate::unit::{CoSimUnit, Interface, StepEnd, UnitOptions};
 
 pub(crate) struct CsUnit {
     raw: RawInstance,
@@ -19,6 +19,51 @@ impl CsUnit {
         let tolerance = opts.tolerance;
         let raw = RawInstance::new(fmu, name, Interface::CoSimulation, opts.logging_on)?;
         Ok(CsUnit { raw, tolerance })
+    }
+}
+
+impl CsUnit {
+    /// A discarded step: a normal end when the slave asks to terminate, else the error.
+    fn after_discard(&mut self, discard: FmuError, t: f64, h: f64) -> Result<StepEnd, FmuError> {
+        match self.raw.terminated_status() {
+            Ok(true) => {}
+            Ok(false) => {
+                return Err(FmuError {
+                    message: format!(
+                        "{} (the step was not completed and the FMU did not ask to terminate)",
+                        discard.message
+                    ),
+                    ..discard
+                });
+            }
+            Err(e) => {
+                return Err(FmuError {
+                    message: format!(
+                        "{}; asking whether it terminated failed: {}",
+                        discard.message, e.message
+                    ),
+                    ..discard
+                });
+            }
+        }
+        let time = self.raw.last_successful_time().map_err(|e| FmuError {
+            message: format!(
+                "the FMU asked to terminate, but its last successful time is unknown: {}",
+                e.message
+            ),
+            ..e
+        })?;
+        if !(time.is_finite() && time >= t - 1e-9 * h && time <= t + h * (1.0 + 1e-9)) {
+            return Err(self.raw.refuse(
+                "fmi2GetRealStatus",
+                format!(
+                    "the FMU asked to terminate at fmi2LastSuccessfulTime = {time} s, outside its \
+                     step [{t}, {}] s",
+                    t + h
+                ),
+            ));
+        }
+        Ok(StepEnd::Terminated { time })
     }
 }
 
@@ -73,17 +118,27 @@ impl CoSimUnit for CsUnit {
         self.raw.get_boolean(vrs, values)
     }
 
-    fn do_step(&mut self, t: f64, h: f64) -> Result<(), FmuError> {
+    fn do_step(&mut self, t: f64, h: f64) -> Result<StepEnd, FmuError> {
         if !(h > 0.0 && h.is_finite() && t.is_finite()) {
             return Err(self.raw.refuse(
                 "fmi2DoStep",
                 format!("step [{t}, {t} + {h}] is not a finite step with h > 0"),
             ));
         }
-        self.raw.do_step(t, h)
+        match self.raw.do_step(t, h) {
+            Ok(()) => Ok(StepEnd::Completed),
+            // FMI 2.0 §4.2.3: after fmi2Discard the master asks whether the slave wants to
+            // stop (fmi2Terminated) and up to when it computed (fmi2LastSuccessfulTime).
+            Err(e) if e.status == Status::Discard => self.after_discard(e, t, h),
+            Err(e) => Err(e),
+        }
     }
 
     fn terminate(&mut self) -> Result<(), FmuError> {
         self.raw.terminate()
+    }
+
+    fn can_vary_step(&self) -> bool {
+        self.raw.fmu.desc.info.cs_variable_step
     }
 }

@@ -308,6 +308,33 @@ impl RawInstance {
         self.status(CALL, raw)
     }
 
+    /// `fmi2GetBooleanStatus(fmi2Terminated)`: whether a slave that discarded a step wants the
+    /// simulation to end. Allowed after fmi2Discard (the instance stays usable then).
+    pub fn terminated_status(&mut self) -> Result<bool, FmuError> {
+        const CALL: &str = "fmi2GetBooleanStatus";
+        self.usable(CALL)?;
+        let mut value: b::fmi2Boolean = 0;
+        let raw = ffi!(
+            self,
+            fmi2GetBooleanStatus(b::fmi2StatusKind_fmi2Terminated, &mut value)
+        )?;
+        self.status(CALL, raw)?;
+        Ok(value != 0)
+    }
+
+    /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`: up to when a slave computed.
+    pub fn last_successful_time(&mut self) -> Result<f64, FmuError> {
+        const CALL: &str = "fmi2GetRealStatus";
+        self.usable(CALL)?;
+        let mut value: f64 = f64::NAN;
+        let raw = ffi!(
+            self,
+            fmi2GetRealStatus(b::fmi2StatusKind_fmi2LastSuccessfulTime, &mut value)
+        )?;
+        self.status(CALL, raw)?;
+        Ok(value)
+    }
+
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmuError> {
         const CALL: &str = "fmi2SetReal";
         self.check_args(CALL, ValueKind::Real, vrs, values.len())?;

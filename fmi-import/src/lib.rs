@@ -39,4 +39,4 @@ pub use fmu::Fmu;
 pub use model_info::{
     Causality, DefaultExperiment, Initial, ModelInfo, VarInfo, VarType, Variability,
 };
-pub use unit::{CoSimUnit, Interface, UnitOptions};
+pub use unit::{CoSimUnit, Interface, StepEnd, UnitOptions};

@@ -26,7 +26,7 @@ use crate::error::{FmuError, ImportError, Status};
 use crate::fmu::Shared;
 use crate::instance::RawInstance;
 use crate::model_info::{ModelInfo, VarType, Variability};
-use crate::unit::{CoSimUnit, Interface, UnitOptions};
+use crate::unit::{CoSimUnit, Interface, StepEnd, UnitOptions};
 
 /// Relative tolerance when neither the master nor the default experiment gives one.
 const DEFAULT_TOLERANCE: f64 = 1e-6;
@@ -223,28 +223,15 @@ impl MeUnit {
         &mut self.model.raw
     }
 
-    fn stop_error(&self, call: &'static str) -> FmuError {
-        FmuError {
-            instance: self.model.raw.name().to_owned(),
-            call,
-            time: Some(self.t),
-            status: Status::Discard,
-            message: format!(
-                "the FMU requested the end of the simulation (terminateSimulation) at t = {} s",
-                self.t
-            ),
-        }
-    }
-
-    fn require_continuous(&self, call: &'static str) -> Result<(), FmuError> {
-        match self.mode {
-            Mode::ContinuousTime => Ok(()),
-            Mode::Stopped => Err(self.stop_error(call)),
-            other => Err(self.model.raw.refuse(
-                call,
-                format!("illegal call sequence: the unit is in mode {other:?}, not after exit_initialization"),
-            )),
-        }
+    /// Marks the unit stopped at its current time (the FMU asked for `terminateSimulation`).
+    fn stop(&mut self) -> StepEnd {
+        self.mode = Mode::Stopped;
+        log::info!(
+            "instance '{}': the FMU asked to end the simulation (terminateSimulation) at t = {} s",
+            self.model.raw.name(),
+            self.t
+        );
+        StepEnd::Terminated { time: self.t }
     }
 
     /// Configures the solver from the options, the setup tolerance and the default experiment.
@@ -286,15 +273,16 @@ impl MeUnit {
     }
 
     /// After an event iteration the master ran (not the solver): sync the solver's time event.
-    fn after_master_event(&mut self, outcome: EventOutcome) -> Result<(), FmuError> {
+    /// Returns whether the FMU asked to terminate (the unit is then stopped).
+    fn after_master_event(&mut self, outcome: EventOutcome) -> bool {
         if outcome.terminate {
-            self.mode = Mode::Stopped;
-            return Err(self.stop_error("fmi2NewDiscreteStates"));
+            self.stop();
+            return true;
         }
         self.solver.set_time_event(outcome.next_time_event);
         self.solver.reset_step_size();
         self.configure_solver(); // the nominals may have changed
-        Ok(())
+        false
     }
 
     /// Indicators at the current point, kept to detect sign changes caused by new inputs.
@@ -322,7 +310,8 @@ impl MeUnit {
             self.model.event_iteration(&mut x)
         })();
         self.x = x;
-        self.after_master_event(r?)?;
+        // A request to terminate here ends the run at the next step, at this time.
+        self.after_master_event(r?);
         self.inputs_changed = false;
         Ok(())
     }
@@ -362,8 +351,20 @@ impl MeUnit {
         }
     }
 
-    fn step(&mut self, t: f64, h: f64) -> Result<(), FmuError> {
-        self.require_continuous("fmi2DoStep")?;
+    fn step(&mut self, t: f64, h: f64) -> Result<StepEnd, FmuError> {
+        match self.mode {
+            Mode::ContinuousTime => {}
+            Mode::Stopped => return Ok(StepEnd::Terminated { time: self.t }),
+            other => {
+                return Err(self.model.raw.refuse(
+                    "fmi2DoStep",
+                    format!(
+                        "illegal call sequence: the unit is in mode {other:?}, not after \
+                         exit_initialization"
+                    ),
+                ));
+            }
+        }
         if !(h > 0.0 && h.is_finite() && t.is_finite()) {
             return Err(self.model.raw.refuse(
                 SOLVER_CALL,
@@ -388,7 +389,7 @@ impl MeUnit {
         r
     }
 
-    fn step_inner(&mut self, t0: f64, t1: f64, x: &mut [f64]) -> Result<(), FmuError> {
+    fn step_inner(&mut self, t0: f64, t1: f64, x: &mut [f64]) -> Result<StepEnd, FmuError> {
         if self.inputs_changed {
             self.inputs_changed = false;
             let mut z = vec![0.0; self.model.n_z];
@@ -400,7 +401,9 @@ impl MeUnit {
                 .any(|(&a, &b)| crossed(a, b))
             {
                 let outcome = self.model.event_at(t0, x)?;
-                self.after_master_event(outcome)?;
+                if self.after_master_event(outcome) {
+                    return Ok(StepEnd::Terminated { time: t0 });
+                }
             }
         }
         let outcome = self
@@ -409,24 +412,24 @@ impl MeUnit {
             .map_err(|e| self.solver_error(e))?;
         self.t = outcome.t;
         if outcome.terminated {
-            self.mode = Mode::Stopped;
-            return Err(self.stop_error("fmi2NewDiscreteStates"));
+            return Ok(self.stop());
         }
         self.t = t1;
         self.model.send(t1, x)?;
         if self.completed_step_needed {
             let (enter_event, terminate) = self.model.raw.completed_integrator_step()?;
             if terminate {
-                self.mode = Mode::Stopped;
-                return Err(self.stop_error("fmi2CompletedIntegratorStep"));
+                return Ok(self.stop());
             }
             if enter_event {
                 self.model.raw.enter_event_mode()?;
                 let outcome = self.model.event_iteration(x)?;
-                self.after_master_event(outcome)?;
+                if self.after_master_event(outcome) {
+                    return Ok(StepEnd::Terminated { time: t1 });
+                }
             }
         }
-        Ok(())
+        Ok(StepEnd::Completed)
     }
 
     fn finish_initialization(&mut self) -> Result<(), FmuError> {
@@ -445,7 +448,9 @@ impl MeUnit {
         self.x = x;
         let outcome = r?;
         self.mode = Mode::ContinuousTime;
-        self.after_master_event(outcome)
+        // Asked to stop at once: the first step reports it, at the start time.
+        self.after_master_event(outcome);
+        Ok(())
     }
 }
 
@@ -507,12 +512,17 @@ impl CoSimUnit for MeUnit {
         self.raw().get_boolean(vrs, values)
     }
 
-    fn do_step(&mut self, t: f64, h: f64) -> Result<(), FmuError> {
+    fn do_step(&mut self, t: f64, h: f64) -> Result<StepEnd, FmuError> {
         self.step(t, h)
     }
 
     fn terminate(&mut self) -> Result<(), FmuError> {
         self.mode = Mode::Terminated;
         self.raw().terminate()
+    }
+
+    /// The master's solver integrates any interval.
+    fn can_vary_step(&self) -> bool {
+        true
     }
 }

@@ -47,6 +47,7 @@ pub(crate) fn parse(xml: &str) -> Result<Description, String> {
     let mut stack: Vec<String> = Vec::new();
     let mut root: Option<HashMap<String, String>> = None;
     let mut cs_id = None;
+    let mut cs_variable_step = false;
     let mut me_id = None;
     let mut me_completed_step_not_needed = false;
     let mut default_experiment = None;
@@ -99,6 +100,12 @@ pub(crate) fn parse(xml: &str) -> Result<Description, String> {
             }
             (Some("fmiModelDescription"), "CoSimulation") => {
                 cs_id = Some(required(&attrs, "modelIdentifier", "<CoSimulation>")?);
+                cs_variable_step = parse_bool(
+                    &attrs,
+                    "canHandleVariableCommunicationStepSize",
+                    "<CoSimulation>",
+                )?
+                .unwrap_or(false);
             }
             (Some("fmiModelDescription"), "ModelExchange") => {
                 me_id = Some(required(&attrs, "modelIdentifier", "<ModelExchange>")?);
@@ -197,6 +204,7 @@ pub(crate) fn parse(xml: &str) -> Result<Description, String> {
         description: root.get("description").cloned(),
         generation_tool: root.get("generationTool").cloned(),
         cs_model_identifier: cs_id,
+        cs_variable_step,
         me_model_identifier: me_id,
         variables: variables.into_iter().map(|v| v.var).collect(),
         default_experiment,

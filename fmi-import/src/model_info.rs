@@ -9,6 +9,8 @@ pub struct ModelInfo {
     pub description: Option<String>,
     pub generation_tool: Option<String>,
     pub cs_model_identifier: Option<String>,
+    /// `<CoSimulation canHandleVariableCommunicationStepSize="true">`.
+    pub cs_variable_step: bool,
     pub me_model_identifier: Option<String>,
     pub variables: Vec<VarInfo>,
     pub default_experiment: Option<DefaultExperiment>,

@@ -32,6 +32,17 @@ pub struct UnitOptions {
     pub max_solver_step: Option<f64>,
 }
 
+/// How a communication step ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StepEnd {
+    /// The unit reached `t + h`.
+    Completed,
+    /// The unit asked to end the simulation (FMI 2.0 `terminateSimulation`; in Co-Simulation an
+    /// `fmi2Discard` with `fmi2GetBooleanStatus(fmi2Terminated)` true) at `time` ≤ t + h. Its
+    /// outputs are those of `time`; only getters and `terminate` may follow. A normal end.
+    Terminated { time: f64 },
+}
+
 /// One co-simulation unit: a CS FMU, or an ME FMU integrated by the master's own solver.
 ///
 /// The call sequence is FMI 2.0 co-simulation's: `setup_experiment`, `enter_initialization`,
@@ -54,7 +65,14 @@ pub trait CoSimUnit {
     fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), FmuError>;
     fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), FmuError>;
     fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Result<(), FmuError>;
-    /// Advances over the communication step `[t, t + h]`.
-    fn do_step(&mut self, t: f64, h: f64) -> Result<(), FmuError>;
+    /// Advances over the communication step `[t, t + h]`, or less when the unit asks to end
+    /// the simulation.
+    fn do_step(&mut self, t: f64, h: f64) -> Result<StepEnd, FmuError>;
     fn terminate(&mut self) -> Result<(), FmuError>;
+    /// Whether communication steps may differ in length (a CS FMU's
+    /// `canHandleVariableCommunicationStepSize`; always for ME behind the master's solver). A
+    /// master then may shorten the last step to end exactly at the stop time.
+    fn can_vary_step(&self) -> bool {
+        false
+    }
 }

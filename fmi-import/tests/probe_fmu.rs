@@ -9,7 +9,8 @@ use std::sync::{Mutex, OnceLock};
 
 use common::{copy_dir, scratch, with_probe, zip_dir};
 use fmi_import::{
-    Causality, CoSimUnit, Fmu, ImportError, Interface, Status, UnitOptions, VarType, Variability,
+    Causality, CoSimUnit, Fmu, ImportError, Interface, Status, StepEnd, UnitOptions, VarType,
+    Variability,
 };
 
 // Value references from tests/fixtures/probe/modelDescription.xml.
@@ -252,17 +253,64 @@ fn model_exchange_reports_fmu_failures_and_termination() {
         );
         assert!(e.time.is_some_and(|t| t > 0.5 && t <= 0.6), "{e}");
 
-        // fail = 7: terminateSimulation at the first reset, t = ln 2.
+        // fail = 7: terminateSimulation at the first reset, t = ln 2 (a state event inside
+        // the step [0.6, 0.7]): a normal end at that time, with the reset state readable.
         let mut u = start(&fmu, "me-stop", Interface::ModelExchange, &[], 7);
-        let err = (0..10)
-            .find_map(|i| u.do_step(i as f64 * h, h).err())
+        let (i, end) = (0..10)
+            .map(|i| (i, u.do_step(i as f64 * h, h).unwrap()))
+            .find(|(_, e)| *e != StepEnd::Completed)
             .expect("termination");
-        assert_eq!(err.status, Status::Discard);
-        assert!(err.message.contains("terminateSimulation"), "{err}");
-        assert!(
-            err.time.is_some_and(|t| (t - 2f64.ln()).abs() < 1e-6),
-            "{err}"
+        assert_eq!(i, 6);
+        let StepEnd::Terminated { time } = end else {
+            unreachable!()
+        };
+        assert!((time - 2f64.ln()).abs() < 1e-6, "{time}");
+        assert_eq!(real(&mut *u, X), 1.0, "x was reset at the event");
+        assert_eq!(
+            u.do_step(0.7, h).unwrap(),
+            StepEnd::Terminated { time },
+            "a stopped unit stays at its time"
         );
+        u.terminate().unwrap();
+    });
+}
+
+#[test]
+fn a_request_to_terminate_is_a_normal_end_in_both_interfaces() {
+    with_probe(|dir| {
+        let fmu = Fmu::load(dir).unwrap();
+        // fail = 11: the simulation ends at t_event = 0.25, on a communication point with
+        // h = 0.05 and inside the step [0.2, 0.3] with h = 0.1.
+        for interface in [Interface::CoSimulation, Interface::ModelExchange] {
+            for h in [0.05, 0.1] {
+                let mut u = start(&fmu, "stair", interface, &[], 11);
+                let mut ends = Vec::new();
+                for i in 0..10 {
+                    match u.do_step(i as f64 * h, h).unwrap() {
+                        StepEnd::Completed => continue,
+                        StepEnd::Terminated { time } => {
+                            ends.push((i, time));
+                            break;
+                        }
+                    }
+                }
+                let steps = if h == 0.05 { 4 } else { 2 };
+                assert_eq!(ends.len(), 1, "{interface:?}, h = {h}: {ends:?}");
+                let (i, time) = ends[0];
+                assert_eq!(i, steps, "{interface:?}, h = {h}");
+                assert!((time - 0.25).abs() < 1e-9, "{interface:?}, h = {h}: {time}");
+                // The outputs are those of t = 0.25: x = e^{-0.25}.
+                let x = real(&mut *u, X);
+                assert!(
+                    (x - (-0.25f64).exp()).abs() < 1e-7,
+                    "{interface:?}: x = {x}"
+                );
+                let mut ticked = [false];
+                u.get_boolean(&[TICKED], &mut ticked).unwrap();
+                assert!(ticked[0]);
+                u.terminate().unwrap();
+            }
+        }
     });
 }
 

@@ -2,11 +2,13 @@
 //! [`ControllerParams`], [`Measurements`] and [`ControlOutput`], and runs the sampled law at its
 //! own period `Ts` whatever the communication step. No control law and no `unsafe` here.
 //!
-//! Timing: `fmi2DoStep(t, h)` takes the samples at t, t + Ts, …, t + h − Ts with the inputs set
-//! for time t, and the outputs then hold the last command (zero-order hold) until the next
-//! step. A master that steps the controller before the plant (Gauss–Seidel) thus applies the
-//! command computed from the measurement at t over [t, t + h): a digital controller with no
-//! computation delay.
+//! Timing: the law samples at t0 + k·Ts (t0 the start time) whatever the communication step.
+//! `fmi2DoStep(t, h)` takes the samples that fall in [t, t + h) with the inputs set for time t
+//! (inputs are held over a step), and the outputs then hold the last command (zero-order hold).
+//! Any step size works (`canHandleVariableCommunicationStepSize`): a step shorter than Ts may
+//! hold no sample. A master that steps the controller before the plant (Gauss–Seidel) at
+//! h = Ts thus applies the command computed from the measurement at t over [t, t + h): a
+//! digital controller with no computation delay.
 
 use fmu_export::{Model, ModelDescription, StateError, StateReader, StateWriter};
 
@@ -31,6 +33,10 @@ pub struct DOBController {
     /// No step taken yet: the outputs show what the first sample would command with the
     /// current inputs (so a master records a consistent row at the start time).
     before_first_step: bool,
+    /// Start time: the sample grid is t0 + k·Ts.
+    t0: f64,
+    /// Index k of the next sample to take.
+    next_sample: u64,
 }
 
 impl DOBController {
@@ -64,10 +70,10 @@ impl DOBController {
     }
 }
 
-/// Number of samples of period `ts` in a step `h`, if `h` is a whole multiple of it.
-fn samples_in(h: f64, ts: f64) -> Option<u64> {
-    let n = (h / ts).round();
-    (n >= 1.0 && (n * ts - h).abs() <= 1e-9 * h.max(ts)).then_some(n as u64)
+/// Whether the sample `k` of the grid t0 + k·Ts falls before `end`; a sample within 1e-9 Ts of
+/// `end` belongs to the next step (so steps of exactly Ts take one sample each despite rounding).
+fn sample_before(t0: f64, k: u64, ts: f64, end: f64) -> bool {
+    t0 + k as f64 * ts < end - 1e-9 * ts
 }
 
 impl Model for DOBController {
@@ -82,6 +88,8 @@ impl Model for DOBController {
             out: ControlOutput::default(),
             law: None,
             before_first_step: true,
+            t0: 0.0,
+            next_sample: 0,
         }
     }
 
@@ -133,22 +141,20 @@ impl Model for DOBController {
         Ok(())
     }
 
-    fn exit_initialization(&mut self, _t0: f64) -> Result<(), String> {
+    fn exit_initialization(&mut self, t0: f64) -> Result<(), String> {
+        self.t0 = t0;
+        self.next_sample = 0;
         self.params.mode =
             Mode::from_code(self.mode_code).map_err(|e| format!("parameter mode: {e}"))?;
         self.law = Some(Controller::new(self.params).map_err(|e| e.to_string())?);
         Ok(())
     }
 
-    fn do_step(&mut self, _t: f64, h: f64) -> Result<(), String> {
-        let ts = self.params.ts;
-        let n = samples_in(h, ts).ok_or_else(|| {
-            format!(
-                "communication step {h} s is not a whole multiple of the sample period Ts = {ts} s"
-            )
-        })?;
-        for _ in 0..n {
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
+        let (ts, end) = (self.params.ts, t + h);
+        while sample_before(self.t0, self.next_sample, ts, end) {
             self.sample();
+            self.next_sample += 1;
         }
         self.before_first_step = false;
         Ok(())
@@ -178,6 +184,8 @@ impl Model for DOBController {
         );
         w.bool("initialized", self.law.is_some());
         w.bool("before_first_step", self.before_first_step);
+        w.f64("t0", self.t0);
+        w.i64("next_sample", self.next_sample as i64);
         w.f64s(
             "law",
             &self
@@ -202,6 +210,9 @@ impl Model for DOBController {
         r.f64s_into("outputs", &mut o)?;
         let initialized = r.bool("initialized")?;
         let before_first_step = r.bool("before_first_step")?;
+        let t0 = r.f64("t0")?;
+        let next_sample = u64::try_from(r.i64("next_sample")?)
+            .map_err(|_| StateError("next_sample is negative".into()))?;
         let law_state = r.f64s("law")?;
         let law = if initialized {
             p.mode = Mode::from_code(mode_code).map_err(StateError)?;
@@ -234,6 +245,8 @@ impl Model for DOBController {
             },
             law,
             before_first_step,
+            t0,
+            next_sample,
         };
         Ok(())
     }
@@ -287,16 +300,55 @@ mod tests {
         assert!(paper.contains(&("k1_phi", 20.0)) && paper.contains(&("l1_psi", 0.6)));
     }
 
+    /// A controller initialized at `t0` with references away from the measurements, so every
+    /// sample changes its outputs.
+    fn started(t0: f64) -> DOBController {
+        let mut m = DOBController::new();
+        m.set_real(vr::PSI_REF, 0.2).unwrap();
+        m.set_real(vr::PHI_REF, -0.4).unwrap();
+        m.set_real(vr::PSI, -0.7).unwrap();
+        m.exit_initialization(t0).unwrap();
+        m
+    }
+
     #[test]
-    fn steps_must_be_whole_multiples_of_ts() {
-        assert_eq!(samples_in(1e-3, 1e-3), Some(1));
-        assert_eq!(samples_in(0.01, 1e-3), Some(10));
-        assert_eq!(samples_in(0.0015, 1e-3), None);
-        assert_eq!(samples_in(1e-4, 1e-3), None);
-        assert_eq!(
-            samples_in(0.1 + 0.2, 0.1),
-            Some(3),
-            "rounding of 0.1 + 0.2 is tolerated"
-        );
+    fn any_step_size_takes_the_samples_of_the_ts_grid_it_spans() {
+        let (t0, ts) = (0.25, DOBController::new().params.ts);
+        // Reference: one sample per step of exactly Ts; `u1[k]` is the command after sample k.
+        let mut fixed = started(t0);
+        let mut u1 = Vec::new();
+        for k in 0..40 {
+            fixed.do_step(t0 + k as f64 * ts, ts).unwrap();
+            u1.push(fixed.get_real(vr::U1));
+        }
+        assert!(u1.windows(2).all(|w| w[0] != w[1]), "each sample moves u1");
+        // Irregular steps, some shorter than Ts, some spanning several samples.
+        let mut varied = started(t0);
+        let (mut t, mut taken) = (t0, 0usize);
+        for h in [0.3, 0.7, 1.0, 2.5, 0.25, 0.25, 4.0, 0.1, 1.9, 3.0].map(|f| f * ts) {
+            varied.do_step(t, h).unwrap();
+            t += h;
+            // Samples at t0 + k Ts < t (within rounding): k = 0 … ceil((t − t0)/Ts − ε) − 1.
+            let n = ((t - t0) / ts - 1e-6).ceil() as usize;
+            assert!(n > taken || h < ts, "a step of {h} s took no sample");
+            taken = n;
+            assert_eq!(
+                varied.get_real(vr::U1),
+                u1[n - 1],
+                "after {n} samples at t = {t}"
+            );
+        }
+        // A state saved mid-grid restores the grid position too.
+        let mut w = StateWriter::new();
+        varied.save(&mut w);
+        let bytes = w.finish("{test}");
+        let mut restored = DOBController::new();
+        restored
+            .restore(&mut StateReader::open(&bytes, "{test}").unwrap())
+            .unwrap();
+        restored.do_step(t, ts).unwrap();
+        varied.do_step(t, ts).unwrap();
+        assert_eq!(restored.get_real(vr::U1), varied.get_real(vr::U1));
+        assert_eq!(restored.next_sample, varied.next_sample);
     }
 }

@@ -17,7 +17,7 @@ use crate::config::{Config, InterfaceKind};
 use crate::results::Trace;
 use crate::run::{self, RunOptions};
 use crate::scenario::{self, Scenario, Signal};
-use crate::system::steps_between;
+use crate::system::StepPlan;
 use anyhow::{Context, Result, anyhow, bail};
 use ce150_physics::{Inputs, Outputs, Params, Plant};
 use clap::Args;
@@ -134,7 +134,7 @@ fn signal<'a>(sc: &'a Scenario, name: &str) -> Result<&'a Signal> {
 pub fn direct_loop(sc: &Scenario, stop: f64, h: f64) -> Result<(Trace, f64)> {
     let (psi_ref, phi_ref) = (signal(sc, "psi_ref")?, signal(sc, "phi_ref")?);
     let (d_psi, d_phi) = (signal(sc, "d_psi")?, signal(sc, "d_phi")?);
-    let n = steps_between(0.0, stop, h);
+    let n = StepPlan::new(0.0, stop, h).whole;
     let names: Vec<String> = COLUMNS.iter().map(|s| s.to_string()).collect();
     let started = Instant::now();
     let mut plant = Plant::new(Params::default());
@@ -346,7 +346,7 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
     }
     let sc = scenario::paper();
     let h = sc.step;
-    let steps = steps_between(0.0, args.stop, h);
+    let steps = StepPlan::new(0.0, args.stop, h).whole;
     let cfg = bench_config(&args.plant, &args.controller, args.stop);
     let tmp = tempfile::tempdir().context("creating a temporary directory")?;
 

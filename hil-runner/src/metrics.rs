@@ -72,6 +72,9 @@ pub struct RunMetrics {
     /// Set when the run stopped early; the figures then cover the part that ran.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
+    /// Set when the run ended normally before its stop time (a unit asked to terminate).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
 }
 
 /// ∫ f dt by the trapezoidal rule over the samples.
@@ -436,6 +439,7 @@ mod tests {
             axes,
             motors,
             error: None,
+            note: None,
         };
         let v: serde_json::Value = serde_json::to_value(&doc).unwrap();
         for k in [

@@ -93,6 +93,9 @@ pub fn table(m: &RunMetrics) -> String {
     if let Some(e) = &m.error {
         let _ = writeln!(s, "STOPPED EARLY: {e}");
     }
+    if let Some(n) = &m.note {
+        let _ = writeln!(s, "note: {n}");
+    }
     rows(&mut s, &[(None, m)]);
     s
 }
@@ -141,6 +144,7 @@ mod tests {
             )]
             .into(),
             error: None,
+            note: None,
         }
     }
 

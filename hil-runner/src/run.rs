@@ -10,7 +10,7 @@ use crate::figures;
 use crate::fmi::CoSimUnit;
 use crate::metrics::{MIN_SEGMENT_S, RunMetrics, axis_metrics, motor_metrics};
 use crate::results::{ResultSink, Trace};
-use crate::system::{Order, StartValue, System, SystemSpec, steps_between};
+use crate::system::{Order, StartValue, System, SystemSpec};
 use anyhow::{Context, Result, anyhow, bail};
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
@@ -274,11 +274,11 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
         }
         None => ResultSink::in_memory(system.column_names()),
     };
-    let n = steps_between(t0, stop, h);
-    let mut progress = Progress::new(opts.progress, n, t0, h);
+    let plan = system.plan(t0, stop, h);
+    let mut progress = Progress::new(opts.progress, plan.steps(), t0, h);
     let started = Instant::now();
     sink.flush_each_row = opts.flush_each_row;
-    let result = system.run(t0, stop, h, &mut sink, &mut |t| progress.update(t));
+    let result = system.run(plan, &mut sink, &mut |t| progress.update(t));
     // Release the units (FMU instances, hardware) at once: a hardware unit's safe state
     // must not wait for metrics and plots.
     drop(system);
@@ -290,7 +290,11 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     }
 
     let trace = sink.trace;
-    let metrics = compute_metrics(cfg, &trace, &mode, stop, h, wall, error);
+    let mut metrics = compute_metrics(cfg, &trace, &mode, stop, h, wall, error);
+    metrics.note = result
+        .ok()
+        .and_then(|stats| stats.terminated)
+        .map(|t| t.to_string());
     let mut files = Vec::new();
     if let Some(dir) = &opts.out_dir {
         files.push(dir.join("results.csv"));
@@ -346,6 +350,7 @@ pub fn compute_metrics(
         axes,
         motors,
         error,
+        note: None,
     }
 }
 

@@ -9,7 +9,7 @@
 //! description or set by the user) is left at that value with an info message; one
 //! without any start value is a model error.
 
-use crate::fmi::{Causality, CoSimUnit, FmuError, Initial, VarInfo, VarType, Variability};
+use crate::fmi::{Causality, CoSimUnit, FmuError, Initial, StepEnd, VarInfo, VarType, Variability};
 use crate::results::ResultSink;
 use crate::scenario::Source;
 use std::collections::HashMap;
@@ -134,11 +134,117 @@ pub enum RunError {
 }
 
 /// What a finished run did.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RunStats {
     pub steps: usize,
     pub rows: usize,
+    /// Time of the last recorded row.
     pub end_time: f64,
+    /// Set when a unit asked to end the simulation before the stop time.
+    pub terminated: Option<Termination>,
+}
+
+/// A unit's request to end the simulation (FMI `terminateSimulation`): a normal end.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Termination {
+    pub instance: String,
+    /// When the unit stopped.
+    pub time: f64,
+    /// Whether the row of `time` could be recorded: not when the unit stopped inside a
+    /// communication step while other units were at other times (the last row is then the
+    /// step's start).
+    pub recorded: bool,
+}
+
+impl fmt::Display for Termination {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "instance '{}' asked to end the simulation at t = {} s (terminateSimulation)",
+            self.instance, self.time
+        )?;
+        if !self.recorded {
+            write!(
+                f,
+                "; that is inside a communication step, so the last row is the step's start"
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// The communication points of a run: `whole` steps of `h` from `t0` (t = t0 + i·h, never
+/// accumulated), then a shorter `last` step to the stop time when it is not a whole number of
+/// steps away.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepPlan {
+    pub t0: f64,
+    pub h: f64,
+    pub whole: usize,
+    /// Length of the final partial step, if any.
+    pub last: Option<f64>,
+}
+
+impl StepPlan {
+    /// The plan from `t0` to `stop`; a remainder within rounding of a whole step is none.
+    pub fn new(t0: f64, stop: f64, h: f64) -> StepPlan {
+        let none = StepPlan {
+            t0,
+            h,
+            whole: 0,
+            last: None,
+        };
+        if !(h > 0.0 && stop > t0 && h.is_finite() && stop.is_finite() && t0.is_finite()) {
+            return none;
+        }
+        let x = (stop - t0) / h;
+        let n = x.round();
+        if (x - n).abs() <= 1e-9 * x.max(1.0) {
+            return StepPlan {
+                whole: n as usize,
+                ..none
+            };
+        }
+        let whole = x.floor() as usize;
+        let rest = stop - (t0 + whole as f64 * h);
+        StepPlan {
+            whole,
+            last: (rest > 0.0).then_some(rest),
+            ..none
+        }
+    }
+
+    /// The plan without its partial last step.
+    pub fn whole_steps_only(self) -> StepPlan {
+        StepPlan { last: None, ..self }
+    }
+
+    /// Number of steps, the partial one included.
+    pub fn steps(&self) -> usize {
+        self.whole + usize::from(self.last.is_some())
+    }
+
+    /// Start time and length of step `i` (`i < steps()`).
+    pub fn step(&self, i: usize) -> (f64, f64) {
+        let t = self.t0 + i as f64 * self.h;
+        match self.last {
+            Some(rest) if i == self.whole => (t, rest),
+            _ => (t, self.h),
+        }
+    }
+
+    /// Time of communication point `i` (0 ≤ i ≤ steps()).
+    pub fn point(&self, i: usize) -> f64 {
+        match self.last {
+            Some(rest) if i > self.whole => self.t0 + self.whole as f64 * self.h + rest,
+            _ => self.t0 + i as f64 * self.h,
+        }
+    }
+
+    /// The last communication point.
+    pub fn end(&self) -> f64 {
+        self.point(self.steps())
+    }
 }
 
 /// Which family of `fmi2Get*`/`fmi2Set*` calls reaches a variable.
@@ -720,6 +826,24 @@ impl System {
         Ok(())
     }
 
+    /// `instance.variable = value` of each link's output, for messages.
+    fn describe_links(&self, links: &[usize]) -> String {
+        let mut names: Vec<String> = links
+            .iter()
+            .map(|&l| {
+                let from = &self.links[l].from;
+                let value = self.links[l].value.map_or(f64::NAN, Value::as_f64);
+                format!(
+                    "{}.{} = {value}",
+                    self.units[from.key.unit].instance_name(),
+                    from.variable
+                )
+            })
+            .collect();
+        names.dedup();
+        names.join(", ")
+    }
+
     /// Copies unit `u`'s freshly read outputs into the links it drives.
     fn publish(&mut self, u: usize) {
         for &l in &self.outputs[u] {
@@ -806,20 +930,31 @@ impl System {
         }
         // Propagate outputs to inputs until nothing changes (algebraic chains settle in
         // as many sweeps as they are long).
+        let mut changing = Vec::new();
         for sweep in 0..INIT_SWEEPS {
-            let mut changed = false;
+            changing.clear();
             for k in 0..self.sequence.len() {
                 let u = self.sequence[k];
                 self.feed(u, t0)?;
                 for (l, v) in self.outputs_of(u, t0)? {
-                    changed |= self.links[l].value != Some(v);
+                    // The first value a link receives is no change; a different one is.
+                    if self.links[l].value.is_some_and(|old| old != v) {
+                        changing.push(l);
+                    }
                     self.links[l].value = Some(v);
                 }
             }
-            if !changed {
+            if changing.is_empty() && sweep > 0 {
                 log::debug!("initialization converged after {} sweep(s)", sweep + 1);
                 break;
             }
+        }
+        if !changing.is_empty() {
+            log::warn!(
+                "initialization did not converge in {INIT_SWEEPS} output-to-input sweeps (an \
+                 algebraic loop?); still changing: {}. The run starts from the last values.",
+                self.describe_links(&changing)
+            );
         }
         for unit in &mut self.units {
             unit.exit_initialization().map_err(|e| Self::at(e, t0))?;
@@ -832,14 +967,26 @@ impl System {
         Ok(())
     }
 
-    /// One communication step: Gauss–Seidel publishes each unit's outputs before the
-    /// next unit is fed; Jacobi feeds every unit from the previous point's values.
-    fn step(&mut self, t: f64, h: f64) -> Result<(), RunError> {
+    /// One communication step from `t` to `t_next` = t + h: Gauss–Seidel publishes each
+    /// unit's outputs before the next unit is fed; Jacobi feeds every unit from the previous
+    /// point's values. Returns the unit that asked to end the simulation and when, if one did:
+    /// the other units still complete the step, so the row of `t_next` is whole when the
+    /// request falls on it.
+    fn step(&mut self, t: f64, h: f64, t_next: f64) -> Result<Option<(usize, f64)>, RunError> {
+        let mut stop = None;
         for k in 0..self.sequence.len() {
             let u = self.sequence[k];
             self.feed(u, t)?;
-            self.units[u].do_step(t, h).map_err(|e| Self::at(e, t))?;
-            self.read_unit(u, t + h)?;
+            match self.units[u].do_step(t, h).map_err(|e| Self::at(e, t))? {
+                StepEnd::Completed => {}
+                StepEnd::Terminated { time } => {
+                    stop.get_or_insert((u, time));
+                }
+            }
+            let read_at = stop
+                .filter(|(v, _)| *v == u)
+                .map_or(t_next, |(_, time)| time);
+            self.read_unit(u, read_at)?;
             if self.order == Order::GaussSeidel {
                 self.publish(u);
             }
@@ -849,21 +996,53 @@ impl System {
                 self.publish(self.sequence[k]);
             }
         }
-        Ok(())
+        Ok(stop)
     }
 
-    /// Runs from `t0` to `stop` at step `h` (t = t0 + i·h, never accumulated), recording
-    /// one row at t0 and after every step. Results recorded so far are flushed whatever
-    /// happens; units are terminated after a complete run.
+    /// The plan the units can follow: a partial last step only when every unit can vary its
+    /// communication step; otherwise the run ends at the last whole step, which is said once.
+    pub fn plan(&self, t0: f64, stop: f64, h: f64) -> StepPlan {
+        let plan = StepPlan::new(t0, stop, h);
+        let Some(rest) = plan.last else {
+            return plan;
+        };
+        let fixed: Vec<&str> = self
+            .units
+            .iter()
+            .filter(|u| !u.can_vary_step())
+            .map(|u| u.instance_name())
+            .collect();
+        if fixed.is_empty() {
+            log::info!(
+                "stop time {stop} s is not a whole number of {h} s steps from {t0} s; the last \
+                 step is {rest} s long"
+            );
+            return plan;
+        }
+        let plan = plan.whole_steps_only();
+        log::warn!(
+            "stop time {stop} s is not a whole number of {h} s steps from {t0} s, and {} cannot \
+             take a shorter last step (fixed communication step); the run ends at {} s",
+            fixed
+                .iter()
+                .map(|n| format!("'{n}'"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            plan.end()
+        );
+        plan
+    }
+
+    /// Runs `plan` (from [`System::plan`]), recording one row at t0 and after every step.
+    /// A unit's request to end the simulation ends the run normally, at its time. Results
+    /// recorded so far are flushed whatever happens; units are terminated after a complete run.
     pub fn run(
         &mut self,
-        t0: f64,
-        stop: f64,
-        h: f64,
+        plan: StepPlan,
         sink: &mut ResultSink,
         progress: &mut dyn FnMut(f64),
     ) -> Result<RunStats, RunError> {
-        let result = self.run_inner(t0, stop, h, sink, progress);
+        let result = self.run_inner(plan, sink, progress);
         let flushed = sink.flush();
         let stats = result?;
         flushed?;
@@ -872,55 +1051,54 @@ impl System {
 
     fn run_inner(
         &mut self,
-        t0: f64,
-        stop: f64,
-        h: f64,
+        plan: StepPlan,
         sink: &mut ResultSink,
         progress: &mut dyn FnMut(f64),
     ) -> Result<RunStats, RunError> {
-        let n = steps_between(t0, stop, h);
-        self.initialize(t0, stop)?;
+        let t0 = plan.t0;
+        self.initialize(t0, plan.end())?;
         self.record(t0, sink)?;
-        let mut rows = 1;
-        for i in 0..n {
-            let t = t0 + i as f64 * h;
-            self.step(t, h)?;
-            let t_next = t0 + (i + 1) as f64 * h;
+        let mut stats = RunStats {
+            steps: 0,
+            rows: 1,
+            end_time: t0,
+            terminated: None,
+        };
+        for i in 0..plan.steps() {
+            let (t, h) = plan.step(i);
+            let t_next = plan.point(i + 1);
+            let stop = self.step(t, h, t_next)?;
+            stats.steps += 1;
+            if let Some((u, time)) = stop {
+                // On the communication point, the row is complete; inside the step only a
+                // lone unit's row is consistent (the others are at t or t_next).
+                let on_point =
+                    (time - t_next).abs() <= 1e-9 * h + 4.0 * f64::EPSILON * t_next.abs();
+                let recorded = on_point || self.units.len() == 1;
+                if recorded {
+                    let at = if on_point { t_next } else { time };
+                    self.record(at, sink)?;
+                    stats.rows += 1;
+                    stats.end_time = at;
+                }
+                stats.terminated = Some(Termination {
+                    instance: self.units[u].instance_name().to_string(),
+                    time,
+                    recorded,
+                });
+                break;
+            }
             self.record(t_next, sink)?;
-            rows += 1;
+            stats.rows += 1;
+            stats.end_time = t_next;
             if i % 1000 == 999 {
                 progress(t_next);
             }
         }
         for unit in &mut self.units {
-            unit.terminate()
-                .map_err(|e| Self::at(e, t0 + n as f64 * h))?;
+            unit.terminate().map_err(|e| Self::at(e, stats.end_time))?;
         }
-        Ok(RunStats {
-            steps: n,
-            rows,
-            end_time: t0 + n as f64 * h,
-        })
-    }
-}
-
-/// Number of whole steps of length `h` from `t0` to `stop` (a last partial step is
-/// dropped unless it is a rounding artefact).
-pub fn steps_between(t0: f64, stop: f64, h: f64) -> usize {
-    let valid = h > 0.0 && stop > t0 && h.is_finite() && stop.is_finite();
-    if !valid {
-        return 0;
-    }
-    let x = (stop - t0) / h;
-    let n = x.round();
-    if (x - n).abs() <= 1e-9 * x.max(1.0) {
-        n as usize
-    } else {
-        log::warn!(
-            "stop time {stop} s is not a whole number of {h} s steps from {t0} s; \
-             the run ends at the last whole step"
-        );
-        x.floor() as usize
+        Ok(stats)
     }
 }
 

@@ -1,7 +1,7 @@
 //! Scriptable in-crate units with known behaviour, for testing the master.
 
 use crate::fmi::{
-    Causality, CoSimUnit, FmuError, ModelInfo, Status, VarInfo, VarType, Variability,
+    Causality, CoSimUnit, FmuError, ModelInfo, Status, StepEnd, VarInfo, VarType, Variability,
 };
 use crate::system::{Kind, kind_of};
 
@@ -40,6 +40,9 @@ pub struct Fake {
     pub feedthrough: FeedFn,
     pub steps_seen: Vec<f64>,
     pub calls: Vec<&'static str>,
+    /// Ends the simulation (as FMI `terminateSimulation`) at this time, inside or at the end
+    /// of the step that reaches it.
+    pub terminate_at: Option<f64>,
 }
 
 impl Fake {
@@ -62,6 +65,7 @@ impl Fake {
                 description: None,
                 generation_tool: None,
                 cs_model_identifier: Some(format!("{name}Model")),
+                cs_variable_step: true,
                 me_model_identifier: None,
                 variables: vars,
                 default_experiment: None,
@@ -73,6 +77,7 @@ impl Fake {
             feedthrough: Box::new(|_| ()),
             steps_seen: Vec::new(),
             calls: Vec::new(),
+            terminate_at: None,
         }
     }
 
@@ -160,9 +165,21 @@ impl CoSimUnit for Fake {
         }
         Ok(())
     }
-    fn do_step(&mut self, t: f64, h: f64) -> Result<(), FmuError> {
+    fn do_step(&mut self, t: f64, h: f64) -> Result<StepEnd, FmuError> {
         self.steps_seen.push(t);
-        (self.step)(&mut self.values, t, h).map_err(|m| self.err("fmi2DoStep", Some(t), m))
+        let end = match self.terminate_at {
+            Some(stop) if stop <= t + h => StepEnd::Terminated { time: stop },
+            _ => StepEnd::Completed,
+        };
+        let h = match end {
+            StepEnd::Terminated { time } => time - t,
+            StepEnd::Completed => h,
+        };
+        (self.step)(&mut self.values, t, h).map_err(|m| self.err("fmi2DoStep", Some(t), m))?;
+        Ok(end)
+    }
+    fn can_vary_step(&self) -> bool {
+        self.info.cs_variable_step
     }
     fn terminate(&mut self) -> Result<(), FmuError> {
         self.calls.push("terminate");
@@ -249,4 +266,55 @@ pub fn fake_controller(name: &str) -> Fake {
         Ok(())
     });
     f
+}
+
+/// Log records captured for the tests: each test reads those its own thread logged, so tests
+/// running in parallel do not see each other's messages.
+pub mod logs {
+    use std::sync::Mutex;
+    use std::thread::ThreadId;
+
+    struct Capture;
+
+    static RECORDS: Mutex<Vec<(ThreadId, log::Level, String)>> = Mutex::new(Vec::new());
+    static LOGGER: Capture = Capture;
+
+    impl log::Log for Capture {
+        fn enabled(&self, m: &log::Metadata) -> bool {
+            m.level() <= log::Level::Info
+        }
+        fn log(&self, r: &log::Record) {
+            if self.enabled(r.metadata())
+                && let Ok(mut v) = RECORDS.lock()
+            {
+                v.push((std::thread::current().id(), r.level(), r.args().to_string()));
+            }
+        }
+        fn flush(&self) {}
+    }
+
+    /// Installs the capturing logger (once per test binary) and forgets this thread's records.
+    pub fn start() {
+        if log::set_logger(&LOGGER).is_ok() {
+            log::set_max_level(log::LevelFilter::Info);
+        }
+        let me = std::thread::current().id();
+        if let Ok(mut v) = RECORDS.lock() {
+            v.retain(|(t, _, _)| *t != me);
+        }
+    }
+
+    /// The messages this thread logged at `level` since [`start`].
+    pub fn at(level: log::Level) -> Vec<String> {
+        let me = std::thread::current().id();
+        RECORDS
+            .lock()
+            .map(|v| {
+                v.iter()
+                    .filter(|(t, l, _)| *t == me && *l == level)
+                    .map(|(_, _, m)| m.clone())
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
 }

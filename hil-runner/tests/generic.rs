@@ -136,6 +136,63 @@ interface = "me"
 }
 
 #[test]
+fn a_request_to_terminate_ends_the_run_normally_with_its_last_row() {
+    with_probe(Build::Full, |probe| {
+        for iface in ["cs", "me"] {
+            let dir = scratch(&format!("terminate-{iface}"));
+            let fmu = probe_archive(&dir, probe);
+            // fail = 11: the probe asks to stop at t_event = 0.25 (as Reference-FMUs' Stair).
+            let cfg = dir.join("experiment.toml");
+            std::fs::write(
+                &cfg,
+                format!(
+                    "stop_time = 1.0\nstep = 0.05\nrecord = [\"probe.x\", \"probe.ticked\"]\n\
+                     [fmus.probe]\npath = \"{}\"\ninterface = \"{iface}\"\n\
+                     [start]\n\"probe.fail\" = 11\n\"probe.level\" = -1.0\n",
+                    fmu.display()
+                ),
+            )
+            .unwrap();
+            let out_dir = dir.join("out");
+            let out = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+                .args(["simulate", "--config", cfg.to_str().unwrap(), "--no-plot"])
+                .arg("--out")
+                .arg(&out_dir)
+                .output()
+                .unwrap();
+            let stdout = String::from_utf8_lossy(&out.stdout);
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(0), "{iface}: {stdout}{stderr}");
+            let notes: Vec<&str> = stdout.lines().filter(|l| l.starts_with("note:")).collect();
+            assert_eq!(
+                notes,
+                [
+                    "note: instance 'probe' asked to end the simulation at t = 0.25 s \
+                  (terminateSimulation)"
+                ],
+                "{iface}: {stdout}"
+            );
+            assert!(!stderr.contains("fmi2Discard"), "{iface}: {stderr}");
+            let trace = bench::read_csv(&out_dir.join("results.csv")).unwrap();
+            assert_eq!(trace.len(), 6, "{iface}: rows at 0, 0.05, …, 0.25");
+            assert_eq!(trace.time()[5], 0.25);
+            let x = trace.column("probe.x").unwrap()[5];
+            assert!(
+                (x - (-0.25f64).exp()).abs() < 1e-7,
+                "{iface}: x(0.25) = {x}"
+            );
+            assert_eq!(trace.column("probe.ticked").unwrap()[5], 1.0);
+            let metrics: serde_json::Value = serde_json::from_str(
+                &std::fs::read_to_string(out_dir.join("metrics.json")).unwrap(),
+            )
+            .unwrap();
+            assert!(metrics.get("error").is_none(), "{metrics}");
+            assert!(metrics["note"].as_str().unwrap().contains("t = 0.25 s"));
+        }
+    });
+}
+
+#[test]
 fn ce150_fmus_in_the_master_equal_the_direct_rust_loop() {
     let dist = workspace().join("dist");
     let (plant, controller) = (dist.join("CE150Plant.fmu"), dist.join("DOBController.fmu"));

@@ -19,7 +19,8 @@ use super::rt_loop::Pacer;
 use super::safety::{StallMonitor, StopReason, check_loopback};
 use super::signals;
 use crate::fmi::{
-    Causality, CoSimUnit, FmuError, Initial, ModelInfo, Status, VarInfo, VarType, Variability,
+    Causality, CoSimUnit, FmuError, Initial, ModelInfo, Status, StepEnd, VarInfo, VarType,
+    Variability,
 };
 use mf624::regs::{DAC_ZERO, dac_code_to_volts, volts_to_dac_code};
 use mf624::{Axis, CardOptions, EncoderTracker, Mf624, Motor, WiringConfig};
@@ -95,6 +96,7 @@ pub fn model_info(device: &str) -> ModelInfo {
         description: Some(format!("CE 150 helicopter through the {device}")),
         generation_tool: None,
         cs_model_identifier: None,
+        cs_variable_step: false,
         me_model_identifier: None,
         variables: vec![
             variable(
@@ -529,7 +531,7 @@ impl<B: CardBackend> CoSimUnit for Mf624Plant<B> {
         no_such("fmi2GetBoolean", self, vrs)
     }
 
-    fn do_step(&mut self, t: f64, h: f64) -> Result<(), FmuError> {
+    fn do_step(&mut self, t: f64, h: f64) -> Result<StepEnd, FmuError> {
         if self.stopped {
             return Err(self.error("fmi2DoStep", Some(t), "the card has been shut down".into()));
         }
@@ -544,7 +546,7 @@ impl<B: CardBackend> CoSimUnit for Mf624Plant<B> {
             Ok(()) => {
                 self.t_done = t + h;
                 self.periods += 1;
-                Ok(())
+                Ok(StepEnd::Completed)
             }
             Err(reason) => {
                 let message = reason.to_string();

@@ -36,7 +36,7 @@ use crate::config::{Config, FmuEntry, InterfaceKind};
 use crate::fmi::{CoSimUnit, Fmu, Interface, UnitOptions};
 use crate::report;
 use crate::run::{self, DEFAULT_STEP, UnitLoader, write_json};
-use crate::system::{StartValue, steps_between};
+use crate::system::{StartValue, StepPlan};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use mf624::uio::UioBus;
@@ -411,7 +411,8 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
             entry,
             t0,
             h,
-            cycles: steps_between(t0, stop, h),
+            // The card runs whole periods: the master drops a partial last step for it.
+            cycles: StepPlan::new(t0, stop, h).whole,
             virtual_clock: VirtualClock::new(0),
             spin: Duration::from_micros(args.spin_us),
             final_json: final_json.clone(),

@@ -2,7 +2,7 @@
 //! driven by the DAC voltages, whose angles become encoder positions that the card's
 //! counters then quantize, and whose ADC inputs read the DAC outputs back.
 
-use crate::fmi::{CoSimUnit, VarType};
+use crate::fmi::{CoSimUnit, StepEnd, VarType};
 use crate::system::StartValue;
 use mf624::emulated::{AnalogWorld, Sensors};
 use mf624::{Axis, Motor, WiringConfig};
@@ -165,8 +165,15 @@ impl AnalogWorld for PlantWorld {
             .set_real(&[r.u1, r.u2, r.d_psi, r.d_phi], &[u1, u2, d_psi, d_phi])
             .map_err(|e| e.to_string())?;
         if dt > 0.0 {
-            self.unit.do_step(self.t, dt).map_err(|e| e.to_string())?;
-            self.t += dt;
+            match self.unit.do_step(self.t, dt).map_err(|e| e.to_string())? {
+                StepEnd::Completed => self.t += dt,
+                StepEnd::Terminated { time } => {
+                    return Err(format!(
+                        "the emulated plant FMU asked to end the simulation at t = {time} s; a \
+                         physical plant cannot stop there"
+                    ));
+                }
+            }
         }
         let [psi, phi] = self.angles()?;
         for (k, (axis, angle)) in [(Axis::Psi, psi), (Axis::Phi, phi)].into_iter().enumerate() {

@@ -2,7 +2,19 @@
 
 use super::*;
 use crate::scenario::Signal;
-use crate::testing::{Fake, gain, integrator, var};
+use crate::testing::{Fake, gain, integrator, logs, var};
+
+/// Runs `sys` from `t0` to `stop` at step `h` on the plan the system chooses.
+fn run(
+    sys: &mut System,
+    t0: f64,
+    stop: f64,
+    h: f64,
+    sink: &mut ResultSink,
+) -> Result<RunStats, RunError> {
+    let plan = sys.plan(t0, stop, h);
+    sys.run(plan, sink, &mut |_| ())
+}
 
 fn loop_spec(order: Order, k: f64, x0: f64) -> SystemSpec {
     let mut plant = integrator("plant");
@@ -28,7 +40,7 @@ fn gauss_seidel_closed_loop_matches_the_discrete_solution() {
     let mut sys = System::new(loop_spec(Order::GaussSeidel, k, x0)).unwrap();
     assert_eq!(sys.sequence(), vec!["ctrl", "plant"]);
     let mut sink = ResultSink::in_memory(sys.column_names());
-    let stats = sys.run(0.0, 1.0, h, &mut sink, &mut |_| ()).unwrap();
+    let stats = run(&mut sys, 0.0, 1.0, h, &mut sink).unwrap();
     assert_eq!(stats.steps, 100);
     assert_eq!(sink.trace.len(), 101);
     let y = sink.trace.column("plant.y").unwrap();
@@ -54,7 +66,7 @@ fn jacobi_closed_loop_has_one_step_delay() {
     let (k, x0, h) = (2.0, 1.5, 0.01);
     let mut sys = System::new(loop_spec(Order::Jacobi, k, x0)).unwrap();
     let mut sink = ResultSink::in_memory(sys.column_names());
-    sys.run(0.0, 0.5, h, &mut sink, &mut |_| ()).unwrap();
+    run(&mut sys, 0.0, 0.5, h, &mut sink).unwrap();
     let y = sink.trace.column("plant.y").unwrap();
     // Both read the outputs of t_i: the plant sees u = −k y_{i−1} (u from init at step 0).
     let mut want = vec![x0, x0 - k * h * x0];
@@ -72,9 +84,7 @@ fn communication_points_are_not_accumulated() {
     let (t0, h) = (0.3, 0.1);
     let mut sys = System::new(loop_spec(Order::GaussSeidel, 1.0, 1.0)).unwrap();
     let mut sink = ResultSink::in_memory(sys.column_names());
-    let stats = sys
-        .run(t0, t0 + 1000.0 * h, h, &mut sink, &mut |_| ())
-        .unwrap();
+    let stats = run(&mut sys, t0, t0 + 1000.0 * h, h, &mut sink).unwrap();
     assert_eq!(stats.steps, 1000);
     for (i, &t) in sink.trace.time().iter().enumerate() {
         assert_eq!(
@@ -111,7 +121,7 @@ fn start_values_sources_and_initialization_propagation() {
     };
     let mut sys = System::new(spec).unwrap();
     let mut sink = ResultSink::in_memory(sys.column_names());
-    sys.run(0.0, 1.0, 0.1, &mut sink, &mut |_| ()).unwrap();
+    run(&mut sys, 0.0, 1.0, 0.1, &mut sink).unwrap();
     // Last start value wins.
     assert_eq!(sink.trace.column("plant.x0").unwrap()[0], 4.0);
     // ∫u: 0.5·1 + 0.5·(−2) = −0.5 from y(0) = 0.
@@ -169,7 +179,7 @@ fn start_values_of_different_types_with_one_value_reference_all_apply() {
         };
         let mut sys = System::new(spec).unwrap();
         let mut sink = ResultSink::in_memory(sys.column_names());
-        sys.run(0.0, 0.1, 0.1, &mut sink, &mut |_| ()).unwrap();
+        run(&mut sys, 0.0, 0.1, 0.1, &mut sink).unwrap();
         let last = |c: &str| sink.trace.column(c).unwrap()[1];
         assert_eq!(
             (last("s.y"), last("s.m"), last("s.b")),
@@ -212,7 +222,7 @@ fn connections_of_different_types_with_one_value_reference_are_distinct() {
     };
     let mut sys = System::new(spec).expect("one driver per input, whatever the shared vr");
     let mut sink = ResultSink::in_memory(sys.column_names());
-    sys.run(0.0, 0.2, 0.1, &mut sink, &mut |_| ()).unwrap();
+    run(&mut sys, 0.0, 0.2, 0.1, &mut sink).unwrap();
     let at = |c: &str, i: usize| sink.trace.column(c).unwrap()[i];
     assert_eq!(
         (at("src.x", 0), at("src.k", 0), at("src.ok", 0)),
@@ -226,7 +236,7 @@ fn initialization_propagates_feedthrough_outputs() {
     // y(0) = 2 reaches the gain during initialization: the t0 row has u = −k·2.
     let mut sys = System::new(loop_spec(Order::GaussSeidel, 3.0, 2.0)).unwrap();
     let mut sink = ResultSink::in_memory(sys.column_names());
-    sys.run(0.0, 0.1, 0.1, &mut sink, &mut |_| ()).unwrap();
+    run(&mut sys, 0.0, 0.1, 0.1, &mut sink).unwrap();
     assert_eq!(sink.trace.column("ctrl.u").unwrap()[0], -6.0);
 }
 
@@ -326,7 +336,7 @@ fn failing_unit_stops_the_run_naming_it_and_keeps_partial_results() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("results.csv");
     let mut sink = ResultSink::with_csv(sys.column_names(), &path).unwrap();
-    let err = sys.run(0.0, 1.0, 0.05, &mut sink, &mut |_| ()).unwrap_err();
+    let err = run(&mut sys, 0.0, 1.0, 0.05, &mut sink).unwrap_err();
     let text = err.to_string();
     assert!(
         text.contains("instance 'plant'")
@@ -356,7 +366,7 @@ fn non_finite_output_is_named_with_its_time() {
     spec.units[0] = Box::new(plant);
     let mut sys = System::new(spec).unwrap();
     let mut sink = ResultSink::in_memory(sys.column_names());
-    let err = sys.run(0.0, 1.0, 0.1, &mut sink, &mut |_| ()).unwrap_err();
+    let err = run(&mut sys, 0.0, 1.0, 0.1, &mut sink).unwrap_err();
     match &err {
         RunError::NonFinite {
             instance,
@@ -383,8 +393,167 @@ fn order_parses_and_steps_count() {
     assert_eq!("jacobi".parse::<Order>(), Ok(Order::Jacobi));
     assert_eq!("gauss-seidel".parse::<Order>(), Ok(Order::GaussSeidel));
     assert!("random".parse::<Order>().unwrap_err().contains("random"));
-    assert_eq!(steps_between(0.0, 60.0, 1e-3), 60_000);
-    assert_eq!(steps_between(0.0, 1.0, 0.3), 3);
-    assert_eq!(steps_between(0.0, 1.0, 0.0), 0);
-    assert_eq!(steps_between(1.0, 0.0, 0.1), 0);
+    let whole = |t0, stop, h| StepPlan::new(t0, stop, h).whole;
+    assert_eq!(whole(0.0, 60.0, 1e-3), 60_000);
+    assert_eq!(
+        StepPlan::new(0.0, 60.0, 1e-3).last,
+        None,
+        "rounding is no partial step"
+    );
+    assert_eq!(whole(0.0, 1.0, 0.3), 3);
+    assert_eq!(whole(0.0, 1.0, 0.0), 0);
+    assert_eq!(whole(1.0, 0.0, 0.1), 0);
+    let p = StepPlan::new(0.0, 1.0, 0.3);
+    assert_eq!(p.steps(), 4);
+    assert!((p.last.unwrap() - 0.1).abs() < 1e-15);
+    assert_eq!(p.step(3).0, 0.8999999999999999, "t0 + 3 h, not accumulated");
+    assert_eq!(
+        (p.point(4), p.end()),
+        (1.0, 1.0),
+        "the last point is the stop time"
+    );
+}
+
+#[test]
+fn a_unit_asking_to_terminate_on_a_communication_point_ends_the_run_with_a_whole_row() {
+    // The controller steps first and stops at 0.3; the plant still completes [0.2, 0.3].
+    let (k, x0, h) = (2.0, 1.5, 0.1);
+    let mut spec = loop_spec(Order::GaussSeidel, k, x0);
+    let mut ctrl = gain("ctrl", k);
+    ctrl.terminate_at = Some(0.3);
+    spec.units[1] = Box::new(ctrl);
+    let mut sys = System::new(spec).unwrap();
+    let mut sink = ResultSink::in_memory(sys.column_names());
+    let stats = run(&mut sys, 0.0, 1.0, h, &mut sink).unwrap();
+    assert_eq!(
+        (stats.steps, stats.rows, stats.end_time),
+        (3, 4, 0.30000000000000004)
+    );
+    let t = stats.terminated.expect("terminated");
+    assert_eq!(
+        (t.instance.as_str(), t.time, t.recorded),
+        ("ctrl", 0.3, true)
+    );
+    assert!(
+        t.to_string()
+            .contains("instance 'ctrl' asked to end the simulation at t = 0.3 s")
+    );
+    let y = sink.trace.column("plant.y").unwrap();
+    assert_eq!(y.len(), 4);
+    assert!(
+        (y[3] - x0 * (1.0 - k * h).powi(3)).abs() < 1e-12,
+        "the plant stepped to 0.3"
+    );
+}
+
+#[test]
+fn a_stop_inside_a_step_records_the_lone_unit_at_its_time_only() {
+    // A lone integrator (y' = 1) stopping at 0.25 in the step [0.2, 0.3]: its row is at 0.25.
+    let spec = |units: Vec<Box<dyn CoSimUnit>>, record: Vec<String>| SystemSpec {
+        units,
+        connections: vec![],
+        sources: vec![],
+        start_values: vec![("plant.u".into(), StartValue::Real(1.0))],
+        order: Order::GaussSeidel,
+        sequence: vec![],
+        record,
+        tolerance: None,
+    };
+    let mut plant = integrator("plant");
+    plant.terminate_at = Some(0.25);
+    let mut sys = System::new(spec(vec![Box::new(plant)], vec!["plant.y".into()])).unwrap();
+    let mut sink = ResultSink::in_memory(sys.column_names());
+    let stats = run(&mut sys, 0.0, 1.0, 0.1, &mut sink).unwrap();
+    assert_eq!(sink.trace.time().last(), Some(&0.25));
+    assert!((sink.trace.column("plant.y").unwrap()[3] - 0.25).abs() < 1e-12);
+    assert!(stats.terminated.unwrap().recorded);
+
+    // With a second unit the row of 0.25 would mix times: the run ends at the step's start.
+    let mut plant = integrator("plant");
+    plant.terminate_at = Some(0.25);
+    let units: Vec<Box<dyn CoSimUnit>> = vec![Box::new(plant), Box::new(integrator("other"))];
+    let mut sys = System::new(spec(units, vec!["plant.y".into(), "other.y".into()])).unwrap();
+    let mut sink = ResultSink::in_memory(sys.column_names());
+    let stats = run(&mut sys, 0.0, 1.0, 0.1, &mut sink).unwrap();
+    assert_eq!(sink.trace.time().last(), Some(&0.2));
+    let t = stats.terminated.unwrap();
+    assert!(
+        !t.recorded && t.to_string().contains("inside a communication step"),
+        "{t}"
+    );
+}
+
+#[test]
+fn a_stop_time_between_steps_takes_a_shorter_last_step_when_every_unit_can() {
+    // y' = u = 2 from 0 to 1 with h = 0.3: points 0, 0.3, 0.6, 0.9 and 1.0 (a 0.1 s step).
+    let spec = |variable: bool| {
+        let mut plant = integrator("plant");
+        plant.info.cs_variable_step = variable;
+        SystemSpec {
+            units: vec![Box::new(plant)],
+            connections: vec![],
+            sources: vec![],
+            start_values: vec![("plant.u".into(), StartValue::Real(2.0))],
+            order: Order::GaussSeidel,
+            sequence: vec![],
+            record: vec!["plant.y".into()],
+            tolerance: None,
+        }
+    };
+    logs::start();
+    let mut sys = System::new(spec(true)).unwrap();
+    let mut sink = ResultSink::in_memory(sys.column_names());
+    run(&mut sys, 0.0, 1.0, 0.3, &mut sink).unwrap();
+    assert_eq!(sink.trace.time(), &[0.0, 0.3, 0.6, 0.8999999999999999, 1.0]);
+    assert!((sink.trace.column("plant.y").unwrap()[4] - 2.0).abs() < 1e-12);
+    assert!(logs::at(log::Level::Warn).is_empty());
+
+    // A unit with a fixed step: the run ends at 0.9, and says so once.
+    let mut sys = System::new(spec(false)).unwrap();
+    let mut sink = ResultSink::in_memory(sys.column_names());
+    run(&mut sys, 0.0, 1.0, 0.3, &mut sink).unwrap();
+    assert_eq!(sink.trace.time().last(), Some(&0.8999999999999999));
+    let warnings = logs::at(log::Level::Warn);
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    assert!(
+        warnings[0].contains("'plant' cannot take a shorter last step")
+            && warnings[0].contains("ends at 0.8999999999999999 s"),
+        "{}",
+        warnings[0]
+    );
+}
+
+#[test]
+fn initialization_that_does_not_converge_is_reported_with_the_variables() {
+    // Two feedthrough gains in a loop, a.u = −2 a.y and b.u = −2 b.y with a.u → b.y and
+    // b.u → a.y: an algebraic loop whose fixed-point iteration diverges (loop gain 4).
+    let mut a = gain("a", 2.0);
+    (a.values[0], a.values[1]) = (1.0, -2.0); // y = 1 and its output u = −2 before any input
+    let spec = SystemSpec {
+        units: vec![Box::new(a), Box::new(gain("b", 2.0))],
+        connections: vec![("a.u".into(), "b.y".into()), ("b.u".into(), "a.y".into())],
+        sources: vec![],
+        start_values: vec![],
+        order: Order::GaussSeidel,
+        sequence: vec![],
+        record: vec!["a.u".into()],
+        tolerance: None,
+    };
+    logs::start();
+    let mut sys = System::new(spec).unwrap();
+    let mut sink = ResultSink::in_memory(sys.column_names());
+    run(&mut sys, 0.0, 0.1, 0.1, &mut sink).unwrap();
+    let warnings = logs::at(log::Level::Warn);
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    let w = &warnings[0];
+    assert!(
+        w.contains("did not converge in 4") && w.contains("a.u = ") && w.contains("b.u = "),
+        "{w}"
+    );
+    // A loop that settles (the feedthrough chain of the closed loop) says nothing.
+    logs::start();
+    let mut sys = System::new(loop_spec(Order::GaussSeidel, 3.0, 2.0)).unwrap();
+    let mut sink = ResultSink::in_memory(sys.column_names());
+    run(&mut sys, 0.0, 0.1, 0.1, &mut sink).unwrap();
+    assert!(logs::at(log::Level::Warn).is_empty());
 }
