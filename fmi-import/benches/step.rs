@@ -37,10 +37,8 @@ fn bench_fmu(c: &mut Criterion, label: &str, fmu: &Fmu, h: f64, input: Option<(u
 }
 
 fn steps(c: &mut Criterion) {
-    if let Some(dir) = common::probe_dir() {
-        let fmu = Fmu::load(dir).unwrap();
-        bench_fmu(c, "probe", &fmu, 0.01, None);
-    }
+    let fmu = Fmu::load(common::probe_dir()).unwrap();
+    bench_fmu(c, "probe", &fmu, 0.01, None);
     let plant = Path::new(env!("CARGO_MANIFEST_DIR")).join("../dist/CE150Plant.fmu");
     if plant.is_file() {
         let fmu = Fmu::load(&plant).unwrap();

@@ -103,8 +103,12 @@ pub enum ImportError {
     #[error("modelDescription.xml of '{}' is invalid: {reason}", path.display())]
     InvalidModelDescription { path: PathBuf, reason: String },
 
-    #[error("'{}' declares fmiVersion \"{version}\"; only FMI 2.0 is supported", path.display())]
-    UnsupportedFmiVersion { path: PathBuf, version: String },
+    #[error("'{}': {}", path.display(), unsupported_version(version.as_deref()))]
+    UnsupportedFmiVersion {
+        path: PathBuf,
+        /// The `fmiVersion` attribute, if any.
+        version: Option<String>,
+    },
 
     #[error("'{}' does not provide {interface}", path.display())]
     UnsupportedInterface {
@@ -153,6 +157,19 @@ pub enum ImportError {
 
     #[error("invalid argument for '{}': {reason}", path.display())]
     InvalidArgument { path: PathBuf, reason: String },
+}
+
+/// Why a model description of another FMI version is refused, named by its major version.
+fn unsupported_version(version: Option<&str>) -> String {
+    const ONLY: &str = "this master imports FMI 2.0";
+    match version {
+        Some(v @ ("1.0" | "3.0")) => format!("FMI {v} is not supported ({ONLY})"),
+        Some(v) if v.starts_with("3.") => {
+            format!("FMI 3.0 is not supported ({ONLY}; fmiVersion \"{v}\")")
+        }
+        Some(v) => format!("fmiVersion \"{v}\" is not FMI 2.0 (\"2.0\"); {ONLY}"),
+        None => format!("the model description declares no fmiVersion; {ONLY}"),
+    }
 }
 
 #[cfg(test)]
@@ -210,6 +227,27 @@ mod tests {
             e.to_string(),
             "instance 'plant': fmi2Terminate returned the invalid status code 42: solver diverged"
         );
+    }
+
+    #[test]
+    fn another_fmi_version_is_named_by_its_major_version() {
+        let msg = |v: Option<&str>| {
+            ImportError::UnsupportedFmiVersion {
+                path: "/x/Stair.fmu".into(),
+                version: v.map(String::from),
+            }
+            .to_string()
+        };
+        assert_eq!(
+            msg(Some("3.0")),
+            "'/x/Stair.fmu': FMI 3.0 is not supported (this master imports FMI 2.0)"
+        );
+        assert_eq!(
+            msg(Some("1.0")),
+            "'/x/Stair.fmu': FMI 1.0 is not supported (this master imports FMI 2.0)"
+        );
+        assert!(msg(Some("2.banana")).contains("fmiVersion \"2.banana\" is not FMI 2.0"));
+        assert!(msg(None).contains("declares no fmiVersion"));
     }
 
     #[test]

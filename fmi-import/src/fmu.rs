@@ -8,7 +8,7 @@ use crate::cs::CsUnit;
 use crate::error::ImportError;
 use crate::library::{Library, Needs, library_relpath};
 use crate::me::MeUnit;
-use crate::model_description::{self, Description};
+use crate::model_description::{self, Description, ParseError};
 use crate::model_info::{ModelInfo, ValueKind};
 use crate::unit::{CoSimUnit, Interface, UnitOptions};
 
@@ -137,14 +137,14 @@ impl Fmu {
             reason,
         };
         let xml = String::from_utf8(xml).map_err(|e| invalid(format!("not UTF-8: {e}")))?;
-        let desc = model_description::parse(&xml).map_err(invalid)?;
+        let desc = model_description::parse(&xml).map_err(|e| match e {
+            ParseError::Version(version) => ImportError::UnsupportedFmiVersion {
+                path: path.clone(),
+                version,
+            },
+            ParseError::Invalid(reason) => invalid(reason),
+        })?;
         let info = &desc.info;
-        if !(info.fmi_version == "2.0" || info.fmi_version.starts_with("2.")) {
-            return Err(ImportError::UnsupportedFmiVersion {
-                path,
-                version: info.fmi_version.clone(),
-            });
-        }
 
         let (cs_lib, me_lib) = load_libraries(&path, &root, info)?;
         let vrs = VrSet::new(info.variables.iter().map(|v| (v.ty.value_kind(), v.vr)));

@@ -35,20 +35,31 @@ type Sink = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_cha
 pub(crate) struct LogEnv {
     sink: Sink,
     instance: String,
-    /// The latest message at fmi2Warning or worse since [`LogEnv::clear`]: the explanation
-    /// attached to an [`crate::FmuError`].
-    last_problem: Mutex<Option<String>>,
-    /// Whether `last_problem` holds something: lets `clear` skip the lock on every call.
-    has_problem: AtomicBool,
+    log: Mutex<CallLog>,
+    /// Whether `log.this_call` holds something: lets `clear` skip the lock on every call.
+    has_messages: AtomicBool,
 }
+
+/// What the FMU logged, kept to explain a failed call.
+#[derive(Default)]
+struct CallLog {
+    /// `(status, text)` of the messages since [`LogEnv::clear`] (the current call), at most
+    /// [`KEPT_MESSAGES`].
+    this_call: Vec<(i32, String)>,
+    /// The latest message at fmi2Warning or worse, from any earlier call.
+    earlier_problem: Option<String>,
+}
+
+/// Messages of one call kept for its error message.
+const KEPT_MESSAGES: usize = 8;
 
 impl LogEnv {
     pub fn new(instance: &str) -> Box<LogEnv> {
         Box::new(LogEnv {
             sink,
             instance: instance.to_owned(),
-            last_problem: Mutex::new(None),
-            has_problem: AtomicBool::new(false),
+            log: Mutex::new(CallLog::default()),
+            has_messages: AtomicBool::new(false),
         })
     }
 
@@ -64,23 +75,40 @@ impl LogEnv {
         }
     }
 
-    /// Forgets the previous problem; called before each FMI call.
+    /// Starts a new call: its messages are collected afresh.
     pub fn clear(&self) {
         // a plain load first: the flag is almost always clear, and a swap is a locked instruction
-        if self.has_problem.load(Ordering::Acquire)
-            && self.has_problem.swap(false, Ordering::AcqRel)
-            && let Ok(mut last) = self.last_problem.lock()
+        if self.has_messages.load(Ordering::Acquire)
+            && self.has_messages.swap(false, Ordering::AcqRel)
+            && let Ok(mut log) = self.log.lock()
         {
-            *last = None;
+            log.this_call.clear();
         }
     }
 
-    /// The latest problem logged since [`LogEnv::clear`].
+    /// Why the current call failed, in the FMU's words: the problems (fmi2Warning or worse)
+    /// it logged during the call; else whatever it logged during the call, at any status (some
+    /// FMUs log the reason as an info message); else its latest problem of an earlier call,
+    /// said as such. `None` when the FMU never logged anything that could explain it.
     pub fn take_problem(&self) -> Option<String> {
-        self.last_problem
-            .lock()
-            .ok()
-            .and_then(|mut last| last.take())
+        let mut log = self.log.lock().ok()?;
+        let messages = std::mem::take(&mut log.this_call);
+        let problems: Vec<&str> = messages
+            .iter()
+            .filter(|(status, _)| *status != code::OK)
+            .map(|(_, m)| m.as_str())
+            .collect();
+        let chosen: Vec<&str> = if problems.is_empty() {
+            messages.iter().map(|(_, m)| m.as_str()).collect()
+        } else {
+            problems
+        };
+        if !chosen.is_empty() {
+            return Some(chosen.join("; "));
+        }
+        log.earlier_problem
+            .take()
+            .map(|m| format!("no message in this call; the FMU's last problem before it: {m}"))
     }
 
     fn record(&self, status: i32, category: &str, message: &str) {
@@ -90,11 +118,15 @@ impl LogEnv {
             _ => log::Level::Warn,
         };
         log::log!(target: "fmu", level, "[{}] [{}] {}", self.instance, category, message);
-        if status != code::OK
-            && let Ok(mut last) = self.last_problem.lock()
-        {
-            *last = Some(message.to_owned());
-            self.has_problem.store(true, Ordering::Release);
+        if let Ok(mut log) = self.log.lock() {
+            if log.this_call.len() == KEPT_MESSAGES {
+                log.this_call.remove(0);
+            }
+            log.this_call.push((status, message.to_owned()));
+            if status != code::OK {
+                log.earlier_problem = Some(message.to_owned());
+            }
+            self.has_messages.store(true, Ordering::Release);
         }
     }
 }
@@ -166,7 +198,59 @@ mod tests {
             env.take_problem().as_deref(),
             Some("value 7 of 'u1' is 1.50")
         );
-        assert_eq!(env.take_problem(), None, "taken once");
+        assert!(
+            env.take_problem()
+                .is_some_and(|m| m.starts_with("no message in this call")),
+            "taken once for its own call"
+        );
+    }
+
+    #[test]
+    fn a_failed_call_is_explained_by_what_the_fmu_logged() {
+        let env = LogEnv::new("x");
+        let cb = env.callbacks();
+        let logger = cb.logger.unwrap();
+        let say = |status: u32, text: &str| {
+            let text = CString::new(text).unwrap();
+            // SAFETY: valid environment; the message has no conversion specifications.
+            unsafe {
+                logger(
+                    cb.componentEnvironment,
+                    std::ptr::null(),
+                    status,
+                    std::ptr::null(),
+                    text.as_ptr(),
+                )
+            }
+        };
+        // The reason logged as an info message (status fmi2OK) still explains the failure.
+        env.clear();
+        say(0, "k = 7 is out of range");
+        assert_eq!(env.take_problem().as_deref(), Some("k = 7 is out of range"));
+        // Problems win over info messages of the same call; all of them are kept, in order.
+        env.clear();
+        say(0, "stepping");
+        say(1, "step size reduced");
+        say(3, "solver failed");
+        assert_eq!(
+            env.take_problem().as_deref(),
+            Some("step size reduced; solver failed")
+        );
+        // A call that logged nothing points at the latest earlier problem, saying so.
+        env.clear();
+        assert_eq!(
+            env.take_problem().as_deref(),
+            Some("no message in this call; the FMU's last problem before it: solver failed")
+        );
+        env.clear();
+        assert_eq!(env.take_problem(), None, "told once");
+        // A flood of messages keeps the latest few.
+        env.clear();
+        for i in 0..100 {
+            say(3, &format!("e{i}"));
+        }
+        let text = env.take_problem().unwrap();
+        assert!(text.starts_with("e92;") && text.ends_with("e99"), "{text}");
     }
 
     #[test]
@@ -186,14 +270,7 @@ mod tests {
                 std::ptr::null(),
             );
             assert_eq!(env.take_problem().as_deref(), Some(""));
-            logger(
-                cb.componentEnvironment,
-                std::ptr::null(),
-                0,
-                std::ptr::null(),
-                long.as_ptr(),
-            );
-            assert_eq!(env.take_problem(), None, "an OK message is no problem");
+            env.clear();
             logger(
                 cb.componentEnvironment,
                 std::ptr::null(),

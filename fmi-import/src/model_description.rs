@@ -40,8 +40,33 @@ struct TypeElement {
     declared_type: Option<String>,
 }
 
-/// Parses the document; the error is a reason that the caller prefixes with the file name.
-pub(crate) fn parse(xml: &str) -> Result<Description, String> {
+/// Why a model description was not read.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum ParseError {
+    /// The root element declares another FMI version (`fmiVersion` as found, or `None`):
+    /// reported before anything else, since the rest of the file follows another schema.
+    Version(Option<String>),
+    /// A reason that the caller prefixes with the file name.
+    Invalid(String),
+}
+
+impl From<String> for ParseError {
+    fn from(reason: String) -> ParseError {
+        ParseError::Invalid(reason)
+    }
+}
+
+impl From<&str> for ParseError {
+    fn from(reason: &str) -> ParseError {
+        ParseError::Invalid(reason.to_string())
+    }
+}
+
+/// The one `fmiVersion` of FMI 2.0 (its schema fixes the attribute to "2.0").
+pub(crate) const FMI2_VERSION: &str = "2.0";
+
+/// Parses the document.
+pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
     let xml = xml.strip_prefix('\u{feff}').unwrap_or(xml);
     let mut reader = Reader::from_str(xml);
     let mut stack: Vec<String> = Vec::new();
@@ -61,7 +86,7 @@ pub(crate) fn parse(xml: &str) -> Result<Description, String> {
         let pos = reader.buffer_position();
         let event = reader
             .read_event()
-            .map_err(|e| format!("XML syntax error near byte {pos}: {e}"))?;
+            .map_err(|e| ParseError::Invalid(format!("XML syntax error near byte {pos}: {e}")))?;
         let (element, is_empty) = match &event {
             Event::Start(e) => (e, false),
             Event::Empty(e) => (e, true),
@@ -82,7 +107,7 @@ pub(crate) fn parse(xml: &str) -> Result<Description, String> {
             }
             Event::Eof => {
                 if let Some(open) = stack.last() {
-                    return Err(format!("document ends inside <{open}>"));
+                    return Err(format!("document ends inside <{open}>").into());
                 }
                 break;
             }
@@ -92,11 +117,17 @@ pub(crate) fn parse(xml: &str) -> Result<Description, String> {
         let attrs = attributes(element, &name)?;
         let parent = stack.last().map(String::as_str);
         match (parent, name.as_str()) {
-            (None, "fmiModelDescription") => root = Some(attrs),
+            (None, "fmiModelDescription") => {
+                match attrs.get("fmiVersion") {
+                    Some(v) if v == FMI2_VERSION => {}
+                    other => return Err(ParseError::Version(other.cloned())),
+                }
+                root = Some(attrs)
+            }
             (None, other) => {
-                return Err(format!(
-                    "root element is <{other}>, expected <fmiModelDescription>"
-                ));
+                return Err(
+                    format!("root element is <{other}>, expected <fmiModelDescription>").into(),
+                );
             }
             (Some("fmiModelDescription"), "CoSimulation") => {
                 cs_id = Some(required(&attrs, "modelIdentifier", "<CoSimulation>")?);
@@ -141,7 +172,8 @@ pub(crate) fn parse(xml: &str) -> Result<Description, String> {
                     return Err(format!(
                         "variable '{}' has no type element (Real, Integer, ...)",
                         v.name
-                    ));
+                    )
+                    .into());
                 }
                 open_var = Some(v);
             }
@@ -460,37 +492,72 @@ mod tests {
         assert!(i.variable("nope").is_none());
     }
 
+    /// The reason a description is invalid (panics on another kind of error).
+    fn invalid(xml: &str) -> String {
+        match parse(xml) {
+            Err(ParseError::Invalid(reason)) => reason,
+            other => panic!("expected an invalid description, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn another_fmi_version_is_refused_before_anything_else_is_read() {
+        // An FMI 3.0 description has no guid (it has an instantiationToken) and other
+        // elements: the version is what is reported, not the first missing FMI 2.0 item.
+        let fmi3 = r#"<?xml version="1.0"?>
+<fmiModelDescription fmiVersion="3.0" modelName="Stair" instantiationToken="{x}">
+  <CoSimulation modelIdentifier="Stair"/>
+  <ModelVariables><Float64 name="time" valueReference="0" causality="independent"/></ModelVariables>
+</fmiModelDescription>"#;
+        assert_eq!(
+            parse(fmi3).unwrap_err(),
+            ParseError::Version(Some("3.0".into()))
+        );
+        let fmi1 = XML.replace(r#"fmiVersion="2.0""#, r#"fmiVersion="1.0""#);
+        assert_eq!(
+            parse(&fmi1).unwrap_err(),
+            ParseError::Version(Some("1.0".into()))
+        );
+        let banana = XML.replace(r#"fmiVersion="2.0""#, r#"fmiVersion="2.banana""#);
+        assert_eq!(
+            parse(&banana).unwrap_err(),
+            ParseError::Version(Some("2.banana".into()))
+        );
+        let none = XML.replace(r#"fmiVersion="2.0""#, "");
+        assert_eq!(parse(&none).unwrap_err(), ParseError::Version(None));
+    }
+
     #[test]
     fn errors_name_the_offending_item() {
         let bad_vr = XML.replace(
             r#"name="n" valueReference="1""#,
             r#"name="n" valueReference="-3""#,
         );
-        let e = parse(&bad_vr).unwrap_err();
+        let e = invalid(&bad_vr);
         assert!(e.contains("variable 'n'") && e.contains("-3"), "{e}");
 
         let bad_causality = XML.replace(r#"causality="output""#, r#"causality="sideways""#);
-        let e = parse(&bad_causality).unwrap_err();
+        let e = invalid(&bad_causality);
         assert!(e.contains("variable 'h'") && e.contains("sideways"), "{e}");
 
         let no_type = XML.replace(r#"<Real derivative="2" unit="m/s"/>"#, "");
-        let e = parse(&no_type).unwrap_err();
+        let e = invalid(&no_type);
         assert!(
             e.contains("variable 'der(h)'") && e.contains("no type"),
             "{e}"
         );
 
         let no_guid = XML.replace(r#"guid="{8c4e810f}""#, "");
-        assert!(parse(&no_guid).unwrap_err().contains("guid"));
+        assert!(invalid(&no_guid).contains("guid"));
 
         let no_interface = XML
             .replace(r#"<ModelExchange modelIdentifier="bb_me" completedIntegratorStepNotNeeded="true"/>"#, "")
             .replace(r#"<CoSimulation modelIdentifier="bb_cs" canHandleVariableCommunicationStepSize="true">"#, "<X>")
             .replace("</CoSimulation>", "</X>");
-        assert!(parse(&no_interface).unwrap_err().contains("neither"));
+        assert!(invalid(&no_interface).contains("neither"));
 
         let truncated = &XML[..XML.len() / 2];
         assert!(parse(truncated).is_err());
-        assert!(parse("<html/>").unwrap_err().contains("<html>"));
+        assert!(invalid("<html/>").contains("<html>"));
     }
 }

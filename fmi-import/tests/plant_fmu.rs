@@ -1,7 +1,6 @@
-//! The importer against the project's CE 150 plant FMU, when it has been built:
-//! `dist/CE150Plant.fmu` (from `cargo xtask fmus`), or else `target/release/libfmu_plant.so`
-//! with `modelDescription/CE150Plant.xml` assembled into an FMU directory. Without either, each
-//! test prints a note and passes.
+//! The importer against the project's CE 150 plant FMU, `dist/CE150Plant.fmu` (from `cargo
+//! xtask fmus`). The tests are `#[ignore]`d for a plain `cargo test`; `cargo xtask test` runs
+//! them.
 
 mod common;
 
@@ -11,7 +10,7 @@ use std::sync::OnceLock;
 
 use common::scratch;
 use fmi_import::{
-    Causality, CoSimUnit, Fmu, ImportError, Initial, Interface, UnitOptions, VarType, Variability,
+    Causality, CoSimUnit, Fmu, Initial, Interface, UnitOptions, VarType, Variability,
 };
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -20,52 +19,31 @@ fn workspace() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-fn archive() -> Option<PathBuf> {
+/// `dist/CE150Plant.fmu`; the tests that need it are `#[ignore]`d, and `cargo xtask test` packs
+/// it and runs them. Run by hand without it, a test fails here, naming what is missing.
+fn archive() -> PathBuf {
     let p = workspace().join("dist/CE150Plant.fmu");
-    p.is_file().then_some(p)
+    assert!(
+        p.is_file(),
+        "{} is missing: run `cargo xtask fmus` (or `cargo xtask test`, which runs this test)",
+        p.display()
+    );
+    p
 }
 
-/// An unpacked plant FMU: the archive extracted with the zip crate, or assembled from the
-/// release library and the model description.
-fn directory() -> Option<&'static Path> {
-    static DIR: OnceLock<Option<PathBuf>> = OnceLock::new();
+/// The plant archive extracted with the zip crate (independent of the importer's unpacking).
+fn directory() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
     DIR.get_or_init(|| {
         let dir = scratch("plant-unpacked");
-        if let Some(fmu) = archive() {
-            let mut zip = zip::ZipArchive::new(fs::File::open(fmu).unwrap()).unwrap();
-            zip.extract(&dir).unwrap();
-            return Some(dir);
-        }
-        let target = std::env::var_os("CARGO_TARGET_DIR")
-            .map(PathBuf::from)
-            .unwrap_or_else(|| workspace().join("target"));
-        let so = target.join("release/libfmu_plant.so");
-        let xml = workspace().join("modelDescription/CE150Plant.xml");
-        if !(so.is_file() && xml.is_file()) {
-            return None;
-        }
-        fs::create_dir_all(dir.join("binaries/linux64")).unwrap();
-        fs::copy(so, dir.join("binaries/linux64/CE150Plant.so")).unwrap();
-        fs::copy(xml, dir.join("modelDescription.xml")).unwrap();
-        Some(dir)
+        let mut zip = zip::ZipArchive::new(fs::File::open(archive()).unwrap()).unwrap();
+        zip.extract(&dir).unwrap();
+        dir
     })
-    .as_deref()
 }
 
 fn with_plant(f: impl FnOnce(&Fmu)) {
-    let Some(dir) = directory() else {
-        eprintln!("note: no plant FMU (run `cargo xtask fmus`); test skipped");
-        return;
-    };
-    match Fmu::load(dir) {
-        // A release library from before the FMI binding existed is not the plant FMU.
-        Err(e @ ImportError::MissingSymbols { .. }) if archive().is_none() => {
-            eprintln!(
-                "note: target/release/libfmu_plant.so is no FMU build yet ({e}); test skipped"
-            );
-        }
-        r => f(&r.unwrap()),
-    }
+    f(&Fmu::load(directory()).unwrap())
 }
 
 fn vr(fmu: &Fmu, name: &str) -> u32 {
@@ -112,13 +90,10 @@ fn scan_variables(xml: &str) -> Vec<(String, u32)> {
 }
 
 #[test]
+#[ignore = "needs dist/CE150Plant.fmu (cargo xtask fmus); cargo xtask test runs it"]
 fn plant_archive_and_directory_give_the_xml_variable_table() {
     with_plant(|fmu| {
-        if let Some(path) = archive() {
-            assert_eq!(Fmu::load(path).unwrap().info(), fmu.info());
-        } else {
-            eprintln!("note: dist/CE150Plant.fmu absent; only the directory form is checked");
-        }
+        assert_eq!(Fmu::load(archive()).unwrap().info(), fmu.info());
         let xml = fs::read_to_string(fmu.directory().join("modelDescription.xml")).unwrap();
         let scanned = scan_variables(&xml);
         let info = fmu.info();
@@ -194,6 +169,7 @@ fn angles(u: &mut dyn CoSimUnit, vrs: [u32; 2]) -> [f64; 2] {
 }
 
 #[test]
+#[ignore = "needs dist/CE150Plant.fmu (cargo xtask fmus); cargo xtask test runs it"]
 fn plant_at_rest_stays_on_the_lower_stop() {
     with_plant(|fmu| {
         let (inputs, outputs) = (
@@ -215,6 +191,7 @@ fn plant_at_rest_stays_on_the_lower_stop() {
 }
 
 #[test]
+#[ignore = "needs dist/CE150Plant.fmu (cargo xtask fmus); cargo xtask test runs it"]
 fn plant_lifts_off_with_constant_main_motor_input() {
     with_plant(|fmu| {
         let (inputs, outputs) = (
@@ -243,6 +220,7 @@ fn plant_lifts_off_with_constant_main_motor_input() {
 }
 
 #[test]
+#[ignore = "needs dist/CE150Plant.fmu (cargo xtask fmus); cargo xtask test runs it"]
 fn model_exchange_and_co_simulation_agree_within_a_hundredth_degree() {
     with_plant(|fmu| {
         let (inputs, outputs) = (

@@ -230,8 +230,15 @@ fn fmi_statuses_become_errors_naming_instance_call_and_time() {
         );
         u.terminate().unwrap();
         // Discard leaves the instance usable: the next call reaches the FMU again.
-        let (mut u, _) = expect(4, Status::Discard);
+        let (mut u, e) = expect(4, Status::Discard);
+        assert!(
+            e.message.contains("the FMU did not ask to terminate"),
+            "a discard that is no request to stop is an error that says so: {e}"
+        );
         assert_eq!(u.do_step(0.0, 0.1).unwrap_err().status, Status::Discard);
+        // The FMU logs its reason with status fmi2OK and then fails: the reason is the message.
+        let (_, e) = expect(12, Status::Error);
+        assert_eq!(e.message, "the reason: k = 1 is out of range");
         let (_, _) = expect(8, Status::Fatal);
         // A warning is not an error.
         let mut u = start(&fmu, "warn", Interface::CoSimulation, &[], 6);
@@ -454,8 +461,9 @@ fn import_errors_name_the_file_and_the_problem() {
             "/lib64/libm.so.6",
         ]
         .into_iter()
-        .find(|p| std::path::Path::new(p).exists());
-        if let Some(libm) = libm {
+        .find(|p| std::path::Path::new(p).exists())
+        .expect("a libm.so.6 in /lib or /usr/lib (the C library's maths part)");
+        {
             let other = root.join("other_lib");
             copy_dir(dir, &other);
             fs::copy(libm, other.join("binaries/linux64/probe.so")).unwrap();
@@ -468,9 +476,25 @@ fn import_errors_name_the_file_and_the_problem() {
                     && s.contains("fmi2Instantiate"),
                 "{s}"
             );
-        } else {
-            eprintln!("note: no libm.so.6 found; missing-symbol case skipped");
         }
+
+        // An FMI 3.0 description is refused for its version, before its missing guid.
+        let fmi3 = root.join("fmi3");
+        copy_dir(dir, &fmi3);
+        let md = fmi3.join("modelDescription.xml");
+        fs::write(
+            &md,
+            fs::read_to_string(&md)
+                .unwrap()
+                .replace(r#"fmiVersion="2.0""#, r#"fmiVersion="3.0""#)
+                .replace(r#"guid="{probe-guid-1}""#, r#"instantiationToken="{x}""#),
+        )
+        .unwrap();
+        let e = text(Fmu::load(&fmi3));
+        assert!(
+            e.ends_with("fmi3': FMI 3.0 is not supported (this master imports FMI 2.0)"),
+            "{e}"
+        );
 
         let wrong_guid = root.join("wrong_guid");
         copy_dir(dir, &wrong_guid);

@@ -1,10 +1,10 @@
 //! End-to-end runs of the `hil-runner` binary. Those needing the packed FMUs
 //! (`dist/CE150Plant.fmu`, `dist/DOBController.fmu`, built by `cargo xtask fmus`) are
-//! skipped with a note when the files are missing.
+//! `#[ignore]`d; `cargo xtask test` packs the FMUs and runs them.
 
 mod common;
 
-use common::{fmus_present, hil, json, text, workspace};
+use common::{hil, json, require_fmus, text};
 
 const M_KEYS: [&str; 6] = [
     "iae",
@@ -87,10 +87,9 @@ fn missing_fmu_is_an_error_naming_it() {
 }
 
 #[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
 fn info_lists_variables_and_interfaces() {
-    if !fmus_present() {
-        return;
-    }
+    require_fmus();
     let out = hil(&["info", "dist/CE150Plant.fmu"]);
     assert!(out.status.success(), "{}", text(&out.stderr));
     let s = text(&out.stdout);
@@ -100,10 +99,9 @@ fn info_lists_variables_and_interfaces() {
 }
 
 #[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
 fn simulate_writes_results_metrics_and_figures() {
-    if !fmus_present() {
-        return;
-    }
+    require_fmus();
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path().to_str().unwrap();
     let out = hil(&["simulate", "--stop", "3", "--out", d, "--json"]);
@@ -155,37 +153,70 @@ fn simulate_writes_results_metrics_and_figures() {
 }
 
 #[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
 fn simulate_model_exchange_and_jacobi() {
-    if !fmus_present() {
-        return;
-    }
+    require_fmus();
     let dir = tempfile::tempdir().unwrap();
-    let out = hil(&[
-        "simulate",
-        "--interface",
-        "me",
-        "--order",
-        "jacobi",
-        "--stop",
-        "1",
-        "--no-plot",
-        "--out",
-        dir.path().to_str().unwrap(),
-    ]);
-    assert!(out.status.success(), "{}", text(&out.stderr));
-    assert_metrics_schema(&json(&dir.path().join("metrics.json")));
+    // The default (plant CS, Gauss–Seidel), the plant through ME, and the Jacobi order.
+    let mut psi = Vec::new();
+    for (name, extra) in [
+        ("default", &[][..]),
+        ("me", &["--interface", "me"][..]),
+        ("jacobi", &["--order", "jacobi"][..]),
+    ] {
+        let out_dir = dir.path().join(name);
+        let mut args = vec!["simulate", "--stop", "3", "--no-plot", "--out"];
+        args.push(out_dir.to_str().unwrap());
+        args.extend_from_slice(extra);
+        let out = hil(&args);
+        assert!(out.status.success(), "{name}: {}", text(&out.stderr));
+        assert_metrics_schema(&json(&out_dir.join("metrics.json")));
+        psi.push(results_column(&out_dir, "plant.psi"));
+    }
+    let max_diff = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+            .to_degrees()
+    };
+    // Each option took effect (different trajectories), and each changes little: the ME solver
+    // and the CS internal RK4 agree to a hundredth of a degree; Jacobi delays the command by
+    // one 1 ms step.
+    let me = max_diff(&psi[0], &psi[1]);
+    let jacobi = max_diff(&psi[0], &psi[2]);
+    assert!(me > 0.0 && me < 0.01, "ME vs CS: {me}°");
+    assert!(
+        jacobi > 1e-4 && jacobi < 1.0,
+        "Jacobi vs Gauss–Seidel: {jacobi}°"
+    );
+    assert!(psi[0][3000] > psi[0][0] + 0.1, "the body lifted off");
+}
+
+/// One column of `DIR/results.csv`.
+fn results_column(dir: &std::path::Path, name: &str) -> Vec<f64> {
+    let csv = std::fs::read_to_string(dir.join("results.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let quoted = format!("\"{name}\"");
+    let i = header
+        .iter()
+        .position(|h| *h == quoted)
+        .unwrap_or_else(|| panic!("no column {name} in {header:?}"));
+    lines
+        .map(|l| l.split(',').nth(i).unwrap().parse().unwrap())
+        .collect()
 }
 
 #[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
 fn compare_writes_all_modes() {
-    if !fmus_present() {
-        return;
-    }
+    require_fmus();
     let dir = tempfile::tempdir().unwrap();
     let out = hil(&[
         "compare",
         "--stop",
-        "2",
+        "3",
         "--mismatch",
         "0.3",
         "--out",
@@ -196,7 +227,26 @@ fn compare_writes_all_modes() {
     for mode in ["dob", "pd", "pid"] {
         assert_metrics_schema(&c[mode]);
         assert_eq!(c[mode]["mode"], mode);
+        // Each row is its own run: the per-mode results directory holds the same figures.
+        let own = json(&dir.path().join(mode).join("metrics.json"));
+        assert_eq!(
+            own["axes"]["psi"]["iae"], c[mode]["axes"]["psi"]["iae"],
+            "{mode}"
+        );
     }
+    // The labels are true: the modes behave differently. pd has no gravity compensation and
+    // never leaves the stop, so its ψ error stays the first step's 25° for the 3 s.
+    let iae = |m: &str| c[m]["axes"]["psi"]["iae"].as_f64().unwrap();
+    let on_the_stop = 25f64.to_radians() * 3.0;
+    assert!((iae("pd") - on_the_stop).abs() < 1e-9, "pd {}", iae("pd"));
+    assert!(iae("dob") < on_the_stop - 1e-3, "dob {}", iae("dob"));
+    // and each mode commands the motor its own way
+    let effort = |m: &str| c[m]["motors"]["u1"]["effort"].as_f64().unwrap();
+    let (d, p, i) = (effort("dob"), effort("pd"), effort("pid"));
+    assert!(
+        d != p && p != i && d != i,
+        "u1 effort: dob {d}, pd {p}, pid {i}"
+    );
     for stem in [
         "compare_elevation",
         "compare_azimuth",
@@ -211,10 +261,9 @@ fn compare_writes_all_modes() {
 }
 
 #[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
 fn bad_set_names_the_variable() {
-    if !fmus_present() {
-        return;
-    }
+    require_fmus();
     let dir = tempfile::tempdir().unwrap();
     let out = hil(&[
         "simulate",
@@ -234,12 +283,9 @@ fn bad_set_names_the_variable() {
 }
 
 #[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
 fn plant_only_config_in_cs_and_me() {
-    let plant = workspace().join("dist/CE150Plant.fmu");
-    if !plant.is_file() {
-        eprintln!("note: dist/CE150Plant.fmu missing (run `cargo xtask fmus`); skipping");
-        return;
-    }
+    let [plant, _] = require_fmus();
     let dir = tempfile::tempdir().unwrap();
     let cfg = dir.path().join("open_loop.toml");
     // u1 = 0 for a second (the body stays on the lower stop), then 0.62 MU: more than the
@@ -306,6 +352,102 @@ values = [0.0, 0.62]
     assert!((end[0] - end[1]).abs() < 1e-2, "CS and ME agree: {end:?}");
 }
 
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn settings_of_different_types_sharing_a_value_reference_all_apply_in_any_order() {
+    require_fmus();
+    // plant.quantize (Boolean) and plant.u1 (Real) both have value reference 0.
+    let dir = tempfile::tempdir().unwrap();
+    let mut runs = Vec::new();
+    for (name, sets) in [
+        ("a", ["plant.quantize=true", "plant.u1=0.3"]),
+        ("b", ["plant.u1=0.3", "plant.quantize=true"]),
+    ] {
+        let out_dir = dir.path().join(name);
+        let out = hil(&[
+            "simulate",
+            "--stop",
+            "4",
+            "--set",
+            sets[0],
+            "--set",
+            sets[1],
+            "--no-plot",
+            "--out",
+            out_dir.to_str().unwrap(),
+        ]);
+        assert!(out.status.success(), "{name}: {}", text(&out.stderr));
+        runs.push(std::fs::read_to_string(out_dir.join("results.csv")).unwrap());
+        // Quantized: ψ in whole counts of 0.167° from the lower stop, φ of 0.176° from 0.
+        let psi = results_column(&out_dir, "plant.psi");
+        let phi = results_column(&out_dir, "plant.phi");
+        assert!(psi[4000] > psi[0] + 0.1, "{name}: the body lifted off");
+        for (values, zero, per_count) in [(psi, -45.0, 0.167), (phi, 0.0, 0.176)] {
+            for v in values {
+                let counts = (v.to_degrees() - zero) / per_count;
+                assert!(
+                    (counts - counts.round()).abs() < 1e-6,
+                    "{name}: {v} rad is not a whole count"
+                );
+            }
+        }
+    }
+    assert_eq!(
+        runs[0], runs[1],
+        "the order of the --set options does not matter"
+    );
+}
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn a_stop_time_on_a_reference_change_leaves_the_new_step_out_of_the_figures() {
+    require_fmus();
+    // The paper scenario's references change at 15 s: --stop 15 leaves the new step one sample.
+    let dir = tempfile::tempdir().unwrap();
+    let mut figures = Vec::new();
+    for stop in ["15", "14.999"] {
+        let out_dir = dir.path().join(stop);
+        let out = hil(&[
+            "simulate",
+            "--stop",
+            stop,
+            "--no-plot",
+            "--out",
+            out_dir.to_str().unwrap(),
+        ]);
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        let m = json(&out_dir.join("metrics.json"));
+        let psi = &m["axes"]["psi"];
+        let segments = psi["segments"].as_array().unwrap();
+        if stop == "15" {
+            assert_eq!(segments.len(), 2, "{psi}");
+            assert_eq!(segments[1]["too_short"], true, "{psi}");
+            assert!(segments[1]["steady_state_error_pct"].as_f64().unwrap() > 90.0);
+            assert!(
+                text(&out.stdout).contains(
+                    "psi: the segment from 15 s to 15 s is too short to settle; not counted"
+                ),
+                "{}",
+                text(&out.stdout)
+            );
+        } else {
+            assert_eq!(segments.len(), 1, "{psi}");
+        }
+        figures.push(
+            ["max_abs_error", "steady_state_error_pct", "overshoot_pct"]
+                .map(|k| psi[k].as_f64().unwrap()),
+        );
+    }
+    // The figures are those of the run without the cut step: max |e| is the first step's
+    // 25°, not the second's 30°, and the steady-state error is the settled one (its window
+    // ends one sample later with the stop at 15 s).
+    let [a, b] = [figures[0], figures[1]];
+    assert_eq!((a[0], a[2]), (b[0], b[2]), "{figures:?}");
+    assert!((a[1] - b[1]).abs() < 0.01 * b[1].max(0.01), "{figures:?}");
+    assert!((a[0].to_degrees() - 25.0).abs() < 1e-9, "{figures:?}");
+    assert!(a[1] < 1.5, "{figures:?}");
+}
+
 /// Worst steady-state error over the segments of one axis of a metrics object, in %.
 fn worst_steady_state(m: &serde_json::Value, axis: &str) -> f64 {
     m["axes"][axis]["segments"]
@@ -317,10 +459,9 @@ fn worst_steady_state(m: &serde_json::Value, axis: &str) -> f64 {
 }
 
 #[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
 fn paper_scenario_settles_every_segment_within_the_papers_figure() {
-    if !fmus_present() {
-        return;
-    }
+    require_fmus();
     let dir = tempfile::tempdir().unwrap();
     let out = hil(&[
         "simulate",
@@ -344,10 +485,9 @@ fn paper_scenario_settles_every_segment_within_the_papers_figure() {
 }
 
 #[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
 fn with_plant_mismatch_the_observer_beats_both_baselines() {
-    if !fmus_present() {
-        return;
-    }
+    require_fmus();
     let dir = tempfile::tempdir().unwrap();
     let out = hil(&[
         "compare",
@@ -369,10 +509,9 @@ fn with_plant_mismatch_the_observer_beats_both_baselines() {
 }
 
 #[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
 fn paper_preset_runs_the_papers_own_gains() {
-    if !fmus_present() {
-        return;
-    }
+    require_fmus();
     let dir = tempfile::tempdir().unwrap();
     let out = hil(&[
         "simulate",

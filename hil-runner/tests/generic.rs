@@ -193,12 +193,16 @@ fn a_request_to_terminate_ends_the_run_normally_with_its_last_row() {
 }
 
 #[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
 fn ce150_fmus_in_the_master_equal_the_direct_rust_loop() {
     let dist = workspace().join("dist");
     let (plant, controller) = (dist.join("CE150Plant.fmu"), dist.join("DOBController.fmu"));
-    if !plant.is_file() || !controller.is_file() {
-        eprintln!("note: dist/*.fmu missing (run `cargo xtask fmus`); skipping");
-        return;
+    for f in [&plant, &controller] {
+        assert!(
+            f.is_file(),
+            "{} is missing: run `cargo xtask fmus`",
+            f.display()
+        );
     }
     // Two seconds of the paper scenario: lift-off from the stop and the first transients.
     let stop = 2.0;

@@ -1,11 +1,11 @@
 //! End-to-end runs of `hil-runner hil` on the emulated card: tracking against the
 //! co-simulation, the wall-clock timing summary, and the safe stop on every injected fault
-//! and on SIGINT/SIGTERM. They need the packed FMUs (`cargo xtask fmus`) and are skipped
-//! with a note without them.
+//! and on SIGINT/SIGTERM. They need the packed FMUs (`cargo xtask fmus`), so they are
+//! `#[ignore]`d; `cargo xtask test` runs them.
 
 mod common;
 
-use common::{command, fmus_present, hil as run, text};
+use common::{command, hil as run, require_fmus, text};
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -157,17 +157,17 @@ fn tracks_the_cosimulation(axis: &str) {
 }
 
 #[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
 fn elevation_on_the_virtual_clock_tracks_the_cosimulation_within_quantization() {
-    if fmus_present() {
-        tracks_the_cosimulation("psi");
-    }
+    require_fmus();
+    tracks_the_cosimulation("psi");
 }
 
 #[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
 fn azimuth_on_the_virtual_clock_tracks_the_cosimulation_within_quantization() {
-    if fmus_present() {
-        tracks_the_cosimulation("phi");
-    }
+    require_fmus();
+    tracks_the_cosimulation("phi");
 }
 
 /// `hil --clock wall --stop STOP` with `extra` options; checks the exit status, the card's
@@ -194,10 +194,9 @@ fn wall_run(stop: &str, extra: &[&str]) -> (String, serde_json::Value) {
 }
 
 #[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
 fn wall_clock_run_produces_the_timing_summary() {
-    if !fmus_present() {
-        return;
-    }
+    require_fmus();
     let (stdout, m) = wall_run("10", &["--overrun", "count"]);
     let t = &m["timing"];
     for k in [
@@ -226,10 +225,9 @@ fn wall_clock_run_produces_the_timing_summary() {
 }
 
 #[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
 fn wall_clock_run_reports_spin_pinning_and_timer_slack() {
-    if !fmus_present() {
-        return;
-    }
+    require_fmus();
     let (_, m) = wall_run("1", &["--spin-us", "200", "--cpu", "0"]);
     let rt = &m["hil"]["realtime"];
     assert_eq!(rt["spin_us"], 200, "{rt}");
@@ -244,10 +242,9 @@ fn wall_clock_run_reports_spin_pinning_and_timer_slack() {
 }
 
 #[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
 fn every_injected_fault_stops_with_the_card_safe() {
-    if !fmus_present() {
-        return;
-    }
+    require_fmus();
     let wiring = tempfile::NamedTempFile::new().unwrap();
     let narrow = "[wiring.psi]\nencoder = 0\nsign = 1\ndeg_per_count = 0.167\nzero_deg = -45.0\nmin_deg = -50.0\nmax_deg = -30.0\n";
     std::fs::write(wiring.path(), narrow).unwrap();
@@ -356,10 +353,9 @@ fn interrupt(signal: &str, rows: usize) -> (Option<i32>, tempfile::TempDir, Stri
 }
 
 #[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
 fn sigint_and_sigterm_stop_a_running_loop_safely() {
-    if !fmus_present() {
-        return;
-    }
+    require_fmus();
     for (signal, code, name) in [("INT", 0, "SIGINT"), ("TERM", 143, "SIGTERM")] {
         let (status, dir, stderr) = interrupt(signal, 300);
         assert_eq!(status, Some(code), "{name}: {stderr}");

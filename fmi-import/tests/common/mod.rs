@@ -9,12 +9,12 @@ use std::path::Path;
 
 pub use probe_fmu::{Build, copy_dir, scratch, zip_dir};
 
-/// The complete probe FMU, unpacked, or `None` without a C compiler.
-pub fn probe_dir() -> Option<&'static Path> {
+/// The complete probe FMU, unpacked.
+pub fn probe_dir() -> &'static Path {
     probe_fmu::probe_dir(Build::Full)
 }
 
-/// Runs `f` with the complete probe FMU, or prints a note when no C compiler is available.
+/// Runs `f` with the complete probe FMU.
 pub fn with_probe(f: impl FnOnce(&Path)) {
     probe_fmu::with_probe(Build::Full, f)
 }

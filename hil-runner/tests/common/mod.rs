@@ -12,17 +12,20 @@ pub fn workspace() -> PathBuf {
         .to_path_buf()
 }
 
-/// Whether the packed FMUs exist; prints a note when a test is skipped without them.
-pub fn fmus_present() -> bool {
-    let ok = ["dist/CE150Plant.fmu", "dist/DOBController.fmu"]
-        .iter()
-        .all(|f| workspace().join(f).is_file());
-    if !ok {
-        eprintln!(
-            "note: dist/*.fmu missing (run `cargo xtask fmus`); skipping this end-to-end test"
+/// The packed FMUs `dist/CE150Plant.fmu` and `dist/DOBController.fmu`. The tests that need
+/// them are `#[ignore]`d so a plain `cargo test` says so instead of passing without running;
+/// `cargo xtask test` packs them and runs every ignored test. Run by hand without them, a
+/// test fails here, naming what is missing.
+pub fn require_fmus() -> [PathBuf; 2] {
+    let files = ["dist/CE150Plant.fmu", "dist/DOBController.fmu"].map(|f| workspace().join(f));
+    for f in &files {
+        assert!(
+            f.is_file(),
+            "{} is missing: run `cargo xtask fmus` (or `cargo xtask test`, which runs this test)",
+            f.display()
         );
     }
-    ok
+    files
 }
 
 /// The binary, run from the workspace root.

@@ -1,5 +1,6 @@
 //! `cargo xtask test`: the project's one test command. Bootstrap, pack the FMUs (the pytest
-//! suite tests the packed archives), `cargo test --workspace`, then pytest against `dist/`.
+//! suite and the Rust end-to-end tests use the packed archives), `cargo test --workspace` with
+//! the ignored tests included (those need `dist/`), then pytest against `dist/`.
 //! Later steps still run after a failed test step so one run reports everything.
 
 use std::io::Write;
@@ -56,11 +57,19 @@ pub fn run(root: &Path, scope: Scope) -> Result<()> {
             fmus::run(root).map(|_| None)
         });
     if scope != Scope::PyOnly && bootstrapped {
-        // Rust tests do not need the archives, so they still run when packing failed.
+        // Most Rust tests do not need the archives, so they still run when packing failed (the
+        // end-to-end ones then fail, naming the missing files).
         timed(&mut outcomes, "cargo test --workspace", || {
             let mut cmd = process::cargo(root);
-            // every test binary runs even after a failure, so one run reports all of them
-            cmd.args(["test", "--workspace", "--no-fail-fast"]);
+            // Every test binary runs even after a failure, so one run reports all of them; the
+            // tests that need dist/*.fmu are #[ignore]d for a plain `cargo test` and run here.
+            cmd.args([
+                "test",
+                "--workspace",
+                "--no-fail-fast",
+                "--",
+                "--include-ignored",
+            ]);
             tests_step(&mut cmd, Runner::CargoTest, &mut std::io::stdout())
         });
     }
