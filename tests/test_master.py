@@ -168,17 +168,12 @@ class Oscillator(Fmi2Slave):
 '''
 
 
-def embedded_python_env() -> dict:
-    """What a non-Python host needs to run a PythonFMU FMU. Its binary embeds CPython but is
-    not linked against libpython (symbols are meant to come from the host process), so the
-    library is preloaded; PYTHONHOME points the embedded interpreter at this Python's stdlib."""
-    libdir, soname = sysconfig.get_config_var("LIBDIR"), sysconfig.get_config_var("INSTSONAME")
-    lib = Path(libdir or "") / (soname or "")
-    if not sysconfig.get_config_var("Py_ENABLE_SHARED") or not lib.is_file():
-        pytest.skip(f"this Python has no shared libpython ({lib}); PythonFMU FMUs need one")
+def python_first_on_path() -> dict:
+    """The environment of a user working in this venv: its python3 comes first on PATH. The
+    FMU's binary embeds CPython but is not linked against libpython; hil-runner loads the
+    libpython of that python3 itself (no LD_PRELOAD, no PYTHONHOME)."""
     env = dict(os.environ)
-    env["LD_PRELOAD"] = " ".join(filter(None, [str(lib), env.get("LD_PRELOAD")]))
-    env["PYTHONHOME"] = sys.base_prefix
+    env["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), env.get("PATH", "")])
     return env
 
 
@@ -201,7 +196,20 @@ def test_third_party_pythonfmu_fmu_matches_fmpy_and_its_exact_solution(hil_runne
         [fmus.osc]
         path = "{fmu}"
     """) + toml_signals(signals, {"f": "osc.f"}))
-    ours = simulate(hil_runner, config, tmp_path / "out", env=embedded_python_env())
+    env = python_first_on_path()
+    shared = sysconfig.get_config_var("Py_ENABLE_SHARED")
+    r = subprocess.run(
+        [str(hil_runner), "simulate", "--config", str(config), "--no-plot", "--out",
+         str(tmp_path / "out")], capture_output=True, text=True, env=env, timeout=300)
+    if not shared:
+        # Without a shared libpython the FMU cannot load in a non-Python host: a clear error.
+        assert r.returncode == 1 and "has no shared libpython" in r.stderr, r.stderr
+        return
+    assert r.returncode == 0, r.stderr
+    lib = Path(sysconfig.get_config_var("LIBDIR")) / sysconfig.get_config_var("INSTSONAME")
+    assert f"loaded {lib.resolve()}" in r.stderr or f"loaded {lib}" in r.stderr, r.stderr
+    assert "the FMU's binary embeds Python" in r.stderr
+    ours = read_results(tmp_path / "out" / "results.csv")
 
     theirs = simulate_fmu(str(fmu), fmi_type="CoSimulation", stop_time=stop, output_interval=h,
                           input=step_table(signals, stop), output=["x", "v"])

@@ -32,6 +32,7 @@ mod logger;
 mod me;
 mod model_description;
 mod model_info;
+mod python;
 mod unit;
 
 pub use error::{FmuError, ImportError, Status};

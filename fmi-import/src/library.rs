@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use fmi::fmi2::binding as b;
 
 use crate::error::ImportError;
+use crate::python;
 
 /// The platform folder under `binaries/` (FMI 2.0 §2.1.1, with the usual Linux/aarch64 reuse of
 /// `linux64`) and the shared-library suffix.
@@ -113,14 +114,25 @@ impl Library {
             (true, false) => "CoSimulation",
             _ => "ModelExchange",
         };
+        let load_error = |reason: String| ImportError::LoadLibrary {
+            fmu: fmu.to_owned(),
+            library: relpath.to_owned(),
+            reason,
+        };
         // SAFETY: loading a library runs its initialisers; executing the FMU's code is the
         // purpose of importing it, and nothing else in this process depends on that library.
-        let binding =
-            unsafe { b::Fmi2Binding::new(&full) }.map_err(|e| ImportError::LoadLibrary {
-                fmu: fmu.to_owned(),
-                library: relpath.to_owned(),
-                reason: e.to_string(),
-            })?;
+        let binding = match unsafe { b::Fmi2Binding::new(&full) } {
+            Ok(binding) => binding,
+            Err(e) if python::needs_libpython(&e.to_string()) => {
+                let first = e.to_string();
+                python::load_libpython().map_err(|why| {
+                    load_error(format!("{first} (the binary embeds Python: {why})"))
+                })?;
+                // SAFETY: as above; libpython now provides the symbols the binary lacked.
+                unsafe { b::Fmi2Binding::new(&full) }.map_err(|e| load_error(e.to_string()))?
+            }
+            Err(e) => return Err(load_error(e.to_string())),
+        };
         let symbols = missing_symbols(&binding, needs);
         if !symbols.is_empty() {
             return Err(ImportError::MissingSymbols {

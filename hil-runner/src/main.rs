@@ -4,7 +4,9 @@ use clap::Parser;
 use hil_runner::cli::{Cli, main_with};
 
 fn main() {
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    // Warnings and errors, and which libpython an FMU that embeds Python was given.
+    let default = "warn,fmi_import::python=info";
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(default)).init();
     let cli = Cli::parse();
     let code = match main_with(&cli) {
         Ok(code) => code,

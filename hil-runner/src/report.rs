@@ -31,6 +31,29 @@ fn rows(s: &mut String, runs: &[(Option<&str>, &RunMetrics)]) {
             let _ = write!(s, "{label:<6} ");
         }
     };
+    // A table without rows says nothing: an experiment without axes or motors has none.
+    let any_axes = runs.iter().any(|(_, m)| !m.axes.is_empty());
+    let any_motors = runs.iter().any(|(_, m)| !m.motors.is_empty());
+    if any_axes {
+        axis_rows(s, runs, &lead);
+    }
+    if any_motors {
+        lead(s, "mode");
+        let _ = writeln!(s, "{:<6} {:>12} {:>12}", "motor", "effort", "strain");
+        for (label, m) in runs {
+            for (name, mo) in &m.motors {
+                lead(s, label.unwrap_or(""));
+                let _ = writeln!(s, "{:<6} {:>12.4} {:>12.4}", name, mo.effort, mo.strain);
+            }
+        }
+    }
+}
+
+fn axis_rows(
+    s: &mut String,
+    runs: &[(Option<&str>, &RunMetrics)],
+    lead: &dyn Fn(&mut String, &str),
+) {
     lead(s, "mode");
     let _ = writeln!(
         s,
@@ -70,14 +93,6 @@ fn rows(s: &mut String, runs: &[(Option<&str>, &RunMetrics)]) {
                     seg.end_s
                 );
             }
-        }
-    }
-    lead(s, "mode");
-    let _ = writeln!(s, "{:<6} {:>12} {:>12}", "motor", "effort", "strain");
-    for (label, m) in runs {
-        for (name, mo) in &m.motors {
-            lead(s, label.unwrap_or(""));
-            let _ = writeln!(s, "{:<6} {:>12.4} {:>12.4}", name, mo.effort, mo.strain);
         }
     }
 }
@@ -167,6 +182,19 @@ mod tests {
             lines[5].split_whitespace().collect::<Vec<_>>(),
             ["u1", "2.0000", "0.5000"]
         );
+    }
+
+    #[test]
+    fn a_run_without_axes_or_motors_prints_no_empty_tables() {
+        let mut m = run(1.0);
+        m.axes.clear();
+        m.motors.clear();
+        m.note = Some("instance 'x' asked to end the simulation at t = 9 s".into());
+        let t = table(&m);
+        let lines: Vec<&str> = t.lines().collect();
+        assert_eq!(lines.len(), 2, "{t}");
+        assert!(lines[0].starts_with("scenario paper"));
+        assert_eq!(lines[1], "note: instance 'x' asked to end the simulation at t = 9 s");
     }
 
     #[test]
