@@ -73,13 +73,34 @@ pub struct FmuError {
     pub message: String,
 }
 
+impl FmuError {
+    /// Whether the failure is a call into the FMU (an `fmi2…` function), rather than the
+    /// master's own part of a unit (its ME solver, a hardware adapter).
+    pub fn is_fmi_call(&self) -> bool {
+        self.call.starts_with("fmi2")
+    }
+}
+
 impl fmt::Display for FmuError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "instance '{}': {}", self.instance, self.call)?;
-        if let Some(t) = self.time {
-            write!(f, " at t = {t} s")?;
+        let at = self
+            .time
+            .map(|t| format!(" at t = {t} s"))
+            .unwrap_or_default();
+        if self.is_fmi_call() {
+            write!(
+                f,
+                "instance '{}': {}{at} returned {}: {}",
+                self.instance, self.call, self.status, self.message
+            )
+        } else {
+            // No FMI status to report: `call` names the part of the unit that stopped.
+            write!(
+                f,
+                "instance '{}'{at}: {}: {}",
+                self.instance, self.call, self.message
+            )
         }
-        write!(f, " returned {}: {}", self.status, self.message)
     }
 }
 
@@ -88,10 +109,10 @@ impl std::error::Error for FmuError {}
 /// Loading an FMU or creating an instance failed. Every variant names the file concerned.
 #[derive(Debug, thiserror::Error)]
 pub enum ImportError {
-    #[error("cannot read '{}': {source}", path.display())]
+    #[error("cannot read '{}': {cause}", path.display())]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        cause: std::io::Error,
     },
 
     #[error("'{}' is not a valid FMU archive (zip): {reason}", path.display())]
@@ -226,6 +247,18 @@ mod tests {
         assert_eq!(
             e.to_string(),
             "instance 'plant': fmi2Terminate returned the invalid status code 42: solver diverged"
+        );
+        // Not an FMI call: no status to claim.
+        let e = FmuError {
+            time: Some(2.0),
+            call: "MF624 card",
+            message: "safety stop: psi outside its envelope".into(),
+            ..e
+        };
+        assert!(!e.is_fmi_call());
+        assert_eq!(
+            e.to_string(),
+            "instance 'plant' at t = 2 s: MF624 card: safety stop: psi outside its envelope"
         );
     }
 

@@ -108,9 +108,9 @@ impl Fmu {
     /// library exports the functions the importer calls.
     pub fn load(path: impl AsRef<Path>) -> Result<Fmu, ImportError> {
         let path = path.as_ref().to_owned();
-        let io = |source| ImportError::Io {
+        let io = |cause| ImportError::Io {
             path: path.clone(),
-            source,
+            cause,
         };
         let meta = fs::metadata(&path).map_err(io)?;
         let (root, unpacked) = if meta.is_dir() {
@@ -128,7 +128,7 @@ impl Fmu {
             Err(e) => {
                 return Err(ImportError::Io {
                     path: root.join(MODEL_DESCRIPTION),
-                    source: e,
+                    cause: e,
                 });
             }
         };
@@ -212,9 +212,9 @@ fn unpack(path: &Path) -> Result<tempfile::TempDir, ImportError> {
         path: path.to_owned(),
         reason,
     };
-    let file = fs::File::open(path).map_err(|source| ImportError::Io {
+    let file = fs::File::open(path).map_err(|cause| ImportError::Io {
         path: path.to_owned(),
-        source,
+        cause,
     })?;
     let mut archive = zip::ZipArchive::new(file).map_err(|e| corrupt(e.to_string()))?;
     if archive.index_for_name(MODEL_DESCRIPTION).is_none() {
@@ -225,9 +225,9 @@ fn unpack(path: &Path) -> Result<tempfile::TempDir, ImportError> {
     let dir = tempfile::Builder::new()
         .prefix("fmi-import-")
         .tempdir()
-        .map_err(|source| ImportError::Io {
+        .map_err(|cause| ImportError::Io {
             path: std::env::temp_dir(),
-            source,
+            cause,
         })?;
     archive
         .extract(dir.path())

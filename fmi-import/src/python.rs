@@ -36,7 +36,13 @@ pub(crate) fn load_libpython() -> Result<&'static Path, String> {
                     libloading::os::unix::RTLD_NOW | libloading::os::unix::RTLD_GLOBAL,
                 )
             }
-            .map_err(|e| format!("cannot load {} (of {}): {e}", lib.display(), python.display()))?;
+            .map_err(|e| {
+                format!(
+                    "cannot load {} (of {}): {e}",
+                    lib.display(),
+                    python.display()
+                )
+            })?;
             // Never unloaded: the FMU's interpreter lives as long as the process.
             std::mem::forget(handle);
             log::info!(
@@ -106,6 +112,8 @@ mod tests {
         assert!(needs_libpython(reason));
         assert!(needs_libpython("undefined symbol: PyExc_TypeError"));
         assert!(!needs_libpython("/tmp/x.so: undefined symbol: cblas_dgemm"));
-        assert!(!needs_libpython("cannot open shared object file: No such file"));
+        assert!(!needs_libpython(
+            "cannot open shared object file: No such file"
+        ));
     }
 }

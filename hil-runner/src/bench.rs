@@ -37,11 +37,11 @@ pub const TARGET_VS_FMPY: f64 = 200.0;
 /// Options of `hil-runner bench`.
 #[derive(Debug, Clone, Args)]
 pub struct BenchArgs {
-    /// Plant FMU.
-    #[arg(long, default_value = ce150::PLANT_FMU)]
+    /// Plant FMU [default: as for simulate]
+    #[arg(long, value_name = "FMU", default_value_os_t = ce150::default_fmu(ce150::PLANT_FILE))]
     pub plant: PathBuf,
-    /// Controller FMU.
-    #[arg(long, default_value = ce150::CONTROLLER_FMU)]
+    /// Controller FMU [default: as for simulate]
+    #[arg(long, value_name = "FMU", default_value_os_t = ce150::default_fmu(ce150::CONTROLLER_FILE))]
     pub controller: PathBuf,
     /// Timed runs of each master; the best one counts.
     #[arg(long, default_value_t = 3)]
@@ -202,6 +202,7 @@ pub fn master_loop(cfg: &Config, csv_dir: Option<&Path>) -> Result<(Trace, f64)>
     };
     let mut loader = FmuLoader {
         tolerance: cfg.tolerance,
+        origin: crate::cli::PathOrigin::BuiltIn,
     };
     let out = run::run(cfg, &mut loader, &opts)?;
     if let Some(e) = out.metrics.error {

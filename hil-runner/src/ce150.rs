@@ -9,12 +9,30 @@ use crate::config::{
     AxisEntry, Config, ConnectionEntry, FmuEntry, InterfaceKind, MotorEntry, SignalEntry,
 };
 use crate::scenario;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-/// Default plant FMU, relative to the working directory.
-pub const PLANT_FMU: &str = "dist/CE150Plant.fmu";
-/// Default controller FMU, relative to the working directory.
-pub const CONTROLLER_FMU: &str = "dist/DOBController.fmu";
+/// File of the plant FMU that `cargo xtask fmus` packs into `dist/`.
+pub const PLANT_FILE: &str = "CE150Plant.fmu";
+/// File of the controller FMU that `cargo xtask fmus` packs into `dist/`.
+pub const CONTROLLER_FILE: &str = "DOBController.fmu";
+/// Environment variable naming the directory of the default FMUs.
+pub const FMU_DIR_ENV: &str = "CE150_FMU_DIR";
+
+/// Where a default FMU is looked for: in `$CE150_FMU_DIR` when set; else in `dist/` of the
+/// working directory when it is there; else in `dist/` of the repository this program was
+/// built from (so the commands work from any directory of a checkout, or outside it).
+pub fn default_fmu(file: &str) -> PathBuf {
+    if let Some(dir) = std::env::var_os(FMU_DIR_ENV) {
+        return PathBuf::from(dir).join(file);
+    }
+    let here = Path::new("dist").join(file);
+    if here.is_file() {
+        return here;
+    }
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map_or(here.clone(), |repo| repo.join("dist").join(file))
+}
 
 /// The controller parameter that selects the mode.
 pub const MODE_VARIABLE: &str = "controller.mode";

@@ -45,12 +45,13 @@ pub enum Command {
 /// Options shared by `simulate` and `compare`.
 #[derive(Debug, Clone, Args)]
 pub struct ExperimentArgs {
-    /// Plant FMU of the built-in loop.
-    #[arg(long, default_value = ce150::PLANT_FMU)]
-    pub plant: PathBuf,
-    /// Controller FMU of the built-in loop.
-    #[arg(long, default_value = ce150::CONTROLLER_FMU)]
-    pub controller: PathBuf,
+    /// Plant FMU of the built-in loop [default: CE150Plant.fmu in $CE150_FMU_DIR, else in
+    /// dist/ of the working directory or of the repository]
+    #[arg(long, value_name = "FMU")]
+    pub plant: Option<PathBuf>,
+    /// Controller FMU of the built-in loop [default: DOBController.fmu, found as the plant]
+    #[arg(long, value_name = "FMU")]
+    pub controller: Option<PathBuf>,
     /// Experiment file (TOML) replacing the built-in loop.
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -99,14 +100,44 @@ pub struct CompareArgs {
     pub exp: ExperimentArgs,
 }
 
+/// Where an experiment's FMU paths came from: what to suggest when one is missing.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PathOrigin {
+    /// The built-in loop: the defaults or `--plant` / `--controller`.
+    BuiltIn,
+    /// `[fmus.NAME] path` of this experiment file.
+    Config(PathBuf),
+}
+
+/// Loads the FMU of `instance`, naming the path once and what to do when it is missing.
+pub fn load_fmu(instance: &str, path: &Path, origin: &PathOrigin) -> Result<Fmu> {
+    if !path.exists() {
+        let hint = match origin {
+            PathOrigin::BuiltIn => format!(
+                "build the project's FMUs with `cargo xtask fmus`, or give one with --{instance}"
+            ),
+            PathOrigin::Config(file) => format!(
+                "the path of [fmus.{instance}] in {}, taken relative to that file",
+                file.display()
+            ),
+        };
+        bail!(
+            "instance '{instance}': {} does not exist ({hint})",
+            path.display()
+        );
+    }
+    Fmu::load(path).map_err(|e| anyhow::anyhow!("instance '{instance}': {e}"))
+}
+
 /// Loads units from FMU files through `fmi-import`.
 pub struct FmuLoader {
     pub tolerance: Option<f64>,
+    pub origin: PathOrigin,
 }
 
 impl UnitLoader for FmuLoader {
     fn load(&mut self, instance: &str, entry: &FmuEntry) -> Result<Box<dyn CoSimUnit>> {
-        let fmu = Fmu::load(&entry.path)?;
+        let fmu = load_fmu(instance, &entry.path, &self.origin)?;
         let interface = match entry.interface {
             InterfaceKind::Cs => Interface::CoSimulation,
             InterfaceKind::Me => Interface::ModelExchange,
@@ -116,7 +147,8 @@ impl UnitLoader for FmuLoader {
             tolerance: self.tolerance,
             max_solver_step: None,
         };
-        Ok(fmu.instantiate(instance, interface, &opts)?)
+        fmu.instantiate(instance, interface, &opts)
+            .map_err(|e| anyhow::anyhow!("instance '{instance}': {e}"))
     }
 }
 
@@ -124,7 +156,17 @@ impl UnitLoader for FmuLoader {
 pub fn experiment(args: &ExperimentArgs) -> Result<(Config, RunOptions)> {
     let mut cfg = match &args.config {
         Some(path) => Config::load(path)?,
-        None => ce150::paper_config(&args.plant, &args.controller, InterfaceKind::Cs),
+        None => ce150::paper_config(
+            &args
+                .plant
+                .clone()
+                .unwrap_or_else(|| ce150::default_fmu(ce150::PLANT_FILE)),
+            &args
+                .controller
+                .clone()
+                .unwrap_or_else(|| ce150::default_fmu(ce150::CONTROLLER_FILE)),
+            InterfaceKind::Cs,
+        ),
     };
     if let Some(i) = &args.interface {
         let kind: InterfaceKind = i.parse().map_err(anyhow::Error::msg)?;
@@ -176,6 +218,23 @@ pub fn experiment(args: &ExperimentArgs) -> Result<(Config, RunOptions)> {
     Ok((cfg, opts))
 }
 
+/// A run that failed before its first row (during initialization) did not start: its error is
+/// the command's error, said once, with no table of figures it never had (metrics.json, already
+/// written, records it too).
+pub fn not_started(outcome: &run::RunOutcome) -> Result<()> {
+    match &outcome.metrics.error {
+        Some(e) if outcome.trace.is_empty() => Err(anyhow::anyhow!("{e}")),
+        _ => Ok(()),
+    }
+}
+
+/// Where the experiment's FMU paths come from.
+pub fn origin(args: &ExperimentArgs) -> PathOrigin {
+    args.config
+        .clone()
+        .map_or(PathOrigin::BuiltIn, PathOrigin::Config)
+}
+
 fn print_report(json: bool, table: &str, doc: &impl serde::Serialize) -> Result<()> {
     if json {
         eprint!("{table}");
@@ -191,13 +250,18 @@ pub fn simulate(args: &SimulateArgs) -> Result<i32> {
     let (cfg, opts) = experiment(&args.exp)?;
     let mut loader = FmuLoader {
         tolerance: cfg.tolerance,
+        origin: origin(&args.exp),
     };
     let outcome = run::run(&cfg, &mut loader, &opts)?;
+    not_started(&outcome)?;
     print_report(
         args.exp.json,
         &report::table(&outcome.metrics),
         &outcome.metrics,
     )?;
+    if let Some(line) = report::stopped_early(None, &outcome.metrics) {
+        eprintln!("{line}");
+    }
     eprintln!(
         "wrote {} file(s) to {}",
         outcome.files.len(),
@@ -221,6 +285,7 @@ pub fn compare(args: &CompareArgs) -> Result<i32> {
     }
     let mut loader = FmuLoader {
         tolerance: base.tolerance,
+        origin: origin(&args.exp),
     };
     let mut results = Vec::new();
     for (label, value) in ce150::MODES {
@@ -231,6 +296,7 @@ pub fn compare(args: &CompareArgs) -> Result<i32> {
         o.plots = false;
         eprintln!("running mode {label} ...");
         let outcome = run::run(&cfg, &mut loader, &o).with_context(|| format!("mode {label}"))?;
+        not_started(&outcome).with_context(|| format!("mode {label}"))?;
         results.push((label, outcome));
     }
     let doc: BTreeMap<&str, &RunMetrics> = results.iter().map(|(l, o)| (*l, &o.metrics)).collect();
@@ -243,6 +309,11 @@ pub fn compare(args: &CompareArgs) -> Result<i32> {
     }
     let rows: Vec<(&str, &RunMetrics)> = results.iter().map(|(l, o)| (*l, &o.metrics)).collect();
     print_report(args.exp.json, &report::compare_table(&rows), &doc)?;
+    for (label, m) in &rows {
+        if let Some(line) = report::stopped_early(Some(label), m) {
+            eprintln!("{line}");
+        }
+    }
     let failed = results.iter().any(|(_, o)| o.metrics.error.is_some());
     Ok(if failed { 2 } else { 0 })
 }

@@ -97,6 +97,15 @@ fn axis_rows(
     }
 }
 
+/// The line for standard error when a run (of `label`) stopped early: the figures then cover
+/// the part that ran, and the table alone would not say so.
+pub fn stopped_early(label: Option<&str>, m: &RunMetrics) -> Option<String> {
+    let label = label.map_or(String::new(), |l| format!("{l}: "));
+    m.error
+        .as_ref()
+        .map(|e| format!("error: {label}the run stopped early: {e}"))
+}
+
 /// One run: a row per axis and per motor.
 pub fn table(m: &RunMetrics) -> String {
     let mut s = String::new();
@@ -105,9 +114,6 @@ pub fn table(m: &RunMetrics) -> String {
         "scenario {} | mode {} | stop {} s | step {} s | wall {:.3} s",
         m.scenario, m.mode, m.stop_time, m.step, m.wall_time_s
     );
-    if let Some(e) = &m.error {
-        let _ = writeln!(s, "STOPPED EARLY: {e}");
-    }
     if let Some(n) = &m.note {
         let _ = writeln!(s, "note: {n}");
     }
@@ -120,11 +126,6 @@ pub fn compare_table(runs: &[(&str, &RunMetrics)]) -> String {
     let mut s = String::new();
     let labelled: Vec<_> = runs.iter().map(|(l, m)| (Some(*l), *m)).collect();
     rows(&mut s, &labelled);
-    for (mode, m) in runs {
-        if let Some(e) = &m.error {
-            let _ = writeln!(s, "{mode}: STOPPED EARLY: {e}");
-        }
-    }
     s
 }
 
@@ -194,7 +195,10 @@ mod tests {
         let lines: Vec<&str> = t.lines().collect();
         assert_eq!(lines.len(), 2, "{t}");
         assert!(lines[0].starts_with("scenario paper"));
-        assert_eq!(lines[1], "note: instance 'x' asked to end the simulation at t = 9 s");
+        assert_eq!(
+            lines[1],
+            "note: instance 'x' asked to end the simulation at t = 9 s"
+        );
     }
 
     #[test]
@@ -217,6 +221,11 @@ mod tests {
         );
         assert!(lines[1].contains("1.00000") && lines[3].contains("2.00000"));
         assert!(lines[5].starts_with("mode   motor "));
-        assert_eq!(lines.last(), Some(&"pd: STOPPED EARLY: step 7 failed"));
+        assert_eq!(
+            stopped_early(Some("pd"), &b),
+            Some("error: pd: the run stopped early: step 7 failed".into())
+        );
+        assert_eq!(stopped_early(None, &a), None);
+        assert!(!t.contains("step 7"), "the error is no row of the table");
     }
 }

@@ -217,11 +217,8 @@ impl Progress {
 pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Result<RunOutcome> {
     let mut units = Vec::new();
     for (name, entry) in &cfg.fmus {
-        units.push(
-            loader
-                .load(name, entry)
-                .with_context(|| format!("loading FMU '{name}' from {}", entry.path.display()))?,
-        );
+        // The loader's error names the instance and what it was loading (an FMU, a card).
+        units.push(loader.load(name, entry)?);
     }
     let starts = start_values(cfg, opts, &units)?;
     let mode = mode_label(cfg, &starts, &units)?;
@@ -284,10 +281,8 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     drop(system);
     let wall = started.elapsed().as_secs_f64();
     progress.bar.finish_and_clear();
+    // Reported once, by the caller (its standard error, metrics.json).
     let error = result.as_ref().err().map(|e| e.to_string());
-    if let Some(e) = &error {
-        log::error!("run stopped: {e}");
-    }
 
     let trace = sink.trace;
     let mut metrics = compute_metrics(cfg, &trace, &mode, stop, h, wall, error);
@@ -659,7 +654,7 @@ mod tests {
             .unwrap_err()
         );
         assert!(
-            err.contains("loading FMU 'plant' from missing.fmu"),
+            err.contains("no such test FMU Some(\"missing.fmu\")"),
             "{err}"
         );
     }

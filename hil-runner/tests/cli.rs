@@ -63,7 +63,7 @@ fn compare_refuses_to_set_the_mode_it_varies() {
 }
 
 #[test]
-fn missing_fmu_is_an_error_naming_it() {
+fn missing_fmu_is_an_error_naming_it_once_with_what_to_do() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path().to_str().unwrap();
     let out = hil(&[
@@ -77,13 +77,56 @@ fn missing_fmu_is_an_error_naming_it() {
     ]);
     assert_eq!(out.status.code(), Some(1));
     let err = text(&out.stderr);
+    assert_eq!(
+        err.trim(),
+        "error: instance 'controller': /nonexistent/C.fmu does not exist (build the project's \
+         FMUs with `cargo xtask fmus`, or give one with --controller)"
+    );
+    // From an experiment file, the hint points at the file.
+    let cfg = dir.path().join("exp.toml");
+    std::fs::write(&cfg, "stop_time = 1.0\n[fmus.plant]\npath = \"P.fmu\"\n").unwrap();
+    let out = hil(&["simulate", "--config", cfg.to_str().unwrap(), "--out", d]);
+    let err = text(&out.stderr);
+    assert_eq!(err.matches("P.fmu").count(), 1, "{err}");
     assert!(
-        err.contains("/nonexistent/P.fmu") || err.contains("/nonexistent/C.fmu"),
+        err.contains("does not exist (the path of [fmus.plant] in ")
+            && err.contains("exp.toml, taken relative to that file)"),
         "{err}"
     );
     let out = hil(&["info", "/nonexistent/P.fmu"]);
     assert_eq!(out.status.code(), Some(1));
-    assert!(text(&out.stderr).contains("/nonexistent/P.fmu"));
+    let err = text(&out.stderr);
+    assert_eq!(err.matches("/nonexistent/P.fmu").count(), 1, "{err}");
+    assert_eq!(err.matches("No such file").count(), 1, "{err}");
+}
+
+#[test]
+fn default_fmus_follow_the_environment_variable() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = common::command(&["simulate", "--out", dir.path().to_str().unwrap()])
+        .env("CE150_FMU_DIR", "/nowhere")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        text(&out.stderr).contains("'controller': /nowhere/DOBController.fmu does not exist"),
+        "{}",
+        text(&out.stderr)
+    );
+}
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn default_fmus_are_found_from_any_working_directory() {
+    require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let out = common::command(&["simulate", "--stop", "0.1", "--no-plot", "--out", "out"])
+        .current_dir(dir.path())
+        .env_remove("CE150_FMU_DIR")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(dir.path().join("out/results.csv").is_file());
 }
 
 #[test]

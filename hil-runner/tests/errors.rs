@@ -91,7 +91,7 @@ fn a_corrupt_archive_is_named() {
         &out,
         &out_dir,
         &[
-            "loading FMU 'probe'",
+            "instance 'probe'",
             "corrupt.fmu",
             "is not a valid FMU archive",
         ],
@@ -243,5 +243,54 @@ fn a_nan_output_is_named_with_its_time_and_keeps_the_rows_before() {
             (x_last - (-0.29f64).exp()).abs() < 1e-12,
             "x(0.29) = {x_last}"
         );
+    });
+}
+
+#[test]
+fn a_failed_initialization_is_said_once_without_a_table() {
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("init-fails");
+        let fmu = dir.join("probe.fmu");
+        zip_dir(probe, &fmu);
+        let (out, out_dir) = simulate(
+            &dir,
+            &fmu,
+            &format!("\"probe.fail\" = {}", fail::EXIT_INITIALIZATION),
+            "",
+        );
+        let err = stderr(&out);
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        let want = "instance 'probe': fmi2ExitInitializationMode at t = 0 s returned fmi2Error: \
+                    x0 = 1 is out of range";
+        let lines: Vec<&str> = err.lines().filter(|l| l.contains("out of range")).collect();
+        // The FMU's own log line (at warn level here) and the error, nothing more.
+        assert_eq!(lines.len(), 2, "{err}");
+        assert_eq!(lines[1], format!("error: {want}"), "{err}");
+        assert!(stdout.is_empty(), "no metrics table: {stdout}");
+        let m: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out_dir.join("metrics.json")).unwrap())
+                .unwrap();
+        assert_eq!(m["error"], want, "metrics.json still says what happened");
+    });
+}
+
+#[test]
+fn the_fmus_reason_logged_as_info_reaches_the_user() {
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("reason-as-info");
+        let fmu = dir.join("probe.fmu");
+        zip_dir(probe, &fmu);
+        let (out, _) = simulate(
+            &dir,
+            &fmu,
+            &format!("\"probe.fail\" = {}", fail::REASON_LOGGED_AS_OK),
+            "",
+        );
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        let want = "instance 'probe': fmi2DoStep at t = 0 s returned fmi2Error: the reason: \
+                    k = 1 is out of range";
+        assert!(err.contains(want) || String::from_utf8_lossy(&out.stdout).contains(want));
     });
 }

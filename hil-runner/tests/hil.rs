@@ -308,6 +308,29 @@ fn every_injected_fault_stops_with_the_card_safe() {
             doc["stop_reason"].as_str().unwrap().contains(reason),
             "{extra:?}: {doc}"
         );
+        // The card stopped the run; no FMI call failed, and the cause is said once.
+        let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+        if code == 2 {
+            let m = common::json(&dir.path().join("metrics.json"));
+            let error = m["error"].as_str().unwrap();
+            assert!(
+                error.starts_with("instance 'plant' at t = ") && error.contains(": MF624 card: "),
+                "{extra:?}: {error}"
+            );
+            assert!(!error.contains("fmi2"), "{extra:?}: {error}");
+            assert_eq!(
+                stdout.matches(reason).count() + stderr.matches(reason).count(),
+                1,
+                "{extra:?}: once, in the safe-stop line:\n{stdout}{stderr}"
+            );
+            let last = stderr.lines().last().unwrap_or("");
+            assert!(
+                last.starts_with("hil: ")
+                    && last.contains(reason)
+                    && last.contains("card at 0 V, DACEN cleared"),
+                "{extra:?}: {last}"
+            );
+        }
         let last = doc["last_sample_time_s"].as_f64().unwrap();
         let stop: f64 = extra[extra.iter().position(|a| *a == "--stop").unwrap() + 1]
             .parse()

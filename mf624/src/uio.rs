@@ -26,10 +26,10 @@ pub const MIN_WINDOW: [u64; 3] = [0x58, 0x30, 0x80];
 /// Why a UIO device could not be found, checked or mapped.
 #[derive(Debug, thiserror::Error)]
 pub enum UioError {
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {path}: {cause}")]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     #[error("{path}: expected a hexadecimal number, found {text:?}")]
     Parse { path: PathBuf, text: String },
@@ -43,12 +43,12 @@ pub enum UioError {
         bar: Bar,
         reason: String,
     },
-    #[error("cannot mmap map{index} ({bar}) of {path}: {source}")]
+    #[error("cannot mmap map{index} ({bar}) of {path}: {cause}")]
     Mmap {
         path: PathBuf,
         index: usize,
         bar: Bar,
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     #[error("no UIO device named \"mf624\" under {0}")]
     NotFound(PathBuf),
@@ -98,9 +98,9 @@ pub fn parse_hex(text: &str) -> Option<u64> {
 }
 
 fn read_text(path: &Path) -> Result<String, UioError> {
-    std::fs::read_to_string(path).map_err(|source| UioError::Io {
+    std::fs::read_to_string(path).map_err(|cause| UioError::Io {
         path: path.to_owned(),
-        source,
+        cause,
     })
 }
 
@@ -215,9 +215,9 @@ pub fn check_mf624(info: &UioDeviceInfo) -> Result<(), UioError> {
 /// Scans `class_root` (normally `/sys/class/uio`) for devices named "mf624" and returns the
 /// matching `uioN` names in ascending order.
 pub fn find_mf624(class_root: &Path) -> Result<Vec<String>, UioError> {
-    let entries = std::fs::read_dir(class_root).map_err(|source| UioError::Io {
+    let entries = std::fs::read_dir(class_root).map_err(|cause| UioError::Io {
         path: class_root.to_owned(),
-        source,
+        cause,
     })?;
     let mut found: Vec<(u32, String)> = entries
         .filter_map(Result::ok)
@@ -304,9 +304,9 @@ impl UioBus {
             .read(true)
             .write(true)
             .open(device_path)
-            .map_err(|source| UioError::Io {
+            .map_err(|cause| UioError::Io {
                 path: device_path.to_owned(),
-                source,
+                cause,
             })?;
         let page = page_size();
         let map = |bar: Bar| -> Result<Window, UioError> {
@@ -334,7 +334,7 @@ impl UioBus {
                     path: device_path.to_owned(),
                     index,
                     bar,
-                    source: std::io::Error::last_os_error(),
+                    cause: std::io::Error::last_os_error(),
                 });
             }
             // SAFETY: offset < size (checked by check_mf624), so the result stays inside

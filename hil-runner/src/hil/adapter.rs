@@ -533,7 +533,7 @@ impl<B: CardBackend> CoSimUnit for Mf624Plant<B> {
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepEnd, FmuError> {
         if self.stopped {
-            return Err(self.error("fmi2DoStep", Some(t), "the card has been shut down".into()));
+            return Err(self.error(CARD, Some(t), "the card has been shut down".into()));
         }
         if !(h.is_finite() && h > 0.0) {
             return Err(self.error(
@@ -551,7 +551,8 @@ impl<B: CardBackend> CoSimUnit for Mf624Plant<B> {
             Err(reason) => {
                 let message = reason.to_string();
                 self.shutdown(reason);
-                Err(self.error("fmi2DoStep", Some(t), message))
+                // The card stopped the run (a safety check, a card fault): no FMI call failed.
+                Err(self.error(CARD, Some(t), message))
             }
         }
     }
@@ -561,6 +562,9 @@ impl<B: CardBackend> CoSimUnit for Mf624Plant<B> {
         Ok(())
     }
 }
+
+/// What the adapter's own failures name instead of an FMI call.
+const CARD: &str = "MF624 card";
 
 fn no_such<B: CardBackend>(
     call: &'static str,

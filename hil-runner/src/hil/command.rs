@@ -31,9 +31,9 @@ use super::faults::FaultSpec;
 use super::rt_loop::{ClockKind, Pacer, parse_overrun};
 use super::signals;
 use super::world::PlantWorld;
-use crate::cli::{ExperimentArgs, FmuLoader};
+use crate::cli::{ExperimentArgs, FmuLoader, PathOrigin, load_fmu};
 use crate::config::{Config, FmuEntry, InterfaceKind};
-use crate::fmi::{CoSimUnit, Fmu, Interface, UnitOptions};
+use crate::fmi::{CoSimUnit, Interface, UnitOptions};
 use crate::report;
 use crate::run::{self, DEFAULT_STEP, UnitLoader, write_json};
 use crate::system::{StartValue, StepPlan};
@@ -180,11 +180,14 @@ struct PlantSetup {
     spin: Duration,
     final_json: PathBuf,
     report: SharedReport,
+    /// Where the emulated plant's FMU path came from.
+    origin: PathOrigin,
 }
 
 impl PlantSetup {
     fn world_unit(&self) -> Result<PlantWorld> {
-        let fmu = Fmu::load(&self.entry.path)?;
+        let fmu = load_fmu(PLANT_INSTANCE, &self.entry.path, &self.origin)
+            .context("the emulated card's plant")?;
         let interface = match self.entry.interface {
             InterfaceKind::Cs => Interface::CoSimulation,
             InterfaceKind::Me => Interface::ModelExchange,
@@ -232,7 +235,9 @@ impl PlantSetup {
                 self.adapter(bus, pacer, final_json)
             }
             Device::Uio(n) => {
-                let bus = UioBus::open_index(n).with_context(|| format!("opening /dev/uio{n}"))?;
+                let bus = UioBus::open_index(n).with_context(|| {
+                    format!("MF624 card /dev/uio{n} (instance '{PLANT_INSTANCE}')")
+                })?;
                 self.adapter(bus, pacer, final_json)
             }
         }
@@ -397,9 +402,11 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
     signals::install().context("installing the SIGINT/SIGTERM handler")?;
 
     let report: SharedReport = Arc::new(Mutex::new(HilReport::default()));
+    let origin = crate::cli::origin(&args.exp);
     let mut loader = HilLoader {
         fmus: FmuLoader {
             tolerance: cfg.tolerance,
+            origin: origin.clone(),
         },
         plant: PlantSetup {
             device: device.clone(),
@@ -417,6 +424,7 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
             spin: Duration::from_micros(args.spin_us),
             final_json: final_json.clone(),
             report: report.clone(),
+            origin,
         },
     };
     // The loop runs on its own thread so that SCHED_FIFO ends with it: the figures are drawn
@@ -470,6 +478,10 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
         map.insert("hil".into(), hil);
     }
     write_json(&out.join("metrics.json"), &doc)?;
+    if let Err(e) = crate::cli::not_started(&outcome) {
+        eprintln!("hil: {}", card_state(&r, &final_json));
+        return Err(e);
+    }
 
     let table = report::table(&outcome.metrics);
     let t = r.timing.unwrap_or_default();
@@ -496,20 +508,31 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
     } else {
         print!("{table}{summary}");
     }
-    match &r.stop {
-        Some(reason) => {
-            let safe = r.snapshot.as_ref().is_some_and(|s| !s.dacen);
-            let state = if safe {
-                "card at 0 V, DACEN cleared"
-            } else {
-                "CARD SHUTDOWN NOT CONFIRMED"
-            };
-            eprintln!("hil: {reason}; {state} (see {})", final_json.display());
-            Ok(reason.exit_code())
-        }
-        // The adapter was never built or never shut down: the run did not take place.
-        None => Ok(2),
+    // The card's own stop (a safety check, a fault) is the "hil:" line; any other cause (a
+    // failing controller FMU, say) is said as well.
+    let card_reason = r.stop.as_ref().map(|s| s.to_string()).unwrap_or_default();
+    if let Some(line) = report::stopped_early(None, &outcome.metrics)
+        && (card_reason.is_empty() || !line.contains(&card_reason))
+    {
+        eprintln!("{line}");
     }
+    eprintln!("hil: {}", card_state(&r, &final_json));
+    // Without a stop reason the adapter was never built or never shut down.
+    Ok(r.stop.as_ref().map_or(2, |reason| reason.exit_code()))
+}
+
+/// Why the run stopped and whether the card is safe, for the last line of the output.
+fn card_state(r: &HilReport, final_json: &Path) -> String {
+    let Some(reason) = &r.stop else {
+        return "the card adapter was never started".into();
+    };
+    let safe = r.snapshot.as_ref().is_some_and(|s| !s.dacen);
+    let state = if safe {
+        "card at 0 V, DACEN cleared"
+    } else {
+        "CARD SHUTDOWN NOT CONFIRMED"
+    };
+    format!("{reason}; {state} (see {})", final_json.display())
 }
 
 #[cfg(test)]
