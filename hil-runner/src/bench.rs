@@ -55,7 +55,7 @@ pub struct BenchArgs {
     /// The FMPy master script.
     #[arg(long, default_value = "tests/tools/fmpy_master.py")]
     pub fmpy_script: PathBuf,
-    /// Stop time \[s\] (the paper scenario lasts 60 s).
+    /// Stop time in seconds (the paper scenario lasts 60 s).
     #[arg(long, default_value_t = 60.0)]
     pub stop: f64,
 }
@@ -397,37 +397,35 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
         timings.push(fmpy);
     }
 
-    print!("{}", table(steps, args.runs, &timings));
+    let mut text = table(steps, args.runs, &timings);
     let master = timings[1].best();
-    println!(
-        "{}",
-        ratio_line(
-            "hil-runner / direct loop speed",
-            timings[0].best() / master,
-            TARGET_VS_DIRECT
-        )
-    );
+    text.push_str(&ratio_line(
+        "hil-runner / direct loop speed",
+        timings[0].best() / master,
+        TARGET_VS_DIRECT,
+    ));
+    text.push('\n');
     if let Some(f) = timings.get(3) {
-        println!(
-            "{}",
-            ratio_line(
-                "hil-runner / FMPy script speed",
-                f.best() / master,
-                TARGET_VS_FMPY
-            )
-        );
+        text.push_str(&ratio_line(
+            "hil-runner / FMPy script speed",
+            f.best() / master,
+            TARGET_VS_FMPY,
+        ));
+        text.push('\n');
     }
     let mut agree = true;
     let mut check = |what: &str, other: &Trace| -> Result<()> {
         let d = max_differences(&master_trace, other)?;
         agree &= d.iter().all(|(_, x)| *x <= 1e-9);
-        println!("{}", agreement_line(what, &d));
+        text.push_str(&agreement_line(what, &d));
+        text.push('\n');
         Ok(())
     };
     check("hil-runner vs direct loop", &direct_trace)?;
     if let Some(f) = &fmpy_trace {
         check("hil-runner vs FMPy script", f)?;
     }
+    crate::output::print(&text)?;
     if !agree {
         eprintln!("error: the masters computed different trajectories (tolerance 1e-9)");
         return Ok(1);

@@ -8,6 +8,7 @@ use crate::config::{Config, FmuEntry, InterfaceKind, parse_set};
 use crate::figures;
 use crate::fmi::{Causality, CoSimUnit, Fmu, Interface, ModelInfo, UnitOptions};
 use crate::metrics::RunMetrics;
+use crate::output;
 use crate::report;
 use crate::run::{self, RunOptions, UnitLoader, write_json};
 use crate::system::{Order, StartValue};
@@ -55,13 +56,13 @@ pub struct ExperimentArgs {
     /// Experiment file (TOML) replacing the built-in loop.
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Start value or parameter, `instance.variable=value` (repeatable).
+    /// Start value or parameter, instance.variable=value (repeatable).
     #[arg(long = "set", value_name = "INSTANCE.VAR=VALUE")]
     pub sets: Vec<String>,
-    /// Stop time \[s\].
+    /// Stop time in seconds.
     #[arg(long)]
     pub stop: Option<f64>,
-    /// Communication step \[s\].
+    /// Communication step in seconds.
     #[arg(long)]
     pub step: Option<f64>,
     /// Evaluation order of the units.
@@ -70,8 +71,8 @@ pub struct ExperimentArgs {
     /// Interface of the plant FMU (me: integrated by the master's solver).
     #[arg(long, value_parser = ["cs", "me"])]
     pub interface: Option<String>,
-    /// Controller preset (`paper`: the paper's pure law, its k, k1, l1, l2 per axis with every
-    /// remedy of the default tuning off, as `ControllerParams::paper()`).
+    /// Controller preset: paper, the paper's pure law (its k, k1, l1, l2 per axis, with every
+    /// remedy of the default tuning off).
     #[arg(long, value_parser = ["paper"])]
     pub preset: Option<String>,
     /// Scale the plant's a_psi, a_phi, tau_g, B_*, C_* by (1 + FRACTION).
@@ -238,9 +239,9 @@ pub fn origin(args: &ExperimentArgs) -> PathOrigin {
 fn print_report(json: bool, table: &str, doc: &impl serde::Serialize) -> Result<()> {
     if json {
         eprint!("{table}");
-        println!("{}", serde_json::to_string_pretty(doc)?);
+        output::print(&format!("{}\n", serde_json::to_string_pretty(doc)?))?;
     } else {
-        print!("{table}");
+        output::print(table)?;
     }
     Ok(())
 }
@@ -392,7 +393,7 @@ pub fn describe(info: &ModelInfo) -> String {
 /// `info`.
 pub fn info(path: &Path) -> Result<i32> {
     let fmu = Fmu::load(path)?;
-    print!("{}", describe(fmu.info()));
+    output::print(&describe(fmu.info()))?;
     Ok(0)
 }
 

@@ -10,6 +10,7 @@ pub mod figures;
 pub mod fmi;
 pub mod hil;
 pub mod metrics;
+pub mod output;
 pub mod plot;
 pub mod report;
 pub mod results;

@@ -2,6 +2,7 @@
 
 use clap::Parser;
 use hil_runner::cli::{Cli, main_with};
+use hil_runner::output;
 
 fn main() {
     // Warnings and errors, and which libpython an FMU that embeds Python was given.
@@ -10,6 +11,8 @@ fn main() {
     let cli = Cli::parse();
     let code = match main_with(&cli) {
         Ok(code) => code,
+        // The reader of standard output went away (`… | head`): nothing more to say.
+        Err(e) if output::is_closed_pipe(&e) => 141,
         Err(e) => {
             eprintln!("error: {e:#}");
             1

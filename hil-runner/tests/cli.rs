@@ -577,3 +577,24 @@ fn paper_preset_runs_the_papers_own_gains() {
     let m = json(&dir.path().join("metrics.json"));
     assert!(worst_steady_state(&m, "phi") > 20.0, "{m}");
 }
+
+#[test]
+fn help_texts_are_plain_text() {
+    for command in ["", "simulate", "compare", "info", "hil", "bench"] {
+        let args: Vec<&str> = [command, "--help"]
+            .into_iter()
+            .filter(|a| !a.is_empty())
+            .collect();
+        let out = hil(&args);
+        assert!(out.status.success(), "{command}: {}", text(&out.stderr));
+        let help = text(&out.stdout);
+        assert!(help.contains("Usage: hil-runner"), "{command}: {help}");
+        // No rustdoc escapes, Markdown code marks or Rust paths leak into the terminal.
+        for bad in ["\\", "`", "::"] {
+            assert!(
+                !help.contains(bad),
+                "{command} --help shows {bad:?}:\n{help}"
+            );
+        }
+    }
+}

@@ -294,3 +294,22 @@ fn the_fmus_reason_logged_as_info_reaches_the_user() {
         assert!(err.contains(want) || String::from_utf8_lossy(&out.stdout).contains(want));
     });
 }
+
+#[test]
+fn a_closed_standard_output_ends_the_command_quietly() {
+    with_probe(Build::Full, |probe| {
+        // The reader is gone before the command writes (`hil-runner info … | head -0`).
+        let mut child = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+            .arg("info")
+            .arg(probe)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(141), "{err}");
+        assert!(err.is_empty(), "no panic, no message: {err}");
+    });
+}

@@ -60,20 +60,20 @@ const ADAPTER_VARIABLES: [&str; 8] = [
 pub struct HilArgs {
     #[command(flatten)]
     pub exp: ExperimentArgs,
-    /// `emulated`, or the UIO device node of the `uio_mf624` driver (`/dev/uioN`).
+    /// emulated, or the UIO device node of the uio_mf624 driver (/dev/uioN).
     #[arg(long, default_value = "emulated")]
     pub device: String,
-    /// Clock of the emulated card: `virtual` (deterministic, no sleeping) or `wall`. A real
-    /// card always runs on the wall clock.
+    /// Clock of the emulated card: virtual (deterministic, no sleeping) or wall. A real card
+    /// always runs on the wall clock.
     #[arg(long, value_parser = ["virtual", "wall"])]
     pub clock: Option<String>,
-    /// Missed deadlines: `count`, or `stop:N` after N consecutive ones.
+    /// Missed deadlines: count, or stop:N after N consecutive ones.
     #[arg(long, default_value = "count")]
     pub overrun: String,
-    /// HIL configuration (TOML): `[wiring]`, `[safety]`, `[card]`.
+    /// HIL configuration (TOML) with the tables wiring, safety and card.
     #[arg(long, value_name = "FILE")]
     pub wiring: Option<PathBuf>,
-    /// Fault injected into the emulated card, `KIND@T[:ARG]` (repeatable): encoder-stuck,
+    /// Fault injected into the emulated card, KIND@T or KIND@T:ARG (repeatable): encoder-stuck,
     /// encoder-jump, dac-dead, adc-timeout, delay@T:US, panic.
     #[arg(long = "fault", value_name = "SPEC")]
     pub faults: Vec<String>,
@@ -83,7 +83,7 @@ pub struct HilArgs {
     /// Pin the loop's thread to this CPU (wall clock).
     #[arg(long, value_name = "N")]
     pub cpu: Option<usize>,
-    /// Busy-wait this long before each deadline instead of sleeping to it \[µs\] (wall clock):
+    /// Busy-wait this many microseconds before each deadline instead of sleeping to it (wall clock):
     /// hides the kernel timer's wake-up latency up to that margin, keeping one core busy.
     #[arg(long, value_name = "US", default_value_t = 0)]
     pub spin_us: u64,
@@ -504,9 +504,9 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
     );
     if args.exp.json {
         eprint!("{table}{summary}");
-        println!("{}", serde_json::to_string_pretty(&doc)?);
+        crate::output::print(&format!("{}\n", serde_json::to_string_pretty(&doc)?))?;
     } else {
-        print!("{table}{summary}");
+        crate::output::print(&format!("{table}{summary}"))?;
     }
     // The card's own stop (a safety check, a fault) is the "hil:" line; any other cause (a
     // failing controller FMU, say) is said as well.
