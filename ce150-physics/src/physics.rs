@@ -150,10 +150,19 @@ pub fn derivatives(
     dx[idx::X_R] = (u.u1 - x[idx::X_R]) / p.T_p;
 }
 
+/// Added to a sliding axis's friction indicator `s·v` \[rad/s\]: an axis that starts sliding from
+/// rest has v = 0, and an indicator that is exactly 0 right after an event hides its next
+/// crossing from importers that detect events as `z·z_prev < 0` (a zero is neither sign). The
+/// velocity-zero event is then located at s·v = −1e-10 rad/s: under the smallest deceleration
+/// of a sliding axis (friction alone, C/a ≥ 0.37 rad/s² with Table II) that is at most
+/// 3e-10 s early, far inside any integrator tolerance, and the event sets v to 0 anyway.
+pub const SLIDING_INDICATOR_OFFSET: f64 = 1e-10;
+
 /// Event indicators, each continuous in the state while the modes are fixed, positive while the
-/// mode remains valid:
-/// - friction indicator: sliding `s·v` (velocity reaches zero), stuck `C − |drive|`,
-///   on the lower stop `C − drive`, on the upper stop `C + drive` (breakaway);
+/// mode remains valid, and never exactly 0 right after an event:
+/// - friction indicator: sliding `s·v + ε` (velocity reaches zero; ε =
+///   [`SLIDING_INDICATOR_OFFSET`]), stuck `C − |drive|`, on the lower stop `C − drive`, on the
+///   upper stop `C + drive` (breakaway);
 /// - stop indicator: sliding, the distance to the stop ahead (`max − pos` or `pos − min`);
 ///   held, the constant 1 (the position cannot change).
 pub fn event_indicators(
@@ -170,8 +179,14 @@ pub fn event_indicators(
     for (k, (axis, mode, drive)) in axes.into_iter().enumerate() {
         let c = axis.friction;
         let (friction, stop) = match mode {
-            AxisMode::SlidingPos => (x[axis.vel], axis.max - x[axis.pos]),
-            AxisMode::SlidingNeg => (-x[axis.vel], x[axis.pos] - axis.min),
+            AxisMode::SlidingPos => (
+                x[axis.vel] + SLIDING_INDICATOR_OFFSET,
+                axis.max - x[axis.pos],
+            ),
+            AxisMode::SlidingNeg => (
+                -x[axis.vel] + SLIDING_INDICATOR_OFFSET,
+                x[axis.pos] - axis.min,
+            ),
             AxisMode::Stuck => (c - drive.abs(), 1.0),
             AxisMode::AtLowerStop => (c - drive, 1.0),
             AxisMode::AtUpperStop => (c + drive, 1.0),
