@@ -275,12 +275,12 @@ fn panic_in_the_model_is_fatal_not_an_abort() {
 
 #[test]
 fn percent_signs_reach_the_logger_unharmed() {
-    let c = instantiate("pct%s%d", fmi2CoSimulation, GUID);
-    // value 100% invalid: set with an unknown reference gives a message; the name has % too
-    let _ = set(c, 100, 1.0);
-    has("pct%s%d", &["unknown value reference 100"]);
-    // SAFETY: live instance.
-    unsafe { fmi2FreeInstance(c) };
+    // The refusal quotes the wrong GUID, so conversion specifications the importer passed in
+    // are part of the text the logger formats: unescaped, vsnprintf would turn "%d" into a
+    // number and "%%" into "%".
+    let c = instantiate("pct", fmi2CoSimulation, "{50%d%%}");
+    assert!(c.is_null(), "a wrong GUID is refused");
+    has("pct", &["wrong GUID '{50%d%%}' for instance 'pct'"]);
 }
 
 #[test]
