@@ -35,7 +35,8 @@ def test_do_step_before_initialization_is_an_error(fmu):
     with pytest.raises(FMICallException) as raised:
         slave.step(0.0, 0.001)
     assert raised.value.status == FMI2_ERROR
-    assert slave.messages, "the error was not logged"
+    errors = [m for status, _, m in slave.messages if status >= FMI2_ERROR]
+    assert any("fmi2DoStep" in m and "Illegal call sequence" in m for m in errors), slave.messages
     slave.free()
 
 

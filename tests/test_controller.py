@@ -49,9 +49,38 @@ def test_baselines_with_zero_error_settle_to_the_reference_feed_forward(controll
         assert abs(out[name][-1]) < 1e-8, (name, out[name][-1])
         assert abs(out[name][-1]) <= abs(out[name][6000]) + 1e-15, (name, "must decay")
     if mode == PD:
+        # A start-up transient happened (a controller that outputs 0 would pass the above).
+        assert np.abs(out["u1"][:2000]).max() > 1e-3
         tp = next(float(v.start) for v in controller_md.modelVariables if v.name == "Tp_ff")
         ratio = out["u2"][8999] / out["u2"][7999]
         assert ratio == pytest.approx(math.exp(-1.0 / tp), rel=0.02)
+    else:
+        # PID acts on e alone: with e = 0 throughout, not even a transient.
+        assert np.all(out["u1"] == 0.0) and np.all(out["u2"] == 0.0)
+
+
+def held_error(md, unzip_dir, mode, seconds):
+    """u1 each second with the elevation held 5 deg below a constant reference."""
+    slave = Slave(md, unzip_dir)
+    slave.initialize({"mode": mode, "psi_ref": 0.0, "psi": math.radians(-5.0),
+                      "phi_ref": 0.0, "phi": 0.0})
+    u1 = []
+    for k in range(int(seconds / TS)):
+        slave.step(k * TS, TS)
+        if (k + 1) % 1000 == 0:
+            u1.append(slave.get("u1")[0])
+    slave.free()
+    return np.array(u1)
+
+
+def test_pid_integrates_a_held_error_and_pd_does_not(controller_md, controller_dir):
+    pid = held_error(controller_md, controller_dir, PID, 4.0)
+    pd = held_error(controller_md, controller_dir, PD, 4.0)
+    # Below the reference both push up; the integral keeps raising PID's command each second,
+    # while PD's settles to its proportional share.
+    assert np.all(pid > 0.0) and np.all(pd > 0.0)
+    assert np.all(np.diff(pid) > 0.01), pid
+    assert abs(pd[-1] - pd[-2]) < 1e-3 * pd[-1], pd
 
 
 def test_dob_starts_from_the_gravity_feed_forward(controller_md, controller_dir):
@@ -88,6 +117,8 @@ def test_ramps_give_finite_outputs_within_actuator_limits(controller_fmu, mode):
         assert np.all(np.isfinite(result[name])), name
     assert result["u1"].min() >= 0.0 and result["u1"].max() <= 1.0
     assert result["u2"].min() >= -1.0 and result["u2"].max() <= 1.0
+    # and they command something (the azimuth is held 5 deg off its ramp)
+    assert np.ptp(result["u2"]) > 0.01, np.ptp(result["u2"])
 
 
 @pytest.mark.parametrize("offset_deg", [-8.0, 8.0])

@@ -44,11 +44,16 @@ def test_without_thrust_nothing_moves(plant_fmu, plant_md):
 
 @pytest.mark.parametrize(
     "u1, extra",
-    [(0.44, {}), (0.45, FRICTIONLESS)],
-    ids=["stiction-0.44", "frictionless-0.45"],
+    [(0.4625, {}), (0.45, FRICTIONLESS)],
+    ids=["stiction-0.4625", "frictionless-0.45"],
 )
 def test_below_the_lift_off_threshold_the_body_stays_exactly_on_the_stop(plant_fmu, plant_md, u1, extra):
-    assert u1 < ref.lift_off_u1(with_stiction=False)
+    # With friction the thrust beats gravity (u1 above the frictionless threshold 0.455) and
+    # only the stiction C_psi holds the body; without it, u1 is below that threshold.
+    threshold = ref.lift_off_u1(with_stiction=not extra)
+    assert u1 < threshold
+    if not extra:
+        assert u1 > ref.lift_off_u1(with_stiction=False)
     result = simulate(plant_fmu, u1, stop_time=10.0, **extra)
     assert np.all(result["psi"] == start_value(plant_md, "psi_min"))
     assert np.all(result["psi_dot"] == 0.0)

@@ -110,10 +110,14 @@ pub fn max_differences(a: &Trace, b: &Trace) -> Result<Vec<(String, f64)>> {
                 .iter()
                 .zip(y)
                 .map(|(p, q)| (p - q).abs())
-                .fold(
-                    0.0,
-                    |m: f64, d| if d.is_nan() { f64::NAN } else { m.max(d) },
-                );
+                // A NaN anywhere is the answer: `f64::max` would drop it at the next number.
+                .fold(0.0, |m: f64, d| {
+                    if m.is_nan() || d.is_nan() {
+                        f64::NAN
+                    } else {
+                        m.max(d)
+                    }
+                });
             Ok((c.to_string(), d))
         })
         .collect()
@@ -486,11 +490,26 @@ mod tests {
             d.iter().map(|(_, x)| *x).collect::<Vec<_>>(),
             [0.5, 0.0, 0.0, 8.0]
         );
+        // A NaN in an early row stays the answer, whatever rows follow.
         a.push(&[0.001, f64::NAN, 0.0, 0.0, 0.0]).unwrap();
         b.push(&[0.001, 0.0, 0.0, 0.0, 0.0]).unwrap();
-        assert!(max_differences(&a, &b).unwrap()[0].1.is_nan());
+        a.push(&[0.002, 1.0, 0.0, 0.0, 0.0]).unwrap();
         b.push(&[0.002, 0.0, 0.0, 0.0, 0.0]).unwrap();
-        assert!(max_differences(&a, &b).is_err());
+        assert!(max_differences(&a, &b).unwrap()[0].1.is_nan());
+        // Same number of rows on another grid.
+        let mut c = Trace::new(&names);
+        for row in [[0.0, 1.0, 2.0, 3.0, 4.0], [0.001001, 0.0, 0.0, 0.0, 0.0]] {
+            c.push(&row).unwrap();
+        }
+        let mut d2 = Trace::new(&names);
+        for row in [[0.0, 1.0, 2.0, 3.0, 4.0], [0.001, 0.0, 0.0, 0.0, 0.0]] {
+            d2.push(&row).unwrap();
+        }
+        let e = max_differences(&c, &d2).unwrap_err().to_string();
+        assert!(e.contains("different time grids"), "{e}");
+        b.push(&[0.003, 0.0, 0.0, 0.0, 0.0]).unwrap();
+        let e = max_differences(&a, &b).unwrap_err().to_string();
+        assert!(e.contains("3 and 4 rows"), "{e}");
     }
 
     #[test]

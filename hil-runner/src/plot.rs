@@ -289,7 +289,8 @@ mod tests {
         ];
         let files = write_figure(dir.path(), "fig", "Test figure", &panels).unwrap();
         assert_eq!(files.len(), 2);
-        assert_eq!(png_size(&files[0]), size(2));
+        // 1000 px wide, 80 px of title and 260 px per panel.
+        assert_eq!(png_size(&files[0]), (1000, 600));
         assert_svg_is_xml(&files[1]);
     }
 

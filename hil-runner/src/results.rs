@@ -297,6 +297,25 @@ mod tests {
     }
 
     #[test]
+    fn with_flush_each_row_every_row_is_on_disk_at_once() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("results.csv");
+        let names = vec!["x".to_string()];
+        let lines = |p: &Path| std::fs::read_to_string(p).unwrap().lines().count();
+        let mut sink = ResultSink::with_csv(&names, &path).unwrap();
+        sink.flush_each_row = true;
+        sink.record(&[0.0, 1.0]).unwrap();
+        assert_eq!(lines(&path), 2, "header and the row, without a flush");
+        sink.record(&[0.1, 2.0]).unwrap();
+        assert_eq!(lines(&path), 3);
+        // Without it, rows wait in the buffer (a killed process would lose them).
+        let buffered = dir.path().join("buffered.csv");
+        let mut sink = ResultSink::with_csv(&names, &buffered).unwrap();
+        sink.record(&[0.0, 1.0]).unwrap();
+        assert_eq!(lines(&buffered), 0, "the header is buffered too");
+    }
+
+    #[test]
     fn header_quotes_are_escaped() {
         assert_eq!(quote("a\"b"), "\"a\"\"b\"");
     }

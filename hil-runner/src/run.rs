@@ -518,9 +518,15 @@ mod tests {
     #[test]
     fn sets_scales_and_mode_labels() {
         let mut cfg = config();
-        ce150::set_mode(&mut cfg, "pd", 2);
+        // The mode parameter alone (no label in the config): the label comes from its value.
+        cfg.start
+            .insert(ce150::MODE_VARIABLE.into(), toml::Value::Integer(2));
+        assert_eq!(cfg.mode, None);
         cfg.scale.insert("plant.tau_g".into(), 1.3);
         cfg.scale.insert("controller.k".into(), 2.0);
+        // The file's k is overridden by --set, then scaled.
+        cfg.start
+            .insert("controller.k".into(), toml::Value::Float(1.0));
         let opts = RunOptions {
             sets: vec![("controller.k".into(), StartValue::Real(4.0))],
             stop: Some(1.0),

@@ -262,6 +262,53 @@ mod tests {
         assert_eq!(clock.now(), 500_000, "two accesses at 250 µs");
     }
 
+    /// A card whose DAC registers cannot be read back, like the real one: only the default
+    /// [`CardBackend::snapshot`].
+    struct WriteOnlyDacs(EmulatedCard<IntegratorWorld>);
+
+    impl RegisterBus for WriteOnlyDacs {
+        fn read16(&mut self, bar: Bar, off: u32) -> Result<u16, BusError> {
+            self.0.read16(bar, off)
+        }
+        fn write16(&mut self, bar: Bar, off: u32, value: u16) -> Result<(), BusError> {
+            self.0.write16(bar, off, value)
+        }
+        fn read32(&mut self, bar: Bar, off: u32) -> Result<u32, BusError> {
+            self.0.read32(bar, off)
+        }
+        fn write32(&mut self, bar: Bar, off: u32, value: u32) -> Result<(), BusError> {
+            self.0.write32(bar, off, value)
+        }
+    }
+
+    impl CardBackend for WriteOnlyDacs {
+        fn label(&self) -> String {
+            "write-only".into()
+        }
+    }
+
+    #[test]
+    fn the_default_snapshot_reads_gpioc_and_reports_the_codes_written() {
+        let card = EmulatedCard::with_world(IntegratorWorld::new([0.0; 4]));
+        let mut dev = Mf624::new(WriteOnlyDacs(card));
+        dev.init().unwrap();
+        dev.write_dacs_synchronous(&[(0, 5.0)]).unwrap();
+        let written = [
+            0x3000, 0x2000, 0x2000, 0x2000, 0x2000, 0x2000, 0x2000, 0x1000,
+        ];
+        let s = dev.bus_mut().snapshot(&written);
+        assert_eq!(s.device, "write-only");
+        assert!(s.dacen, "DACEN read back from GPIOC");
+        assert_eq!((s.dac[0].code, s.dac[0].volts), (0x3000, 5.0));
+        assert_eq!((s.dac[7].code, s.dac[7].volts), (0x1000, -5.0));
+        assert!(
+            s.dac.iter().all(|d| d.output_volts.is_none()),
+            "outputs unknown"
+        );
+        dev.safe_shutdown().unwrap();
+        assert!(!dev.bus_mut().snapshot(&[0x2000; 8]).dacen);
+    }
+
     #[test]
     fn snapshot_reads_the_emulated_registers() {
         let b = EmulatedBackend::new(IntegratorWorld::new([0.0; 4]), vec![], LatencyClock::Wall);

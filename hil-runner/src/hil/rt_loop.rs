@@ -202,8 +202,17 @@ mod tests {
             4,
         )
         .unwrap();
+        let before = std::time::Instant::now();
         p.start().unwrap();
         let dt = p.wait().unwrap();
+        // An absolute-deadline sleep never returns before its deadline, one period after the
+        // start (a guarantee, not a timing measurement: no upper bound is asserted). The
+        // wake-to-wake time `dt` is shorter by the first tick's wake-up latency.
+        assert!(
+            before.elapsed().as_secs_f64() >= 2e-3,
+            "{:?}",
+            before.elapsed()
+        );
         assert!(dt > 0.0 && dt.is_finite(), "{dt}");
         assert_eq!(p.finish().cycles, 2, "tick 0 and tick 1");
         let e = Pacer::new(

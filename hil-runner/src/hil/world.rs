@@ -230,14 +230,46 @@ mod tests {
     }
 
     #[test]
+    fn encoders_count_from_where_the_plant_starts() {
+        // A real encoder counts from power-on: started at ψ = −0.5 rad (not the wiring's
+        // zero of −45°), the counts are 0 there and count the motion from it.
+        let mut plant = fake_plant("plant");
+        plant.values[0] = -0.5;
+        let mut w = PlantWorld::new(Box::new(plant), WiringConfig::default(), &[], 0.0).unwrap();
+        let mut volts = [0.0; 8];
+        let mut s = Sensors::default();
+        w.advance(0.0, &volts, &mut s).unwrap();
+        assert_eq!(s.encoder_counts[0], 0);
+        volts[0] = 2.0; // u1 = 0.2 MU: ψ rises 0.1 rad in 0.5 s
+        w.advance(0.5, &volts, &mut s).unwrap();
+        // Counts of 0.167° from the wiring's zero at −45°, less those of the start.
+        let counts = |rad: f64| ((rad.to_degrees() + 45.0) / 0.167).round();
+        assert_eq!(s.encoder_counts[0], (counts(-0.4) - counts(-0.5)) as i64);
+        assert_eq!(s.encoder_counts[0], 34);
+    }
+
+    #[test]
     fn parameters_are_checked_by_name_and_type() {
-        let ok = PlantWorld::new(
+        let mut ok = PlantWorld::new(
             Box::new(fake_plant("plant")),
             WiringConfig::default(),
             &[("tau_g".into(), StartValue::Real(0.08))],
             0.0,
-        );
-        assert!(ok.is_ok());
+        )
+        .unwrap();
+        let tau_g = ok.unit.info().variable("tau_g").unwrap().vr;
+        let mut v = [0.0];
+        ok.unit.get_real(&[tau_g], &mut v).unwrap();
+        assert_eq!(v[0], 0.08, "the value reached the plant");
+        let err = PlantWorld::new(
+            Box::new(fake_plant("plant")),
+            WiringConfig::default(),
+            &[("tau_g".into(), StartValue::Text("abc".into()))],
+            0.0,
+        )
+        .err()
+        .unwrap();
+        assert!(err.contains("'tau_g' is Real; 'abc' does not fit"), "{err}");
         let err = PlantWorld::new(
             Box::new(fake_plant("plant")),
             WiringConfig::default(),

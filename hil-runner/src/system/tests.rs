@@ -318,6 +318,21 @@ fn unconnected_input_with_start_is_accepted() {
         err.problems,
         vec!["input 'ctrl.y' has no driver and no start value".to_string()]
     );
+    // A start value given by the user is enough, and it is what the input holds.
+    let spec = SystemSpec {
+        units: vec![Box::new(gain("ctrl", 2.0))],
+        connections: vec![],
+        sources: vec![],
+        start_values: vec![("ctrl.y".into(), StartValue::Real(1.5))],
+        order: Order::Jacobi,
+        sequence: vec![],
+        record: vec!["ctrl.u".into()],
+        tolerance: None,
+    };
+    let mut sys = System::new(spec).expect("the user's start value drives the input");
+    let mut sink = ResultSink::in_memory(sys.column_names());
+    run(&mut sys, 0.0, 0.1, 0.1, &mut sink).unwrap();
+    assert_eq!(sink.trace.column("ctrl.u").unwrap()[1], -3.0);
 }
 
 #[test]
