@@ -120,30 +120,7 @@ impl Fmu {
             (dir.path().to_owned(), Some(dir))
         };
 
-        let xml = match fs::read(root.join(MODEL_DESCRIPTION)) {
-            Ok(bytes) => bytes,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-                return Err(ImportError::MissingModelDescription { path });
-            }
-            Err(e) => {
-                return Err(ImportError::Io {
-                    path: root.join(MODEL_DESCRIPTION),
-                    cause: e,
-                });
-            }
-        };
-        let invalid = |reason| ImportError::InvalidModelDescription {
-            path: path.clone(),
-            reason,
-        };
-        let xml = String::from_utf8(xml).map_err(|e| invalid(format!("not UTF-8: {e}")))?;
-        let desc = model_description::parse(&xml).map_err(|e| match e {
-            ParseError::Version(version) => ImportError::UnsupportedFmiVersion {
-                path: path.clone(),
-                version,
-            },
-            ParseError::Invalid(reason) => invalid(reason),
-        })?;
+        let desc = describe(&path, read_from_directory(&path, &root)?)?;
         let info = &desc.info;
 
         let (cs_lib, me_lib) = load_libraries(&path, &root, info)?;
@@ -163,6 +140,23 @@ impl Fmu {
 
     pub fn info(&self) -> &ModelInfo {
         &self.shared.desc.info
+    }
+
+    /// The model description of a `.fmu` archive or an FMU directory, read without unpacking
+    /// the archive and without loading any binary (loading a library runs its code): what
+    /// `hil-runner info` shows.
+    pub fn read_info(path: impl AsRef<Path>) -> Result<ModelInfo, ImportError> {
+        let path = path.as_ref();
+        let meta = fs::metadata(path).map_err(|cause| ImportError::Io {
+            path: path.to_owned(),
+            cause,
+        })?;
+        let xml = if meta.is_dir() {
+            read_from_directory(path, path)?
+        } else {
+            read_from_archive(path)?
+        };
+        Ok(describe(path, xml)?.info)
     }
 
     /// The path the FMU was loaded from.
@@ -204,6 +198,85 @@ impl Fmu {
             }
         })
     }
+}
+
+/// Largest modelDescription.xml read (far above any real one; a bomb is refused, not read).
+const MAX_DESCRIPTION_BYTES: u64 = 64 << 20;
+
+/// `root/modelDescription.xml`; `path` is the FMU the user gave.
+fn read_from_directory(path: &Path, root: &Path) -> Result<Vec<u8>, ImportError> {
+    let file = root.join(MODEL_DESCRIPTION);
+    match fs::metadata(&file) {
+        Ok(m) if m.len() > MAX_DESCRIPTION_BYTES => Err(too_big(path, m.len())),
+        Ok(_) => fs::read(&file).map_err(|cause| ImportError::Io { path: file, cause }),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            Err(ImportError::MissingModelDescription {
+                path: path.to_owned(),
+            })
+        }
+        Err(cause) => Err(ImportError::Io { path: file, cause }),
+    }
+}
+
+/// modelDescription.xml straight out of a `.fmu` archive, nothing extracted.
+fn read_from_archive(path: &Path) -> Result<Vec<u8>, ImportError> {
+    use std::io::Read;
+    let corrupt = |reason: String| ImportError::CorruptArchive {
+        path: path.to_owned(),
+        reason,
+    };
+    let file = fs::File::open(path).map_err(|cause| ImportError::Io {
+        path: path.to_owned(),
+        cause,
+    })?;
+    let mut archive = zip::ZipArchive::new(file).map_err(|e| corrupt(e.to_string()))?;
+    let mut entry = match archive.by_name(MODEL_DESCRIPTION) {
+        Ok(entry) => entry,
+        Err(zip::result::ZipError::FileNotFound) => {
+            return Err(ImportError::MissingModelDescription {
+                path: path.to_owned(),
+            });
+        }
+        Err(e) => return Err(corrupt(e.to_string())),
+    };
+    if entry.size() > MAX_DESCRIPTION_BYTES {
+        return Err(too_big(path, entry.size()));
+    }
+    let mut xml = Vec::new();
+    // The declared size may lie: read at most one byte past the limit.
+    (&mut entry)
+        .take(MAX_DESCRIPTION_BYTES + 1)
+        .read_to_end(&mut xml)
+        .map_err(|e| corrupt(format!("cannot read {MODEL_DESCRIPTION}: {e}")))?;
+    if xml.len() as u64 > MAX_DESCRIPTION_BYTES {
+        return Err(too_big(path, xml.len() as u64));
+    }
+    Ok(xml)
+}
+
+fn too_big(path: &Path, size: u64) -> ImportError {
+    ImportError::InvalidModelDescription {
+        path: path.to_owned(),
+        reason: format!(
+            "it is {size} bytes, more than this importer's limit of {MAX_DESCRIPTION_BYTES}"
+        ),
+    }
+}
+
+/// Parses the model description read from the FMU at `path`.
+fn describe(path: &Path, xml: Vec<u8>) -> Result<Description, ImportError> {
+    let invalid = |reason| ImportError::InvalidModelDescription {
+        path: path.to_owned(),
+        reason,
+    };
+    let xml = String::from_utf8(xml).map_err(|e| invalid(format!("not UTF-8: {e}")))?;
+    model_description::parse(&xml).map_err(|e| match e {
+        ParseError::Version(version) => ImportError::UnsupportedFmiVersion {
+            path: path.to_owned(),
+            version,
+        },
+        ParseError::Invalid(reason) => invalid(reason),
+    })
 }
 
 /// Extracts a `.fmu` archive into a fresh temporary directory.

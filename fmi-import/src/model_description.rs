@@ -26,7 +26,8 @@ struct OpenVar {
     name: String,
     vr: u32,
     causality: Causality,
-    variability: Variability,
+    /// `None`: the attribute is absent (its default depends on the type).
+    variability: Option<Variability>,
     initial: Option<Initial>,
     description: Option<String>,
     ty: Option<TypeElement>,
@@ -130,7 +131,7 @@ pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
                 );
             }
             (Some("fmiModelDescription"), "CoSimulation") => {
-                cs_id = Some(required(&attrs, "modelIdentifier", "<CoSimulation>")?);
+                cs_id = Some(model_identifier(&attrs, "<CoSimulation>")?);
                 cs_variable_step = parse_bool(
                     &attrs,
                     "canHandleVariableCommunicationStepSize",
@@ -139,7 +140,7 @@ pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
                 .unwrap_or(false);
             }
             (Some("fmiModelDescription"), "ModelExchange") => {
-                me_id = Some(required(&attrs, "modelIdentifier", "<ModelExchange>")?);
+                me_id = Some(model_identifier(&attrs, "<ModelExchange>")?);
                 me_completed_step_not_needed = parse_bool(
                     &attrs,
                     "completedIntegratorStepNotNeeded",
@@ -215,6 +216,21 @@ pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
             )
         })?,
     };
+    // The master allocates arrays of these lengths: a huge number is refused, not trusted.
+    if n_event_indicators > MAX_ARRAY {
+        return Err(format!(
+            "{elem} declares numberOfEventIndicators=\"{n_event_indicators}\", more than this \
+             importer's limit of {MAX_ARRAY}"
+        )
+        .into());
+    }
+    if n_states > MAX_ARRAY {
+        return Err(format!(
+            "<ModelStructure><Derivatives> lists {n_states} states, more than this importer's \
+             limit of {MAX_ARRAY}"
+        )
+        .into());
+    }
     if cs_id.is_none() && me_id.is_none() {
         return Err("neither <CoSimulation> nor <ModelExchange> is declared".into());
     }
@@ -229,6 +245,7 @@ pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
             v.var.unit = Some(unit.clone());
         }
     }
+    check_variables(&variables)?;
     let info = ModelInfo {
         model_name: required(&root, "modelName", elem)?,
         guid: required(&root, "guid", elem)?,
@@ -247,6 +264,101 @@ pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
         info,
         me_completed_step_not_needed,
     })
+}
+
+/// Longest state or event-indicator vector accepted from a model description.
+pub(crate) const MAX_ARRAY: usize = 1_000_000;
+
+/// `modelIdentifier`: the name of the shared library, so a C identifier (FMI 2.0 §2.2.1), never a
+/// path (`../../x` would load a library from outside the FMU).
+fn model_identifier(attrs: &HashMap<String, String>, elem: &str) -> Result<String, String> {
+    let id = required(attrs, "modelIdentifier", elem)?;
+    let mut chars = id.chars();
+    let valid = chars
+        .next()
+        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_');
+    if !valid {
+        return Err(format!(
+            "{elem} modelIdentifier=\"{id}\" is not a C identifier (it names the shared library \
+             binaries/<platform>/<modelIdentifier>.so, so it must not be a path)"
+        ));
+    }
+    Ok(id)
+}
+
+/// The rules of FMI 2.0 §2.2.7 a variable table must keep: unique names, at most one settable
+/// variable (parameter or input) per alias set (same type and value reference), and only the
+/// allowed causality/variability combinations.
+fn check_variables(variables: &[ParsedVar]) -> Result<(), String> {
+    let mut names = std::collections::HashSet::new();
+    let mut settable: HashMap<(crate::model_info::ValueKind, u32), &str> = HashMap::new();
+    for v in variables.iter().map(|p| &p.var) {
+        if !names.insert(v.name.as_str()) {
+            return Err(format!("two variables are named '{}'", v.name));
+        }
+        if let Some(why) = forbidden_combination(v) {
+            return Err(format!(
+                "variable '{}': causality \"{}\" with variability \"{}\" is not allowed ({why})",
+                v.name,
+                causality_text(v.causality),
+                variability_text(v.variability)
+            ));
+        }
+        if matches!(v.causality, Causality::Parameter | Causality::Input)
+            && let Some(other) = settable.insert((v.ty.value_kind(), v.vr), &v.name)
+        {
+            return Err(format!(
+                "variables '{other}' and '{}' are aliases ({:?} value reference {}) and both \
+                 settable: an alias set holds at most one parameter or input",
+                v.name, v.ty, v.vr
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Why a causality/variability pair is forbidden by the table of FMI 2.0 §2.2.7, if it is.
+fn forbidden_combination(v: &VarInfo) -> Option<&'static str> {
+    use Causality as C;
+    use Variability as V;
+    match (v.causality, v.variability) {
+        (C::Parameter | C::CalculatedParameter | C::Input, V::Constant) => {
+            Some("a constant cannot be set or calculated")
+        }
+        (C::Independent, V::Constant | V::Fixed | V::Tunable | V::Discrete) => {
+            Some("the independent variable is continuous")
+        }
+        (C::Input | C::Output, V::Fixed | V::Tunable) => {
+            Some("a fixed or tunable value is a parameter or a local variable")
+        }
+        (C::Parameter | C::CalculatedParameter, V::Discrete | V::Continuous) => {
+            Some("parameters are fixed or tunable")
+        }
+        (_, V::Continuous) if v.ty != VarType::Real => Some("only Real variables are continuous"),
+        _ => None,
+    }
+}
+
+fn causality_text(c: Causality) -> &'static str {
+    match c {
+        Causality::Parameter => "parameter",
+        Causality::CalculatedParameter => "calculatedParameter",
+        Causality::Input => "input",
+        Causality::Output => "output",
+        Causality::Local => "local",
+        Causality::Independent => "independent",
+    }
+}
+
+fn variability_text(v: Variability) -> &'static str {
+    match v {
+        Variability::Constant => "constant",
+        Variability::Fixed => "fixed",
+        Variability::Tunable => "tunable",
+        Variability::Discrete => "discrete",
+        Variability::Continuous => "continuous",
+    }
 }
 
 /// A finished variable and the declared type it refers to (for unit inheritance).
@@ -273,7 +385,12 @@ fn finish_var(v: OpenVar) -> Result<ParsedVar, String> {
             vr: v.vr,
             ty,
             causality: v.causality,
-            variability: v.variability,
+            // Absent: continuous, which only a Real can be; others are discrete (as FMPy reads it).
+            variability: v.variability.unwrap_or(if ty == VarType::Real {
+                Variability::Continuous
+            } else {
+                Variability::Discrete
+            }),
             initial: v.initial,
             start,
             unit,
@@ -305,11 +422,12 @@ fn open_scalar_variable(attrs: &HashMap<String, String>, index: usize) -> Result
         Some(other) => return Err(format!("{what}: unknown causality \"{other}\"")),
     };
     let variability = match attrs.get("variability").map(String::as_str) {
-        None | Some("continuous") => Variability::Continuous,
-        Some("constant") => Variability::Constant,
-        Some("fixed") => Variability::Fixed,
-        Some("tunable") => Variability::Tunable,
-        Some("discrete") => Variability::Discrete,
+        None => None,
+        Some("continuous") => Some(Variability::Continuous),
+        Some("constant") => Some(Variability::Constant),
+        Some("fixed") => Some(Variability::Fixed),
+        Some("tunable") => Some(Variability::Tunable),
+        Some("discrete") => Some(Variability::Discrete),
         Some(other) => return Err(format!("{what}: unknown variability \"{other}\"")),
     };
     let initial = match attrs.get("initial").map(String::as_str) {
@@ -525,6 +643,100 @@ mod tests {
         );
         let none = XML.replace(r#"fmiVersion="2.0""#, "");
         assert_eq!(parse(&none).unwrap_err(), ParseError::Version(None));
+    }
+
+    #[test]
+    fn untrusted_sizes_and_names_are_refused() {
+        let huge = XML.replace(
+            r#"numberOfEventIndicators="1""#,
+            r#"numberOfEventIndicators="100000000000000""#,
+        );
+        let e = invalid(&huge);
+        assert!(
+            e.contains("numberOfEventIndicators=\"100000000000000\", more than"),
+            "{e}"
+        );
+        for id in ["../../../x", "a/b", "", "1abc", "lib.so"] {
+            let xml = XML.replace(
+                r#"modelIdentifier="bb_cs""#,
+                &format!(r#"modelIdentifier="{id}""#),
+            );
+            let e = invalid(&xml);
+            assert!(e.contains("is not a C identifier"), "{id}: {e}");
+        }
+    }
+
+    #[test]
+    fn the_variable_rules_of_the_standard_are_kept() {
+        let dup = XML.replace(
+            r#"name="n" valueReference="1""#,
+            r#"name="h" valueReference="1""#,
+        );
+        assert!(invalid(&dup).contains("two variables are named 'h'"));
+        // Aliases (same type and reference) are legal; two settable ones are not.
+        let alias_ok = XML.replace(
+            r#"<ScalarVariable name="der(h)" valueReference="2">"#,
+            r#"<ScalarVariable name="der(h)" valueReference="1">"#,
+        );
+        assert!(
+            parse(&alias_ok).is_ok(),
+            "an output and a local may share a reference"
+        );
+        let two_inputs = XML.replace(
+            r#"name="n" valueReference="1" causality="parameter" variability="fixed">
+      <Integer start="3"/>"#,
+            r#"name="n" valueReference="1" causality="input" variability="discrete">
+      <Boolean start="true"/>"#,
+        );
+        let e = invalid(&two_inputs);
+        assert!(
+            e.contains("'n' and 'on' are aliases") || e.contains("'on' and 'n'"),
+            "{e}"
+        );
+        // Forbidden combinations of FMI 2.0 §2.2.7.
+        for (from, to, why) in [
+            (
+                r#"causality="input" variability="discrete""#,
+                r#"causality="input" variability="fixed""#,
+                "fixed or tunable value is a parameter",
+            ),
+            (
+                r#"causality="parameter" variability="fixed""#,
+                r#"causality="parameter""#,
+                "parameters are fixed or tunable",
+            ),
+            (
+                r#"causality="input" variability="discrete""#,
+                r#"causality="input" variability="continuous""#,
+                "only Real variables are continuous",
+            ),
+            (
+                r#"causality="output" initial="exact""#,
+                r#"causality="input" variability="constant""#,
+                "a constant cannot be set",
+            ),
+        ] {
+            let xml = XML.replacen(from, to, 1);
+            assert_ne!(xml, XML, "{from}");
+            let e = invalid(&xml);
+            assert!(e.contains("is not allowed") && e.contains(why), "{to}: {e}");
+        }
+        // Without the attribute, an Integer is discrete, not the Real default continuous.
+        let integer = XML.replace(
+            r#"name="on" valueReference="1" causality="input" variability="discrete""#,
+            r#"name="on" valueReference="1" causality="input""#,
+        );
+        let info = parse(&integer).unwrap().info;
+        assert_eq!(
+            info.variable("on").unwrap().variability,
+            Variability::Discrete
+        );
+        // A Real parameter without variability is continuous: not allowed.
+        let real_param = XML.replace(
+            r#"<ScalarVariable name="h" valueReference="1" causality="output" initial="exact" description="height">"#,
+            r#"<ScalarVariable name="h" valueReference="1" causality="parameter" description="height">"#,
+        );
+        assert!(invalid(&real_param).contains("parameters are fixed or tunable"));
     }
 
     #[test]

@@ -392,8 +392,9 @@ pub fn describe(info: &ModelInfo) -> String {
 
 /// `info`.
 pub fn info(path: &Path) -> Result<i32> {
-    let fmu = Fmu::load(path)?;
-    output::print(&describe(fmu.info()))?;
+    // The model description only: no binary is loaded (a library's constructor runs code).
+    let info = Fmu::read_info(path)?;
+    output::print(&describe(&info))?;
     Ok(0)
 }
 

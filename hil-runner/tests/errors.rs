@@ -313,3 +313,20 @@ fn a_closed_standard_output_ends_the_command_quietly() {
         assert!(err.is_empty(), "no panic, no message: {err}");
     });
 }
+
+#[test]
+fn info_reads_the_model_description_only() {
+    with_probe(Build::Full, |probe| {
+        // No binary at all: `info` still describes the FMU, since it never loads one.
+        let dir = scratch("info-no-bin");
+        let fmu = dir.join("no_bin.fmu");
+        zip_dir_without(probe, &fmu, &|name| name.starts_with("binaries/"));
+        let out = hil(&["info", fmu.to_str().unwrap()]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            text.contains("model      Probe") && text.contains("crossings"),
+            "{text}"
+        );
+    });
+}
