@@ -113,14 +113,15 @@ impl Fmu {
             cause,
         };
         let meta = fs::metadata(&path).map_err(io)?;
-        let (root, unpacked) = if meta.is_dir() {
-            (path.clone(), None)
+        let (root, unpacked, desc) = if meta.is_dir() {
+            let desc = describe(&path, read_from_directory(&path, &path)?)?;
+            (path.clone(), None, desc)
         } else {
-            let dir = unpack(&path)?;
-            (dir.path().to_owned(), Some(dir))
+            // The description first, straight from the archive: it says which binary to take.
+            let desc = describe(&path, read_from_archive(&path)?)?;
+            let dir = unpack(&path, &desc.info)?;
+            (dir.path().to_owned(), Some(dir), desc)
         };
-
-        let desc = describe(&path, read_from_directory(&path, &root)?)?;
         let info = &desc.info;
 
         let (cs_lib, me_lib) = load_libraries(&path, &root, info)?;
@@ -279,8 +280,44 @@ fn describe(path: &Path, xml: Vec<u8>) -> Result<Description, ImportError> {
     })
 }
 
-/// Extracts a `.fmu` archive into a fresh temporary directory.
-fn unpack(path: &Path) -> Result<tempfile::TempDir, ImportError> {
+/// Limits of what is extracted from an archive: an FMU is a model, not a file system; a zip bomb
+/// (a few KB that inflate to gigabytes) is refused with the limit it broke, before it fills the
+/// disk.
+#[derive(Debug, Clone, Copy)]
+struct Limits {
+    entries: usize,
+    entry_bytes: u64,
+    total_bytes: u64,
+}
+
+const LIMITS: Limits = Limits {
+    entries: 100_000,
+    entry_bytes: 1 << 30,
+    total_bytes: 4 << 30,
+};
+
+/// Whether the archive entry `name` is needed to run the FMU: its model description, the binary
+/// of each declared interface on this platform, and `resources/`. Documentation, sources and
+/// other platforms' binaries stay packed.
+fn needed(name: &str, binaries: &[PathBuf]) -> bool {
+    name == MODEL_DESCRIPTION
+        || name.starts_with("resources/")
+        || binaries.iter().any(|b| Path::new(name) == b)
+}
+
+/// Extracts what running the FMU needs (see [`needed`]) into a fresh temporary directory,
+/// within the size and count limits, refusing entries that would land outside it or are
+/// symbolic links.
+fn unpack(path: &Path, info: &ModelInfo) -> Result<tempfile::TempDir, ImportError> {
+    unpack_within(path, info, LIMITS)
+}
+
+fn unpack_within(
+    path: &Path,
+    info: &ModelInfo,
+    limits: Limits,
+) -> Result<tempfile::TempDir, ImportError> {
+    use std::io::Read;
     let corrupt = |reason: String| ImportError::CorruptArchive {
         path: path.to_owned(),
         reason,
@@ -290,11 +327,18 @@ fn unpack(path: &Path) -> Result<tempfile::TempDir, ImportError> {
         cause,
     })?;
     let mut archive = zip::ZipArchive::new(file).map_err(|e| corrupt(e.to_string()))?;
-    if archive.index_for_name(MODEL_DESCRIPTION).is_none() {
-        return Err(ImportError::MissingModelDescription {
-            path: path.to_owned(),
-        });
+    if archive.len() > limits.entries {
+        return Err(corrupt(format!(
+            "{} entries, more than this importer's limit of {}",
+            archive.len(),
+            limits.entries
+        )));
     }
+    let binaries: Vec<PathBuf> = [&info.cs_model_identifier, &info.me_model_identifier]
+        .into_iter()
+        .flatten()
+        .filter_map(|id| library_relpath(id))
+        .collect();
     let dir = tempfile::Builder::new()
         .prefix("fmi-import-")
         .tempdir()
@@ -302,9 +346,63 @@ fn unpack(path: &Path) -> Result<tempfile::TempDir, ImportError> {
             path: std::env::temp_dir(),
             cause,
         })?;
-    archive
-        .extract(dir.path())
-        .map_err(|e| corrupt(format!("cannot extract: {e}")))?;
+    let mut total = 0u64;
+    for i in 0..archive.len() {
+        let mut entry = archive
+            .by_index(i)
+            .map_err(|e| corrupt(format!("entry #{i}: {e}")))?;
+        let name = entry
+            .name()
+            .map_err(|e| corrupt(format!("entry #{i} has no readable name: {e}")))?
+            .into_owned();
+        if !needed(&name, &binaries) || entry.is_dir() {
+            continue;
+        }
+        let Some(rel) = entry.enclosed_name() else {
+            return Err(corrupt(format!(
+                "entry '{name}' points outside the archive's folder"
+            )));
+        };
+        if entry.is_symlink() {
+            return Err(corrupt(format!("entry '{name}' is a symbolic link")));
+        }
+        if entry.size() > limits.entry_bytes {
+            return Err(corrupt(format!(
+                "entry '{name}' inflates to {} bytes, more than this importer's limit of {}",
+                entry.size(),
+                limits.entry_bytes
+            )));
+        }
+        let target = dir.path().join(rel);
+        if let Some(parent) = target.parent() {
+            fs::create_dir_all(parent).map_err(|cause| ImportError::Io {
+                path: parent.to_owned(),
+                cause,
+            })?;
+        }
+        let mut out = fs::File::create(&target).map_err(|cause| ImportError::Io {
+            path: target.clone(),
+            cause,
+        })?;
+        // The declared size may lie: copy at most one byte past what is left of the limits.
+        let room = limits.entry_bytes.min(limits.total_bytes - total);
+        let written = std::io::copy(&mut (&mut entry).take(room + 1), &mut out)
+            .map_err(|e| corrupt(format!("cannot extract '{name}': {e}")))?;
+        if written > room {
+            return Err(corrupt(format!(
+                "entry '{name}' inflates past this importer's limits ({} bytes an entry, {} in \
+                 all)",
+                limits.entry_bytes, limits.total_bytes
+            )));
+        }
+        total += written;
+        #[cfg(unix)]
+        if let Some(mode) = entry.unix_mode() {
+            use std::os::unix::fs::PermissionsExt;
+            // Keep the execute bits a binary may carry; never more than the owner's.
+            let _ = fs::set_permissions(&target, fs::Permissions::from_mode(mode & 0o755));
+        }
+    }
     Ok(dir)
 }
 
@@ -369,8 +467,108 @@ fn load_libraries(
 
 #[cfg(test)]
 mod tests {
-    use super::file_uri;
-    use std::path::Path;
+    use super::*;
+    use std::io::Write;
+
+    /// A zip of `(name, bytes)` entries.
+    fn archive(dir: &Path, entries: &[(&str, Vec<u8>)]) -> PathBuf {
+        let path = dir.join("x.fmu");
+        let mut w = zip::ZipWriter::new(fs::File::create(&path).unwrap());
+        for (name, bytes) in entries {
+            w.start_file(*name, zip::write::SimpleFileOptions::default())
+                .unwrap();
+            w.write_all(bytes).unwrap();
+        }
+        w.finish().unwrap();
+        path
+    }
+
+    fn info_with_id(id: &str) -> ModelInfo {
+        ModelInfo {
+            model_name: "X".into(),
+            guid: "{x}".into(),
+            fmi_version: "2.0".into(),
+            description: None,
+            generation_tool: None,
+            cs_model_identifier: Some(id.into()),
+            cs_variable_step: false,
+            me_model_identifier: None,
+            variables: vec![],
+            default_experiment: None,
+            n_states: 0,
+            n_event_indicators: 0,
+        }
+    }
+
+    #[test]
+    fn only_what_running_needs_is_extracted() {
+        let tmp = tempfile::tempdir().unwrap();
+        let so = library_relpath("m").unwrap();
+        let so_name = so.to_string_lossy().into_owned();
+        let path = archive(
+            tmp.path(),
+            &[
+                (MODEL_DESCRIPTION, b"<x/>".to_vec()),
+                (so_name.as_str(), b"ELF".to_vec()),
+                ("binaries/win64/m.dll", vec![0; 10]),
+                ("documentation/index.html", b"<html/>".to_vec()),
+                ("sources/m.c", b"int x;".to_vec()),
+                ("resources/table.csv", b"1,2".to_vec()),
+            ],
+        );
+        let dir = unpack(&path, &info_with_id("m")).unwrap();
+        let root = dir.path();
+        assert!(root.join(MODEL_DESCRIPTION).is_file());
+        assert!(root.join(&so).is_file());
+        assert_eq!(fs::read(root.join("resources/table.csv")).unwrap(), b"1,2");
+        for skipped in ["binaries/win64", "documentation", "sources"] {
+            assert!(!root.join(skipped).exists(), "{skipped} was extracted");
+        }
+    }
+
+    #[test]
+    fn a_bomb_or_an_escape_is_refused_with_the_limit_it_broke() {
+        let tmp = tempfile::tempdir().unwrap();
+        let limits = Limits {
+            entries: 10,
+            entry_bytes: 1000,
+            total_bytes: 1500,
+        };
+        let info = info_with_id("m");
+        let text =
+            |r: Result<tempfile::TempDir, ImportError>| r.map(|_| ()).unwrap_err().to_string();
+        // 2000 zero bytes deflate to a few: the declared size is checked, then the bytes.
+        let big = archive(tmp.path(), &[("resources/zeros", vec![0; 2000])]);
+        let e = text(unpack_within(&big, &info, limits));
+        assert!(
+            e.contains("'resources/zeros' inflates to 2000 bytes, more than"),
+            "{e}"
+        );
+        let many = archive(
+            tmp.path(),
+            &[("resources/a", vec![0; 900]), ("resources/b", vec![0; 900])],
+        );
+        let e = text(unpack_within(&many, &info, limits));
+        assert!(
+            e.contains("'resources/b' inflates past this importer's limits"),
+            "{e}"
+        );
+        let entries: Vec<(String, Vec<u8>)> = (0..11)
+            .map(|i| (format!("resources/{i}"), vec![]))
+            .collect();
+        let refs: Vec<(&str, Vec<u8>)> = entries
+            .iter()
+            .map(|(n, b)| (n.as_str(), b.clone()))
+            .collect();
+        let e = text(unpack_within(&archive(tmp.path(), &refs), &info, limits));
+        assert!(
+            e.contains("11 entries, more than this importer's limit of 10"),
+            "{e}"
+        );
+        let escape = archive(tmp.path(), &[("resources/../../evil", b"x".to_vec())]);
+        let e = text(unpack_within(&escape, &info, limits));
+        assert!(e.contains("points outside the archive's folder"), "{e}");
+    }
 
     #[test]
     fn resource_uri_is_percent_encoded() {
