@@ -253,7 +253,18 @@ impl Config {
                 return Err(format!("scale factor of '{name}' must be finite"));
             }
         }
+        if let Some(tol) = self.tolerance
+            && !(tol.is_finite() && tol > 0.0 && tol < 1.0)
+        {
+            return Err(format!(
+                "tolerance must be a relative tolerance between 0 and 1 (exclusive), got {tol}"
+            ));
+        }
+        let mut names = std::collections::HashSet::new();
         for s in &self.signals {
+            if !names.insert(s.name.as_str()) {
+                return Err(format!("two signals are named '{}'", s.name));
+            }
             self.signal_of(s)?;
         }
         for a in &self.axes {
@@ -447,6 +458,25 @@ reference = "ref"
             .unwrap_err()
             .to_string();
         assert!(e.contains("step must be positive"), "{e}");
+        for tol in ["nan", "0.0", "10.0", "-1e-6", "inf"] {
+            let e = Config::from_toml(
+                &format!("tolerance = {tol}\n[fmus.a]\npath = \"a\"\n"),
+                "x.toml",
+            )
+            .unwrap_err()
+            .to_string();
+            assert!(
+                e.contains("tolerance must be a relative tolerance"),
+                "{tol}: {e}"
+            );
+        }
+        let twice = "[fmus.a]\npath = \"a\"\n[[signals]]\nname = \"r\"\ntimes = [0]\nvalues = [1]\n\
+                     [[signals]]\nname = \"r\"\ntimes = [0]\nvalues = [2]\n";
+        let e = Config::from_toml(twice, "x.toml").unwrap_err().to_string();
+        assert!(
+            e.contains("x.toml") && e.contains("two signals are named 'r'"),
+            "{e}"
+        );
         let e = Config::load(Path::new("/nonexistent/exp.toml"))
             .unwrap_err()
             .to_string();

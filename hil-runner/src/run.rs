@@ -246,6 +246,12 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     if !stop_ok {
         bail!("the stop time {stop} s must be finite and after the start time {t0} s");
     }
+    if h > stop - t0 {
+        bail!(
+            "the communication step {h} s is longer than the run from {t0} s to {stop} s: \
+             give a shorter --step or a later --stop"
+        );
+    }
     let order = opts.order.unwrap_or_else(|| cfg.order());
     let spec = SystemSpec {
         units,
@@ -624,6 +630,39 @@ mod tests {
         )
         .unwrap();
         assert!(json["error"].as_str().unwrap().contains("fmi2DoStep"));
+    }
+
+    #[test]
+    fn times_that_cannot_make_a_run_are_refused_by_name() {
+        let mut loader = FakeLoader {
+            fail_plant_at: None,
+        };
+        let dir = tempfile::tempdir().unwrap();
+        for (stop, step, want) in [
+            (
+                1e-300,
+                1e-3,
+                "the communication step 0.001 s is longer than the run",
+            ),
+            (
+                1.0,
+                2.0,
+                "the communication step 2 s is longer than the run from 0 s to 1 s",
+            ),
+            (f64::NAN, 1e-3, "must be finite"),
+            (-1.0, 1e-3, "must be finite and after the start time 0 s"),
+            (1.0, 0.0, "the communication step must be positive"),
+        ] {
+            let opts = RunOptions {
+                out_dir: Some(dir.path().join("out")),
+                stop: Some(stop),
+                step: Some(step),
+                ..Default::default()
+            };
+            let e = run(&config(), &mut loader, &opts).unwrap_err().to_string();
+            assert!(e.contains(want), "stop {stop}, step {step}: {e}");
+            assert!(!dir.path().join("out").exists(), "nothing written");
+        }
     }
 
     #[test]
