@@ -50,6 +50,9 @@ fn halving_the_solver_step_changes_angles_by_less_than_1e_4_deg() {
     let [dpsi, dphi] = max_diff_deg(&coarse, &fine);
     println!("h = {h}: max |Δψ| = {dpsi:.2e}°, max |Δφ| = {dphi:.2e}°, {events} events");
     assert!(dpsi < 1e-4 && dphi < 1e-4, "Δψ = {dpsi}°, Δφ = {dphi}°");
+    // The runs must really differ (RK4 truncation, ~1e-10° here, far above rounding): equal
+    // trajectories would mean `solver_step` is ignored.
+    assert!(dpsi > 1e-12 && dphi > 1e-12, "Δψ = {dpsi}°, Δφ = {dphi}°");
     // The sequence exercises lift-off, the azimuth stop and stick/slip.
     assert!(events >= 4, "only {events} events");
     let psi_max = coarse.iter().map(|s| s[0]).fold(f64::MIN, f64::max);
@@ -135,8 +138,10 @@ fn model_exchange_with_dopri_agrees_with_cs_step() {
         "ME vs CS: max |Δψ| = {:.2e}°, max |Δφ| = {:.2e}°, {stats:?}",
         max[0], max[1]
     );
+    // Both sides are far more accurate than 1e-3°: the CS step's RK4 error at 1 ms is ~1.6e-10°
+    // (params.rs) and DOPRI runs at rtol 1e-10; measured 1.8e-10°, so 1e-9° leaves a 5x margin.
     assert!(
-        max[0] <= 1e-3 && max[1] <= 1e-3,
+        max[0] <= 1e-9 && max[1] <= 1e-9,
         "Δψ = {}°, Δφ = {}°",
         max[0],
         max[1]

@@ -136,6 +136,19 @@ fn u1_0455_just_holds_the_body_at_minus_45_deg() {
     // The only event: the azimuth breaking away under the main motor's reaction torque.
     assert_eq!(plant.event_count(), 1);
     assert_ne!(plant.x[idx::PHI], 0.0);
+
+    // The balance on the plant itself: without friction and without the azimuth coupling
+    // (K = 0 keeps φ at rest), the 2e-5 N·m surplus lifts the body just off the stop, to
+    // cos ψ = τ1(0.455)/τ_g = 0.050225175/0.071, ψ = −44.97649°.
+    let mut plant = Plant::new(Params {
+        C_psi: 0.0,
+        K: 0.0,
+        ..Params::default()
+    });
+    plant.inputs.u1 = 0.455;
+    run(&mut plant, 0.0, 20.0);
+    let psi = plant.x[idx::PSI].to_degrees();
+    assert!((psi + 44.97649).abs() < 1e-4, "ψ = {psi}°");
 }
 
 /// u at which τ1(u) = τ_g cos 45° + C (body on the lower stop starts to rise).
@@ -151,6 +164,20 @@ fn lifts_off(params: Params, u1: f64) -> bool {
     plant.x[idx::PSI] > -45.0 * DEG
 }
 
+/// The lift-off input of the plant itself, bisected to 5e-8 inside [lo, hi].
+fn plant_lift_off(params: &Params, mut lo: f64, mut hi: f64) -> f64 {
+    assert!(!lifts_off(params.clone(), lo) && lifts_off(params.clone(), hi));
+    for _ in 0..20 {
+        let mid = 0.5 * (lo + hi);
+        if lifts_off(params.clone(), mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
 #[test]
 fn lift_off_threshold_accounts_for_stiction() {
     let p = Params::default();
@@ -159,9 +186,21 @@ fn lift_off_threshold_accounts_for_stiction() {
     assert!((u_star - 0.46995).abs() < 1e-4, "u* = {u_star}");
     assert!(!lifts_off(p.clone(), u_star - 0.002));
     assert!(lifts_off(p.clone(), u_star + 0.002));
+    // The plant's own threshold is the closed form (measured within 3e-8): a stiction level
+    // off by 1 % (2e-5 N·m) would move it by 1.5e-4.
+    let u_plant = plant_lift_off(&p, 0.45, 0.5);
+    assert!(
+        (u_plant - u_star).abs() < 1e-6,
+        "plant lifts off at {u_plant}, u* = {u_star}"
+    );
     let frictionless = Params { C_psi: 0.0, ..p };
     let u0 = lift_off_threshold(&frictionless);
     assert!((0.45..0.46).contains(&u0), "u0 = {u0}");
+    let u0_plant = plant_lift_off(&frictionless, 0.45, 0.46);
+    assert!(
+        (u0_plant - u0).abs() < 1e-6,
+        "plant lifts off at {u0_plant}, u0 = {u0}"
+    );
     assert!(!lifts_off(frictionless.clone(), 0.45));
     assert!(lifts_off(frictionless, 0.46));
 }

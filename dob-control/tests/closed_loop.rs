@@ -5,6 +5,7 @@
 mod scenario;
 
 use ce150_physics::Params;
+use dob_control::actuator::Propeller;
 use dob_control::{ControllerParams, Mode};
 use scenario::{Figures, figures, liftoff_phi_excursion_deg, simulate, summary};
 
@@ -141,7 +142,24 @@ fn quantized_azimuth_meets_the_target_in_every_segment() {
 #[test]
 fn pd_shows_the_gravity_offset_and_pid_runs() {
     let (dob, _) = run("dob", ControllerParams::default(), Params::default());
-    let (pd, _) = run("pd", with_mode(Mode::Pd), Params::default());
+    let c = with_mode(Mode::Pd);
+    let tr = simulate(c, Params::default());
+    let pd = figures(&tr);
+    println!("{}", summary("pd", &pd));
+    // End of segment 1 (t = 14.999 s): the body rests on the stop (observer held, v̂ = 0) and
+    // the prefiltered reference has settled at −20° (ẏ_ref = ÿ_ref = 0). The pd law is then
+    // τ = a_N q̈_des = a_N k k1 (y_ref − ψ), no gravity or observer term, and u1 its
+    // propeller inverse (no command low-pass outside dob; ramp long done; T_c = 0 on ψ).
+    let i = 14_999;
+    let p = c.psi;
+    let want =
+        Propeller::main(c.a1, c.b1).inverse(p.a_n * p.k * p.k1 * (-20f64.to_radians() - tr.psi[i]));
+    assert!(
+        (tr.psi[i] - (-45f64).to_radians()).abs() < 1e-9,
+        "psi {}",
+        tr.psi[i]
+    );
+    assert!((tr.u1[i] - want).abs() < 1e-9, "u1 {} vs {want}", tr.u1[i]);
     // PD leaves gravity τ_g cos ψ to its stiffness a k k1 = 0.0326 N·m/rad: at the first
     // target (−20°) that alone is an offset of 0.067/0.0326 rad ≫ the 25° step, so the
     // body never lifts off (error = 100 % of the step) — far above the DOB's figure.
@@ -182,7 +200,21 @@ fn dob_has_the_lowest_iae_under_plant_mismatch() {
 
 #[test]
 fn paper_preset_runs_and_its_azimuth_does_not_settle() {
-    let (paper, _) = run("paper", ControllerParams::paper(), Params::default());
+    let tr = simulate(ControllerParams::paper(), Params::default());
+    let paper = figures(&tr);
+    println!("{}", summary("paper", &paper));
     // The paper's azimuth gains are unstable with the side motor's lag (margins test).
     assert!(paper.phi.worst_sse() > 20.0, "{paper:?}");
+    // Not settling must mean a swing, not a body that never moved: the azimuth oscillates
+    // about each reference (measured: stop to stop, ≈ 22 error sign changes per segment).
+    assert!(
+        paper.phi.max - paper.phi.min > 180f64.to_radians(),
+        "{paper:?}"
+    );
+    for seg in 0..4 {
+        let rows = seg * 15_000..(seg + 1) * 15_000;
+        let e: Vec<f64> = rows.map(|i| tr.phi[i] - tr.phi_ref[i]).collect();
+        let changes = e.windows(2).filter(|w| w[0] * w[1] < 0.0).count();
+        assert!(changes >= 10, "segment {}: {changes} sign changes", seg + 1);
+    }
 }

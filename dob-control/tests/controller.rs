@@ -80,7 +80,7 @@ fn observer_is_not_wound_up_by_long_saturation() {
     let (a, load) = (0.002, 0.0115);
     let mut c = Controller::new(p).unwrap();
     let (mut q, mut v) = (0.0, 0.0);
-    let (mut saturated_for, mut peak) = (0usize, 0.0_f64);
+    let (mut saturated_for, mut checked, mut peak) = (0usize, 0usize, 0.0_f64);
     for k in 0..30_000 {
         let out = c.sample(&Measurements {
             psi_ref: 0.0,
@@ -90,7 +90,10 @@ fn observer_is_not_wound_up_by_long_saturation() {
         });
         if out.u2.abs() >= 0.15 {
             saturated_for += 1;
-            if k > 2000 {
+            // Double observer pole −5 (l1 = 25, l2 = 10): the estimate's residual
+            // (1 + 5t)e^{−5t} is 1.7 % of d at 1.2 s.
+            if k > 1200 {
+                checked += 1;
                 assert!(
                     (out.tau_dis_hat_phi - load).abs() < 0.05 * load,
                     "t={}: {}",
@@ -105,6 +108,11 @@ fn observer_is_not_wound_up_by_long_saturation() {
     assert!(
         saturated_for > 2000,
         "the test must actually saturate ({saturated_for} samples)"
+    );
+    // Saturated for ≈ 2.4 s: the convergence check must have seen a good part of it.
+    assert!(
+        checked > 500,
+        "only {checked} saturated samples after 1.2 s were checked"
     );
     assert!(
         peak < 95.0 * DEG,
@@ -174,6 +182,68 @@ fn state_round_trip_is_bit_identical_and_reset_restarts() {
     c.reset();
     let again: Vec<_> = (0..50).map(|k| c.sample(&m(k))).collect();
     assert_eq!(first, again);
+}
+
+/// Runs `m(k)` for k in 0..`until` on a controller with `p`, saves its state at `save_at` and
+/// restores it into a fresh controller, which must then produce the same outputs bit for bit.
+/// The fresh controller holds default values in every entry `set_state_vector` might skip.
+#[track_caller]
+fn assert_round_trip(
+    p: ControllerParams,
+    m: impl Fn(usize) -> Measurements,
+    save_at: usize,
+    until: usize,
+) {
+    let mut c = Controller::new(p).unwrap();
+    for k in 0..save_at {
+        c.sample(&m(k));
+    }
+    let saved = c.state_vector();
+    let a: Vec<_> = (save_at..until).map(|k| c.sample(&m(k))).collect();
+    let mut restored = Controller::new(p).unwrap();
+    restored.set_state_vector(&saved).unwrap();
+    let b: Vec<_> = (save_at..until).map(|k| restored.sample(&m(k))).collect();
+    assert_eq!(a, b);
+    assert_eq!(restored.state_vector(), c.state_vector());
+}
+
+#[test]
+fn state_round_trip_mid_rest_and_with_a_pid_integral() {
+    // Azimuth held 0.5° short of its reference (t_rest = 0.2 s) for 0.4 s, saved at 0.3 s
+    // while at rest, then moving: the rest counter decides whether the Coulomb term is
+    // integrated, and the breakaway restores the observer snapshot taken before the rest.
+    let d = ControllerParams::default();
+    assert_round_trip(
+        d,
+        |k| Measurements {
+            psi_ref: 0.0,
+            phi_ref: 0.0,
+            psi: 0.0,
+            phi: -0.5 * DEG
+                + if k < 400 {
+                    0.0
+                } else {
+                    1e-4 * (k - 399) as f64
+                },
+        },
+        300,
+        600,
+    );
+    // PID with a tracking error on both axes: the integral drives the output.
+    assert_round_trip(
+        ControllerParams {
+            mode: Mode::Pid,
+            ..d
+        },
+        |k| Measurements {
+            psi_ref: -20.0 * DEG,
+            phi_ref: 45.0 * DEG,
+            psi: -40.0 * DEG + 1e-4 * k as f64,
+            phi: 2e-4 * k as f64,
+        },
+        200,
+        400,
+    );
 }
 
 #[test]

@@ -49,6 +49,16 @@ fn default_tuning_has_at_least_40_degrees_in_every_mode() {
             (d.phi, LoopPlant::azimuth()),
         ] {
             let m = loop_margins(&axis, mode, d.ts, &plant);
+            // PM and GM start at +∞ (crossover NaN) when no crossover is found: a loop whose
+            // gain never crosses 1, or whose phase never crosses −180°, would pass the bounds.
+            assert!(
+                m.crossover_rad_s.is_finite() && m.crossover_rad_s > 0.0,
+                "{mode:?}: no gain crossover {m:?}"
+            );
+            assert!(
+                m.gain_margin_db.is_finite(),
+                "{mode:?}: no phase crossover {m:?}"
+            );
             assert!(
                 m.phase_margin_deg >= 40.0,
                 "{mode:?}: PM {}",
@@ -76,6 +86,17 @@ fn default_dob_stays_stable_off_level_flight() {
         let m = loop_margins(&d.psi, Mode::Dob, d.ts, &with_ff);
         assert!(
             m.spectral_radius < 1.0 && m.phase_margin_deg > 25.0,
+            "psi0 {psi0}: {m:?}"
+        );
+        // The margins must come from real crossovers, not their +∞ start values. Above level
+        // flight the plant is unstable and the loop only conditionally stable: its gain
+        // margin is a reduction margin (< 0 dB), so only its distance from 0 dB is bounded.
+        assert!(
+            m.crossover_rad_s.is_finite() && m.crossover_rad_s > 0.0,
+            "psi0 {psi0}: no gain crossover {m:?}"
+        );
+        assert!(
+            m.gain_margin_db.is_finite() && m.gain_margin_db.abs() > 3.0,
             "psi0 {psi0}: {m:?}"
         );
     }

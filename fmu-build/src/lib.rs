@@ -498,9 +498,12 @@ mod tests {
         let src = render(&md).unwrap();
         let html = variables_html(&md);
         assert!(html.contains("<td><code>k</code></td><td>parameter</td><td>tunable</td><td>Real</td><td></td><td>2.5</td><td>gain &amp; more</td>"), "{html}");
+        // Rows by causality, stable within one: x (output), k, mode (parameters), then the local
+        // der(x), which the XML lists second, so only the sort puts it last.
+        let row = |name: &str| html.find(&format!("<code>{name}</code>")).unwrap();
         assert!(
-            html.find("<code>x</code>").unwrap() < html.find("<code>k</code>").unwrap(),
-            "outputs before parameters"
+            row("x") < row("k") && row("k") < row("mode") && row("mode") < row("der(x)"),
+            "outputs, parameters, locals: {html}"
         );
         assert!(src.contains("pub const DER_X_: u32 = 1;"));
         assert!(src.contains("pub const STATE_NAMES: [&str; 1] = [\"x\"];"));

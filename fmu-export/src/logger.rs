@@ -143,9 +143,13 @@ mod tests {
         l.set_debug_logging(true, vec![LOG_EVENTS.into()]);
         // turning a category on while all were on keeps logging on, now for that one only
         assert!(l.enabled(LOG_EVENTS));
+        assert!(!l.enabled(LOG_CALLS) && !l.log_calls() && !l.enabled(LOG_STATUS_WARNING));
         l.set_debug_logging(false, vec![LOG_EVENTS.into()]);
         assert!(!l.enabled(LOG_EVENTS));
+        // all on again, so that switching everything off has something to switch off
+        l.set_debug_logging(true, vec![]);
+        assert!(l.enabled(LOG_CALLS) && l.log_calls() && l.enabled(LOG_EVENTS));
         l.set_debug_logging(false, vec![]);
-        assert!(!l.enabled(LOG_CALLS));
+        assert!(!l.enabled(LOG_CALLS) && !l.log_calls() && !l.enabled(LOG_EVENTS));
     }
 }

@@ -37,6 +37,17 @@ fn logs(instance: &str) -> Vec<String> {
         .collect()
 }
 
+/// Level of each record of `instance` containing `needle` (fmi-sys maps fmi2Error and
+/// fmi2Fatal to `Error`, fmi2Warning to `Warn`, fmi2OK to `Info`).
+fn levels(instance: &str, needle: &str) -> Vec<log::Level> {
+    LOG.lock()
+        .unwrap()
+        .iter()
+        .filter(|(t, _, m)| t == instance && m.contains(needle))
+        .map(|(_, l, _)| *l)
+        .collect()
+}
+
 fn callbacks() -> fmi2CallbackFunctions {
     static INIT: OnceLock<()> = OnceLock::new();
     INIT.get_or_init(|| {
@@ -126,15 +137,21 @@ fn cs_step_matches_the_exact_solution() {
     let c = ready("exact");
     assert_eq!(set(c, VR_U, 3.0), fmi2OK);
     let (h, k, u) = (0.01, 2.0, 3.0);
-    let mut x = 1.0f64;
+    // x' = −k x + u, x(0) = 1: x(t) = u/k + (1 − u/k) e^{−k t}, at every communication point.
+    let exact = |t: f64| u / k + (1.0 - u / k) * (-k * t).exp();
     for i in 0..100 {
         // SAFETY: live instance.
         assert_eq!(unsafe { fmi2DoStep(c, i as f64 * h, h, 1) }, fmi2OK);
-        x = u / k + (x - u / k) * (-k * h).exp();
+        let t = (i + 1) as f64 * h;
+        let x = get(c, VR_X);
+        assert!(
+            (x - exact(t)).abs() < 1e-12,
+            "t = {t}: x = {x}, exact {}",
+            exact(t)
+        );
     }
-    let expect = u / k + (1.0 - u / k) * (-k * 1.0f64).exp();
+    let expect = exact(1.0);
     assert!((get(c, VR_X) - expect).abs() < 1e-12);
-    assert!((x - expect).abs() < 1e-12);
     let mut t = 0.0;
     // SAFETY: live instance.
     unsafe {
@@ -268,6 +285,11 @@ fn panic_in_the_model_is_fatal_not_an_abort() {
             "panic",
             &["fmi2DoStep", "panic", "model failure injected at t = 0"],
         );
+        // logged with fmi2Fatal (fmi-sys: Error), not as a debug or warning message
+        assert_eq!(
+            levels("panic", "model failure injected"),
+            [log::Level::Error]
+        );
         assert_eq!(fmi2Reset(c), fmi2Error, "nothing but free after fatal");
         fmi2FreeInstance(c);
     }
@@ -352,11 +374,20 @@ fn model_exchange_sequence() {
             fmi2GetNominalsOfContinuousStates(c, nom.as_mut_ptr(), 1),
             fmi2OK
         );
+        assert_eq!(nom, [1.0], "the model's nominal (Model's default)");
         assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
         assert_eq!(fmi2ExitInitializationMode(c), fmi2OK);
+        let events = || {
+            let (mut n, vr) = (-1, VR_EVENTS);
+            assert_eq!(fmi2GetInteger(c, &vr, 1, &mut n), fmi2OK);
+            n
+        };
+        assert_eq!(events(), 0);
         let mut info = fmi2EventInfo::default();
         assert_eq!(fmi2NewDiscreteStates(c, &mut info), fmi2OK);
         assert_eq!(info.newDiscreteStatesNeeded, 0);
+        // the model's update ran exactly once (the test model counts its event iterations)
+        assert_eq!(events(), 1);
         assert_eq!(fmi2EnterContinuousTimeMode(c), fmi2OK);
         let x = [0.8];
         assert_eq!(fmi2SetContinuousStates(c, x.as_ptr(), 1), fmi2OK);
@@ -389,8 +420,14 @@ fn debug_logging_categories() {
     let c = instantiate("cats", fmi2CoSimulation, GUID);
     let cat = [c"logCalls".as_ptr()];
     let bad = [c"noSuchCategory".as_ptr()];
+    let events = [c"logEvents".as_ptr()];
     // SAFETY: live instance, arrays of the given lengths.
     unsafe {
+        // debug logging on for logEvents only: calls are not logged
+        assert_eq!(fmi2SetDebugLogging(c, 1, 1, events.as_ptr()), fmi2OK);
+        assert_eq!(fmi2Reset(c), fmi2OK);
+        let l = logs("cats");
+        assert!(!l.iter().any(|m| m.contains("fmi2Reset")), "{l:?}");
         assert_eq!(fmi2SetDebugLogging(c, 1, 1, cat.as_ptr()), fmi2OK);
         assert_eq!(fmi2Reset(c), fmi2OK);
         has("cats", &["fmi2Reset"]);
@@ -419,4 +456,9 @@ fn parallel_instances_give_identical_results() {
         .collect();
     let r: Vec<u64> = handles.into_iter().map(|h| h.join().unwrap()).collect();
     assert!(r.windows(2).all(|w| w[0] == w[1]));
+    // and right: x(1) = u/k + (1 − u/k) e^{−k} for u = 0.7, k = 2, x(0) = 1
+    let (u, k) = (0.7, 2.0);
+    let exact = u / k + (1.0 - u / k) * (-k * 1.0f64).exp();
+    let x = f64::from_bits(r[0]);
+    assert!((x - exact).abs() < 1e-12, "x(1) = {x}, exact {exact}");
 }

@@ -233,6 +233,8 @@ fmu_export::export_fmu!(CE150Plant);
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ce150_physics::{idx, physics};
+    use fmu_export::Causality;
 
     #[test]
     fn every_variable_of_the_xml_is_served() {
@@ -261,6 +263,75 @@ mod tests {
                     .name,
                 name
             );
+        }
+
+        // Inputs, states, derivatives and outputs come from the plant (above they were only
+        // finite, mostly 0).
+        for (r, u) in [
+            (vr::U1, 0.3),
+            (vr::U2, -0.2),
+            (vr::D_PSI, 1e-3),
+            (vr::D_PHI, -2e-3),
+        ] {
+            m.set_real(r, u).unwrap();
+            assert_eq!(m.get_real(r), u);
+        }
+        // Distinct values inside the stops, so a value reference served from the wrong state
+        // shows; both axes moving, so they slide and every derivative is nonzero.
+        let x: [f64; N_STATES] = std::array::from_fn(|i| 0.1 * (i + 1) as f64);
+        m.set_states(&x);
+        m.plant.reinit_modes();
+        assert_eq!(m.plant.x, x, "sliding inside the stops keeps the state");
+        for (i, r) in STATE_VRS.iter().enumerate() {
+            assert_eq!(m.get_real(*r), x[i], "state {}", md::STATE_NAMES[i]);
+        }
+        // The variable the XML's `derivative` attributes name for each state, in state order.
+        let der_vrs = [
+            vr::PSI_DOT,
+            vr::DER_PSI_DOT_,
+            vr::PHI_DOT,
+            vr::DER_PHI_DOT_,
+            vr::OMEGA1_DOT,
+            vr::DER_OMEGA1_DOT_,
+            vr::OMEGA2_DOT,
+            vr::DER_OMEGA2_DOT_,
+            vr::DER_X_R_,
+        ];
+        let mut dx = [0.0; N_STATES];
+        m.plant.derivatives(&mut dx);
+        for (i, r) in der_vrs.iter().enumerate() {
+            assert_ne!(dx[i], 0.0, "derivative {i} is zero in this state");
+            assert_eq!(
+                m.get_real(*r),
+                dx[i],
+                "derivative of {}",
+                md::STATE_NAMES[i]
+            );
+        }
+        let mut me = [0.0; N_STATES];
+        m.derivatives(&mut me);
+        assert_eq!(me, dx, "fmi2GetDerivatives and the der(·) variables agree");
+        let p = Params::default();
+        let torques = [
+            (vr::TAU1, physics::tau1(&p, x[idx::OMEGA1])),
+            (vr::TAU2, physics::tau2(&p, x[idx::OMEGA2])),
+            (vr::TAU_R, physics::tau_r(&p, 0.3, x[idx::X_R])),
+        ];
+        for (r, tau) in torques {
+            assert_ne!(tau, 0.0);
+            assert_eq!(m.get_real(r), tau, "vr {r}");
+        }
+        // Nothing computed is left unchecked.
+        for v in md::VARIABLES.iter() {
+            if matches!(v.causality, Causality::Output | Causality::Local) {
+                assert!(
+                    STATE_VRS.contains(&v.vr)
+                        || der_vrs.contains(&v.vr)
+                        || torques.iter().any(|(r, _)| *r == v.vr),
+                    "{} is not checked",
+                    v.name
+                );
+            }
         }
     }
 }

@@ -215,6 +215,7 @@ pub fn experiment(args: &ExperimentArgs) -> Result<(Config, RunOptions)> {
         sets,
         progress: true,
         flush_each_row: false,
+        stop_on_signal: true,
     };
     Ok((cfg, opts))
 }
@@ -268,11 +269,17 @@ pub fn simulate(args: &SimulateArgs) -> Result<i32> {
         outcome.files.len(),
         args.exp.out.display()
     );
-    Ok(if outcome.metrics.error.is_some() {
-        2
-    } else {
-        0
-    })
+    Ok(exit_code(&outcome.metrics))
+}
+
+/// 0 for a complete run; 128 + the signal for one a signal stopped (the shell's convention);
+/// 2 for any other early stop.
+fn exit_code(m: &RunMetrics) -> i32 {
+    match (&m.error, crate::hil::signals::pending()) {
+        (None, _) => 0,
+        (Some(_), Some(sig)) => 128 + sig,
+        (Some(_), None) => 2,
+    }
 }
 
 /// `compare`; returns the exit status.
@@ -299,6 +306,9 @@ pub fn compare(args: &CompareArgs) -> Result<i32> {
         let outcome = run::run(&cfg, &mut loader, &o).with_context(|| format!("mode {label}"))?;
         not_started(&outcome).with_context(|| format!("mode {label}"))?;
         results.push((label, outcome));
+        if crate::hil::signals::pending().is_some() {
+            break; // the modes that ran are written; the rest are not started
+        }
     }
     let doc: BTreeMap<&str, &RunMetrics> = results.iter().map(|(l, o)| (*l, &o.metrics)).collect();
     std::fs::create_dir_all(&args.exp.out)?;
@@ -315,8 +325,11 @@ pub fn compare(args: &CompareArgs) -> Result<i32> {
             eprintln!("{line}");
         }
     }
-    let failed = results.iter().any(|(_, o)| o.metrics.error.is_some());
-    Ok(if failed { 2 } else { 0 })
+    Ok(results
+        .iter()
+        .map(|(_, o)| exit_code(&o.metrics))
+        .max()
+        .unwrap_or(0))
 }
 
 /// A human-readable summary of a model description.

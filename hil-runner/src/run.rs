@@ -14,6 +14,7 @@ use crate::system::{Order, StartValue, System, SystemSpec};
 use anyhow::{Context, Result, anyhow, bail};
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -40,6 +41,9 @@ pub struct RunOptions {
     /// Write every CSV row through to the file at once (HIL: a killed process loses at
     /// most the last period).
     pub flush_each_row: bool,
+    /// End the run at the next row on SIGINT/SIGTERM (with its results, metrics and the FMUs'
+    /// temporary folders cleaned up). Off where a unit handles the signals itself (HIL).
+    pub stop_on_signal: bool,
 }
 
 /// What a run produced. `metrics.error` is set when it stopped early.
@@ -176,6 +180,7 @@ struct Progress {
     shown: bool,
     t0: f64,
     h: f64,
+    rows: u64,
 }
 
 impl Progress {
@@ -196,10 +201,17 @@ impl Progress {
             shown: false,
             t0,
             h,
+            rows: 0,
         }
     }
 
+    /// Called every row; draws every thousandth (a clock read per step would cost more than
+    /// the master's own work).
     fn update(&mut self, t: f64) {
+        self.rows += 1;
+        if !self.rows.is_multiple_of(1000) {
+            return;
+        }
         if self.enabled && !self.shown && self.started.elapsed() > Duration::from_secs(1) {
             self.bar
                 .set_draw_target(indicatif::ProgressDrawTarget::stderr());
@@ -281,7 +293,18 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     let mut progress = Progress::new(opts.progress, plan.steps(), t0, h);
     let started = Instant::now();
     sink.flush_each_row = opts.flush_each_row;
-    let result = system.run(plan, &mut sink, &mut |t| progress.update(t));
+    if opts.stop_on_signal {
+        crate::hil::signals::install().context("installing the SIGINT/SIGTERM handler")?;
+    }
+    let result = system.run(plan, &mut sink, &mut |t| {
+        progress.update(t);
+        match crate::hil::signals::pending() {
+            Some(sig) if opts.stop_on_signal => {
+                ControlFlow::Break(format!("stopped by {}", crate::hil::signals::name(sig)))
+            }
+            _ => ControlFlow::Continue(()),
+        }
+    });
     // Release the units (FMU instances, hardware) at once: a hardware unit's safe state
     // must not wait for metrics and plots.
     drop(system);

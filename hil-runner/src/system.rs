@@ -14,6 +14,7 @@ use crate::results::ResultSink;
 use crate::scenario::Source;
 use std::collections::HashMap;
 use std::fmt;
+use std::ops::ControlFlow;
 
 /// Largest number of output→input sweeps during initialization.
 pub const INIT_SWEEPS: usize = 4;
@@ -131,6 +132,9 @@ pub enum RunError {
     },
     #[error("writing results: {0}")]
     Record(#[from] std::io::Error),
+    /// The caller stopped the run after the row of `time` (see [`System::run`]).
+    #[error("{reason} at t = {time} s")]
+    Stopped { reason: String, time: f64 },
 }
 
 /// What a finished run did.
@@ -1034,13 +1038,15 @@ impl System {
     }
 
     /// Runs `plan` (from [`System::plan`]), recording one row at t0 and after every step.
-    /// A unit's request to end the simulation ends the run normally, at its time. Results
-    /// recorded so far are flushed whatever happens; units are terminated after a complete run.
+    /// A unit's request to end the simulation ends the run normally, at its time. `progress`
+    /// sees the time of every row; its `Break(reason)` stops the run there (a signal, say) as
+    /// [`RunError::Stopped`]. Results recorded so far are flushed whatever happens; units are
+    /// terminated after a complete run.
     pub fn run(
         &mut self,
         plan: StepPlan,
         sink: &mut ResultSink,
-        progress: &mut dyn FnMut(f64),
+        progress: &mut dyn FnMut(f64) -> ControlFlow<String>,
     ) -> Result<RunStats, RunError> {
         let result = self.run_inner(plan, sink, progress);
         let flushed = sink.flush();
@@ -1053,7 +1059,7 @@ impl System {
         &mut self,
         plan: StepPlan,
         sink: &mut ResultSink,
-        progress: &mut dyn FnMut(f64),
+        progress: &mut dyn FnMut(f64) -> ControlFlow<String>,
     ) -> Result<RunStats, RunError> {
         let t0 = plan.t0;
         self.initialize(t0, plan.end())?;
@@ -1091,8 +1097,11 @@ impl System {
             self.record(t_next, sink)?;
             stats.rows += 1;
             stats.end_time = t_next;
-            if i % 1000 == 999 {
-                progress(t_next);
+            if let ControlFlow::Break(reason) = progress(t_next) {
+                return Err(RunError::Stopped {
+                    reason,
+                    time: t_next,
+                });
             }
         }
         for unit in &mut self.units {

@@ -330,3 +330,68 @@ fn info_reads_the_model_description_only() {
         );
     });
 }
+
+#[test]
+fn sigint_ends_a_simulation_with_its_results_and_no_leftovers() {
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("sigint");
+        let fmu = dir.join("probe.fmu");
+        zip_dir(probe, &fmu);
+        // Its own temporary folder, to see that the unpacked FMU is removed.
+        let tmp = dir.join("tmp");
+        std::fs::create_dir_all(&tmp).unwrap();
+        let cfg = dir.join("long.toml");
+        std::fs::write(
+            &cfg,
+            format!(
+                "stop_time = 100000.0\nstep = 0.001\nrecord = [\"probe.x\"]\n[fmus.probe]\npath = \"{}\"\n",
+                fmu.display()
+            ),
+        )
+        .unwrap();
+        let out_dir = dir.join("out");
+        let child = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+            .args([
+                "simulate",
+                "--config",
+                cfg.to_str().unwrap(),
+                "--no-plot",
+                "--out",
+            ])
+            .arg(&out_dir)
+            .env("TMPDIR", &tmp)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let csv = out_dir.join("results.csv");
+        let started = std::time::Instant::now();
+        while std::fs::metadata(&csv).map_or(0, |m| m.len()) < 100_000 {
+            assert!(started.elapsed().as_secs() < 60, "the run never got going");
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        let sent = Command::new("kill")
+            .args(["-s", "INT", &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(sent.success());
+        let out = child.wait_with_output().unwrap();
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(130), "128 + SIGINT: {err}");
+        assert!(
+            err.contains("the run stopped early: stopped by SIGINT at t = "),
+            "{err}"
+        );
+        // Every row is whole (the last one too), and metrics.json covers what ran.
+        let r = rows(&csv);
+        let (t_last, _) = *r.last().unwrap();
+        assert!(t_last > 0.0 && t_last < 100000.0);
+        let m: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out_dir.join("metrics.json")).unwrap())
+                .unwrap();
+        let e = m["error"].as_str().unwrap();
+        assert_eq!(e, format!("stopped by SIGINT at t = {t_last} s"));
+        let left: Vec<_> = std::fs::read_dir(&tmp).unwrap().collect();
+        assert!(left.is_empty(), "temporary folders left: {left:?}");
+    });
+}

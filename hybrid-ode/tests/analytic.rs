@@ -300,5 +300,10 @@ fn blow_up_is_an_error_not_a_hang() {
     let mut x = [1.0];
     let mut sys = Ode::new(1, |_, x, dx| dx[0] = x[0] * x[0]);
     let r = FixedStepRk4::new(0.01).integrate(&mut sys, 0.0, 2.0, &mut x);
-    assert!(matches!(r, Err(SolverError::NonFinite { .. })), "{r:?}");
+    // RK4 tracks 1/(1 − t) to 1 % up to t = 0.99; past the pole each step raises x to the 16th
+    // power, so the overflow comes within a few steps after t = 1 (t = 1.03), never before.
+    match r {
+        Err(SolverError::NonFinite { t, .. }) => assert!(t > 1.0 && t <= 1.05, "t = {t}"),
+        other => panic!("expected a non-finite error, got {other:?}"),
+    }
 }

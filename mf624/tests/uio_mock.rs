@@ -4,10 +4,10 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use mf624::Mf624;
 use mf624::bus::{Bar, BusError, RegisterBus};
 use mf624::regs::{bar0, gpioc};
 use mf624::uio::{UioBus, UioError, find_mf624, page_size, read_device_info};
+use mf624::{CardOptions, IrcCountMode, IrcSetup, Mf624};
 
 /// (offset, size) per map; offsets are deliberately not page-aligned, like the real BARs.
 const MAPS: [(u64, u64); 3] = [(0x400, 0x1000), (0x9A0, 0x1000), (0xC80, 0x1000)];
@@ -127,7 +127,34 @@ fn accesses_are_bounded_by_the_window() {
 #[test]
 fn driver_init_over_the_mmapped_file() {
     let m = healthy();
-    let mut dev = Mf624::new(UioBus::open(&m.sysfs, &m.dev).unwrap());
+    // IRCCTRL pre-filled with 0xFF, so only a real write of the configured word leaves the
+    // value checked below.
+    let mut bytes = fs::read(&m.dev).unwrap();
+    bytes[file_pos(2, 0x6C)..][..4].fill(0xFF);
+    fs::write(&m.dev, &bytes).unwrap();
+    // One byte per channel (bits 8n+7..8n): MODE [1:0], BLOCK [3:2] = 00 counting, RESET [6:4]
+    // = 000, FILTER [7]. Channel 0 quadrature; 1 rising edges + filter = 0x81; 2 falling edges
+    // = 0x02; 3 both edges = 0x03.
+    let irc = [
+        IrcSetup::default(),
+        IrcSetup {
+            mode: IrcCountMode::RisingEdges,
+            filter: true,
+        },
+        IrcSetup {
+            mode: IrcCountMode::FallingEdges,
+            filter: false,
+        },
+        IrcSetup {
+            mode: IrcCountMode::BothEdges,
+            filter: false,
+        },
+    ];
+    let options = CardOptions {
+        irc,
+        ..CardOptions::default()
+    };
+    let mut dev = Mf624::with_options(UioBus::open(&m.sysfs, &m.dev).unwrap(), options);
     dev.init().unwrap();
     let bytes = fs::read(&m.dev).unwrap();
     for ch in 0..8 {
@@ -141,8 +168,9 @@ fn driver_init_over_the_mmapped_file() {
         bytes[file_pos(0, bar0::GPIOC)..][..4],
         (gpioc::BASE | gpioc::DACEN).to_le_bytes()
     );
-    // The last IRCCTRL write (quadrature, counting) is what the file holds.
-    assert_eq!(bytes[file_pos(2, 0x6C)..][..4], [0; 4]);
+    // The last IRCCTRL write (the configured modes, counting) is what the file holds.
+    assert_eq!(bytes[file_pos(2, 0x6C)..][..4], [0x00, 0x81, 0x02, 0x03]);
+    assert_eq!(dev.ircctrl_shadow(), 0x0302_8100);
     dev.safe_shutdown().unwrap();
     let bytes = fs::read(&m.dev).unwrap();
     assert_eq!(

@@ -58,5 +58,26 @@ mod tests {
         let one = steal_time(Some(0)).unwrap();
         let all = steal_time(None).unwrap();
         assert!(one <= all, "{one:?} of CPU 0 exceeds {all:?} of all CPUs");
+        // Against /proc/stat read by hand around the call: the steal count can only grow in
+        // between, so the result lies in [before, after] (half a tick of rounding allowed).
+        // `cpu` line: label user nice system idle iowait irq softirq steal (proc(5)).
+        let ticks = || -> u128 {
+            let stat = std::fs::read_to_string("/proc/stat").unwrap();
+            let line = stat.lines().find(|l| l.starts_with("cpu ")).unwrap();
+            line.split_whitespace().nth(8).unwrap().parse().unwrap()
+        };
+        // SAFETY: sysconf takes a constant and returns a number.
+        let hz = u128::try_from(unsafe { libc::sysconf(libc::_SC_CLK_TCK) }).unwrap();
+        let ns = |t: u128| t * 1_000_000_000 / hz;
+        let before = ticks();
+        let got = steal_time(None).unwrap().as_nanos();
+        let after = ticks();
+        let half_tick = ns(1) / 2;
+        assert!(
+            ns(before) <= got + half_tick && got <= ns(after) + half_tick,
+            "steal_time {got} ns outside /proc/stat's [{}, {}] ns ({hz} ticks/s)",
+            ns(before),
+            ns(after)
+        );
     }
 }

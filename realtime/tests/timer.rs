@@ -157,11 +157,24 @@ fn virtual_clock_does_not_add_latency_to_a_passed_deadline() {
     assert_eq!(clock.sleeps(), 2);
 }
 
+/// Busy-waits on CLOCK_MONOTONIC until `until_ns`: a compute time with a guaranteed minimum.
+fn spin_until(until_ns: u64) {
+    let mut clock = MonotonicClock::new();
+    while clock.now_ns() < until_ns {
+        std::hint::spin_loop();
+    }
+}
+
 #[test]
 fn real_run_of_200_cycles() {
+    // Every cycle computes at least 100 µs; cycle 100 computes past the next deadline by
+    // 200 µs, so that deadline is missed and tick 101 wakes ≥ 200 µs late, whatever the
+    // machine. Only lower bounds are asserted: a loaded machine may miss more.
     let mut t = PeriodicTimer::new(Duration::from_millis(1), OverrunPolicy::Count).unwrap();
     t.reserve(200);
     let first = t.wait_next().unwrap();
+    let mut latencies = vec![first.latency_ns()];
+    spin_until(first.wake_ns + 100_000);
     for n in 1..200u64 {
         let tick = t.wait_next().unwrap();
         assert_eq!(tick.index, n);
@@ -170,11 +183,25 @@ fn real_run_of_200_cycles() {
             tick.wake_ns >= tick.deadline_ns,
             "clock_nanosleep returned early"
         );
+        if n == 101 {
+            assert!(tick.latency_ns() >= 200_000, "{tick:?}");
+        }
+        latencies.push(tick.latency_ns());
+        // From a wake-up at or after deadline n, 1.2 ms of compute ends past deadline n + 1.
+        let compute = if n == 100 { 1_200_000 } else { 100_000 };
+        spin_until(tick.wake_ns + compute);
     }
     let s = t.finish();
     assert_eq!(s.cycles, 200);
-    assert!(s.missed_deadlines <= 200);
-    assert!(s.latency_p50_us <= s.latency_p99_us && s.latency_p99_us <= s.latency_max_us);
+    assert!(s.missed_deadlines >= 1, "{s:?}");
+    assert!(s.compute_p50_us >= 100.0, "{s:?}");
+    assert!(s.compute_max_us >= 1200.0, "{s:?}");
+    // The statistics are those of the ticks handed out: nearest rank of 200 sorted values,
+    // p50 = 100th, p99 = 198th.
+    latencies.sort_unstable();
+    assert_eq!(s.latency_p50_us, latencies[99] as f64 / 1000.0, "{s:?}");
+    assert_eq!(s.latency_p99_us, latencies[197] as f64 / 1000.0, "{s:?}");
+    assert_eq!(s.latency_max_us, latencies[199] as f64 / 1000.0, "{s:?}");
 }
 
 #[test]
@@ -216,10 +243,25 @@ fn spinning_clock_never_returns_before_the_deadline() {
     // A deadline in the past (or inside the margin) returns at once, without sleeping to it.
     let now = clock.now_ns();
     clock.sleep_until_ns(now.saturating_sub(1_000_000)).unwrap();
+    // Deadlines closer to the epoch than the margin: sleep target clamped at 0, not wrapped.
+    clock.sleep_until_ns(0).unwrap();
+    clock.sleep_until_ns(100_000).unwrap();
     let d = clock.now_ns() + 100_000; // 100 µs ahead: entirely inside the 300 µs margin
     clock.sleep_until_ns(d).unwrap();
     assert!(clock.now_ns() >= d);
-    assert_eq!(timer.finish().cycles, 100);
+    // A cycle that computes past the next deadline: that deadline is reported missed and the
+    // late tick keeps its place on the schedule (no skipped index, deadline already past).
+    let late = timer.deadline_ns(100) + 200_000;
+    while clock.now_ns() < late {
+        std::hint::spin_loop();
+    }
+    let before = timer.stats().missed_deadlines;
+    let tick = timer.wait_next().unwrap();
+    assert_eq!(timer.stats().missed_deadlines, before + 1);
+    assert_eq!(tick.index, 100);
+    assert_eq!(tick.deadline_ns, timer.deadline_ns(100));
+    assert!(tick.wake_ns >= late, "{tick:?}");
+    assert_eq!(timer.finish().cycles, 101);
 }
 
 /// The calling thread's timer slack as the kernel reports it \[ns\].

@@ -189,5 +189,7 @@ mod tests {
         let err = run(Command::new("sh").arg("-c").arg("exit 7")).unwrap_err();
         let msg = err.to_string();
         assert!(msg.contains("sh -c exit 7") && msg.contains('7'), "{msg}");
+        // The status itself, as std shows an exit code on Unix (not the '7' of the command).
+        assert_eq!(msg, "`sh -c exit 7` failed (exit status: 7)");
     }
 }

@@ -125,6 +125,58 @@ pub fn check(library: &Path, interfaces: &Interfaces) -> Result<bool> {
 mod tests {
     use super::*;
 
+    /// The `#define fmi2… fmi2FullName(…)` lines of fmi2Functions.h (FMI 2.0.x), per section.
+    const HEADER_COMMON: [&str; 25] = [
+        "fmi2GetTypesPlatform",
+        "fmi2GetVersion",
+        "fmi2SetDebugLogging",
+        "fmi2Instantiate",
+        "fmi2FreeInstance",
+        "fmi2SetupExperiment",
+        "fmi2EnterInitializationMode",
+        "fmi2ExitInitializationMode",
+        "fmi2Terminate",
+        "fmi2Reset",
+        "fmi2GetReal",
+        "fmi2GetInteger",
+        "fmi2GetBoolean",
+        "fmi2GetString",
+        "fmi2SetReal",
+        "fmi2SetInteger",
+        "fmi2SetBoolean",
+        "fmi2SetString",
+        "fmi2GetFMUstate",
+        "fmi2SetFMUstate",
+        "fmi2FreeFMUstate",
+        "fmi2SerializedFMUstateSize",
+        "fmi2SerializeFMUstate",
+        "fmi2DeSerializeFMUstate",
+        "fmi2GetDirectionalDerivative",
+    ];
+    const HEADER_ME: [&str; 10] = [
+        "fmi2EnterEventMode",
+        "fmi2NewDiscreteStates",
+        "fmi2EnterContinuousTimeMode",
+        "fmi2CompletedIntegratorStep",
+        "fmi2SetTime",
+        "fmi2SetContinuousStates",
+        "fmi2GetDerivatives",
+        "fmi2GetEventIndicators",
+        "fmi2GetContinuousStates",
+        "fmi2GetNominalsOfContinuousStates",
+    ];
+    const HEADER_CS: [&str; 9] = [
+        "fmi2SetRealInputDerivatives",
+        "fmi2GetRealOutputDerivatives",
+        "fmi2DoStep",
+        "fmi2CancelStep",
+        "fmi2GetStatus",
+        "fmi2GetRealStatus",
+        "fmi2GetIntegerStatus",
+        "fmi2GetBooleanStatus",
+        "fmi2GetStringStatus",
+    ];
+
     #[test]
     fn counts_match_the_fmi2_headers() {
         // fmi2Functions.h: 25 common functions, 9 for Co-Simulation, 10 for Model Exchange.
@@ -138,6 +190,26 @@ mod tests {
         };
         assert_eq!(required(&cs).len(), 25 + 9);
         assert_eq!(required(&both).len(), 25 + 9 + 10);
+        // Which names, not their order: sorted against the header's, with no duplicates.
+        let me = Interfaces {
+            co_simulation: None,
+            model_exchange: Some("A".into()),
+        };
+        let cases = [
+            (cs, HEADER_CS.to_vec()),
+            (me, HEADER_ME.to_vec()),
+            (both, [HEADER_CS.as_slice(), &HEADER_ME].concat()),
+        ];
+        for (interfaces, extra) in cases {
+            let mut got = required(&interfaces);
+            got.sort_unstable();
+            let before = got.len();
+            got.dedup();
+            assert_eq!(got.len(), before, "duplicates in {got:?}");
+            let mut want = [HEADER_COMMON.to_vec(), extra].concat();
+            want.sort_unstable();
+            assert_eq!(got, want, "{interfaces:?}");
+        }
     }
 
     #[test]

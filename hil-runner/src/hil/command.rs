@@ -392,6 +392,8 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
     opts.step = Some(h);
     opts.stop = Some(stop);
     opts.flush_each_row = true;
+    // The adapter answers the signals itself, with the card's safe stop.
+    opts.stop_on_signal = false;
     opts.progress = clock == ClockKind::Virtual;
     let out: &Path = &args.exp.out;
     std::fs::create_dir_all(out)

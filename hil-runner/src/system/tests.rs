@@ -13,7 +13,7 @@ fn run(
     sink: &mut ResultSink,
 ) -> Result<RunStats, RunError> {
     let plan = sys.plan(t0, stop, h);
-    sys.run(plan, sink, &mut |_| ())
+    sys.run(plan, sink, &mut |_| std::ops::ControlFlow::Continue(()))
 }
 
 fn loop_spec(order: Order, k: f64, x0: f64) -> SystemSpec {

@@ -127,5 +127,20 @@ mod tests {
         };
         ch.move_to(2, 0b11, false, 0);
         assert_eq!(ch.count, 0);
+        // Single steps tell the edge modes apart (the ranges above hold as many rising as
+        // falling edges). (A, B) = 00, 10, 11, 01: A rises on 0→1 and 3→2, falls on 1→0 and
+        // 2→3. MODE 01 counts only rising edges, 10 only falling ones (docs/mf624.md §2.3),
+        // whichever way the axis turns; each counted edge adds +1.
+        for (from, to, rising) in [(0, 1, true), (1, 0, false), (2, 3, false), (3, 2, true)] {
+            for (mode, counts_rising) in [(0b01u8, true), (0b10, false)] {
+                let mut ch = IrcChannel {
+                    position: from,
+                    ..Default::default()
+                };
+                ch.move_to(to, mode, false, 0);
+                let want = i32::from(rising == counts_rising);
+                assert_eq!(ch.count, want, "{from}→{to} in mode {mode:#04b}");
+            }
+        }
     }
 }
