@@ -219,18 +219,27 @@ fn read_from_directory(path: &Path, root: &Path) -> Result<Vec<u8>, ImportError>
     }
 }
 
-/// modelDescription.xml straight out of a `.fmu` archive, nothing extracted.
-fn read_from_archive(path: &Path) -> Result<Vec<u8>, ImportError> {
-    use std::io::Read;
-    let corrupt = |reason: String| ImportError::CorruptArchive {
+/// An error about the archive at `path`.
+fn corrupt(path: &Path, reason: String) -> ImportError {
+    ImportError::CorruptArchive {
         path: path.to_owned(),
         reason,
-    };
+    }
+}
+
+fn open_archive(path: &Path) -> Result<zip::ZipArchive<fs::File>, ImportError> {
     let file = fs::File::open(path).map_err(|cause| ImportError::Io {
         path: path.to_owned(),
         cause,
     })?;
-    let mut archive = zip::ZipArchive::new(file).map_err(|e| corrupt(e.to_string()))?;
+    zip::ZipArchive::new(file).map_err(|e| corrupt(path, e.to_string()))
+}
+
+/// modelDescription.xml straight out of a `.fmu` archive, nothing extracted.
+fn read_from_archive(path: &Path) -> Result<Vec<u8>, ImportError> {
+    use std::io::Read;
+    let corrupt = |reason: String| corrupt(path, reason);
+    let mut archive = open_archive(path)?;
     let mut entry = match archive.by_name(MODEL_DESCRIPTION) {
         Ok(entry) => entry,
         Err(zip::result::ZipError::FileNotFound) => {
@@ -318,15 +327,8 @@ fn unpack_within(
     limits: Limits,
 ) -> Result<tempfile::TempDir, ImportError> {
     use std::io::Read;
-    let corrupt = |reason: String| ImportError::CorruptArchive {
-        path: path.to_owned(),
-        reason,
-    };
-    let file = fs::File::open(path).map_err(|cause| ImportError::Io {
-        path: path.to_owned(),
-        cause,
-    })?;
-    let mut archive = zip::ZipArchive::new(file).map_err(|e| corrupt(e.to_string()))?;
+    let corrupt = |reason: String| corrupt(path, reason);
+    let mut archive = open_archive(path)?;
     if archive.len() > limits.entries {
         return Err(corrupt(format!(
             "{} entries, more than this importer's limit of {}",

@@ -11,7 +11,7 @@ mod probe_fmu;
 use hil_runner::bench;
 use hil_runner::results::Trace;
 use hil_runner::scenario;
-use probe_fmu::{Build, scratch, with_probe, zip_dir};
+use probe_fmu::{Build, fail, scratch, with_probe, zip_dir};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -22,8 +22,9 @@ fn workspace() -> PathBuf {
         .to_path_buf()
 }
 
-/// Runs `simulate` on an experiment file for the probe and reads `results.csv`.
-fn simulate(dir: &Path, toml: &str) -> Trace {
+/// Runs `simulate` on an experiment file written to `dir`; returns its output and the results
+/// directory.
+fn run_simulate(dir: &Path, toml: &str) -> (std::process::Output, PathBuf) {
     let cfg = dir.join("experiment.toml");
     std::fs::write(&cfg, toml).unwrap();
     let out_dir = dir.join("out");
@@ -33,6 +34,12 @@ fn simulate(dir: &Path, toml: &str) -> Trace {
         .arg(&out_dir)
         .output()
         .unwrap();
+    (out, out_dir)
+}
+
+/// Runs `simulate` on an experiment file for the probe and reads `results.csv`.
+fn simulate(dir: &Path, toml: &str) -> Trace {
+    let (out, out_dir) = run_simulate(dir, toml);
     assert!(
         out.status.success(),
         "{}",
@@ -141,25 +148,17 @@ fn a_request_to_terminate_ends_the_run_normally_with_its_last_row() {
         for iface in ["cs", "me"] {
             let dir = scratch(&format!("terminate-{iface}"));
             let fmu = probe_archive(&dir, probe);
-            // fail = 11: the probe asks to stop at t_event = 0.25 (as Reference-FMUs' Stair).
-            let cfg = dir.join("experiment.toml");
-            std::fs::write(
-                &cfg,
-                format!(
+            // The probe asks to stop at t_event = 0.25 (as the Reference-FMUs' Stair does at 9 s).
+            let (out, out_dir) = run_simulate(
+                &dir,
+                &format!(
                     "stop_time = 1.0\nstep = 0.05\nrecord = [\"probe.x\", \"probe.ticked\"]\n\
                      [fmus.probe]\npath = \"{}\"\ninterface = \"{iface}\"\n\
-                     [start]\n\"probe.fail\" = 11\n\"probe.level\" = -1.0\n",
-                    fmu.display()
+                     [start]\n\"probe.fail\" = {}\n\"probe.level\" = -1.0\n",
+                    fmu.display(),
+                    fail::TERMINATE_AT_T_EVENT
                 ),
-            )
-            .unwrap();
-            let out_dir = dir.join("out");
-            let out = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
-                .args(["simulate", "--config", cfg.to_str().unwrap(), "--no-plot"])
-                .arg("--out")
-                .arg(&out_dir)
-                .output()
-                .unwrap();
+            );
             let stdout = String::from_utf8_lossy(&out.stdout);
             let stderr = String::from_utf8_lossy(&out.stderr);
             assert_eq!(out.status.code(), Some(0), "{iface}: {stdout}{stderr}");
