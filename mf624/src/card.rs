@@ -26,9 +26,14 @@ pub enum CardError {
     #[error("ADC read with an empty channel mask")]
     EmptyAdcMask,
     #[error(
-        "ADC conversion (mask {mask:#04x}) did not finish: GPIOC.EOLC still set after {polls} polls"
+        "ADC conversion (mask {mask:#04x}) did not finish: GPIOC.EOLC still set after \
+         {waited_us} µs ({polls} polls)"
     )]
-    AdcTimeout { mask: u8, polls: u32 },
+    AdcTimeout {
+        mask: u8,
+        waited_us: u64,
+        polls: u32,
+    },
     #[error("{0}: the card is not initialised (call init first)")]
     NotInitialized(&'static str),
     #[error("safe shutdown incomplete: {0}")]
@@ -71,15 +76,19 @@ impl IrcSetup {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct CardOptions {
     pub irc: [IrcSetup; 4],
-    /// GPIOC reads before an ADC conversion counts as timed out (hudaqlib uses 0xFFFF).
-    pub adc_poll_limit: u32,
+    /// How long an ADC conversion may keep GPIOC.EOLC set before it counts as timed out. A
+    /// bound in time, not in polls: a poll's cost depends on the bus (about 1 µs on PCI, less on
+    /// the emulated card), and a control loop must know how long it can stall.
+    pub adc_timeout: std::time::Duration,
 }
 
 impl Default for CardOptions {
     fn default() -> Self {
         CardOptions {
             irc: [IrcSetup::default(); 4],
-            adc_poll_limit: 0xFFFF,
+            // The conversion time is not published (docs/mf624.md): a fifth of a 1 ms period
+            // is far longer than any conversion and short enough not to stall the loop.
+            adc_timeout: std::time::Duration::from_micros(200),
         }
     }
 }
@@ -225,9 +234,9 @@ impl<B: RegisterBus> Mf624<B> {
     }
 
     /// Converts the channels selected in `channels` (bit n = channel n) simultaneously:
-    /// ADCTRL = mask, dummy ADSTART read, poll GPIOC until EOLC = 0 (at most
-    /// `adc_poll_limit` polls), then read the FIFO in ascending channel order (two results
-    /// per 32-bit read). Unselected channels are NaN.
+    /// ADCTRL = mask, dummy ADSTART read, poll GPIOC until EOLC = 0 (for at most
+    /// `adc_timeout`), then read the FIFO in ascending channel order (two results per 32-bit
+    /// read). Unselected channels are NaN.
     pub fn read_adc(&mut self, channels: u8) -> Result<[f64; 8], CardError> {
         if channels == 0 {
             return Err(CardError::EmptyAdcMask);
@@ -235,17 +244,20 @@ impl<B: RegisterBus> Mf624<B> {
         self.bus
             .write16(Bar::Bar2, bar2::ADCTRL, u16::from(channels))?;
         self.bus.read16(Bar::Bar2, bar2::ADSTART)?;
+        let started = std::time::Instant::now();
         let mut polls = 0u32;
         loop {
-            if polls >= self.options.adc_poll_limit {
-                return Err(CardError::AdcTimeout {
-                    mask: channels,
-                    polls,
-                });
-            }
-            polls += 1;
+            polls = polls.saturating_add(1);
             if self.bus.read32(Bar::Bar0, bar0::GPIOC)? & gpioc::EOLC == 0 {
                 break;
+            }
+            let waited = started.elapsed();
+            if waited >= self.options.adc_timeout {
+                return Err(CardError::AdcTimeout {
+                    mask: channels,
+                    waited_us: waited.as_micros() as u64,
+                    polls,
+                });
             }
         }
         // Selected channels in FIFO order, without allocating in the control loop.

@@ -309,6 +309,31 @@ impl UioBus {
                 cause,
             })?;
         let page = page_size();
+        // A regular file standing in for the device (a wrong path, a test image) must hold every
+        // map it is asked for: a mapping past its end would fault (SIGBUS) on the first access.
+        // A character device's regions are checked by the kernel's mmap instead.
+        let meta = file.metadata().map_err(|cause| UioError::Io {
+            path: device_path.to_owned(),
+            cause,
+        })?;
+        if meta.is_file() {
+            for bar in Bar::ALL {
+                let index = bar.uio_map_index();
+                let needed = index as u64 * page + info.maps[index].size;
+                if meta.len() < needed {
+                    return Err(UioError::BadMap {
+                        index,
+                        bar,
+                        reason: format!(
+                            "{} is a {}-byte file, shorter than the {needed} bytes map{index} \
+                             needs (a UIO device node is a character device)",
+                            device_path.display(),
+                            meta.len()
+                        ),
+                    });
+                }
+            }
+        }
         let map = |bar: Bar| -> Result<Window, UioError> {
             let index = bar.uio_map_index();
             let m = &info.maps[index];

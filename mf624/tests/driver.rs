@@ -147,31 +147,39 @@ fn adc_scan_returns_selected_channels() {
 }
 
 #[test]
-fn adc_timeout_is_an_error() {
+fn adc_timeout_is_a_time_bound_and_an_error() {
     let mut card = EmulatedCard::new();
     card.faults_mut().adc_timeout = true;
+    let timeout = std::time::Duration::from_micros(2000);
     let mut dev = Mf624::with_options(
         &mut card,
         CardOptions {
-            adc_poll_limit: 100,
+            adc_timeout: timeout,
             ..Default::default()
         },
     );
-    assert_eq!(
-        dev.read_adc(0x01),
-        Err(CardError::AdcTimeout {
-            mask: 0x01,
-            polls: 100
-        })
-    );
-    // A delay longer than the poll limit is also a timeout; a shorter one is not.
+    // EOLC never clears: the wait ends once the timeout has passed (at least that long; the
+    // emulated card answers in nanoseconds, so that is many polls), with an error saying so.
+    match dev.read_adc(0x01) {
+        Err(
+            e @ CardError::AdcTimeout {
+                mask: 0x01,
+                waited_us,
+                polls,
+            },
+        ) => {
+            assert!(waited_us >= 2000, "{e}");
+            assert!(polls > 1, "{e}");
+            assert!(
+                e.to_string().contains(&format!("after {waited_us} µs")),
+                "{e}"
+            );
+        }
+        other => panic!("expected a timeout, got {other:?}"),
+    }
+    // A conversion that ends within the time (100 polls of the emulated card) is no timeout.
     dev.bus_mut().faults_mut().adc_timeout = false;
     dev.bus_mut().faults_mut().eolc_delay_polls = 100;
-    assert!(matches!(
-        dev.read_adc(0x01),
-        Err(CardError::AdcTimeout { .. })
-    ));
-    dev.bus_mut().faults_mut().eolc_delay_polls = 99;
     assert!(dev.read_adc(0x01).is_ok());
 }
 

@@ -227,6 +227,24 @@ fn rejects_bad_maps_naming_them() {
     let m = healthy();
     let e = UioBus::open(&m.sysfs, &m.dev.with_extension("missing")).unwrap_err();
     assert!(matches!(e, UioError::Io { .. }), "{e}");
+
+    // A device file shorter than the maps sysfs describes is refused before mapping: touching
+    // a mapping past a file's end raises SIGBUS, which would kill the test process here.
+    let m = healthy();
+    let short = 2 * page_size() + MAPS[2].1 - 1;
+    fs::OpenOptions::new()
+        .write(true)
+        .open(&m.dev)
+        .unwrap()
+        .set_len(short)
+        .unwrap();
+    let e = UioBus::open(&m.sysfs, &m.dev).unwrap_err();
+    assert!(
+        matches!(e, UioError::BadMap { index: 2, .. })
+            && e.to_string()
+                .contains(&format!("is a {short}-byte file, shorter than")),
+        "{e}"
+    );
 }
 
 #[test]

@@ -222,7 +222,7 @@ impl<B: CardBackend> Mf624Plant<B> {
         ];
         let info = model_info(&bus.label());
         let options = CardOptions {
-            adc_poll_limit: cfg.card.adc_poll_limit,
+            adc_timeout: std::time::Duration::from_micros(cfg.card.adc_timeout_us),
             ..CardOptions::default()
         };
         Ok(Mf624Plant {

@@ -17,7 +17,7 @@
 //! stall_time_s = 1.0
 //! loopback_adc = [0, 1]   # ADC inputs wired to the u1 and u2 DAC outputs
 //! [card]
-//! adc_poll_limit = 2000
+//! adc_timeout_us = 200   # longest wait for an ADC conversion
 //! ```
 
 use mf624::WiringConfig;
@@ -57,16 +57,20 @@ impl Default for SafetyConfig {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct CardConfig {
-    /// GPIOC polls before an ADC conversion counts as timed out. The simultaneous-sampling
-    /// ADC converts in microseconds, and one PCI read takes about a microsecond, so 2000
-    /// polls is about one 1 ms period (hudaqlib's 0xFFFF would stall the loop for ~65 ms).
-    pub adc_poll_limit: u32,
+    /// How long an ADC conversion may take before it counts as timed out \[µs\] (the card's
+    /// conversion time is not published; 200 µs is a fifth of a 1 ms period). Bounded in time,
+    /// not in polls, so a control loop knows how long it can stall (at most
+    /// [`MAX_ADC_TIMEOUT_US`]).
+    pub adc_timeout_us: u64,
 }
+
+/// The longest ADC wait accepted \[µs\]: a tenth of a second is already many missed periods.
+pub const MAX_ADC_TIMEOUT_US: u64 = 100_000;
 
 impl Default for CardConfig {
     fn default() -> Self {
         CardConfig {
-            adc_poll_limit: 2000,
+            adc_timeout_us: 200,
         }
     }
 }
@@ -129,8 +133,11 @@ impl HilConfig {
                 ));
             }
         }
-        if self.card.adc_poll_limit == 0 {
-            return Err("card.adc_poll_limit must be > 0".into());
+        let us = self.card.adc_timeout_us;
+        if us == 0 || us > MAX_ADC_TIMEOUT_US {
+            return Err(format!(
+                "card.adc_timeout_us = {us}: must be between 1 and {MAX_ADC_TIMEOUT_US} µs"
+            ));
         }
         Ok(())
     }
@@ -152,7 +159,7 @@ mod tests {
         assert_eq!(c.wiring.phi.deg_per_count, 0.176);
         assert_eq!(c.wiring.psi.zero_deg, -45.0);
         assert_eq!(c.safety.loopback_adc, None);
-        assert_eq!(c.card.adc_poll_limit, 2000);
+        assert_eq!(c.card.adc_timeout_us, 200);
     }
 
     #[test]
@@ -171,6 +178,17 @@ mod tests {
         );
         let e = HilConfig::from_toml("[safety]\nloopback_adc = [2, 9]\n", "h").unwrap_err();
         assert!(e.contains("loopback_adc"), "{e}");
+        for us in ["0", "4294967295"] {
+            let e =
+                HilConfig::from_toml(&format!("[card]\nadc_timeout_us = {us}\n"), "h").unwrap_err();
+            assert!(
+                e.contains("card.adc_timeout_us") && e.contains("between 1 and"),
+                "{e}"
+            );
+        }
+        // The bound in polls is gone: a configuration that still gives one is told so.
+        let e = HilConfig::from_toml("[card]\nadc_poll_limit = 2000\n", "h").unwrap_err();
+        assert!(e.contains("adc_poll_limit"), "{e}");
         let e = HilConfig::from_toml("[wiring]\ndac_u1 = 1\n", "h").unwrap_err();
         assert!(e.contains("dac_u1 and dac_u2"), "{e}");
         let e = HilConfig::from_toml("[card]\nspeed = 1\n", "h").unwrap_err();
