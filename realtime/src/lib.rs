@@ -27,6 +27,6 @@ mod timer;
 
 pub use clock::{Clock, MonotonicClock, VirtualClock};
 pub use sched::{RealtimeStatus, allowed_cpus, pin_to_cpu, try_realtime};
-pub use stats::{TimingRecorder, TimingStats, percentile};
+pub use stats::{EXACT_SAMPLES, Histogram, TimingRecorder, TimingStats, percentile};
 pub use steal::{parse_steal_ticks, steal_time};
 pub use timer::{OverrunPolicy, PeriodicTimer, Tick, TimerError};

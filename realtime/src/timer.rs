@@ -119,8 +119,7 @@ impl<C: Clock> PeriodicTimer<C> {
 
     /// Pre-allocates the statistics for `cycles` cycles (no allocation inside the loop).
     pub fn reserve(&mut self, cycles: usize) {
-        self.rec.latencies_ns.reserve(cycles);
-        self.rec.compute_ns.reserve(cycles);
+        self.rec.reserve(cycles);
     }
 
     pub fn period_ns(&self) -> u64 {
@@ -156,9 +155,7 @@ impl<C: Clock> PeriodicTimer<C> {
             .sleep_until_ns(deadline_ns)
             .map_err(TimerError::Clock)?;
         let wake_ns = self.clock.now_ns();
-        self.rec
-            .latencies_ns
-            .push(wake_ns.saturating_sub(deadline_ns));
+        self.rec.push_latency(wake_ns.saturating_sub(deadline_ns));
         if let Some(prev) = self.prev_wake {
             let interval = wake_ns.saturating_sub(prev);
             self.rec.jitter_max_ns = self
@@ -194,7 +191,7 @@ impl<C: Clock> PeriodicTimer<C> {
             return Ok(());
         };
         let now = self.clock.now_ns();
-        self.rec.compute_ns.push(now.saturating_sub(wake));
+        self.rec.push_compute(now.saturating_sub(wake));
         if now > self.deadline_ns(self.next) {
             self.rec.missed += 1;
             self.consecutive += 1;

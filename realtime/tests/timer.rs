@@ -34,6 +34,7 @@ fn summary_of_synthetic_samples() {
         compute_ns: vec![100_000, 300_000, 200_000],
         jitter_max_ns: 7_500,
         missed: 2,
+        ..Default::default()
     };
     let s = rec.summary(MS);
     assert_eq!(s.cycles, 10);
