@@ -3,7 +3,7 @@
 //! one row per communication point).
 
 use std::fs::File;
-use std::io::{self, BufWriter, Write};
+use std::io::{self, Seek, Write};
 use std::path::{Path, PathBuf};
 
 /// Column-major samples of named signals; column 0 is `time`.
@@ -72,14 +72,25 @@ impl Trace {
     }
 }
 
-/// Writes rows to a CSV file as they come; every row is complete on disk after `flush`.
+/// Writes rows to a CSV file as they come; every row is complete on disk after `flush`. A
+/// failed write (a full disk) leaves whole rows only, and its error says how many reached the
+/// file.
 pub struct CsvWriter {
     path: PathBuf,
-    out: BufWriter<File>,
+    out: File,
     width: usize,
+    /// Formatted rows not yet written, and how many.
+    pending: Vec<u8>,
+    pending_rows: u64,
+    /// Rows and bytes (the header included) in the file.
+    rows_on_disk: u64,
+    bytes_on_disk: u64,
     line: String,
     digits: zmij::Buffer,
 }
+
+/// Bytes gathered before a write to the file.
+const WRITE_CHUNK: usize = 64 * 1024;
 
 /// Quotes a header name as FMPy does, doubling embedded quotes.
 fn quote(name: &str) -> String {
@@ -92,19 +103,25 @@ impl CsvWriter {
         let file = File::create(path).map_err(|e| {
             io::Error::new(e.kind(), format!("cannot create {}: {e}", path.display()))
         })?;
-        let mut out = BufWriter::new(file);
         let header: Vec<String> = std::iter::once("time")
             .chain(names.iter().map(String::as_str))
             .map(quote)
             .collect();
-        writeln!(out, "{}", header.join(","))?;
-        Ok(CsvWriter {
+        let mut w = CsvWriter {
             path: path.to_path_buf(),
-            out,
+            out: file,
             width: names.len() + 1,
+            pending: Vec::with_capacity(2 * WRITE_CHUNK),
+            pending_rows: 0,
+            rows_on_disk: 0,
+            bytes_on_disk: 0,
             line: String::new(),
             digits: zmij::Buffer::new(),
-        })
+        };
+        w.pending.extend_from_slice(header.join(",").as_bytes());
+        w.pending.push(b'\n');
+        w.flush()?;
+        Ok(w)
     }
 
     /// The file being written.
@@ -136,12 +153,56 @@ impl CsvWriter {
             self.line.push_str(self.digits.format(*v));
         }
         self.line.push('\n');
-        self.out.write_all(self.line.as_bytes())
+        self.pending.extend_from_slice(self.line.as_bytes());
+        self.pending_rows += 1;
+        if self.pending.len() >= WRITE_CHUNK {
+            self.flush()?;
+        }
+        Ok(())
     }
 
-    /// Pushes buffered rows to the file.
+    /// Rows in the file so far.
+    pub fn rows_on_disk(&self) -> u64 {
+        self.rows_on_disk
+    }
+
+    /// Pushes the pending rows to the file. On failure the file is cut back to its last whole
+    /// row (where the file allows) and the error names the file and what it holds.
     pub fn flush(&mut self) -> io::Result<()> {
-        self.out.flush()
+        if self.pending.is_empty() {
+            return Ok(());
+        }
+        match self.out.write_all(&self.pending) {
+            Ok(()) => {
+                self.bytes_on_disk += self.pending.len() as u64;
+                self.rows_on_disk += self.pending_rows;
+                self.pending.clear();
+                self.pending_rows = 0;
+                Ok(())
+            }
+            Err(e) => {
+                // A partial write may have left half a row: cut it off (not possible on
+                // every file, e.g. a device; the count below is then still right).
+                let _ = self.out.set_len(self.bytes_on_disk);
+                let _ = self.out.seek(io::SeekFrom::Start(self.bytes_on_disk));
+                let lost = self.pending_rows;
+                self.pending.clear();
+                self.pending_rows = 0;
+                let held = if self.bytes_on_disk == 0 {
+                    "nothing was written".to_string()
+                } else {
+                    format!(
+                        "it holds the header and {} whole row(s); the {lost} after them are \
+                         not written",
+                        self.rows_on_disk
+                    )
+                };
+                Err(io::Error::new(
+                    e.kind(),
+                    format!("cannot write {}: {e}; {held}", self.path.display()),
+                ))
+            }
+        }
     }
 }
 
@@ -308,11 +369,16 @@ mod tests {
         assert_eq!(lines(&path), 2, "header and the row, without a flush");
         sink.record(&[0.1, 2.0]).unwrap();
         assert_eq!(lines(&path), 3);
-        // Without it, rows wait in the buffer (a killed process would lose them).
+        // Without it, rows wait in the buffer (a killed process would lose them); the header
+        // is written at once, so an unwritable file is known before the run.
         let buffered = dir.path().join("buffered.csv");
         let mut sink = ResultSink::with_csv(&names, &buffered).unwrap();
+        assert_eq!(lines(&buffered), 1);
         sink.record(&[0.0, 1.0]).unwrap();
-        assert_eq!(lines(&buffered), 0, "the header is buffered too");
+        assert_eq!(lines(&buffered), 1, "the row waits in the buffer");
+        sink.flush().unwrap();
+        assert_eq!(lines(&buffered), 2);
+        assert_eq!(sink.csv.as_ref().unwrap().rows_on_disk(), 1);
     }
 
     #[test]

@@ -395,3 +395,22 @@ fn sigint_ends_a_simulation_with_its_results_and_no_leftovers() {
         assert!(left.is_empty(), "temporary folders left: {left:?}");
     });
 }
+
+#[test]
+fn a_full_disk_is_reported_once_with_what_was_written() {
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("full-disk");
+        let fmu = dir.join("probe.fmu");
+        zip_dir(probe, &fmu);
+        // results.csv leads to /dev/full, which answers every write with ENOSPC.
+        let out_dir = dir.join("out");
+        std::fs::create_dir_all(&out_dir).unwrap();
+        std::os::unix::fs::symlink("/dev/full", out_dir.join("results.csv")).unwrap();
+        let (out, _) = simulate(&dir, &fmu, "", "");
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        let want = "results.csv: No space left on device (os error 28); nothing was written";
+        assert_eq!(err.matches("No space left").count(), 1, "{err}");
+        assert!(err.contains(want), "{err}");
+    });
+}
