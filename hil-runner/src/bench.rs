@@ -202,6 +202,8 @@ pub fn master_loop(cfg: &Config, csv_dir: Option<&Path>) -> Result<(Trace, f64)>
         out_dir: csv_dir.map(Path::to_path_buf),
         plots: false,
         progress: false,
+        // the trajectories are compared row by row
+        keep_trace: true,
         ..Default::default()
     };
     let mut loader = FmuLoader {

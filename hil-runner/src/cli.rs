@@ -216,6 +216,7 @@ pub fn experiment(args: &ExperimentArgs) -> Result<(Config, RunOptions)> {
         progress: true,
         flush_each_row: false,
         stop_on_signal: true,
+        keep_trace: false,
     };
     Ok((cfg, opts))
 }
@@ -225,7 +226,7 @@ pub fn experiment(args: &ExperimentArgs) -> Result<(Config, RunOptions)> {
 /// written, records it too).
 pub fn not_started(outcome: &run::RunOutcome) -> Result<()> {
     match &outcome.metrics.error {
-        Some(e) if outcome.trace.is_empty() => Err(anyhow::anyhow!("{e}")),
+        Some(e) if outcome.rows == 0 => Err(anyhow::anyhow!("{e}")),
         _ => Ok(()),
     }
 }

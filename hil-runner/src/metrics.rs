@@ -87,12 +87,34 @@ pub fn trapezoid(t: &[f64], f: &[f64]) -> f64 {
 
 /// Motor figures of a sampled input `u(t)`.
 pub fn motor_metrics(t: &[f64], u: &[f64]) -> MotorMetrics {
-    let u2: Vec<f64> = u.iter().map(|v| v * v).collect();
-    // ∫|du/dt| dt of a sampled signal is its total variation.
-    let strain = u.windows(2).map(|w| (w[1] - w[0]).abs()).sum();
-    MotorMetrics {
-        effort: trapezoid(t, &u2),
-        strain,
+    let mut acc = MotorAccumulator::default();
+    t.iter().zip(u).for_each(|(&t, &u)| acc.add(t, u));
+    acc.finish()
+}
+
+/// [`MotorMetrics`] computed sample by sample, in constant memory.
+#[derive(Debug, Clone, Default)]
+pub struct MotorAccumulator {
+    prev: Option<(f64, f64)>,
+    effort: f64,
+    strain: f64,
+}
+
+impl MotorAccumulator {
+    pub fn add(&mut self, t: f64, u: f64) {
+        if let Some((t0, u0)) = self.prev {
+            self.effort += 0.5 * (t - t0) * (u0 * u0 + u * u);
+            // ∫|du/dt| dt of a sampled signal is its total variation.
+            self.strain += (u - u0).abs();
+        }
+        self.prev = Some((t, u));
+    }
+
+    pub fn finish(&self) -> MotorMetrics {
+        MotorMetrics {
+            effort: self.effort,
+            strain: self.strain,
+        }
     }
 }
 
@@ -102,109 +124,229 @@ pub fn motor_metrics(t: &[f64], u: &[f64]) -> MotorMetrics {
 /// error is e = y − r. Segments shorter than `min_segment_s` are marked `too_short` and
 /// their samples left out of every figure but IAE and ISE.
 pub fn axis_metrics(t: &[f64], y: &[f64], r: &[f64], min_segment_s: f64) -> AxisMetrics {
-    let n = t.len().min(y.len()).min(r.len());
-    let (t, y, r) = (&t[..n], &y[..n], &r[..n]);
-    let e: Vec<f64> = y.iter().zip(r).map(|(y, r)| y - r).collect();
-    let abs_e: Vec<f64> = e.iter().map(|v| v.abs()).collect();
-    let sq_e: Vec<f64> = e.iter().map(|v| v * v).collect();
-    let (segments, ranges) = segments(t, y, r, &abs_e, min_segment_s);
-    let assessed = || segments.iter().zip(&ranges).filter(|(s, _)| !s.too_short);
-    let stepped = || assessed().filter(|(s, _)| (s.to - s.from).abs() > MIN_STEP);
-    let worst = |f: fn(&SegmentMetrics) -> f64| stepped().map(|(s, _)| f(s)).reduce(f64::max);
-    AxisMetrics {
-        iae: trapezoid(t, &abs_e),
-        ise: trapezoid(t, &sq_e),
-        max_abs_error: assessed()
-            .flat_map(|(_, range)| abs_e[range.clone()].iter().copied())
-            .reduce(f64::max),
-        overshoot_pct: worst(|s| s.overshoot_pct),
-        settling_time_s: worst(|s| s.settling_time_s),
-        steady_state_error_pct: worst(|s| s.steady_state_error_pct),
-        segments,
+    let mut acc = AxisAccumulator::new(min_segment_s);
+    for ((&t, &y), &r) in t.iter().zip(y).zip(r) {
+        acc.add(t, y, r);
     }
+    acc.finish()
 }
 
-/// The segments and the sample range of each.
-fn segments(
-    t: &[f64],
-    y: &[f64],
-    r: &[f64],
-    abs_e: &[f64],
+/// [`AxisMetrics`] computed sample by sample (as a run records them), in memory that does not
+/// grow with the run: a segment keeps running figures and the samples of the last
+/// steady-state window only.
+#[derive(Debug, Clone)]
+pub struct AxisAccumulator {
     min_segment_s: f64,
-) -> (Vec<SegmentMetrics>, Vec<std::ops::Range<usize>>) {
-    let n = t.len();
-    if n == 0 {
-        return (Vec::new(), Vec::new());
-    }
-    let mut starts: Vec<usize> = vec![0];
-    starts.extend((1..n).filter(|&i| r[i] != r[i - 1]));
-    let mut out = Vec::with_capacity(starts.len());
-    let mut ranges = Vec::with_capacity(starts.len());
-    for (k, &a) in starts.iter().enumerate() {
-        // Samples [a, b); the last segment keeps the final sample.
-        let b = starts.get(k + 1).copied().unwrap_or(n);
-        let end_s = if b < n { t[b] } else { t[n - 1] };
-        let from = if k == 0 { y[0] } else { r[a - 1] };
-        let mut seg = segment(t, y, abs_e, a, b, from, r[a], end_s);
-        // A little slack: a segment of exactly the minimum on a sampled grid still counts.
-        seg.too_short = seg.end_s - seg.start_s < min_segment_s * (1.0 - 1e-9);
-        out.push(seg);
-        ranges.push(a..b);
-    }
-    (out, ranges)
+    /// The previous sample's time, |e| and e², and reference.
+    prev: Option<(f64, f64, f64, f64)>,
+    iae: f64,
+    ise: f64,
+    open: Option<OpenSegment>,
+    /// Closed segments with the largest |e| of their samples.
+    done: Vec<(SegmentMetrics, f64)>,
 }
 
-#[allow(clippy::too_many_arguments)]
-fn segment(
-    t: &[f64],
-    y: &[f64],
-    abs_e: &[f64],
-    a: usize,
-    b: usize,
+/// The segment being recorded.
+#[derive(Debug, Clone)]
+struct OpenSegment {
+    start_s: f64,
     from: f64,
     to: f64,
-    end_s: f64,
-) -> SegmentMetrics {
-    let step = to - from;
-    let size = step.abs();
-    let start_s = t[a];
-    let mut seg = SegmentMetrics {
-        start_s,
-        end_s,
-        from,
-        to,
-        overshoot_pct: 0.0,
-        settling_time_s: 0.0,
-        settled: true,
-        steady_state_error_pct: 0.0,
-        too_short: false,
-    };
-    if size <= MIN_STEP {
-        return seg;
-    }
-    let dir = step.signum();
-    let peak = y[a..b].iter().map(|v| dir * (v - to)).fold(0.0, f64::max);
-    seg.overshoot_pct = 100.0 * peak / size;
+    /// Largest dir·(y − to) (overshoot), largest |e|.
+    peak: f64,
+    max_abs_e: f64,
+    /// Whether any sample, and the latest one, was outside the settling band; the time of
+    /// the first sample back inside after the last excursion.
+    any_out: bool,
+    last_out: bool,
+    back_in_s: f64,
+    /// (t, |e|) of the samples that can still fall in the steady-state window.
+    window: std::collections::VecDeque<(f64, f64)>,
+}
 
-    let band = SETTLING_BAND * size;
-    match (a..b).rev().find(|&i| abs_e[i] > band) {
-        None => seg.settling_time_s = 0.0,
-        Some(i) if i + 1 < b => seg.settling_time_s = t[i + 1] - start_s,
-        Some(_) => {
-            seg.settled = false;
-            seg.settling_time_s = end_s - start_s;
+impl OpenSegment {
+    fn new(start_s: f64, from: f64, to: f64) -> Self {
+        OpenSegment {
+            start_s,
+            from,
+            to,
+            peak: 0.0,
+            max_abs_e: 0.0,
+            any_out: false,
+            last_out: false,
+            back_in_s: start_s,
+            window: std::collections::VecDeque::new(),
         }
     }
 
-    let window: Vec<f64> = (a..b)
-        .filter(|&i| t[i] >= end_s - STEADY_STATE_WINDOW_S - 1e-12)
-        .map(|i| abs_e[i])
-        .collect();
-    if !window.is_empty() {
-        let mean = window.iter().sum::<f64>() / window.len() as f64;
-        seg.steady_state_error_pct = 100.0 * mean / size;
+    fn add(&mut self, t: f64, y: f64, abs_e: f64) {
+        let step = self.to - self.from;
+        self.max_abs_e = self.max_abs_e.max(abs_e);
+        self.peak = self.peak.max(step.signum() * (y - self.to));
+        if abs_e > SETTLING_BAND * step.abs() {
+            self.any_out = true;
+            self.last_out = true;
+        } else if self.last_out {
+            self.last_out = false;
+            self.back_in_s = t;
+        }
+        // Only samples within a window of the newest one can be in the window of the end.
+        while self
+            .window
+            .front()
+            .is_some_and(|&(ts, _)| ts < t - STEADY_STATE_WINDOW_S - 1e-12)
+        {
+            self.window.pop_front();
+        }
+        self.window.push_back((t, abs_e));
     }
-    seg
+
+    /// The segment's figures, ending at `end_s` (the next segment's start, or the last sample).
+    fn close(self, end_s: f64, min_segment_s: f64) -> (SegmentMetrics, f64) {
+        let size = (self.to - self.from).abs();
+        let mut seg = SegmentMetrics {
+            start_s: self.start_s,
+            end_s,
+            from: self.from,
+            to: self.to,
+            overshoot_pct: 0.0,
+            settling_time_s: 0.0,
+            settled: true,
+            steady_state_error_pct: 0.0,
+            // A little slack: a segment of exactly the minimum on a sampled grid still counts.
+            too_short: end_s - self.start_s < min_segment_s * (1.0 - 1e-9),
+        };
+        if size > MIN_STEP {
+            seg.overshoot_pct = 100.0 * self.peak / size;
+            if self.last_out {
+                seg.settled = false;
+                seg.settling_time_s = end_s - self.start_s;
+            } else if self.any_out {
+                seg.settling_time_s = self.back_in_s - self.start_s;
+            }
+            let window: Vec<f64> = self
+                .window
+                .iter()
+                .filter(|&&(t, _)| t >= end_s - STEADY_STATE_WINDOW_S - 1e-12)
+                .map(|&(_, e)| e)
+                .collect();
+            if !window.is_empty() {
+                let mean = window.iter().sum::<f64>() / window.len() as f64;
+                seg.steady_state_error_pct = 100.0 * mean / size;
+            }
+        }
+        (seg, self.max_abs_e)
+    }
+}
+
+impl AxisAccumulator {
+    pub fn new(min_segment_s: f64) -> Self {
+        AxisAccumulator {
+            min_segment_s,
+            prev: None,
+            iae: 0.0,
+            ise: 0.0,
+            open: None,
+            done: Vec::new(),
+        }
+    }
+
+    /// One sample of the output `y` and the reference `r` at time `t`.
+    pub fn add(&mut self, t: f64, y: f64, r: f64) {
+        let e = y - r;
+        let (abs_e, sq_e) = (e.abs(), e * e);
+        match self.prev {
+            None => self.open = Some(OpenSegment::new(t, y, r)),
+            Some((t0, abs0, sq0, r0)) => {
+                self.iae += 0.5 * (t - t0) * (abs0 + abs_e);
+                self.ise += 0.5 * (t - t0) * (sq0 + sq_e);
+                if r != r0 {
+                    if let Some(seg) = self.open.take() {
+                        self.done.push(seg.close(t, self.min_segment_s));
+                    }
+                    self.open = Some(OpenSegment::new(t, r0, r));
+                }
+            }
+        }
+        if let Some(seg) = self.open.as_mut() {
+            seg.add(t, y, abs_e);
+        }
+        self.prev = Some((t, abs_e, sq_e, r));
+    }
+
+    /// The figures of the samples so far (the last segment ends at the last sample).
+    pub fn finish(&self) -> AxisMetrics {
+        let mut done = self.done.clone();
+        if let (Some(seg), Some((t_last, ..))) = (self.open.clone(), self.prev) {
+            done.push(seg.close(t_last, self.min_segment_s));
+        }
+        let assessed = || done.iter().filter(|(s, _)| !s.too_short);
+        let stepped = || assessed().filter(|(s, _)| (s.to - s.from).abs() > MIN_STEP);
+        let worst = |f: fn(&SegmentMetrics) -> f64| stepped().map(|(s, _)| f(s)).reduce(f64::max);
+        AxisMetrics {
+            iae: self.iae,
+            ise: self.ise,
+            max_abs_error: assessed().map(|&(_, m)| m).reduce(f64::max),
+            overshoot_pct: worst(|s| s.overshoot_pct),
+            settling_time_s: worst(|s| s.settling_time_s),
+            steady_state_error_pct: worst(|s| s.steady_state_error_pct),
+            segments: done.into_iter().map(|(s, _)| s).collect(),
+        }
+    }
+}
+
+/// The axis and motor figures of a run, fed one recorded row at a time: memory does not grow
+/// with the run's length.
+#[derive(Debug, Clone, Default)]
+pub struct MetricsRecorder {
+    /// Name, output column, reference column (indices into a row) and the accumulator.
+    axes: Vec<(String, usize, usize, AxisAccumulator)>,
+    /// Name, input column, accumulator.
+    motors: Vec<(String, usize, MotorAccumulator)>,
+}
+
+impl MetricsRecorder {
+    /// An axis whose output and reference are columns `y` and `r` of a row (time is column 0).
+    pub fn axis(&mut self, name: &str, y: usize, r: usize, min_segment_s: f64) {
+        self.axes
+            .push((name.into(), y, r, AxisAccumulator::new(min_segment_s)));
+    }
+
+    /// A motor whose input is column `u` of a row.
+    pub fn motor(&mut self, name: &str, u: usize) {
+        self.motors
+            .push((name.into(), u, MotorAccumulator::default()));
+    }
+
+    /// One recorded row (`time` first).
+    pub fn add(&mut self, row: &[f64]) {
+        let t = row[0];
+        for (_, y, r, acc) in &mut self.axes {
+            acc.add(t, row[*y], row[*r]);
+        }
+        for (_, u, acc) in &mut self.motors {
+            acc.add(t, row[*u]);
+        }
+    }
+
+    /// The figures of the rows so far.
+    pub fn finish(
+        &self,
+    ) -> (
+        BTreeMap<String, AxisMetrics>,
+        BTreeMap<String, MotorMetrics>,
+    ) {
+        (
+            self.axes
+                .iter()
+                .map(|(n, _, _, a)| (n.clone(), a.finish()))
+                .collect(),
+            self.motors
+                .iter()
+                .map(|(n, _, m)| (n.clone(), m.finish()))
+                .collect(),
+        )
+    }
 }
 
 #[cfg(test)]

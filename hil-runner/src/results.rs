@@ -208,10 +208,15 @@ impl CsvWriter {
 
 /// Where the master sends each recorded row: memory, and a CSV file when one is open.
 pub struct ResultSink {
+    /// Every row, or with [`ResultSink::keep_envelope`] the envelope's rows.
     pub trace: Trace,
+    envelope: Option<Envelope>,
     pub csv: Option<CsvWriter>,
+    /// The run's figures, computed as the rows come.
+    pub metrics: Option<crate::metrics::MetricsRecorder>,
     /// Flush the CSV file after every row.
     pub flush_each_row: bool,
+    rows: u64,
 }
 
 impl ResultSink {
@@ -219,23 +224,54 @@ impl ResultSink {
     pub fn in_memory(names: &[String]) -> ResultSink {
         ResultSink {
             trace: Trace::new(names),
+            envelope: None,
             csv: None,
+            metrics: None,
             flush_each_row: false,
+            rows: 0,
         }
     }
 
     /// Memory and `path`.
     pub fn with_csv(names: &[String], path: &Path) -> io::Result<ResultSink> {
-        Ok(ResultSink {
-            trace: Trace::new(names),
-            csv: Some(CsvWriter::create(path, names)?),
-            flush_each_row: false,
-        })
+        let mut sink = ResultSink::in_memory(names);
+        sink.csv = Some(CsvWriter::create(path, names)?);
+        Ok(sink)
+    }
+
+    /// Keeps, instead of every row, the rows where some column reaches its least or greatest
+    /// value within each of `buckets` equal slices of [t0, t_end] (and the first and last
+    /// row): every extreme of every column, as real rows, in memory independent of the run's
+    /// length. What the figures need; the CSV and the metrics still see every row.
+    pub fn keep_envelope(&mut self, t0: f64, t_end: f64, buckets: usize) {
+        self.envelope = Some(Envelope::new(t0, t_end, buckets, self.trace.names().len()));
+    }
+
+    /// Rows recorded.
+    pub fn rows(&self) -> u64 {
+        self.rows
     }
 
     /// Records one row.
     pub fn record(&mut self, row: &[f64]) -> io::Result<()> {
-        self.trace.push(row)?;
+        if row.len() != self.trace.names().len() {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!(
+                    "row has {} values for {} columns",
+                    row.len(),
+                    self.trace.names().len()
+                ),
+            ));
+        }
+        self.rows += 1;
+        match &mut self.envelope {
+            Some(env) => env.add(row, &mut self.trace)?,
+            None => self.trace.push(row)?,
+        }
+        if let Some(m) = &mut self.metrics {
+            m.add(row);
+        }
         if let Some(csv) = &mut self.csv {
             csv.write_row(row)?;
             if self.flush_each_row {
@@ -245,12 +281,101 @@ impl ResultSink {
         Ok(())
     }
 
-    /// Flushes the CSV file, if any.
+    /// Flushes the CSV file, if any, and the envelope's last slice into the trace.
     pub fn flush(&mut self) -> io::Result<()> {
+        if let Some(env) = &mut self.envelope {
+            env.flush(&mut self.trace)?;
+        }
         match &mut self.csv {
             Some(csv) => csv.flush(),
             None => Ok(()),
         }
+    }
+}
+
+/// The extreme rows of each time slice (see [`ResultSink::keep_envelope`]).
+#[derive(Debug, Clone)]
+struct Envelope {
+    t0: f64,
+    width: f64,
+    slice: Option<i64>,
+    /// Per column (time excluded): the row of its least and of its greatest value so far in
+    /// the slice.
+    least: Vec<Vec<f64>>,
+    greatest: Vec<Vec<f64>>,
+    /// The newest row, kept for the end of the run.
+    last: Vec<f64>,
+    first_done: bool,
+}
+
+impl Envelope {
+    fn new(t0: f64, t_end: f64, buckets: usize, width: usize) -> Envelope {
+        let span = (t_end - t0).max(f64::MIN_POSITIVE);
+        Envelope {
+            t0,
+            width: span / buckets.max(1) as f64,
+            slice: None,
+            least: vec![Vec::new(); width.saturating_sub(1)],
+            greatest: vec![Vec::new(); width.saturating_sub(1)],
+            last: Vec::new(),
+            first_done: false,
+        }
+    }
+
+    fn add(&mut self, row: &[f64], trace: &mut Trace) -> io::Result<()> {
+        if !self.first_done {
+            self.first_done = true;
+            trace.push(row)?;
+        }
+        let slice = ((row[0] - self.t0) / self.width).floor() as i64;
+        if self.slice != Some(slice) {
+            self.emit(trace)?;
+            self.slice = Some(slice);
+        }
+        for c in 0..self.least.len() {
+            let v = row[c + 1];
+            if self.least[c].is_empty() || v < self.least[c][c + 1] {
+                self.least[c].clear();
+                self.least[c].extend_from_slice(row);
+            }
+            if self.greatest[c].is_empty() || v > self.greatest[c][c + 1] {
+                self.greatest[c].clear();
+                self.greatest[c].extend_from_slice(row);
+            }
+        }
+        self.last.clear();
+        self.last.extend_from_slice(row);
+        Ok(())
+    }
+
+    /// Moves the slice's extreme rows into the trace, in time order, each once.
+    fn emit(&mut self, trace: &mut Trace) -> io::Result<()> {
+        let mut rows: Vec<&Vec<f64>> = self
+            .least
+            .iter()
+            .chain(&self.greatest)
+            .filter(|r| !r.is_empty())
+            .collect();
+        rows.sort_by(|a, b| a[0].total_cmp(&b[0]));
+        rows.dedup_by(|a, b| a[0] == b[0]);
+        let last_t = trace.time().last().copied();
+        for r in rows {
+            if Some(r[0]) != last_t {
+                trace.push(r)?;
+            }
+        }
+        self.least.iter_mut().for_each(Vec::clear);
+        self.greatest.iter_mut().for_each(Vec::clear);
+        Ok(())
+    }
+
+    /// The last slice and the run's last row.
+    fn flush(&mut self, trace: &mut Trace) -> io::Result<()> {
+        self.emit(trace)?;
+        if !self.last.is_empty() && trace.time().last() != Some(&self.last[0]) {
+            trace.push(&self.last)?;
+        }
+        Ok(())
     }
 }
 
@@ -379,6 +504,49 @@ mod tests {
         sink.flush().unwrap();
         assert_eq!(lines(&buffered), 2);
         assert_eq!(sink.csv.as_ref().unwrap().rows_on_disk(), 1);
+    }
+
+    #[test]
+    fn the_envelope_keeps_every_extreme_as_real_rows_in_bounded_memory() {
+        // 100 000 rows of two columns over 10 s: a slow sine, and a spike of one row.
+        let names = vec!["a".to_string(), "b".to_string()];
+        let mut sink = ResultSink::in_memory(&names);
+        sink.keep_envelope(0.0, 10.0, 20);
+        let row = |i: usize| {
+            let t = i as f64 * 1e-4;
+            let b = if i == 54_321 { 7.0 } else { 0.0 };
+            [t, (t * 0.7).sin(), b]
+        };
+        for i in 0..=100_000 {
+            sink.record(&row(i)).unwrap();
+        }
+        sink.flush().unwrap();
+        let tr = &sink.trace;
+        // At most the least and greatest row of each column per slice, plus first and last.
+        assert!(tr.len() <= 20 * 4 + 2, "{} rows", tr.len());
+        let t = tr.time();
+        assert!(t.windows(2).all(|w| w[0] < w[1]), "time order, no repeats");
+        assert_eq!(
+            (t[0], *t.last().unwrap()),
+            (0.0, 10.0),
+            "first and last row"
+        );
+        // Every kept row is a recorded one, and the extremes are among them.
+        for (k, &tk) in t.iter().enumerate() {
+            let i = (tk / 1e-4).round() as usize;
+            assert_eq!(tr.column("a").unwrap()[k], row(i)[1]);
+            assert_eq!(tr.column("b").unwrap()[k], row(i)[2]);
+        }
+        let b = tr.column("b").unwrap();
+        assert_eq!(
+            b.iter().copied().fold(f64::MIN, f64::max),
+            7.0,
+            "the one-row spike"
+        );
+        let a = tr.column("a").unwrap();
+        let max_a = (0..=100_000).map(|i| row(i)[1]).fold(f64::MIN, f64::max);
+        assert_eq!(a.iter().copied().fold(f64::MIN, f64::max), max_a);
+        assert_eq!(sink.rows(), 100_001);
     }
 
     #[test]

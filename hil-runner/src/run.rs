@@ -8,11 +8,10 @@ use crate::ce150;
 use crate::config::{Config, FmuEntry};
 use crate::figures;
 use crate::fmi::CoSimUnit;
-use crate::metrics::{MIN_SEGMENT_S, RunMetrics, axis_metrics, motor_metrics};
+use crate::metrics::{MIN_SEGMENT_S, MetricsRecorder, RunMetrics};
 use crate::results::{ResultSink, Trace};
 use crate::system::{Order, StartValue, System, SystemSpec};
 use anyhow::{Context, Result, anyhow, bail};
-use std::collections::BTreeMap;
 use std::io::IsTerminal;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
@@ -41,6 +40,9 @@ pub struct RunOptions {
     /// Write every CSV row through to the file at once (HIL: a killed process loses at
     /// most the last period).
     pub flush_each_row: bool,
+    /// Keep every row in [`RunOutcome::trace`]; else only the extreme rows of 2000 time slices
+    /// the figures need, so memory does not grow with the run.
+    pub keep_trace: bool,
     /// End the run at the next row on SIGINT/SIGTERM (with its results, metrics and the FMUs'
     /// temporary folders cleaned up). Off where a unit handles the signals itself (HIL).
     pub stop_on_signal: bool,
@@ -50,7 +52,10 @@ pub struct RunOptions {
 #[derive(Debug, Clone)]
 pub struct RunOutcome {
     pub metrics: RunMetrics,
+    /// Every row with [`RunOptions::keep_trace`], else the extreme rows the figures need.
     pub trace: Trace,
+    /// Rows the run recorded.
+    pub rows: u64,
     pub files: Vec<PathBuf>,
 }
 
@@ -290,6 +295,10 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
         None => ResultSink::in_memory(system.column_names()),
     };
     let plan = system.plan(t0, stop, h);
+    if !opts.keep_trace {
+        sink.keep_envelope(t0, plan.end(), FIGURE_SLICES);
+    }
+    sink.metrics = Some(metrics_recorder(cfg, system.column_names()));
     let mut progress = Progress::new(opts.progress, plan.steps(), t0, h);
     let started = Instant::now();
     sink.flush_each_row = opts.flush_each_row;
@@ -313,8 +322,24 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     // Reported once, by the caller (its standard error, metrics.json).
     let error = result.as_ref().err().map(|e| e.to_string());
 
+    let (axes, motors) = sink
+        .metrics
+        .as_ref()
+        .map(MetricsRecorder::finish)
+        .unwrap_or_default();
+    let rows = sink.rows();
     let trace = sink.trace;
-    let mut metrics = compute_metrics(cfg, &trace, &mode, stop, h, wall, error);
+    let mut metrics = RunMetrics {
+        scenario: cfg.scenario.clone(),
+        mode: mode.clone(),
+        stop_time: stop,
+        step: h,
+        wall_time_s: wall,
+        axes,
+        motors,
+        error,
+        note: None,
+    };
     metrics.note = result
         .ok()
         .and_then(|stats| stats.terminated)
@@ -337,45 +362,29 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     Ok(RunOutcome {
         metrics,
         trace,
+        rows,
         files,
     })
 }
 
-/// The metrics of a recorded trace per the config's axes and motors.
-pub fn compute_metrics(
-    cfg: &Config,
-    trace: &Trace,
-    mode: &str,
-    stop: f64,
-    h: f64,
-    wall: f64,
-    error: Option<String>,
-) -> RunMetrics {
-    let t = trace.time();
-    let mut axes = BTreeMap::new();
+/// Time slices of the figures' trace: finer than any figure's pixels.
+const FIGURE_SLICES: usize = 2000;
+
+/// The config's axes and motors, as columns of the recorded rows (time is column 0).
+fn metrics_recorder(cfg: &Config, columns: &[String]) -> MetricsRecorder {
+    let col = |name: &str| columns.iter().position(|c| c == name).map(|i| i + 1);
+    let mut m = MetricsRecorder::default();
     for a in &cfg.axes {
-        if let (Some(y), Some(r)) = (trace.column(&a.output), trace.column(&a.reference)) {
-            let min_segment = a.min_segment_s.unwrap_or(MIN_SEGMENT_S);
-            axes.insert(a.name.clone(), axis_metrics(t, y, r, min_segment));
+        if let (Some(y), Some(r)) = (col(&a.output), col(&a.reference)) {
+            m.axis(&a.name, y, r, a.min_segment_s.unwrap_or(MIN_SEGMENT_S));
         }
     }
-    let mut motors = BTreeMap::new();
-    for m in &cfg.motors {
-        if let Some(u) = trace.column(&m.signal) {
-            motors.insert(m.name.clone(), motor_metrics(t, u));
+    for mo in &cfg.motors {
+        if let Some(u) = col(&mo.signal) {
+            m.motor(&mo.name, u);
         }
     }
-    RunMetrics {
-        scenario: cfg.scenario.clone(),
-        mode: mode.into(),
-        stop_time: stop,
-        step: h,
-        wall_time_s: wall,
-        axes,
-        motors,
-        error,
-        note: None,
-    }
+    m
 }
 
 /// Writes a JSON document (pretty, trailing newline) and returns its path.

@@ -414,3 +414,47 @@ fn a_full_disk_is_reported_once_with_what_was_written() {
         assert!(err.contains(want), "{err}");
     });
 }
+
+#[test]
+fn memory_does_not_grow_with_the_run() {
+    use std::os::unix::process::CommandExt;
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("long-run");
+        let fmu = dir.join("probe.fmu");
+        zip_dir(probe, &fmu);
+        let cfg = dir.join("long.toml");
+        // 10^7 rows: held in memory, their two columns alone would take 160 MB.
+        std::fs::write(
+            &cfg,
+            format!(
+                "stop_time = 10000.0\nstep = 0.001\nrecord = [\"probe.x\"]\n[fmus.probe]\npath = \"{}\"\n",
+                fmu.display()
+            ),
+        )
+        .unwrap();
+        let out_dir = dir.join("out");
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_hil-runner"));
+        cmd.args(["simulate", "--config", cfg.to_str().unwrap(), "--out"])
+            .arg(&out_dir);
+        // SAFETY: setrlimit is async-signal-safe and only limits the child's data segment
+        // (heap and anonymous mappings) to 64 MB.
+        unsafe {
+            cmd.pre_exec(|| {
+                let limit = libc::rlimit {
+                    rlim_cur: 64 << 20,
+                    rlim_max: 64 << 20,
+                };
+                if libc::setrlimit(libc::RLIMIT_DATA, &limit) == 0 {
+                    Ok(())
+                } else {
+                    Err(std::io::Error::last_os_error())
+                }
+            });
+        }
+        let out = cmd.output().unwrap();
+        assert!(out.status.success(), "{}", stderr(&out));
+        // Every row is in the CSV.
+        let csv = std::fs::read_to_string(out_dir.join("results.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 1 + 10_000_001);
+    });
+}
