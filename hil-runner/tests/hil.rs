@@ -340,8 +340,9 @@ fn every_injected_fault_stops_with_the_card_safe() {
     }
 }
 
-/// Starts a wall-clock run, waits until it has logged `rows` samples, sends `signal`.
-fn interrupt(signal: &str, rows: usize) -> (Option<i32>, tempfile::TempDir, String) {
+/// Starts a wall-clock run, waits until it has logged `rows` samples, sends `signal`
+/// (`times` times in a row).
+fn interrupt(signal: &str, rows: usize, times: usize) -> (Option<i32>, tempfile::TempDir, String) {
     let dir = tempfile::tempdir().unwrap();
     let child = command(&[
         "hil",
@@ -366,28 +367,52 @@ fn interrupt(signal: &str, rows: usize) -> (Option<i32>, tempfile::TempDir, Stri
         );
         std::thread::sleep(Duration::from_millis(20));
     }
-    let sent = Command::new("kill")
-        .args(["-s", signal, &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(sent.success(), "kill -s {signal}");
+    for _ in 0..times {
+        let sent = Command::new("kill")
+            .args(["-s", signal, &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(sent.success(), "kill -s {signal}");
+    }
     let out = child.wait_with_output().unwrap();
     (out.status.code(), dir, text(&out.stderr))
 }
 
 #[test]
 #[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
-fn sigint_and_sigterm_stop_a_running_loop_safely() {
+fn every_stop_signal_stops_a_running_loop_safely() {
     require_fmus();
-    for (signal, code, name) in [("INT", 0, "SIGINT"), ("TERM", 143, "SIGTERM")] {
-        let (status, dir, stderr) = interrupt(signal, 300);
-        assert_eq!(status, Some(code), "{name}: {stderr}");
+    // Ctrl-C, kill, a closed terminal, Ctrl-\\, a timer, a user signal; and Ctrl-C twice in a
+    // row, whose second one must not kill the process before the card is at 0 V.
+    let cases = [
+        ("INT", 1, 0, "SIGINT"),
+        ("TERM", 1, 143, "SIGTERM"),
+        ("HUP", 1, 129, "SIGHUP"),
+        ("QUIT", 1, 131, "SIGQUIT"),
+        ("ALRM", 1, 142, "SIGALRM"),
+        ("USR1", 1, 138, "SIGUSR1"),
+        ("INT", 2, 0, "SIGINT"),
+    ];
+    for (signal, times, code, name) in cases {
+        let (status, dir, stderr) = interrupt(signal, 300, times);
+        if times > 1 {
+            // The second one ends the process at once, but only once the card is safe and
+            // card_final.json written (it arrives while the first is being handled, or after).
+            assert!(
+                status.is_none() || status == Some(code),
+                "{name} ×{times}: {stderr}"
+            );
+        } else {
+            assert_eq!(status, Some(code), "{name}: {stderr}");
+        }
         let doc = assert_card_safe(dir.path());
         assert_eq!(doc["stop_reason"], format!("stopped by {name}"));
         let last = doc["last_sample_time_s"].as_f64().unwrap();
         assert!(last > 0.2 && last < 30.0, "{name} at {last}");
         assert_rows_up_to_the_stop(dir.path(), last);
-        let m = json(&dir.path().join("metrics.json"));
-        assert!(m["timing"]["cycles"].as_u64().unwrap() > 200, "{m}");
+        if status.is_some() {
+            let m = json(&dir.path().join("metrics.json"));
+            assert!(m["timing"]["cycles"].as_u64().unwrap() > 200, "{m}");
+        }
     }
 }

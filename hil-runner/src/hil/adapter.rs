@@ -395,6 +395,11 @@ impl<B: CardBackend> Mf624Plant<B> {
         r.snapshot = Some(snapshot);
         r.last_sample_time = Some(self.t_done);
         r.periods = self.periods;
+        drop(r);
+        // Safe and recorded: a repeated stop signal may now end the process at once.
+        if shutdown.is_ok() {
+            signals::set_card_live(false);
+        }
     }
 }
 
@@ -421,6 +426,8 @@ impl<B: CardBackend> CoSimUnit for Mf624Plant<B> {
     /// encoder reading.
     fn enter_initialization(&mut self) -> Result<(), FmuError> {
         let t = Some(self.t_done);
+        // From here until the safe shutdown, a repeated stop signal must not kill the process.
+        signals::set_card_live(true);
         self.dev
             .init()
             .map_err(|e| self.error("fmi2EnterInitializationMode", t, format!("card init: {e}")))?;

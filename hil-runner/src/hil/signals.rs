@@ -1,33 +1,69 @@
-//! SIGINT/SIGTERM as a stop request: the handler only records the signal in an atomic, and
-//! the control loop polls it once per period, so the card is shut down by ordinary code
-//! within one period instead of from inside a signal handler.
+//! Every catchable signal whose default action ends the process (Ctrl-C, Ctrl-\\, a closed
+//! terminal, `kill`, timers, …) is a stop request: the handler only records the signal in an
+//! atomic, and the control loop polls it once per period, so the card is shut down by ordinary
+//! code within one period instead of from inside a signal handler. (Faults of the process
+//! itself — SIGSEGV, SIGABRT, … — and SIGKILL cannot be handled this way.)
 //!
-//! A second signal of either kind while a stop is pending restores the default action and
-//! re-raises it, so a loop that no longer polls (e.g. stuck in an FMU call) can still be
-//! killed from the keyboard.
+//! A second signal while a stop is pending ends the process at once (the default action),
+//! except while a card is live ([`set_card_live`]): then it is ignored with a notice, so a
+//! repeated Ctrl-C cannot kill the process between the request and the card's 0 V.
 
 use std::io;
-use std::sync::atomic::{AtomicI32, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 
 /// The first stop signal received, 0 while none.
 static PENDING: AtomicI32 = AtomicI32::new(0);
 
+/// Whether a card's DACs may be driving the motors (set by the HIL adapter).
+static CARD_LIVE: AtomicBool = AtomicBool::new(false);
+
+/// The signals handled: those whose default action terminates the process (signal(7)), less
+/// the faults, SIGKILL/SIGSTOP (uncatchable), and SIGPIPE (ignored: a closed pipe is an I/O
+/// error the writer handles).
+pub const STOP_SIGNALS: [libc::c_int; 13] = [
+    libc::SIGINT,
+    libc::SIGTERM,
+    libc::SIGHUP,
+    libc::SIGQUIT,
+    libc::SIGALRM,
+    libc::SIGUSR1,
+    libc::SIGUSR2,
+    libc::SIGVTALRM,
+    libc::SIGPROF,
+    libc::SIGXCPU,
+    libc::SIGXFSZ,
+    libc::SIGIO,
+    libc::SIGPWR,
+];
+
 extern "C" fn on_signal(sig: libc::c_int) {
     if PENDING
         .compare_exchange(0, sig, Ordering::SeqCst, Ordering::SeqCst)
-        .is_err()
+        .is_ok()
     {
-        // SAFETY: signal() and raise() are async-signal-safe (POSIX.1-2008 list).
-        unsafe {
-            libc::signal(sig, libc::SIG_DFL);
-            libc::raise(sig);
-        }
+        return;
+    }
+    if CARD_LIVE.load(Ordering::SeqCst) {
+        const NOTE: &[u8] = b"hil: a stop is already under way; the card is being brought to 0 V\n";
+        // SAFETY: write(2) is async-signal-safe; a static buffer of its length.
+        unsafe { libc::write(2, NOTE.as_ptr().cast(), NOTE.len()) };
+        return;
+    }
+    // SAFETY: signal() and raise() are async-signal-safe (POSIX.1-2008 list).
+    unsafe {
+        libc::signal(sig, libc::SIG_DFL);
+        libc::raise(sig);
     }
 }
 
-/// Installs the handler for SIGINT and SIGTERM (idempotent).
+/// Marks a card live (its DACs enabled) or safe (at 0 V, DACEN cleared).
+pub fn set_card_live(live: bool) {
+    CARD_LIVE.store(live, Ordering::SeqCst);
+}
+
+/// Installs the handler for every signal of [`STOP_SIGNALS`] (idempotent).
 pub fn install() -> io::Result<()> {
-    for sig in [libc::SIGINT, libc::SIGTERM] {
+    for sig in STOP_SIGNALS {
         // SAFETY: a zeroed sigaction is a valid "no flags, empty mask" value; the handler is
         // an `extern "C" fn(c_int)` that touches only an atomic and async-signal-safe calls.
         let rc = unsafe {
@@ -43,7 +79,7 @@ pub fn install() -> io::Result<()> {
     Ok(())
 }
 
-/// The stop signal received so far, if any (SIGINT or SIGTERM).
+/// The stop signal received so far, if any.
 pub fn pending() -> Option<i32> {
     match PENDING.load(Ordering::SeqCst) {
         0 => None,
@@ -56,6 +92,17 @@ pub fn name(sig: i32) -> &'static str {
     match sig {
         libc::SIGINT => "SIGINT",
         libc::SIGTERM => "SIGTERM",
+        libc::SIGHUP => "SIGHUP",
+        libc::SIGQUIT => "SIGQUIT",
+        libc::SIGALRM => "SIGALRM",
+        libc::SIGUSR1 => "SIGUSR1",
+        libc::SIGUSR2 => "SIGUSR2",
+        libc::SIGVTALRM => "SIGVTALRM",
+        libc::SIGPROF => "SIGPROF",
+        libc::SIGXCPU => "SIGXCPU",
+        libc::SIGXFSZ => "SIGXFSZ",
+        libc::SIGIO => "SIGIO",
+        libc::SIGPWR => "SIGPWR",
         _ => "signal",
     }
 }
@@ -68,6 +115,10 @@ mod tests {
     fn names() {
         assert_eq!(name(libc::SIGINT), "SIGINT");
         assert_eq!(name(libc::SIGTERM), "SIGTERM");
-        assert_eq!(name(1), "signal");
+        assert_eq!(name(libc::SIGHUP), "SIGHUP");
+        assert_eq!(name(libc::SIGSEGV), "signal", "a fault is no stop request");
+        for sig in STOP_SIGNALS {
+            assert_ne!(name(sig), "signal", "{sig} has a name");
+        }
     }
 }
