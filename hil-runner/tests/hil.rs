@@ -4,6 +4,8 @@
 //! `#[ignore]`d; `cargo xtask test` runs them.
 
 mod common;
+#[path = "../../tests/fixtures/probe_fmu.rs"]
+mod probe_fmu;
 
 use common::{command, hil as run, require_fmus, text};
 use std::path::Path;
@@ -406,13 +408,188 @@ fn every_stop_signal_stops_a_running_loop_safely() {
             assert_eq!(status, Some(code), "{name}: {stderr}");
         }
         let doc = assert_card_safe(dir.path());
-        assert_eq!(doc["stop_reason"], format!("stopped by {name}"));
+        if doc["written_by"] != "supervisor" {
+            assert_eq!(doc["stop_reason"], format!("stopped by {name}"));
+        }
         let last = doc["last_sample_time_s"].as_f64().unwrap();
         assert!(last > 0.2 && last < 30.0, "{name} at {last}");
         assert_rows_up_to_the_stop(dir.path(), last);
-        if status.is_some() {
+        // The loop's own safe stop writes the metrics; a second signal that came while the
+        // card was live made the supervisor stop the loop and the card at once instead.
+        if doc["written_by"] == "supervisor" {
+            assert!(times > 1, "{name}: {doc}");
+            assert_eq!(
+                doc["stop_reason"],
+                "supervisor: a second stop signal (SIGINT)"
+            );
+        } else {
             let m = json(&dir.path().join("metrics.json"));
             assert!(m["timing"]["cycles"].as_u64().unwrap() > 200, "{m}");
         }
     }
+}
+
+/// A HIL experiment whose controller is the probe FMU in `fail` mode from t = 1 s (x drives
+/// u1, ψ feeds its input), on the emulated card over the wall clock.
+fn crashing_controller(
+    fail: i64,
+    extra_env: Option<(&str, &str)>,
+) -> (std::process::Child, tempfile::TempDir) {
+    let [plant, _] = require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let probe = dir.path().join("probe.fmu");
+    probe_fmu::zip_dir(probe_fmu::probe_dir(probe_fmu::Build::Full), &probe);
+    let cfg = dir.path().join("hil.toml");
+    std::fs::write(
+        &cfg,
+        format!(
+            r#"
+stop_time = 30.0
+step = 0.001
+[fmus.plant]
+path = "{}"
+[fmus.controller]
+path = "{}"
+[[connections]]
+from = "controller.x"
+to = "plant.u1"
+[[connections]]
+from = "plant.psi"
+to = "controller.u"
+[start]
+"controller.fail" = {fail}
+"controller.t_event" = 1.0
+"controller.level" = -10.0
+"#,
+            plant.display(),
+            probe.display()
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let mut cmd = command(&[
+        "hil",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--clock",
+        "wall",
+        "--watchdog-ms",
+        "200",
+        "--no-plot",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    if let Some((k, v)) = extra_env {
+        cmd.env(k, v);
+    }
+    let child = cmd
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    (child, dir)
+}
+
+/// The supervisor's report and the card's state after the end.
+fn supervised_end(
+    child: std::process::Child,
+    dir: &tempfile::TempDir,
+) -> (Option<i32>, String, serde_json::Value) {
+    let out = child.wait_with_output().unwrap();
+    let doc = assert_card_safe(&dir.path().join("out"));
+    (out.status.code(), text(&out.stderr), doc)
+}
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn a_crashing_or_hanging_controller_leaves_the_card_at_zero() {
+    use probe_fmu::fail;
+    for (mode, code, why) in [
+        (
+            fail::SEGFAULT_FROM_T_EVENT,
+            139,
+            "the loop process was killed by SIGSEGV with the card live",
+        ),
+        (
+            fail::ABORT_FROM_T_EVENT,
+            134,
+            "the loop process was killed by SIGABRT with the card live",
+        ),
+        (
+            fail::HANG_FROM_T_EVENT,
+            2,
+            "watchdog: the loop's heartbeat stopped for 200 ms (a hung FMU call?)",
+        ),
+    ] {
+        let (child, dir) = crashing_controller(mode, None);
+        let (status, stderr, doc) = supervised_end(child, &dir);
+        assert_eq!(status, Some(code), "mode {mode}: {stderr}");
+        assert_eq!(doc["written_by"], "supervisor", "mode {mode}: {doc}");
+        assert_eq!(
+            doc["stop_reason"],
+            format!("supervisor: {why}"),
+            "mode {mode}"
+        );
+        let last = doc["last_sample_time_s"].as_f64().unwrap();
+        assert!(
+            (0.9..=1.1).contains(&last),
+            "mode {mode}: the loop died at t = 1 s, not {last}"
+        );
+        assert!(
+            stderr.contains("hil: supervisor: ") && stderr.contains("card at 0 V"),
+            "{stderr}"
+        );
+    }
+}
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn a_killed_loop_or_a_hang_before_the_card_starts_is_handled_by_the_supervisor() {
+    // SIGKILL of the loop process (the supervisor's child) with the card live.
+    let (child, dir) = crashing_controller(0, None);
+    let csv = dir.path().join("out/results.csv");
+    let started = Instant::now();
+    while std::fs::read_to_string(&csv).map_or(0, |s| s.lines().count()) < 300 {
+        assert!(
+            started.elapsed() < Duration::from_secs(25),
+            "the run never got going"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let children =
+        std::fs::read_to_string(format!("/proc/{0}/task/{0}/children", child.id())).unwrap();
+    let loop_pid = children
+        .split_whitespace()
+        .next()
+        .expect("the loop process");
+    assert!(
+        Command::new("kill")
+            .args(["-s", "KILL", loop_pid])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let (status, stderr, doc) = supervised_end(child, &dir);
+    assert_eq!(status, Some(128 + 9), "{stderr}");
+    assert_eq!(
+        doc["stop_reason"],
+        "supervisor: the loop process was killed by SIGKILL with the card live"
+    );
+
+    // A controller that hangs in fmi2Instantiate: the card never starts; two Ctrl-C end it.
+    let (child, dir) = crashing_controller(0, Some(("PROBE_HANG_IN_INSTANTIATE", "1")));
+    std::thread::sleep(Duration::from_millis(500));
+    for _ in 0..2 {
+        assert!(
+            Command::new("kill")
+                .args(["-s", "INT", &child.id().to_string()])
+                .status()
+                .unwrap()
+                .success()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let (status, stderr, doc) = supervised_end(child, &dir);
+    assert_eq!(status, Some(0), "Ctrl-C: {stderr}");
+    assert_eq!(doc["written_by"], "supervisor", "{doc}");
 }

@@ -18,6 +18,7 @@ use super::device::{CardBackend, CardSnapshot};
 use super::rt_loop::Pacer;
 use super::safety::{StallMonitor, StopReason, check_loopback};
 use super::signals;
+use super::supervisor;
 use crate::fmi::{
     Causality, CoSimUnit, FmuError, Initial, ModelInfo, Status, StepEnd, VarInfo, VarType,
     Variability,
@@ -399,6 +400,7 @@ impl<B: CardBackend> Mf624Plant<B> {
         // Safe and recorded: a repeated stop signal may now end the process at once.
         if shutdown.is_ok() {
             signals::set_card_live(false);
+            supervisor::card_safe();
         }
     }
 }
@@ -426,8 +428,10 @@ impl<B: CardBackend> CoSimUnit for Mf624Plant<B> {
     /// encoder reading.
     fn enter_initialization(&mut self) -> Result<(), FmuError> {
         let t = Some(self.t_done);
-        // From here until the safe shutdown, a repeated stop signal must not kill the process.
+        // From here until the safe shutdown, a repeated stop signal must not kill the process,
+        // and a supervisor zeroes the card if this process dies.
         signals::set_card_live(true);
+        supervisor::card_live();
         self.dev
             .init()
             .map_err(|e| self.error("fmi2EnterInitializationMode", t, format!("card init: {e}")))?;
@@ -553,6 +557,8 @@ impl<B: CardBackend> CoSimUnit for Mf624Plant<B> {
             Ok(()) => {
                 self.t_done = t + h;
                 self.periods += 1;
+                // The heartbeat, with the DAC state a supervisor mirrors for the emulated card.
+                supervisor::beat(self.t_done, self.periods, true, &self.written_codes);
                 Ok(StepEnd::Completed)
             }
             Err(reason) => {

@@ -30,6 +30,7 @@ use super::device::{CardBackend, EmulatedBackend, LatencyClock};
 use super::faults::FaultSpec;
 use super::rt_loop::{ClockKind, Pacer, parse_overrun};
 use super::signals;
+use super::supervisor;
 use super::world::PlantWorld;
 use crate::cli::{ExperimentArgs, FmuLoader, PathOrigin, load_fmu};
 use crate::config::{Config, FmuEntry, InterfaceKind};
@@ -87,6 +88,14 @@ pub struct HilArgs {
     /// hides the kernel timer's wake-up latency up to that margin, keeping one core busy.
     #[arg(long, value_name = "US", default_value_t = 0)]
     pub spin_us: u64,
+    /// Longest silence of the loop's heartbeat before the supervisor stops the loop and zeroes
+    /// the card, in milliseconds (longer than the stalls a virtual machine's host causes).
+    #[arg(long, value_name = "MS", default_value_t = 250)]
+    pub watchdog_ms: u64,
+    /// Run the loop in this process, without the supervisor that zeroes the card when the loop
+    /// process crashes, hangs or is killed.
+    #[arg(long)]
+    pub no_supervisor: bool,
 }
 
 /// Which card.
@@ -340,8 +349,11 @@ pub fn timing_objects(
 
 /// Runs `hil`; returns the exit status.
 pub fn hil(args: &HilArgs) -> Result<i32> {
-    let (mut cfg, mut opts) = crate::cli::experiment(&args.exp)?;
     let device: Device = args.device.parse().map_err(anyhow::Error::msg)?;
+    if !supervisor::attach()? && !args.no_supervisor {
+        return supervised(args, &device);
+    }
+    let (mut cfg, mut opts) = crate::cli::experiment(&args.exp)?;
     let clock = match (args.clock.as_deref(), &device) {
         (Some("virtual"), Device::Uio(_)) => {
             bail!("--clock virtual needs --device emulated: a real card runs on the wall clock")
@@ -521,6 +533,25 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
     eprintln!("hil: {}", card_state(&r, &final_json));
     // Without a stop reason the adapter was never built or never shut down.
     Ok(r.stop.as_ref().map_or(2, |reason| reason.exit_code()))
+}
+
+/// The supervisor's side: its own access to the card, then the loop in a child process.
+fn supervised(args: &HilArgs, device: &Device) -> Result<i32> {
+    if args.watchdog_ms == 0 {
+        bail!("--watchdog-ms must be at least 1");
+    }
+    let out: &Path = &args.exp.out;
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("creating output directory {}", out.display()))?;
+    let access = match device {
+        Device::Emulated => supervisor::CardAccess::Emulated,
+        Device::Uio(n) => supervisor::CardAccess::Uio(Box::new(
+            UioBus::open_index(*n)
+                .with_context(|| format!("MF624 card /dev/uio{n} (the supervisor's mapping)"))?,
+        )),
+    };
+    let _ = std::fs::remove_file(out.join(CARD_FINAL));
+    supervisor::supervise(out, access, Duration::from_millis(args.watchdog_ms))
 }
 
 /// Why the run stopped and whether the card is safe, for the last line of the output.

@@ -40,7 +40,7 @@ pub struct CardSnapshot {
 
 impl CardSnapshot {
     /// From a GPIOC read-back and each DAC channel's code (and measured output, if known).
-    fn new(device: String, gpioc: u32, dac: impl Fn(u8) -> (u16, Option<f64>)) -> Self {
+    pub(crate) fn new(device: String, gpioc: u32, dac: impl Fn(u8) -> (u16, Option<f64>)) -> Self {
         CardSnapshot {
             device,
             gpioc,

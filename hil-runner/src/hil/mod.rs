@@ -14,7 +14,8 @@
 //! - [`rt_loop`]: virtual and wall-clock pacing, overrun policy;
 //! - [`safety`]: stop reasons and exit codes, stall and DAC read-back checks;
 //! - [`faults`]: `--fault` specs; [`config`]: the `--wiring` TOML file;
-//! - [`signals`]: SIGINT/SIGTERM as a polled stop request; [`command`]: `hil-runner hil`.
+//! - [`signals`]: stop signals as a polled request; [`command`]: `hil-runner hil`;
+//! - [`supervisor`]: the process that outlives the loop and zeroes the card when it dies.
 
 pub mod adapter;
 pub mod command;
@@ -24,6 +25,7 @@ pub mod faults;
 pub mod rt_loop;
 pub mod safety;
 pub mod signals;
+pub mod supervisor;
 pub mod world;
 
 pub use adapter::{HilReport, Mf624Plant, SharedReport};

@@ -9,13 +9,16 @@
 //! repeated Ctrl-C cannot kill the process between the request and the card's 0 V.
 
 use std::io;
-use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI32, AtomicU32, Ordering};
 
 /// The first stop signal received, 0 while none.
 static PENDING: AtomicI32 = AtomicI32::new(0);
 
 /// Whether a card's DACs may be driving the motors (set by the HIL adapter).
 static CARD_LIVE: AtomicBool = AtomicBool::new(false);
+
+/// Stop signals received so far.
+static RECEIVED: AtomicU32 = AtomicU32::new(0);
 
 /// The signals handled: those whose default action terminates the process (signal(7)), less
 /// the faults, SIGKILL/SIGSTOP (uncatchable), and SIGPIPE (ignored: a closed pipe is an I/O
@@ -37,6 +40,7 @@ pub const STOP_SIGNALS: [libc::c_int; 13] = [
 ];
 
 extern "C" fn on_signal(sig: libc::c_int) {
+    RECEIVED.fetch_add(1, Ordering::SeqCst);
     if PENDING
         .compare_exchange(0, sig, Ordering::SeqCst, Ordering::SeqCst)
         .is_ok()
@@ -77,6 +81,11 @@ pub fn install() -> io::Result<()> {
         }
     }
     Ok(())
+}
+
+/// How many stop signals arrived so far.
+pub fn count() -> u32 {
+    RECEIVED.load(Ordering::SeqCst)
 }
 
 /// The stop signal received so far, if any.
