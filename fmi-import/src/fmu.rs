@@ -305,13 +305,17 @@ const LIMITS: Limits = Limits {
     total_bytes: 4 << 30,
 };
 
-/// Whether the archive entry `name` is needed to run the FMU: its model description, the binary
-/// of each declared interface on this platform, and `resources/`. Documentation, sources and
-/// other platforms' binaries stay packed.
+/// Whether the archive entry `name` is needed to run the FMU: its model description, this
+/// platform's binaries folder (the model's library and any it loads beside it through
+/// `$ORIGIN`, as FMI 2.0 allows), and `resources/`. Documentation, sources and other
+/// platforms' binaries stay packed.
 fn needed(name: &str, binaries: &[PathBuf]) -> bool {
     name == MODEL_DESCRIPTION
         || name.starts_with("resources/")
-        || binaries.iter().any(|b| Path::new(name) == b)
+        || binaries
+            .iter()
+            .filter_map(|b| b.parent())
+            .any(|folder| Path::new(name).parent() == Some(folder))
 }
 
 /// Extracts what running the FMU needs (see [`needed`]) into a fresh temporary directory,
@@ -512,6 +516,7 @@ mod tests {
             &[
                 (MODEL_DESCRIPTION, b"<x/>".to_vec()),
                 (so_name.as_str(), b"ELF".to_vec()),
+                ("binaries/linux64/libhelper.so.1", b"ELF".to_vec()),
                 ("binaries/win64/m.dll", vec![0; 10]),
                 ("documentation/index.html", b"<html/>".to_vec()),
                 ("sources/m.c", b"int x;".to_vec()),
@@ -522,6 +527,10 @@ mod tests {
         let root = dir.path();
         assert!(root.join(MODEL_DESCRIPTION).is_file());
         assert!(root.join(&so).is_file());
+        assert!(
+            root.join("binaries/linux64/libhelper.so.1").is_file(),
+            "a library beside the model's is kept (loaded through $ORIGIN)"
+        );
         assert_eq!(fs::read(root.join("resources/table.csv")).unwrap(), b"1,2");
         for skipped in ["binaries/win64", "documentation", "sources"] {
             assert!(!root.join(skipped).exists(), "{skipped} was extracted");

@@ -70,10 +70,12 @@ impl DOBController {
     }
 }
 
-/// Whether the sample `k` of the grid t0 + k·Ts falls before `end`; a sample within 1e-9 Ts of
-/// `end` belongs to the next step (so steps of exactly Ts take one sample each despite rounding).
+/// Whether the sample `k` of the grid t0 + k·Ts falls before `end`, compared in samples: one
+/// within 1e-6 of a sample of `end` belongs to the next step, so steps of exactly Ts take one
+/// sample each despite rounding, however late the run (an absolute tolerance in seconds would
+/// be below the rounding of t after about 16 000 s at Ts = 1 ms).
 fn sample_before(t0: f64, k: u64, ts: f64, end: f64) -> bool {
-    t0 + k as f64 * ts < end - 1e-9 * ts
+    (k as f64) < (end - t0) / ts - 1e-6
 }
 
 impl Model for DOBController {
@@ -337,6 +339,16 @@ mod tests {
                 u1[n - 1],
                 "after {n} samples at t = {t}"
             );
+        }
+        // Late in a long run the master's t + h and the grid t0 + k·Ts round differently:
+        // still one sample per step of Ts (a tolerance in seconds would miss or double some).
+        let mut late = started(0.0);
+        let k0 = 29_000_000u64;
+        late.next_sample = k0;
+        for i in 0..20_000u64 {
+            let t = (k0 + i) as f64 * ts;
+            late.do_step(t, ts).unwrap();
+            assert_eq!(late.next_sample, k0 + i + 1, "step {i} at t = {t}");
         }
         // A state saved mid-grid restores the grid position too.
         let mut w = StateWriter::new();

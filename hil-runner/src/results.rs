@@ -193,7 +193,7 @@ impl CsvWriter {
                 } else {
                     format!(
                         "it holds the header and {} whole row(s); the {lost} after them are \
-                         not written",
+                         not written (the figures of metrics.json include them)",
                         self.rows_on_disk
                     )
                 };
@@ -243,8 +243,22 @@ impl ResultSink {
     /// value within each of `buckets` equal slices of [t0, t_end] (and the first and last
     /// row): every extreme of every column, as real rows, in memory independent of the run's
     /// length. What the figures need; the CSV and the metrics still see every row.
-    pub fn keep_envelope(&mut self, t0: f64, t_end: f64, buckets: usize) {
-        self.envelope = Some(Envelope::new(t0, t_end, buckets, self.trace.names().len()));
+    /// `differences` are column pairs (y, r) whose difference y − r is plotted too (a tracking
+    /// error): the rows of its extremes are kept as well.
+    pub fn keep_envelope(
+        &mut self,
+        t0: f64,
+        t_end: f64,
+        buckets: usize,
+        differences: Vec<(usize, usize)>,
+    ) {
+        self.envelope = Some(Envelope::new(
+            t0,
+            t_end,
+            buckets,
+            self.trace.names().len(),
+            differences,
+        ));
     }
 
     /// Rows recorded.
@@ -299,8 +313,10 @@ struct Envelope {
     t0: f64,
     width: f64,
     slice: Option<i64>,
-    /// Per column (time excluded): the row of its least and of its greatest value so far in
-    /// the slice.
+    /// The tracked quantities: each column (time excluded), then each difference.
+    differences: Vec<(usize, usize)>,
+    /// Per tracked quantity: the row of its least and of its greatest value so far in the
+    /// slice.
     least: Vec<Vec<f64>>,
     greatest: Vec<Vec<f64>>,
     /// The newest row, kept for the end of the run.
@@ -309,14 +325,22 @@ struct Envelope {
 }
 
 impl Envelope {
-    fn new(t0: f64, t_end: f64, buckets: usize, width: usize) -> Envelope {
+    fn new(
+        t0: f64,
+        t_end: f64,
+        buckets: usize,
+        width: usize,
+        differences: Vec<(usize, usize)>,
+    ) -> Envelope {
         let span = (t_end - t0).max(f64::MIN_POSITIVE);
+        let tracked = width.saturating_sub(1) + differences.len();
         Envelope {
             t0,
             width: span / buckets.max(1) as f64,
             slice: None,
-            least: vec![Vec::new(); width.saturating_sub(1)],
-            greatest: vec![Vec::new(); width.saturating_sub(1)],
+            differences,
+            least: vec![Vec::new(); tracked],
+            greatest: vec![Vec::new(); tracked],
             last: Vec::new(),
             first_done: false,
         }
@@ -332,15 +356,23 @@ impl Envelope {
             self.emit(trace)?;
             self.slice = Some(slice);
         }
-        for c in 0..self.least.len() {
-            let v = row[c + 1];
-            if self.least[c].is_empty() || v < self.least[c][c + 1] {
-                self.least[c].clear();
-                self.least[c].extend_from_slice(row);
+        let columns = row.len() - 1;
+        let value = |q: usize, r: &[f64]| match q.checked_sub(columns) {
+            None => r[q + 1],
+            Some(d) => {
+                let (y, rf) = self.differences[d];
+                r[y] - r[rf]
             }
-            if self.greatest[c].is_empty() || v > self.greatest[c][c + 1] {
-                self.greatest[c].clear();
-                self.greatest[c].extend_from_slice(row);
+        };
+        for q in 0..self.least.len() {
+            let v = value(q, row);
+            if self.least[q].is_empty() || v < value(q, &self.least[q]) {
+                self.least[q].clear();
+                self.least[q].extend_from_slice(row);
+            }
+            if self.greatest[q].is_empty() || v > value(q, &self.greatest[q]) {
+                self.greatest[q].clear();
+                self.greatest[q].extend_from_slice(row);
             }
         }
         self.last.clear();
@@ -511,7 +543,7 @@ mod tests {
         // 100 000 rows of two columns over 10 s: a slow sine, and a spike of one row.
         let names = vec!["a".to_string(), "b".to_string()];
         let mut sink = ResultSink::in_memory(&names);
-        sink.keep_envelope(0.0, 10.0, 20);
+        sink.keep_envelope(0.0, 10.0, 20, vec![(1, 2)]);
         let row = |i: usize| {
             let t = i as f64 * 1e-4;
             let b = if i == 54_321 { 7.0 } else { 0.0 };
@@ -522,8 +554,9 @@ mod tests {
         }
         sink.flush().unwrap();
         let tr = &sink.trace;
-        // At most the least and greatest row of each column per slice, plus first and last.
-        assert!(tr.len() <= 20 * 4 + 2, "{} rows", tr.len());
+        // At most the least and greatest row of each column and of a − b per slice, plus the
+        // first and last.
+        assert!(tr.len() <= 20 * 6 + 2, "{} rows", tr.len());
         let t = tr.time();
         assert!(t.windows(2).all(|w| w[0] < w[1]), "time order, no repeats");
         assert_eq!(
@@ -547,6 +580,12 @@ mod tests {
         let max_a = (0..=100_000).map(|i| row(i)[1]).fold(f64::MIN, f64::max);
         assert_eq!(a.iter().copied().fold(f64::MIN, f64::max), max_a);
         assert_eq!(sink.rows(), 100_001);
+        // The difference a − b has its extremes among the kept rows too.
+        let diff: Vec<f64> = a.iter().zip(b).map(|(a, b)| a - b).collect();
+        let min_diff = (0..=100_000)
+            .map(|i| row(i)[1] - row(i)[2])
+            .fold(f64::MAX, f64::min);
+        assert_eq!(diff.iter().copied().fold(f64::MAX, f64::min), min_diff);
     }
 
     #[test]

@@ -296,7 +296,14 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     };
     let plan = system.plan(t0, stop, h);
     if !opts.keep_trace {
-        sink.keep_envelope(t0, plan.end(), FIGURE_SLICES);
+        // The figures plot each axis's error too: keep the rows of its extremes.
+        let col = |name: &str| system.column_names().iter().position(|c| c == name);
+        let errors = cfg
+            .axes
+            .iter()
+            .filter_map(|a| Some((col(&a.output)? + 1, col(&a.reference)? + 1)))
+            .collect();
+        sink.keep_envelope(t0, plan.end(), FIGURE_SLICES, errors);
     }
     sink.metrics = Some(metrics_recorder(cfg, system.column_names()));
     let mut progress = Progress::new(opts.progress, plan.steps(), t0, h);

@@ -1077,11 +1077,13 @@ impl System {
             stats.steps += 1;
             if let Some((u, time)) = stop {
                 // On the communication point, the row is complete; inside the step only a
-                // lone unit's row is consistent (the others are at t or t_next).
-                let on_point =
-                    (time - t_next).abs() <= 1e-9 * h + 4.0 * f64::EPSILON * t_next.abs();
-                let recorded = on_point || self.units.len() == 1;
-                if recorded {
+                // lone unit's row is consistent (the others are at t or t_next); at the step's
+                // start the row of t is there already.
+                let near =
+                    |a: f64, b: f64| (a - b).abs() <= 1e-9 * h + 4.0 * f64::EPSILON * b.abs();
+                let (on_point, at_start) = (near(time, t_next), near(time, t));
+                let recorded = on_point || at_start || self.units.len() == 1;
+                if recorded && !at_start {
                     let at = if on_point { t_next } else { time };
                     self.record(at, sink)?;
                     stats.rows += 1;

@@ -72,6 +72,9 @@ impl IrcSetup {
     }
 }
 
+/// Polls made before an ADC wait may time out, whatever the clock says.
+const MIN_ADC_POLLS: u32 = 64;
+
 /// Driver options.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct CardOptions {
@@ -251,8 +254,10 @@ impl<B: RegisterBus> Mf624<B> {
             if self.bus.read32(Bar::Bar0, bar0::GPIOC)? & gpioc::EOLC == 0 {
                 break;
             }
+            // Both bounds: the time, and a few polls (a process preempted right after its
+            // first poll has not given the card a chance yet).
             let waited = started.elapsed();
-            if waited >= self.options.adc_timeout {
+            if waited >= self.options.adc_timeout && polls >= MIN_ADC_POLLS {
                 return Err(CardError::AdcTimeout {
                     mask: channels,
                     waited_us: waited.as_micros() as u64,

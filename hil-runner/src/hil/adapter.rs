@@ -397,9 +397,10 @@ impl<B: CardBackend> Mf624Plant<B> {
         r.last_sample_time = Some(self.t_done);
         r.periods = self.periods;
         drop(r);
-        // Safe and recorded: a repeated stop signal may now end the process at once.
+        // Recorded: a repeated stop signal may now end the process at once (if the shutdown
+        // failed, a supervisor, told nothing, still zeroes the card when this process ends).
+        signals::set_card_live(false);
         if shutdown.is_ok() {
-            signals::set_card_live(false);
             supervisor::card_safe();
         }
     }

@@ -49,8 +49,13 @@ extern "C" fn on_signal(sig: libc::c_int) {
     }
     if CARD_LIVE.load(Ordering::SeqCst) {
         const NOTE: &[u8] = b"hil: a stop is already under way; the card is being brought to 0 V\n";
-        // SAFETY: write(2) is async-signal-safe; a static buffer of its length.
-        unsafe { libc::write(2, NOTE.as_ptr().cast(), NOTE.len()) };
+        // SAFETY: write(2) is async-signal-safe; a static buffer of its length. errno is
+        // saved and restored around it, as the interrupted code may be about to read it.
+        unsafe {
+            let errno = *libc::__errno_location();
+            libc::write(2, NOTE.as_ptr().cast(), NOTE.len());
+            *libc::__errno_location() = errno;
+        }
         return;
     }
     // SAFETY: signal() and raise() are async-signal-safe (POSIX.1-2008 list).
@@ -65,9 +70,18 @@ pub fn set_card_live(live: bool) {
     CARD_LIVE.store(live, Ordering::SeqCst);
 }
 
-/// Installs the handler for every signal of [`STOP_SIGNALS`] (idempotent).
+/// Every stop signal: [`STOP_SIGNALS`], SIGSTKFLT and the real-time signals (all of which end
+/// a process by default).
+fn all_stop_signals() -> impl Iterator<Item = libc::c_int> {
+    STOP_SIGNALS
+        .into_iter()
+        .chain([libc::SIGSTKFLT])
+        .chain(libc::SIGRTMIN()..=libc::SIGRTMAX())
+}
+
+/// Installs the handler for every stop signal (idempotent).
 pub fn install() -> io::Result<()> {
-    for sig in STOP_SIGNALS {
+    for sig in all_stop_signals() {
         // SAFETY: a zeroed sigaction is a valid "no flags, empty mask" value; the handler is
         // an `extern "C" fn(c_int)` that touches only an atomic and async-signal-safe calls.
         let rc = unsafe {
@@ -112,6 +126,8 @@ pub fn name(sig: i32) -> &'static str {
         libc::SIGXFSZ => "SIGXFSZ",
         libc::SIGIO => "SIGIO",
         libc::SIGPWR => "SIGPWR",
+        libc::SIGSTKFLT => "SIGSTKFLT",
+        s if (libc::SIGRTMIN()..=libc::SIGRTMAX()).contains(&s) => "a real-time signal",
         _ => "signal",
     }
 }

@@ -483,6 +483,30 @@ fn a_stop_inside_a_step_records_the_lone_unit_at_its_time_only() {
     assert!((sink.trace.column("plant.y").unwrap()[3] - 0.25).abs() < 1e-12);
     assert!(stats.terminated.unwrap().recorded);
 
+    // A stop at the step's start (its row is already there) adds no second row of that time.
+    let mut plant = integrator("plant");
+    plant.terminate_at = Some(0.2);
+    let mut sys = System::new(spec(vec![Box::new(plant)], vec!["plant.y".into()])).unwrap();
+    let mut sink = ResultSink::in_memory(sys.column_names());
+    let stats = run(&mut sys, 0.0, 1.0, 0.2, &mut sink).unwrap();
+    assert_eq!(
+        sink.trace.time(),
+        &[0.0, 0.2],
+        "the step [0, 0.2] ends at 0.2"
+    );
+    let mut plant = integrator("plant");
+    plant.terminate_at = Some(0.0);
+    let mut sys = System::new(spec(vec![Box::new(plant)], vec!["plant.y".into()])).unwrap();
+    let mut sink = ResultSink::in_memory(sys.column_names());
+    let stats2 = run(&mut sys, 0.0, 1.0, 0.2, &mut sink).unwrap();
+    assert_eq!(
+        sink.trace.time(),
+        &[0.0],
+        "stopped at once: the row of 0 only, once"
+    );
+    assert_eq!((stats.rows, stats2.rows), (2, 1));
+    assert!(stats2.terminated.unwrap().recorded);
+
     // With a second unit the row of 0.25 would mix times: the run ends at the step's start.
     let mut plant = integrator("plant");
     plant.terminate_at = Some(0.25);
