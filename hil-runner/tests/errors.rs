@@ -298,16 +298,17 @@ fn the_fmus_reason_logged_as_info_reaches_the_user() {
 #[test]
 fn a_closed_standard_output_ends_the_command_quietly() {
     with_probe(Build::Full, |probe| {
-        // The reader is gone before the command writes (`hil-runner info … | head -0`).
-        let mut child = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+        // The reader is gone before the command writes (`hil-runner info … | head -0`): a pipe
+        // whose read end is closed before the command starts.
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let out = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
             .arg("info")
             .arg(probe)
-            .stdout(std::process::Stdio::piped())
+            .stdout(writer)
             .stderr(std::process::Stdio::piped())
-            .spawn()
+            .output()
             .unwrap();
-        drop(child.stdout.take());
-        let out = child.wait_with_output().unwrap();
         let err = stderr(&out);
         assert_eq!(out.status.code(), Some(141), "{err}");
         assert!(err.is_empty(), "no panic, no message: {err}");

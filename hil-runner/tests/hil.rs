@@ -593,3 +593,48 @@ fn a_killed_loop_or_a_hang_before_the_card_starts_is_handled_by_the_supervisor()
     assert_eq!(status, Some(0), "Ctrl-C: {stderr}");
     assert_eq!(doc["written_by"], "supervisor", "{doc}");
 }
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn a_stuck_encoder_trips_the_command_vs_motion_check_in_pid_mode_too() {
+    // pid never saturates, so the full-thrust stall check cannot see a frozen encoder; once the
+    // reference moves (30 s) it commands a thrust that cannot hold the body where the frozen
+    // reading says it is. (pd never lifts the body off the stop: nothing to tell apart there.)
+    require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let out = run(&[
+        "hil",
+        "--set",
+        "controller.mode=3",
+        "--fault",
+        "encoder-stuck@20",
+        "--stop",
+        "60",
+        "--no-plot",
+        "--out",
+        d,
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    let doc = assert_card_safe(dir.path());
+    let reason = doc["stop_reason"].as_str().unwrap();
+    assert!(
+        reason.contains("outside the commands that can hold the body"),
+        "{reason}"
+    );
+    let last = doc["last_sample_time_s"].as_f64().unwrap();
+    assert!((30.0..33.0).contains(&last), "tripped at {last} s");
+    // Without the fault the same run completes: the check does not trip on a healthy loop.
+    let healthy = tempfile::tempdir().unwrap();
+    let out = run(&[
+        "hil",
+        "--set",
+        "controller.mode=3",
+        "--stop",
+        "60",
+        "--no-plot",
+        "--out",
+        healthy.path().to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+}

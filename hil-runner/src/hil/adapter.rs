@@ -16,7 +16,7 @@
 use super::config::HilConfig;
 use super::device::{CardBackend, CardSnapshot};
 use super::rt_loop::Pacer;
-use super::safety::{StallMonitor, StopReason, check_loopback};
+use super::safety::{HoldMonitor, StallMonitor, StopReason, check_loopback};
 use super::signals;
 use super::supervisor;
 use crate::fmi::{
@@ -190,6 +190,7 @@ pub struct Mf624Plant<B: CardBackend> {
     written_volts: [f64; 2],
     written_codes: [u16; 8],
     stall: [StallMonitor; 2],
+    hold: HoldMonitor,
     t_done: f64,
     periods: u64,
     stopped: bool,
@@ -239,6 +240,7 @@ impl<B: CardBackend> Mf624Plant<B> {
             written_volts: [0.0; 2],
             written_codes: [DAC_ZERO; 8],
             stall,
+            hold: HoldMonitor::new(cfg.safety.hold_u1, cfg.safety.hold_time_s),
             t_done: 0.0,
             periods: 0,
             stopped: false,
@@ -359,6 +361,13 @@ impl<B: CardBackend> Mf624Plant<B> {
                 .check(t + h, self.written_volts[k], self.trackers[k].position())
                 .map_err(StopReason::Safety)?;
         }
+        self.hold
+            .check(
+                t + h,
+                self.values[vr::U1 as usize],
+                self.trackers[0].position(),
+            )
+            .map_err(StopReason::Safety)?;
         Ok(())
     }
 

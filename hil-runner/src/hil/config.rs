@@ -40,6 +40,14 @@ pub struct SafetyConfig {
     pub loopback_adc: Option<[u8; 2]>,
     /// Largest accepted |read-back − written| \[V\].
     pub loopback_tolerance_v: f64,
+    /// Main-motor commands \[MU\] between which the body can hold still at some elevation
+    /// (outside them it must move: a still encoder for `hold_time_s` is a stuck encoder). From
+    /// Table II, a1 u² + b1 u within τ_g cos ψ ± C_ψ over ψ ∈ [−45°, 45°] gives 0.44..0.62 MU;
+    /// the default is widened to what a plant 30 % lighter or heavier needs (0.33..0.73),
+    /// with the paper's disturbance torque (d_ψ = 0.01 N·m: down to 0.24) and the gyroscopic
+    /// torque of a turning azimuth.
+    pub hold_u1: [f64; 2],
+    pub hold_time_s: f64,
 }
 
 impl Default for SafetyConfig {
@@ -49,6 +57,8 @@ impl Default for SafetyConfig {
             stall_fraction: 0.95,
             loopback_adc: None,
             loopback_tolerance_v: 0.2,
+            hold_u1: [0.2, 0.9],
+            hold_time_s: 1.0,
         }
     }
 }
@@ -113,6 +123,18 @@ impl HilConfig {
             return Err(format!(
                 "safety.stall_fraction = {} must be in (0, 1]",
                 s.stall_fraction
+            ));
+        }
+        let [lo, hi] = s.hold_u1;
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return Err(format!(
+                "safety.hold_u1 = [{lo}, {hi}] must be finite and increasing"
+            ));
+        }
+        if !(s.hold_time_s.is_finite() && s.hold_time_s > 0.0) {
+            return Err(format!(
+                "safety.hold_time_s = {} must be finite and > 0",
+                s.hold_time_s
             ));
         }
         if !(s.loopback_tolerance_v.is_finite() && s.loopback_tolerance_v > 0.0) {

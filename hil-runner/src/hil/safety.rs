@@ -101,6 +101,58 @@ impl StallMonitor {
     }
 }
 
+/// Detects an elevation that does not move although the main motor's command cannot hold the
+/// body where the encoder says: below the band of commands that can hold it anywhere, the body
+/// must sink (unless it rests on the lower stop, where it started); above it, it must rise.
+/// A frozen encoder under a controller that never saturates (pid) is caught this way. A body
+/// that never leaves the lower stop (pd, with no gravity compensation) shows nothing a stuck
+/// encoder would change: no check can tell the two apart.
+#[derive(Debug, Clone)]
+pub struct HoldMonitor {
+    band: [f64; 2],
+    limit_s: f64,
+    /// The count of the starting rest on the lower stop.
+    rest: Option<i64>,
+    since: Option<(f64, i64)>,
+}
+
+impl HoldMonitor {
+    /// `band`: the main-motor commands \[MU\] between which the body can hold still.
+    pub fn new(band: [f64; 2], limit_s: f64) -> Self {
+        HoldMonitor {
+            band,
+            limit_s,
+            rest: None,
+            since: None,
+        }
+    }
+
+    /// One period: the command `u1` held and the elevation's count afterwards at time `t`.
+    pub fn check(&mut self, t: f64, u1: f64, count: i64) -> Result<(), String> {
+        let rest = *self.rest.get_or_insert(count);
+        let sinking = u1 < self.band[0] && (count - rest).abs() > 1;
+        let rising = u1 > self.band[1];
+        if !(sinking || rising) {
+            self.since = None;
+            return Ok(());
+        }
+        match self.since {
+            Some((_, c0)) if (count - c0).abs() > 1 => self.since = Some((t, count)),
+            Some((t0, _)) if t - t0 >= self.limit_s => {
+                let [lo, hi] = self.band;
+                return Err(format!(
+                    "psi encoder shows no motion for {:.2} s while u1 = {u1:.3} MU, outside the \
+                     commands that can hold the body ({lo}..{hi} MU): stuck encoder or blocked axis",
+                    t - t0
+                ));
+            }
+            Some(_) => {}
+            None => self.since = Some((t, count)),
+        }
+        Ok(())
+    }
+}
+
 /// Compares the read-back voltages of the motor DACs with those written.
 pub fn check_loopback(written: [f64; 2], read: [f64; 2], tolerance_v: f64) -> Result<(), String> {
     for (k, (w, r)) in written.iter().zip(read).enumerate() {
@@ -159,6 +211,41 @@ mod tests {
             e.starts_with("psi encoder shows no motion") && e.contains("u1"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_command_that_cannot_hold_the_body_needs_motion() {
+        let band = [0.2, 0.9];
+        // On the lower stop where it started, no thrust and no motion is right.
+        let mut m = HoldMonitor::new(band, 1.0);
+        for i in 0..3000 {
+            m.check(i as f64 * 1e-3, 0.0, 0).unwrap();
+        }
+        // Within the band the body may hold still anywhere.
+        let mut m = HoldMonitor::new(band, 1.0);
+        m.check(0.0, 0.5, 0).unwrap();
+        for i in 0..3000 {
+            m.check(i as f64 * 1e-3, 0.5, 340).unwrap();
+        }
+        // Held in the air (340 counts above the start) with no thrust: trips after 1 s.
+        let mut m = HoldMonitor::new(band, 1.0);
+        m.check(0.0, 0.5, 0).unwrap();
+        let trip = (1..3000).find(|&i| m.check(i as f64 * 1e-3, 0.0, 340).is_err());
+        assert_eq!(trip, Some(1001));
+        // Full thrust with no motion trips too, even on the stop.
+        let mut m = HoldMonitor::new(band, 1.0);
+        let e = (0..3000)
+            .find_map(|i| m.check(i as f64 * 1e-3, 0.95, 0).err())
+            .unwrap();
+        assert!(
+            e.contains("u1 = 0.950 MU") && e.contains("stuck encoder"),
+            "{e}"
+        );
+        // Moving, the command may be anything.
+        let mut m = HoldMonitor::new(band, 1.0);
+        for i in 0..3000 {
+            m.check(i as f64 * 1e-3, 0.0, 340 - i / 10).unwrap();
+        }
     }
 
     #[test]
