@@ -65,7 +65,29 @@ pub(crate) struct Shared {
     // Declared before `_unpacked`: libraries are unloaded before their files are deleted.
     pub cs_lib: Option<Arc<Library>>,
     pub me_lib: Option<Arc<Library>>,
-    _unpacked: Option<tempfile::TempDir>,
+    _unpacked: Option<Extraction>,
+}
+
+/// An archive's temporary folder, listed in [`extractions`] while it exists.
+struct Extraction(tempfile::TempDir);
+
+impl Drop for Extraction {
+    fn drop(&mut self) {
+        if let Ok(mut live) = LIVE_EXTRACTIONS.lock() {
+            live.retain(|p| p != self.0.path());
+        }
+    }
+}
+
+static LIVE_EXTRACTIONS: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// The temporary folders of the archives loaded and not yet dropped: what a process that must
+/// end at once (an FMU call that never returns) removes on its way out.
+pub fn extractions() -> Vec<PathBuf> {
+    LIVE_EXTRACTIONS
+        .lock()
+        .map(|v| v.clone())
+        .unwrap_or_default()
 }
 
 impl Shared {
@@ -120,7 +142,10 @@ impl Fmu {
             // The description first, straight from the archive: it says which binary to take.
             let desc = describe(&path, read_from_archive(&path)?)?;
             let dir = unpack(&path, &desc.info)?;
-            (dir.path().to_owned(), Some(dir), desc)
+            if let Ok(mut live) = LIVE_EXTRACTIONS.lock() {
+                live.push(dir.path().to_owned());
+            }
+            (dir.path().to_owned(), Some(Extraction(dir)), desc)
         };
         let info = &desc.info;
 

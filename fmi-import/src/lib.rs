@@ -36,7 +36,7 @@ mod python;
 mod unit;
 
 pub use error::{FmuError, ImportError, Status};
-pub use fmu::Fmu;
+pub use fmu::{Fmu, extractions};
 pub use model_info::{
     Causality, DefaultExperiment, Initial, ModelInfo, VarInfo, VarType, Variability,
 };

@@ -87,6 +87,10 @@ pub struct ExperimentArgs {
     /// Do not draw figures.
     #[arg(long)]
     pub no_plot: bool,
+    /// End the run when a call into an FMU does not return within this many seconds, with
+    /// the results so far (every row is then written through at once).
+    #[arg(long, value_name = "SECONDS")]
+    pub call_timeout: Option<f64>,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -206,6 +210,11 @@ pub fn experiment(args: &ExperimentArgs) -> Result<(Config, RunOptions)> {
             bail!("{what} {v}: must be a positive number");
         }
     }
+    let call_timeout = match args.call_timeout {
+        Some(s) if s.is_finite() && s > 0.0 => Some(std::time::Duration::from_secs_f64(s)),
+        Some(s) => bail!("--call-timeout {s}: must be a positive number of seconds"),
+        None => None,
+    };
     let opts = RunOptions {
         out_dir: Some(args.out.clone()),
         plots: !args.no_plot,
@@ -217,6 +226,7 @@ pub fn experiment(args: &ExperimentArgs) -> Result<(Config, RunOptions)> {
         flush_each_row: false,
         stop_on_signal: true,
         keep_trace: false,
+        call_timeout,
     };
     Ok((cfg, opts))
 }

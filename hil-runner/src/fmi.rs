@@ -3,5 +3,5 @@
 
 pub use fmi_import::{
     Causality, CoSimUnit, DefaultExperiment, Fmu, FmuError, ImportError, Initial, Interface,
-    ModelInfo, Status, StepEnd, UnitOptions, VarInfo, VarType, Variability,
+    ModelInfo, Status, StepEnd, UnitOptions, VarInfo, VarType, Variability, extractions,
 };

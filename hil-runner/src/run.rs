@@ -10,11 +10,13 @@ use crate::figures;
 use crate::fmi::CoSimUnit;
 use crate::metrics::{MIN_SEGMENT_S, MetricsRecorder, RunMetrics};
 use crate::results::{ResultSink, Trace};
-use crate::system::{Order, StartValue, System, SystemSpec};
+use crate::system::{CallWatch, Order, StartValue, System, SystemSpec};
 use anyhow::{Context, Result, anyhow, bail};
 use std::io::IsTerminal;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 /// Communication step when neither the config, the command line nor the FMU gives one \[s\].
@@ -43,6 +45,10 @@ pub struct RunOptions {
     /// Keep every row in [`RunOutcome::trace`]; else only the extreme rows of 2000 time slices
     /// the figures need, so memory does not grow with the run.
     pub keep_trace: bool,
+    /// A call into a unit that does not return within this ends the run: the rows so far are
+    /// on disk (each is written through), metrics.json covers them and names the unit, the
+    /// call and the time, and the process exits with status 2 (the call cannot be cancelled).
+    pub call_timeout: Option<Duration>,
     /// End the run at the next row on SIGINT/SIGTERM (with its results, metrics and the FMUs'
     /// temporary folders cleaned up). Off where a unit handles the signals itself (HIL).
     pub stop_on_signal: bool,
@@ -306,9 +312,32 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
         sink.keep_envelope(t0, plan.end(), FIGURE_SLICES, errors);
     }
     sink.metrics = Some(metrics_recorder(cfg, system.column_names()));
+    let watchdog = match (opts.call_timeout, &opts.out_dir) {
+        (Some(limit), Some(dir)) => {
+            let names = (0..cfg.fmus.len())
+                .map(|u| system.instance(u).to_string())
+                .collect();
+            Some(Watchdog::start(
+                system.watch_calls(),
+                limit,
+                names,
+                TimeoutReport {
+                    dir: dir.clone(),
+                    cfg: cfg.clone(),
+                    mode: mode.clone(),
+                    stop,
+                    h,
+                    started: Instant::now(),
+                },
+            ))
+        }
+        (Some(_), None) => bail!("a call timeout needs an output directory for its results"),
+        (None, _) => None,
+    };
     let mut progress = Progress::new(opts.progress, plan.steps(), t0, h);
     let started = Instant::now();
-    sink.flush_each_row = opts.flush_each_row;
+    // With a call timeout every row must be on disk before a call that may never return.
+    sink.flush_each_row = opts.flush_each_row || opts.call_timeout.is_some();
     if opts.stop_on_signal {
         crate::hil::signals::install().context("installing the SIGINT/SIGTERM handler")?;
     }
@@ -324,6 +353,7 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     // Release the units (FMU instances, hardware) at once: a hardware unit's safe state
     // must not wait for metrics and plots.
     drop(system);
+    drop(watchdog);
     let wall = started.elapsed().as_secs_f64();
     progress.bar.finish_and_clear();
     // Reported once, by the caller (its standard error, metrics.json).
@@ -372,6 +402,107 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
         rows,
         files,
     })
+}
+
+/// The thread that ends the process when a call into a unit does not return in time.
+struct Watchdog {
+    done: Arc<AtomicBool>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+/// What the watchdog writes before it ends the process.
+struct TimeoutReport {
+    dir: PathBuf,
+    cfg: Config,
+    mode: String,
+    stop: f64,
+    h: f64,
+    started: Instant,
+}
+
+impl Watchdog {
+    fn start(
+        watch: Arc<CallWatch>,
+        limit: Duration,
+        names: Vec<String>,
+        report: TimeoutReport,
+    ) -> Watchdog {
+        let done = Arc::new(AtomicBool::new(false));
+        let stop = done.clone();
+        let thread = std::thread::Builder::new()
+            .name("call-timeout".into())
+            .spawn(move || {
+                while !stop.load(Ordering::Acquire) {
+                    if let Some((u, call, t)) = watch.overdue(limit) {
+                        let name = names.get(u).map_or("?", String::as_str);
+                        let why = format!(
+                            "instance '{name}': {call} at t = {t} s did not return within {} s \
+                             (--call-timeout)",
+                            limit.as_secs_f64()
+                        );
+                        report.write_and_exit(&why);
+                    }
+                    std::thread::sleep(Duration::from_millis(10));
+                }
+            })
+            .ok();
+        Watchdog { done, thread }
+    }
+}
+
+impl Drop for Watchdog {
+    fn drop(&mut self) {
+        self.done.store(true, Ordering::Release);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+impl TimeoutReport {
+    /// The rows on disk give the figures (the hung thread keeps its own); then the FMUs'
+    /// temporary folders go, and the process ends: a call cannot be cancelled.
+    fn write_and_exit(&self, why: &str) -> ! {
+        eprintln!("error: the run stopped early: {why}");
+        let csv = self.dir.join("results.csv");
+        match crate::bench::read_csv(&csv) {
+            Ok(trace) => {
+                let mut recorder = metrics_recorder(&self.cfg, &trace.names()[1..]);
+                let columns: Vec<&[f64]> = trace
+                    .names()
+                    .iter()
+                    .filter_map(|n| trace.column(n))
+                    .collect();
+                let mut row = vec![0.0; columns.len()];
+                for i in 0..trace.len() {
+                    for (v, col) in row.iter_mut().zip(&columns) {
+                        *v = col[i];
+                    }
+                    recorder.add(&row);
+                }
+                let (axes, motors) = recorder.finish();
+                let metrics = RunMetrics {
+                    scenario: self.cfg.scenario.clone(),
+                    mode: self.mode.clone(),
+                    stop_time: self.stop,
+                    step: self.h,
+                    wall_time_s: self.started.elapsed().as_secs_f64(),
+                    axes,
+                    motors,
+                    error: Some(why.to_string()),
+                    note: None,
+                };
+                if let Err(e) = write_json(&self.dir.join("metrics.json"), &metrics) {
+                    eprintln!("error: {e:#}");
+                }
+            }
+            Err(e) => eprintln!("error: reading the results back: {e:#}"),
+        }
+        for dir in crate::fmi::extractions() {
+            let _ = std::fs::remove_dir_all(dir);
+        }
+        std::process::exit(2)
+    }
 }
 
 /// Time slices of the figures' trace: finer than any figure's pixels.

@@ -15,6 +15,8 @@ use crate::scenario::Source;
 use std::collections::HashMap;
 use std::fmt;
 use std::ops::ControlFlow;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
 /// Largest number of output→input sweeps during initialization.
 pub const INIT_SWEEPS: usize = 4;
@@ -135,6 +137,67 @@ pub enum RunError {
     /// The caller stopped the run after the row of `time` (see [`System::run`]).
     #[error("{reason} at t = {time} s")]
     Stopped { reason: String, time: f64 },
+}
+
+/// What the master is waiting for, readable from another thread: the watchdog of
+/// `--call-timeout` names the unit, the call and the time of a call that does not return.
+#[derive(Debug)]
+pub struct CallWatch {
+    base: std::time::Instant,
+    /// When the current call began (ns since `base`, plus 1), 0 while none is under way.
+    since: AtomicU64,
+    unit: AtomicUsize,
+    what: AtomicUsize,
+    time_bits: AtomicU64,
+}
+
+/// The calls [`CallWatch`] tells apart.
+const CALLS: [&str; 5] = [
+    "fmi2Set* (its inputs)",
+    "fmi2DoStep",
+    "fmi2Get* (its outputs)",
+    "initialization",
+    "fmi2Terminate",
+];
+
+impl CallWatch {
+    fn new() -> CallWatch {
+        CallWatch {
+            base: std::time::Instant::now(),
+            since: AtomicU64::new(0),
+            unit: AtomicUsize::new(0),
+            what: AtomicUsize::new(0),
+            time_bits: AtomicU64::new(0),
+        }
+    }
+
+    fn enter(&self, unit: usize, what: usize, t: f64) {
+        self.unit.store(unit, Ordering::Relaxed);
+        self.what.store(what, Ordering::Relaxed);
+        self.time_bits.store(t.to_bits(), Ordering::Relaxed);
+        let ns = self.base.elapsed().as_nanos() as u64 + 1;
+        self.since.store(ns, Ordering::Release);
+    }
+
+    fn leave(&self) {
+        self.since.store(0, Ordering::Release);
+    }
+
+    /// The call under way for longer than `limit`, if any: (unit, call, simulation time).
+    pub fn overdue(&self, limit: std::time::Duration) -> Option<(usize, &'static str, f64)> {
+        let since = self.since.load(Ordering::Acquire);
+        if since == 0 {
+            return None;
+        }
+        let now = self.base.elapsed().as_nanos() as u64 + 1;
+        (now.saturating_sub(since) > limit.as_nanos() as u64).then(|| {
+            (
+                self.unit.load(Ordering::Relaxed),
+                CALLS[self.what.load(Ordering::Relaxed)],
+                f64::from_bits(self.time_bits.load(Ordering::Relaxed)),
+            )
+        })
+    }
 }
 
 /// What a finished run did.
@@ -407,6 +470,8 @@ pub struct System {
     row_buf: Vec<f64>,
     column_names: Vec<String>,
     tolerance: Option<f64>,
+    /// Set by [`System::watch_calls`].
+    watch: Option<Arc<CallWatch>>,
 }
 
 /// The call family of a variable type; `None` for String.
@@ -729,7 +794,32 @@ impl System {
             columns,
             column_names: record,
             tolerance,
+            watch: None,
         })
+    }
+
+    /// Marks every call into a unit from now on, for a watchdog thread.
+    pub fn watch_calls(&mut self) -> Arc<CallWatch> {
+        self.watch
+            .get_or_insert_with(|| Arc::new(CallWatch::new()))
+            .clone()
+    }
+
+    fn enter(&self, unit: usize, what: usize, t: f64) {
+        if let Some(w) = &self.watch {
+            w.enter(unit, what, t);
+        }
+    }
+
+    fn leave(&self) {
+        if let Some(w) = &self.watch {
+            w.leave();
+        }
+    }
+
+    /// The instance name of unit `u`.
+    pub fn instance(&self, u: usize) -> &str {
+        self.units[u].instance_name()
     }
 
     /// The recorded column names after `time`.
@@ -916,8 +1006,10 @@ impl System {
 
     fn initialize(&mut self, t0: f64, stop: f64) -> Result<(), RunError> {
         let tol = self.tolerance;
-        for unit in &mut self.units {
-            unit.setup_experiment(t0, Some(stop), tol)
+        for u in 0..self.units.len() {
+            self.enter(u, 3, t0);
+            self.units[u]
+                .setup_experiment(t0, Some(stop), tol)
                 .map_err(|e| Self::at(e, t0))?;
         }
         for (port, value) in &self.starts {
@@ -929,8 +1021,11 @@ impl System {
             }
             .map_err(|e| Self::at(e, t0))?;
         }
-        for unit in &mut self.units {
-            unit.enter_initialization().map_err(|e| Self::at(e, t0))?;
+        for u in 0..self.units.len() {
+            self.enter(u, 3, t0);
+            self.units[u]
+                .enter_initialization()
+                .map_err(|e| Self::at(e, t0))?;
         }
         // Propagate outputs to inputs until nothing changes (algebraic chains settle in
         // as many sweeps as they are long).
@@ -939,6 +1034,7 @@ impl System {
             changing.clear();
             for k in 0..self.sequence.len() {
                 let u = self.sequence[k];
+                self.enter(u, 3, t0);
                 self.feed(u, t0)?;
                 for (l, v) in self.outputs_of(u, t0)? {
                     // The first value a link receives is no change; a different one is.
@@ -960,14 +1056,19 @@ impl System {
                 self.describe_links(&changing)
             );
         }
-        for unit in &mut self.units {
-            unit.exit_initialization().map_err(|e| Self::at(e, t0))?;
+        for u in 0..self.units.len() {
+            self.enter(u, 3, t0);
+            self.units[u]
+                .exit_initialization()
+                .map_err(|e| Self::at(e, t0))?;
         }
         for k in 0..self.sequence.len() {
             let u = self.sequence[k];
+            self.enter(u, 3, t0);
             self.read_unit(u, t0)?;
             self.publish(u);
         }
+        self.leave();
         Ok(())
     }
 
@@ -980,17 +1081,19 @@ impl System {
         let mut stop = None;
         for k in 0..self.sequence.len() {
             let u = self.sequence[k];
+            self.enter(u, 0, t);
             self.feed(u, t)?;
-            match self.units[u].do_step(t, h).map_err(|e| Self::at(e, t))? {
-                StepEnd::Completed => {}
-                StepEnd::Terminated { time } => {
-                    stop.get_or_insert((u, time));
-                }
+            self.enter(u, 1, t);
+            let end = self.units[u].do_step(t, h).map_err(|e| Self::at(e, t))?;
+            if let StepEnd::Terminated { time } = end {
+                stop.get_or_insert((u, time));
             }
             let read_at = stop
                 .filter(|(v, _)| *v == u)
                 .map_or(t_next, |(_, time)| time);
+            self.enter(u, 2, read_at);
             self.read_unit(u, read_at)?;
+            self.leave();
             if self.order == Order::GaussSeidel {
                 self.publish(u);
             }
@@ -1106,9 +1209,13 @@ impl System {
                 });
             }
         }
-        for unit in &mut self.units {
-            unit.terminate().map_err(|e| Self::at(e, stats.end_time))?;
+        for u in 0..self.units.len() {
+            self.enter(u, 4, stats.end_time);
+            self.units[u]
+                .terminate()
+                .map_err(|e| Self::at(e, stats.end_time))?;
         }
+        self.leave();
         Ok(stats)
     }
 }

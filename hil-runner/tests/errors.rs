@@ -459,3 +459,51 @@ fn memory_does_not_grow_with_the_run() {
         assert_eq!(csv.lines().count(), 1 + 10_000_001);
     });
 }
+
+#[test]
+fn a_call_that_never_returns_ends_the_run_with_its_results() {
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("call-timeout");
+        let fmu = dir.join("probe.fmu");
+        zip_dir(probe, &fmu);
+        let tmp = dir.join("tmp");
+        std::fs::create_dir_all(&tmp).unwrap();
+        let cfg = dir.join("hang.toml");
+        std::fs::write(
+            &cfg,
+            format!(
+                "stop_time = 1.0\nstep = 0.01\nrecord = [\"probe.x\"]\n[fmus.probe]\npath = \"{}\"\n\
+                 [start]\n\"probe.level\" = -1.0\n\"probe.fail\" = {}\n",
+                fmu.display(),
+                fail::HANG_FROM_T_EVENT
+            ),
+        )
+        .unwrap();
+        let out_dir = dir.join("out");
+        let out = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+            .args(["simulate", "--config", cfg.to_str().unwrap(), "--no-plot"])
+            .args(["--call-timeout", "0.5", "--out"])
+            .arg(&out_dir)
+            .env("TMPDIR", &tmp)
+            .output()
+            .unwrap();
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        let want = "instance 'probe': fmi2DoStep at t = 0.25 s did not return within 0.5 s \
+                    (--call-timeout)";
+        assert!(
+            err.contains(&format!("the run stopped early: {want}")),
+            "{err}"
+        );
+        // The rows before the hung step are all on disk, and metrics.json names the cause.
+        let r = rows(&out_dir.join("results.csv"));
+        assert_eq!(r.len(), 26, "rows 0 … 0.25");
+        assert!((r[25].1 - (-0.25f64).exp()).abs() < 1e-12);
+        let m: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out_dir.join("metrics.json")).unwrap())
+                .unwrap();
+        assert_eq!(m["error"], want);
+        let left: Vec<_> = std::fs::read_dir(&tmp).unwrap().collect();
+        assert!(left.is_empty(), "temporary folders left: {left:?}");
+    });
+}
