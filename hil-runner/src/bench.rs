@@ -198,6 +198,15 @@ pub fn bench_config(plant: &Path, controller: &Path, stop: f64) -> Config {
 /// One run of this master as `simulate` does it (results in memory, and in `csv_dir`'s
 /// `results.csv` when given); returns the trace and the wall time of the run itself.
 pub fn master_loop(cfg: &Config, csv_dir: Option<&Path>) -> Result<(Trace, f64)> {
+    master_loop_with(cfg, csv_dir, false)
+}
+
+/// [`master_loop`], with each FMU in a process of its own when `isolate` (`--isolate`).
+pub fn master_loop_with(
+    cfg: &Config,
+    csv_dir: Option<&Path>,
+    isolate: bool,
+) -> Result<(Trace, f64)> {
     let opts = RunOptions {
         out_dir: csv_dir.map(Path::to_path_buf),
         plots: false,
@@ -209,6 +218,7 @@ pub fn master_loop(cfg: &Config, csv_dir: Option<&Path>) -> Result<(Trace, f64)>
     let mut loader = FmuLoader {
         tolerance: cfg.tolerance,
         origin: crate::cli::PathOrigin::BuiltIn,
+        isolate,
     };
     let out = run::run(cfg, &mut loader, &opts)?;
     if let Some(e) = out.metrics.error {
@@ -369,6 +379,11 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
         label: "hil-runner (in memory + CSV file)".into(),
         walls: vec![],
     };
+    let mut isolated = Timing {
+        label: "hil-runner --isolate".into(),
+        walls: vec![],
+    };
+    let mut isolated_trace = None;
     let (mut direct_trace, mut master_trace) = (None, None);
     for run in 0..args.runs {
         eprintln!("run {}/{} ...", run + 1, args.runs);
@@ -380,12 +395,15 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
         master_trace = Some(tr);
         let (_, w) = master_loop(&cfg, Some(tmp.path()))?;
         csv.walls.push(w);
+        let (tr, w) = master_loop_with(&cfg, None, true)?;
+        isolated.walls.push(w);
+        isolated_trace = Some(tr);
     }
     let (direct_trace, master_trace) = (
         direct_trace.ok_or_else(|| anyhow!("no run"))?,
         master_trace.ok_or_else(|| anyhow!("no run"))?,
     );
-    let mut timings = vec![direct, memory, csv];
+    let mut timings = vec![direct, memory, csv, isolated];
     let mut fmpy_trace = None;
     if !args.no_fmpy {
         let mut fmpy = Timing {
@@ -411,7 +429,7 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
         TARGET_VS_DIRECT,
     ));
     text.push('\n');
-    if let Some(f) = timings.get(3) {
+    if let Some(f) = timings.get(4) {
         text.push_str(&ratio_line(
             "hil-runner / FMPy script speed",
             f.best() / master,
@@ -428,6 +446,9 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
         Ok(())
     };
     check("hil-runner vs direct loop", &direct_trace)?;
+    if let Some(i) = &isolated_trace {
+        check("hil-runner vs hil-runner --isolate", i)?;
+    }
     if let Some(f) = &fmpy_trace {
         check("hil-runner vs FMPy script", f)?;
     }

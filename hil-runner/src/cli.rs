@@ -41,6 +41,15 @@ pub enum Command {
     Hil(crate::hil::HilArgs),
     /// Time the closed-loop paper scenario: this master, a direct Rust loop, an FMPy script.
     Bench(crate::bench::BenchArgs),
+    /// (internal) Serve one FMU to the master of --isolate on standard input and output.
+    #[command(hide = true)]
+    IsolateWorker {
+        fmu: PathBuf,
+        instance: String,
+        interface: String,
+        #[arg(long)]
+        tolerance: Option<f64>,
+    },
 }
 
 /// Options shared by `simulate` and `compare`.
@@ -91,6 +100,10 @@ pub struct ExperimentArgs {
     /// the results so far (every row is then written through at once).
     #[arg(long, value_name = "SECONDS")]
     pub call_timeout: Option<f64>,
+    /// Run each FMU in a process of its own: an FMU that crashes is reported with the results
+    /// up to then, instead of ending the master.
+    #[arg(long)]
+    pub isolate: bool,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -138,10 +151,31 @@ pub fn load_fmu(instance: &str, path: &Path, origin: &PathOrigin) -> Result<Fmu>
 pub struct FmuLoader {
     pub tolerance: Option<f64>,
     pub origin: PathOrigin,
+    /// Each FMU in a process of its own (`--isolate`).
+    pub isolate: bool,
 }
 
 impl UnitLoader for FmuLoader {
     fn load(&mut self, instance: &str, entry: &FmuEntry) -> Result<Box<dyn CoSimUnit>> {
+        if self.isolate {
+            if !entry.path.exists() {
+                load_fmu(instance, &entry.path, &self.origin)?; // names the missing path
+            }
+            let interface = match entry.interface {
+                InterfaceKind::Cs => Interface::CoSimulation,
+                InterfaceKind::Me => Interface::ModelExchange,
+            };
+            let opts = UnitOptions {
+                tolerance: self.tolerance,
+                ..UnitOptions::default()
+            };
+            return Ok(Box::new(crate::isolate::IsolatedUnit::spawn(
+                &entry.path,
+                instance,
+                interface,
+                &opts,
+            )?));
+        }
         let fmu = load_fmu(instance, &entry.path, &self.origin)?;
         let interface = match entry.interface {
             InterfaceKind::Cs => Interface::CoSimulation,
@@ -264,6 +298,7 @@ pub fn simulate(args: &SimulateArgs) -> Result<i32> {
     let mut loader = FmuLoader {
         tolerance: cfg.tolerance,
         origin: origin(&args.exp),
+        isolate: args.exp.isolate,
     };
     let outcome = run::run(&cfg, &mut loader, &opts)?;
     not_started(&outcome)?;
@@ -305,6 +340,7 @@ pub fn compare(args: &CompareArgs) -> Result<i32> {
     let mut loader = FmuLoader {
         tolerance: base.tolerance,
         origin: origin(&args.exp),
+        isolate: args.exp.isolate,
     };
     let mut results = Vec::new();
     for (label, value) in ce150::MODES {
@@ -430,5 +466,11 @@ pub fn main_with(cli: &Cli) -> Result<i32> {
         Command::Info { fmu } => info(fmu),
         Command::Hil(a) => crate::hil::hil(a),
         Command::Bench(a) => crate::bench::bench(a),
+        Command::IsolateWorker {
+            fmu,
+            instance,
+            interface,
+            tolerance,
+        } => Ok(crate::isolate::worker(fmu, instance, interface, *tolerance)),
     }
 }

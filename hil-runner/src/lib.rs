@@ -9,6 +9,7 @@ pub mod config;
 pub mod figures;
 pub mod fmi;
 pub mod hil;
+pub mod isolate;
 pub mod metrics;
 pub mod output;
 pub mod plot;

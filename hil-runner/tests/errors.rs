@@ -507,3 +507,63 @@ fn a_call_that_never_returns_ends_the_run_with_its_results() {
         assert!(left.is_empty(), "temporary folders left: {left:?}");
     });
 }
+
+#[test]
+fn an_isolated_fmu_that_crashes_is_reported_with_the_results_up_to_then() {
+    with_probe(Build::Full, |probe| {
+        for (mode, how) in [
+            (
+                fail::SEGFAULT_FROM_T_EVENT,
+                "returned fmi2Fatal: the FMU's process crashed with SIGSEGV",
+            ),
+            (
+                fail::ABORT_FROM_T_EVENT,
+                "returned fmi2Fatal: the FMU's process crashed with SIGABRT (abort)",
+            ),
+            // An FMU error crosses the process boundary unchanged.
+            (
+                fail::ERROR_FROM_T_EVENT,
+                "returned fmi2Error: step failed at t = 0.25",
+            ),
+        ] {
+            let dir = scratch(&format!("isolate-{mode}"));
+            let fmu = dir.join("probe.fmu");
+            zip_dir(probe, &fmu);
+            let cfg = dir.join("crash.toml");
+            std::fs::write(
+                &cfg,
+                format!(
+                    "stop_time = 1.0\nstep = 0.01\nrecord = [\"probe.x\"]\n[fmus.probe]\npath = \"{}\"\n\
+                     [start]\n\"probe.level\" = -1.0\n\"probe.fail\" = {mode}\n",
+                    fmu.display()
+                ),
+            )
+            .unwrap();
+            let out_dir = dir.join("out");
+            let out = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+                .args([
+                    "simulate",
+                    "--config",
+                    cfg.to_str().unwrap(),
+                    "--no-plot",
+                    "--isolate",
+                ])
+                .arg("--out")
+                .arg(&out_dir)
+                .output()
+                .unwrap();
+            let err = stderr(&out);
+            assert_eq!(out.status.code(), Some(2), "the master survives: {err}");
+            let want = format!("instance 'probe': fmi2DoStep at t = 0.25 s {how}");
+            assert!(err.contains(&want), "missing «{want}» in: {err}");
+            let r = rows(&out_dir.join("results.csv"));
+            assert_eq!(r.len(), 26, "rows 0 … 0.25");
+            assert!((r[25].1 - (-0.25f64).exp()).abs() < 1e-12);
+            let m: serde_json::Value = serde_json::from_str(
+                &std::fs::read_to_string(out_dir.join("metrics.json")).unwrap(),
+            )
+            .unwrap();
+            assert_eq!(m["error"], want);
+        }
+    });
+}

@@ -421,6 +421,7 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
         fmus: FmuLoader {
             tolerance: cfg.tolerance,
             origin: origin.clone(),
+            isolate: args.exp.isolate,
         },
         plant: PlantSetup {
             device: device.clone(),

@@ -1,0 +1,487 @@
+//! `--isolate`: each FMU in a process of its own. A third-party FMU that crashes (SIGSEGV,
+//! abort) then ends its own process only: the master reports "instance 'plant' crashed with
+//! SIGSEGV in fmi2DoStep at t = 1.234 s" and keeps the results up to then.
+//!
+//! The worker is this program (`hil-runner isolate-worker FMU INSTANCE INTERFACE`): it loads
+//! the FMU and answers the [`CoSimUnit`] calls on its standard input and output, one binary
+//! request and one answer at a time (little-endian, no allocation per call on either side
+//! beyond the value arrays).
+
+use crate::fmi::{CoSimUnit, Fmu, FmuError, Interface, ModelInfo, Status, StepEnd, UnitOptions};
+use anyhow::{Context, Result};
+use std::io::{BufReader, BufWriter, Read, Write};
+use std::path::Path;
+use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
+
+const SETUP: u8 = 1;
+const ENTER_INIT: u8 = 2;
+const EXIT_INIT: u8 = 3;
+const TERMINATE: u8 = 4;
+const SET_REAL: u8 = 5;
+const GET_REAL: u8 = 6;
+const SET_INT: u8 = 7;
+const GET_INT: u8 = 8;
+const SET_BOOL: u8 = 9;
+const GET_BOOL: u8 = 10;
+const DO_STEP: u8 = 11;
+
+/// The FMI calls a worker may name in an error (an error carries a `&'static str`).
+const CALLS: [&str; 16] = [
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2SetReal",
+    "fmi2GetReal",
+    "fmi2SetInteger",
+    "fmi2GetInteger",
+    "fmi2SetBoolean",
+    "fmi2GetBoolean",
+    "fmi2DoStep",
+    "fmi2GetBooleanStatus",
+    "fmi2GetRealStatus",
+    "fmi2NewDiscreteStates",
+    "fmi2GetDerivatives",
+    "ModelExchange solver",
+];
+
+fn call_name(op: u8) -> &'static str {
+    CALLS
+        .get(usize::from(op).wrapping_sub(1))
+        .copied()
+        .unwrap_or("isolated FMU")
+}
+
+fn status_code(s: Status) -> i32 {
+    match s {
+        Status::Warning => 1,
+        Status::Discard => 2,
+        Status::Error => 3,
+        Status::Fatal => 4,
+        Status::Pending => 5,
+        Status::Invalid(c) => c,
+    }
+}
+
+/// A unit whose FMU runs in a worker process.
+pub struct IsolatedUnit {
+    name: String,
+    info: ModelInfo,
+    variable_step: bool,
+    child: Child,
+    to: BufWriter<ChildStdin>,
+    from: BufReader<ChildStdout>,
+    /// The simulation time of the latest call, for a crash report.
+    time: Option<f64>,
+    buf: Vec<u8>,
+}
+
+impl IsolatedUnit {
+    /// Starts the worker for `instance` of the FMU at `path`.
+    pub fn spawn(
+        path: &Path,
+        instance: &str,
+        interface: Interface,
+        opts: &UnitOptions,
+    ) -> Result<IsolatedUnit> {
+        // The model description is read here, without loading the binary.
+        let info =
+            Fmu::read_info(path).map_err(|e| anyhow::anyhow!("instance '{instance}': {e}"))?;
+        let variable_step = interface == Interface::ModelExchange || info.cs_variable_step;
+        let exe = std::env::current_exe().context("finding this program for the FMU's process")?;
+        let mut cmd = Command::new(exe);
+        cmd.arg("isolate-worker")
+            .arg(path)
+            .arg(instance)
+            .arg(match interface {
+                Interface::CoSimulation => "cs",
+                Interface::ModelExchange => "me",
+            })
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped());
+        if let Some(t) = opts.tolerance {
+            cmd.arg("--tolerance").arg(t.to_string());
+        }
+        let mut child = cmd
+            .spawn()
+            .with_context(|| format!("instance '{instance}': starting its process"))?;
+        let to = BufWriter::new(child.stdin.take().context("the worker's input")?);
+        let from = BufReader::new(child.stdout.take().context("the worker's output")?);
+        let mut unit = IsolatedUnit {
+            name: instance.to_string(),
+            info,
+            variable_step,
+            child,
+            to,
+            from,
+            time: None,
+            buf: Vec::new(),
+        };
+        // The worker answers once with the outcome of loading and instantiating.
+        let mut ok = [0u8; 1];
+        if unit.from.read_exact(&mut ok).is_err() || ok[0] != 0 {
+            let e = unit.crashed("fmi2Instantiate");
+            anyhow::bail!("{e}");
+        }
+        Ok(unit)
+    }
+
+    /// The error for a worker that stopped answering: how its process ended.
+    fn crashed(&mut self, call: &'static str) -> FmuError {
+        use std::os::unix::process::ExitStatusExt;
+        let status = self.child.wait().ok();
+        let how = match status.and_then(|s| s.signal()) {
+            Some(libc::SIGSEGV) => "crashed with SIGSEGV".to_string(),
+            Some(libc::SIGABRT) => "crashed with SIGABRT (abort)".to_string(),
+            Some(libc::SIGBUS) => "crashed with SIGBUS".to_string(),
+            Some(libc::SIGFPE) => "crashed with SIGFPE".to_string(),
+            Some(libc::SIGILL) => "crashed with SIGILL".to_string(),
+            Some(s) => format!("was killed by signal {s}"),
+            None => match status.and_then(|s| s.code()) {
+                Some(c) => format!("exited with status {c}"),
+                None => "ended".into(),
+            },
+        };
+        FmuError {
+            instance: self.name.clone(),
+            call,
+            time: self.time,
+            status: Status::Fatal,
+            message: format!("the FMU's process {how}"),
+        }
+    }
+
+    /// Sends the request in `self.buf`, reads the answer's status and returns the reader for
+    /// its payload.
+    fn call(&mut self, op: u8) -> Result<(), FmuError> {
+        let sent = self.to.write_all(&self.buf).and_then(|()| self.to.flush());
+        let mut head = [0u8; 1];
+        if sent.is_err() || self.from.read_exact(&mut head).is_err() {
+            return Err(self.crashed(call_name(op)));
+        }
+        if head[0] == 0 {
+            return Ok(());
+        }
+        // An FmuError: status, call, time, message.
+        let read = (|| -> std::io::Result<FmuError> {
+            let status = read_i32(&mut self.from)?;
+            let call = read_u8(&mut self.from)?;
+            let time = read_f64(&mut self.from)?;
+            let message = read_string(&mut self.from)?;
+            Ok(FmuError {
+                instance: self.name.clone(),
+                call: call_name(call),
+                time: (!time.is_nan()).then_some(time),
+                status: Status::from_raw(status).unwrap_or(Status::Error),
+                message,
+            })
+        })();
+        Err(read.unwrap_or_else(|_| self.crashed(call_name(op))))
+    }
+
+    fn request(&mut self, op: u8) {
+        self.buf.clear();
+        self.buf.push(op);
+    }
+
+    fn put_vrs(&mut self, vrs: &[u32]) {
+        self.buf
+            .extend_from_slice(&(vrs.len() as u32).to_le_bytes());
+        for vr in vrs {
+            self.buf.extend_from_slice(&vr.to_le_bytes());
+        }
+    }
+
+    fn read_into<const N: usize>(
+        &mut self,
+        op: u8,
+        n: usize,
+        mut f: impl FnMut(usize, [u8; N]),
+    ) -> Result<(), FmuError> {
+        let mut b = [0u8; N];
+        for i in 0..n {
+            if self.from.read_exact(&mut b).is_err() {
+                return Err(self.crashed(call_name(op)));
+            }
+            f(i, b);
+        }
+        Ok(())
+    }
+}
+
+impl Drop for IsolatedUnit {
+    fn drop(&mut self) {
+        // Closing its input ends the worker; it is reaped here.
+        let _ = self.to.flush();
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl CoSimUnit for IsolatedUnit {
+    fn instance_name(&self) -> &str {
+        &self.name
+    }
+    fn info(&self) -> &ModelInfo {
+        &self.info
+    }
+    fn setup_experiment(
+        &mut self,
+        start: f64,
+        stop: Option<f64>,
+        tolerance: Option<f64>,
+    ) -> Result<(), FmuError> {
+        self.time = Some(start);
+        self.request(SETUP);
+        for v in [
+            start,
+            stop.unwrap_or(f64::NAN),
+            tolerance.unwrap_or(f64::NAN),
+        ] {
+            self.buf.extend_from_slice(&v.to_le_bytes());
+        }
+        self.call(SETUP)
+    }
+    fn enter_initialization(&mut self) -> Result<(), FmuError> {
+        self.request(ENTER_INIT);
+        self.call(ENTER_INIT)
+    }
+    fn exit_initialization(&mut self) -> Result<(), FmuError> {
+        self.request(EXIT_INIT);
+        self.call(EXIT_INIT)
+    }
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmuError> {
+        self.request(SET_REAL);
+        self.put_vrs(vrs);
+        for v in values {
+            self.buf.extend_from_slice(&v.to_le_bytes());
+        }
+        self.call(SET_REAL)
+    }
+    fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), FmuError> {
+        self.request(GET_REAL);
+        self.put_vrs(vrs);
+        self.call(GET_REAL)?;
+        self.read_into::<8>(GET_REAL, values.len(), |i, b| {
+            values[i] = f64::from_le_bytes(b)
+        })
+    }
+    fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmuError> {
+        self.request(SET_INT);
+        self.put_vrs(vrs);
+        for v in values {
+            self.buf.extend_from_slice(&v.to_le_bytes());
+        }
+        self.call(SET_INT)
+    }
+    fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), FmuError> {
+        self.request(GET_INT);
+        self.put_vrs(vrs);
+        self.call(GET_INT)?;
+        self.read_into::<4>(GET_INT, values.len(), |i, b| {
+            values[i] = i32::from_le_bytes(b)
+        })
+    }
+    fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), FmuError> {
+        self.request(SET_BOOL);
+        self.put_vrs(vrs);
+        self.buf.extend(values.iter().map(|&v| u8::from(v)));
+        self.call(SET_BOOL)
+    }
+    fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Result<(), FmuError> {
+        self.request(GET_BOOL);
+        self.put_vrs(vrs);
+        self.call(GET_BOOL)?;
+        self.read_into::<1>(GET_BOOL, values.len(), |i, b| values[i] = b[0] != 0)
+    }
+    fn do_step(&mut self, t: f64, h: f64) -> Result<StepEnd, FmuError> {
+        self.time = Some(t);
+        self.request(DO_STEP);
+        self.buf.extend_from_slice(&t.to_le_bytes());
+        self.buf.extend_from_slice(&h.to_le_bytes());
+        self.call(DO_STEP)?;
+        let mut end = (0u8, 0.0f64);
+        self.read_into::<9>(DO_STEP, 1, |_, b| {
+            end = (
+                b[0],
+                f64::from_le_bytes(b[1..9].try_into().unwrap_or([0; 8])),
+            );
+        })?;
+        Ok(match end {
+            (1, time) => StepEnd::Terminated { time },
+            _ => StepEnd::Completed,
+        })
+    }
+    fn terminate(&mut self) -> Result<(), FmuError> {
+        self.request(TERMINATE);
+        self.call(TERMINATE)
+    }
+    fn can_vary_step(&self) -> bool {
+        self.variable_step
+    }
+}
+
+fn read_u8(r: &mut impl Read) -> std::io::Result<u8> {
+    let mut b = [0u8; 1];
+    r.read_exact(&mut b)?;
+    Ok(b[0])
+}
+fn read_u32(r: &mut impl Read) -> std::io::Result<u32> {
+    let mut b = [0u8; 4];
+    r.read_exact(&mut b)?;
+    Ok(u32::from_le_bytes(b))
+}
+fn read_i32(r: &mut impl Read) -> std::io::Result<i32> {
+    Ok(read_u32(r)? as i32)
+}
+fn read_f64(r: &mut impl Read) -> std::io::Result<f64> {
+    let mut b = [0u8; 8];
+    r.read_exact(&mut b)?;
+    Ok(f64::from_le_bytes(b))
+}
+fn read_string(r: &mut impl Read) -> std::io::Result<String> {
+    let n = read_u32(r)? as usize;
+    let mut b = vec![0u8; n.min(1 << 20)];
+    r.read_exact(&mut b)?;
+    Ok(String::from_utf8_lossy(&b).into_owned())
+}
+/// A request's value-reference list, bounded (a garbled request must not allocate without end).
+fn read_vrs(r: &mut impl Read) -> std::io::Result<Vec<u32>> {
+    let n = read_u32(r)? as usize;
+    if n > 1 << 24 {
+        return Err(std::io::Error::other("too many value references"));
+    }
+    (0..n).map(|_| read_u32(r)).collect()
+}
+
+/// The worker: loads the FMU, answers requests until its input closes. Returns the exit code.
+pub fn worker(path: &Path, instance: &str, interface: &str, tolerance: Option<f64>) -> i32 {
+    let stdin = std::io::stdin();
+    let stdout = std::io::stdout();
+    let (mut input, mut out) = (BufReader::new(stdin.lock()), BufWriter::new(stdout.lock()));
+    let interface = if interface == "me" {
+        Interface::ModelExchange
+    } else {
+        Interface::CoSimulation
+    };
+    let opts = UnitOptions {
+        logging_on: log::log_enabled!(target: "fmu", log::Level::Debug),
+        tolerance,
+        max_solver_step: None,
+    };
+    let unit = Fmu::load(path).and_then(|f| f.instantiate(instance, interface, &opts));
+    let mut unit = match unit {
+        Ok(u) => u,
+        Err(e) => {
+            eprintln!("error: instance '{instance}': {e}");
+            let _ = out.write_all(&[1]).and_then(|()| out.flush());
+            return 1;
+        }
+    };
+    if out.write_all(&[0]).and_then(|()| out.flush()).is_err() {
+        return 1;
+    }
+    let mut answer = Vec::new();
+    loop {
+        let Ok(op) = read_u8(&mut input) else {
+            return 0; // the master closed the pipe: done
+        };
+        answer.clear();
+        let result = serve(unit.as_mut(), op, &mut input, &mut answer);
+        let sent = match result {
+            Ok(Ok(())) => out.write_all(&[0]).and_then(|()| out.write_all(&answer)),
+            Ok(Err(e)) => {
+                let mut b = vec![1u8];
+                b.extend_from_slice(&status_code(e.status).to_le_bytes());
+                let call = CALLS
+                    .iter()
+                    .position(|&c| c == e.call)
+                    .map_or(0, |i| i as u8 + 1);
+                b.push(call);
+                b.extend_from_slice(&e.time.unwrap_or(f64::NAN).to_le_bytes());
+                b.extend_from_slice(&(e.message.len() as u32).to_le_bytes());
+                b.extend_from_slice(e.message.as_bytes());
+                out.write_all(&b)
+            }
+            Err(_) => return 2, // a garbled request: nothing sensible to answer
+        };
+        if sent.and_then(|()| out.flush()).is_err() {
+            return 0;
+        }
+    }
+}
+
+/// One request; the outer error is a transport failure, the inner the FMU's own.
+fn serve(
+    unit: &mut dyn CoSimUnit,
+    op: u8,
+    input: &mut impl Read,
+    answer: &mut Vec<u8>,
+) -> std::io::Result<Result<(), FmuError>> {
+    let opt = |v: f64| (!v.is_nan()).then_some(v);
+    Ok(match op {
+        SETUP => {
+            let (start, stop, tol) = (read_f64(input)?, read_f64(input)?, read_f64(input)?);
+            unit.setup_experiment(start, opt(stop), opt(tol))
+        }
+        ENTER_INIT => unit.enter_initialization(),
+        EXIT_INIT => unit.exit_initialization(),
+        TERMINATE => unit.terminate(),
+        SET_REAL => {
+            let vrs = read_vrs(input)?;
+            let v: Vec<f64> = (0..vrs.len())
+                .map(|_| read_f64(input))
+                .collect::<Result<_, _>>()?;
+            unit.set_real(&vrs, &v)
+        }
+        GET_REAL => {
+            let vrs = read_vrs(input)?;
+            let mut v = vec![0.0; vrs.len()];
+            let r = unit.get_real(&vrs, &mut v);
+            v.iter()
+                .for_each(|x| answer.extend_from_slice(&x.to_le_bytes()));
+            r
+        }
+        SET_INT => {
+            let vrs = read_vrs(input)?;
+            let v: Vec<i32> = (0..vrs.len())
+                .map(|_| read_i32(input))
+                .collect::<Result<_, _>>()?;
+            unit.set_integer(&vrs, &v)
+        }
+        GET_INT => {
+            let vrs = read_vrs(input)?;
+            let mut v = vec![0; vrs.len()];
+            let r = unit.get_integer(&vrs, &mut v);
+            v.iter()
+                .for_each(|x| answer.extend_from_slice(&x.to_le_bytes()));
+            r
+        }
+        SET_BOOL => {
+            let vrs = read_vrs(input)?;
+            let v: Vec<bool> = (0..vrs.len())
+                .map(|_| read_u8(input).map(|b| b != 0))
+                .collect::<Result<_, _>>()?;
+            unit.set_boolean(&vrs, &v)
+        }
+        GET_BOOL => {
+            let vrs = read_vrs(input)?;
+            let mut v = vec![false; vrs.len()];
+            let r = unit.get_boolean(&vrs, &mut v);
+            answer.extend(v.iter().map(|&b| u8::from(b)));
+            r
+        }
+        DO_STEP => {
+            let (t, h) = (read_f64(input)?, read_f64(input)?);
+            unit.do_step(t, h).map(|end| {
+                let (kind, time) = match end {
+                    StepEnd::Completed => (0u8, t + h),
+                    StepEnd::Terminated { time } => (1, time),
+                };
+                answer.push(kind);
+                answer.extend_from_slice(&time.to_le_bytes());
+            })
+        }
+        _ => return Err(std::io::Error::other("unknown request")),
+    })
+}
