@@ -9,6 +9,7 @@ use crate::figures;
 use crate::fmi::{Causality, CoSimUnit, Fmu, Interface, ModelInfo, UnitOptions};
 use crate::metrics::RunMetrics;
 use crate::output;
+use crate::products;
 use crate::report;
 use crate::run::{self, RunOptions, UnitLoader, write_json};
 use crate::system::{Order, StartValue};
@@ -352,6 +353,10 @@ pub fn compare(args: &CompareArgs) -> Result<i32> {
         eprintln!("running mode {label} ...");
         let outcome = run::run(&cfg, &mut loader, &o).with_context(|| format!("mode {label}"))?;
         not_started(&outcome).with_context(|| format!("mode {label}"))?;
+        if results.is_empty() {
+            // The first mode has passed validation: the comparison of an earlier run goes.
+            products::clear(&args.exp.out, products::is_compare_product)?;
+        }
         results.push((label, outcome));
         if crate::hil::signals::pending().is_some() {
             break; // the modes that ran are written; the rest are not started
@@ -359,7 +364,7 @@ pub fn compare(args: &CompareArgs) -> Result<i32> {
     }
     let doc: BTreeMap<&str, &RunMetrics> = results.iter().map(|(l, o)| (*l, &o.metrics)).collect();
     std::fs::create_dir_all(&args.exp.out)?;
-    write_json(&args.exp.out.join("compare.json"), &doc)?;
+    write_json(&args.exp.out.join(products::COMPARE_JSON), &doc)?;
     if !args.exp.no_plot {
         let runs: Vec<(&str, &crate::results::Trace)> =
             results.iter().map(|(l, o)| (*l, &o.trace)).collect();

@@ -3,7 +3,7 @@
 //! the controller exposes it, the disturbance estimate.
 
 use crate::config::{AxisEntry, MotorEntry};
-use crate::plot::{Panel, PlotError, Series, write_figure};
+use crate::plot::{FORMATS, Panel, PlotError, Series, write_figure};
 use crate::results::Trace;
 use std::path::{Path, PathBuf};
 
@@ -12,8 +12,40 @@ pub fn axis_stem(axis: &str) -> String {
     match axis {
         "psi" => "elevation".into(),
         "phi" => "azimuth".into(),
-        other => format!("axis_{other}"),
+        other => format!("{AXIS_PREFIX}{other}"),
     }
+}
+
+const AXIS_PREFIX: &str = "axis_";
+const CONTROL: &str = "control";
+const ERROR: &str = "error";
+const DISTURBANCE: &str = "disturbance";
+const COMPARE_PREFIX: &str = "compare_";
+
+fn figure_stem(file: &str) -> Option<&str> {
+    let (stem, ext) = file.rsplit_once('.')?;
+    FORMATS.contains(&ext).then_some(stem)
+}
+
+fn is_axis_stem(stem: &str) -> bool {
+    matches!(stem, "elevation" | "azimuth")
+        || stem
+            .strip_prefix(AXIS_PREFIX)
+            .is_some_and(|a| !a.is_empty())
+}
+
+/// Whether `file` is a name [`run_figures`] writes, for any configuration: a rerun into
+/// the same directory removes these first, so no figure of an earlier run stays beside
+/// new results.
+pub fn is_run_figure(file: &str) -> bool {
+    figure_stem(file).is_some_and(|s| is_axis_stem(s) || matches!(s, CONTROL | ERROR | DISTURBANCE))
+}
+
+/// Whether `file` is a name [`compare_figures`] writes, for any configuration.
+pub fn is_compare_figure(file: &str) -> bool {
+    figure_stem(file)
+        .and_then(|s| s.strip_prefix(COMPARE_PREFIX))
+        .is_some_and(|s| is_axis_stem(s) || matches!(s, CONTROL | ERROR))
 }
 
 /// Factor and unit label to show an axis in.
@@ -112,7 +144,7 @@ pub fn run_figures(
     if !panels.is_empty() {
         files.extend(write_figure(
             dir,
-            "control",
+            CONTROL,
             &format!("{title}: control inputs"),
             &panels,
         )?);
@@ -135,7 +167,7 @@ pub fn run_figures(
     if !panels.is_empty() {
         files.extend(write_figure(
             dir,
-            "error",
+            ERROR,
             &format!("{title}: tracking error"),
             &panels,
         )?);
@@ -167,7 +199,7 @@ pub fn run_figures(
     if !panels.is_empty() {
         files.extend(write_figure(
             dir,
-            "disturbance",
+            DISTURBANCE,
             &format!("{title}: disturbance estimate"),
             &panels,
         )?);
@@ -212,7 +244,7 @@ pub fn compare_figures(
         };
         files.extend(write_figure(
             dir,
-            &format!("compare_{}", axis_stem(&axis.name)),
+            &format!("{COMPARE_PREFIX}{}", axis_stem(&axis.name)),
             &format!("comparison: {}", axis.name),
             &[panel],
         )?);
@@ -237,7 +269,7 @@ pub fn compare_figures(
     if !panels.is_empty() {
         files.extend(write_figure(
             dir,
-            "compare_control",
+            &format!("{COMPARE_PREFIX}{CONTROL}"),
             "comparison: control inputs",
             &panels,
         )?);
@@ -265,7 +297,7 @@ pub fn compare_figures(
     if !panels.is_empty() {
         files.extend(write_figure(
             dir,
-            "compare_error",
+            &format!("{COMPARE_PREFIX}{ERROR}"),
             "comparison: tracking error",
             &panels,
         )?);

@@ -13,6 +13,7 @@ pub mod isolate;
 pub mod metrics;
 pub mod output;
 pub mod plot;
+pub mod products;
 pub mod report;
 pub mod results;
 pub mod run;

@@ -186,6 +186,9 @@ fn size(panels: usize) -> (u32, u32) {
     (1000, 80 + 260 * panels.max(1) as u32)
 }
 
+/// The file extensions [`write_figure`] writes, in its order.
+pub const FORMATS: [&str; 2] = ["png", "svg"];
+
 /// Writes `dir/stem.png` and `dir/stem.svg`; returns both paths.
 pub fn write_figure(
     dir: &Path,
@@ -195,8 +198,7 @@ pub fn write_figure(
 ) -> Result<Vec<PathBuf>, PlotError> {
     let text = fonts_available();
     let dims = size(panels.len());
-    let png = dir.join(format!("{stem}.png"));
-    let svg = dir.join(format!("{stem}.svg"));
+    let [png, svg] = FORMATS.map(|ext| dir.join(format!("{stem}.{ext}")));
     let fail = |p: &Path| {
         let p = p.display().to_string();
         move |message: String| PlotError {

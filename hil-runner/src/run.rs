@@ -9,6 +9,7 @@ use crate::config::{Config, FmuEntry};
 use crate::figures;
 use crate::fmi::CoSimUnit;
 use crate::metrics::{MIN_SEGMENT_S, MetricsRecorder, RunMetrics};
+use crate::products;
 use crate::results::{ResultSink, Trace};
 use crate::system::{CallWatch, Order, StartValue, System, SystemSpec};
 use anyhow::{Context, Result, anyhow, bail};
@@ -296,7 +297,9 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
         Some(dir) => {
             std::fs::create_dir_all(dir)
                 .with_context(|| format!("creating output directory {}", dir.display()))?;
-            ResultSink::with_csv(system.column_names(), &dir.join("results.csv"))?
+            // The experiment is valid: files of an earlier run go before any is written.
+            products::clear(dir, products::is_run_product)?;
+            ResultSink::with_csv(system.column_names(), &dir.join(products::RESULTS_CSV))?
         }
         None => ResultSink::in_memory(system.column_names()),
     };
@@ -383,8 +386,8 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
         .map(|t| t.to_string());
     let mut files = Vec::new();
     if let Some(dir) = &opts.out_dir {
-        files.push(dir.join("results.csv"));
-        files.push(write_json(&dir.join("metrics.json"), &metrics)?);
+        files.push(dir.join(products::RESULTS_CSV));
+        files.push(write_json(&dir.join(products::METRICS_JSON), &metrics)?);
         if opts.plots && !trace.is_empty() {
             let title = format!("{} ({})", cfg.scenario, mode);
             files.extend(figures::run_figures(
@@ -464,7 +467,7 @@ impl TimeoutReport {
     /// temporary folders go, and the process ends: a call cannot be cancelled.
     fn write_and_exit(&self, why: &str) -> ! {
         eprintln!("error: the run stopped early: {why}");
-        let csv = self.dir.join("results.csv");
+        let csv = self.dir.join(products::RESULTS_CSV);
         match crate::bench::read_csv(&csv) {
             Ok(trace) => {
                 let mut recorder = metrics_recorder(&self.cfg, &trace.names()[1..]);
@@ -492,7 +495,7 @@ impl TimeoutReport {
                     error: Some(why.to_string()),
                     note: None,
                 };
-                if let Err(e) = write_json(&self.dir.join("metrics.json"), &metrics) {
+                if let Err(e) = write_json(&self.dir.join(products::METRICS_JSON), &metrics) {
                     eprintln!("error: {e:#}");
                 }
             }

@@ -598,3 +598,86 @@ fn help_texts_are_plain_text() {
         }
     }
 }
+
+fn names_in(dir: &std::path::Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    names
+}
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn a_rerun_leaves_no_file_of_the_earlier_run_and_a_refused_one_changes_nothing() {
+    require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path();
+    let d = p.to_str().unwrap();
+    let run = |extra: &[&str]| {
+        let mut args = vec!["simulate", "--out", d];
+        args.extend_from_slice(extra);
+        hil(&args)
+    };
+    let out = run(&["--stop", "1"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(p.join("disturbance.svg").is_file() && p.join("elevation.png").is_file());
+    // The user's own files, and another command's, are not this command's to remove.
+    std::fs::write(p.join("notes.txt"), "mine").unwrap();
+    std::fs::write(p.join("compare.json"), "{}").unwrap();
+
+    // A refused run removes and writes nothing.
+    let before: Vec<(String, Vec<u8>)> = names_in(p)
+        .into_iter()
+        .map(|n| (n.clone(), std::fs::read(p.join(&n)).unwrap()))
+        .collect();
+    let out = run(&["--stop", "0.5", "--no-plot", "--set", "plant.nope=1"]);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
+    let after: Vec<(String, Vec<u8>)> = names_in(p)
+        .into_iter()
+        .map(|n| (n.clone(), std::fs::read(p.join(&n)).unwrap()))
+        .collect();
+    assert!(before == after, "a refused run changed {d}");
+
+    // Without figures, the 1 s run's figures go: none stays beside the 0.5 s results.
+    let out = run(&["--stop", "0.5", "--no-plot"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert_eq!(
+        names_in(p),
+        ["compare.json", "metrics.json", "notes.txt", "results.csv"]
+    );
+    let csv = std::fs::read_to_string(p.join("results.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 501);
+    assert_eq!(json(&p.join("metrics.json"))["stop_time"], 0.5);
+}
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn a_comparison_without_figures_removes_the_earlier_comparisons_figures() {
+    require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path();
+    for f in [
+        "compare_elevation.png",
+        "compare_error.svg",
+        "elevation.png",
+    ] {
+        std::fs::write(p.join(f), "an earlier run's").unwrap();
+    }
+    let out = hil(&[
+        "compare",
+        "--stop",
+        "0.2",
+        "--no-plot",
+        "--out",
+        p.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    // A top-level run figure belongs to `simulate`, not to `compare`: it stays.
+    assert_eq!(
+        names_in(p),
+        ["compare.json", "dob", "elevation.png", "pd", "pid"]
+    );
+    assert_eq!(json(&p.join("compare.json"))["pd"]["stop_time"], 0.2);
+}

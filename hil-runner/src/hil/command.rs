@@ -492,7 +492,7 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
         map.insert("timing".into(), timing.clone());
         map.insert("hil".into(), hil);
     }
-    write_json(&out.join("metrics.json"), &doc)?;
+    write_json(&out.join(crate::products::METRICS_JSON), &doc)?;
     if let Err(e) = crate::cli::not_started(&outcome) {
         eprintln!("hil: {}", card_state(&r, &final_json));
         return Err(e);
