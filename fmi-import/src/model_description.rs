@@ -10,7 +10,7 @@ use quick_xml::Reader;
 use quick_xml::events::{BytesStart, Event};
 
 use crate::model_info::{
-    Causality, DefaultExperiment, Initial, ModelInfo, VarInfo, VarType, Variability,
+    Causality, DefaultExperiment, DisplayUnit, Initial, ModelInfo, VarInfo, VarType, Variability,
 };
 
 /// The model description plus interface flags the importer itself acts on.
@@ -37,8 +37,38 @@ struct OpenVar {
 struct TypeElement {
     ty: VarType,
     start: Option<String>,
-    unit: Option<String>,
+    attrs: TypeAttrs,
     declared_type: Option<String>,
+}
+
+/// The attributes a variable's type element shares with a `<SimpleType>`: where the
+/// variable leaves one out, it has its declared type's.
+#[derive(Debug, Clone, Default)]
+struct TypeAttrs {
+    unit: Option<String>,
+    display_unit: Option<String>,
+    min: Option<f64>,
+    max: Option<f64>,
+}
+
+impl TypeAttrs {
+    fn read(attrs: &HashMap<String, String>, elem: &str) -> Result<Self, String> {
+        Ok(TypeAttrs {
+            unit: attrs.get("unit").cloned(),
+            display_unit: attrs.get("displayUnit").cloned(),
+            min: parse_f64(attrs, "min", elem)?,
+            max: parse_f64(attrs, "max", elem)?,
+        })
+    }
+
+    fn or(self, declared: &TypeAttrs) -> Self {
+        TypeAttrs {
+            unit: self.unit.or_else(|| declared.unit.clone()),
+            display_unit: self.display_unit.or_else(|| declared.display_unit.clone()),
+            min: self.min.or(declared.min),
+            max: self.max.or(declared.max),
+        }
+    }
 }
 
 /// Why a model description was not read.
@@ -77,8 +107,10 @@ pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
     let mut me_id = None;
     let mut me_completed_step_not_needed = false;
     let mut default_experiment = None;
-    let mut simple_type_units: HashMap<String, Option<String>> = HashMap::new();
+    let mut simple_types: HashMap<String, TypeAttrs> = HashMap::new();
     let mut open_simple_type: Option<String> = None;
+    let mut display_units: HashMap<String, Vec<DisplayUnit>> = HashMap::new();
+    let mut open_unit: Option<String> = None;
     let mut variables = Vec::new();
     let mut open_var: Option<OpenVar> = None;
     let mut n_states = 0;
@@ -102,6 +134,7 @@ pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
                         }
                     }
                     Some("SimpleType") => open_simple_type = None,
+                    Some("Unit") => open_unit = None,
                     _ => {}
                 }
                 continue;
@@ -159,12 +192,26 @@ pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
             }
             (Some("TypeDefinitions"), "SimpleType") => {
                 let type_name = required(&attrs, "name", "<SimpleType>")?;
-                simple_type_units.insert(type_name.clone(), None);
+                simple_types.insert(type_name.clone(), TypeAttrs::default());
                 open_simple_type = Some(type_name);
             }
-            (Some("SimpleType"), "Real") => {
+            (Some("SimpleType"), ty @ ("Real" | "Integer")) => {
                 if let Some(t) = &open_simple_type {
-                    simple_type_units.insert(t.clone(), attrs.get("unit").cloned());
+                    let elem = format!("<{ty}> of type '{t}'");
+                    simple_types.insert(t.clone(), TypeAttrs::read(&attrs, &elem)?);
+                }
+            }
+            (Some("UnitDefinitions"), "Unit") => {
+                let unit = required(&attrs, "name", "<Unit>")?;
+                display_units.entry(unit.clone()).or_default();
+                open_unit = Some(unit);
+            }
+            (Some("Unit"), "DisplayUnit") => {
+                if let Some(unit) = &open_unit {
+                    display_units
+                        .entry(unit.clone())
+                        .or_default()
+                        .push(display_unit(&attrs, unit)?);
                 }
             }
             (Some("ModelVariables"), "ScalarVariable") => {
@@ -190,10 +237,11 @@ pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
                         "String" => VarType::String,
                         _ => VarType::Enumeration,
                     };
+                    let elem = format!("the type element of variable '{}'", v.name);
                     v.ty = Some(TypeElement {
                         ty,
                         start: attrs.get("start").cloned(),
-                        unit: attrs.get("unit").cloned(),
+                        attrs: TypeAttrs::read(&attrs, &elem)?,
                         declared_type: attrs.get("declaredType").cloned(),
                     });
                 }
@@ -234,16 +282,22 @@ pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
     if cs_id.is_none() && me_id.is_none() {
         return Err("neither <CoSimulation> nor <ModelExchange> is declared".into());
     }
-    // A Real variable without its own unit takes the unit of its declared type.
+    // A variable without its own unit, display unit or range takes its declared type's.
     for v in &mut variables {
-        if v.var.unit.is_none()
-            && let Some(Some(unit)) = v
-                .declared_type
-                .as_ref()
-                .and_then(|t| simple_type_units.get(t))
-        {
-            v.var.unit = Some(unit.clone());
-        }
+        let own = std::mem::take(&mut v.attrs);
+        let declared = v.declared_type.as_ref().and_then(|t| simple_types.get(t));
+        let a = match declared {
+            Some(d) => own.or(d),
+            None => own,
+        };
+        v.var.display_units = a
+            .unit
+            .as_ref()
+            .and_then(|u| display_units.get(u))
+            .cloned()
+            .unwrap_or_default();
+        (v.var.unit, v.var.display_unit, v.var.min, v.var.max) =
+            (a.unit, a.display_unit, a.min, a.max);
     }
     check_variables(&variables)?;
     let info = ModelInfo {
@@ -364,14 +418,31 @@ fn variability_text(v: Variability) -> &'static str {
 /// A finished variable and the declared type it refers to (for unit inheritance).
 struct ParsedVar {
     var: VarInfo,
+    attrs: TypeAttrs,
     declared_type: Option<String>,
+}
+
+/// A `<DisplayUnit>` of `unit`; its factor must be a finite number other than 0.
+fn display_unit(attrs: &HashMap<String, String>, unit: &str) -> Result<DisplayUnit, String> {
+    let elem = format!("<DisplayUnit> of unit '{unit}'");
+    let name = required(attrs, "name", &elem)?;
+    let factor = parse_f64(attrs, "factor", &elem)?.unwrap_or(1.0);
+    if factor == 0.0 {
+        return Err(format!("{elem} '{name}' has factor=\"0\""));
+    }
+    let offset = parse_f64(attrs, "offset", &elem)?.unwrap_or(0.0);
+    Ok(DisplayUnit {
+        name,
+        factor,
+        offset,
+    })
 }
 
 fn finish_var(v: OpenVar) -> Result<ParsedVar, String> {
     let TypeElement {
         ty,
         start,
-        unit,
+        attrs,
         declared_type,
     } = v.ty.ok_or_else(|| {
         format!(
@@ -393,9 +464,14 @@ fn finish_var(v: OpenVar) -> Result<ParsedVar, String> {
             }),
             initial: v.initial,
             start,
-            unit,
+            unit: None,
+            display_unit: None,
+            display_units: Vec::new(),
+            min: None,
+            max: None,
             description: v.description,
         },
+        attrs,
         declared_type,
     })
 }
@@ -545,6 +621,75 @@ mod tests {
     <InitialUnknowns><Unknown index="2"/></InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>"#;
+
+    #[test]
+    fn reads_display_units_and_ranges_from_the_variable_or_its_declared_type() {
+        let xml = XML
+            .replace(
+                r#"<UnitDefinitions><Unit name="m"/></UnitDefinitions>"#,
+                r#"<UnitDefinitions>
+    <Unit name="m"><BaseUnit m="1"/><DisplayUnit name="mm" factor="1000"/>
+      <DisplayUnit name="ft" factor="3.280839895"/></Unit>
+    <Unit name="K"><DisplayUnit name="degC" offset="-273.15"/></Unit>
+  </UnitDefinitions>"#,
+            )
+            .replace(
+                r#"<Real quantity="Length" unit="m"/>"#,
+                r#"<Real quantity="Length" unit="m" displayUnit="mm" min="0" max="5"/>"#,
+            )
+            .replace(
+                r#"<Real declaredType="Height" start="1"/>"#,
+                r#"<Real declaredType="Height" start="1" max="2"/>"#,
+            )
+            .replace(
+                r#"<Integer start="3"/>"#,
+                r#"<Integer start="3" min="1" max="9"/>"#,
+            )
+            .replace(
+                r#"<Real derivative="2" unit="m/s"/>"#,
+                r#"<Real derivative="2" unit="K"/>"#,
+            );
+        let d = parse(&xml).unwrap();
+        let h = d.info.variable("h").unwrap();
+        // unit, display unit and min from the type; its own max wins over the type's
+        assert_eq!(h.unit.as_deref(), Some("m"));
+        assert_eq!(h.display_unit.as_deref(), Some("mm"));
+        assert_eq!((h.min, h.max), (Some(0.0), Some(2.0)));
+        let names: Vec<&str> = h.display_units.iter().map(|u| u.name.as_str()).collect();
+        assert_eq!(names, ["mm", "ft"]);
+        let mm = h.display("mm").unwrap();
+        assert_eq!((mm.factor, mm.offset), (1000.0, 0.0));
+        assert_eq!(mm.show(0.25), 250.0);
+        assert_eq!(mm.read(250.0), 0.25);
+        // factor defaults to 1, offset as given: 25 °C is 298.15 K
+        let der = d.info.variable("der(h)").unwrap();
+        let c = der.display("degC").unwrap();
+        assert_eq!((c.factor, c.offset), (1.0, -273.15));
+        assert!((c.read(25.0) - 298.15).abs() < 1e-12);
+        let n = d.info.variable("n").unwrap();
+        assert_eq!((n.min, n.max), (Some(1.0), Some(9.0)));
+        assert!(n.display_units.is_empty() && n.display_unit.is_none());
+
+        let zero = xml.replace(
+            r#"name="ft" factor="3.280839895""#,
+            r#"name="ft" factor="0""#,
+        );
+        let reason = |xml: &str| match parse(xml) {
+            Err(ParseError::Invalid(r)) => r,
+            other => panic!("expected a refusal, got {other:?}"),
+        };
+        let err = reason(&zero);
+        assert!(
+            err.contains("<DisplayUnit> of unit 'm' 'ft' has factor=\"0\""),
+            "{err}"
+        );
+        let bad = xml.replace(r#"min="1" max="9""#, r#"min="one""#);
+        let err = reason(&bad);
+        assert!(
+            err.contains("variable 'n'") && err.contains(r#"min="one""#),
+            "{err}"
+        );
+    }
 
     #[test]
     fn reads_header_interfaces_and_experiment() {

@@ -49,7 +49,41 @@ pub struct VarInfo {
     pub start: Option<String>,
     /// The unit, from the variable or else from its declared type.
     pub unit: Option<String>,
+    /// The `displayUnit` attribute, from the variable or else from its declared type.
+    pub display_unit: Option<String>,
+    /// Every display unit that `<UnitDefinitions>` gives the variable's unit.
+    pub display_units: Vec<DisplayUnit>,
+    /// The `min` and `max` attributes (Real, Integer), from the variable or its declared type.
+    pub min: Option<f64>,
+    pub max: Option<f64>,
     pub description: Option<String>,
+}
+
+impl VarInfo {
+    /// The display unit called `name` of this variable's unit.
+    pub fn display(&self, name: &str) -> Option<&DisplayUnit> {
+        self.display_units.iter().find(|d| d.name == name)
+    }
+}
+
+/// A `<DisplayUnit>`: a value in the unit shows as `factor · value + offset` in this one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DisplayUnit {
+    pub name: String,
+    pub factor: f64,
+    pub offset: f64,
+}
+
+impl DisplayUnit {
+    /// A value in the variable's unit, shown in this one.
+    pub fn show(&self, value: f64) -> f64 {
+        self.factor * value + self.offset
+    }
+
+    /// A value given in this unit, in the variable's unit.
+    pub fn read(&self, shown: f64) -> f64 {
+        (shown - self.offset) / self.factor
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

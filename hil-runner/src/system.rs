@@ -503,15 +503,12 @@ fn convert(var: &VarInfo, full: &str, v: &StartValue) -> Result<Value, String> {
             "'{full}' is a String variable; only Real, Integer and Boolean are supported"
         )),
         Some(Kind::Real) => match v {
-            StartValue::Real(x) if x.is_finite() => Ok(Value::Real(*x)),
-            StartValue::Integer(i) => Ok(Value::Real(*i as f64)),
-            StartValue::Text(s) => s
-                .trim()
-                .parse::<f64>()
-                .ok()
-                .filter(|x| x.is_finite())
-                .map(Value::Real)
-                .ok_or_else(bad),
+            StartValue::Real(x) if x.is_finite() => in_range(var, full, *x).map(Value::Real),
+            StartValue::Integer(i) => in_range(var, full, *i as f64).map(Value::Real),
+            StartValue::Text(s) => {
+                let x = with_unit(var, full, s.trim())?;
+                in_range(var, full, x).map(Value::Real)
+            }
             _ => Err(bad()),
         },
         Some(Kind::Integer) => {
@@ -521,9 +518,8 @@ fn convert(var: &VarInfo, full: &str, v: &StartValue) -> Result<Value, String> {
                 StartValue::Text(s) => s.trim().parse::<i64>().ok(),
                 _ => None,
             };
-            i.and_then(|i| i32::try_from(i).ok())
-                .map(Value::Integer)
-                .ok_or_else(bad)
+            let i = i.and_then(|i| i32::try_from(i).ok()).ok_or_else(bad)?;
+            in_range(var, full, i.into()).map(|_| Value::Integer(i))
         }
         Some(Kind::Boolean) => match v {
             StartValue::Boolean(b) => Ok(Value::Boolean(*b)),
@@ -537,6 +533,69 @@ fn convert(var: &VarInfo, full: &str, v: &StartValue) -> Result<Value, String> {
             _ => Err(bad()),
         },
     }
+}
+
+/// A Real given as text: a number in the variable's unit, or a number followed by the name of
+/// its unit or of one of its display units (`-30deg`, `-30 deg`), read into its unit.
+fn with_unit(var: &VarInfo, full: &str, text: &str) -> Result<f64, String> {
+    let number = |s: &str| s.trim().parse::<f64>().ok().filter(|x| x.is_finite());
+    if let Some(x) = number(text) {
+        return Ok(x);
+    }
+    let unit = var.unit.as_deref();
+    let mut names: Vec<&str> = unit.into_iter().collect();
+    names.extend(var.display_units.iter().map(|d| d.name.as_str()));
+    // The longest name first: "deg/s" is not read as "deg" and a stray "/s".
+    names.sort_by_key(|n| std::cmp::Reverse(n.len()));
+    for name in names {
+        if let Some(x) = text.strip_suffix(name).and_then(number) {
+            return Ok(match var.display(name) {
+                Some(d) if Some(name) != unit => d.read(x),
+                _ => x,
+            });
+        }
+    }
+    let known: Vec<&str> = unit
+        .into_iter()
+        .chain(var.display_units.iter().map(|d| d.name.as_str()))
+        .collect();
+    Err(if known.is_empty() {
+        format!("'{full}' is a Real without a unit; '{text}' is not a number")
+    } else {
+        format!(
+            "'{full}' is a Real in {}; '{text}' is not a number, nor a number followed by {}",
+            unit.unwrap_or("(no unit)"),
+            known.join(" or ")
+        )
+    })
+}
+
+/// Refuses a value outside the variable's `min`/`max`, naming the range in its unit and in
+/// its display unit.
+fn in_range(var: &VarInfo, full: &str, x: f64) -> Result<f64, String> {
+    if var.min.is_none_or(|m| x >= m) && var.max.is_none_or(|m| x <= m) {
+        return Ok(x);
+    }
+    let (lo, hi) = (
+        var.min.unwrap_or(f64::NEG_INFINITY),
+        var.max.unwrap_or(f64::INFINITY),
+    );
+    let unit = var
+        .unit
+        .as_deref()
+        .map_or(String::new(), |u| format!(" {u}"));
+    let mut msg = format!("'{full}' = {x}{unit} is outside its range [{lo}, {hi}]{unit}");
+    if let Some(d) = var.display_unit.as_deref().and_then(|d| var.display(d)) {
+        let (a, b) = (d.show(lo), d.show(hi));
+        let name = &d.name;
+        msg += &format!(
+            " ({} {name}, outside [{}, {}] {name})",
+            d.show(x),
+            a.min(b),
+            a.max(b)
+        );
+    }
+    Err(msg)
 }
 
 /// Whether a start value may be set on this variable before initialization.

@@ -19,6 +19,10 @@ pub fn var(name: &str, vr: u32, ty: VarType, causality: Causality, start: Option
         initial: None,
         start: start.map(String::from),
         unit: None,
+        display_unit: None,
+        display_units: Vec::new(),
+        min: None,
+        max: None,
         description: None,
     }
 }

@@ -681,3 +681,77 @@ fn a_comparison_without_figures_removes_the_earlier_comparisons_figures() {
     );
     assert_eq!(json(&p.join("compare.json"))["pd"]["stop_time"], 0.2);
 }
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn start_values_in_display_units_and_ranges_from_the_model_description() {
+    require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let csv_of = |set: &str| {
+        let out_dir = dir.path().join(set.replace(['=', ' ', '.'], "_"));
+        let out = hil(&[
+            "simulate",
+            "--stop",
+            "0.5",
+            "--no-plot",
+            "--set",
+            set,
+            "--out",
+            out_dir.to_str().unwrap(),
+        ]);
+        assert!(out.status.success(), "{set}: {}", text(&out.stderr));
+        std::fs::read_to_string(out_dir.join("results.csv")).unwrap()
+    };
+    // The plant's XML gives rad the display unit deg (factor 180/π).
+    let rad = -30f64.to_radians();
+    let in_deg = csv_of("plant.psi0=-30deg");
+    assert_eq!(in_deg, csv_of("plant.psi0=-30 deg"));
+    assert_eq!(in_deg, csv_of(&format!("plant.psi0={rad:?}")));
+    let header: Vec<&str> = in_deg.lines().next().unwrap().split(',').collect();
+    let psi = header.iter().position(|n| *n == "\"plant.psi\"").unwrap();
+    let first: f64 = in_deg
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .nth(psi)
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(first, rad);
+
+    // controller.mode declares min="1" max="3": 4 is refused before the run, with the range.
+    let out_dir = dir.path().join("refused");
+    let out = hil(&[
+        "simulate",
+        "--stop",
+        "0.5",
+        "--set",
+        "controller.mode=4",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = text(&out.stderr);
+    assert!(
+        err.contains("'controller.mode' = 4 is outside its range [1, 3]"),
+        "{err}"
+    );
+    assert!(!out_dir.exists(), "nothing written for a refused run");
+    let out = hil(&[
+        "simulate",
+        "--set",
+        "plant.psi0=-30degs",
+        "--out",
+        d_str(&out_dir),
+    ]);
+    assert!(
+        text(&out.stderr).contains("nor a number followed by rad or deg"),
+        "{}",
+        text(&out.stderr)
+    );
+}
+
+fn d_str(p: &std::path::Path) -> &str {
+    p.to_str().unwrap()
+}

@@ -83,6 +83,10 @@ fn variable(name: &str, vr: u32, causality: Causality, unit: &str, description: 
         },
         start: input.then(|| "0".into()),
         unit: Some(unit.into()),
+        display_unit: None,
+        display_units: Vec::new(),
+        min: None,
+        max: None,
         description: Some(description.into()),
     }
 }

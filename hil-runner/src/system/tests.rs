@@ -596,3 +596,100 @@ fn initialization_that_does_not_converge_is_reported_with_the_variables() {
     run(&mut sys, 0.0, 0.1, 0.1, &mut sink).unwrap();
     assert!(logs::at(log::Level::Warn).is_empty());
 }
+
+/// A Real parameter in rad with the display units deg (×180/π) and, to test the offset,
+/// "grad" (×200/π + 1); its range is [−π/4, π/4] rad, shown in deg.
+fn angle() -> VarInfo {
+    use fmi_import::DisplayUnit;
+    let mut v = var("psi0", 3, VarType::Real, Causality::Parameter, Some("0"));
+    v.unit = Some("rad".into());
+    v.display_unit = Some("deg".into());
+    v.display_units = vec![
+        DisplayUnit {
+            name: "deg".into(),
+            factor: 180.0 / std::f64::consts::PI,
+            offset: 0.0,
+        },
+        DisplayUnit {
+            name: "grad".into(),
+            factor: 200.0 / std::f64::consts::PI,
+            offset: 1.0,
+        },
+        DisplayUnit {
+            name: "deg/s".into(),
+            factor: 1.0,
+            offset: 0.0,
+        },
+    ];
+    v.min = Some(-std::f64::consts::FRAC_PI_4);
+    v.max = Some(std::f64::consts::FRAC_PI_4);
+    v
+}
+
+#[test]
+fn a_real_given_with_a_display_unit_is_read_into_its_unit() {
+    let v = angle();
+    let read = |s: &str| convert(&v, "plant.psi0", &StartValue::Text(s.into()));
+    let rad = -30f64.to_radians();
+    assert_eq!(read("-30deg"), Ok(Value::Real(rad)));
+    assert_eq!(read(" -30 deg "), Ok(Value::Real(rad)));
+    assert_eq!(read("-0.5rad"), Ok(Value::Real(-0.5)));
+    assert_eq!(read("-0.5"), Ok(Value::Real(-0.5)));
+    // value = (shown − offset) / factor: 21 grad is (21 − 1)·π/200 rad
+    let Ok(Value::Real(g)) = read("21grad") else {
+        panic!("{:?}", read("21grad"))
+    };
+    assert!(
+        (g - 20.0 * std::f64::consts::PI / 200.0).abs() < 1e-15,
+        "{g}"
+    );
+    // "deg/s" is its own unit, not "deg" followed by junk
+    assert_eq!(read("0.5deg/s"), Ok(Value::Real(0.5)));
+    let err = read("-30degs").unwrap_err();
+    assert_eq!(
+        err,
+        "'plant.psi0' is a Real in rad; '-30degs' is not a number, nor a number followed by \
+         rad or deg or grad or deg/s"
+    );
+    // without a unit, only a number
+    let plain = var("k", 4, VarType::Real, Causality::Parameter, Some("1"));
+    let err = convert(&plain, "c.k", &StartValue::Text("2deg".into())).unwrap_err();
+    assert_eq!(
+        err,
+        "'c.k' is a Real without a unit; '2deg' is not a number"
+    );
+}
+
+#[test]
+fn a_value_outside_min_max_is_refused_in_both_units() {
+    let v = angle();
+    let err = convert(&v, "plant.psi0", &StartValue::Text("-50deg".into())).unwrap_err();
+    let rad = -50f64.to_radians();
+    assert!(
+        err.starts_with(&format!(
+            "'plant.psi0' = {rad} rad is outside its range [{}, {}] rad (-50",
+            -std::f64::consts::FRAC_PI_4,
+            std::f64::consts::FRAC_PI_4
+        )),
+        "{err}"
+    );
+    assert!(err.ends_with(" deg, outside [-45, 45] deg)"), "{err}");
+    // the bounds themselves are inside
+    for x in [-std::f64::consts::FRAC_PI_4, std::f64::consts::FRAC_PI_4] {
+        assert_eq!(
+            convert(&v, "plant.psi0", &StartValue::Real(x)),
+            Ok(Value::Real(x))
+        );
+    }
+    // an Integer range, with only a max
+    let mut n = var("mode", 7, VarType::Integer, Causality::Parameter, Some("1"));
+    n.max = Some(3.0);
+    assert_eq!(
+        convert(&n, "c.mode", &StartValue::Integer(4)),
+        Err("'c.mode' = 4 is outside its range [-inf, 3]".into())
+    );
+    assert_eq!(
+        convert(&n, "c.mode", &StartValue::Integer(-7)),
+        Ok(Value::Integer(-7))
+    );
+}
