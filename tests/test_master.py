@@ -125,6 +125,52 @@ def test_plant_alone_matches_fmpy(hil_runner, plant_fmu, tmp_path):
     assert np.ptp(ours["plant.phi"]) > 1e-3
 
 
+def test_an_input_file_drives_the_plant_as_fmpy_reads_the_same_file(hil_runner, plant_fmu,
+                                                                     tmp_path):
+    """`simulate --input FILE` reads an FMPy input file as FMPy does: continuous inputs
+    interpolated linearly between rows, a repeated time a jump (the later value from then)."""
+    from fmpy.util import read_csv, write_csv
+
+    stop, h = 4.0, 1e-3
+    rows = np.array([(0.0, 0.0, 0.0), (1.0, 0.65, 0.3), (2.5, 0.65, 0.3), (2.5, 0.55, -0.2),
+                     (3.0, 0.58, 0.0)], dtype=[("time", float), ("u1", float), ("u2", float)])
+    input_file = tmp_path / "input.csv"
+    write_csv(str(input_file), rows)
+    config = tmp_path / "plant_only.toml"
+    config.write_text(textwrap.dedent(f"""
+        stop_time = {stop}
+        step = {h}
+        record = ["plant.u1", "plant.u2", "plant.psi", "plant.phi"]
+        [fmus.plant]
+        path = "{plant_fmu}"
+    """))
+    out = tmp_path / "out"
+    r = subprocess.run([str(hil_runner), "simulate", "--config", str(config), "--input",
+                        str(input_file), "--no-plot", "--out", str(out)],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    ours = read_results(out / "results.csv")
+
+    theirs = simulate_fmu(str(plant_fmu), fmi_type="CoSimulation", stop_time=stop,
+                          output_interval=h, input=read_csv(str(input_file)),
+                          output=["u1", "u2", "psi", "phi"])
+
+    assert len(ours["time"]) == len(theirs) == 4001
+    # The inputs as the FMU holds them after each step, i.e. as set at the step's start
+    # (one row earlier), by hand: the ramp, the jump, the ramp after it, the held last row.
+    t = ours["time"]
+    at = lambda name, time: ours[f"plant.{name}"][np.argmin(np.abs(t - time - h))]
+    assert at("u1", 0.5) == pytest.approx(0.325, abs=1e-12)
+    assert at("u2", 2.499) == pytest.approx(0.3, abs=1e-12)
+    assert at("u2", 2.5) == pytest.approx(-0.2, abs=1e-12)
+    assert at("u1", 2.75) == pytest.approx(0.565, abs=1e-12)
+    assert at("u1", 3.5) == pytest.approx(0.58, abs=1e-12)
+    for var in ["u1", "u2", "psi", "phi"]:
+        diff = np.max(np.abs(ours[f"plant.{var}"] - theirs[var]))
+        assert diff <= 1e-9, f"{var}: hil-runner and FMPy differ by {diff}"
+    assert ours["plant.psi"][-1] > ours["plant.psi"][0] + 0.1, "the body lifted off"
+
+
 OSCILLATOR = '''
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
 

@@ -138,6 +138,7 @@ pub fn paper_config(plant: &Path, controller: &Path, interface: InterfaceKind) -
                 times: s.signal.times().to_vec(),
                 values: s.signal.values().to_vec(),
                 unit: None,
+                interpolation: Default::default(),
             })
             .collect(),
         record: Some(RECORD.iter().map(|s| s.to_string()).collect()),

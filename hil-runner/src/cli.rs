@@ -69,6 +69,10 @@ pub struct ExperimentArgs {
     /// Start value or parameter, instance.variable=value (repeatable).
     #[arg(long = "set", value_name = "INSTANCE.VAR=VALUE")]
     pub sets: Vec<String>,
+    /// Input file (CSV as FMPy and fmusim read it): a time column, then columns named
+    /// instance.variable (or a signal of the experiment, whose table they replace).
+    #[arg(long, value_name = "CSV")]
+    pub input: Option<PathBuf>,
     /// Stop time in seconds.
     #[arg(long)]
     pub stop: Option<f64>,
@@ -216,6 +220,10 @@ pub fn experiment(args: &ExperimentArgs) -> Result<(Config, RunOptions)> {
                 "--interface applies to the instance 'plant', which the experiment does not have"
             ),
         }
+    }
+    if let Some(path) = &args.input {
+        let input = crate::input::InputFile::read(path).map_err(anyhow::Error::msg)?;
+        cfg.apply_input(&input).map_err(anyhow::Error::msg)?;
     }
     if args.preset.as_deref() == Some("paper") {
         ce150::apply_paper_preset(&mut cfg);

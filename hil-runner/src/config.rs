@@ -24,12 +24,14 @@
 //! [scale]                             # start = factor × (given or model-description start)
 //! "plant.a_psi" = 1.3
 //!
-//! [[signals]]                         # piecewise-constant sources computed by the master
+//! [[signals]]                         # sources computed by the master
 //! name = "psi_ref"
 //! to = ["controller.psi_ref"]
 //! times = [0, 15, 30, 45]
 //! values = [-20, 10, -30, 0]
 //! unit = "deg"                        # values given in degrees (stored in rad)
+//! interpolation = "hold"              # default; "linear", or "auto" (by the targets'
+//!                                     # variability, as for --input files)
 //!
 //!
 //! [[axes]]                            # tracking metrics: output vs. reference signal
@@ -42,7 +44,7 @@
 //! signal = "controller.u1"
 //! ```
 
-use crate::scenario::{Signal, Source};
+use crate::scenario::{Interpolation, InterpolationRule, Signal, Source};
 use crate::system::{Order, StartValue};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -85,18 +87,33 @@ pub struct ConnectionEntry {
     pub to: String,
 }
 
-/// A piecewise-constant source.
+/// A source computed by the master from a table.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SignalEntry {
     pub name: String,
     #[serde(default)]
     pub to: Vec<String>,
+    /// Non-decreasing; two equal times make a jump (the later value holds from then on).
     pub times: Vec<f64>,
     pub values: Vec<f64>,
     /// `"deg"` converts the values to radians.
     #[serde(default)]
     pub unit: Option<String>,
+    #[serde(default)]
+    pub interpolation: SignalInterpolation,
+}
+
+/// How a signal's table is read between its breakpoints.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum SignalInterpolation {
+    /// Piecewise constant.
+    #[default]
+    Hold,
+    Linear,
+    /// Linear when every target is a continuous Real input, else held (input files).
+    Auto,
 }
 
 /// A tracked axis for the metrics.
@@ -280,7 +297,7 @@ impl Config {
         Ok(())
     }
 
-    fn signal_of(&self, s: &SignalEntry) -> Result<Signal, String> {
+    pub(crate) fn signal_of(&self, s: &SignalEntry) -> Result<Signal, String> {
         let factor = match s.unit.as_deref() {
             None | Some("rad") | Some("") => 1.0,
             Some("deg") => std::f64::consts::PI / 180.0,
@@ -291,8 +308,12 @@ impl Config {
                 ));
             }
         };
-        Signal::new(s.times.clone(), s.values.clone())
-            .map(|sig| sig.scaled(factor))
+        let interpolation = match s.interpolation {
+            SignalInterpolation::Linear => Interpolation::Linear,
+            SignalInterpolation::Hold | SignalInterpolation::Auto => Interpolation::Hold,
+        };
+        Signal::with_jumps(s.times.clone(), s.values.clone())
+            .map(|sig| sig.scaled(factor).interpolated(interpolation))
             .map_err(|e| format!("signal '{}': {e}", s.name))
     }
 
@@ -305,6 +326,11 @@ impl Config {
                     name: s.name.clone(),
                     signal: self.signal_of(s).map_err(ConfigError::Invalid)?,
                     targets: s.to.clone(),
+                    rule: if s.interpolation == SignalInterpolation::Auto {
+                        InterpolationRule::ByTarget
+                    } else {
+                        InterpolationRule::Given
+                    },
                 })
             })
             .collect()
@@ -449,7 +475,10 @@ reference = "ref"
         )
         .unwrap_err()
         .to_string();
-        assert!(e.contains("signal 'r'") && e.contains("increase"), "{e}");
+        assert!(
+            e.contains("signal 'r'") && e.contains("must not decrease"),
+            "{e}"
+        );
         let e = Config::from_toml("[fmus.a]\npath = \"a\"\ntypo = 1\n", "x.toml")
             .unwrap_err()
             .to_string();

@@ -9,6 +9,7 @@ pub mod config;
 pub mod figures;
 pub mod fmi;
 pub mod hil;
+pub mod input;
 pub mod isolate;
 pub mod metrics;
 pub mod output;

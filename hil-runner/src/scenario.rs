@@ -1,4 +1,4 @@
-//! Master-side sources: piecewise-constant signal tables and the paper's scenario.
+//! Master-side sources: signal tables (held or linearly interpolated) and the paper's scenario.
 //!
 //! References and disturbances are computed by the master rather than by FMUs so a
 //! scenario can be changed without rebuilding anything and the same table drives a
@@ -6,12 +6,33 @@
 
 use std::fmt;
 
-/// A piecewise-constant signal: `value(t)` is the value of the last breakpoint at or
-/// before `t`, and the first value before the first breakpoint.
+/// A signal table. Held (the default), `value(t)` is the value of the last breakpoint at or
+/// before `t`; linear, it interpolates between breakpoints. Before the first breakpoint it is
+/// the first value, after the last the last. Two breakpoints at one time (a table of
+/// [`Signal::with_jumps`]) make a jump there: from that time on the later value holds.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Signal {
     times: Vec<f64>,
     values: Vec<f64>,
+    interpolation: Interpolation,
+}
+
+/// How a signal's value between breakpoints is found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interpolation {
+    /// The value of the last breakpoint (piecewise constant).
+    Hold,
+    /// The straight line between the neighbouring breakpoints.
+    Linear,
+}
+
+/// How a source's table is to be read: as given, or as its targets' variability requires
+/// (FMPy's and fmusim's rule for input files: linear for continuous Real inputs, held for
+/// discrete, Integer and Boolean ones).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InterpolationRule {
+    Given,
+    ByTarget,
 }
 
 /// Why a signal table was rejected.
@@ -27,8 +48,18 @@ impl fmt::Display for SignalError {
 impl std::error::Error for SignalError {}
 
 impl Signal {
-    /// Builds a table; times must be finite and strictly increasing, values finite.
+    /// Builds a held table; times must be finite and strictly increasing, values finite.
     pub fn new(times: Vec<f64>, values: Vec<f64>) -> Result<Signal, SignalError> {
+        Signal::checked(times, values, false)
+    }
+
+    /// Builds a held table in which two breakpoints may share a time, a jump there (as in
+    /// FMPy's input files); a third at the same time is refused.
+    pub fn with_jumps(times: Vec<f64>, values: Vec<f64>) -> Result<Signal, SignalError> {
+        Signal::checked(times, values, true)
+    }
+
+    fn checked(times: Vec<f64>, values: Vec<f64>, jumps: bool) -> Result<Signal, SignalError> {
         if times.is_empty() {
             return Err(SignalError("signal table is empty".into()));
         }
@@ -45,14 +76,32 @@ impl Signal {
         if let Some(i) = values.iter().position(|v| !v.is_finite()) {
             return Err(SignalError(format!("value #{} is not finite", i + 1)));
         }
-        if let Some(i) = times.windows(2).position(|w| w[1] <= w[0]) {
+        if jumps {
+            if let Some(i) = times.windows(2).position(|w| w[1] < w[0]) {
+                return Err(SignalError(format!(
+                    "times must not decrease: {} follows {}",
+                    times[i + 1],
+                    times[i]
+                )));
+            }
+            if let Some(i) = times.windows(3).position(|w| w[0] == w[2]) {
+                return Err(SignalError(format!(
+                    "time {} is given three times (two make a jump; a third is ambiguous)",
+                    times[i]
+                )));
+            }
+        } else if let Some(i) = times.windows(2).position(|w| w[1] <= w[0]) {
             return Err(SignalError(format!(
                 "times must increase strictly: {} follows {}",
                 times[i + 1],
                 times[i]
             )));
         }
-        Ok(Signal { times, values })
+        Ok(Signal {
+            times,
+            values,
+            interpolation: Interpolation::Hold,
+        })
     }
 
     /// A signal that never changes.
@@ -60,14 +109,32 @@ impl Signal {
         Signal {
             times: vec![0.0],
             values: vec![value],
+            interpolation: Interpolation::Hold,
         }
     }
 
-    /// The value held at time `t`.
+    /// The same table read with `interpolation`.
+    pub fn interpolated(mut self, interpolation: Interpolation) -> Signal {
+        self.interpolation = interpolation;
+        self
+    }
+
+    /// How values between breakpoints are found.
+    pub fn interpolation(&self) -> Interpolation {
+        self.interpolation
+    }
+
+    /// The value at time `t`.
     pub fn value(&self, t: f64) -> f64 {
-        // Index of the first breakpoint strictly after t.
+        // Index of the first breakpoint strictly after t: at a jump, the later value.
         let next = self.times.partition_point(|&ti| ti <= t);
-        self.values[next.saturating_sub(1)]
+        if next == 0 || next == self.times.len() || self.interpolation == Interpolation::Hold {
+            return self.values[next.saturating_sub(1)];
+        }
+        // times[next - 1] <= t < times[next], so the span is positive.
+        let (t0, t1) = (self.times[next - 1], self.times[next]);
+        let (v0, v1) = (self.values[next - 1], self.values[next]);
+        v0 + (v1 - v0) * ((t - t0) / (t1 - t0))
     }
 
     /// Breakpoint times.
@@ -85,6 +152,7 @@ impl Signal {
         Signal {
             times: self.times.clone(),
             values: self.values.iter().map(|v| v * factor).collect(),
+            interpolation: self.interpolation,
         }
     }
 }
@@ -95,6 +163,9 @@ pub struct Source {
     pub name: String,
     pub signal: Signal,
     pub targets: Vec<String>,
+    /// [`InterpolationRule::ByTarget`]: the master chooses the signal's interpolation from
+    /// its targets when it validates the system.
+    pub rule: InterpolationRule,
 }
 
 /// Stop time, communication step and sources of one experiment.
@@ -132,21 +203,25 @@ pub fn paper() -> Scenario {
                 name: "psi_ref".into(),
                 signal: table(&steps, deg(&[-20.0, 10.0, -30.0, 0.0])),
                 targets: vec!["controller.psi_ref".into()],
+                rule: InterpolationRule::Given,
             },
             Source {
                 name: "phi_ref".into(),
                 signal: table(&steps, deg(&[45.0, -45.0, 20.0, 0.0])),
                 targets: vec!["controller.phi_ref".into()],
+                rule: InterpolationRule::Given,
             },
             Source {
                 name: "d_psi".into(),
                 signal: table(&[0.0, 37.0], vec![0.0, 0.01]),
                 targets: vec!["plant.d_psi".into()],
+                rule: InterpolationRule::Given,
             },
             Source {
                 name: "d_phi".into(),
                 signal: table(&[0.0, 52.0], vec![0.0, 0.005]),
                 targets: vec!["plant.d_phi".into()],
+                rule: InterpolationRule::Given,
             },
         ],
     }

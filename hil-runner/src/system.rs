@@ -11,7 +11,7 @@
 
 use crate::fmi::{Causality, CoSimUnit, FmuError, Initial, StepEnd, VarInfo, VarType, Variability};
 use crate::results::ResultSink;
-use crate::scenario::Source;
+use crate::scenario::{Interpolation, InterpolationRule, Signal, Source};
 use std::collections::HashMap;
 use std::fmt;
 use std::ops::ControlFlow;
@@ -598,6 +598,41 @@ fn in_range(var: &VarInfo, full: &str, x: f64) -> Result<f64, String> {
     Err(msg)
 }
 
+/// Whether a signal can drive an input of `kind`: an Integer or Boolean input takes only a held
+/// table of whole numbers (0 or 1 for Boolean), so no value is rounded on the way.
+fn source_fits(signal: &Signal, kind: Kind) -> Result<(), String> {
+    let (name, fits): (&str, fn(f64) -> bool) = match kind {
+        Kind::Real => return Ok(()),
+        Kind::Integer => ("an Integer", |v| {
+            v.fract() == 0.0 && v >= f64::from(i32::MIN) && v <= f64::from(i32::MAX)
+        }),
+        Kind::Boolean => ("a Boolean", |v| v == 0.0 || v == 1.0),
+    };
+    if signal.interpolation() == Interpolation::Linear {
+        return Err(format!("{name} input cannot be interpolated linearly"));
+    }
+    match signal.values().iter().find(|&&v| !fits(v)) {
+        Some(v) => Err(format!(
+            "{v} is not {}",
+            if kind == Kind::Boolean {
+                "0 or 1 (false or true)"
+            } else {
+                "a whole number in the Integer range"
+            }
+        )),
+        None => Ok(()),
+    }
+}
+
+/// A source's value as the type of the input it drives ([`source_fits`] checked it fits).
+fn typed(kind: Kind, v: f64) -> Value {
+    match kind {
+        Kind::Real => Value::Real(v),
+        Kind::Integer => Value::Integer(v as i32),
+        Kind::Boolean => Value::Boolean(v != 0.0),
+    }
+}
+
 /// Whether a start value may be set on this variable before initialization.
 fn settable(var: &VarInfo) -> bool {
     if var.variability == Variability::Constant {
@@ -719,17 +754,30 @@ impl System {
                 (s, d) => problems.extend(s.err().into_iter().chain(d.err())),
             }
         }
-        for (k, src) in sources.iter().enumerate() {
+        let mut sources = sources;
+        for (k, src) in sources.iter_mut().enumerate() {
+            if src.rule == InterpolationRule::ByTarget {
+                let continuous = src.targets.iter().all(|to| {
+                    r.var(to).is_ok_and(|(_, v)| {
+                        v.ty == VarType::Real && v.variability == Variability::Continuous
+                    })
+                });
+                let how = if continuous {
+                    Interpolation::Linear
+                } else {
+                    Interpolation::Hold
+                };
+                src.signal = src.signal.clone().interpolated(how);
+            }
             for to in &src.targets {
                 match r.port(
                     to,
                     Causality::Input,
                     &format!("the target of source '{}'", src.name),
                 ) {
-                    Ok(d) if d.key.kind != Kind::Real => problems.push(format!(
-                        "source '{}' is Real but '{to}' is {:?}",
-                        src.name, d.key.kind
-                    )),
+                    Ok(d) if let Err(e) = source_fits(&src.signal, d.key.kind) => {
+                        problems.push(format!("source '{}' cannot drive '{to}': {e}", src.name))
+                    }
                     Ok(d) => {
                         drivers
                             .entry(d.key)
@@ -817,7 +865,12 @@ impl System {
         }
         let mut columns = Vec::new();
         for name in &record {
-            if let Some(k) = sources.iter().position(|s| &s.name == name) {
+            // A unit's variable first: a source named after the input it drives (an input
+            // file's column) is recorded as the unit sees it, as FMPy records it.
+            let is_var = r.var(name).is_ok();
+            if let Some(k) = sources.iter().position(|s| &s.name == name)
+                && !is_var
+            {
                 columns.push(Column::Source(k));
                 continue;
             }
@@ -918,7 +971,7 @@ impl System {
                     Some(v) => v,
                     None => continue,
                 },
-                Feed::Source(s) => Value::Real(self.sources[s].signal.value(t)),
+                Feed::Source(s) => typed(port.key.kind, self.sources[s].signal.value(t)),
             };
             match value {
                 Value::Real(x) => {

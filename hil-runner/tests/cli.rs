@@ -755,3 +755,70 @@ fn start_values_in_display_units_and_ranges_from_the_model_description() {
 fn d_str(p: &std::path::Path) -> &str {
     p.to_str().unwrap()
 }
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn an_input_file_replaces_a_signal_by_name_and_refuses_a_second_driver() {
+    require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("refs.csv");
+    // psi_ref by name: a ramp from -20° to 0° over 2 s (controller.psi_ref is continuous).
+    let (a, b) = ((-20f64).to_radians(), 0.0);
+    std::fs::write(&csv, format!("time,psi_ref\n0,{a}\n2,{b}\n")).unwrap();
+    let out_dir = dir.path().join("out");
+    let args = |extra: &[&str]| {
+        let mut v = vec![
+            "simulate",
+            "--stop",
+            "3",
+            "--no-plot",
+            "--out",
+            out_dir.to_str().unwrap(),
+            "--input",
+        ];
+        v.extend_from_slice(extra);
+        v.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+    };
+    let run = |extra: &[&str]| hil(&args(extra).iter().map(String::as_str).collect::<Vec<_>>());
+    let out = run(&[csv.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let t = results_column(&out_dir, "time");
+    let r = results_column(&out_dir, "psi_ref");
+    for (ti, ri) in t.iter().zip(&r) {
+        let want = a + (b - a) * (ti / 2.0).min(1.0);
+        assert!(
+            (ri - want).abs() < 1e-12,
+            "psi_ref({ti}) = {ri}, want {want}"
+        );
+    }
+    // The metrics follow the file's reference: the ramp's samples are no settled steps.
+    let m = json(&out_dir.join("metrics.json"));
+    assert!(m["axes"]["psi"]["segments"].as_array().unwrap().len() > 100);
+
+    // A column on an input a signal drives, one on a connected input, one naming nothing.
+    for (header, want) in [
+        (
+            "controller.psi_ref",
+            "drives 'controller.psi_ref', which signal 'psi_ref' drives already; name the \
+             column 'psi_ref'",
+        ),
+        (
+            "plant.u1",
+            "drives 'plant.u1', which the connection from 'controller.u1' drives already",
+        ),
+        (
+            "psi_reff",
+            "column 'psi_reff' names neither a signal of the experiment (psi_ref, phi_ref, \
+             d_psi, d_phi) nor instance.variable (instances: controller, plant)",
+        ),
+    ] {
+        std::fs::write(&csv, format!("time,{header}\n0,0\n")).unwrap();
+        let out = run(&[csv.to_str().unwrap()]);
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(
+            err.contains(csv.to_str().unwrap()) && err.contains(want),
+            "{err}"
+        );
+    }
+}

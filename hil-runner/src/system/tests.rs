@@ -1,7 +1,7 @@
 //! The master against small in-crate units with known closed-loop solutions.
 
 use super::*;
-use crate::scenario::Signal;
+use crate::scenario::{InterpolationRule, Signal};
 use crate::testing::{Fake, gain, integrator, logs, var};
 
 /// Runs `sys` from `t0` to `stop` at step `h` on the plan the system chooses.
@@ -109,6 +109,7 @@ fn start_values_sources_and_initialization_propagation() {
             name: "u_src".into(),
             signal: Signal::new(vec![0.0, 0.5], vec![1.0, -2.0]).unwrap(),
             targets: vec!["plant.u".into()],
+            rule: InterpolationRule::Given,
         }],
         start_values: vec![
             ("plant.x0".into(), StartValue::Real(3.0)),
@@ -692,4 +693,101 @@ fn a_value_outside_min_max_is_refused_in_both_units() {
         convert(&n, "c.mode", &StartValue::Integer(-7)),
         Ok(Value::Integer(-7))
     );
+}
+
+/// A unit whose output shows each input as it was at the start of the step:
+/// y = u + 10 n + 100 b.
+fn typed_inputs(name: &str) -> Fake {
+    use Causality::*;
+    let mut discrete = var("ud", 3, VarType::Real, Input, Some("0"));
+    discrete.variability = Variability::Discrete;
+    let mut f = Fake::new(
+        name,
+        vec![
+            var("u", 0, VarType::Real, Input, Some("0")),
+            var("n", 0, VarType::Integer, Input, Some("0")),
+            var("b", 0, VarType::Boolean, Input, Some("0")),
+            discrete,
+            var("y", 1, VarType::Real, Output, None),
+            var("yd", 2, VarType::Real, Output, None),
+        ],
+    );
+    f.step = Box::new(|v, _, _| {
+        v[4] = v[0] + 10.0 * v[1] + 100.0 * v[2];
+        v[5] = v[3];
+        Ok(())
+    });
+    f
+}
+
+fn by_target(name: &str, times: &[f64], values: &[f64], to: &str) -> Source {
+    Source {
+        name: name.into(),
+        signal: Signal::with_jumps(times.to_vec(), values.to_vec()).unwrap(),
+        targets: vec![to.into()],
+        rule: InterpolationRule::ByTarget,
+    }
+}
+
+#[test]
+fn sources_by_target_interpolate_continuous_reals_and_hold_the_rest_in_their_types() {
+    let spec = SystemSpec {
+        units: vec![Box::new(typed_inputs("s"))],
+        connections: vec![],
+        sources: vec![
+            // A ramp 0 → 1 over [0, 1], then a jump to 5 at t = 1.
+            by_target("u", &[0.0, 1.0, 1.0], &[0.0, 1.0, 5.0], "s.u"),
+            by_target("n", &[0.0, 0.5], &[0.0, 2.0], "s.n"),
+            by_target("b", &[0.0, 0.75], &[0.0, 1.0], "s.b"),
+            // Discrete Real: held, not interpolated.
+            by_target("ud", &[0.0, 1.0], &[0.0, 1.0], "s.ud"),
+        ],
+        start_values: vec![],
+        order: Order::GaussSeidel,
+        sequence: vec![],
+        record: vec!["u".into(), "s.y".into(), "s.yd".into()],
+        tolerance: None,
+    };
+    let mut sys = System::new(spec).unwrap();
+    let mut sink = ResultSink::in_memory(sys.column_names());
+    run(&mut sys, 0.0, 1.25, 0.25, &mut sink).unwrap();
+    let col = |c: &str| sink.trace.column(c).unwrap().to_vec();
+    // The recorded source is the value fed at that time.
+    assert_eq!(col("u"), [0.0, 0.25, 0.5, 0.75, 5.0, 5.0]);
+    // Row k+1 shows the inputs set at t_k: u(t) = t, n = 2 from 0.5, b = 1 from 0.75.
+    assert_eq!(col("s.y"), [0.0, 0.0, 0.25, 20.5, 120.75, 125.0]);
+    assert_eq!(col("s.yd"), [0.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
+}
+
+#[test]
+fn a_source_that_does_not_fit_its_input_type_is_refused_by_name() {
+    let mut linear = by_target("lin", &[0.0, 1.0], &[0.0, 1.0], "s.n");
+    linear.rule = InterpolationRule::Given;
+    linear.signal = linear.signal.interpolated(Interpolation::Linear);
+    let spec = SystemSpec {
+        units: vec![Box::new(typed_inputs("s"))],
+        connections: vec![],
+        sources: vec![
+            linear,
+            by_target("half", &[0.0], &[0.5], "s.n"),
+            by_target("two", &[0.0, 1.0], &[0.0, 2.0], "s.b"),
+        ],
+        start_values: vec![],
+        order: Order::GaussSeidel,
+        sequence: vec![],
+        record: vec![],
+        tolerance: None,
+    };
+    let err = System::new(spec)
+        .err()
+        .expect("refused")
+        .problems
+        .join("\n");
+    for want in [
+        "source 'lin' cannot drive 's.n': an Integer input cannot be interpolated linearly",
+        "source 'half' cannot drive 's.n': 0.5 is not a whole number in the Integer range",
+        "source 'two' cannot drive 's.b': 2 is not 0 or 1 (false or true)",
+    ] {
+        assert!(err.contains(want), "{want}\nnot in\n{err}");
+    }
 }
