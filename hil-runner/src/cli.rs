@@ -92,6 +92,14 @@ pub struct ExperimentArgs {
     /// Scale the plant's a_psi, a_phi, tau_g, B_*, C_* by (1 + FRACTION).
     #[arg(long, value_name = "FRACTION")]
     pub mismatch: Option<f64>,
+    /// Columns of results.csv, comma-separated instance.variable names or glob patterns
+    /// ("plant.*", "controller.u?"), and signal names [default: the experiment's own list].
+    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    pub record: Option<Vec<String>>,
+    /// Interval of the rows of results.csv in seconds, a whole number of communication steps
+    /// [default: every step]; metrics and figures still use every step.
+    #[arg(long, value_name = "SECONDS")]
+    pub output_interval: Option<f64>,
     /// Output directory.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
@@ -246,7 +254,11 @@ pub fn experiment(args: &ExperimentArgs) -> Result<(Config, RunOptions)> {
         .map(str::parse::<Order>)
         .transpose()
         .map_err(anyhow::Error::msg)?;
-    for (what, v) in [("--stop", args.stop), ("--step", args.step)] {
+    for (what, v) in [
+        ("--stop", args.stop),
+        ("--step", args.step),
+        ("--output-interval", args.output_interval),
+    ] {
         if let Some(v) = v
             && (!v.is_finite() || v <= 0.0)
         {
@@ -270,6 +282,8 @@ pub fn experiment(args: &ExperimentArgs) -> Result<(Config, RunOptions)> {
         stop_on_signal: true,
         keep_trace: false,
         call_timeout,
+        record: args.record.clone(),
+        output_interval: args.output_interval,
     };
     Ok((cfg, opts))
 }

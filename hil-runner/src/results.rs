@@ -217,6 +217,35 @@ pub struct ResultSink {
     /// Flush the CSV file after every row.
     pub flush_each_row: bool,
     rows: u64,
+    /// The row's positions the CSV file holds (`time` first), when it holds a selection.
+    csv_columns: Option<Vec<usize>>,
+    csv_row: Vec<f64>,
+    /// Rows go to the CSV file only from each multiple of the output interval on.
+    interval: Option<OutputInterval>,
+    /// The last row when it was not written (the file always ends with the last row).
+    unwritten: Option<Vec<f64>>,
+}
+
+/// Which rows the CSV file takes: the first at or after each t0 + k·dt.
+#[derive(Debug, Clone, Copy)]
+struct OutputInterval {
+    t0: f64,
+    dt: f64,
+    next: u64,
+}
+
+impl OutputInterval {
+    /// Whether the row of `t` is due, and if so the next one's index.
+    fn due(&mut self, t: f64) -> bool {
+        // Communication points are t0 + i·h, computed without accumulation; a little slack
+        // keeps a point that lands on a multiple from falling just short of it.
+        let k = (t - self.t0) / self.dt;
+        if k + 1e-9 < self.next as f64 {
+            return false;
+        }
+        self.next = (k + 1e-9).floor() as u64 + 1;
+        true
+    }
 }
 
 impl ResultSink {
@@ -229,6 +258,10 @@ impl ResultSink {
             metrics: None,
             flush_each_row: false,
             rows: 0,
+            csv_columns: None,
+            csv_row: Vec::new(),
+            interval: None,
+            unwritten: None,
         }
     }
 
@@ -237,6 +270,30 @@ impl ResultSink {
         let mut sink = ResultSink::in_memory(names);
         sink.csv = Some(CsvWriter::create(path, names)?);
         Ok(sink)
+    }
+
+    /// Memory, and in `path` only the columns `selection` (indices into `names`): the figures
+    /// and metrics still see every column.
+    pub fn with_csv_selection(
+        names: &[String],
+        path: &Path,
+        selection: &[usize],
+    ) -> io::Result<ResultSink> {
+        let mut sink = ResultSink::in_memory(names);
+        let chosen: Vec<String> = selection.iter().map(|&i| names[i].clone()).collect();
+        sink.csv = Some(CsvWriter::create(path, &chosen)?);
+        sink.csv_columns = Some(
+            std::iter::once(0)
+                .chain(selection.iter().map(|i| i + 1))
+                .collect(),
+        );
+        Ok(sink)
+    }
+
+    /// Writes to the CSV file only the first row at or after each `t0 + k·dt`, and the last
+    /// row (the metrics and figures still see every row).
+    pub fn set_output_interval(&mut self, t0: f64, dt: f64) {
+        self.interval = Some(OutputInterval { t0, dt, next: 0 });
     }
 
     /// Keeps, instead of every row, the rows where some column reaches its least or greatest
@@ -286,11 +343,41 @@ impl ResultSink {
         if let Some(m) = &mut self.metrics {
             m.add(row);
         }
-        if let Some(csv) = &mut self.csv {
-            csv.write_row(row)?;
-            if self.flush_each_row {
-                csv.flush()?;
+        if self.csv.is_none() {
+            return Ok(());
+        }
+        if let Some(interval) = &mut self.interval
+            && !interval.due(row[0])
+        {
+            match &mut self.unwritten {
+                Some(held) => {
+                    held.clear();
+                    held.extend_from_slice(row);
+                }
+                None => self.unwritten = Some(row.to_vec()),
             }
+            return Ok(());
+        }
+        if let Some(held) = &mut self.unwritten {
+            held.clear();
+        }
+        self.write_csv(row)
+    }
+
+    fn write_csv(&mut self, row: &[f64]) -> io::Result<()> {
+        let Some(csv) = &mut self.csv else {
+            return Ok(());
+        };
+        match &self.csv_columns {
+            Some(cols) => {
+                self.csv_row.clear();
+                self.csv_row.extend(cols.iter().map(|&i| row[i]));
+                csv.write_row(&self.csv_row)?;
+            }
+            None => csv.write_row(row)?,
+        }
+        if self.flush_each_row {
+            csv.flush()?;
         }
         Ok(())
     }
@@ -299,6 +386,9 @@ impl ResultSink {
     pub fn flush(&mut self) -> io::Result<()> {
         if let Some(env) = &mut self.envelope {
             env.flush(&mut self.trace)?;
+        }
+        if let Some(last) = self.unwritten.take().filter(|r| !r.is_empty()) {
+            self.write_csv(&last)?;
         }
         match &mut self.csv {
             Some(csv) => csv.flush(),
@@ -599,5 +689,31 @@ mod tests {
             .err()
             .unwrap();
         assert!(err.to_string().contains("/nonexistent-dir/x/results.csv"));
+    }
+
+    #[test]
+    fn a_selection_and_an_output_interval_thin_the_file_but_not_the_memory() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("r.csv");
+        let names = ["a".to_string(), "b".to_string(), "c".to_string()];
+        let mut sink = ResultSink::with_csv_selection(&names, &path, &[2, 0]).unwrap();
+        sink.set_output_interval(0.0, 0.3);
+        // Communication points of h = 0.1 up to 1.05 (a shorter last step).
+        let times: Vec<f64> = (0..=10).map(|i| i as f64 * 0.1).chain([1.05]).collect();
+        for &t in &times {
+            sink.record(&[t, 10.0 * t, 20.0 * t, 30.0 * t]).unwrap();
+        }
+        sink.flush().unwrap();
+        let (header, rows) = parse(&std::fs::read_to_string(&path).unwrap());
+        assert_eq!(header, ["time", "c", "a"]);
+        let t: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+        // 0, 0.3, 0.6, 0.9 (each on its multiple, whatever the rounding of i·0.1), and the
+        // last row.
+        assert_eq!(t, [times[0], times[3], times[6], times[9], 1.05]);
+        for r in &rows {
+            assert_eq!((r[1], r[2]), (30.0 * r[0], 10.0 * r[0]));
+        }
+        assert_eq!(sink.rows(), 12);
+        assert_eq!(sink.trace.len(), 12);
     }
 }

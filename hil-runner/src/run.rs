@@ -50,6 +50,11 @@ pub struct RunOptions {
     /// on disk (each is written through), metrics.json covers them and names the unit, the
     /// call and the time, and the process exits with status 2 (the call cannot be cancelled).
     pub call_timeout: Option<Duration>,
+    /// `--record`: the columns of results.csv, names or glob patterns; the metrics' and
+    /// figures' columns are recorded too but stay out of the file.
+    pub record: Option<Vec<String>>,
+    /// Rows of results.csv only at multiples of this (a whole number of steps) and the last.
+    pub output_interval: Option<f64>,
     /// End the run at the next row on SIGINT/SIGTERM (with its results, metrics and the FMUs'
     /// temporary folders cleaned up). Off where a unit handles the signals itself (HIL).
     pub stop_on_signal: bool,
@@ -150,10 +155,53 @@ fn mode_label(
     }
 }
 
-fn record_list(cfg: &Config, units: &[Box<dyn CoSimUnit>]) -> Vec<String> {
-    let mut list: Vec<String> = match &cfg.record {
-        Some(r) => r.clone(),
-        None => cfg
+/// The names `patterns` stand for: each name as it is, each glob pattern (`*`, `?`, `[…]`) as
+/// every signal and `instance.variable` it matches, in declaration order. A pattern that
+/// matches nothing is an error naming it; String variables, which cannot be recorded yet, are
+/// left out of a pattern's matches.
+fn expand_patterns(
+    patterns: &[String],
+    cfg: &Config,
+    units: &[Box<dyn CoSimUnit>],
+) -> Result<Vec<String>> {
+    let mut out = Vec::new();
+    for p in patterns {
+        if !p.contains(['*', '?', '[']) {
+            out.push(p.clone());
+            continue;
+        }
+        let pattern = glob::Pattern::new(p).map_err(|e| anyhow!("record pattern '{p}': {e}"))?;
+        let signals = cfg.signals.iter().map(|s| s.name.clone());
+        let variables = units.iter().flat_map(|u| {
+            u.info()
+                .variables
+                .iter()
+                .filter(|v| v.ty != crate::fmi::VarType::String)
+                .map(|v| format!("{}.{}", u.instance_name(), v.name))
+        });
+        let before = out.len();
+        out.extend(signals.chain(variables).filter(|n| pattern.matches(n)));
+        if out.len() == before {
+            bail!("record pattern '{p}' matches no signal or variable");
+        }
+    }
+    Ok(out)
+}
+
+/// The recorded columns, and which of them results.csv holds when `--record` chose them.
+fn record_list(
+    cfg: &Config,
+    opts: &RunOptions,
+    units: &[Box<dyn CoSimUnit>],
+) -> Result<(Vec<String>, Option<Vec<usize>>)> {
+    let chosen = match &opts.record {
+        Some(r) => Some(expand_patterns(r, cfg, units)?),
+        None => None,
+    };
+    let mut list: Vec<String> = match (&chosen, &cfg.record) {
+        (Some(c), _) => c.clone(),
+        (None, Some(r)) => expand_patterns(r, cfg, units)?,
+        (None, None) => cfg
             .signals
             .iter()
             .map(|s| s.name.clone())
@@ -172,7 +220,7 @@ fn record_list(cfg: &Config, units: &[Box<dyn CoSimUnit>]) -> Vec<String> {
     }
     let mut seen = std::collections::HashSet::new();
     list.retain(|n| seen.insert(n.clone()));
-    if cfg.record_optional {
+    if cfg.record_optional && chosen.is_none() {
         list.retain(|n| {
             let keep = !n.contains('.') || find_var(units, n).is_some();
             if !keep {
@@ -181,7 +229,14 @@ fn record_list(cfg: &Config, units: &[Box<dyn CoSimUnit>]) -> Vec<String> {
             keep
         });
     }
-    list
+    let selection = chosen.map(|c| {
+        let mut seen = std::collections::HashSet::new();
+        c.iter()
+            .filter(|n| seen.insert(n.as_str()))
+            .filter_map(|n| list.iter().position(|l| l == n))
+            .collect()
+    });
+    Ok((list, selection))
 }
 
 /// Shows an indicatif bar once a run has taken more than a second, on a terminal only.
@@ -246,7 +301,7 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     }
     let starts = start_values(cfg, opts, &units)?;
     let mode = mode_label(cfg, &starts, &units)?;
-    let record = record_list(cfg, &units);
+    let (record, selection) = record_list(cfg, opts, &units)?;
     let default_exp = units.iter().find_map(|u| u.info().default_experiment);
     let t0 = cfg
         .start_time
@@ -269,6 +324,15 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     let stop_ok = stop > t0 && stop.is_finite();
     if !stop_ok {
         bail!("the stop time {stop} s must be finite and after the start time {t0} s");
+    }
+    if let Some(dt) = opts.output_interval {
+        let n = (dt / h).round();
+        if !(n >= 1.0 && (dt - n * h).abs() <= 1e-9 * dt) {
+            bail!(
+                "the output interval {dt} s is not a whole number of communication steps of \
+                 {h} s: give a multiple of the step (--step sets it)"
+            );
+        }
     }
     if h > stop - t0 {
         bail!(
@@ -299,7 +363,15 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
                 .with_context(|| format!("creating output directory {}", dir.display()))?;
             // The experiment is valid: files of an earlier run go before any is written.
             products::clear(dir, products::is_run_product)?;
-            ResultSink::with_csv(system.column_names(), &dir.join(products::RESULTS_CSV))?
+            let path = dir.join(products::RESULTS_CSV);
+            let mut sink = match &selection {
+                Some(cols) => ResultSink::with_csv_selection(system.column_names(), &path, cols)?,
+                None => ResultSink::with_csv(system.column_names(), &path)?,
+            };
+            if let Some(dt) = opts.output_interval {
+                sink.set_output_interval(t0, dt);
+            }
+            sink
         }
         None => ResultSink::in_memory(system.column_names()),
     };

@@ -822,3 +822,66 @@ fn an_input_file_replaces_a_signal_by_name_and_refuses_a_second_driver() {
         );
     }
 }
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn record_selects_the_columns_and_output_interval_the_rows_of_results_csv_only() {
+    require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let (full, thin) = (dir.path().join("full"), dir.path().join("thin"));
+    let base = ["simulate", "--stop", "1.2", "--no-plot", "--out"];
+    let out = hil(&[&base[..], &[full.to_str().unwrap()]].concat());
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let out = hil(&[
+        &base[..],
+        &[
+            thin.to_str().unwrap(),
+            "--record",
+            "controller.u?,plant.phi,psi_ref",
+            "--output-interval",
+            "0.05",
+        ],
+    ]
+    .concat());
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let csv = std::fs::read_to_string(thin.join("results.csv")).unwrap();
+    assert_eq!(
+        csv.lines().next().unwrap(),
+        r#""time","controller.u1","controller.u2","plant.phi","psi_ref""#
+    );
+    // Rows at 0, 0.05, …, 1.2: each the full run's row of that time.
+    let t = results_column(&thin, "time");
+    assert_eq!(t.len(), 25);
+    let full_t = results_column(&full, "time");
+    for name in ["controller.u1", "controller.u2", "plant.phi", "psi_ref"] {
+        let (a, b) = (results_column(&thin, name), results_column(&full, name));
+        for (k, tk) in t.iter().enumerate() {
+            assert!((tk - 0.05 * k as f64).abs() < 1e-12, "row {k} at {tk}");
+            let i = full_t.iter().position(|x| x == tk).expect("a full-run row");
+            assert_eq!(a[k], b[i], "{name} at {tk}");
+        }
+    }
+    // The metrics still come from every step, so they are the full run's.
+    let (m_full, m_thin) = (
+        json(&full.join("metrics.json")),
+        json(&thin.join("metrics.json")),
+    );
+    assert_eq!(m_full["axes"], m_thin["axes"]);
+    assert_eq!(m_full["motors"], m_thin["motors"]);
+
+    for (args, want) in [
+        (
+            vec!["--record", "plant.nothing*"],
+            "record pattern 'plant.nothing*' matches no signal or variable",
+        ),
+        (
+            vec!["--output-interval", "0.0015"],
+            "the output interval 0.0015 s is not a whole number of communication steps of 0.001 s",
+        ),
+    ] {
+        let out = hil(&[&base[..], &[thin.to_str().unwrap()], &args[..]].concat());
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(err.contains(want), "{err}");
+    }
+}
