@@ -284,6 +284,14 @@ pub fn experiment(args: &ExperimentArgs) -> Result<(Config, RunOptions)> {
         call_timeout,
         record: args.record.clone(),
         output_interval: args.output_interval,
+        invocation: crate::provenance::Invocation {
+            command: std::env::args().collect(),
+            config: args.config.as_ref().map(|p| p.display().to_string()),
+            preset: args.preset.clone(),
+            mismatch: args.mismatch,
+            input: args.input.as_ref().map(|p| p.display().to_string()),
+            sets: args.sets.clone(),
+        },
     };
     Ok((cfg, opts))
 }

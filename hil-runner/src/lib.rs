@@ -15,6 +15,7 @@ pub mod metrics;
 pub mod output;
 pub mod plot;
 pub mod products;
+pub mod provenance;
 pub mod report;
 pub mod results;
 pub mod run;

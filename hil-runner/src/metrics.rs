@@ -75,6 +75,9 @@ pub struct RunMetrics {
     /// Set when the run ended normally before its stop time (a unit asked to terminate).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub note: Option<String>,
+    /// What made the run (tool, FMUs, settings); also in run.json.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<crate::provenance::Provenance>,
 }
 
 /// ∫ f dt by the trapezoidal rule over the samples.
@@ -582,6 +585,7 @@ mod tests {
             motors,
             error: None,
             note: None,
+            provenance: None,
         };
         let v: serde_json::Value = serde_json::to_value(&doc).unwrap();
         for k in [

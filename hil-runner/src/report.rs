@@ -161,6 +161,7 @@ mod tests {
             .into(),
             error: None,
             note: None,
+            provenance: None,
         }
     }
 

@@ -10,6 +10,7 @@ use crate::figures;
 use crate::fmi::CoSimUnit;
 use crate::metrics::{MIN_SEGMENT_S, MetricsRecorder, RunMetrics};
 use crate::products;
+use crate::provenance::{Provenance, UnitProvenance};
 use crate::results::{ResultSink, Trace};
 use crate::system::{CallWatch, Order, StartValue, System, SystemSpec};
 use anyhow::{Context, Result, anyhow, bail};
@@ -55,6 +56,8 @@ pub struct RunOptions {
     pub record: Option<Vec<String>>,
     /// Rows of results.csv only at multiples of this (a whole number of steps) and the last.
     pub output_interval: Option<f64>,
+    /// What the command line added, for run.json and metrics.json's provenance.
+    pub invocation: crate::provenance::Invocation,
     /// End the run at the next row on SIGINT/SIGTERM (with its results, metrics and the FMUs'
     /// temporary folders cleaned up). Off where a unit handles the signals itself (HIL).
     pub stop_on_signal: bool,
@@ -325,6 +328,12 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     if !stop_ok {
         bail!("the stop time {stop} s must be finite and after the start time {t0} s");
     }
+    if opts.call_timeout.is_some() && (selection.is_some() || opts.output_interval.is_some()) {
+        bail!(
+            "--call-timeout takes the metrics of a stopped run from results.csv, which \
+             --record and --output-interval thin: use one or the other"
+        );
+    }
     if let Some(dt) = opts.output_interval {
         let n = (dt / h).round();
         if !(n >= 1.0 && (dt - n * h).abs() <= 1e-9 * dt) {
@@ -341,6 +350,8 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
         );
     }
     let order = opts.order.unwrap_or_else(|| cfg.order());
+    let unit_infos: Vec<crate::fmi::ModelInfo> = units.iter().map(|u| u.info().clone()).collect();
+    let starts_given = starts.clone();
     let spec = SystemSpec {
         units,
         connections: cfg
@@ -356,6 +367,49 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
         tolerance: cfg.tolerance,
     };
     let mut system = System::new(spec)?;
+    let provenance = Provenance {
+        tool: crate::provenance::tool(),
+        invocation: opts.invocation.clone(),
+        units: cfg
+            .fmus
+            .iter()
+            .zip(&unit_infos)
+            .map(|((name, entry), info)| {
+                let path = std::fs::canonicalize(&entry.path).unwrap_or(entry.path.clone());
+                let unit = UnitProvenance {
+                    path: path.display().to_string(),
+                    model_name: info.model_name.clone(),
+                    guid: info.guid.clone(),
+                    interface: match entry.interface {
+                        crate::config::InterfaceKind::Cs => "cs".into(),
+                        crate::config::InterfaceKind::Me => "me".into(),
+                    },
+                    generation_tool: info.generation_tool.clone(),
+                };
+                (name.clone(), unit)
+            })
+            .collect(),
+        order: match order {
+            Order::GaussSeidel => "gauss-seidel".into(),
+            Order::Jacobi => "jacobi".into(),
+        },
+        sequence: system.sequence().iter().map(|s| s.to_string()).collect(),
+        start_time: t0,
+        stop_time: stop,
+        step: h,
+        tolerance: cfg.tolerance,
+        output_interval: opts.output_interval,
+        start_values: starts_given
+            .iter()
+            .map(|(n, v)| {
+                let text = match v {
+                    StartValue::Text(t) => t.clone(),
+                    other => other.to_string(),
+                };
+                (n.clone(), text)
+            })
+            .collect(),
+    };
 
     let mut sink = match &opts.out_dir {
         Some(dir) => {
@@ -403,6 +457,7 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
                     stop,
                     h,
                     started: Instant::now(),
+                    provenance: provenance.clone(),
                 },
             ))
         }
@@ -451,6 +506,7 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
         motors,
         error,
         note: None,
+        provenance: Some(provenance.clone()),
     };
     metrics.note = result
         .ok()
@@ -460,6 +516,15 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     if let Some(dir) = &opts.out_dir {
         files.push(dir.join(products::RESULTS_CSV));
         files.push(write_json(&dir.join(products::METRICS_JSON), &metrics)?);
+        let record = RunRecord {
+            provenance: &provenance,
+            rows,
+            end_time: trace.time().last().copied(),
+            wall_time_s: wall,
+            error: metrics.error.as_deref(),
+            note: metrics.note.as_deref(),
+        };
+        files.push(write_json(&dir.join(products::RUN_JSON), &record)?);
         if opts.plots && !trace.is_empty() {
             let title = format!("{} ({})", cfg.scenario, mode);
             files.extend(figures::run_figures(
@@ -479,6 +544,20 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     })
 }
 
+/// run.json: what made the run, and how it ended.
+#[derive(serde::Serialize)]
+struct RunRecord<'a> {
+    #[serde(flatten)]
+    provenance: &'a Provenance,
+    rows: u64,
+    end_time: Option<f64>,
+    wall_time_s: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    error: Option<&'a str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    note: Option<&'a str>,
+}
+
 /// The thread that ends the process when a call into a unit does not return in time.
 struct Watchdog {
     done: Arc<AtomicBool>,
@@ -493,6 +572,7 @@ struct TimeoutReport {
     stop: f64,
     h: f64,
     started: Instant,
+    provenance: Provenance,
 }
 
 impl Watchdog {
@@ -566,6 +646,7 @@ impl TimeoutReport {
                     motors,
                     error: Some(why.to_string()),
                     note: None,
+                    provenance: Some(self.provenance.clone()),
                 };
                 if let Err(e) = write_json(&self.dir.join(products::METRICS_JSON), &metrics) {
                     eprintln!("error: {e:#}");

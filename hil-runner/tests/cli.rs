@@ -885,3 +885,72 @@ fn record_selects_the_columns_and_output_interval_the_rows_of_results_csv_only()
         assert!(err.contains(want), "{err}");
     }
 }
+
+/// The `guid` attribute of a model description in the repository's `modelDescription/`.
+fn guid_in_xml(model: &str) -> String {
+    let xml = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../modelDescription")
+            .join(format!("{model}.xml")),
+    )
+    .unwrap();
+    let at = xml.find("guid=\"").unwrap() + 6;
+    xml[at..at + xml[at..].find('"').unwrap()].to_string()
+}
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn run_json_and_metrics_name_the_tool_the_fmus_and_every_setting() {
+    require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("out");
+    let out = hil(&[
+        "simulate",
+        "--stop",
+        "0.5",
+        "--set",
+        "plant.psi0=-30deg",
+        "--set",
+        "controller.mode=2",
+        "--mismatch",
+        "0.1",
+        "--interface",
+        "me",
+        "--order",
+        "jacobi",
+        "--no-plot",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let run = json(&out_dir.join("run.json"));
+    let metrics = json(&out_dir.join("metrics.json"));
+    assert_eq!(metrics["provenance"]["units"], run["units"]);
+    assert_eq!(
+        run["tool"],
+        format!("hil-runner {}", env!("CARGO_PKG_VERSION"))
+    );
+    assert_eq!(
+        run["sets"],
+        serde_json::json!(["plant.psi0=-30deg", "controller.mode=2"])
+    );
+    assert_eq!(run["mismatch"], 0.1);
+    assert_eq!(run["order"], "jacobi");
+    assert_eq!(run["units"]["plant"]["interface"], "me");
+    assert_eq!(run["units"]["controller"]["interface"], "cs");
+    for (instance, model) in [("plant", "CE150Plant"), ("controller", "DOBController")] {
+        assert_eq!(run["units"][instance]["guid"], guid_in_xml(model));
+        let path = run["units"][instance]["path"].as_str().unwrap();
+        assert!(path.ends_with(&format!("dist/{model}.fmu")), "{path}");
+    }
+    // The start values applied: the given text, and the mismatch's scaled parameters.
+    assert_eq!(run["start_values"]["plant.psi0"], "-30deg");
+    assert_eq!(run["start_values"]["controller.mode"], "2");
+    let a_psi = run["start_values"]["plant.a_psi"].as_str().unwrap();
+    assert!(a_psi.parse::<f64>().is_ok(), "{a_psi}");
+    assert_eq!(
+        (run["stop_time"].as_f64(), run["rows"].as_u64()),
+        (Some(0.5), Some(501))
+    );
+    assert!(run.get("error").is_none());
+}
