@@ -101,7 +101,7 @@ fn directory_and_archive_load_the_same_description() {
         let k = i.variable("k").unwrap();
         assert_eq!(
             (k.vr, k.causality, k.variability, k.unit.as_deref()),
-            (K, Causality::Parameter, Variability::Fixed, Some("1/s"))
+            (K, Causality::Parameter, Variability::Tunable, Some("1/s"))
         );
         let c = i.variable("crossings").unwrap();
         assert_eq!(

@@ -143,6 +143,7 @@ pub fn paper_config(plant: &Path, controller: &Path, interface: InterfaceKind) -
             .collect(),
         record: Some(RECORD.iter().map(|s| s.to_string()).collect()),
         record_optional: true,
+        events: Vec::new(),
         axes: vec![
             AxisEntry {
                 name: "psi".into(),

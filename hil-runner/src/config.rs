@@ -34,6 +34,10 @@
 //!                                     # variability, as for --input files)
 //!
 //!
+//! [[events]]                          # tunable parameters changed during the run
+//! at = 20.0                           # \[s\], at the first communication point from then
+//! set = { "controller.k_psi" = 3.0 }
+//!
 //! [[axes]]                            # tracking metrics: output vs. reference signal
 //! name = "psi"
 //! output = "plant.psi"
@@ -45,7 +49,7 @@
 //! ```
 
 use crate::scenario::{Interpolation, InterpolationRule, Signal, Source};
-use crate::system::{Order, StartValue};
+use crate::system::{Order, StartValue, TimedSet};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -116,6 +120,15 @@ pub enum SignalInterpolation {
     Auto,
 }
 
+/// Tunable parameters set during the run.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EventEntry {
+    /// When \[s\]: the values apply from the first communication point at or after it.
+    pub at: f64,
+    pub set: BTreeMap<String, toml::Value>,
+}
+
 /// A tracked axis for the metrics.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -175,6 +188,8 @@ pub struct Config {
     /// Drop recorded columns the FMUs lack instead of failing (the built-in loop).
     #[serde(skip)]
     pub record_optional: bool,
+    #[serde(default)]
+    pub events: Vec<EventEntry>,
     #[serde(default)]
     pub axes: Vec<AxisEntry>,
     #[serde(default)]
@@ -284,6 +299,14 @@ impl Config {
             }
             self.signal_of(s)?;
         }
+        for e in &self.events {
+            if !e.at.is_finite() {
+                return Err(format!("event time must be finite, got {}", e.at));
+            }
+            if e.set.is_empty() {
+                return Err(format!("the event at {} s sets nothing", e.at));
+            }
+        }
         for a in &self.axes {
             if let Some(m) = a.min_segment_s
                 && !(m.is_finite() && m >= 0.0)
@@ -342,6 +365,22 @@ impl Config {
             .iter()
             .map(|(k, v)| Ok((k.clone(), start_value(k, v)?)))
             .collect()
+    }
+
+    /// The parameter changes in time order (file order among equal times).
+    pub fn events(&self) -> Result<Vec<TimedSet>, ConfigError> {
+        let mut out = Vec::new();
+        for e in &self.events {
+            for (name, v) in &e.set {
+                out.push(TimedSet {
+                    at: e.at,
+                    name: name.clone(),
+                    value: start_value(name, v)?,
+                });
+            }
+        }
+        out.sort_by(|a, b| a.at.total_cmp(&b.at));
+        Ok(out)
     }
 
     /// The evaluation order.

@@ -57,6 +57,17 @@ pub struct Provenance {
     /// The start values the run applied (experiment file, then `--set`, then scaling), the
     /// last one per variable, as given.
     pub start_values: BTreeMap<String, String>,
+    /// The tunable parameters changed during the run.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub events: Vec<EventProvenance>,
+}
+
+/// One parameter change.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EventProvenance {
+    pub at: f64,
+    pub name: String,
+    pub value: String,
 }
 
 /// `name version` of this program.

@@ -365,8 +365,24 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
         sequence: cfg.sequence.clone(),
         record,
         tolerance: cfg.tolerance,
+        events: cfg.events()?,
     };
     let mut system = System::new(spec)?;
+    for at in system.event_times() {
+        if !(at > t0 && at < stop) {
+            bail!(
+                "the event at {at} s is outside the run from {t0} s to {stop} s (an event at \
+                 the start is a start value)"
+            );
+        }
+        let k = ((at - t0) / h - 1e-9).ceil();
+        let applies = t0 + k * h;
+        if (applies - at).abs() > 1e-9 * h {
+            log::warn!(
+                "the event at {at} s is not on a communication point; it applies at {applies} s"
+            );
+        }
+    }
     let provenance = Provenance {
         tool: crate::provenance::tool(),
         invocation: opts.invocation.clone(),
@@ -407,6 +423,18 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
                     other => other.to_string(),
                 };
                 (n.clone(), text)
+            })
+            .collect(),
+        events: cfg
+            .events()?
+            .into_iter()
+            .map(|e| crate::provenance::EventProvenance {
+                at: e.at,
+                name: e.name,
+                value: match e.value {
+                    StartValue::Text(t) => t,
+                    other => other.to_string(),
+                },
             })
             .collect(),
     };

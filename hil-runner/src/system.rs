@@ -82,6 +82,24 @@ impl Value {
     }
 }
 
+/// A value set on a tunable parameter during the run, from the first communication point at or
+/// after `at`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimedSet {
+    pub at: f64,
+    /// `instance.variable`.
+    pub name: String,
+    pub value: StartValue,
+}
+
+/// A resolved [`TimedSet`].
+#[derive(Debug, Clone)]
+struct Event {
+    at: f64,
+    port: Port,
+    value: Value,
+}
+
 /// Everything the master needs to build a [`System`].
 pub struct SystemSpec {
     pub units: Vec<Box<dyn CoSimUnit>>,
@@ -96,6 +114,8 @@ pub struct SystemSpec {
     /// Columns after `time`: a source name or `instance.variable`.
     pub record: Vec<String>,
     pub tolerance: Option<f64>,
+    /// Tunable parameters changed during the run, in time order.
+    pub events: Vec<TimedSet>,
 }
 
 /// The model is inconsistent; every problem found is listed.
@@ -472,6 +492,9 @@ pub struct System {
     tolerance: Option<f64>,
     /// Set by [`System::watch_calls`].
     watch: Option<Arc<CallWatch>>,
+    /// Parameter changes in time order, and the first not yet applied.
+    events: Vec<Event>,
+    next_event: usize,
 }
 
 /// The call family of a variable type; `None` for String.
@@ -701,6 +724,7 @@ impl System {
             sequence,
             record,
             tolerance,
+            events,
         } = spec;
         let mut problems = Vec::new();
         let mut index = HashMap::new();
@@ -888,6 +912,42 @@ impl System {
             }
         }
 
+        let mut timed = Vec::new();
+        for e in &events {
+            let what = format!("the event at {} s", e.at);
+            match r.var(&e.name) {
+                Ok((_, var))
+                    if var.causality != Causality::Parameter
+                        || var.variability != Variability::Tunable =>
+                {
+                    problems.push(format!(
+                        "{what} cannot set '{}': it is {}{}; only a tunable parameter may \
+                         change during a run",
+                        e.name,
+                        causality_name(var.causality),
+                        match var.variability {
+                            Variability::Fixed => " (fixed)",
+                            Variability::Constant => " (constant)",
+                            _ => "",
+                        }
+                    ))
+                }
+                Ok((unit, var)) => match (convert(var, &e.name, &e.value), Port::of(unit, var)) {
+                    (Ok(value), Some(port)) => timed.push(Event {
+                        at: e.at,
+                        port,
+                        value,
+                    }),
+                    (Err(msg), _) => problems.push(format!("{what}: {msg}")),
+                    (Ok(_), None) => {
+                        problems.push(format!("{what}: cannot set String variable '{}'", e.name))
+                    }
+                },
+                Err(msg) => problems.push(format!("{what}: {msg}")),
+            }
+        }
+        timed.sort_by(|a, b| a.at.total_cmp(&b.at));
+
         if !problems.is_empty() {
             return Err(ModelError { problems });
         }
@@ -907,6 +967,8 @@ impl System {
             column_names: record,
             tolerance,
             watch: None,
+            events: timed,
+            next_event: 0,
         })
     }
 
@@ -1190,6 +1252,7 @@ impl System {
     /// the other units still complete the step, so the row of `t_next` is whole when the
     /// request falls on it.
     fn step(&mut self, t: f64, h: f64, t_next: f64) -> Result<Option<(usize, f64)>, RunError> {
+        self.apply_events(t, h)?;
         let mut stop = None;
         for k in 0..self.sequence.len() {
             let u = self.sequence[k];
@@ -1216,6 +1279,36 @@ impl System {
             }
         }
         Ok(stop)
+    }
+
+    /// Sets the parameters of every event due at communication point `t` (at or before it,
+    /// within a billionth of a step).
+    fn apply_events(&mut self, t: f64, h: f64) -> Result<(), RunError> {
+        while let Some(e) = self.events.get(self.next_event)
+            && e.at <= t + 1e-9 * h
+        {
+            let (u, vr) = (e.port.key.unit, e.port.key.vr);
+            log::info!(
+                "t = {t} s: {}.{} = {}",
+                self.units[u].instance_name(),
+                e.port.variable,
+                e.value.as_f64()
+            );
+            let unit = &mut self.units[u];
+            match e.value {
+                Value::Real(x) => unit.set_real(&[vr], &[x]),
+                Value::Integer(x) => unit.set_integer(&[vr], &[x]),
+                Value::Boolean(x) => unit.set_boolean(&[vr], &[x]),
+            }
+            .map_err(|err| Self::at(err, t))?;
+            self.next_event += 1;
+        }
+        Ok(())
+    }
+
+    /// The times of the parameter changes.
+    pub fn event_times(&self) -> Vec<f64> {
+        self.events.iter().map(|e| e.at).collect()
     }
 
     /// The plan the units can follow: a partial last step only when every unit can vary its

@@ -103,6 +103,83 @@ values = [0, 3]
 }
 
 #[test]
+fn a_tunable_parameter_changed_by_an_event_follows_the_exact_solution_in_cs_and_me() {
+    with_probe(Build::Full, |probe| {
+        for (iface, tol) in [("cs", 1e-12), ("me", 1e-6)] {
+            let dir = scratch(&format!("event-{iface}"));
+            let fmu = probe_archive(&dir, probe);
+            // dx/dt = -k x, x(0) = 1, no resets; k = 1, then 3 from 0.5 s (an event), then
+            // 0.5 from 0.8 s.
+            let trace = simulate(
+                &dir,
+                &format!(
+                    r#"
+stop_time = 1.0
+step = 0.01
+tolerance = 1e-10
+record = ["probe.x", "probe.k"]
+[fmus.probe]
+path = "{}"
+interface = "{iface}"
+[start]
+"probe.level" = -1.0
+[[events]]
+at = 0.5
+set = {{ "probe.k" = 3.0 }}
+[[events]]
+at = 0.8
+set = {{ "probe.k" = 0.5 }}
+"#,
+                    fmu.display()
+                ),
+            );
+            assert_eq!(trace.len(), 101);
+            let x = trace.column("probe.x").unwrap();
+            let k = trace.column("probe.k").unwrap();
+            let (x05, x08) = ((-0.5f64).exp(), (-0.5f64).exp() * (-0.9f64).exp());
+            for (i, &t) in trace.time().iter().enumerate() {
+                let want = if t <= 0.5 + 1e-9 {
+                    (-t).exp()
+                } else if t <= 0.8 + 1e-9 {
+                    x05 * (-3.0 * (t - 0.5)).exp()
+                } else {
+                    x08 * (-0.5 * (t - 0.8)).exp()
+                };
+                assert!(
+                    (x[i] - want).abs() < tol,
+                    "{iface}: x[{i}] at t = {t}: {} vs {want}",
+                    x[i]
+                );
+            }
+            // A row ends the step that led to its time, so the row of a change still shows the
+            // value before it; the next row, the new one (as with inputs).
+            assert_eq!(
+                (k[50], k[51], k[80], k[81]),
+                (1.0, 3.0, 3.0, 0.5),
+                "{iface}"
+            );
+        }
+        let dir = scratch("event-late");
+        let fmu = probe_archive(&dir, probe);
+        let (out, out_dir) = run_simulate(
+            &dir,
+            &format!(
+                "stop_time = 1.0\n[fmus.probe]\npath = \"{}\"\n[[events]]\nat = 1.5\n\
+                 set = {{ \"probe.k\" = 3.0 }}\n",
+                fmu.display()
+            ),
+        );
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(
+            err.contains("the event at 1.5 s is outside the run from 0 s to 1 s"),
+            "{err}"
+        );
+        assert!(!out_dir.join("results.csv").exists(), "nothing written");
+    });
+}
+
+#[test]
 fn probe_state_and_time_events_in_model_exchange() {
     with_probe(Build::Full, |probe| {
         let dir = scratch("events-me");

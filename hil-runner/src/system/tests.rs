@@ -31,6 +31,7 @@ fn loop_spec(order: Order, k: f64, x0: f64) -> SystemSpec {
         sequence: vec!["ctrl".into(), "plant".into()],
         record: vec!["plant.y".into(), "ctrl.u".into()],
         tolerance: None,
+        events: vec![],
     }
 }
 
@@ -119,6 +120,7 @@ fn start_values_sources_and_initialization_propagation() {
         sequence: vec![],
         record: vec!["u_src".into(), "plant.y".into(), "plant.x0".into()],
         tolerance: None,
+        events: vec![],
     };
     let mut sys = System::new(spec).unwrap();
     let mut sink = ResultSink::in_memory(sys.column_names());
@@ -177,6 +179,7 @@ fn start_values_of_different_types_with_one_value_reference_all_apply() {
             sequence: vec![],
             record: vec!["s.y".into(), "s.m".into(), "s.b".into()],
             tolerance: None,
+            events: vec![],
         };
         let mut sys = System::new(spec).unwrap();
         let mut sink = ResultSink::in_memory(sys.column_names());
@@ -220,6 +223,7 @@ fn connections_of_different_types_with_one_value_reference_are_distinct() {
             "s.y".into(),
         ],
         tolerance: None,
+        events: vec![],
     };
     let mut sys = System::new(spec).expect("one driver per input, whatever the shared vr");
     let mut sink = ResultSink::in_memory(sys.column_names());
@@ -267,6 +271,7 @@ fn invalid_models_list_every_problem_by_name() {
         sequence: vec!["ghost".into()],
         record: vec!["plant.nope".into(), "no_source".into()],
         tolerance: None,
+        events: vec![],
     };
     let err = System::new(spec).err().expect("invalid");
     let text = err.to_string();
@@ -301,6 +306,7 @@ fn unconnected_input_with_start_is_accepted() {
         sequence: vec![],
         record: vec!["plant.y".into()],
         tolerance: None,
+        events: vec![],
     };
     assert!(System::new(spec).is_ok());
     // The gain's y has none: an error.
@@ -313,6 +319,7 @@ fn unconnected_input_with_start_is_accepted() {
         sequence: vec![],
         record: vec![],
         tolerance: None,
+        events: vec![],
     };
     let err = System::new(spec).err().unwrap();
     assert_eq!(
@@ -329,6 +336,7 @@ fn unconnected_input_with_start_is_accepted() {
         sequence: vec![],
         record: vec!["ctrl.u".into()],
         tolerance: None,
+        events: vec![],
     };
     let mut sys = System::new(spec).expect("the user's start value drives the input");
     let mut sink = ResultSink::in_memory(sys.column_names());
@@ -474,6 +482,7 @@ fn a_stop_inside_a_step_records_the_lone_unit_at_its_time_only() {
         sequence: vec![],
         record,
         tolerance: None,
+        events: vec![],
     };
     let mut plant = integrator("plant");
     plant.terminate_at = Some(0.25);
@@ -538,6 +547,7 @@ fn a_stop_time_between_steps_takes_a_shorter_last_step_when_every_unit_can() {
             sequence: vec![],
             record: vec!["plant.y".into()],
             tolerance: None,
+            events: vec![],
         }
     };
     logs::start();
@@ -578,6 +588,7 @@ fn initialization_that_does_not_converge_is_reported_with_the_variables() {
         sequence: vec![],
         record: vec!["a.u".into()],
         tolerance: None,
+        events: vec![],
     };
     logs::start();
     let mut sys = System::new(spec).unwrap();
@@ -747,6 +758,7 @@ fn sources_by_target_interpolate_continuous_reals_and_hold_the_rest_in_their_typ
         sequence: vec![],
         record: vec!["u".into(), "s.y".into(), "s.yd".into()],
         tolerance: None,
+        events: vec![],
     };
     let mut sys = System::new(spec).unwrap();
     let mut sink = ResultSink::in_memory(sys.column_names());
@@ -777,6 +789,7 @@ fn a_source_that_does_not_fit_its_input_type_is_refused_by_name() {
         sequence: vec![],
         record: vec![],
         tolerance: None,
+        events: vec![],
     };
     let err = System::new(spec)
         .err()
@@ -787,6 +800,99 @@ fn a_source_that_does_not_fit_its_input_type_is_refused_by_name() {
         "source 'lin' cannot drive 's.n': an Integer input cannot be interpolated linearly",
         "source 'half' cannot drive 's.n': 0.5 is not a whole number in the Integer range",
         "source 'two' cannot drive 's.b': 2 is not 0 or 1 (false or true)",
+    ] {
+        assert!(err.contains(want), "{want}\nnot in\n{err}");
+    }
+}
+
+/// y integrates the rate parameter r (tunable) and the mode m (tunable Integer): y' = r·m.
+fn tunable_rate(name: &str) -> Fake {
+    use Causality::*;
+    let mut rate = var("r", 1, VarType::Real, Parameter, Some("1"));
+    rate.variability = Variability::Tunable;
+    rate.max = Some(10.0);
+    let mut mode = var("m", 0, VarType::Integer, Parameter, Some("1"));
+    mode.variability = Variability::Tunable;
+    let mut f = Fake::new(
+        name,
+        vec![
+            var("y", 0, VarType::Real, Output, None),
+            rate,
+            mode,
+            var("fixed", 2, VarType::Real, Parameter, Some("0")),
+            var("u", 3, VarType::Real, Input, Some("0")),
+        ],
+    );
+    f.step = Box::new(|v, _, h| {
+        v[0] += h * v[1] * v[2];
+        Ok(())
+    });
+    f
+}
+
+fn timed(at: f64, name: &str, value: StartValue) -> TimedSet {
+    TimedSet {
+        at,
+        name: name.into(),
+        value,
+    }
+}
+
+#[test]
+fn tunable_parameters_change_at_their_communication_points() {
+    let spec = SystemSpec {
+        units: vec![Box::new(tunable_rate("s"))],
+        connections: vec![],
+        sources: vec![],
+        start_values: vec![],
+        order: Order::GaussSeidel,
+        sequence: vec![],
+        record: vec!["s.y".into()],
+        tolerance: None,
+        // Out of time order on purpose.
+        events: vec![
+            timed(0.75, "s.m", StartValue::Integer(-1)),
+            timed(0.25, "s.r", StartValue::Real(4.0)),
+        ],
+    };
+    let mut sys = System::new(spec).unwrap();
+    let mut sink = ResultSink::in_memory(sys.column_names());
+    run(&mut sys, 0.0, 1.0, 0.125, &mut sink).unwrap();
+    let y = sink.trace.column("s.y").unwrap().to_vec();
+    // Slope 1 up to 0.25, then 4, then -4 from 0.75.
+    let want = [0.0, 0.125, 0.25, 0.75, 1.25, 1.75, 2.25, 1.75, 1.25];
+    assert_eq!(y, want);
+}
+
+#[test]
+fn an_event_on_anything_but_a_tunable_parameter_or_out_of_range_is_refused() {
+    let spec = SystemSpec {
+        units: vec![Box::new(tunable_rate("s"))],
+        connections: vec![],
+        sources: vec![],
+        start_values: vec![],
+        order: Order::GaussSeidel,
+        sequence: vec![],
+        record: vec![],
+        tolerance: None,
+        events: vec![
+            timed(0.5, "s.fixed", StartValue::Real(1.0)),
+            timed(0.5, "s.u", StartValue::Real(1.0)),
+            timed(0.5, "s.r", StartValue::Real(11.0)),
+            timed(0.5, "s.nothing", StartValue::Real(1.0)),
+        ],
+    };
+    let err = System::new(spec)
+        .err()
+        .expect("refused")
+        .problems
+        .join("\n");
+    for want in [
+        "the event at 0.5 s cannot set 's.fixed': it is a parameter (fixed); only a tunable \
+         parameter may change during a run",
+        "the event at 0.5 s cannot set 's.u': it is an input; only a tunable parameter",
+        "the event at 0.5 s: 's.r' = 11 is outside its range",
+        "the event at 0.5 s: 's.nothing': instance 's'",
     ] {
         assert!(err.contains(want), "{want}\nnot in\n{err}");
     }
