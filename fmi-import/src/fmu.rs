@@ -528,6 +528,7 @@ mod tests {
             default_experiment: None,
             n_states: 0,
             n_event_indicators: 0,
+            outputs: vec![],
         }
     }
 

@@ -38,6 +38,7 @@ mod unit;
 pub use error::{FmuError, ImportError, Status};
 pub use fmu::{Fmu, extractions};
 pub use model_info::{
-    Causality, DefaultExperiment, DisplayUnit, Initial, ModelInfo, VarInfo, VarType, Variability,
+    Causality, DefaultExperiment, DisplayUnit, Initial, ModelInfo, OutputDependencies, VarInfo,
+    VarType, Variability,
 };
 pub use unit::{CoSimUnit, Interface, StepEnd, UnitOptions};

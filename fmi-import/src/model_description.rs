@@ -10,7 +10,8 @@ use quick_xml::Reader;
 use quick_xml::events::{BytesStart, Event};
 
 use crate::model_info::{
-    Causality, DefaultExperiment, DisplayUnit, Initial, ModelInfo, VarInfo, VarType, Variability,
+    Causality, DefaultExperiment, DisplayUnit, Initial, ModelInfo, OutputDependencies, VarInfo,
+    VarType, Variability,
 };
 
 /// The model description plus interface flags the importer itself acts on.
@@ -114,6 +115,8 @@ pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
     let mut variables = Vec::new();
     let mut open_var: Option<OpenVar> = None;
     let mut n_states = 0;
+    let mut outputs = Vec::new();
+    let mut dependency_entries = 0usize;
 
     loop {
         let pos = reader.buffer_position();
@@ -247,6 +250,37 @@ pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
                 }
             }
             (Some("Derivatives"), "Unknown") => n_states += 1,
+            (Some("Outputs"), "Unknown") => {
+                let index = |text: &str| -> Result<usize, String> {
+                    match text.parse::<usize>() {
+                        Ok(i) if i >= 1 => Ok(i - 1),
+                        _ => Err(format!(
+                            "<Outputs><Unknown>: '{text}' is not a variable index (1, 2, ...)"
+                        )),
+                    }
+                };
+                let variable = index(&required(&attrs, "index", "<Outputs><Unknown>")?)?;
+                let depends_on = match attrs.get("dependencies") {
+                    None => None,
+                    Some(list) => Some(
+                        list.split_whitespace()
+                            .map(index)
+                            .collect::<Result<Vec<_>, _>>()?,
+                    ),
+                };
+                dependency_entries += depends_on.as_ref().map_or(1, Vec::len);
+                if dependency_entries > MAX_ARRAY {
+                    return Err(format!(
+                        "<ModelStructure><Outputs> lists more than this importer's limit of \
+                         {MAX_ARRAY} dependencies"
+                    )
+                    .into());
+                }
+                outputs.push(OutputDependencies {
+                    variable,
+                    depends_on,
+                });
+            }
             _ => {}
         }
         if !is_empty {
@@ -300,6 +334,7 @@ pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
             (a.unit, a.display_unit, a.min, a.max);
     }
     check_variables(&variables)?;
+    check_outputs(&outputs, &variables)?;
     let info = ModelInfo {
         model_name: required(&root, "modelName", elem)?,
         guid: required(&root, "guid", elem)?,
@@ -313,11 +348,40 @@ pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
         default_experiment,
         n_states,
         n_event_indicators,
+        outputs,
     };
     Ok(Description {
         info,
         me_completed_step_not_needed,
     })
+}
+
+/// `<Outputs>` must list outputs, by index, and depend on variables that exist.
+fn check_outputs(outputs: &[OutputDependencies], variables: &[ParsedVar]) -> Result<(), String> {
+    let n = variables.len();
+    for o in outputs {
+        let Some(v) = variables.get(o.variable) else {
+            return Err(format!(
+                "<Outputs><Unknown index=\"{}\">: there are {n} variables",
+                o.variable + 1
+            ));
+        };
+        if v.var.causality != Causality::Output {
+            return Err(format!(
+                "<Outputs><Unknown index=\"{}\"> is '{}', which is not an output",
+                o.variable + 1,
+                v.var.name
+            ));
+        }
+        if let Some(bad) = o.depends_on.iter().flatten().find(|&&d| d >= n) {
+            return Err(format!(
+                "<Outputs>: output '{}' depends on variable {}, but there are {n}",
+                v.var.name,
+                bad + 1
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Longest state or event-indicator vector accepted from a model description.
@@ -689,6 +753,42 @@ mod tests {
             err.contains("variable 'n'") && err.contains(r#"min="one""#),
             "{err}"
         );
+    }
+
+    #[test]
+    fn reads_output_dependencies_and_refuses_ones_that_name_no_variable() {
+        let i = parse(XML).unwrap().info;
+        // No dependencies attribute: the output may depend on every input.
+        assert_eq!(
+            i.outputs,
+            [OutputDependencies {
+                variable: 1,
+                depends_on: None
+            }]
+        );
+        assert!(i.feeds_through(4, 1));
+        let with = |deps: &str| {
+            XML.replace(
+                r#"<Outputs><Unknown index="2"/></Outputs>"#,
+                &format!(r#"<Outputs><Unknown index="2" {deps}/></Outputs>"#),
+            )
+        };
+        let i = parse(&with(r#"dependencies="""#)).unwrap().info;
+        assert_eq!(i.outputs[0].depends_on, Some(vec![]));
+        assert!(!i.feeds_through(4, 1));
+        let i = parse(&with(r#"dependencies=" 5  3 ""#)).unwrap().info;
+        assert_eq!(i.outputs[0].depends_on, Some(vec![4, 2]));
+        assert!(i.feeds_through(4, 1) && !i.feeds_through(3, 1));
+        let err = invalid;
+        assert!(
+            err(&with(r#"dependencies="7""#)).contains("depends on variable 7, but there are 6")
+        );
+        assert!(err(&with(r#"dependencies="x""#)).contains("'x' is not a variable index"));
+        let not_output = XML.replace(
+            r#"<Outputs><Unknown index="2"/>"#,
+            r#"<Outputs><Unknown index="4"/>"#,
+        );
+        assert!(err(&not_output).contains("index=\"4\"> is 'n', which is not an output"));
     }
 
     #[test]

@@ -18,9 +18,33 @@ pub struct ModelInfo {
     pub n_states: usize,
     /// The `numberOfEventIndicators` attribute (0 when absent).
     pub n_event_indicators: usize,
+    /// `<ModelStructure><Outputs>`: what each output depends on directly.
+    pub outputs: Vec<OutputDependencies>,
+}
+
+/// One `<Outputs><Unknown>`: the output `variable` and the variables it depends on at the
+/// same instant (indices into [`ModelInfo::variables`]). `None`: the attribute is absent, and
+/// the standard says to assume it depends on every input.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct OutputDependencies {
+    pub variable: usize,
+    pub depends_on: Option<Vec<usize>>,
 }
 
 impl ModelInfo {
+    /// Whether output `output` (an index into `variables`) may depend directly on input
+    /// `input`: as the model structure says, and conservatively yes for an output it does not
+    /// list or lists without dependencies.
+    pub fn feeds_through(&self, input: usize, output: usize) -> bool {
+        match self.outputs.iter().find(|o| o.variable == output) {
+            Some(OutputDependencies {
+                depends_on: Some(deps),
+                ..
+            }) => deps.contains(&input),
+            _ => true,
+        }
+    }
+
     /// The variable called `name`, if any.
     pub fn variable(&self, name: &str) -> Option<&VarInfo> {
         self.variables.iter().find(|v| v.name == name)

@@ -3,5 +3,6 @@
 
 pub use fmi_import::{
     Causality, CoSimUnit, DefaultExperiment, Fmu, FmuError, ImportError, Initial, Interface,
-    ModelInfo, Status, StepEnd, UnitOptions, VarInfo, VarType, Variability, extractions,
+    ModelInfo, OutputDependencies, Status, StepEnd, UnitOptions, VarInfo, VarType, Variability,
+    extractions,
 };

@@ -8,6 +8,7 @@ pub mod cli;
 pub mod config;
 pub mod figures;
 pub mod fmi;
+pub mod graph;
 pub mod hil;
 pub mod input;
 pub mod isolate;

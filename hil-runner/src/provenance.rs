@@ -57,6 +57,9 @@ pub struct Provenance {
     /// The start values the run applied (experiment file, then `--set`, then scaling), the
     /// last one per variable, as given.
     pub start_values: BTreeMap<String, String>,
+    /// Cycles of connections and direct feedthrough, each as its variables.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub algebraic_loops: Vec<Vec<String>>,
     /// The tunable parameters changed during the run.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub events: Vec<EventProvenance>,

@@ -368,6 +368,14 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
         events: cfg.events()?,
     };
     let mut system = System::new(spec)?;
+    for cycle in system.algebraic_loops() {
+        log::warn!(
+            "algebraic loop: {} (an output depends at the same instant on an input that \
+             depends on it); the master does not iterate it: each step uses the values of the \
+             loop it has at that point (Gauss-Seidel: this step's where already computed)",
+            cycle.join(", ")
+        );
+    }
     for at in system.event_times() {
         if !(at > t0 && at < stop) {
             bail!(
@@ -425,6 +433,7 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
                 (n.clone(), text)
             })
             .collect(),
+        algebraic_loops: system.algebraic_loops().to_vec(),
         events: cfg
             .events()?
             .into_iter()

@@ -10,6 +10,7 @@
 //! without any start value is a model error.
 
 use crate::fmi::{Causality, CoSimUnit, FmuError, Initial, StepEnd, VarInfo, VarType, Variability};
+use crate::graph::Graph;
 use crate::results::ResultSink;
 use crate::scenario::{Interpolation, InterpolationRule, Signal, Source};
 use std::collections::HashMap;
@@ -495,6 +496,81 @@ pub struct System {
     /// Parameter changes in time order, and the first not yet applied.
     events: Vec<Event>,
     next_event: usize,
+    loops: Vec<Vec<String>>,
+}
+
+/// The units in the order of their connections (a unit before those it feeds; the units of a
+/// feedback loop in declared order), and the algebraic loops: cycles of connections and direct
+/// feedthrough (an output that depends on an input at the same instant, from the model
+/// structure's `<Outputs>`; an output it does not describe is assumed to depend on every
+/// input, as FMI 2.0 says), each as the variables on it.
+fn dependency_order(
+    units: &[Box<dyn CoSimUnit>],
+    links: &[Link],
+    inputs: &[Vec<(Port, Feed)>],
+) -> (Vec<usize>, Vec<Vec<String>>) {
+    let mut by_unit = Graph::new(units.len());
+    let mut nodes: Vec<(usize, usize)> = Vec::new();
+    let mut node = |port: &Port| -> Option<usize> {
+        let unit = port.key.unit;
+        let var = units[unit]
+            .info()
+            .variables
+            .iter()
+            .position(|v| v.name == port.variable)?;
+        Some(match nodes.iter().position(|&n| n == (unit, var)) {
+            Some(i) => i,
+            None => {
+                nodes.push((unit, var));
+                nodes.len() - 1
+            }
+        })
+    };
+    let mut edges = Vec::new();
+    for (to, feed) in inputs.iter().flatten() {
+        let Feed::Link(l) = *feed else { continue };
+        let from = &links[l].from;
+        if let (Some(a), Some(b)) = (node(from), node(to)) {
+            edges.push((a, b));
+        }
+        if from.key.unit != to.key.unit {
+            by_unit.edge(from.key.unit, to.key.unit);
+        }
+    }
+    let mut vars = Graph::new(nodes.len());
+    for &(a, b) in &edges {
+        vars.edge(a, b);
+    }
+    let mut of_unit: Vec<Vec<usize>> = vec![Vec::new(); units.len()];
+    for (i, &(u, _)) in nodes.iter().enumerate() {
+        of_unit[u].push(i);
+    }
+    for (u, own) in of_unit.iter().enumerate() {
+        let info = units[u].info();
+        let is = |n: usize, c: Causality| info.variables[nodes[n].1].causality == c;
+        for &i in own.iter().filter(|&&i| is(i, Causality::Input)) {
+            for &o in own.iter().filter(|&&o| is(o, Causality::Output)) {
+                if info.feeds_through(nodes[i].1, nodes[o].1) {
+                    vars.edge(i, o);
+                }
+            }
+        }
+    }
+    let name = |n: usize| {
+        let (u, v) = nodes[n];
+        format!(
+            "{}.{}",
+            units[u].instance_name(),
+            units[u].info().variables[v].name
+        )
+    };
+    let loops = vars
+        .cycles()
+        .into_iter()
+        .map(|c| c.into_iter().map(name).collect())
+        .collect();
+    let order = by_unit.components().into_iter().flatten().collect();
+    (order, loops)
 }
 
 /// The call family of a variable type; `None` for String.
@@ -869,6 +945,7 @@ impl System {
             }
         }
 
+        let (unit_order, loops) = dependency_order(&units, &links, &inputs);
         let mut seq = Vec::new();
         for name in &sequence {
             match r.index.get(name) {
@@ -879,8 +956,11 @@ impl System {
                 None => problems.push(format!("sequence names unknown instance '{name}'")),
             }
         }
+        // Units the sequence does not name follow in the order of the connections.
         seq.extend(
-            (0..units.len()).filter(|u| !sequence.iter().any(|n| r.index.get(n) == Some(u))),
+            unit_order
+                .into_iter()
+                .filter(|u| !sequence.iter().any(|n| r.index.get(n) == Some(u))),
         );
 
         let mut readouts = vec![Readout::default(); units.len()];
@@ -969,7 +1049,14 @@ impl System {
             watch: None,
             events: timed,
             next_event: 0,
+            loops,
         })
+    }
+
+    /// The algebraic loops among the connections (see [`dependency_order`]), each as the
+    /// `instance.variable`s on it.
+    pub fn algebraic_loops(&self) -> &[Vec<String>] {
+        &self.loops
     }
 
     /// Marks every call into a unit from now on, for a watchdog thread.

@@ -1,7 +1,8 @@
 //! Scriptable in-crate units with known behaviour, for testing the master.
 
 use crate::fmi::{
-    Causality, CoSimUnit, FmuError, ModelInfo, Status, StepEnd, VarInfo, VarType, Variability,
+    Causality, CoSimUnit, FmuError, ModelInfo, OutputDependencies, Status, StepEnd, VarInfo,
+    VarType, Variability,
 };
 use crate::system::{Kind, kind_of};
 
@@ -75,6 +76,8 @@ impl Fake {
                 default_experiment: None,
                 n_states: 0,
                 n_event_indicators: 0,
+                // No model structure: every output may depend on every input.
+                outputs: Vec::new(),
             },
             values,
             step: Box::new(|_, _, _| Ok(())),
@@ -205,6 +208,11 @@ pub fn integrator(name: &str) -> Fake {
         v[0] += h * v[1];
         Ok(())
     });
+    // y is the state: no direct feedthrough from u.
+    f.info.outputs = vec![OutputDependencies {
+        variable: 0,
+        depends_on: Some(vec![]),
+    }];
     f
 }
 

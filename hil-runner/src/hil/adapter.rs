@@ -94,7 +94,7 @@ fn variable(name: &str, vr: u32, causality: Causality, unit: &str, description: 
 /// The adapter's model description.
 pub fn model_info(device: &str) -> ModelInfo {
     use Causality::{Input, Output};
-    ModelInfo {
+    let mut info = ModelInfo {
         model_name: "CE150 via MF624".into(),
         guid: "{ce150-mf624-adapter}".into(),
         fmi_version: "2.0".into(),
@@ -164,7 +164,21 @@ pub fn model_info(device: &str) -> ModelInfo {
         default_experiment: None,
         n_states: 0,
         n_event_indicators: 0,
-    }
+        outputs: Vec::new(),
+    };
+    // Every output is read from the card (encoders, filtered differences), none computed
+    // from this period's commands: no direct feedthrough.
+    info.outputs = info
+        .variables
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == Output)
+        .map(|(variable, _)| crate::fmi::OutputDependencies {
+            variable,
+            depends_on: Some(Vec::new()),
+        })
+        .collect();
+    info
 }
 
 /// The largest believable encoder change over a period that lasted `dt` instead of `h`:

@@ -1,6 +1,7 @@
 //! The master against small in-crate units with known closed-loop solutions.
 
 use super::*;
+use crate::fmi::OutputDependencies;
 use crate::scenario::{InterpolationRule, Signal};
 use crate::testing::{Fake, gain, integrator, logs, var};
 
@@ -896,4 +897,79 @@ fn an_event_on_anything_but_a_tunable_parameter_or_out_of_range_is_refused() {
     ] {
         assert!(err.contains(want), "{want}\nnot in\n{err}");
     }
+}
+
+fn spec_of(units: Vec<Box<dyn CoSimUnit>>, connections: &[(&str, &str)]) -> SystemSpec {
+    SystemSpec {
+        units,
+        connections: connections
+            .iter()
+            .map(|(a, b)| (a.to_string(), b.to_string()))
+            .collect(),
+        sources: vec![],
+        start_values: vec![],
+        order: Order::GaussSeidel,
+        sequence: vec![],
+        record: vec![],
+        tolerance: None,
+        events: vec![],
+    }
+}
+
+#[test]
+fn units_step_in_the_order_of_their_connections_and_loops_are_named() {
+    // Declared c, b, a; connected a → b → c: stepped a, b, c.
+    let mut a = integrator("a");
+    a.values[0] = 1.0;
+    let spec = spec_of(
+        vec![
+            Box::new(gain("c", 1.0)),
+            Box::new(gain("b", 1.0)),
+            Box::new(a),
+        ],
+        &[("a.y", "b.y"), ("b.u", "c.y")],
+    );
+    let sys = System::new(spec).unwrap();
+    assert_eq!(sys.sequence(), ["a", "b", "c"]);
+    assert!(sys.algebraic_loops().is_empty());
+
+    // A feedback loop through the integrator (no feedthrough: y is its state) is no
+    // algebraic loop; its units keep their declared order.
+    let sys = System::new(loop_spec(Order::GaussSeidel, 1.0, 1.0)).unwrap();
+    assert!(
+        sys.algebraic_loops().is_empty(),
+        "{:?}",
+        sys.algebraic_loops()
+    );
+
+    // Two gains in a loop: each output depends on its input (no model structure says
+    // otherwise): one algebraic loop through all four variables.
+    let spec = spec_of(
+        vec![Box::new(gain("g1", 0.5)), Box::new(gain("g2", 0.5))],
+        &[("g1.u", "g2.y"), ("g2.u", "g1.y")],
+    );
+    let sys = System::new(spec).unwrap();
+    let mut cycle = sys.algebraic_loops().to_vec();
+    assert_eq!(cycle.len(), 1);
+    cycle[0].sort();
+    assert_eq!(cycle[0], ["g1.u", "g1.y", "g2.u", "g2.y"]);
+    assert_eq!(sys.sequence(), ["g1", "g2"]);
+}
+
+#[test]
+fn declared_independence_breaks_a_loop_and_an_explicit_sequence_wins() {
+    let mut g2 = gain("g2", 0.5);
+    // g2's output u (variable 1) declared independent of its input.
+    g2.info.outputs = vec![OutputDependencies {
+        variable: 1,
+        depends_on: Some(vec![]),
+    }];
+    let mut spec = spec_of(
+        vec![Box::new(gain("g1", 0.5)), Box::new(g2)],
+        &[("g1.u", "g2.y"), ("g2.u", "g1.y")],
+    );
+    spec.sequence = vec!["g2".into()];
+    let sys = System::new(spec).unwrap();
+    assert!(sys.algebraic_loops().is_empty());
+    assert_eq!(sys.sequence(), ["g2", "g1"]);
 }
