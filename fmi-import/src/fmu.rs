@@ -355,6 +355,32 @@ fn unpack_within(
     info: &ModelInfo,
     limits: Limits,
 ) -> Result<tempfile::TempDir, ImportError> {
+    let binaries: Vec<PathBuf> = [&info.cs_model_identifier, &info.me_model_identifier]
+        .into_iter()
+        .flatten()
+        .filter_map(|id| library_relpath(id))
+        .collect();
+    unpack_filtered(path, &|name| needed(name, &binaries), limits, "fmi-import-")
+}
+
+/// Extracts the entries of the zip archive `path` that `keep` accepts into a fresh temporary
+/// directory (named `prefix…`), with the limits and refusals of an FMU's extraction: entries
+/// outside the folder and symbolic links are refused, sizes are bounded as declared and as
+/// inflated. For archives that carry FMUs, such as SSP packages.
+pub fn unpack_archive(
+    path: &Path,
+    keep: &dyn Fn(&str) -> bool,
+    prefix: &str,
+) -> Result<tempfile::TempDir, ImportError> {
+    unpack_filtered(path, keep, LIMITS, prefix)
+}
+
+fn unpack_filtered(
+    path: &Path,
+    keep: &dyn Fn(&str) -> bool,
+    limits: Limits,
+    prefix: &str,
+) -> Result<tempfile::TempDir, ImportError> {
     use std::io::Read;
     let corrupt = |reason: String| corrupt(path, reason);
     let mut archive = open_archive(path)?;
@@ -365,13 +391,8 @@ fn unpack_within(
             limits.entries
         )));
     }
-    let binaries: Vec<PathBuf> = [&info.cs_model_identifier, &info.me_model_identifier]
-        .into_iter()
-        .flatten()
-        .filter_map(|id| library_relpath(id))
-        .collect();
     let dir = tempfile::Builder::new()
-        .prefix("fmi-import-")
+        .prefix(prefix)
         .tempdir()
         .map_err(|cause| ImportError::Io {
             path: std::env::temp_dir(),
@@ -386,7 +407,7 @@ fn unpack_within(
             .name()
             .map_err(|e| corrupt(format!("entry #{i} has no readable name: {e}")))?
             .into_owned();
-        if !needed(&name, &binaries) || entry.is_dir() {
+        if !keep(&name) || entry.is_dir() {
             continue;
         }
         let Some(rel) = entry.enclosed_name() else {

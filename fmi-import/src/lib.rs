@@ -36,7 +36,7 @@ mod python;
 mod unit;
 
 pub use error::{FmuError, ImportError, Status};
-pub use fmu::{Fmu, extractions};
+pub use fmu::{Fmu, extractions, unpack_archive};
 pub use model_info::{
     Causality, DefaultExperiment, DisplayUnit, Initial, ModelInfo, OutputDependencies, VarInfo,
     VarType, Variability,

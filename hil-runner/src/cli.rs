@@ -33,6 +33,15 @@ pub enum Command {
     Simulate(SimulateArgs),
     /// Run the dob, pd and pid controller modes on the same experiment.
     Compare(CompareArgs),
+    /// Write the experiment as an SSP 1.0 package: its FMUs, connections, start values
+    /// (resources/parameters.ssv) and signals (system inputs, tables in resources/signals.csv).
+    ExportSsp {
+        #[command(flatten)]
+        exp: ExperimentArgs,
+        /// The .ssp file to write.
+        #[arg(value_name = "SSP")]
+        package: PathBuf,
+    },
     /// Show an FMU's variables, interfaces and default experiment.
     Info {
         /// Path to a .fmu file or an unpacked FMU directory.
@@ -64,8 +73,12 @@ pub struct ExperimentArgs {
     #[arg(long, value_name = "FMU")]
     pub controller: Option<PathBuf>,
     /// Experiment file (TOML) replacing the built-in loop.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "ssp")]
     pub config: Option<PathBuf>,
+    /// System of FMUs as an SSP 1.0 package (.ssp, or a .ssd file beside its resources)
+    /// replacing the built-in loop.
+    #[arg(long, value_name = "SSP")]
+    pub ssp: Option<PathBuf>,
     /// Start value or parameter, instance.variable=value (repeatable).
     #[arg(long = "set", value_name = "INSTANCE.VAR=VALUE")]
     pub sets: Vec<String>,
@@ -206,9 +219,19 @@ impl UnitLoader for FmuLoader {
 
 /// The experiment the arguments describe, and the command-line adjustments.
 pub fn experiment(args: &ExperimentArgs) -> Result<(Config, RunOptions)> {
-    let mut cfg = match &args.config {
-        Some(path) => Config::load(path)?,
-        None => ce150::paper_config(
+    let input = match &args.input {
+        Some(path) => Some(crate::input::InputFile::read(path).map_err(anyhow::Error::msg)?),
+        None => None,
+    };
+    let mut resources = None;
+    let mut cfg = match (&args.config, &args.ssp) {
+        (Some(path), _) => Config::load(path)?,
+        (None, Some(path)) => {
+            let imported = crate::ssp::import(path, input.as_ref()).map_err(anyhow::Error::msg)?;
+            resources = imported.dir.map(std::sync::Arc::new);
+            imported.config
+        }
+        (None, None) => ce150::paper_config(
             &args
                 .plant
                 .clone()
@@ -229,9 +252,8 @@ pub fn experiment(args: &ExperimentArgs) -> Result<(Config, RunOptions)> {
             ),
         }
     }
-    if let Some(path) = &args.input {
-        let input = crate::input::InputFile::read(path).map_err(anyhow::Error::msg)?;
-        cfg.apply_input(&input).map_err(anyhow::Error::msg)?;
+    if let Some(input) = &input {
+        cfg.apply_input(input).map_err(anyhow::Error::msg)?;
     }
     if args.preset.as_deref() == Some("paper") {
         ce150::apply_paper_preset(&mut cfg);
@@ -284,9 +306,14 @@ pub fn experiment(args: &ExperimentArgs) -> Result<(Config, RunOptions)> {
         call_timeout,
         record: args.record.clone(),
         output_interval: args.output_interval,
+        resources,
         invocation: crate::provenance::Invocation {
             command: std::env::args().collect(),
-            config: args.config.as_ref().map(|p| p.display().to_string()),
+            config: args
+                .config
+                .as_ref()
+                .or(args.ssp.as_ref())
+                .map(|p| p.display().to_string()),
             preset: args.preset.clone(),
             mismatch: args.mismatch,
             input: args.input.as_ref().map(|p| p.display().to_string()),
@@ -321,6 +348,40 @@ fn print_report(json: bool, table: &str, doc: &impl serde::Serialize) -> Result<
         output::print(table)?;
     }
     Ok(())
+}
+
+/// `export-ssp`: the experiment the arguments describe, as a package at `package`.
+pub fn export_ssp(args: &ExperimentArgs, package: &Path) -> Result<i32> {
+    let (cfg, opts) = experiment(args)?;
+    let mut infos = std::collections::BTreeMap::new();
+    for (name, entry) in &cfg.fmus {
+        if !entry.path.exists() {
+            load_fmu(name, &entry.path, &origin(args))?; // names the missing path
+        }
+        let info =
+            Fmu::read_info(&entry.path).map_err(|e| anyhow::anyhow!("instance '{name}': {e}"))?;
+        infos.insert(name.clone(), info);
+    }
+    let lookup = |full: &str| {
+        let (inst, var) = full.split_once('.')?;
+        infos.get(inst)?.variable(var).cloned()
+    };
+    let starts = run::start_values(&cfg, &opts.sets, &lookup)?;
+    let list: Vec<&crate::fmi::ModelInfo> = infos.values().collect();
+    let (start_time, stop_time, step) = run::timing(&cfg, &opts, &list)?;
+    crate::ssp::export::Export {
+        cfg: &cfg,
+        starts: &starts,
+        infos: &infos,
+        start_time,
+        stop_time,
+        step,
+        order: opts.order.unwrap_or_else(|| cfg.order()),
+    }
+    .write(package)
+    .map_err(anyhow::Error::msg)?;
+    output::print(&format!("wrote {}\n", package.display()))?;
+    Ok(0)
 }
 
 /// `simulate`; returns the exit status.
@@ -499,6 +560,7 @@ pub fn main_with(cli: &Cli) -> Result<i32> {
         Command::Simulate(a) => simulate(a),
         Command::Compare(a) => compare(a),
         Command::Info { fmu } => info(fmu),
+        Command::ExportSsp { exp, package } => export_ssp(exp, package),
         Command::Hil(a) => crate::hil::hil(a),
         Command::Bench(a) => crate::bench::bench(a),
         Command::IsolateWorker {

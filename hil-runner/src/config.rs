@@ -259,6 +259,11 @@ impl Config {
         Ok(cfg)
     }
 
+    /// Checks what the file alone can tell (times, tolerance, signal tables, names).
+    pub fn validate(&self) -> Result<(), String> {
+        self.check()
+    }
+
     fn check(&self) -> Result<(), String> {
         if self.fmus.is_empty() {
             return Err("no [fmus] given".into());

@@ -21,6 +21,7 @@ pub mod report;
 pub mod results;
 pub mod run;
 pub mod scenario;
+pub mod ssp;
 pub mod system;
 #[cfg(test)]
 pub(crate) mod testing;

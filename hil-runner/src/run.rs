@@ -56,6 +56,9 @@ pub struct RunOptions {
     pub record: Option<Vec<String>>,
     /// Rows of results.csv only at multiples of this (a whole number of steps) and the last.
     pub output_interval: Option<f64>,
+    /// Files the experiment's FMU paths point into (an extracted SSP package): kept until
+    /// the run is over.
+    pub resources: Option<Arc<tempfile::TempDir>>,
     /// What the command line added, for run.json and metrics.json's provenance.
     pub invocation: crate::provenance::Invocation,
     /// End the run at the next row on SIGINT/SIGTERM (with its results, metrics and the FMUs'
@@ -92,14 +95,15 @@ fn find_var<'a>(units: &'a [Box<dyn CoSimUnit>], full: &str) -> Option<&'a crate
         .variable(var)
 }
 
-/// Start values in order: config, then `--set`, then scaled entries.
-fn start_values(
+/// Start values in order: config, then `sets` (`--set`), then scaled entries (whose base,
+/// when not given, is the variable's start in its model description, found by `lookup`).
+pub fn start_values(
     cfg: &Config,
-    opts: &RunOptions,
-    units: &[Box<dyn CoSimUnit>],
+    sets: &[(String, StartValue)],
+    lookup: &dyn Fn(&str) -> Option<crate::fmi::VarInfo>,
 ) -> Result<Vec<(String, StartValue)>> {
     let mut starts = cfg.start_values()?;
-    starts.extend(opts.sets.iter().cloned());
+    starts.extend(sets.iter().cloned());
     for (full, factor) in &cfg.scale {
         let given = starts
             .iter()
@@ -109,7 +113,7 @@ fn start_values(
         let base = match given {
             Some(b) => b,
             None => {
-                let var = find_var(units, full)
+                let var = lookup(full)
                     .ok_or_else(|| anyhow!("cannot scale '{full}': no such variable"))?;
                 var.start
                     .as_deref()
@@ -292,20 +296,15 @@ impl Progress {
     }
 }
 
-/// Loads, validates and runs one experiment and writes its files into `opts.out_dir`.
-///
-/// Problems before the run (loading, validation) are errors; a run that stops early
-/// still writes everything it has and reports the cause in `metrics.error`.
-pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Result<RunOutcome> {
-    let mut units = Vec::new();
-    for (name, entry) in &cfg.fmus {
-        // The loader's error names the instance and what it was loading (an FMU, a card).
-        units.push(loader.load(name, entry)?);
-    }
-    let starts = start_values(cfg, opts, &units)?;
-    let mode = mode_label(cfg, &starts, &units)?;
-    let (record, selection) = record_list(cfg, opts, &units)?;
-    let default_exp = units.iter().find_map(|u| u.info().default_experiment);
+/// Start time, stop time and communication step of a run: the command line, else the
+/// experiment, else the first FMU's default experiment (else t0 = 0 and [`DEFAULT_STEP`]);
+/// refused when they cannot make a run.
+pub fn timing(
+    cfg: &Config,
+    opts: &RunOptions,
+    infos: &[&crate::fmi::ModelInfo],
+) -> Result<(f64, f64, f64)> {
+    let default_exp = infos.iter().find_map(|i| i.default_experiment);
     let t0 = cfg
         .start_time
         .or(default_exp.as_ref().and_then(|d| d.start))
@@ -328,6 +327,30 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     if !stop_ok {
         bail!("the stop time {stop} s must be finite and after the start time {t0} s");
     }
+    if h > stop - t0 {
+        bail!(
+            "the communication step {h} s is longer than the run from {t0} s to {stop} s: \
+             give a shorter --step or a later --stop"
+        );
+    }
+    Ok((t0, stop, h))
+}
+
+/// Loads, validates and runs one experiment and writes its files into `opts.out_dir`.
+///
+/// Problems before the run (loading, validation) are errors; a run that stops early
+/// still writes everything it has and reports the cause in `metrics.error`.
+pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Result<RunOutcome> {
+    let mut units = Vec::new();
+    for (name, entry) in &cfg.fmus {
+        // The loader's error names the instance and what it was loading (an FMU, a card).
+        units.push(loader.load(name, entry)?);
+    }
+    let starts = start_values(cfg, &opts.sets, &|full| find_var(&units, full).cloned())?;
+    let mode = mode_label(cfg, &starts, &units)?;
+    let (record, selection) = record_list(cfg, opts, &units)?;
+    let infos: Vec<&crate::fmi::ModelInfo> = units.iter().map(|u| u.info()).collect();
+    let (t0, stop, h) = timing(cfg, opts, &infos)?;
     if opts.call_timeout.is_some() && (selection.is_some() || opts.output_interval.is_some()) {
         bail!(
             "--call-timeout takes the metrics of a stopped run from results.csv, which \
@@ -342,12 +365,6 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
                  {h} s: give a multiple of the step (--step sets it)"
             );
         }
-    }
-    if h > stop - t0 {
-        bail!(
-            "the communication step {h} s is longer than the run from {t0} s to {stop} s: \
-             give a shorter --step or a later --stop"
-        );
     }
     let order = opts.order.unwrap_or_else(|| cfg.order());
     let unit_infos: Vec<crate::fmi::ModelInfo> = units.iter().map(|u| u.info().clone()).collect();
@@ -909,7 +926,8 @@ mod tests {
             .iter()
             .map(|(n, e)| loader.load(n, e).unwrap())
             .collect();
-        let starts = start_values(&cfg, &opts, &units).unwrap();
+        let starts =
+            start_values(&cfg, &opts.sets, &|full| find_var(&units, full).cloned()).unwrap();
         let last = |n: &str| {
             starts
                 .iter()

@@ -137,6 +137,19 @@ impl Signal {
         v0 + (v1 - v0) * ((t - t0) / (t1 - t0))
     }
 
+    /// The value just before `t` (the left limit): differs from [`Signal::value`] only where
+    /// the signal jumps at `t`.
+    pub fn value_before(&self, t: f64) -> f64 {
+        // The first breakpoint at or after t.
+        let i = self.times.partition_point(|&ti| ti < t);
+        match self.interpolation {
+            _ if i == 0 => self.values[0],
+            Interpolation::Hold => self.values[i - 1],
+            Interpolation::Linear if i < self.times.len() && self.times[i] == t => self.values[i],
+            Interpolation::Linear => self.value(t),
+        }
+    }
+
     /// Breakpoint times.
     pub fn times(&self) -> &[f64] {
         &self.times

@@ -595,7 +595,7 @@ fn causality_name(c: Causality) -> &'static str {
 }
 
 /// Converts a user value to the variable's type, or says why it does not fit.
-fn convert(var: &VarInfo, full: &str, v: &StartValue) -> Result<Value, String> {
+pub(crate) fn convert(var: &VarInfo, full: &str, v: &StartValue) -> Result<Value, String> {
     let bad = || format!("'{full}' is {:?}; {v} does not fit", var.ty);
     match kind_of(var.ty) {
         None => Err(format!(

@@ -954,3 +954,50 @@ fn run_json_and_metrics_name_the_tool_the_fmus_and_every_setting() {
     );
     assert!(run.get("error").is_none());
 }
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn the_paper_loop_exported_as_ssp_runs_back_identically() {
+    require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let ssp = dir.path().join("paper.ssp");
+    let base = [
+        "--stop",
+        "16",
+        "--mismatch",
+        "0.2",
+        "--set",
+        "plant.psi0=-40deg",
+    ];
+    let out = hil(&[&["export-ssp"][..], &base[..], &[ssp.to_str().unwrap()]].concat());
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let run = |extra: &[&str], out_dir: &std::path::Path| {
+        let o = hil(&[
+            &["simulate", "--no-plot", "--out", out_dir.to_str().unwrap()][..],
+            extra,
+        ]
+        .concat());
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    };
+    run(&base, &a);
+    run(&["--ssp", ssp.to_str().unwrap()], &b);
+    // Through the reference change at 15 s, with the mismatch and the display-unit start
+    // carried as parameters: every shared column bit for bit.
+    for name in [
+        "time",
+        "psi_ref",
+        "plant.psi",
+        "plant.phi",
+        "controller.u1",
+        "controller.u2",
+    ] {
+        assert_eq!(results_column(&a, name), results_column(&b, name), "{name}");
+    }
+    let psi = results_column(&b, "plant.psi");
+    assert!(
+        (psi[0] - (-40f64).to_radians()).abs() < 1e-15,
+        "psi0 = {}",
+        psi[0]
+    );
+}

@@ -1,0 +1,262 @@
+//! SSP 1.0 packages written by hand to the standard run through `simulate --ssp` exactly as
+//! the same system written as an experiment file; what the reader cannot honour is refused
+//! with the file and line.
+
+#[path = "../../tests/fixtures/probe_fmu.rs"]
+mod probe_fmu;
+
+use probe_fmu::{Build, scratch, with_probe, zip_dir};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn hil(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// Two probes in a chain, a → b: dx/dt = -k (x - u). a is driven by the system input
+/// `drive`; a's k comes from an inline component binding, b's k and x0 from a parameter file
+/// bound at system level with the prefix "b.".
+const SSD: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription version="1.0" name="chain"
+    xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
+    xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
+    xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues">
+  <ssd:System name="chain">
+    <ssd:Connectors>
+      <ssd:Connector name="drive" kind="input"><ssc:Real/></ssd:Connector>
+      <ssd:Connector name="result" kind="output"><ssc:Real/></ssd:Connector>
+    </ssd:Connectors>
+    <ssd:ParameterBindings>
+      <ssd:ParameterBinding source="resources/b.ssv" prefix="b."/>
+    </ssd:ParameterBindings>
+    <ssd:Elements>
+      <ssd:Component name="a" source="resources/probe.fmu" implementation="CoSimulation">
+        <ssd:Connectors>
+          <ssd:Connector name="u" kind="input"><ssc:Real/></ssd:Connector>
+          <ssd:Connector name="x" kind="output"><ssc:Real/></ssd:Connector>
+        </ssd:Connectors>
+        <ssd:ParameterBindings>
+          <ssd:ParameterBinding>
+            <ssd:ParameterValues>
+              <ssv:ParameterSet version="1.0" name="a">
+                <ssv:Parameters>
+                  <ssv:Parameter name="k"><ssv:Real value="2"/></ssv:Parameter>
+                  <ssv:Parameter name="level"><ssv:Real value="-1"/></ssv:Parameter>
+                </ssv:Parameters>
+              </ssv:ParameterSet>
+            </ssd:ParameterValues>
+          </ssd:ParameterBinding>
+        </ssd:ParameterBindings>
+      </ssd:Component>
+      <ssd:Component name="b" source="resources/probe.fmu" implementation="ModelExchange">
+        <ssd:Connectors>
+          <ssd:Connector name="u" kind="input"><ssc:Real/></ssd:Connector>
+          <ssd:Connector name="x" kind="output"><ssc:Real/></ssd:Connector>
+        </ssd:Connectors>
+      </ssd:Component>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startConnector="drive" endElement="a" endConnector="u"/>
+      <ssd:Connection startElement="a" startConnector="x" endElement="b" endConnector="u"/>
+      <ssd:Connection startElement="b" startConnector="x" endConnector="result"/>
+    </ssd:Connections>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="1.5"/>
+</ssd:SystemStructureDescription>
+"#;
+
+const SSV: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssv:ParameterSet version="1.0" name="b"
+    xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues">
+  <ssv:Parameters>
+    <ssv:Parameter name="k"><ssv:Real value="3"/></ssv:Parameter>
+    <ssv:Parameter name="x0"><ssv:Real value="0.25"/></ssv:Parameter>
+    <ssv:Parameter name="level"><ssv:Real value="-1"/></ssv:Parameter>
+  </ssv:Parameters>
+</ssv:ParameterSet>
+"#;
+
+/// The package in `dir`: `system.ssp` from SystemStructure.ssd `ssd` and resources.
+fn package(dir: &Path, probe: &Path, ssd: &str) -> PathBuf {
+    let pkg = dir.join("pkg");
+    std::fs::create_dir_all(pkg.join("resources")).unwrap();
+    zip_dir(probe, &pkg.join("resources/probe.fmu"));
+    std::fs::write(pkg.join("resources/b.ssv"), SSV).unwrap();
+    std::fs::write(pkg.join("SystemStructure.ssd"), ssd).unwrap();
+    let ssp = dir.join("system.ssp");
+    zip_dir(&pkg, &ssp);
+    ssp
+}
+
+fn column(csv: &str, name: &str) -> Vec<f64> {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let i = header
+        .iter()
+        .position(|h| h.trim_matches('"') == name)
+        .unwrap_or_else(|| panic!("no {name} in {header:?}"));
+    lines
+        .map(|l| l.split(',').nth(i).unwrap().parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn a_hand_written_package_runs_as_the_same_system_written_as_an_experiment_file() {
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("ssp-chain");
+        let ssp = package(&dir, probe, SSD);
+        let input = dir.join("drive.csv");
+        std::fs::write(&input, "time,drive\n0,0\n0.5,0\n0.5,1\n1.5,1\n").unwrap();
+        let out_ssp = dir.join("out-ssp");
+        let o = hil(&[
+            "simulate",
+            "--ssp",
+            ssp.to_str().unwrap(),
+            "--input",
+            input.to_str().unwrap(),
+            "--step",
+            "0.01",
+            "--no-plot",
+            "--out",
+            out_ssp.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+
+        let fmu = dir.join("pkg/resources/probe.fmu");
+        let toml = format!(
+            r#"
+scenario = "chain"
+stop_time = 1.5
+record = ["drive", "a.x", "b.x"]
+[fmus.a]
+path = "{0}"
+[fmus.b]
+path = "{0}"
+interface = "me"
+[[connections]]
+from = "a.x"
+to = "b.u"
+[start]
+"a.k" = 2.0
+"a.level" = -1.0
+"b.k" = 3.0
+"b.x0" = 0.25
+"b.level" = -1.0
+[[signals]]
+name = "drive"
+to = ["a.u"]
+times = [0, 0.5, 0.5, 1.5]
+values = [0, 0, 1, 1]
+interpolation = "auto"
+"#,
+            fmu.display()
+        );
+        let cfg = dir.join("chain.toml");
+        std::fs::write(&cfg, toml).unwrap();
+        let out_toml = dir.join("out-toml");
+        let o = hil(&[
+            "simulate",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--step",
+            "0.01",
+            "--no-plot",
+            "--out",
+            out_toml.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+
+        let a = std::fs::read_to_string(out_ssp.join("results.csv")).unwrap();
+        let b = std::fs::read_to_string(out_toml.join("results.csv")).unwrap();
+        for name in ["time", "a.x", "b.x"] {
+            assert_eq!(column(&a, name), column(&b, name), "{name}");
+        }
+        // The bindings took effect: b starts at its x0 from the parameter file, and a decays
+        // from 1 at its rate 2 while the drive is 0.
+        let (t, ax, bx) = (column(&a, "time"), column(&a, "a.x"), column(&a, "b.x"));
+        assert_eq!((t.len(), t[150]), (151, 1.5));
+        assert_eq!(bx[0], 0.25);
+        assert!(
+            (ax[50] - (-1.0f64).exp()).abs() < 1e-12,
+            "a.x(0.5) = {}",
+            ax[50]
+        );
+        let run = std::fs::read_to_string(out_ssp.join("run.json")).unwrap();
+        assert!(run.contains("\"interface\": \"me\""), "{run}");
+    });
+}
+
+#[test]
+fn what_the_reader_cannot_honour_is_refused_with_the_file_and_line() {
+    with_probe(Build::Full, |probe| {
+        let cases = [
+            (
+                SSD.replace(
+                    r#"endElement="b" endConnector="u"/>"#,
+                    r#"endElement="b" endConnector="u"><ssc:LinearTransformation factor="2"/></ssd:Connection>"#,
+                ),
+                "line 42: a connection with <LinearTransformation> is not supported",
+            ),
+            (
+                SSD.replace(r#"endConnector="u"/>
+      <ssd:Connection startElement="a""#, r#"endConnector="nothing"/>
+      <ssd:Connection startElement="a""#),
+                "line 41: component 'a' declares no connector 'nothing'",
+            ),
+            (
+                SSD.replace(
+                    "</ssd:Elements>",
+                    r#"<ssd:System name="inner"/></ssd:Elements>"#,
+                ),
+                "nested system 'inner' is not supported",
+            ),
+            (
+                SSD.replace(r#"source="resources/b.ssv""#, r#"source="../b.ssv""#),
+                "line 12: source '../b.ssv' is not a path inside the package",
+            ),
+            (
+                SSD.replace("<ssd:ParameterBinding>", r#"<ssd:ParameterBinding><ssd:ParameterMapping source="m.ssm"/>"#),
+                "parameter mappings are not supported",
+            ),
+        ];
+        for (i, (ssd, want)) in cases.iter().enumerate() {
+            let dir = scratch(&format!("ssp-bad-{i}"));
+            let ssp = package(&dir, probe, ssd);
+            let input = dir.join("drive.csv");
+            std::fs::write(&input, "time,drive\n0,0\n").unwrap();
+            let out = dir.join("out");
+            let o = hil(&[
+                "simulate",
+                "--ssp",
+                ssp.to_str().unwrap(),
+                "--input",
+                input.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ]);
+            let err = text(&o.stderr);
+            assert_eq!(o.status.code(), Some(1), "{want}: {err}");
+            assert!(
+                err.contains("system.ssp!SystemStructure.ssd") && err.contains(want),
+                "{want}: {err}"
+            );
+            assert!(!out.exists(), "nothing written for {want}");
+        }
+        // A system input without a table says how to give one.
+        let dir = scratch("ssp-no-drive");
+        let ssp = package(&dir, probe, SSD);
+        let o = hil(&["simulate", "--ssp", ssp.to_str().unwrap()]);
+        assert!(
+            text(&o.stderr).contains("system input 'drive' (to a.u) has no signal: give it as a column 'drive' of --input"),
+            "{}",
+            text(&o.stderr)
+        );
+    });
+}
