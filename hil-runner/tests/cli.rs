@@ -645,11 +645,18 @@ fn a_rerun_leaves_no_file_of_the_earlier_run_and_a_refused_one_changes_nothing()
     assert!(out.status.success(), "{}", text(&out.stderr));
     assert_eq!(
         names_in(p),
-        ["compare.json", "metrics.json", "notes.txt", "results.csv"]
+        [
+            "compare.json",
+            "metrics.json",
+            "notes.txt",
+            "results.csv",
+            "run.json"
+        ]
     );
     let csv = std::fs::read_to_string(p.join("results.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 501);
     assert_eq!(json(&p.join("metrics.json"))["stop_time"], 0.5);
+    assert_eq!(json(&p.join("run.json"))["stop_time"], 0.5);
 }
 
 #[test]
