@@ -388,6 +388,12 @@ impl Config {
         Ok(out)
     }
 
+    /// Whether this is the built-in CE 150 loop (whose figures are the paper's), not an
+    /// experiment from a file.
+    pub fn is_built_in(&self) -> bool {
+        self.record_optional
+    }
+
     /// The evaluation order.
     pub fn order(&self) -> Order {
         self.order.parse().unwrap_or(Order::GaussSeidel)

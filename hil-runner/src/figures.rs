@@ -20,6 +20,9 @@ const AXIS_PREFIX: &str = "axis_";
 const CONTROL: &str = "control";
 const ERROR: &str = "error";
 const DISTURBANCE: &str = "disturbance";
+const RECORDED: &str = "recorded";
+/// Most curves one panel of the recorded-variables figure shows (its legend stays legible).
+const MAX_SERIES: usize = 12;
 const COMPARE_PREFIX: &str = "compare_";
 
 fn figure_stem(file: &str) -> Option<&str> {
@@ -38,7 +41,8 @@ fn is_axis_stem(stem: &str) -> bool {
 /// the same directory removes these first, so no figure of an earlier run stays beside
 /// new results.
 pub fn is_run_figure(file: &str) -> bool {
-    figure_stem(file).is_some_and(|s| is_axis_stem(s) || matches!(s, CONTROL | ERROR | DISTURBANCE))
+    figure_stem(file)
+        .is_some_and(|s| is_axis_stem(s) || matches!(s, CONTROL | ERROR | DISTURBANCE | RECORDED))
 }
 
 /// Whether `file` is a name [`compare_figures`] writes, for any configuration.
@@ -205,6 +209,65 @@ pub fn run_figures(
         )?);
     }
     Ok(files)
+}
+
+/// The recorded variables of any experiment: one panel per unit (its `instance.` columns), and
+/// one for the master's signals, at most [`MAX_SERIES`] curves a panel (the title says how
+/// many more there are, in results.csv).
+pub fn recorded_figure(dir: &Path, title: &str, trace: &Trace) -> Result<Vec<PathBuf>, PlotError> {
+    let t = trace.time();
+    let mut groups: Vec<(String, Vec<&str>)> = Vec::new();
+    for name in &trace.names()[1..] {
+        let group = match name.split_once('.') {
+            Some((unit, _)) => unit.to_string(),
+            None => String::new(),
+        };
+        match groups.iter_mut().find(|(g, _)| *g == group) {
+            Some((_, cols)) => cols.push(name),
+            None => groups.push((group, vec![name])),
+        }
+    }
+    // Signals first, then the units in the order their columns first appear.
+    groups.sort_by_key(|(g, _)| !g.is_empty());
+    let panels: Vec<Panel> = groups
+        .iter()
+        .map(|(group, cols)| {
+            let more = cols.len().saturating_sub(MAX_SERIES);
+            let what = if group.is_empty() {
+                "signals".to_string()
+            } else {
+                format!("unit {group}")
+            };
+            Panel {
+                title: if more > 0 {
+                    format!("{what} (and {more} more columns in results.csv)")
+                } else {
+                    what
+                },
+                y_label: "value".into(),
+                series: cols
+                    .iter()
+                    .take(MAX_SERIES)
+                    .filter_map(|c| {
+                        Some(Series {
+                            label: c.to_string(),
+                            t,
+                            y: trace.column(c)?.to_vec(),
+                        })
+                    })
+                    .collect(),
+            }
+        })
+        .collect();
+    if panels.is_empty() {
+        return Ok(Vec::new());
+    }
+    write_figure(
+        dir,
+        RECORDED,
+        &format!("{title}: recorded variables"),
+        &panels,
+    )
 }
 
 /// Overlay figures of several runs (e.g. the controller modes) on the same scenario.

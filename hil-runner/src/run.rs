@@ -588,6 +588,10 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
                 &cfg.motors,
                 &trace,
             )?);
+            // An experiment of the user's own: every recorded variable, by unit.
+            if !cfg.is_built_in() {
+                files.extend(figures::recorded_figure(dir, &title, &trace)?);
+            }
         }
     }
     Ok(RunOutcome {

@@ -304,3 +304,64 @@ fn ce150_fmus_in_the_master_equal_the_direct_rust_loop() {
         );
     }
 }
+
+#[test]
+fn an_experiment_file_run_draws_its_recorded_variables_one_panel_per_unit() {
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("recorded-figure");
+        let fmu = probe_archive(&dir, probe);
+        let cfg = dir.join("experiment.toml");
+        std::fs::write(
+            &cfg,
+            format!(
+                r#"
+stop_time = 1.0
+step = 0.01
+record = ["u_src", "a.x", "b.x", "b.crossings"]
+[fmus.a]
+path = "{0}"
+[fmus.b]
+path = "{0}"
+[[connections]]
+from = "a.x"
+to = "b.u"
+[[signals]]
+name = "u_src"
+to = ["a.u"]
+times = [0, 0.5]
+values = [0, 3]
+"#,
+                fmu.display()
+            ),
+        )
+        .unwrap();
+        let out_dir = dir.join("out");
+        let out = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+            .args(["simulate", "--config", cfg.to_str().unwrap(), "--out"])
+            .arg(&out_dir)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(out_dir.join("recorded.png").is_file());
+        let svg = std::fs::read_to_string(out_dir.join("recorded.svg")).unwrap();
+        // Three panels (the signals, unit a, unit b) and every recorded column in a legend.
+        for text in [
+            "signals",
+            "unit a",
+            "unit b",
+            "u_src",
+            "a.x",
+            "b.x",
+            "b.crossings",
+        ] {
+            assert!(
+                svg.contains(&format!(">\n{text}\n<")),
+                "{text} not in the figure"
+            );
+        }
+    });
+}
