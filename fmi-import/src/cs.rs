@@ -110,6 +110,14 @@ impl CoSimUnit for CsUnit {
         self.raw.get_integer(vrs, values)
     }
 
+    fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), FmuError> {
+        self.raw.set_string(vrs, values)
+    }
+
+    fn get_string(&mut self, vrs: &[u32], values: &mut [String]) -> Result<(), FmuError> {
+        self.raw.get_string(vrs, values)
+    }
+
     fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), FmuError> {
         self.raw.set_boolean(vrs, values)
     }

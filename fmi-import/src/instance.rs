@@ -413,6 +413,47 @@ impl RawInstance {
         Ok(())
     }
 
+    pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), FmuError> {
+        const CALL: &str = "fmi2SetString";
+        self.check_args(CALL, ValueKind::String, vrs, values.len())?;
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        let owned = values
+            .iter()
+            .map(|v| CString::new(*v))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|_| self.refuse(CALL, "a value contains a NUL byte".into()))?;
+        let ptrs: Vec<b::fmi2String> = owned.iter().map(|c| c.as_ptr()).collect();
+        let raw = ffi!(self, fmi2SetString(vrs.as_ptr(), vrs.len(), ptrs.as_ptr()))?;
+        self.status(CALL, raw)
+    }
+
+    /// The values, copied at once: the FMU's pointers are valid only until its next call.
+    pub fn get_string(&mut self, vrs: &[u32], values: &mut [String]) -> Result<(), FmuError> {
+        const CALL: &str = "fmi2GetString";
+        self.check_args(CALL, ValueKind::String, vrs, values.len())?;
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        let mut ptrs: Vec<b::fmi2String> = vec![std::ptr::null(); vrs.len()];
+        let raw = ffi!(
+            self,
+            fmi2GetString(vrs.as_ptr(), vrs.len(), ptrs.as_mut_ptr())
+        )?;
+        self.status(CALL, raw)?;
+        for (v, p) in values.iter_mut().zip(ptrs) {
+            if p.is_null() {
+                return Err(self.refuse(CALL, "the FMU returned a NULL string".into()));
+            }
+            // SAFETY: the FMU returned a NUL-terminated string it keeps valid until its next
+            // call; it is copied before any other call.
+            let text = unsafe { std::ffi::CStr::from_ptr(p) };
+            *v = text.to_string_lossy().into_owned();
+        }
+        Ok(())
+    }
+
     // ---- Model Exchange ----
 
     pub fn set_time(&mut self, t: f64) -> Result<(), FmuError> {

@@ -504,6 +504,15 @@ impl CoSimUnit for MeUnit {
         self.raw().get_integer(vrs, values)
     }
 
+    fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), FmuError> {
+        // A String is never continuous: in continuous-time mode it is set in event mode.
+        self.set_values(false, |raw| raw.set_string(vrs, values))
+    }
+
+    fn get_string(&mut self, vrs: &[u32], values: &mut [String]) -> Result<(), FmuError> {
+        self.raw().get_string(vrs, values)
+    }
+
     fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), FmuError> {
         self.set_values(vrs.is_empty(), |raw| raw.set_boolean(vrs, values))
     }

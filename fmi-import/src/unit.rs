@@ -65,6 +65,16 @@ pub trait CoSimUnit {
     fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), FmuError>;
     fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), FmuError>;
     fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Result<(), FmuError>;
+    /// Sets String variables. Units without String variables need not implement it.
+    fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), FmuError> {
+        let _ = values;
+        Err(no_strings(self.instance_name(), "fmi2SetString", vrs))
+    }
+    /// Reads String variables.
+    fn get_string(&mut self, vrs: &[u32], values: &mut [String]) -> Result<(), FmuError> {
+        let _ = values;
+        Err(no_strings(self.instance_name(), "fmi2GetString", vrs))
+    }
     /// Advances over the communication step `[t, t + h]`, or less when the unit asks to end
     /// the simulation.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepEnd, FmuError>;
@@ -74,5 +84,17 @@ pub trait CoSimUnit {
     /// master then may shorten the last step to end exactly at the stop time.
     fn can_vary_step(&self) -> bool {
         false
+    }
+}
+
+fn no_strings(instance: &str, call: &'static str, vrs: &[u32]) -> FmuError {
+    FmuError {
+        instance: instance.to_string(),
+        call,
+        time: None,
+        status: crate::error::Status::Error,
+        message: format!(
+            "not called: this unit exchanges no String variables (value references {vrs:?})"
+        ),
     }
 }

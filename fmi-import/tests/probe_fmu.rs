@@ -85,7 +85,7 @@ fn directory_and_archive_load_the_same_description() {
         assert_eq!(i.me_model_identifier.as_deref(), Some("probe"));
         assert_eq!(
             (i.n_states, i.n_event_indicators, i.variables.len()),
-            (1, 1, 11)
+            (1, 1, 14)
         );
         let de = i.default_experiment.unwrap();
         assert_eq!(

@@ -93,6 +93,46 @@ impl Graph {
         out
     }
 
+    /// The components in a topological order that otherwise keeps node order: of the
+    /// components whose predecessors are all placed, the one with the smallest node comes
+    /// next (Kahn's algorithm on the condensation). Unconnected nodes stay in their order.
+    pub fn ordered_components(&self) -> Vec<Vec<usize>> {
+        let comps = self.components();
+        let mut of = vec![0; self.len()];
+        for (c, nodes) in comps.iter().enumerate() {
+            for &n in nodes {
+                of[n] = c;
+            }
+        }
+        let mut succ: Vec<Vec<usize>> = vec![Vec::new(); comps.len()];
+        let mut preds = vec![0usize; comps.len()];
+        for (v, edges) in self.edges.iter().enumerate() {
+            for &w in edges {
+                let (a, b) = (of[v], of[w]);
+                if a != b && !succ[a].contains(&b) {
+                    succ[a].push(b);
+                    preds[b] += 1;
+                }
+            }
+        }
+        let mut ready: std::collections::BTreeSet<(usize, usize)> = (0..comps.len())
+            .filter(|&c| preds[c] == 0)
+            .map(|c| (comps[c][0], c))
+            .collect();
+        let mut out = Vec::with_capacity(comps.len());
+        while let Some((key, c)) = ready.iter().next().copied() {
+            ready.remove(&(key, c));
+            for &d in &succ[c] {
+                preds[d] -= 1;
+                if preds[d] == 0 {
+                    ready.insert((comps[d][0], d));
+                }
+            }
+            out.push(comps[c].clone());
+        }
+        out
+    }
+
     /// The components that are cycles: more than one node, or a node with an edge to itself.
     pub fn cycles(&self) -> Vec<Vec<usize>> {
         self.components()
@@ -132,6 +172,24 @@ mod tests {
         let mut cycles = g.cycles();
         cycles.sort();
         assert_eq!(cycles, [vec![1, 2, 3], vec![5]]);
+    }
+
+    #[test]
+    fn the_ordered_components_keep_node_order_where_the_edges_allow() {
+        // No edges: as numbered. 3 → 1: 1 waits for 3; 2, free, keeps its place before 3.
+        assert_eq!(
+            graph(3, &[]).ordered_components(),
+            [vec![0], vec![1], vec![2]]
+        );
+        assert_eq!(
+            graph(4, &[(3, 1)]).ordered_components(),
+            [vec![0], vec![2], vec![3], vec![1]]
+        );
+        // A cycle {1, 2} fed by 3 comes after it.
+        assert_eq!(
+            graph(4, &[(1, 2), (2, 1), (3, 1)]).ordered_components(),
+            [vec![0], vec![3], vec![1, 2]]
+        );
     }
 
     #[test]

@@ -79,6 +79,8 @@ pub struct CsvWriter {
     path: PathBuf,
     out: File,
     width: usize,
+    /// Text (String variable) columns after the numbers.
+    text_width: usize,
     /// Formatted rows not yet written, and how many.
     pending: Vec<u8>,
     pending_rows: u64,
@@ -100,17 +102,28 @@ fn quote(name: &str) -> String {
 impl CsvWriter {
     /// Creates `path` and writes the header `"time","a","b",…`.
     pub fn create(path: &Path, names: &[String]) -> io::Result<CsvWriter> {
+        CsvWriter::create_with_text(path, names, &[])
+    }
+
+    /// As [`CsvWriter::create`], with text columns `text_names` after the numbers.
+    pub fn create_with_text(
+        path: &Path,
+        names: &[String],
+        text_names: &[String],
+    ) -> io::Result<CsvWriter> {
         let file = File::create(path).map_err(|e| {
             io::Error::new(e.kind(), format!("cannot create {}: {e}", path.display()))
         })?;
         let header: Vec<String> = std::iter::once("time")
             .chain(names.iter().map(String::as_str))
+            .chain(text_names.iter().map(String::as_str))
             .map(quote)
             .collect();
         let mut w = CsvWriter {
             path: path.to_path_buf(),
             out: file,
             width: names.len() + 1,
+            text_width: text_names.len(),
             pending: Vec::with_capacity(2 * WRITE_CHUNK),
             pending_rows: 0,
             rows_on_disk: 0,
@@ -132,6 +145,22 @@ impl CsvWriter {
     /// Appends one row (`time` first). Numbers are written in the shortest form that reads back
     /// to the same bits, with an exponent where that is shorter (`2.2e-308`, not 310 digits).
     pub fn write_row(&mut self, row: &[f64]) -> io::Result<()> {
+        self.write_row_with_text(row, &[])
+    }
+
+    /// Appends one row with its text cells (quoted, quotes doubled) after the numbers.
+    pub fn write_row_with_text(&mut self, row: &[f64], texts: &[String]) -> io::Result<()> {
+        if texts.len() != self.text_width {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!(
+                    "row has {} texts for {} text columns of {}",
+                    texts.len(),
+                    self.text_width,
+                    self.path.display()
+                ),
+            ));
+        }
         if row.len() != self.width {
             return Err(io::Error::new(
                 io::ErrorKind::InvalidInput,
@@ -151,6 +180,10 @@ impl CsvWriter {
                 self.line.push(',');
             }
             self.line.push_str(self.digits.format(*v));
+        }
+        for t in texts {
+            self.line.push(',');
+            self.line.push_str(&quote(t));
         }
         self.line.push('\n');
         self.pending.extend_from_slice(self.line.as_bytes());
@@ -223,7 +256,9 @@ pub struct ResultSink {
     /// Rows go to the CSV file only from each multiple of the output interval on.
     interval: Option<OutputInterval>,
     /// The last row when it was not written (the file always ends with the last row).
-    unwritten: Option<Vec<f64>>,
+    unwritten: Option<(Vec<f64>, Vec<String>)>,
+    /// The current values of the file's text columns, set before each row.
+    pub texts: Vec<String>,
 }
 
 /// Which rows the CSV file takes: the first at or after each t0 + k·dt.
@@ -262,14 +297,13 @@ impl ResultSink {
             csv_row: Vec::new(),
             interval: None,
             unwritten: None,
+            texts: Vec::new(),
         }
     }
 
     /// Memory and `path`.
     pub fn with_csv(names: &[String], path: &Path) -> io::Result<ResultSink> {
-        let mut sink = ResultSink::in_memory(names);
-        sink.csv = Some(CsvWriter::create(path, names)?);
-        Ok(sink)
+        ResultSink::with_csv_columns(names, path, None, &[])
     }
 
     /// Memory, and in `path` only the columns `selection` (indices into `names`): the figures
@@ -279,14 +313,30 @@ impl ResultSink {
         path: &Path,
         selection: &[usize],
     ) -> io::Result<ResultSink> {
+        ResultSink::with_csv_columns(names, path, Some(selection), &[])
+    }
+
+    /// Memory and `path`: the numeric columns of `selection` (all without one), then the text
+    /// columns `text_names` (String variables, from [`ResultSink::texts`]), which only the file
+    /// holds.
+    pub fn with_csv_columns(
+        names: &[String],
+        path: &Path,
+        selection: Option<&[usize]>,
+        text_names: &[String],
+    ) -> io::Result<ResultSink> {
         let mut sink = ResultSink::in_memory(names);
-        let chosen: Vec<String> = selection.iter().map(|&i| names[i].clone()).collect();
-        sink.csv = Some(CsvWriter::create(path, &chosen)?);
-        sink.csv_columns = Some(
+        let chosen: Vec<String> = match selection {
+            Some(sel) => sel.iter().map(|&i| names[i].clone()).collect(),
+            None => names.to_vec(),
+        };
+        sink.csv = Some(CsvWriter::create_with_text(path, &chosen, text_names)?);
+        sink.csv_columns = selection.map(|sel| {
             std::iter::once(0)
-                .chain(selection.iter().map(|i| i + 1))
-                .collect(),
-        );
+                .chain(sel.iter().map(|i| i + 1))
+                .collect()
+        });
+        sink.texts = vec![String::new(); text_names.len()];
         Ok(sink)
     }
 
@@ -350,21 +400,25 @@ impl ResultSink {
             && !interval.due(row[0])
         {
             match &mut self.unwritten {
-                Some(held) => {
+                Some((held, texts)) => {
                     held.clear();
                     held.extend_from_slice(row);
+                    texts.clone_from(&self.texts);
                 }
-                None => self.unwritten = Some(row.to_vec()),
+                None => self.unwritten = Some((row.to_vec(), self.texts.clone())),
             }
             return Ok(());
         }
-        if let Some(held) = &mut self.unwritten {
+        if let Some((held, _)) = &mut self.unwritten {
             held.clear();
         }
-        self.write_csv(row)
+        let texts = std::mem::take(&mut self.texts);
+        let written = self.write_csv(row, &texts);
+        self.texts = texts;
+        written
     }
 
-    fn write_csv(&mut self, row: &[f64]) -> io::Result<()> {
+    fn write_csv(&mut self, row: &[f64], texts: &[String]) -> io::Result<()> {
         let Some(csv) = &mut self.csv else {
             return Ok(());
         };
@@ -372,9 +426,9 @@ impl ResultSink {
             Some(cols) => {
                 self.csv_row.clear();
                 self.csv_row.extend(cols.iter().map(|&i| row[i]));
-                csv.write_row(&self.csv_row)?;
+                csv.write_row_with_text(&self.csv_row, texts)?;
             }
-            None => csv.write_row(row)?,
+            None => csv.write_row_with_text(row, texts)?,
         }
         if self.flush_each_row {
             csv.flush()?;
@@ -387,8 +441,8 @@ impl ResultSink {
         if let Some(env) = &mut self.envelope {
             env.flush(&mut self.trace)?;
         }
-        if let Some(last) = self.unwritten.take().filter(|r| !r.is_empty()) {
-            self.write_csv(&last)?;
+        if let Some((last, texts)) = self.unwritten.take().filter(|(r, _)| !r.is_empty()) {
+            self.write_csv(&last, &texts)?;
         }
         match &mut self.csv {
             Some(csv) => csv.flush(),

@@ -195,12 +195,12 @@ fn expand_patterns(
     Ok(out)
 }
 
-/// The recorded columns, and which of them results.csv holds when `--record` chose them.
+/// The recorded columns, and the names `--record` chose for results.csv, if it did.
 fn record_list(
     cfg: &Config,
     opts: &RunOptions,
     units: &[Box<dyn CoSimUnit>],
-) -> Result<(Vec<String>, Option<Vec<usize>>)> {
+) -> Result<(Vec<String>, Option<Vec<String>>)> {
     let chosen = match &opts.record {
         Some(r) => Some(expand_patterns(r, cfg, units)?),
         None => None,
@@ -236,14 +236,18 @@ fn record_list(
             keep
         });
     }
-    let selection = chosen.map(|c| {
-        let mut seen = std::collections::HashSet::new();
-        c.iter()
-            .filter(|n| seen.insert(n.as_str()))
-            .filter_map(|n| list.iter().position(|l| l == n))
-            .collect()
-    });
-    Ok((list, selection))
+    Ok((list, chosen))
+}
+
+/// Positions of the chosen names among the system's numeric columns (String variables go to
+/// the file's text columns whatever is chosen).
+fn selection_of(chosen: &[String], columns: &[String]) -> Vec<usize> {
+    let mut seen = std::collections::HashSet::new();
+    chosen
+        .iter()
+        .filter(|n| seen.insert(n.as_str()))
+        .filter_map(|n| columns.iter().position(|c| c == n))
+        .collect()
 }
 
 /// Shows an indicatif bar once a run has taken more than a second, on a terminal only.
@@ -472,10 +476,15 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
             // The experiment is valid: files of an earlier run go before any is written.
             products::clear(dir, products::is_run_product)?;
             let path = dir.join(products::RESULTS_CSV);
-            let mut sink = match &selection {
-                Some(cols) => ResultSink::with_csv_selection(system.column_names(), &path, cols)?,
-                None => ResultSink::with_csv(system.column_names(), &path)?,
-            };
+            let selection = selection
+                .as_ref()
+                .map(|c| selection_of(c, system.column_names()));
+            let mut sink = ResultSink::with_csv_columns(
+                system.column_names(),
+                &path,
+                selection.as_deref(),
+                system.text_column_names(),
+            )?;
             if let Some(dt) = opts.output_interval {
                 sink.set_output_interval(t0, dt);
             }

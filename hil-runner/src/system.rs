@@ -376,6 +376,26 @@ impl Port {
     }
 }
 
+/// A String variable of a unit. Strings travel on a path of their own (they are neither
+/// numbers in a row nor Copy values on the stepping path): start values, connections between
+/// String variables, and text columns of the results file.
+#[derive(Debug, Clone)]
+struct TextPort {
+    unit: usize,
+    vr: u32,
+    variable: String,
+}
+
+/// A connection between String variables, with the latest value read and the one the
+/// inputs see (Jacobi publishes after every unit has stepped).
+#[derive(Debug, Clone)]
+struct TextLink {
+    from: TextPort,
+    to: TextPort,
+    read: Option<String>,
+    value: Option<String>,
+}
+
 /// Where an input's value comes from.
 #[derive(Debug, Clone, Copy)]
 enum Feed {
@@ -497,6 +517,13 @@ pub struct System {
     events: Vec<Event>,
     next_event: usize,
     loops: Vec<Vec<String>>,
+    text_starts: Vec<(TextPort, String)>,
+    text_links: Vec<TextLink>,
+    /// Recorded String variables (text columns of the results file) and their names.
+    text_columns: Vec<TextPort>,
+    text_column_names: Vec<String>,
+    /// The latest value of each text column.
+    text_values: Vec<String>,
 }
 
 /// The units in the order of their connections (a unit before those it feeds; the units of a
@@ -508,8 +535,12 @@ fn dependency_order(
     units: &[Box<dyn CoSimUnit>],
     links: &[Link],
     inputs: &[Vec<(Port, Feed)>],
+    text_links: &[TextLink],
 ) -> (Vec<usize>, Vec<Vec<String>>) {
     let mut by_unit = Graph::new(units.len());
+    for l in text_links.iter().filter(|l| l.from.unit != l.to.unit) {
+        by_unit.edge(l.from.unit, l.to.unit);
+    }
     let mut nodes: Vec<(usize, usize)> = Vec::new();
     let mut node = |port: &Port| -> Option<usize> {
         let unit = port.key.unit;
@@ -569,7 +600,7 @@ fn dependency_order(
         .into_iter()
         .map(|c| c.into_iter().map(name).collect())
         .collect();
-    let order = by_unit.components().into_iter().flatten().collect();
+    let order = by_unit.ordered_components().into_iter().flatten().collect();
     (order, loops)
 }
 
@@ -771,6 +802,29 @@ impl Resolver<'_> {
         })
     }
 
+    /// A String variable of the wanted causality.
+    fn text_port(&self, full: &str, want: Causality) -> Result<TextPort, String> {
+        let (unit, var) = self.var(full)?;
+        if var.ty != VarType::String {
+            return Err(format!(
+                "'{full}' is {:?}; a String connects only to a String",
+                var.ty
+            ));
+        }
+        if var.causality != want {
+            return Err(format!(
+                "'{full}' is {}, not {}",
+                causality_name(var.causality),
+                causality_name(want)
+            ));
+        }
+        Ok(TextPort {
+            unit,
+            vr: var.vr,
+            variable: var.name.clone(),
+        })
+    }
+
     fn port(&self, full: &str, want: Causality, role: &str) -> Result<Port, String> {
         let (unit, var) = self.var(full)?;
         if var.causality != want {
@@ -823,7 +877,42 @@ impl System {
         let mut inputs: Vec<Vec<(Port, Feed)>> = vec![Vec::new(); units.len()];
         let mut outputs: Vec<Vec<usize>> = vec![Vec::new(); units.len()];
         let mut links = Vec::new();
+        let mut text_links = Vec::new();
         for (from, to) in &connections {
+            let is_text = |n: &str| r.var(n).is_ok_and(|(_, v)| v.ty == VarType::String);
+            if is_text(from) || is_text(to) {
+                match (
+                    r.text_port(from, Causality::Output),
+                    r.text_port(to, Causality::Input),
+                ) {
+                    (Ok(a), Ok(b)) => {
+                        if let Some(l) = text_links
+                            .iter()
+                            .find(|l: &&TextLink| (l.to.unit, l.to.vr) == (b.unit, b.vr))
+                        {
+                            problems.push(format!(
+                                "input '{to}' has 2 drivers: {}.{}, {from}",
+                                r.units[l.from.unit].instance_name(),
+                                l.from.variable
+                            ));
+                            continue;
+                        }
+                        text_links.push(TextLink {
+                            from: a,
+                            to: b,
+                            read: None,
+                            value: None,
+                        });
+                    }
+                    (a, b) => problems.extend(
+                        a.err()
+                            .into_iter()
+                            .chain(b.err())
+                            .map(|e| format!("connection {from} -> {to}: {e}")),
+                    ),
+                }
+                continue;
+            }
             let src = r.port(from, Causality::Output, "the start of a connection");
             let dst = r.port(to, Causality::Input, "the end of a connection");
             match (src, dst) {
@@ -900,8 +989,23 @@ impl System {
 
         // Start values: last one per variable wins.
         let mut starts: Vec<(Port, Value)> = Vec::new();
+        let mut text_starts: Vec<(TextPort, String)> = Vec::new();
         for (full, v) in &start_values {
             match r.var(full) {
+                Ok((unit, var)) if var.ty == VarType::String && settable(var) => match v {
+                    StartValue::Text(t) => {
+                        text_starts.retain(|(p, _)| (p.unit, p.vr) != (unit, var.vr));
+                        let port = TextPort {
+                            unit,
+                            vr: var.vr,
+                            variable: var.name.clone(),
+                        };
+                        text_starts.push((port, t.clone()));
+                    }
+                    other => problems.push(format!(
+                        "'{full}' is a String; {other} is not text (quote it in a config)"
+                    )),
+                },
                 Ok((_, var)) if !settable(var) => problems.push(format!(
                     "cannot set '{full}': it is {}{}",
                     causality_name(var.causality),
@@ -935,9 +1039,19 @@ impl System {
                 if key.is_some_and(|k| drivers.contains_key(&k)) {
                     continue;
                 }
+                if var.ty == VarType::String
+                    && text_links
+                        .iter()
+                        .any(|l| (l.to.unit, l.to.vr) == (u, var.vr))
+                {
+                    continue;
+                }
+                let user_text = text_starts
+                    .iter()
+                    .any(|(p, _)| (p.unit, p.vr) == (u, var.vr) && var.ty == VarType::String);
                 let user_start = starts.iter().any(|(p, _)| Some(p.key) == key);
                 let full = format!("{}.{}", unit.instance_name(), var.name);
-                if user_start || var.start.is_some() {
+                if user_start || user_text || var.start.is_some() {
                     log::info!("input '{full}' is not connected; it keeps its start value");
                 } else {
                     problems.push(format!("input '{full}' has no driver and no start value"));
@@ -945,7 +1059,7 @@ impl System {
             }
         }
 
-        let (unit_order, loops) = dependency_order(&units, &links, &inputs);
+        let (unit_order, loops) = dependency_order(&units, &links, &inputs, &text_links);
         let mut seq = Vec::new();
         for name in &sequence {
             match r.index.get(name) {
@@ -968,6 +1082,7 @@ impl System {
             link.slot = readouts[link.from.key.unit].slot(&link.from);
         }
         let mut columns = Vec::new();
+        let (mut text_columns, mut text_column_names) = (Vec::new(), Vec::new());
         for name in &record {
             // A unit's variable first: a source named after the input it drives (an input
             // file's column) is recorded as the unit sees it, as FMPy records it.
@@ -983,7 +1098,14 @@ impl System {
                     Some(port) => {
                         columns.push(Column::Probe(unit, readouts[unit].slot(&port)));
                     }
-                    None => problems.push(format!("cannot record String variable '{name}'")),
+                    None => {
+                        text_columns.push(TextPort {
+                            unit,
+                            vr: var.vr,
+                            variable: var.name.clone(),
+                        });
+                        text_column_names.push(name.clone());
+                    }
                 },
                 Err(_) if !name.contains('.') => {
                     problems.push(format!("cannot record '{name}': no source of that name"))
@@ -1044,13 +1166,64 @@ impl System {
             starts,
             row_buf: Vec::with_capacity(columns.len() + 1),
             columns,
-            column_names: record,
+            column_names: record
+                .into_iter()
+                .filter(|n| !text_column_names.contains(n))
+                .collect(),
             tolerance,
             watch: None,
             events: timed,
             next_event: 0,
             loops,
+            text_starts,
+            text_links,
+            text_values: vec![String::new(); text_columns.len()],
+            text_columns,
+            text_column_names,
         })
+    }
+
+    /// Sets unit `u`'s String inputs from the links that drive them.
+    fn feed_texts(&mut self, u: usize, t: f64) -> Result<(), RunError> {
+        let (links, unit) = (&self.text_links, &mut self.units[u]);
+        for l in links.iter().filter(|l| l.to.unit == u) {
+            if let Some(v) = &l.value {
+                unit.set_string(&[l.to.vr], &[v.as_str()])
+                    .map_err(|e| Self::at(e, t))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Reads unit `u`'s String outputs that links carry and that are recorded.
+    fn read_texts(&mut self, u: usize, t: f64) -> Result<(), RunError> {
+        let unit = &mut self.units[u];
+        let mut one = [String::new()];
+        for l in self.text_links.iter_mut().filter(|l| l.from.unit == u) {
+            unit.get_string(&[l.from.vr], &mut one)
+                .map_err(|e| Self::at(e, t))?;
+            l.read = Some(std::mem::take(&mut one[0]));
+        }
+        for (k, c) in self.text_columns.iter().enumerate() {
+            if c.unit == u {
+                unit.get_string(&[c.vr], &mut one)
+                    .map_err(|e| Self::at(e, t))?;
+                self.text_values[k] = std::mem::take(&mut one[0]);
+            }
+        }
+        Ok(())
+    }
+
+    /// Makes unit `u`'s freshly read Strings what the inputs they drive see.
+    fn publish_texts(&mut self, u: usize) {
+        for l in self.text_links.iter_mut().filter(|l| l.from.unit == u) {
+            l.value.clone_from(&l.read);
+        }
+    }
+
+    /// The recorded String variables: text columns of the results file, after the numbers.
+    pub fn text_column_names(&self) -> &[String] {
+        &self.text_column_names
     }
 
     /// The algebraic loops among the connections (see [`dependency_order`]), each as the
@@ -1261,6 +1434,9 @@ impl System {
                 Column::Probe(u, slot) => self.readouts[u].value(slot).as_f64(),
             });
         }
+        if !self.text_values.is_empty() {
+            sink.texts.clone_from(&self.text_values);
+        }
         sink.record(&self.row_buf)?;
         Ok(())
     }
@@ -1282,6 +1458,11 @@ impl System {
             }
             .map_err(|e| Self::at(e, t0))?;
         }
+        for (port, text) in &self.text_starts {
+            self.units[port.unit]
+                .set_string(&[port.vr], &[text.as_str()])
+                .map_err(|e| Self::at(e, t0))?;
+        }
         for u in 0..self.units.len() {
             self.enter(u, 3, t0);
             self.units[u]
@@ -1297,6 +1478,11 @@ impl System {
                 let u = self.sequence[k];
                 self.enter(u, 3, t0);
                 self.feed(u, t0)?;
+                self.feed_texts(u, t0)?;
+                if !self.text_links.is_empty() {
+                    self.read_texts(u, t0)?;
+                    self.publish_texts(u);
+                }
                 for (l, v) in self.outputs_of(u, t0)? {
                     // The first value a link receives is no change; a different one is.
                     if self.links[l].value.is_some_and(|old| old != v) {
@@ -1327,7 +1513,9 @@ impl System {
             let u = self.sequence[k];
             self.enter(u, 3, t0);
             self.read_unit(u, t0)?;
+            self.read_texts(u, t0)?;
             self.publish(u);
+            self.publish_texts(u);
         }
         self.leave();
         Ok(())
@@ -1345,6 +1533,7 @@ impl System {
             let u = self.sequence[k];
             self.enter(u, 0, t);
             self.feed(u, t)?;
+            self.feed_texts(u, t)?;
             self.enter(u, 1, t);
             let end = self.units[u].do_step(t, h).map_err(|e| Self::at(e, t))?;
             if let StepEnd::Terminated { time } = end {
@@ -1355,14 +1544,17 @@ impl System {
                 .map_or(t_next, |(_, time)| time);
             self.enter(u, 2, read_at);
             self.read_unit(u, read_at)?;
+            self.read_texts(u, read_at)?;
             self.leave();
             if self.order == Order::GaussSeidel {
                 self.publish(u);
+                self.publish_texts(u);
             }
         }
         if self.order == Order::Jacobi {
             for k in 0..self.sequence.len() {
                 self.publish(self.sequence[k]);
+                self.publish_texts(self.sequence[k]);
             }
         }
         Ok(stop)

@@ -365,3 +365,81 @@ values = [0, 3]
         }
     });
 }
+
+#[test]
+fn string_variables_take_start_values_travel_on_connections_and_are_recorded() {
+    with_probe(Build::Full, |probe| {
+        for (order, b_row1) in [("gauss-seidel", "probe:left:"), ("jacobi", "probe:")] {
+            let dir = scratch(&format!("strings-{order}"));
+            let fmu = probe_archive(&dir, probe);
+            // tag_out = "label:tag_in" after each step; a's tag_out drives b's tag_in.
+            let (out, out_dir) = run_simulate(
+                &dir,
+                &format!(
+                    r#"
+stop_time = 0.03
+step = 0.01
+order = "{order}"
+record = ["a.x", "a.tag_out", "b.tag_out"]
+[fmus.a]
+path = "{0}"
+[fmus.b]
+path = "{0}"
+[start]
+"a.label" = "left"
+"a.level" = -1.0
+[[connections]]
+from = "a.tag_out"
+to = "b.tag_in"
+"#,
+                    fmu.display()
+                ),
+            );
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            let csv = std::fs::read_to_string(out_dir.join("results.csv")).unwrap();
+            let lines: Vec<&str> = csv.lines().collect();
+            assert_eq!(
+                lines[0], r#""time","a.x","a.tag_out","b.tag_out""#,
+                "{order}"
+            );
+            let texts: Vec<Vec<&str>> = lines[1..]
+                .iter()
+                .map(|l| l.splitn(3, ',').nth(2).unwrap().split(',').collect())
+                .collect();
+            assert_eq!(texts[0], [r#""""#, r#""""#], "{order}: nothing stepped yet");
+            assert_eq!(
+                texts[1],
+                [r#""left:""#, &format!("\"{b_row1}\"")[..]],
+                "{order}"
+            );
+            assert_eq!(texts[3], [r#""left:""#, r#""probe:left:""#], "{order}");
+        }
+        // A String meets only a String, and takes text.
+        let dir = scratch("strings-bad");
+        let fmu = probe_archive(&dir, probe);
+        let (out, _) = run_simulate(
+            &dir,
+            &format!(
+                "stop_time = 0.1\n[fmus.a]\npath = \"{0}\"\n[fmus.b]\npath = \"{0}\"\n\
+                 [start]\n\"a.label\" = 3\n[[connections]]\nfrom = \"a.tag_out\"\nto = \"b.u\"\n",
+                fmu.display()
+            ),
+        );
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(
+            err.contains("'a.label' is a String; 3 is not text"),
+            "{err}"
+        );
+        assert!(
+            err.contains(
+                "connection a.tag_out -> b.u: 'b.u' is Real; a String connects only to a String"
+            ),
+            "{err}"
+        );
+    });
+}
