@@ -1,14 +1,12 @@
-//! The built-in CE 150 loop: the plant and controller FMUs wired as in the paper, the
-//! paper scenario as sources, the recorded columns, and the `compare` variations
-//! (controller modes, the paper's gains, plant-parameter mismatch).
+//! The built-in CE 150 loop, as data: the paper's experiment (`examples/paper.toml`: the
+//! FMUs wired as in the paper, the scenario as signals, the recorded columns, the controller
+//! modes) and the paper's gains (`examples/preset-paper.toml`), both built into the program,
+//! plus the plant-parameter mismatch of `compare`.
 //!
 //! Column names are `instance.variable` (`plant.psi`, `controller.u1`); the master's
 //! sources keep their plain names (`psi_ref`, `d_psi`).
 
-use crate::config::{
-    AxisEntry, Config, ConnectionEntry, FmuEntry, InterfaceKind, MotorEntry, SignalEntry,
-};
-use crate::scenario;
+use crate::config::{Config, FmuEntry, InterfaceKind};
 use std::path::{Path, PathBuf};
 
 /// File of the plant FMU that `cargo xtask fmus` packs into `dist/`.
@@ -34,150 +32,47 @@ pub fn default_fmu(file: &str) -> PathBuf {
         .map_or(here.clone(), |repo| repo.join("dist").join(file))
 }
 
-/// The controller parameter that selects the mode.
-pub const MODE_VARIABLE: &str = "controller.mode";
-
-/// Controller modes of the `mode` parameter, in `compare` order.
-pub const MODES: [(&str, i64); 3] = [("dob", 1), ("pd", 2), ("pid", 3)];
-
-/// The paper's pure law (`ControllerParams::paper()`: the published k, k1, l1, l2 per axis —
-/// elevation 4, 6, 0.6, 1.7; azimuth 5, 20, 1.2, 1.7 — and every remedy of the default tuning
-/// off), as the controller parameters that differ from the FMU's defaults.
-pub fn paper_preset() -> Vec<(&'static str, f64)> {
-    use dob_control::ControllerParams;
-    let default = ControllerParams::default().named_values();
-    ControllerParams::paper()
-        .named_values()
-        .into_iter()
-        .zip(default)
-        .filter(|((_, p), (_, d))| p != d)
-        .map(|(p, _)| p)
-        .collect()
-}
+/// The paper's experiment, as shipped in `examples/paper.toml`.
+pub const PAPER_TOML: &str = include_str!("../../examples/paper.toml");
+/// The paper's pure control law (`--preset paper`), as shipped in `examples/preset-paper.toml`.
+pub const PAPER_PRESET_TOML: &str = include_str!("../../examples/preset-paper.toml");
 
 /// Plant parameters scaled by `--mismatch` so the controller's nominal model is wrong.
 pub const MISMATCH_PARAMS: [&str; 7] = [
     "a_psi", "a_phi", "tau_g", "B_psi", "B_phi", "C_psi", "C_phi",
 ];
 
-/// Recorded columns after `time`; the built-in loop drops (with a warning) those an FMU lacks.
-pub const RECORD: [&str; 20] = [
-    "psi_ref",
-    "phi_ref",
-    "d_psi",
-    "d_phi",
-    "plant.psi",
-    "plant.phi",
-    "plant.psi_dot",
-    "plant.phi_dot",
-    "plant.omega1",
-    "plant.omega2",
-    "controller.u1",
-    "controller.u2",
-    "controller.tau_psi",
-    "controller.tau_phi",
-    "controller.tau_dis_hat_psi",
-    "controller.tau_dis_hat_phi",
-    "controller.e_psi",
-    "controller.e_phi",
-    "controller.y_ref_psi",
-    "controller.y_ref_phi",
-];
-
-/// The label of a controller mode value.
-pub fn mode_label(mode: i64) -> Option<&'static str> {
-    MODES.iter().find(|(_, v)| *v == mode).map(|(n, _)| *n)
-}
-
-/// The built-in experiment: CE 150 loop on the paper scenario.
+/// The built-in experiment: the paper's (`examples/paper.toml`) with these FMUs; the plant
+/// through `interface`. Columns the FMUs lack are dropped with a warning.
 pub fn paper_config(plant: &Path, controller: &Path, interface: InterfaceKind) -> Config {
-    let sc = scenario::paper();
-    let mut fmus = std::collections::BTreeMap::new();
-    fmus.insert(
+    let mut cfg = Config::from_toml(PAPER_TOML, "examples/paper.toml")
+        .expect("the built-in experiment is valid (tested)");
+    cfg.fmus.insert(
         "plant".to_string(),
         FmuEntry {
             path: plant.to_path_buf(),
             interface,
         },
     );
-    fmus.insert(
+    cfg.fmus.insert(
         "controller".to_string(),
         FmuEntry {
             path: controller.to_path_buf(),
             interface: InterfaceKind::Cs,
         },
     );
-    let conn = |from: &str, to: &str| ConnectionEntry {
-        from: from.into(),
-        to: to.into(),
-    };
-    Config {
-        scenario: sc.name.clone(),
-        mode: None,
-        stop_time: Some(sc.stop_time),
-        step: Some(sc.step),
-        start_time: Some(0.0),
-        tolerance: None,
-        order: "gauss-seidel".into(),
-        sequence: vec!["controller".into(), "plant".into()],
-        fmus,
-        connections: vec![
-            conn("controller.u1", "plant.u1"),
-            conn("controller.u2", "plant.u2"),
-            conn("plant.psi", "controller.psi"),
-            conn("plant.phi", "controller.phi"),
-        ],
-        start: Default::default(),
-        scale: Default::default(),
-        signals: sc
-            .sources
-            .iter()
-            .map(|s| SignalEntry {
-                name: s.name.clone(),
-                to: s.targets.clone(),
-                times: s.signal.times().to_vec(),
-                values: s.signal.values().to_vec(),
-                unit: None,
-                interpolation: Default::default(),
-            })
-            .collect(),
-        record: Some(RECORD.iter().map(|s| s.to_string()).collect()),
-        record_optional: true,
-        events: Vec::new(),
-        axes: vec![
-            AxisEntry {
-                name: "psi".into(),
-                output: "plant.psi".into(),
-                reference: "psi_ref".into(),
-                unit: Some("rad".into()),
-                min_segment_s: None,
-            },
-            AxisEntry {
-                name: "phi".into(),
-                output: "plant.phi".into(),
-                reference: "phi_ref".into(),
-                unit: Some("rad".into()),
-                min_segment_s: None,
-            },
-        ],
-        motors: vec![
-            MotorEntry {
-                name: "u1".into(),
-                signal: "controller.u1".into(),
-            },
-            MotorEntry {
-                name: "u2".into(),
-                signal: "controller.u2".into(),
-            },
-        ],
-    }
+    cfg.record_optional = true;
+    cfg
 }
 
-/// Sets the controller to the paper's pure law.
+/// Sets the controller to the paper's pure law (`examples/preset-paper.toml`).
 pub fn apply_paper_preset(cfg: &mut Config) {
-    for (name, v) in paper_preset() {
-        cfg.start
-            .insert(format!("controller.{name}"), toml::Value::Float(v));
+    let preset: toml::Table =
+        toml::from_str(PAPER_PRESET_TOML).expect("the built-in preset is valid (tested)");
+    if let Some(toml::Value::Table(start)) = preset.get("start") {
+        for (name, v) in start {
+            cfg.start.insert(name.clone(), v.clone());
+        }
     }
 }
 
@@ -186,13 +81,6 @@ pub fn apply_mismatch(cfg: &mut Config, fraction: f64) {
     for name in MISMATCH_PARAMS {
         cfg.scale.insert(format!("plant.{name}"), 1.0 + fraction);
     }
-}
-
-/// Selects a controller mode.
-pub fn set_mode(cfg: &mut Config, label: &str, value: i64) {
-    cfg.start
-        .insert(MODE_VARIABLE.into(), toml::Value::Integer(value));
-    cfg.mode = Some(label.into());
 }
 
 #[cfg(test)]
@@ -205,6 +93,7 @@ mod tests {
         let c = paper_config(Path::new("p.fmu"), Path::new("c.fmu"), InterfaceKind::Me);
         assert_eq!(c.fmus["plant"].interface, InterfaceKind::Me);
         assert_eq!(c.fmus["controller"].interface, InterfaceKind::Cs);
+        assert_eq!(c.fmus["plant"].path, Path::new("p.fmu"));
         let pairs: Vec<(&str, &str)> = c
             .connections
             .iter()
@@ -219,27 +108,64 @@ mod tests {
             assert!(pairs.contains(&want), "missing {want:?}");
         }
         assert_eq!(c.sequence[0], "controller", "controller first");
-        let src = c.sources().unwrap();
-        let psi = src.iter().find(|s| s.name == "psi_ref").unwrap();
-        assert_eq!(psi.targets, vec!["controller.psi_ref"]);
-        assert!((psi.signal.value(20.0) - 10f64.to_radians()).abs() < 1e-15);
         assert_eq!((c.stop_time, c.step), (Some(60.0), Some(0.001)));
+        assert!(c.is_built_in());
+    }
+
+    #[test]
+    fn the_shipped_experiment_is_the_papers_scenario() {
+        // The file's signals, read through its units, against the scenario written in code.
+        let c = paper_config(Path::new("p"), Path::new("c"), InterfaceKind::Cs);
+        let shipped = c.sources().unwrap();
+        let paper = crate::scenario::paper();
+        assert_eq!(shipped.len(), paper.sources.len());
+        for (a, b) in shipped.iter().zip(&paper.sources) {
+            assert_eq!((&a.name, &a.targets), (&b.name, &b.targets));
+            assert_eq!(a.signal.times(), b.signal.times(), "{}", a.name);
+            assert_eq!(a.signal.values(), b.signal.values(), "{}", a.name);
+        }
+        assert_eq!(
+            (c.stop_time, c.step),
+            (Some(paper.stop_time), Some(paper.step))
+        );
+    }
+
+    #[test]
+    fn the_shipped_preset_is_the_controllers_paper_law() {
+        use dob_control::ControllerParams;
+        // Every parameter in which ControllerParams::paper() differs from the defaults, with
+        // its value, and nothing else.
+        let default = ControllerParams::default().named_values();
+        let want: Vec<(String, StartValue)> = ControllerParams::paper()
+            .named_values()
+            .into_iter()
+            .zip(default)
+            .filter(|((_, p), (_, d))| p != d)
+            .map(|((n, p), _)| (format!("controller.{n}"), StartValue::Real(p)))
+            .collect();
+        let mut c = paper_config(Path::new("p"), Path::new("c"), InterfaceKind::Cs);
+        apply_paper_preset(&mut c);
+        let mut got = c.start_values().unwrap();
+        let mut want = want;
+        got.sort_by(|a, b| a.0.cmp(&b.0));
+        want.sort_by(|a, b| a.0.cmp(&b.0));
+        assert_eq!(got, want);
     }
 
     #[test]
     fn compare_variations() {
         let mut c = paper_config(Path::new("p"), Path::new("c"), InterfaceKind::Cs);
-        apply_paper_preset(&mut c);
         apply_mismatch(&mut c, 0.3);
-        set_mode(&mut c, "pd", 2);
+        let pd = c.modes[1].clone();
+        c.select_mode(&pd).unwrap();
         let starts = c.start_values().unwrap();
-        assert!(starts.contains(&("controller.k1_phi".into(), StartValue::Real(20.0))));
-        assert!(starts.contains(&("controller.l1_psi".into(), StartValue::Real(0.6))));
         assert!(starts.contains(&("controller.mode".into(), StartValue::Integer(2))));
         assert_eq!(c.scale.len(), 7);
         assert!((c.scale["plant.tau_g"] - 1.3).abs() < 1e-15);
         assert_eq!(c.mode.as_deref(), Some("pd"));
-        assert_eq!(mode_label(3), Some("pid"));
-        assert_eq!(mode_label(9), None);
+        let labels: Vec<&str> = c.modes.iter().map(|m| m.label.as_str()).collect();
+        assert_eq!(labels, ["dob", "pd", "pid"]);
+        assert_eq!(c.mode_label(3), Some("pid"));
+        assert_eq!(c.mode_label(9), None);
     }
 }

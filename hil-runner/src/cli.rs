@@ -423,10 +423,22 @@ fn exit_code(m: &RunMetrics) -> i32 {
 /// `compare`; returns the exit status.
 pub fn compare(args: &CompareArgs) -> Result<i32> {
     let (base, opts) = experiment(&args.exp)?;
-    if let Some((name, value)) = opts.sets.iter().find(|(n, _)| n == ce150::MODE_VARIABLE) {
+    let Some(variable) = base
+        .mode_variable
+        .as_deref()
+        .filter(|_| !base.modes.is_empty())
+    else {
         bail!(
-            "--set {name}={value}: compare runs every controller mode itself (dob, pd, pid); \
-             drop the --set, or run one mode with `simulate --set {name}={value}`"
+            "compare runs the experiment's modes, and it declares none: give a mode_variable \
+             and [[modes]] (label, value) in the experiment file"
+        );
+    };
+    let labels: Vec<&str> = base.modes.iter().map(|m| m.label.as_str()).collect();
+    if let Some((name, value)) = opts.sets.iter().find(|(n, _)| n == variable) {
+        bail!(
+            "--set {name}={value}: compare runs every controller mode itself ({}); \
+             drop the --set, or run one mode with `simulate --set {name}={value}`",
+            labels.join(", ")
         );
     }
     let mut loader = FmuLoader {
@@ -435,9 +447,10 @@ pub fn compare(args: &CompareArgs) -> Result<i32> {
         isolate: args.exp.isolate,
     };
     let mut results = Vec::new();
-    for (label, value) in ce150::MODES {
+    for mode in &base.modes {
+        let label = mode.label.as_str();
         let mut cfg = base.clone();
-        ce150::set_mode(&mut cfg, label, value);
+        cfg.select_mode(mode).map_err(anyhow::Error::msg)?;
         let mut o = opts.clone();
         o.out_dir = Some(args.exp.out.join(label));
         o.plots = false;

@@ -19,6 +19,11 @@
 //! from = "controller.u1"
 //! to = "plant.u1"
 //!
+//! mode_variable = "controller.mode"   # the parameter `compare` varies, and its values
+//! [[modes]]
+//! label = "dob"
+//! value = 1
+//!
 //! [start]                             # start values and parameters
 //! "controller.mode" = 2
 //! [scale]                             # start = factor × (given or model-description start)
@@ -153,15 +158,28 @@ pub struct MotorEntry {
     pub signal: String,
 }
 
+/// One labelled value of the experiment's mode variable (`compare` runs each).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModeEntry {
+    pub label: String,
+    pub value: i64,
+}
+
 /// A whole experiment.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Config {
     #[serde(default = "default_scenario")]
     pub scenario: String,
-    /// Label for metrics.json; derived from `controller.mode` when absent.
+    /// Label for metrics.json; derived from the mode variable's value when absent.
     #[serde(default)]
     pub mode: Option<String>,
+    /// The parameter that selects a mode (`controller.mode`), and its labelled values.
+    #[serde(default)]
+    pub mode_variable: Option<String>,
+    #[serde(default)]
+    pub modes: Vec<ModeEntry>,
     #[serde(default)]
     pub stop_time: Option<f64>,
     #[serde(default)]
@@ -304,6 +322,20 @@ impl Config {
             }
             self.signal_of(s)?;
         }
+        if !self.modes.is_empty() && self.mode_variable.is_none() {
+            return Err("[[modes]] need a mode_variable (the parameter that selects them)".into());
+        }
+        for (i, m) in self.modes.iter().enumerate() {
+            if self.modes[..i]
+                .iter()
+                .any(|o| o.label == m.label || o.value == m.value)
+            {
+                return Err(format!(
+                    "two modes share the label or value of '{}'",
+                    m.label
+                ));
+            }
+        }
         for e in &self.events {
             if !e.at.is_finite() {
                 return Err(format!("event time must be finite, got {}", e.at));
@@ -386,6 +418,26 @@ impl Config {
         }
         out.sort_by(|a, b| a.at.total_cmp(&b.at));
         Ok(out)
+    }
+
+    /// The label of a value of the mode variable.
+    pub fn mode_label(&self, value: i64) -> Option<&str> {
+        self.modes
+            .iter()
+            .find(|m| m.value == value)
+            .map(|m| m.label.as_str())
+    }
+
+    /// Selects a mode by its label, for the runs of `compare`.
+    pub fn select_mode(&mut self, mode: &ModeEntry) -> Result<(), String> {
+        let variable = self
+            .mode_variable
+            .clone()
+            .ok_or("the experiment names no mode_variable")?;
+        self.start
+            .insert(variable, toml::Value::Integer(mode.value));
+        self.mode = Some(mode.label.clone());
+        Ok(())
     }
 
     /// Whether this is the built-in CE 150 loop (whose figures are the paper's), not an

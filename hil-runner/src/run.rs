@@ -4,7 +4,6 @@
 //! Units come from a [`UnitLoader`], so the pipeline is the same for FMUs, test units
 //! and, later, hardware adapters.
 
-use crate::ce150;
 use crate::config::{Config, FmuEntry};
 use crate::figures;
 use crate::fmi::CoSimUnit;
@@ -128,31 +127,30 @@ pub fn start_values(
     Ok(starts)
 }
 
-/// The mode label of metrics.json: the config's `mode`, else the label of the effective
-/// `controller.mode`, else "custom". A config label naming one mode while `controller.mode`
+/// The mode label of metrics.json: the config's `mode`, else the label of the effective value
+/// of its `mode_variable`, else "custom". A config label naming one mode while the variable
 /// selects another is refused: the rows of a comparison would be mislabelled.
 fn mode_label(
     cfg: &Config,
     starts: &[(String, StartValue)],
     units: &[Box<dyn CoSimUnit>],
 ) -> Result<String> {
+    let variable = cfg.mode_variable.as_deref().unwrap_or_default();
     let given = starts
         .iter()
         .rev()
-        .find(|(n, _)| n == ce150::MODE_VARIABLE)
+        .find(|(n, _)| n == variable)
         .and_then(|(_, v)| numeric(v));
-    let xml = || {
-        find_var(units, ce150::MODE_VARIABLE)
-            .and_then(|v| v.start.as_deref()?.trim().parse::<f64>().ok())
-    };
+    let xml =
+        || find_var(units, variable).and_then(|v| v.start.as_deref()?.trim().parse::<f64>().ok());
     let value = given.or_else(xml);
-    let effective = value.and_then(|m| ce150::mode_label(m as i64));
+    let effective = value.and_then(|m| cfg.mode_label(m as i64));
     match (&cfg.mode, effective) {
         (Some(label), Some(actual))
-            if ce150::MODES.iter().any(|(l, _)| l == label) && label != actual =>
+            if cfg.modes.iter().any(|m| &m.label == label) && label != actual =>
         {
             bail!(
-                "the experiment is labelled mode '{label}' but controller.mode = {} selects '{actual}'",
+                "the experiment is labelled mode '{label}' but {variable} = {} selects '{actual}'",
                 value.unwrap_or_default()
             )
         }
@@ -759,6 +757,7 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<PathBuf
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ce150;
     use crate::config::InterfaceKind;
     use crate::testing::{fake_controller, fake_plant};
 
@@ -803,6 +802,7 @@ mod tests {
         for s in &mut c.signals {
             if s.name.ends_with("_ref") {
                 s.times = vec![0.0, 2.0];
+                s.unit = None; // the values below are in rad
                 s.values = if s.name == "psi_ref" {
                     vec![-0.5, 0.0]
                 } else {
@@ -919,7 +919,7 @@ mod tests {
         let mut cfg = config();
         // The mode parameter alone (no label in the config): the label comes from its value.
         cfg.start
-            .insert(ce150::MODE_VARIABLE.into(), toml::Value::Integer(2));
+            .insert("controller.mode".into(), toml::Value::Integer(2));
         assert_eq!(cfg.mode, None);
         cfg.scale.insert("plant.tau_g".into(), 1.3);
         cfg.scale.insert("controller.k".into(), 2.0);
@@ -951,7 +951,7 @@ mod tests {
         // tau_g from the model description start 0.071; k from --set 4 (which wins over the file), doubled.
         assert_eq!(last("plant.tau_g"), Some(StartValue::Real(0.071 * 1.3)));
         assert_eq!(last("controller.k"), Some(StartValue::Real(8.0)));
-        assert_eq!(last(ce150::MODE_VARIABLE), Some(StartValue::Integer(2)));
+        assert_eq!(last("controller.mode"), Some(StartValue::Integer(2)));
         let out = run(&cfg, &mut loader, &opts).unwrap();
         assert_eq!(out.metrics.mode, "pd");
         assert_eq!(out.metrics.stop_time, 1.0);
@@ -963,12 +963,12 @@ mod tests {
     #[test]
     fn a_mode_label_contradicting_the_mode_parameter_is_refused() {
         let mut cfg = config();
-        ce150::set_mode(&mut cfg, "dob", 1);
+        cfg.select_mode(&cfg.modes[0].clone()).unwrap();
         let mut loader = FakeLoader {
             fail_plant_at: None,
         };
         let opts = |mode: i64| RunOptions {
-            sets: vec![(ce150::MODE_VARIABLE.into(), StartValue::Integer(mode))],
+            sets: vec![("controller.mode".into(), StartValue::Integer(mode))],
             stop: Some(0.01),
             ..Default::default()
         };

@@ -1008,3 +1008,35 @@ fn the_paper_loop_exported_as_ssp_runs_back_identically() {
         psi[0]
     );
 }
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn the_shipped_paper_experiment_file_is_the_built_in_run() {
+    require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/paper.toml");
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    for (extra, out_dir) in [(vec![], &a), (vec!["--config", file.to_str().unwrap()], &b)] {
+        let o = hil(&[
+            &[
+                "simulate",
+                "--stop",
+                "2",
+                "--no-plot",
+                "--out",
+                out_dir.to_str().unwrap(),
+            ][..],
+            &extra[..],
+        ]
+        .concat());
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    }
+    assert_eq!(
+        std::fs::read_to_string(a.join("results.csv")).unwrap(),
+        std::fs::read_to_string(b.join("results.csv")).unwrap()
+    );
+    assert_eq!(
+        json(&a.join("metrics.json"))["axes"],
+        json(&b.join("metrics.json"))["axes"]
+    );
+}

@@ -366,6 +366,8 @@ impl Reader<'_> {
                 .unwrap_or("ssp")
                 .to_string(),
             mode: None,
+            mode_variable: None,
+            modes: Vec::new(),
             stop_time,
             step,
             start_time,

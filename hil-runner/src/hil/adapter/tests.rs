@@ -341,6 +341,7 @@ fn the_master_runs_the_controller_against_the_adapter_unchanged() {
     for s in &mut cfg.signals {
         if s.name.ends_with("_ref") {
             s.times = vec![0.0, 2.0];
+            s.unit = None; // the values below are in rad
             s.values = if s.name == "psi_ref" {
                 vec![-0.5, 0.0]
             } else {
