@@ -239,6 +239,9 @@ impl CsvWriter {
     }
 }
 
+/// A callback that sees each recorded row.
+type RowObserver = Box<dyn FnMut(&[f64])>;
+
 /// Where the master sends each recorded row: memory, and a CSV file when one is open.
 pub struct ResultSink {
     /// Every row, or with [`ResultSink::keep_envelope`] the envelope's rows.
@@ -259,6 +262,8 @@ pub struct ResultSink {
     unwritten: Option<(Vec<f64>, Vec<String>)>,
     /// The current values of the file's text columns, set before each row.
     pub texts: Vec<String>,
+    /// Sees every row as it is recorded (`time` first), e.g. to stream or check results.
+    observer: Option<RowObserver>,
 }
 
 /// Which rows the CSV file takes: the first at or after each t0 + k·dt.
@@ -298,7 +303,13 @@ impl ResultSink {
             interval: None,
             unwritten: None,
             texts: Vec::new(),
+            observer: None,
         }
+    }
+
+    /// Calls `f` with every row as it is recorded (`time` first, then the columns).
+    pub fn observe(&mut self, f: impl FnMut(&[f64]) + 'static) {
+        self.observer = Some(Box::new(f));
     }
 
     /// Memory and `path`.
@@ -392,6 +403,9 @@ impl ResultSink {
         }
         if let Some(m) = &mut self.metrics {
             m.add(row);
+        }
+        if let Some(f) = &mut self.observer {
+            f(row);
         }
         if self.csv.is_none() {
             return Ok(());

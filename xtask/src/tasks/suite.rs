@@ -73,6 +73,14 @@ pub fn run(root: &Path, scope: Scope) -> Result<()> {
             tests_step(&mut cmd, Runner::CargoTest, &mut std::io::stdout())
         });
     }
+    if scope != Scope::PyOnly && packed {
+        // The library's runnable example: it must build and run against the packed FMUs.
+        timed(&mut outcomes, "example embed", || {
+            let mut cmd = process::cargo(root);
+            cmd.args(["run", "--quiet", "-p", "hil-runner", "--example", "embed"]);
+            process::run(&mut cmd).map(|_| None)
+        });
+    }
     if python && packed {
         timed(&mut outcomes, "pytest tests", || {
             let mut cmd = Command::new(root.join(".venv/bin/python"));
