@@ -23,6 +23,11 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+/// The unit crate's variable information, under the name the modules here use.
+pub(crate) use cosim_unit::model_info;
+/// The unit crate's trait, under the name the modules here use.
+pub(crate) use cosim_unit::unit;
+
 mod cs;
 mod error;
 mod fmu;
@@ -31,10 +36,9 @@ mod library;
 mod logger;
 mod me;
 mod model_description;
-mod model_info;
 mod python;
-mod unit;
 
+pub use cosim_unit;
 pub use error::{FmuError, ImportError, Status};
 pub use fmu::{Fmu, extractions, unpack_archive};
 pub use model_info::{

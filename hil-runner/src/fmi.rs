@@ -1,8 +1,9 @@
-//! The import types the master is written against, from `fmi-import`; the rest of the
-//! crate names `crate::fmi::…` only, so the import layer is swapped in one place.
+//! The types the master is written against: the unit trait and variable information from
+//! `cosim-unit` (what the master steps), and the FMU importer from `fmi-import` (one kind of
+//! unit). The rest of the crate names `crate::fmi::…` only, so either is swapped in one place.
 
-pub use fmi_import::{
-    Causality, CoSimUnit, DefaultExperiment, Fmu, FmuError, ImportError, Initial, Interface,
-    ModelInfo, OutputDependencies, Status, StepEnd, UnitOptions, VarInfo, VarType, Variability,
-    extractions,
+pub use cosim_unit::{
+    Causality, CoSimUnit, DefaultExperiment, FmuError, Initial, Interface, ModelInfo,
+    OutputDependencies, Status, StepEnd, UnitOptions, VarInfo, VarType, Variability,
 };
+pub use fmi_import::{Fmu, ImportError, extractions};

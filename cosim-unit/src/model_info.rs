@@ -121,7 +121,7 @@ pub enum VarType {
 
 /// Which family of `fmi2Get/Set*` functions reads a variable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub(crate) enum ValueKind {
+pub enum ValueKind {
     Real,
     Integer,
     Boolean,
@@ -129,7 +129,7 @@ pub(crate) enum ValueKind {
 }
 
 impl VarType {
-    pub(crate) fn value_kind(self) -> ValueKind {
+    pub fn value_kind(self) -> ValueKind {
         match self {
             VarType::Real => ValueKind::Real,
             VarType::Integer | VarType::Enumeration => ValueKind::Integer,

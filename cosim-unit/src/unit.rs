@@ -11,7 +11,7 @@ pub enum Interface {
 }
 
 impl Interface {
-    pub(crate) fn name(self) -> &'static str {
+    pub fn name(self) -> &'static str {
         match self {
             Interface::CoSimulation => "CoSimulation",
             Interface::ModelExchange => "ModelExchange",
