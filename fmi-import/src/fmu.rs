@@ -298,6 +298,13 @@ fn too_big(path: &Path, size: u64) -> ImportError {
     }
 }
 
+/// Reads a model description from its text, as an FMU of the name `path` would have it
+/// (`path` only names it in errors): for a description kept outside an FMU, such as the
+/// plant's that the hardware adapter shares.
+pub fn read_model_description(path: &Path, xml: &str) -> Result<ModelInfo, ImportError> {
+    Ok(describe(path, xml.as_bytes().to_vec())?.info)
+}
+
 /// Parses the model description read from the FMU at `path`.
 fn describe(path: &Path, xml: Vec<u8>) -> Result<Description, ImportError> {
     let invalid = |reason| ImportError::InvalidModelDescription {

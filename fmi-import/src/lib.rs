@@ -40,7 +40,7 @@ mod python;
 
 pub use cosim_unit;
 pub use error::{FmuError, ImportError, Status};
-pub use fmu::{Fmu, extractions, unpack_archive};
+pub use fmu::{Fmu, extractions, read_model_description, unpack_archive};
 pub use model_info::{
     Causality, DefaultExperiment, DisplayUnit, Initial, ModelInfo, OutputDependencies, VarInfo,
     VarType, Variability,

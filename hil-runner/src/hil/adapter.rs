@@ -19,26 +19,52 @@ use super::rt_loop::Pacer;
 use super::safety::{HoldMonitor, StallMonitor, StopReason, check_loopback};
 use super::signals;
 use super::supervisor;
-use crate::fmi::{
-    Causality, CoSimUnit, FmuError, Initial, ModelInfo, Status, StepEnd, VarInfo, VarType,
-    Variability,
-};
+use crate::fmi::{Causality, CoSimUnit, FmuError, ModelInfo, Status, StepEnd, VarInfo, VarType};
 use mf624::regs::{DAC_ZERO, dac_code_to_volts, volts_to_dac_code};
 use mf624::{Axis, CardOptions, EncoderTracker, Mf624, Motor, WiringConfig};
 use realtime::{TimerError, TimingStats};
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex, MutexGuard};
 
-/// Value references, the same as the plant FMU's (`modelDescription/CE150Plant.xml`).
-pub mod vr {
-    pub const U1: u32 = 0;
-    pub const U2: u32 = 1;
-    pub const D_PSI: u32 = 2;
-    pub const D_PHI: u32 = 3;
-    pub const PSI: u32 = 4;
-    pub const PSI_DOT: u32 = 5;
-    pub const PHI: u32 = 6;
-    pub const PHI_DOT: u32 = 7;
+/// The plant FMU's model description: the adapter stands in for the plant, so its variables
+/// (names, value references, units, ranges) are the plant's, read from the same file.
+const PLANT_XML: &str = include_str!("../../../modelDescription/CE150Plant.xml");
+
+/// The plant variables the card provides, in the order of the adapter's value slots.
+const SLOT_NAMES: [&str; 8] = [
+    "u1", "u2", "d_psi", "d_phi", "psi", "psi_dot", "phi", "phi_dot",
+];
+
+/// Positions of the variables in the adapter's values.
+mod slot {
+    pub const U1: usize = 0;
+    pub const U2: usize = 1;
+    pub const D_PSI: usize = 2;
+    pub const D_PHI: usize = 3;
+    pub const PSI: usize = 4;
+    pub const PSI_DOT: usize = 5;
+    pub const PHI: usize = 6;
+    pub const PHI_DOT: usize = 7;
+}
+
+/// The plant's model description, parsed once.
+fn plant_info() -> &'static ModelInfo {
+    static INFO: std::sync::OnceLock<ModelInfo> = std::sync::OnceLock::new();
+    INFO.get_or_init(|| {
+        fmi_import::read_model_description(
+            std::path::Path::new("modelDescription/CE150Plant.xml"),
+            PLANT_XML,
+        )
+        .expect("the plant's model description is valid (the FMU is built from it)")
+    })
+}
+
+/// The plant's value reference of `name`, one of the variables the card provides.
+pub fn vr_of(name: &str) -> u32 {
+    plant_info()
+        .variable(name)
+        .map(|v| v.vr)
+        .unwrap_or_else(|| panic!("the plant has no variable '{name}'"))
 }
 
 /// Time constant of the low-pass filter on the encoder difference quotient that gives
@@ -68,32 +94,36 @@ pub fn lock(report: &SharedReport) -> MutexGuard<'_, HilReport> {
     report.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-fn variable(name: &str, vr: u32, causality: Causality, unit: &str, description: &str) -> VarInfo {
-    let input = causality == Causality::Input;
-    VarInfo {
-        name: name.into(),
-        vr,
-        ty: VarType::Real,
-        causality,
-        variability: Variability::Continuous,
-        initial: if input {
-            None
-        } else {
-            Some(Initial::Calculated)
-        },
-        start: input.then(|| "0".into()),
-        unit: Some(unit.into()),
-        display_unit: None,
-        display_units: Vec::new(),
-        min: None,
-        max: None,
-        description: Some(description.into()),
-    }
-}
+/// What the card makes of each variable, for `info` and messages.
+const SLOT_DESCRIPTIONS: [&str; 8] = [
+    "Main motor command [MU], to the DAC via volts_per_mu",
+    "Side motor command [MU], to the DAC via volts_per_mu",
+    "Disturbance torque (applied by an emulated plant only)",
+    "Disturbance torque (applied by an emulated plant only)",
+    "Elevation from the encoder count",
+    "Elevation rate, filtered encoder difference",
+    "Azimuth from the encoder count",
+    "Azimuth rate, filtered encoder difference",
+];
 
-/// The adapter's model description.
+/// The adapter's model description: the plant's variables the card provides, as the plant's
+/// model description declares them (value reference, type, causality, unit, range), with the
+/// card's account of each.
 pub fn model_info(device: &str) -> ModelInfo {
-    use Causality::{Input, Output};
+    use Causality::Output;
+    let plant = plant_info();
+    let variables: Vec<VarInfo> = SLOT_NAMES
+        .iter()
+        .zip(SLOT_DESCRIPTIONS)
+        .map(|(name, description)| {
+            let mut v = plant
+                .variable(name)
+                .unwrap_or_else(|| panic!("the plant has no variable '{name}'"))
+                .clone();
+            v.description = Some(description.into());
+            v
+        })
+        .collect();
     let mut info = ModelInfo {
         model_name: "CE150 via MF624".into(),
         guid: "{ce150-mf624-adapter}".into(),
@@ -103,64 +133,7 @@ pub fn model_info(device: &str) -> ModelInfo {
         cs_model_identifier: None,
         cs_variable_step: false,
         me_model_identifier: None,
-        variables: vec![
-            variable(
-                "u1",
-                vr::U1,
-                Input,
-                "1",
-                "Main motor command [MU], to the DAC via volts_per_mu",
-            ),
-            variable(
-                "u2",
-                vr::U2,
-                Input,
-                "1",
-                "Side motor command [MU], to the DAC via volts_per_mu",
-            ),
-            variable(
-                "d_psi",
-                vr::D_PSI,
-                Input,
-                "N.m",
-                "Disturbance torque (applied by an emulated plant only)",
-            ),
-            variable(
-                "d_phi",
-                vr::D_PHI,
-                Input,
-                "N.m",
-                "Disturbance torque (applied by an emulated plant only)",
-            ),
-            variable(
-                "psi",
-                vr::PSI,
-                Output,
-                "rad",
-                "Elevation from the encoder count",
-            ),
-            variable(
-                "psi_dot",
-                vr::PSI_DOT,
-                Output,
-                "rad/s",
-                "Elevation rate, filtered encoder difference",
-            ),
-            variable(
-                "phi",
-                vr::PHI,
-                Output,
-                "rad",
-                "Azimuth from the encoder count",
-            ),
-            variable(
-                "phi_dot",
-                vr::PHI_DOT,
-                Output,
-                "rad/s",
-                "Azimuth rate, filtered encoder difference",
-            ),
-        ],
+        variables,
         default_experiment: None,
         n_states: 0,
         n_event_indicators: 0,
@@ -202,7 +175,7 @@ pub struct Mf624Plant<B: CardBackend> {
     loopback_tolerance_v: f64,
     pacer: Pacer,
     trackers: [EncoderTracker; 2],
-    /// Values by value reference.
+    /// Values by slot (the order of `SLOT_NAMES`, and of `info.variables`).
     values: [f64; 8],
     /// Motor voltages as the DAC codes represent them.
     written_volts: [f64; 2],
@@ -220,6 +193,15 @@ pub struct Mf624Plant<B: CardBackend> {
 const AXES: [Axis; 2] = [Axis::Psi, Axis::Phi];
 
 impl<B: CardBackend> Mf624Plant<B> {
+    /// The slot and variable of the Real value reference `vr`.
+    fn slot_of(&self, vr: u32) -> Option<(usize, &VarInfo)> {
+        self.info
+            .variables
+            .iter()
+            .enumerate()
+            .find(|(_, var)| var.vr == vr && var.ty == VarType::Real)
+    }
+
     /// Nothing touches the card before `enter_initialization`.
     pub fn new(
         name: &str,
@@ -315,9 +297,9 @@ impl<B: CardBackend> Mf624Plant<B> {
             }
             angles[k] = self.wiring.counts_to_rad(axis, self.trackers[k].position());
         }
-        let (angle_vr, rate_vr) = ([vr::PSI, vr::PHI], [vr::PSI_DOT, vr::PHI_DOT]);
+        let (angle, rate) = ([slot::PSI, slot::PHI], [slot::PSI_DOT, slot::PHI_DOT]);
         for k in 0..2 {
-            let (a, r) = (angle_vr[k] as usize, rate_vr[k] as usize);
+            let (a, r) = (angle[k], rate[k]);
             match dt {
                 Some(dt) if dt > 0.0 => {
                     let raw_rate = (angles[k] - self.values[a]) / dt;
@@ -339,8 +321,8 @@ impl<B: CardBackend> Mf624Plant<B> {
             return Err(StopReason::Signal(sig));
         }
         self.dev.bus_mut().inject_faults(t, &self.wiring);
-        let volts = [self.values[vr::U1 as usize], self.values[vr::U2 as usize]]
-            .map(|u| self.wiring.mu_to_volts(u));
+        let volts =
+            [self.values[slot::U1], self.values[slot::U2]].map(|u| self.wiring.mu_to_volts(u));
         let (c1, c2) = (self.wiring.dac_u1, self.wiring.dac_u2);
         self.dev
             .write_dacs_synchronous(&[(c1, volts[0]), (c2, volts[1])])
@@ -380,11 +362,7 @@ impl<B: CardBackend> Mf624Plant<B> {
                 .map_err(StopReason::Safety)?;
         }
         self.hold
-            .check(
-                t + h,
-                self.values[vr::U1 as usize],
-                self.trackers[0].position(),
-            )
+            .check(t + h, self.values[slot::U1], self.trackers[0].position())
             .map_err(StopReason::Safety)?;
         Ok(())
     }
@@ -489,13 +467,9 @@ impl<B: CardBackend> CoSimUnit for Mf624Plant<B> {
                 format!("{} value references for {} values", vrs.len(), values.len()),
             ));
         }
+        let mut disturbance = false;
         for (&r, &v) in vrs.iter().zip(values) {
-            let Some(var) = self
-                .info
-                .variables
-                .iter()
-                .find(|var| var.vr == r && var.ty == VarType::Real)
-            else {
+            let Some((k, var)) = self.slot_of(r) else {
                 return Err(self.error(
                     "fmi2SetReal",
                     None,
@@ -516,13 +490,11 @@ impl<B: CardBackend> CoSimUnit for Mf624Plant<B> {
                     format!("'{}' = {v} is not finite", var.name),
                 ));
             }
-            self.values[r as usize] = v;
+            self.values[k] = v;
+            disturbance |= k == slot::D_PSI || k == slot::D_PHI;
         }
-        if vrs.iter().any(|&r| r == vr::D_PSI || r == vr::D_PHI) {
-            let d = [
-                self.values[vr::D_PSI as usize],
-                self.values[vr::D_PHI as usize],
-            ];
+        if disturbance {
+            let d = [self.values[slot::D_PSI], self.values[slot::D_PHI]];
             if !self.dev.bus_mut().set_disturbances(d)
                 && d != [0.0, 0.0]
                 && !self.warned_disturbances
@@ -547,9 +519,10 @@ impl<B: CardBackend> CoSimUnit for Mf624Plant<B> {
             ));
         }
         for (&r, v) in vrs.iter().zip(values.iter_mut()) {
-            *v = *self.values.get(r as usize).ok_or_else(|| {
+            let (k, _) = self.slot_of(r).ok_or_else(|| {
                 self.error("fmi2GetReal", None, format!("unknown value reference {r}"))
             })?;
+            *v = self.values[k];
         }
         Ok(())
     }

@@ -53,7 +53,7 @@ fn start(p: &mut Emulated) {
 /// Steps with constant commands; returns the number of completed steps and the error.
 fn drive(p: &mut Emulated, u: [f64; 2], steps: usize) -> (usize, Option<FmuError>) {
     for i in 0..steps {
-        p.set_real(&[vr::U1, vr::U2], &u).unwrap();
+        p.set_real(&[vr_of("u1"), vr_of("u2")], &u).unwrap();
         if let Err(e) = p.do_step(i as f64 * H, H) {
             return (i, Some(e));
         }
@@ -82,26 +82,26 @@ fn angles_are_quantized_encoder_counts_and_rates_are_filtered_differences() {
     let (mut p, _) = adapter(&[], &HilConfig::default(), OverrunPolicy::Count, None);
     start(&mut p);
     assert!(
-        (get(&mut p, vr::PSI) - (-45f64).to_radians()).abs() < 1e-12,
+        (get(&mut p, vr_of("psi")) - (-45f64).to_radians()).abs() < 1e-12,
         "count 0 is the lower stop"
     );
     assert_eq!(drive(&mut p, [0.2, -0.5], 500).0, 500);
     // 0.5 s at 0.2 rad/s: ψ rose 0.1 rad = 5.7296° → 34 counts; φ fell 0.25 rad = 14.324° → −81.
     let psi = (-45.0 + 34.0 * DEG_PSI).to_radians();
     let phi = (-81.0 * DEG_PHI).to_radians();
-    assert!((get(&mut p, vr::PSI) - psi).abs() < 1e-12);
-    assert!((get(&mut p, vr::PHI) - phi).abs() < 1e-12);
+    assert!((get(&mut p, vr_of("psi")) - psi).abs() < 1e-12);
+    assert!((get(&mut p, vr_of("phi")) - phi).abs() < 1e-12);
     // One count every 14.6 ms (ψ) or 6.1 ms (φ); the 20 ms filter leaves a ripple of about
     // a count per filter time constant around the true rate.
     assert!(
-        (get(&mut p, vr::PSI_DOT) - 0.2).abs() < 0.1,
+        (get(&mut p, vr_of("psi_dot")) - 0.2).abs() < 0.1,
         "{}",
-        get(&mut p, vr::PSI_DOT)
+        get(&mut p, vr_of("psi_dot"))
     );
     assert!(
-        (get(&mut p, vr::PHI_DOT) + 0.5).abs() < 0.15,
+        (get(&mut p, vr_of("phi_dot")) + 0.5).abs() < 0.15,
         "{}",
-        get(&mut p, vr::PHI_DOT)
+        get(&mut p, vr_of("phi_dot"))
     );
     p.terminate().unwrap();
     assert_safe(&p);
@@ -279,9 +279,9 @@ fn dropping_a_running_adapter_shuts_the_card_down() {
 #[test]
 fn outputs_cannot_be_set_and_unknown_references_are_named() {
     let (mut p, _) = adapter(&[], &HilConfig::default(), OverrunPolicy::Count, None);
-    let e = p.set_real(&[vr::PSI], &[0.0]).unwrap_err();
+    let e = p.set_real(&[vr_of("psi")], &[0.0]).unwrap_err();
     assert!(e.to_string().contains("'psi' is an output"), "{e}");
-    let e = p.set_real(&[vr::U1], &[f64::NAN]).unwrap_err();
+    let e = p.set_real(&[vr_of("u1")], &[f64::NAN]).unwrap_err();
     assert!(e.to_string().contains("'u1' = NaN"), "{e}");
     assert!(
         p.get_real(&[99], &mut [0.0])
@@ -392,4 +392,34 @@ fn the_master_runs_the_controller_against_the_adapter_unchanged() {
     let csv = std::fs::read_to_string(dir.path().join("results.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 4001);
     assert!(!r.snapshot.unwrap().dacen);
+}
+
+#[test]
+fn the_adapter_declares_the_plants_own_variables() {
+    // Read off the plant's XML as text: each variable's valueReference, by name.
+    let xml = include_str!("../../../../modelDescription/CE150Plant.xml");
+    let vr_in_xml = |name: &str| -> u32 {
+        let at = xml
+            .find(&format!("name=\"{name}\" valueReference=\""))
+            .unwrap_or_else(|| panic!("{name} not in the XML"));
+        let rest = &xml[at + name.len() + 24..];
+        rest[..rest.find('"').unwrap()].parse().unwrap()
+    };
+    let info = model_info("emulated card");
+    let names: Vec<&str> = info.variables.iter().map(|v| v.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "u1", "u2", "d_psi", "d_phi", "psi", "psi_dot", "phi", "phi_dot"
+        ]
+    );
+    for v in &info.variables {
+        assert_eq!(v.vr, vr_in_xml(&v.name), "{}", v.name);
+        assert_eq!(v.ty, VarType::Real, "{}", v.name);
+    }
+    assert_eq!(info.variable("psi").unwrap().unit.as_deref(), Some("rad"));
+    assert_eq!(
+        info.variable("psi").unwrap().display_unit.as_deref(),
+        Some("deg")
+    );
 }
