@@ -2,10 +2,12 @@
 //! FMUs stepped 60 000 times) in three masters that record the same outputs (ψ, φ, u1,
 //! u2 every step):
 //!
-//! - this master, through [`run::run`] exactly as `simulate` drives it;
-//! - a direct Rust loop over [`ce150_physics::Plant`] and [`dob_control::Controller`]
-//!   without FMI: the physical limit of this design;
+//! - this master, through [`run::run`] exactly as `simulate` drives it, in memory, writing
+//!   the CSV, and with `--isolate`;
 //! - an FMPy script stepping `FMU2Slave`s (`tests/tools/fmpy_master.py`).
+//!
+//! The direct Rust loop over the models without FMI (the physical limit of this design) is
+//! `cargo bench -p hil-runner --bench master`, beside this master.
 //!
 //! Each timing covers initialization, the steps and the recording, not unpacking or
 //! loading the FMUs. The traces are compared too: a fast loop that computes something
@@ -16,22 +18,20 @@ use crate::cli::FmuLoader;
 use crate::config::{Config, InterfaceKind};
 use crate::results::Trace;
 use crate::run::{self, RunOptions};
-use crate::scenario::{self, Scenario, Signal};
+use crate::scenario::{self, Scenario};
 use crate::system::StepPlan;
 use anyhow::{Context, Result, anyhow, bail};
-use ce150_physics::{Inputs, Outputs, Params, Plant};
 use clap::Args;
-use dob_control::{ControlOutput, Controller, ControllerParams, Measurements};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::time::Instant;
 
 /// Recorded columns after `time`, as the master names them.
 pub const COLUMNS: [&str; 4] = ["plant.psi", "plant.phi", "controller.u1", "controller.u2"];
 
-/// Speed targets of the issue: this master against the direct loop and the FMPy script.
-pub const TARGET_VS_DIRECT: f64 = 0.7;
+/// Speed targets: this master against the direct loop (`benches/master.rs`) and the FMPy
+/// script.
+pub const TARGET_VS_DIRECT: f64 = 0.9;
 pub const TARGET_VS_FMPY: f64 = 200.0;
 
 /// Options of `hil-runner bench`.
@@ -121,67 +121,6 @@ pub fn max_differences(a: &Trace, b: &Trace) -> Result<Vec<(String, f64)>> {
             Ok((c.to_string(), d))
         })
         .collect()
-}
-
-fn signal<'a>(sc: &'a Scenario, name: &str) -> Result<&'a Signal> {
-    sc.sources
-        .iter()
-        .find(|s| s.name == name)
-        .map(|s| &s.signal)
-        .ok_or_else(|| anyhow!("the scenario has no source '{name}'"))
-}
-
-/// The closed loop as plain Rust, with the FMUs' timing: the controller samples at t_i
-/// from ψ(t_i), φ(t_i) and the references at t_i, the plant then integrates
-/// [t_i, t_i + h] with that command held and the disturbances of t_i. Returns the trace
-/// and the wall time of construction, stepping and recording.
-pub fn direct_loop(sc: &Scenario, stop: f64, h: f64) -> Result<(Trace, f64)> {
-    let (psi_ref, phi_ref) = (signal(sc, "psi_ref")?, signal(sc, "phi_ref")?);
-    let (d_psi, d_phi) = (signal(sc, "d_psi")?, signal(sc, "d_phi")?);
-    let n = StepPlan::new(0.0, stop, h).whole;
-    let names: Vec<String> = COLUMNS.iter().map(|s| s.to_string()).collect();
-    let started = Instant::now();
-    let mut plant = Plant::new(Params::default());
-    let mut ctrl = Controller::new(ControllerParams::default())
-        .map_err(|e| anyhow!("controller parameters: {e}"))?;
-    let samples = (h / ctrl.params().ts).round();
-    if samples < 1.0 || (samples * ctrl.params().ts - h).abs() > 1e-9 * h {
-        bail!(
-            "step {h} s is not a whole multiple of the controller period {} s",
-            ctrl.params().ts
-        );
-    }
-    let measure = |t: f64, y: &Outputs| Measurements {
-        psi_ref: psi_ref.value(t),
-        phi_ref: phi_ref.value(t),
-        psi: y.psi,
-        phi: y.phi,
-    };
-    let mut trace = Trace::new(&names);
-    let mut y = plant.outputs();
-    // At t0 the controller FMU shows what its first sample will command.
-    let first = ctrl.clone().sample(&measure(0.0, &y));
-    trace.push(&[0.0, y.psi, y.phi, first.u1, first.u2])?;
-    for i in 0..n {
-        let t = i as f64 * h;
-        let m = measure(t, &y);
-        let mut c = ControlOutput::default();
-        for _ in 0..samples as u64 {
-            c = ctrl.sample(&m);
-        }
-        plant.inputs = Inputs {
-            u1: c.u1,
-            u2: c.u2,
-            d_psi: d_psi.value(t),
-            d_phi: d_phi.value(t),
-        };
-        plant
-            .step(t, h)
-            .map_err(|e| anyhow!("plant at t = {t} s: {e}"))?;
-        y = plant.outputs();
-        trace.push(&[(i + 1) as f64 * h, y.psi, y.phi, c.u1, c.u2])?;
-    }
-    Ok((trace, started.elapsed().as_secs_f64()))
 }
 
 /// The built-in CE 150 experiment recording only [`COLUMNS`].
@@ -308,7 +247,7 @@ pub fn fmpy_loop(args: &BenchArgs, scenario_file: &Path, csv: &Path) -> Result<(
     Ok((read_csv(csv)?, wall))
 }
 
-/// The printed table: wall times, time per step and speed relative to the direct loop.
+/// The printed table: wall times, time per step and speed relative to the first row.
 pub fn table(steps: usize, runs: usize, timings: &[Timing]) -> String {
     let mut s = String::new();
     let _ = writeln!(
@@ -319,9 +258,9 @@ pub fn table(steps: usize, runs: usize, timings: &[Timing]) -> String {
     let _ = writeln!(
         s,
         "{:<34} {:>10} {:>10} {:>14} {:>12}",
-        "master", "best [s]", "median [s]", "per step [us]", "vs direct"
+        "master", "best [s]", "median [s]", "per step [us]", "relative"
     );
-    let direct = timings.first().map(Timing::best).unwrap_or(f64::NAN);
+    let first = timings.first().map(Timing::best).unwrap_or(f64::NAN);
     for t in timings {
         let _ = writeln!(
             s,
@@ -330,7 +269,7 @@ pub fn table(steps: usize, runs: usize, timings: &[Timing]) -> String {
             t.best(),
             t.median(),
             t.best() / steps.max(1) as f64 * 1e6,
-            direct / t.best()
+            first / t.best()
         );
     }
     s
@@ -357,7 +296,7 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
     }
     if cfg!(debug_assertions) {
         eprintln!(
-            "warning: unoptimized build; the direct loop is not compiled like the FMUs. \
+            "warning: unoptimized build; the master is not compiled like the FMUs. \
              Measure with `cargo run --release -p hil-runner -- bench`."
         );
     }
@@ -367,10 +306,6 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
     let cfg = bench_config(&args.plant, &args.controller, args.stop);
     let tmp = tempfile::tempdir().context("creating a temporary directory")?;
 
-    let mut direct = Timing {
-        label: "direct Rust loop (no FMI)".into(),
-        walls: vec![],
-    };
     let mut memory = Timing {
         label: "hil-runner (in memory)".into(),
         walls: vec![],
@@ -384,12 +319,9 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
         walls: vec![],
     };
     let mut isolated_trace = None;
-    let (mut direct_trace, mut master_trace) = (None, None);
+    let mut master_trace = None;
     for run in 0..args.runs {
         eprintln!("run {}/{} ...", run + 1, args.runs);
-        let (tr, w) = direct_loop(&sc, args.stop, h)?;
-        direct.walls.push(w);
-        direct_trace = Some(tr);
         let (tr, w) = master_loop(&cfg, None)?;
         memory.walls.push(w);
         master_trace = Some(tr);
@@ -399,11 +331,8 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
         isolated.walls.push(w);
         isolated_trace = Some(tr);
     }
-    let (direct_trace, master_trace) = (
-        direct_trace.ok_or_else(|| anyhow!("no run"))?,
-        master_trace.ok_or_else(|| anyhow!("no run"))?,
-    );
-    let mut timings = vec![direct, memory, csv, isolated];
+    let master_trace = master_trace.ok_or_else(|| anyhow!("no run"))?;
+    let mut timings = vec![memory, csv, isolated];
     let mut fmpy_trace = None;
     if !args.no_fmpy {
         let mut fmpy = Timing {
@@ -422,14 +351,8 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
     }
 
     let mut text = table(steps, args.runs, &timings);
-    let master = timings[1].best();
-    text.push_str(&ratio_line(
-        "hil-runner / direct loop speed",
-        timings[0].best() / master,
-        TARGET_VS_DIRECT,
-    ));
-    text.push('\n');
-    if let Some(f) = timings.get(4) {
+    let master = timings[0].best();
+    if let Some(f) = timings.get(3) {
         text.push_str(&ratio_line(
             "hil-runner / FMPy script speed",
             f.best() / master,
@@ -445,7 +368,6 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
         text.push('\n');
         Ok(())
     };
-    check("hil-runner vs direct loop", &direct_trace)?;
     if let Some(i) = &isolated_trace {
         check("hil-runner vs hil-runner --isolate", i)?;
     }
@@ -546,16 +468,5 @@ mod tests {
         std::fs::write(&p, "\"time\",\"a\"\n0,x\n").unwrap();
         let e = format!("{:#}", read_csv(&p).unwrap_err());
         assert!(e.contains("line 2"), "{e}");
-    }
-
-    #[test]
-    fn direct_loop_starts_on_the_stop_and_follows_the_grid() {
-        let (tr, _) = direct_loop(&scenario::paper(), 0.5, 1e-3).unwrap();
-        assert_eq!(tr.len(), 501);
-        assert_eq!(tr.time()[500], 0.5);
-        let psi = tr.column("plant.psi").unwrap();
-        assert!((psi[0] + std::f64::consts::FRAC_PI_4).abs() < 1e-12);
-        // The command moves the body off the stop towards -20 deg within half a second.
-        assert!(tr.column("controller.u1").unwrap()[1] > 0.0);
     }
 }

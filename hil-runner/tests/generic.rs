@@ -5,6 +5,8 @@
 //! master reproduce the plain Rust composition of the same models step for step.
 //! (The comparison with FMPy on a third-party-built FMU is in `tests/test_master.py`.)
 
+#[path = "../benches/support/direct_loop.rs"]
+mod direct_loop;
 #[path = "../../tests/fixtures/probe_fmu.rs"]
 mod probe_fmu;
 
@@ -283,7 +285,7 @@ fn ce150_fmus_in_the_master_equal_the_direct_rust_loop() {
     // Two seconds of the paper scenario: lift-off from the stop and the first transients.
     let stop = 2.0;
     let sc = scenario::paper();
-    let (direct, _) = bench::direct_loop(&sc, stop, sc.step).unwrap();
+    let (direct, _) = direct_loop::direct_loop(&sc, stop, sc.step).unwrap();
     let (master, _) =
         bench::master_loop(&bench::bench_config(&plant, &controller, stop), None).unwrap();
     assert_eq!(master.len(), 2001);
@@ -442,4 +444,15 @@ to = "b.tag_in"
             "{err}"
         );
     });
+}
+
+#[test]
+fn the_direct_loop_starts_on_the_stop_and_follows_the_grid() {
+    let (tr, _) = direct_loop::direct_loop(&scenario::paper(), 0.5, 1e-3).unwrap();
+    assert_eq!(tr.len(), 501);
+    assert_eq!(tr.time()[500], 0.5);
+    let psi = tr.column("plant.psi").unwrap();
+    assert!((psi[0] + std::f64::consts::FRAC_PI_4).abs() < 1e-12);
+    // The command moves the body off the stop towards -20 deg within half a second.
+    assert!(tr.column("controller.u1").unwrap()[1] > 0.0);
 }
