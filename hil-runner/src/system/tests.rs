@@ -743,24 +743,16 @@ fn by_target(name: &str, times: &[f64], values: &[f64], to: &str) -> Source {
 
 #[test]
 fn sources_by_target_interpolate_continuous_reals_and_hold_the_rest_in_their_types() {
-    let spec = SystemSpec {
-        units: vec![Box::new(typed_inputs("s"))],
-        connections: vec![],
-        sources: vec![
-            // A ramp 0 → 1 over [0, 1], then a jump to 5 at t = 1.
-            by_target("u", &[0.0, 1.0, 1.0], &[0.0, 1.0, 5.0], "s.u"),
-            by_target("n", &[0.0, 0.5], &[0.0, 2.0], "s.n"),
-            by_target("b", &[0.0, 0.75], &[0.0, 1.0], "s.b"),
-            // Discrete Real: held, not interpolated.
-            by_target("ud", &[0.0, 1.0], &[0.0, 1.0], "s.ud"),
-        ],
-        start_values: vec![],
-        order: Order::GaussSeidel,
-        sequence: vec![],
-        record: vec!["u".into(), "s.y".into(), "s.yd".into()],
-        tolerance: None,
-        events: vec![],
-    };
+    let mut spec = spec_of(vec![Box::new(typed_inputs("s"))], &[]);
+    spec.sources = vec![
+        // A ramp 0 → 1 over [0, 1], then a jump to 5 at t = 1.
+        by_target("u", &[0.0, 1.0, 1.0], &[0.0, 1.0, 5.0], "s.u"),
+        by_target("n", &[0.0, 0.5], &[0.0, 2.0], "s.n"),
+        by_target("b", &[0.0, 0.75], &[0.0, 1.0], "s.b"),
+        // Discrete Real: held, not interpolated.
+        by_target("ud", &[0.0, 1.0], &[0.0, 1.0], "s.ud"),
+    ];
+    spec.record = vec!["u".into(), "s.y".into(), "s.yd".into()];
     let mut sys = System::new(spec).unwrap();
     let mut sink = ResultSink::in_memory(sys.column_names());
     run(&mut sys, 0.0, 1.25, 0.25, &mut sink).unwrap();
@@ -777,21 +769,12 @@ fn a_source_that_does_not_fit_its_input_type_is_refused_by_name() {
     let mut linear = by_target("lin", &[0.0, 1.0], &[0.0, 1.0], "s.n");
     linear.rule = InterpolationRule::Given;
     linear.signal = linear.signal.interpolated(Interpolation::Linear);
-    let spec = SystemSpec {
-        units: vec![Box::new(typed_inputs("s"))],
-        connections: vec![],
-        sources: vec![
-            linear,
-            by_target("half", &[0.0], &[0.5], "s.n"),
-            by_target("two", &[0.0, 1.0], &[0.0, 2.0], "s.b"),
-        ],
-        start_values: vec![],
-        order: Order::GaussSeidel,
-        sequence: vec![],
-        record: vec![],
-        tolerance: None,
-        events: vec![],
-    };
+    let mut spec = spec_of(vec![Box::new(typed_inputs("s"))], &[]);
+    spec.sources = vec![
+        linear,
+        by_target("half", &[0.0], &[0.5], "s.n"),
+        by_target("two", &[0.0, 1.0], &[0.0, 2.0], "s.b"),
+    ];
     let err = System::new(spec)
         .err()
         .expect("refused")
@@ -841,21 +824,13 @@ fn timed(at: f64, name: &str, value: StartValue) -> TimedSet {
 
 #[test]
 fn tunable_parameters_change_at_their_communication_points() {
-    let spec = SystemSpec {
-        units: vec![Box::new(tunable_rate("s"))],
-        connections: vec![],
-        sources: vec![],
-        start_values: vec![],
-        order: Order::GaussSeidel,
-        sequence: vec![],
-        record: vec!["s.y".into()],
-        tolerance: None,
-        // Out of time order on purpose.
-        events: vec![
-            timed(0.75, "s.m", StartValue::Integer(-1)),
-            timed(0.25, "s.r", StartValue::Real(4.0)),
-        ],
-    };
+    let mut spec = spec_of(vec![Box::new(tunable_rate("s"))], &[]);
+    spec.record = vec!["s.y".into()];
+    // Out of time order on purpose.
+    spec.events = vec![
+        timed(0.75, "s.m", StartValue::Integer(-1)),
+        timed(0.25, "s.r", StartValue::Real(4.0)),
+    ];
     let mut sys = System::new(spec).unwrap();
     let mut sink = ResultSink::in_memory(sys.column_names());
     run(&mut sys, 0.0, 1.0, 0.125, &mut sink).unwrap();
@@ -867,22 +842,13 @@ fn tunable_parameters_change_at_their_communication_points() {
 
 #[test]
 fn an_event_on_anything_but_a_tunable_parameter_or_out_of_range_is_refused() {
-    let spec = SystemSpec {
-        units: vec![Box::new(tunable_rate("s"))],
-        connections: vec![],
-        sources: vec![],
-        start_values: vec![],
-        order: Order::GaussSeidel,
-        sequence: vec![],
-        record: vec![],
-        tolerance: None,
-        events: vec![
-            timed(0.5, "s.fixed", StartValue::Real(1.0)),
-            timed(0.5, "s.u", StartValue::Real(1.0)),
-            timed(0.5, "s.r", StartValue::Real(11.0)),
-            timed(0.5, "s.nothing", StartValue::Real(1.0)),
-        ],
-    };
+    let mut spec = spec_of(vec![Box::new(tunable_rate("s"))], &[]);
+    spec.events = vec![
+        timed(0.5, "s.fixed", StartValue::Real(1.0)),
+        timed(0.5, "s.u", StartValue::Real(1.0)),
+        timed(0.5, "s.r", StartValue::Real(11.0)),
+        timed(0.5, "s.nothing", StartValue::Real(1.0)),
+    ];
     let err = System::new(spec)
         .err()
         .expect("refused")
