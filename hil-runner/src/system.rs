@@ -848,7 +848,7 @@ impl System {
         let SystemSpec {
             units,
             connections,
-            sources,
+            mut sources,
             start_values,
             order,
             sequence,
@@ -856,299 +856,47 @@ impl System {
             tolerance,
             events,
         } = spec;
-        let mut problems = Vec::new();
-        let mut index = HashMap::new();
-        for (i, u) in units.iter().enumerate() {
-            let name = u.instance_name().to_string();
-            if name.contains('.') {
-                problems.push(format!("instance name '{name}' must not contain '.'"));
-            }
-            if index.insert(name.clone(), i).is_some() {
-                problems.push(format!("two units are named '{name}'"));
-            }
-        }
+        let (index, mut problems) = validate::index_units(&units);
         let r = Resolver {
             units: &units,
             index,
         };
-
-        // Drivers of every input, with a description for messages.
-        let mut drivers: HashMap<VarKey, (String, Vec<String>)> = HashMap::new();
-        let mut inputs: Vec<Vec<(Port, Feed)>> = vec![Vec::new(); units.len()];
-        let mut outputs: Vec<Vec<usize>> = vec![Vec::new(); units.len()];
-        let mut links = Vec::new();
-        let mut text_links = Vec::new();
-        for (from, to) in &connections {
-            let is_text = |n: &str| r.var(n).is_ok_and(|(_, v)| v.ty == VarType::String);
-            if is_text(from) || is_text(to) {
-                match (
-                    r.text_port(from, Causality::Output),
-                    r.text_port(to, Causality::Input),
-                ) {
-                    (Ok(a), Ok(b)) => {
-                        if let Some(l) = text_links
-                            .iter()
-                            .find(|l: &&TextLink| (l.to.unit, l.to.vr) == (b.unit, b.vr))
-                        {
-                            problems.push(format!(
-                                "input '{to}' has 2 drivers: {}.{}, {from}",
-                                r.units[l.from.unit].instance_name(),
-                                l.from.variable
-                            ));
-                            continue;
-                        }
-                        text_links.push(TextLink {
-                            from: a,
-                            to: b,
-                            read: None,
-                            value: None,
-                        });
-                    }
-                    (a, b) => problems.extend(
-                        a.err()
-                            .into_iter()
-                            .chain(b.err())
-                            .map(|e| format!("connection {from} -> {to}: {e}")),
-                    ),
-                }
-                continue;
-            }
-            let src = r.port(from, Causality::Output, "the start of a connection");
-            let dst = r.port(to, Causality::Input, "the end of a connection");
-            match (src, dst) {
-                (Ok(s), Ok(d)) => {
-                    if s.key.kind != d.key.kind {
-                        problems.push(format!(
-                            "connection {from} -> {to}: {:?} output cannot drive {:?} input",
-                            s.key.kind, d.key.kind
-                        ));
-                        continue;
-                    }
-                    drivers
-                        .entry(d.key)
-                        .or_insert_with(|| (to.clone(), Vec::new()))
-                        .1
-                        .push(from.clone());
-                    outputs[s.key.unit].push(links.len());
-                    inputs[d.key.unit].push((d, Feed::Link(links.len())));
-                    links.push(Link {
-                        from: s,
-                        slot: Slot {
-                            kind: Kind::Real,
-                            index: 0,
-                        },
-                        value: None,
-                    });
-                }
-                (s, d) => problems.extend(s.err().into_iter().chain(d.err())),
-            }
-        }
-        let mut sources = sources;
-        for (k, src) in sources.iter_mut().enumerate() {
-            if src.rule == InterpolationRule::ByTarget {
-                let continuous = src.targets.iter().all(|to| {
-                    r.var(to).is_ok_and(|(_, v)| {
-                        v.ty == VarType::Real && v.variability == Variability::Continuous
-                    })
-                });
-                let how = if continuous {
-                    Interpolation::Linear
-                } else {
-                    Interpolation::Hold
-                };
-                src.signal = src.signal.clone().interpolated(how);
-            }
-            for to in &src.targets {
-                match r.port(
-                    to,
-                    Causality::Input,
-                    &format!("the target of source '{}'", src.name),
-                ) {
-                    Ok(d) if let Err(e) = source_fits(&src.signal, d.key.kind) => {
-                        problems.push(format!("source '{}' cannot drive '{to}': {e}", src.name))
-                    }
-                    Ok(d) => {
-                        drivers
-                            .entry(d.key)
-                            .or_insert_with(|| (to.clone(), Vec::new()))
-                            .1
-                            .push(format!("source '{}'", src.name));
-                        inputs[d.key.unit].push((d, Feed::Source(k)));
-                    }
-                    Err(e) => problems.push(e),
-                }
-            }
-        }
-        let mut dups: Vec<String> = drivers
-            .values()
-            .filter(|(_, d)| d.len() > 1)
-            .map(|(to, d)| format!("input '{to}' has {} drivers: {}", d.len(), d.join(", ")))
-            .collect();
-        dups.sort();
-        problems.extend(dups);
-
-        // Start values: last one per variable wins.
-        let mut starts: Vec<(Port, Value)> = Vec::new();
-        let mut text_starts: Vec<(TextPort, String)> = Vec::new();
-        for (full, v) in &start_values {
-            match r.var(full) {
-                Ok((unit, var)) if var.ty == VarType::String && settable(var) => match v {
-                    StartValue::Text(t) => {
-                        text_starts.retain(|(p, _)| (p.unit, p.vr) != (unit, var.vr));
-                        let port = TextPort {
-                            unit,
-                            vr: var.vr,
-                            variable: var.name.clone(),
-                        };
-                        text_starts.push((port, t.clone()));
-                    }
-                    other => problems.push(format!(
-                        "'{full}' is a String; {other} is not text (quote it in a config)"
-                    )),
-                },
-                Ok((_, var)) if !settable(var) => problems.push(format!(
-                    "cannot set '{full}': it is {}{}",
-                    causality_name(var.causality),
-                    if var.variability == Variability::Constant {
-                        " and constant"
-                    } else {
-                        " without an exact start"
-                    }
-                )),
-                Ok((unit_idx, var)) => match (convert(var, full, v), Port::of(unit_idx, var)) {
-                    (Ok(val), Some(port)) => {
-                        starts.retain(|(p, _)| p.key != port.key);
-                        starts.push((port, val));
-                    }
-                    (Err(e), _) => problems.push(e),
-                    // `convert` refuses String variables, so this arm is not reached.
-                    (Ok(_), None) => problems.push(format!("cannot set String variable '{full}'")),
-                },
-                Err(e) => problems.push(e),
-            }
-        }
-
-        for (u, unit) in units.iter().enumerate() {
-            for var in unit
-                .info()
-                .variables
-                .iter()
-                .filter(|v| v.causality == Causality::Input)
-            {
-                let key = Port::of(u, var).map(|p| p.key);
-                if key.is_some_and(|k| drivers.contains_key(&k)) {
-                    continue;
-                }
-                if var.ty == VarType::String
-                    && text_links
-                        .iter()
-                        .any(|l| (l.to.unit, l.to.vr) == (u, var.vr))
-                {
-                    continue;
-                }
-                let user_text = text_starts
-                    .iter()
-                    .any(|(p, _)| (p.unit, p.vr) == (u, var.vr) && var.ty == VarType::String);
-                let user_start = starts.iter().any(|(p, _)| Some(p.key) == key);
-                let full = format!("{}.{}", unit.instance_name(), var.name);
-                if user_start || user_text || var.start.is_some() {
-                    log::info!("input '{full}' is not connected; it keeps its start value");
-                } else {
-                    problems.push(format!("input '{full}' has no driver and no start value"));
-                }
-            }
-        }
-
-        let (unit_order, loops) = dependency_order(&units, &links, &inputs, &text_links);
-        let mut seq = Vec::new();
-        for name in &sequence {
-            match r.index.get(name) {
-                Some(&u) if seq.contains(&u) => {
-                    problems.push(format!("sequence names '{name}' twice"))
-                }
-                Some(&u) => seq.push(u),
-                None => problems.push(format!("sequence names unknown instance '{name}'")),
-            }
-        }
-        // Units the sequence does not name follow in the order of the connections.
-        seq.extend(
-            unit_order
-                .into_iter()
-                .filter(|u| !sequence.iter().any(|n| r.index.get(n) == Some(u))),
-        );
-
+        let (mut w, found) = r.connect(&connections);
+        problems.extend(found);
+        problems.extend(r.feed_sources(&mut sources, &mut w));
+        problems.extend(w.duplicate_drivers());
+        let (
+            validate::Starts {
+                values: starts,
+                texts: text_starts,
+            },
+            found,
+        ) = r.start_values(&start_values);
+        problems.extend(found);
+        problems.extend(r.undriven_inputs(&w, &starts, &text_starts));
+        let (unit_order, loops) = dependency_order(&units, &w.links, &w.inputs, &w.text_links);
+        let (seq, found) = r.sequence(&sequence, unit_order);
+        problems.extend(found);
         let mut readouts = vec![Readout::default(); units.len()];
-        for link in &mut links {
+        for link in &mut w.links {
             link.slot = readouts[link.from.key.unit].slot(&link.from);
         }
-        let mut columns = Vec::new();
-        let (mut text_columns, mut text_column_names) = (Vec::new(), Vec::new());
-        for name in &record {
-            // A unit's variable first: a source named after the input it drives (an input
-            // file's column) is recorded as the unit sees it, as FMPy records it.
-            let is_var = r.var(name).is_ok();
-            if let Some(k) = sources.iter().position(|s| &s.name == name)
-                && !is_var
-            {
-                columns.push(Column::Source(k));
-                continue;
-            }
-            match r.var(name) {
-                Ok((unit, var)) => match Port::of(unit, var) {
-                    Some(port) => {
-                        columns.push(Column::Probe(unit, readouts[unit].slot(&port)));
-                    }
-                    None => {
-                        text_columns.push(TextPort {
-                            unit,
-                            vr: var.vr,
-                            variable: var.name.clone(),
-                        });
-                        text_column_names.push(name.clone());
-                    }
-                },
-                Err(_) if !name.contains('.') => {
-                    problems.push(format!("cannot record '{name}': no source of that name"))
-                }
-                Err(e) => problems.push(format!("cannot record {e}")),
-            }
-        }
-
-        let mut timed = Vec::new();
-        for e in &events {
-            let what = format!("the event at {} s", e.at);
-            match r.var(&e.name) {
-                Ok((_, var))
-                    if var.causality != Causality::Parameter
-                        || var.variability != Variability::Tunable =>
-                {
-                    problems.push(format!(
-                        "{what} cannot set '{}': it is {}{}; only a tunable parameter may \
-                         change during a run",
-                        e.name,
-                        causality_name(var.causality),
-                        match var.variability {
-                            Variability::Fixed => " (fixed)",
-                            Variability::Constant => " (constant)",
-                            _ => "",
-                        }
-                    ))
-                }
-                Ok((unit, var)) => match (convert(var, &e.name, &e.value), Port::of(unit, var)) {
-                    (Ok(value), Some(port)) => timed.push(Event {
-                        at: e.at,
-                        port,
-                        value,
-                    }),
-                    (Err(msg), _) => problems.push(format!("{what}: {msg}")),
-                    (Ok(_), None) => {
-                        problems.push(format!("{what}: cannot set String variable '{}'", e.name))
-                    }
-                },
-                Err(msg) => problems.push(format!("{what}: {msg}")),
-            }
-        }
-        timed.sort_by(|a, b| a.at.total_cmp(&b.at));
+        let (cols, found) = r.columns(&record, &sources, &mut readouts);
+        problems.extend(found);
+        let (timed, found) = r.events(&events);
+        problems.extend(found);
+        let validate::Wiring {
+            inputs,
+            outputs,
+            links,
+            text_links,
+            ..
+        } = w;
+        let validate::Columns {
+            columns,
+            text_columns,
+            text_names: text_column_names,
+        } = cols;
 
         if !problems.is_empty() {
             return Err(ModelError { problems });
@@ -1703,6 +1451,8 @@ impl System {
         Ok(stats)
     }
 }
+
+mod validate;
 
 #[cfg(test)]
 mod tests;
