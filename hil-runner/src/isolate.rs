@@ -24,9 +24,11 @@ const GET_INT: u8 = 8;
 const SET_BOOL: u8 = 9;
 const GET_BOOL: u8 = 10;
 const DO_STEP: u8 = 11;
+const SET_STRING: u8 = 17;
+const GET_STRING: u8 = 18;
 
 /// The FMI calls a worker may name in an error (an error carries a `&'static str`).
-const CALLS: [&str; 16] = [
+const CALLS: [&str; 18] = [
     "fmi2SetupExperiment",
     "fmi2EnterInitializationMode",
     "fmi2ExitInitializationMode",
@@ -43,6 +45,8 @@ const CALLS: [&str; 16] = [
     "fmi2NewDiscreteStates",
     "fmi2GetDerivatives",
     "ModelExchange solver",
+    "fmi2SetString",
+    "fmi2GetString",
 ];
 
 fn call_name(op: u8) -> &'static str {
@@ -294,6 +298,23 @@ impl CoSimUnit for IsolatedUnit {
         self.call(GET_BOOL)?;
         self.read_into::<1>(GET_BOOL, values.len(), |i, b| values[i] = b[0] != 0)
     }
+    fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), FmuError> {
+        self.request(SET_STRING);
+        self.put_vrs(vrs);
+        for v in values {
+            put_string(&mut self.buf, v);
+        }
+        self.call(SET_STRING)
+    }
+    fn get_string(&mut self, vrs: &[u32], values: &mut [String]) -> Result<(), FmuError> {
+        self.request(GET_STRING);
+        self.put_vrs(vrs);
+        self.call(GET_STRING)?;
+        for v in values.iter_mut() {
+            *v = read_string(&mut self.from).map_err(|_| self.crashed("fmi2GetString"))?;
+        }
+        Ok(())
+    }
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepEnd, FmuError> {
         self.time = Some(t);
         self.request(DO_STEP);
@@ -339,6 +360,12 @@ fn read_f64(r: &mut impl Read) -> std::io::Result<f64> {
     r.read_exact(&mut b)?;
     Ok(f64::from_le_bytes(b))
 }
+/// A string on the wire: its length (u32, little-endian), then its UTF-8 bytes.
+fn put_string(buf: &mut Vec<u8>, s: &str) {
+    buf.extend_from_slice(&(s.len() as u32).to_le_bytes());
+    buf.extend_from_slice(s.as_bytes());
+}
+
 fn read_string(r: &mut impl Read) -> std::io::Result<String> {
     let n = read_u32(r)? as usize;
     let mut b = vec![0u8; n.min(1 << 20)];
@@ -469,6 +496,21 @@ fn serve(
             let mut v = vec![false; vrs.len()];
             let r = unit.get_boolean(&vrs, &mut v);
             answer.extend(v.iter().map(|&b| u8::from(b)));
+            r
+        }
+        SET_STRING => {
+            let vrs = read_vrs(input)?;
+            let v: Vec<String> = (0..vrs.len())
+                .map(|_| read_string(input))
+                .collect::<Result<_, _>>()?;
+            let refs: Vec<&str> = v.iter().map(String::as_str).collect();
+            unit.set_string(&vrs, &refs)
+        }
+        GET_STRING => {
+            let vrs = read_vrs(input)?;
+            let mut v = vec![String::new(); vrs.len()];
+            let r = unit.get_string(&vrs, &mut v);
+            v.iter().for_each(|x| put_string(answer, x));
             r
         }
         DO_STEP => {

@@ -456,3 +456,49 @@ fn the_direct_loop_starts_on_the_stop_and_follows_the_grid() {
     // The command moves the body off the stop towards -20 deg within half a second.
     assert!(tr.column("controller.u1").unwrap()[1] > 0.0);
 }
+
+#[test]
+fn string_variables_cross_the_isolation_boundary_unchanged() {
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("strings-isolate");
+        let fmu = probe_archive(&dir, probe);
+        let cfg = dir.join("experiment.toml");
+        std::fs::write(
+            &cfg,
+            format!(
+                "stop_time = 0.05\nstep = 0.01\nrecord = [\"a.x\", \"a.tag_out\", \"b.tag_out\"]\n\
+                 [fmus.a]\npath = \"{0}\"\n[fmus.b]\npath = \"{0}\"\n[start]\n\
+                 \"a.label\" = \"left \\\"quoted\\\"\"\n[[connections]]\nfrom = \"a.tag_out\"\n\
+                 to = \"b.tag_in\"\n",
+                fmu.display()
+            ),
+        )
+        .unwrap();
+        let run = |isolate: bool| {
+            let out_dir = dir.join(if isolate { "isolated" } else { "direct" });
+            let mut cmd = Command::new(env!("CARGO_BIN_EXE_hil-runner"));
+            cmd.args([
+                "simulate",
+                "--config",
+                cfg.to_str().unwrap(),
+                "--no-plot",
+                "--out",
+            ])
+            .arg(&out_dir);
+            if isolate {
+                cmd.arg("--isolate");
+            }
+            let out = cmd.output().unwrap();
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            std::fs::read_to_string(out_dir.join("results.csv")).unwrap()
+        };
+        let (direct, isolated) = (run(false), run(true));
+        assert_eq!(direct, isolated);
+        // The label's quotes are doubled in the CSV, as in FMPy's files.
+        assert!(direct.contains(r#""probe:left ""quoted"":""#), "{direct}");
+    });
+}
