@@ -638,3 +638,53 @@ fn a_stuck_encoder_trips_the_command_vs_motion_check_in_pid_mode_too() {
     ]);
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
 }
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn a_hil_run_takes_an_input_file_a_record_list_and_an_output_interval() {
+    require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("refs.csv");
+    std::fs::write(&input, "time,psi_ref\n0,-0.3\n1,-0.3\n1,0.1\n").unwrap();
+    let out = dir.path().join("out");
+    let o = run(&[
+        "hil",
+        "--device",
+        "emulated",
+        "--clock",
+        "virtual",
+        "--stop",
+        "2",
+        "--input",
+        input.to_str().unwrap(),
+        "--record",
+        "plant.psi,psi_ref,controller.u?",
+        "--output-interval",
+        "0.1",
+        "--no-plot",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert_card_safe(&out);
+    let (header, rows) = csv(&out.join("results.csv"));
+    assert_eq!(
+        header,
+        [
+            "time",
+            "plant.psi",
+            "psi_ref",
+            "controller.u1",
+            "controller.u2"
+        ]
+    );
+    let t = column(&header, &rows, "time");
+    assert_eq!(t.len(), 21);
+    let r = column(&header, &rows, "psi_ref");
+    for (ti, ri) in t.iter().zip(&r) {
+        let want = if *ti < 1.0 - 1e-9 { -0.3 } else { 0.1 };
+        assert_eq!(*ri, want, "psi_ref({ti})");
+    }
+    let run_json = json(&out.join("run.json"));
+    assert_eq!(run_json["input"], input.to_str().unwrap());
+}
