@@ -260,3 +260,58 @@ fn what_the_reader_cannot_honour_is_refused_with_the_file_and_line() {
         );
     });
 }
+
+#[test]
+fn implementation_any_runs_an_fmu_without_co_simulation_as_model_exchange() {
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("ssp-any");
+        // The probe with its <CoSimulation> element removed: Model Exchange only.
+        let me_only = dir.join("me-only");
+        probe_fmu::copy_dir(probe, &me_only);
+        let md = me_only.join("modelDescription.xml");
+        let xml = std::fs::read_to_string(&md).unwrap();
+        let start = xml.find("<CoSimulation").unwrap();
+        let end = start + xml[start..].find("/>").unwrap() + 2;
+        std::fs::write(&md, format!("{}{}", &xml[..start], &xml[end..])).unwrap();
+        let pkg = dir.join("pkg");
+        std::fs::create_dir_all(pkg.join("resources")).unwrap();
+        zip_dir(&me_only, &pkg.join("resources/probe.fmu"));
+        std::fs::write(
+            pkg.join("SystemStructure.ssd"),
+            r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription version="1.0" name="any"
+    xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription">
+  <ssd:System name="any">
+    <ssd:Elements>
+      <ssd:Component name="p" source="resources/probe.fmu">
+        <ssd:Connectors><ssd:Connector name="x" kind="output"/></ssd:Connectors>
+      </ssd:Component>
+    </ssd:Elements>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="0.2"/>
+</ssd:SystemStructureDescription>
+"#,
+        )
+        .unwrap();
+        let ssp = dir.join("any.ssp");
+        zip_dir(&pkg, &ssp);
+        let out = dir.join("out");
+        let o = hil(&[
+            "simulate",
+            "--ssp",
+            ssp.to_str().unwrap(),
+            "--step",
+            "0.01",
+            "--no-plot",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        let run = std::fs::read_to_string(out.join("run.json")).unwrap();
+        assert!(run.contains("\"interface\": \"me\""), "{run}");
+        // x' = -x from 1 (the probe's defaults; its first reset level 0.5 is not reached).
+        let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+        let x = column(&csv, "p.x");
+        assert!((x[20] - (-0.2f64).exp()).abs() < 1e-6, "x(0.2) = {}", x[20]);
+    });
+}

@@ -3,7 +3,7 @@
 //! written out as one, so the same system runs here, in OMSimulator and in FMPy.
 //!
 //! Read: the root `<System>` with its FMU components (`implementation` CoSimulation or
-//! ModelExchange), their connectors, component-to-component connections, parameter bindings
+//! ModelExchange; `any` is Co-Simulation where the FMU has it, else Model Exchange), their connectors, component-to-component connections, parameter bindings
 //! (inline `<ParameterValues>` or `.ssv` files, at component and system level, the system's
 //! applied last), and `<DefaultExperiment>`. A system input connector is driven by a signal
 //! table: a column of that name in `--input`, or in the package's `resources/signals.csv` (an
@@ -168,9 +168,15 @@ impl Reader<'_> {
                             ));
                         }
                         let source = self.required(e, "source")?;
+                        let path = self.resource(e, source)?;
                         let interface = match e.attr("implementation").unwrap_or("any") {
-                            "any" | "CoSimulation" => InterfaceKind::Cs,
+                            "CoSimulation" => InterfaceKind::Cs,
                             "ModelExchange" => InterfaceKind::Me,
+                            // Co-Simulation where the FMU has it, else Model Exchange.
+                            "any" => match fmi_import::Fmu::read_info(&path) {
+                                Ok(info) if info.cs_model_identifier.is_none() => InterfaceKind::Me,
+                                _ => InterfaceKind::Cs,
+                            },
                             other => {
                                 return Err(self.err(
                                     e,
@@ -178,7 +184,6 @@ impl Reader<'_> {
                                 ));
                             }
                         };
-                        let path = self.resource(e, source)?;
                         if fmus
                             .insert(name.clone(), FmuEntry { path, interface })
                             .is_some()
