@@ -9,7 +9,7 @@ use hybrid_ode::{EventOutcome, FixedStepRk4, HybridSystem};
 /// CE 150 helicopter: parameters, inputs, the 9 continuous states and the axis modes.
 #[derive(Debug, Clone)]
 pub struct Plant {
-    /// Parameters (validated at every `step`).
+    /// Parameters (validated at a `step` whenever they differ from the last valid set).
     pub params: Params,
     /// Inputs, held over a `step`.
     pub inputs: Inputs,
@@ -18,6 +18,9 @@ pub struct Plant {
     modes: Modes,
     events: u64,
     solver: FixedStepRk4,
+    /// The parameters last found valid: a step checks them again only when they changed, so
+    /// a step does not pay a whole validation (about 600 instructions) for unchanged values.
+    validated: Option<Params>,
 }
 
 impl Plant {
@@ -29,6 +32,7 @@ impl Plant {
         x[idx::PHI] = params.phi0;
         let solver = FixedStepRk4::new(params.solver_step);
         let mut plant = Plant {
+            validated: None,
             params,
             inputs: Inputs::default(),
             x,
@@ -82,7 +86,10 @@ impl Plant {
         if !t.is_finite() {
             return Err(format!("step start time t = {t} is not finite"));
         }
-        self.params.validate()?;
+        if self.validated.as_ref() != Some(&self.params) {
+            self.params.validate()?;
+            self.validated = Some(self.params.clone());
+        }
         // Inputs may have jumped since the last step: that is an event at t.
         self.update_modes();
         self.solver.set_step_size(self.params.solver_step);

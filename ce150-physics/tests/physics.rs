@@ -405,3 +405,21 @@ fn modes_code_round_trips_and_rejects_garbage() {
             .contains("[3]")
     );
 }
+
+#[test]
+fn parameters_changed_between_steps_are_checked_again() {
+    let mut p = plant_with(0.6, 0.0);
+    p.step(0.0, 1e-3).unwrap();
+    // Valid parameters are not checked again each step, but a change always is.
+    p.params.a_psi = -1.0;
+    let e = p.step(1e-3, 1e-3).unwrap_err();
+    assert!(e.contains("a_psi"), "{e}");
+    p.params.a_psi = f64::NAN;
+    assert!(p.step(1e-3, 1e-3).unwrap_err().contains("a_psi"));
+    assert!(
+        p.step(1e-3, 1e-3).is_err(),
+        "still refused on the next step"
+    );
+    p.params.a_psi = Params::default().a_psi;
+    p.step(1e-3, 1e-3).unwrap();
+}
