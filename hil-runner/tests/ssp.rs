@@ -2,23 +2,13 @@
 //! the same system written as an experiment file; what the reader cannot honour is refused
 //! with the file and line.
 
+mod common;
 #[path = "../../tests/fixtures/probe_fmu.rs"]
 mod probe_fmu;
 
+use common::{hil, text};
 use probe_fmu::{Build, scratch, with_probe, zip_dir};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn hil(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hil-runner"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
 
 /// Two probes in a chain, a → b: dx/dt = -k (x - u). a is driven by the system input
 /// `drive`; a's k comes from an inline component binding, b's k and x0 from a parameter file
@@ -95,16 +85,13 @@ fn package(dir: &Path, probe: &Path, ssd: &str) -> PathBuf {
     ssp
 }
 
-fn column(csv: &str, name: &str) -> Vec<f64> {
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let i = header
-        .iter()
-        .position(|h| h.trim_matches('"') == name)
-        .unwrap_or_else(|| panic!("no {name} in {header:?}"));
-    lines
-        .map(|l| l.split(',').nth(i).unwrap().parse().unwrap())
-        .collect()
+/// Column `name` of a results file, read by the crate's own reader.
+fn column(results: &Path, name: &str) -> Vec<f64> {
+    let trace = hil_runner::bench::read_csv(results).unwrap();
+    trace
+        .column(name)
+        .unwrap_or_else(|| panic!("no {name} in {:?}", trace.names()))
+        .to_vec()
 }
 
 #[test]
@@ -173,8 +160,7 @@ interpolation = "auto"
         ]);
         assert!(o.status.success(), "{}", text(&o.stderr));
 
-        let a = std::fs::read_to_string(out_ssp.join("results.csv")).unwrap();
-        let b = std::fs::read_to_string(out_toml.join("results.csv")).unwrap();
+        let (a, b) = (out_ssp.join("results.csv"), out_toml.join("results.csv"));
         for name in ["time", "a.x", "b.x"] {
             assert_eq!(column(&a, name), column(&b, name), "{name}");
         }
@@ -310,8 +296,7 @@ fn implementation_any_runs_an_fmu_without_co_simulation_as_model_exchange() {
         let run = std::fs::read_to_string(out.join("run.json")).unwrap();
         assert!(run.contains("\"interface\": \"me\""), "{run}");
         // x' = -x from 1 (the probe's defaults; its first reset level 0.5 is not reached).
-        let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
-        let x = column(&csv, "p.x");
+        let x = column(&out.join("results.csv"), "p.x");
         assert!((x[20] - (-0.2f64).exp()).abs() < 1e-6, "x(0.2) = {}", x[20]);
     });
 }
