@@ -309,11 +309,8 @@ pub fn experiment(args: &ExperimentArgs) -> Result<(Config, RunOptions)> {
         resources,
         invocation: crate::provenance::Invocation {
             command: std::env::args().collect(),
-            config: args
-                .config
-                .as_ref()
-                .or(args.ssp.as_ref())
-                .map(|p| p.display().to_string()),
+            config: args.config.as_ref().map(|p| p.display().to_string()),
+            ssp: args.ssp.as_ref().map(|p| p.display().to_string()),
             preset: args.preset.clone(),
             mismatch: args.mismatch,
             input: args.input.as_ref().map(|p| p.display().to_string()),

@@ -368,7 +368,13 @@ fn put_string(buf: &mut Vec<u8>, s: &str) {
 
 fn read_string(r: &mut impl Read) -> std::io::Result<String> {
     let n = read_u32(r)? as usize;
-    let mut b = vec![0u8; n.min(1 << 20)];
+    // Refused rather than cut short: the rest would be read as the next answer.
+    if n > 1 << 20 {
+        return Err(std::io::Error::other(format!(
+            "a string of {n} bytes (limit 1 MiB)"
+        )));
+    }
+    let mut b = vec![0u8; n];
     r.read_exact(&mut b)?;
     Ok(String::from_utf8_lossy(&b).into_owned())
 }
@@ -426,8 +432,7 @@ pub fn worker(path: &Path, instance: &str, interface: &str, tolerance: Option<f6
                     .map_or(0, |i| i as u8 + 1);
                 b.push(call);
                 b.extend_from_slice(&e.time.unwrap_or(f64::NAN).to_le_bytes());
-                b.extend_from_slice(&(e.message.len() as u32).to_le_bytes());
-                b.extend_from_slice(e.message.as_bytes());
+                put_string(&mut b, &e.message);
                 out.write_all(&b)
             }
             Err(_) => return 2, // a garbled request: nothing sensible to answer

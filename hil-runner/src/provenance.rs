@@ -13,6 +13,9 @@ pub struct Invocation {
     /// `--config`, when the experiment came from a file.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub config: Option<String>,
+    /// `--ssp`, when the experiment came from an SSP package.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ssp: Option<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub preset: Option<String>,
     #[serde(skip_serializing_if = "Option::is_none")]

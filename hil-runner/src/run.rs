@@ -162,8 +162,8 @@ fn mode_label(
 
 /// The names `patterns` stand for: each name as it is, each glob pattern (`*`, `?`, `[…]`) as
 /// every signal and `instance.variable` it matches, in declaration order. A pattern that
-/// matches nothing is an error naming it; String variables, which cannot be recorded yet, are
-/// left out of a pattern's matches.
+/// matches nothing is an error naming it; String variables are left out of a pattern's matches
+/// (they go to text columns only when named).
 fn expand_patterns(
     patterns: &[String],
     cfg: &Config,
@@ -371,6 +371,7 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     let order = opts.order.unwrap_or_else(|| cfg.order());
     let unit_infos: Vec<crate::fmi::ModelInfo> = units.iter().map(|u| u.info().clone()).collect();
     let starts_given = starts.clone();
+    let events = cfg.events()?;
     let spec = SystemSpec {
         units,
         connections: cfg
@@ -384,7 +385,7 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
         sequence: cfg.sequence.clone(),
         record,
         tolerance: cfg.tolerance,
-        events: cfg.events()?,
+        events: events.clone(),
     };
     let mut system = System::new(spec)?;
     for cycle in system.algebraic_loops() {
@@ -395,15 +396,20 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
             cycle.join(", ")
         );
     }
+    let plan = system.plan(t0, stop, h);
+    // An event applies before the step from the first communication point at or after it: one
+    // that would fall on the run's last point (or after it) never would, so it is refused.
+    let end = plan.end();
     for at in system.event_times() {
-        if !(at > t0 && at < stop) {
+        let k = ((at - t0) / h - 1e-9).ceil();
+        let applies = (t0 + k * h).min(end);
+        if !(at > t0 && applies < end - 1e-9 * h) {
             bail!(
-                "the event at {at} s is outside the run from {t0} s to {stop} s (an event at \
-                 the start is a start value)"
+                "the event at {at} s is outside the run from {t0} s to {end} s, or applies no \
+                 earlier than its last communication point (an event at the start is a start \
+                 value)"
             );
         }
-        let k = ((at - t0) / h - 1e-9).ceil();
-        let applies = t0 + k * h;
         if (applies - at).abs() > 1e-9 * h {
             log::warn!(
                 "the event at {at} s is not on a communication point; it applies at {applies} s"
@@ -432,10 +438,7 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
                 (name.clone(), unit)
             })
             .collect(),
-        order: match order {
-            Order::GaussSeidel => "gauss-seidel".into(),
-            Order::Jacobi => "jacobi".into(),
-        },
+        order: order.as_str().into(),
         sequence: system.sequence().iter().map(|s| s.to_string()).collect(),
         start_time: t0,
         stop_time: stop,
@@ -444,25 +447,15 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
         output_interval: opts.output_interval,
         start_values: starts_given
             .iter()
-            .map(|(n, v)| {
-                let text = match v {
-                    StartValue::Text(t) => t.clone(),
-                    other => other.to_string(),
-                };
-                (n.clone(), text)
-            })
+            .map(|(n, v)| (n.clone(), v.as_given()))
             .collect(),
         algebraic_loops: system.algebraic_loops().to_vec(),
-        events: cfg
-            .events()?
+        events: events
             .into_iter()
             .map(|e| crate::provenance::EventProvenance {
                 at: e.at,
                 name: e.name,
-                value: match e.value {
-                    StartValue::Text(t) => t,
-                    other => other.to_string(),
-                },
+                value: e.value.as_given(),
             })
             .collect(),
     };
@@ -490,7 +483,6 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
         }
         None => ResultSink::in_memory(system.column_names()),
     };
-    let plan = system.plan(t0, stop, h);
     if !opts.keep_trace {
         // The figures plot each axis's error too: keep the rows of its extremes.
         let col = |name: &str| system.column_names().iter().position(|c| c == name);

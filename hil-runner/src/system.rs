@@ -32,6 +32,16 @@ pub enum Order {
     Jacobi,
 }
 
+impl Order {
+    /// The name an experiment file gives it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Order::GaussSeidel => "gauss-seidel",
+            Order::Jacobi => "jacobi",
+        }
+    }
+}
+
 impl std::str::FromStr for Order {
     type Err = String;
     fn from_str(s: &str) -> Result<Order, String> {
@@ -52,6 +62,16 @@ pub enum StartValue {
     Integer(i64),
     Boolean(bool),
     Text(String),
+}
+
+impl StartValue {
+    /// The value as the user gave it: text without the quotes `Display` adds.
+    pub fn as_given(&self) -> String {
+        match self {
+            StartValue::Text(t) => t.clone(),
+            other => other.to_string(),
+        }
+    }
 }
 
 impl fmt::Display for StartValue {

@@ -953,8 +953,23 @@ fn run_json_and_metrics_name_the_tool_the_fmus_and_every_setting() {
     // The start values applied: the given text, and the mismatch's scaled parameters.
     assert_eq!(run["start_values"]["plant.psi0"], "-30deg");
     assert_eq!(run["start_values"]["controller.mode"], "2");
-    let a_psi = run["start_values"]["plant.a_psi"].as_str().unwrap();
-    assert!(a_psi.parse::<f64>().is_ok(), "{a_psi}");
+    // --mismatch 0.1: 1.1 × the start the plant's XML gives a_psi.
+    let xml = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../modelDescription/CE150Plant.xml"),
+    )
+    .unwrap();
+    let at = xml.find("name=\"a_psi\"").unwrap();
+    let start = &xml[at + xml[at..].find("start=\"").unwrap() + 7..];
+    let nominal: f64 = start[..start.find('"').unwrap()].parse().unwrap();
+    let a_psi: f64 = run["start_values"]["plant.a_psi"]
+        .as_str()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(
+        (a_psi - 1.1 * nominal).abs() < 1e-15 * nominal,
+        "{a_psi} vs 1.1 × {nominal}"
+    );
     assert_eq!(
         (run["stop_time"].as_f64(), run["rows"].as_u64()),
         (Some(0.5), Some(501))

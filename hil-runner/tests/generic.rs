@@ -161,23 +161,30 @@ set = {{ "probe.k" = 0.5 }}
                 "{iface}"
             );
         }
-        let dir = scratch("event-late");
-        let fmu = probe_archive(&dir, probe);
-        let (out, out_dir) = run_simulate(
-            &dir,
-            &format!(
-                "stop_time = 1.0\n[fmus.probe]\npath = \"{}\"\n[[events]]\nat = 1.5\n\
-                 set = {{ \"probe.k\" = 3.0 }}\n",
-                fmu.display()
-            ),
-        );
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(1), "{err}");
-        assert!(
-            err.contains("the event at 1.5 s is outside the run from 0 s to 1 s"),
-            "{err}"
-        );
-        assert!(!out_dir.join("results.csv").exists(), "nothing written");
+        // After the stop, and (at 0.995 s with 0.01 s steps) on the last communication point,
+        // where no step follows to apply it: both refused, not dropped.
+        for (i, at) in ["1.5", "0.995"].into_iter().enumerate() {
+            let dir = scratch(&format!("event-late-{i}"));
+            let fmu = probe_archive(&dir, probe);
+            let (out, out_dir) = run_simulate(
+                &dir,
+                &format!(
+                    "stop_time = 1.0\nstep = 0.01\n[fmus.probe]\npath = \"{}\"\n[[events]]\n\
+                     at = {at}\nset = {{ \"probe.k\" = 3.0 }}\n",
+                    fmu.display()
+                ),
+            );
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(1), "{at}: {err}");
+            assert!(
+                err.contains(&format!(
+                    "the event at {at} s is outside the run from 0 s to 1 s, or applies no \
+                     earlier than its last communication point"
+                )),
+                "{err}"
+            );
+            assert!(!out_dir.join("results.csv").exists(), "nothing written");
+        }
     });
 }
 

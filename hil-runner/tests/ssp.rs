@@ -176,6 +176,10 @@ interpolation = "auto"
         );
         let run = std::fs::read_to_string(out_ssp.join("run.json")).unwrap();
         assert!(run.contains("\"interface\": \"me\""), "{run}");
+        assert!(
+            run.contains(&format!("\"ssp\": \"{}\"", ssp.display())) && !run.contains("\"config\""),
+            "{run}"
+        );
     });
 }
 
@@ -298,5 +302,56 @@ fn implementation_any_runs_an_fmu_without_co_simulation_as_model_exchange() {
         // x' = -x from 1 (the probe's defaults; its first reset level 0.5 is not reached).
         let x = column(&out.join("results.csv"), "p.x");
         assert!((x[20] - (-0.2f64).exp()).abs() < 1e-6, "x(0.2) = {}", x[20]);
+    });
+}
+
+#[test]
+fn export_carries_the_tolerance_and_refuses_what_ssp_cannot_describe() {
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("ssp-export");
+        let fmu = dir.join("probe.fmu");
+        zip_dir(probe, &fmu);
+        let base = format!(
+            "stop_time = 0.5\ntolerance = 1e-9\nrecord = [\"p.x\"]\n[fmus.p]\npath = \"{}\"\n\
+             interface = \"me\"\n",
+            fmu.display()
+        );
+        let (cfg, ssp) = (dir.join("exp.toml"), dir.join("exp.ssp"));
+        std::fs::write(&cfg, &base).unwrap();
+        let o = hil(&[
+            "export-ssp",
+            "--config",
+            cfg.to_str().unwrap(),
+            ssp.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        let out = dir.join("out");
+        let o = hil(&[
+            "simulate",
+            "--ssp",
+            ssp.to_str().unwrap(),
+            "--no-plot",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        let run = std::fs::read_to_string(out.join("run.json")).unwrap();
+        assert!(run.contains("\"tolerance\": 1e-9"), "{run}");
+
+        // Parameter changes during the run have no place in SSP 1.0: refused, not dropped.
+        let with_event = format!("{base}[[events]]\nat = 0.2\nset = {{ \"p.k\" = 2.0 }}\n");
+        std::fs::write(&cfg, with_event).unwrap();
+        let o = hil(&[
+            "export-ssp",
+            "--config",
+            cfg.to_str().unwrap(),
+            ssp.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(1));
+        assert!(
+            text(&o.stderr).contains("([[events]]), which SSP 1.0 cannot describe"),
+            "{}",
+            text(&o.stderr)
+        );
     });
 }

@@ -43,7 +43,31 @@ fn connector_type(ty: VarType) -> Option<&'static str> {
 impl Export<'_> {
     /// Writes the package to `out`.
     pub fn write(&self, out: &Path) -> Result<(), String> {
+        // What SSP 1.0 cannot carry is refused, not dropped: the package would run otherwise.
+        if !self.cfg.events.is_empty() {
+            return Err(
+                "the experiment changes parameters during the run ([[events]]), which SSP 1.0 \
+                 cannot describe; export it without them"
+                    .into(),
+            );
+        }
         let sources = self.cfg.sources().map_err(|e| e.to_string())?;
+        for s in &sources {
+            // The importer reads every table by its targets' variability (FMPy's rule): a
+            // linear table into anything but continuous Real inputs would come back held.
+            let continuous = s.targets.iter().all(|t| {
+                self.var(t).is_ok_and(|v| {
+                    v.ty == VarType::Real && v.variability == crate::fmi::Variability::Continuous
+                })
+            });
+            if s.signal.interpolation() == crate::scenario::Interpolation::Linear && !continuous {
+                return Err(format!(
+                    "signal '{}' is interpolated linearly into an input that is not a continuous \
+                     Real; SSP tools (and FMPy's input files) would hold it",
+                    s.name
+                ));
+            }
+        }
         let ssd = self.ssd(&sources)?;
         let ssv = self.ssv()?;
         let file = std::fs::File::create(out)
@@ -209,10 +233,7 @@ impl Export<'_> {
         }
         let _ = writeln!(x, "    </ssd:Connections>");
         let _ = writeln!(x, "  </ssd:System>");
-        let order = match self.order {
-            Order::GaussSeidel => "gauss-seidel",
-            Order::Jacobi => "jacobi",
-        };
+        let order = self.order.as_str();
         let _ = writeln!(
             x,
             r#"  <ssd:DefaultExperiment startTime="{}" stopTime="{}">"#,
@@ -220,9 +241,12 @@ impl Export<'_> {
         );
         let _ = writeln!(
             x,
-            r#"    <ssd:Annotations><ssc:Annotation type="{ANNOTATION}"><Experiment xmlns="urn:{ANNOTATION}" step="{}" order="{order}" sequence="{}"/></ssc:Annotation></ssd:Annotations>"#,
+            r#"    <ssd:Annotations><ssc:Annotation type="{ANNOTATION}"><Experiment xmlns="urn:{ANNOTATION}" step="{}" order="{order}" sequence="{}"{}/></ssc:Annotation></ssd:Annotations>"#,
             self.step,
-            e(&cfg.sequence.join(" "))
+            e(&cfg.sequence.join(" ")),
+            cfg.tolerance
+                .map(|t| format!(r#" tolerance="{t:?}""#))
+                .unwrap_or_default()
         );
         let _ = writeln!(x, "  </ssd:DefaultExperiment>");
         let _ = writeln!(x, "</ssd:SystemStructureDescription>");

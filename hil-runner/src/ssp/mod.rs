@@ -307,7 +307,7 @@ impl Reader<'_> {
         }
 
         let signals = self.signals(system, &inputs, input)?;
-        let (mut start_time, mut stop_time, mut step) = (None, None, None);
+        let (mut start_time, mut stop_time, mut step, mut tolerance) = (None, None, None, None);
         let (mut order, mut sequence) = ("gauss-seidel".to_string(), Vec::new());
         if let Some(d) = root.child("DefaultExperiment") {
             let number = |key: &str| -> Result<Option<f64>, String> {
@@ -335,6 +335,14 @@ impl Reader<'_> {
                         .map(|v| {
                             v.parse::<f64>()
                                 .map_err(|_| self.err(x, format!("step=\"{v}\" is not a number")))
+                        })
+                        .transpose()?;
+                    tolerance = x
+                        .attr("tolerance")
+                        .map(|v| {
+                            v.parse::<f64>().map_err(|_| {
+                                self.err(x, format!("tolerance=\"{v}\" is not a number"))
+                            })
                         })
                         .transpose()?;
                     if let Some(o) = x.attr("order") {
@@ -376,7 +384,7 @@ impl Reader<'_> {
             stop_time,
             step,
             start_time,
-            tolerance: None,
+            tolerance,
             order,
             sequence,
             fmus,
@@ -543,6 +551,3 @@ impl Reader<'_> {
         Ok(out)
     }
 }
-
-#[cfg(test)]
-mod tests;
