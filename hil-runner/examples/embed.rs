@@ -6,11 +6,11 @@
 //! cargo run -p hil-runner --example embed
 //! ```
 
+use cosim::results::ResultSink;
+use cosim::signal::{InterpolationRule, Signal, Source};
+use cosim::system::{Order, StartValue, System, SystemSpec};
 use hil_runner::config::Config;
 use hil_runner::fmi::{Fmu, Interface, UnitOptions};
-use hil_runner::results::ResultSink;
-use hil_runner::scenario::{InterpolationRule, Signal, Source};
-use hil_runner::system::{Order, StartValue, System, SystemSpec};
 use std::cell::Cell;
 use std::ops::ControlFlow;
 use std::rc::Rc;

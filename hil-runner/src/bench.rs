@@ -16,12 +16,12 @@
 use crate::ce150;
 use crate::cli::FmuLoader;
 use crate::config::{Config, InterfaceKind};
-use crate::results::Trace;
 use crate::run::{self, RunOptions};
 use crate::scenario::{self, Scenario};
-use crate::system::StepPlan;
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
+use cosim::results::Trace;
+use cosim::system::StepPlan;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;

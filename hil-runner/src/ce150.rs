@@ -86,7 +86,7 @@ pub fn apply_mismatch(cfg: &mut Config, fraction: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::system::StartValue;
+    use cosim::system::StartValue;
 
     #[test]
     fn built_in_loop_wiring_and_scenario() {

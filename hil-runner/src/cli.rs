@@ -12,9 +12,9 @@ use crate::output;
 use crate::products;
 use crate::report;
 use crate::run::{self, RunOptions, UnitLoader, write_json};
-use crate::system::{Order, StartValue};
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
+use cosim::system::{Order, StartValue};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -467,7 +467,7 @@ pub fn compare(args: &CompareArgs) -> Result<i32> {
     std::fs::create_dir_all(&args.exp.out)?;
     write_json(&args.exp.out.join(products::COMPARE_JSON), &doc)?;
     if !args.exp.no_plot {
-        let runs: Vec<(&str, &crate::results::Trace)> =
+        let runs: Vec<(&str, &cosim::results::Trace)> =
             results.iter().map(|(l, o)| (*l, &o.trace)).collect();
         figures::compare_figures(&args.exp.out, &base.axes, &base.motors, &runs)?;
     }

@@ -54,7 +54,7 @@
 //! ```
 
 use crate::scenario::{Interpolation, InterpolationRule, Signal, Source};
-use crate::system::{Order, StartValue, TimedSet};
+use cosim::system::{Order, StartValue, TimedSet};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -4,7 +4,7 @@
 
 use crate::config::{AxisEntry, MotorEntry};
 use crate::plot::{FORMATS, Panel, PlotError, Series, write_figure};
-use crate::results::Trace;
+use cosim::results::Trace;
 use std::path::{Path, PathBuf};
 
 /// File stem of an axis figure: the CE 150 axes get their physical names.
@@ -212,7 +212,7 @@ pub fn run_figures(
 }
 
 /// The recorded variables of any experiment: one panel per unit (its `instance.` columns), and
-/// one for the master's signals, at most [`MAX_SERIES`] curves a panel (the title says how
+/// one for the master's signals, at most `MAX_SERIES` curves a panel (the title says how
 /// many more there are, in results.csv).
 pub fn recorded_figure(dir: &Path, title: &str, trace: &Trace) -> Result<Vec<PathBuf>, PlotError> {
     let t = trace.time();

@@ -1,11 +1,12 @@
-//! A co-simulation master for FMI 2.0 FMUs, and the CE 150 experiments on top of it.
+//! The CE 150 experiments, their file formats and the command line, on the [`cosim`] master.
 //!
-//! - [`system`]: a validated system of units (any [`fmi::CoSimUnit`]: a CS FMU, an ME FMU
-//!   behind the master's solver, the MF624 adapter), stepped Gauss–Seidel or Jacobi.
-//! - [`config`] / [`ssp`]: a system described by a TOML experiment file or an SSP package;
-//!   [`run::run`] loads, validates, runs and writes it as the CLI does.
-//! - [`scenario`], [`input`]: the master's signal tables and FMPy-style input files;
-//!   [`results`] (CSV and memory, with a row observer), [`metrics`], [`plot`], [`figures`].
+//! - [`config`] / [`ssp`] / [`input`]: a system described by a TOML experiment file, an SSP
+//!   package or an FMPy-style input file; [`run::run`] loads, validates, runs and writes it as
+//!   the CLI does (the master itself, `cosim::system`, is built and stepped there);
+//! - [`ce150`], [`scenario`]: the paper's experiment as data (`examples/*.toml`, built in);
+//! - [`metrics`], [`report`], [`plot`], [`figures`]: what a run is scored and drawn by;
+//! - [`hil`]: the hardware-in-the-loop run on the MF624 (supervisor, real-time loop, safety);
+//! - [`cli`]: the commands.
 //!
 //! `cargo run -p hil-runner --example embed` builds a system in code, runs it with a row
 //! observer and reads the results, then runs an experiment file. An experiment from text:
@@ -35,8 +36,8 @@
 //!
 //! ```no_run
 //! use hil_runner::fmi::{Fmu, Interface, UnitOptions};
-//! use hil_runner::results::ResultSink;
-//! use hil_runner::system::{Order, System, SystemSpec};
+//! use cosim::results::ResultSink;
+//! use cosim::system::{Order, System, SystemSpec};
 //!
 //! let fmu = Fmu::load("dist/CE150Plant.fmu")?;
 //! let unit = fmu.instantiate("plant", Interface::ModelExchange, &UnitOptions::default())?;
@@ -64,7 +65,6 @@ pub mod cli;
 pub mod config;
 pub mod figures;
 pub mod fmi;
-pub mod graph;
 pub mod hil;
 pub mod input;
 pub mod isolate;
@@ -74,10 +74,6 @@ pub mod plot;
 pub mod products;
 pub mod provenance;
 pub mod report;
-pub mod results;
 pub mod run;
 pub mod scenario;
 pub mod ssp;
-pub mod system;
-#[cfg(test)]
-pub(crate) mod testing;

@@ -10,12 +10,14 @@ use crate::fmi::CoSimUnit;
 use crate::metrics::{MIN_SEGMENT_S, MetricsRecorder, RunMetrics};
 use crate::products;
 use crate::provenance::{Provenance, UnitProvenance};
-use crate::results::{ResultSink, Trace};
-use crate::system::{CallWatch, Order, StartValue, System, SystemSpec};
 use anyhow::{Context, Result, anyhow, bail};
+use cosim::results::{ResultSink, Trace};
+use cosim::system::{CallWatch, Order, StartValue, System, SystemSpec};
+use std::cell::RefCell;
 use std::io::IsTerminal;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
+use std::rc::Rc;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -493,7 +495,9 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
             .collect();
         sink.keep_envelope(t0, plan.end(), FIGURE_SLICES, errors);
     }
-    sink.metrics = Some(metrics_recorder(cfg, system.column_names()));
+    let recorder = Rc::new(RefCell::new(metrics_recorder(cfg, system.column_names())));
+    let feed = Rc::clone(&recorder);
+    sink.observe(move |row| feed.borrow_mut().add(row));
     let watchdog = match (opts.call_timeout, &opts.out_dir) {
         (Some(limit), Some(dir)) => {
             let names = (0..cfg.fmus.len())
@@ -542,11 +546,7 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     // Reported once, by the caller (its standard error, metrics.json).
     let error = result.as_ref().err().map(|e| e.to_string());
 
-    let (axes, motors) = sink
-        .metrics
-        .as_ref()
-        .map(MetricsRecorder::finish)
-        .unwrap_or_default();
+    let (axes, motors) = recorder.borrow().finish();
     let rows = sink.rows();
     let trace = sink.trace;
     let mut metrics = RunMetrics {
@@ -751,7 +751,7 @@ mod tests {
     use super::*;
     use crate::ce150;
     use crate::config::InterfaceKind;
-    use crate::testing::{fake_controller, fake_plant};
+    use cosim::testing::{fake_controller, fake_plant};
 
     /// Builds the fake CE 150 units; remembers the mode each controller was started with.
     struct FakeLoader {

@@ -10,8 +10,8 @@ mod direct_loop;
 #[path = "../../tests/fixtures/probe_fmu.rs"]
 mod probe_fmu;
 
+use cosim::results::Trace;
 use hil_runner::bench;
-use hil_runner::results::Trace;
 use hil_runner::scenario;
 use probe_fmu::{Build, fail, scratch, with_probe, zip_dir};
 use std::path::{Path, PathBuf};

@@ -5,11 +5,11 @@
 
 use anyhow::{Result, anyhow, bail};
 use ce150_physics::{Inputs, Outputs, Params, Plant};
+use cosim::results::Trace;
+use cosim::system::StepPlan;
 use dob_control::{ControlOutput, Controller, ControllerParams, Measurements};
 use hil_runner::bench::COLUMNS;
-use hil_runner::results::Trace;
 use hil_runner::scenario::{Scenario, Signal};
-use hil_runner::system::StepPlan;
 use std::time::Instant;
 
 fn signal<'a>(sc: &'a Scenario, name: &str) -> Result<&'a Signal> {

@@ -3,7 +3,7 @@
 //! counters then quantize, and whose ADC inputs read the DAC outputs back.
 
 use crate::fmi::{CoSimUnit, StepEnd, VarType};
-use crate::system::StartValue;
+use cosim::system::StartValue;
 use mf624::emulated::{AnalogWorld, Sensors};
 use mf624::{Axis, Motor, WiringConfig};
 
@@ -199,7 +199,7 @@ impl HilWorld for PlantWorld {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::fake_plant;
+    use cosim::testing::fake_plant;
 
     #[test]
     fn dac_volts_drive_the_plant_and_angles_become_counts() {

@@ -8,7 +8,7 @@ use super::{ANNOTATION, SIGNALS_CSV, SSD};
 use crate::config::Config;
 use crate::fmi::{ModelInfo, VarType};
 use crate::scenario::Source;
-use crate::system::{Order, StartValue, Value, convert};
+use cosim::system::{Order, StartValue, Value, convert};
 use quick_xml::escape::escape;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;

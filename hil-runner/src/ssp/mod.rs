@@ -18,7 +18,7 @@ pub mod xml;
 use crate::config::SignalInterpolation;
 use crate::config::{Config, ConnectionEntry, FmuEntry, InterfaceKind, SignalEntry};
 use crate::input::InputFile;
-use crate::system::StartValue;
+use cosim::system::StartValue;
 use std::collections::BTreeMap;
 use std::path::{Component as PathPart, Path, PathBuf};
 use xml::Node;

@@ -8,7 +8,7 @@ use crate::hil::device::{EmulatedBackend, LatencyClock};
 use crate::hil::rt_loop::ClockKind;
 use crate::hil::world::PlantWorld;
 use crate::run::{self, RunOptions, UnitLoader};
-use crate::testing::{fake_controller, fake_plant};
+use cosim::testing::{fake_controller, fake_plant};
 use realtime::{OverrunPolicy, VirtualClock};
 use std::path::Path;
 use std::time::Duration;

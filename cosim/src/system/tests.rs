@@ -1,9 +1,9 @@
 //! The master against small in-crate units with known closed-loop solutions.
 
 use super::*;
-use crate::fmi::OutputDependencies;
-use crate::scenario::{InterpolationRule, Signal};
+use crate::signal::{InterpolationRule, Signal};
 use crate::testing::{Fake, gain, integrator, logs, var};
+use crate::unit::OutputDependencies;
 
 /// Runs `sys` from `t0` to `stop` at step `h` on the plan the system chooses.
 fn run(
@@ -613,7 +613,7 @@ fn initialization_that_does_not_converge_is_reported_with_the_variables() {
 /// A Real parameter in rad with the display units deg (×180/π) and, to test the offset,
 /// "grad" (×200/π + 1); its range is [−π/4, π/4] rad, shown in deg.
 fn angle() -> VarInfo {
-    use fmi_import::DisplayUnit;
+    use crate::unit::DisplayUnit;
     let mut v = var("psi0", 3, VarType::Real, Causality::Parameter, Some("0"));
     v.unit = Some("rad".into());
     v.display_unit = Some("deg".into());

@@ -1,10 +1,10 @@
 //! Scriptable in-crate units with known behaviour, for testing the master.
 
-use crate::fmi::{
+use crate::system::{Kind, kind_of};
+use crate::unit::{
     Causality, CoSimUnit, FmuError, ModelInfo, OutputDependencies, Status, StepEnd, VarInfo,
     VarType, Variability,
 };
-use crate::system::{Kind, kind_of};
 
 pub fn var(name: &str, vr: u32, ty: VarType, causality: Causality, start: Option<&str>) -> VarInfo {
     VarInfo {

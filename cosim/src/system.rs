@@ -9,10 +9,12 @@
 //! description or set by the user) is left at that value with an info message; one
 //! without any start value is a model error.
 
-use crate::fmi::{Causality, CoSimUnit, FmuError, Initial, StepEnd, VarInfo, VarType, Variability};
 use crate::graph::Graph;
 use crate::results::ResultSink;
-use crate::scenario::{Interpolation, InterpolationRule, Signal, Source};
+use crate::signal::{Interpolation, InterpolationRule, Signal, Source};
+use crate::unit::{
+    Causality, CoSimUnit, FmuError, Initial, StepEnd, VarInfo, VarType, Variability,
+};
 use std::collections::HashMap;
 use std::fmt;
 use std::ops::ControlFlow;
@@ -625,7 +627,7 @@ fn dependency_order(
 }
 
 /// The call family of a variable type; `None` for String.
-pub(crate) fn kind_of(ty: VarType) -> Option<Kind> {
+pub fn kind_of(ty: VarType) -> Option<Kind> {
     match ty {
         VarType::Real => Some(Kind::Real),
         VarType::Integer | VarType::Enumeration => Some(Kind::Integer),
@@ -646,7 +648,7 @@ fn causality_name(c: Causality) -> &'static str {
 }
 
 /// Converts a user value to the variable's type, or says why it does not fit.
-pub(crate) fn convert(var: &VarInfo, full: &str, v: &StartValue) -> Result<Value, String> {
+pub fn convert(var: &VarInfo, full: &str, v: &StartValue) -> Result<Value, String> {
     let bad = || format!("'{full}' is {:?}; {v} does not fit", var.ty);
     match kind_of(var.ty) {
         None => Err(format!(
@@ -994,7 +996,7 @@ impl System {
         &self.text_column_names
     }
 
-    /// The algebraic loops among the connections (see [`dependency_order`]), each as the
+    /// The algebraic loops among the connections (see `dependency_order`), each as the
     /// `instance.variable`s on it.
     pub fn algebraic_loops(&self) -> &[Vec<String>] {
         &self.loops

@@ -248,8 +248,6 @@ pub struct ResultSink {
     pub trace: Trace,
     envelope: Option<Envelope>,
     pub csv: Option<CsvWriter>,
-    /// The run's figures, computed as the rows come.
-    pub metrics: Option<crate::metrics::MetricsRecorder>,
     /// Flush the CSV file after every row.
     pub flush_each_row: bool,
     rows: u64,
@@ -262,8 +260,9 @@ pub struct ResultSink {
     unwritten: Option<(Vec<f64>, Vec<String>)>,
     /// The current values of the file's text columns, set before each row.
     pub texts: Vec<String>,
-    /// Sees every row as it is recorded (`time` first), e.g. to stream or check results.
-    observer: Option<RowObserver>,
+    /// See every row as it is recorded (`time` first): figures computed as the rows come, a
+    /// stream, a check.
+    observers: Vec<RowObserver>,
 }
 
 /// Which rows the CSV file takes: the first at or after each t0 + k·dt.
@@ -295,7 +294,6 @@ impl ResultSink {
             trace: Trace::new(names),
             envelope: None,
             csv: None,
-            metrics: None,
             flush_each_row: false,
             rows: 0,
             csv_columns: None,
@@ -303,13 +301,14 @@ impl ResultSink {
             interval: None,
             unwritten: None,
             texts: Vec::new(),
-            observer: None,
+            observers: Vec::new(),
         }
     }
 
-    /// Calls `f` with every row as it is recorded (`time` first, then the columns).
+    /// Calls `f` with every row as it is recorded (`time` first, then the columns), after
+    /// the observers added before it.
     pub fn observe(&mut self, f: impl FnMut(&[f64]) + 'static) {
-        self.observer = Some(Box::new(f));
+        self.observers.push(Box::new(f));
     }
 
     /// Memory and `path`.
@@ -401,10 +400,7 @@ impl ResultSink {
             Some(env) => env.add(row, &mut self.trace)?,
             None => self.trace.push(row)?,
         }
-        if let Some(m) = &mut self.metrics {
-            m.add(row);
-        }
-        if let Some(f) = &mut self.observer {
+        for f in &mut self.observers {
             f(row);
         }
         if self.csv.is_none() {
