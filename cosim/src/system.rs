@@ -501,9 +501,12 @@ impl Readout {
     }
 }
 
-/// Reusable argument buffers of one unit's set calls (cleared, never shrunk).
+/// Reusable argument buffers of one unit's set calls. Once every link into the unit carries
+/// a value (after initialization) the value references are fixed and only the values change.
 #[derive(Debug, Clone, Default)]
 struct InputBuffers {
+    /// The value-reference lists hold every input, in order: a step only rewrites values.
+    complete: bool,
     real_vrs: Vec<u32>,
     reals: Vec<f64>,
     int_vrs: Vec<u32>,
@@ -967,6 +970,9 @@ impl System {
 
     /// Reads unit `u`'s String outputs that links carry and that are recorded.
     fn read_texts(&mut self, u: usize, t: f64) -> Result<(), RunError> {
+        if self.text_links.is_empty() && self.text_columns.is_empty() {
+            return Ok(());
+        }
         let unit = &mut self.units[u];
         let mut one = [String::new()];
         for l in self.text_links.iter_mut().filter(|l| l.from.unit == u) {
@@ -1051,32 +1057,52 @@ impl System {
     /// yet read, during initialization, leave their input alone).
     fn feed(&mut self, u: usize, t: f64) -> Result<(), RunError> {
         let b = &mut self.buffers[u];
-        b.real_vrs.clear();
-        b.reals.clear();
-        b.int_vrs.clear();
-        b.ints.clear();
-        b.bool_vrs.clear();
-        b.bools.clear();
-        for (port, feed) in &self.inputs[u] {
-            let value = match *feed {
-                Feed::Link(l) => match self.links[l].value {
-                    Some(v) => v,
-                    None => continue,
-                },
-                Feed::Source(s) => typed(port.key.kind, self.sources[s].signal.value(t)),
-            };
-            match value {
-                Value::Real(x) => {
-                    b.real_vrs.push(port.key.vr);
-                    b.reals.push(x)
+        if b.complete {
+            let (mut r, mut i, mut k) = (0, 0, 0);
+            for (port, feed) in &self.inputs[u] {
+                let value = match *feed {
+                    Feed::Link(l) => self.links[l].value,
+                    Feed::Source(s) => Some(typed(port.key.kind, self.sources[s].signal.value(t))),
+                };
+                match value {
+                    Some(Value::Real(x)) => (b.reals[r], r) = (x, r + 1),
+                    Some(Value::Integer(x)) => (b.ints[i], i) = (x, i + 1),
+                    Some(Value::Boolean(x)) => (b.bools[k], k) = (x, k + 1),
+                    None => unreachable!("a link that carried a value lost it"),
                 }
-                Value::Integer(x) => {
-                    b.int_vrs.push(port.key.vr);
-                    b.ints.push(x)
-                }
-                Value::Boolean(x) => {
-                    b.bool_vrs.push(port.key.vr);
-                    b.bools.push(x)
+            }
+        } else {
+            b.real_vrs.clear();
+            b.reals.clear();
+            b.int_vrs.clear();
+            b.ints.clear();
+            b.bool_vrs.clear();
+            b.bools.clear();
+            b.complete = true;
+            for (port, feed) in &self.inputs[u] {
+                let value = match *feed {
+                    Feed::Link(l) => match self.links[l].value {
+                        Some(v) => v,
+                        None => {
+                            b.complete = false;
+                            continue;
+                        }
+                    },
+                    Feed::Source(s) => typed(port.key.kind, self.sources[s].signal.value(t)),
+                };
+                match value {
+                    Value::Real(x) => {
+                        b.real_vrs.push(port.key.vr);
+                        b.reals.push(x)
+                    }
+                    Value::Integer(x) => {
+                        b.int_vrs.push(port.key.vr);
+                        b.ints.push(x)
+                    }
+                    Value::Boolean(x) => {
+                        b.bool_vrs.push(port.key.vr);
+                        b.bools.push(x)
+                    }
                 }
             }
         }
