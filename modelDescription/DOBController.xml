@@ -81,16 +81,16 @@
     <ScalarVariable name="Ts" valueReference="100" description="Sample period; a communication step must be a multiple of it" causality="parameter" variability="fixed">
       <Real unit="s" start="0.001"/>
     </ScalarVariable>
-    <ScalarVariable name="u1_min" valueReference="101" description="Main motor lower limit" causality="parameter" variability="fixed">
+    <ScalarVariable name="u1_min" valueReference="101" description="Main motor lower limit" causality="parameter" variability="tunable">
       <Real unit="MU" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="u1_max" valueReference="102" description="Main motor upper limit" causality="parameter" variability="fixed">
+    <ScalarVariable name="u1_max" valueReference="102" description="Main motor upper limit" causality="parameter" variability="tunable">
       <Real unit="MU" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="u2_min" valueReference="103" description="Side motor lower limit" causality="parameter" variability="fixed">
+    <ScalarVariable name="u2_min" valueReference="103" description="Side motor lower limit" causality="parameter" variability="tunable">
       <Real unit="MU" start="-1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="u2_max" valueReference="104" description="Side motor upper limit" causality="parameter" variability="fixed">
+    <ScalarVariable name="u2_max" valueReference="104" description="Side motor upper limit" causality="parameter" variability="tunable">
       <Real unit="MU" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="a1" valueReference="105" description="Main propeller coefficient of u^2 [N.m/MU^2] (torque to voltage map)" causality="parameter" variability="fixed">
@@ -120,22 +120,22 @@
     <ScalarVariable name="Tc_ff" valueReference="113" description="Target lag of the reaction feed-forward's motor-lag compensator (0 = none)" causality="parameter" variability="fixed">
       <Real unit="s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="k_psi" valueReference="114" description="Outer loop: convergence rate k (eq. 24) (elevation)" causality="parameter" variability="fixed">
+    <ScalarVariable name="k_psi" valueReference="114" description="Outer loop: convergence rate k (eq. 24) (elevation)" causality="parameter" variability="tunable">
       <Real unit="1/s" start="2.0"/>
     </ScalarVariable>
-    <ScalarVariable name="k1_psi" valueReference="115" description="Outer loop: sliding-surface slope k1 (eq. 15) (elevation)" causality="parameter" variability="fixed">
+    <ScalarVariable name="k1_psi" valueReference="115" description="Outer loop: sliding-surface slope k1 (eq. 15) (elevation)" causality="parameter" variability="tunable">
       <Real unit="1/s" start="3.0"/>
     </ScalarVariable>
-    <ScalarVariable name="l1_psi" valueReference="116" description="Observer coefficient l1 (eqs. 29-34): product of the pole magnitudes (elevation)" causality="parameter" variability="fixed">
+    <ScalarVariable name="l1_psi" valueReference="116" description="Observer coefficient l1 (eqs. 29-34): product of the pole magnitudes (elevation)" causality="parameter" variability="tunable">
       <Real unit="1/s2" start="100.0"/>
     </ScalarVariable>
-    <ScalarVariable name="l2_psi" valueReference="117" description="Observer coefficient l2: sum of the pole magnitudes (elevation)" causality="parameter" variability="fixed">
+    <ScalarVariable name="l2_psi" valueReference="117" description="Observer coefficient l2: sum of the pole magnitudes (elevation)" causality="parameter" variability="tunable">
       <Real unit="1/s" start="20.0"/>
     </ScalarVariable>
     <ScalarVariable name="aN_psi" valueReference="118" description="Nominal inertia a_N (elevation)" causality="parameter" variability="fixed">
       <Real unit="kg.m2" start="0.005435"/>
     </ScalarVariable>
-    <ScalarVariable name="wref_psi" valueReference="119" description="Reference prefilter bandwidth w of w^3/(s+w)^3 (0 = raw steps) (elevation)" causality="parameter" variability="fixed">
+    <ScalarVariable name="wref_psi" valueReference="119" description="Reference prefilter bandwidth w of w^3/(s+w)^3 (0 = raw steps) (elevation)" causality="parameter" variability="tunable">
       <Real unit="rad/s" start="3.0"/>
     </ScalarVariable>
     <ScalarVariable name="Tv_psi" valueReference="120" description="Velocity filter time constant (0 = plain difference) (elevation)" causality="parameter" variability="fixed">
@@ -144,13 +144,13 @@
     <ScalarVariable name="Tm_psi" valueReference="121" description="Motor time constant of the observer's motor model (0 = observer fed prop(u_sat)) (elevation)" causality="parameter" variability="fixed">
       <Real unit="s" start="0.1"/>
     </ScalarVariable>
-    <ScalarVariable name="Kp_psi" valueReference="122" description="PID proportional gain (elevation)" causality="parameter" variability="fixed">
+    <ScalarVariable name="Kp_psi" valueReference="122" description="PID proportional gain (elevation)" causality="parameter" variability="tunable">
       <Real unit="N.m/rad" start="0.06522"/>
     </ScalarVariable>
-    <ScalarVariable name="Ki_psi" valueReference="123" description="PID integral gain (elevation)" causality="parameter" variability="fixed">
+    <ScalarVariable name="Ki_psi" valueReference="123" description="PID integral gain (elevation)" causality="parameter" variability="tunable">
       <Real unit="N.m/(rad.s)" start="0.02174"/>
     </ScalarVariable>
-    <ScalarVariable name="Kd_psi" valueReference="124" description="PID derivative gain (elevation)" causality="parameter" variability="fixed">
+    <ScalarVariable name="Kd_psi" valueReference="124" description="PID derivative gain (elevation)" causality="parameter" variability="tunable">
       <Real unit="N.m.s/rad" start="0.02174"/>
     </ScalarVariable>
     <ScalarVariable name="psi_stop_min" valueReference="125" description="Lower end stop (observer hold) (elevation)" causality="parameter" variability="fixed">
@@ -168,22 +168,22 @@
     <ScalarVariable name="fc_band_psi" valueReference="129" description="Error band over which the friction compensation fades in (elevation)" causality="parameter" variability="fixed">
       <Real unit="rad" displayUnit="deg" start="0.0017453292519943296"/>
     </ScalarVariable>
-    <ScalarVariable name="k_phi" valueReference="130" description="Outer loop: convergence rate k (eq. 24) (azimuth)" causality="parameter" variability="fixed">
+    <ScalarVariable name="k_phi" valueReference="130" description="Outer loop: convergence rate k (eq. 24) (azimuth)" causality="parameter" variability="tunable">
       <Real unit="1/s" start="2.5"/>
     </ScalarVariable>
-    <ScalarVariable name="k1_phi" valueReference="131" description="Outer loop: sliding-surface slope k1 (eq. 15) (azimuth)" causality="parameter" variability="fixed">
+    <ScalarVariable name="k1_phi" valueReference="131" description="Outer loop: sliding-surface slope k1 (eq. 15) (azimuth)" causality="parameter" variability="tunable">
       <Real unit="1/s" start="3.0"/>
     </ScalarVariable>
-    <ScalarVariable name="l1_phi" valueReference="132" description="Observer coefficient l1 (eqs. 29-34): product of the pole magnitudes (azimuth)" causality="parameter" variability="fixed">
+    <ScalarVariable name="l1_phi" valueReference="132" description="Observer coefficient l1 (eqs. 29-34): product of the pole magnitudes (azimuth)" causality="parameter" variability="tunable">
       <Real unit="1/s2" start="100.0"/>
     </ScalarVariable>
-    <ScalarVariable name="l2_phi" valueReference="133" description="Observer coefficient l2: sum of the pole magnitudes (azimuth)" causality="parameter" variability="fixed">
+    <ScalarVariable name="l2_phi" valueReference="133" description="Observer coefficient l2: sum of the pole magnitudes (azimuth)" causality="parameter" variability="tunable">
       <Real unit="1/s" start="20.0"/>
     </ScalarVariable>
     <ScalarVariable name="aN_phi" valueReference="134" description="Nominal inertia a_N (azimuth)" causality="parameter" variability="fixed">
       <Real unit="kg.m2" start="0.002"/>
     </ScalarVariable>
-    <ScalarVariable name="wref_phi" valueReference="135" description="Reference prefilter bandwidth w of w^3/(s+w)^3 (0 = raw steps) (azimuth)" causality="parameter" variability="fixed">
+    <ScalarVariable name="wref_phi" valueReference="135" description="Reference prefilter bandwidth w of w^3/(s+w)^3 (0 = raw steps) (azimuth)" causality="parameter" variability="tunable">
       <Real unit="rad/s" start="2.0"/>
     </ScalarVariable>
     <ScalarVariable name="Tv_phi" valueReference="136" description="Velocity filter time constant (0 = plain difference) (azimuth)" causality="parameter" variability="fixed">
@@ -192,13 +192,13 @@
     <ScalarVariable name="Tm_phi" valueReference="137" description="Motor time constant of the observer's motor model (0 = observer fed prop(u_sat)) (azimuth)" causality="parameter" variability="fixed">
       <Real unit="s" start="0.25"/>
     </ScalarVariable>
-    <ScalarVariable name="Kp_phi" valueReference="138" description="PID proportional gain (azimuth)" causality="parameter" variability="fixed">
+    <ScalarVariable name="Kp_phi" valueReference="138" description="PID proportional gain (azimuth)" causality="parameter" variability="tunable">
       <Real unit="N.m/rad" start="0.012"/>
     </ScalarVariable>
-    <ScalarVariable name="Ki_phi" valueReference="139" description="PID integral gain (azimuth)" causality="parameter" variability="fixed">
+    <ScalarVariable name="Ki_phi" valueReference="139" description="PID integral gain (azimuth)" causality="parameter" variability="tunable">
       <Real unit="N.m/(rad.s)" start="0.006"/>
     </ScalarVariable>
-    <ScalarVariable name="Kd_phi" valueReference="140" description="PID derivative gain (azimuth)" causality="parameter" variability="fixed">
+    <ScalarVariable name="Kd_phi" valueReference="140" description="PID derivative gain (azimuth)" causality="parameter" variability="tunable">
       <Real unit="N.m.s/rad" start="0.008"/>
     </ScalarVariable>
     <ScalarVariable name="phi_stop_min" valueReference="141" description="Lower end stop (observer hold) (azimuth)" causality="parameter" variability="fixed">
@@ -216,16 +216,16 @@
     <ScalarVariable name="fc_band_phi" valueReference="145" description="Error band over which the friction compensation fades in (azimuth)" causality="parameter" variability="fixed">
       <Real unit="rad" displayUnit="deg" start="0.0017453292519943296"/>
     </ScalarVariable>
-    <ScalarVariable name="Trest_psi" valueReference="146" description="Rest time after which an unchanged measurement holds the observer (0 = never) (elevation)" causality="parameter" variability="fixed">
+    <ScalarVariable name="Trest_psi" valueReference="146" description="Rest time after which an unchanged measurement holds the observer (0 = never) (elevation)" causality="parameter" variability="tunable">
       <Real unit="s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="dumax_psi" valueReference="147" description="Slew-rate limit of the motor command (0 = none) (elevation)" causality="parameter" variability="fixed">
+    <ScalarVariable name="dumax_psi" valueReference="147" description="Slew-rate limit of the motor command (0 = none) (elevation)" causality="parameter" variability="tunable">
       <Real unit="MU/s" start="0.25"/>
     </ScalarVariable>
-    <ScalarVariable name="Trest_phi" valueReference="148" description="Rest time after which an unchanged measurement holds the observer (0 = never) (azimuth)" causality="parameter" variability="fixed">
+    <ScalarVariable name="Trest_phi" valueReference="148" description="Rest time after which an unchanged measurement holds the observer (0 = never) (azimuth)" causality="parameter" variability="tunable">
       <Real unit="s" start="0.2"/>
     </ScalarVariable>
-    <ScalarVariable name="dumax_phi" valueReference="149" description="Slew-rate limit of the motor command (0 = none) (azimuth)" causality="parameter" variability="fixed">
+    <ScalarVariable name="dumax_phi" valueReference="149" description="Slew-rate limit of the motor command (0 = none) (azimuth)" causality="parameter" variability="tunable">
       <Real unit="MU/s" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="vobs_psi" valueReference="150" description="Share of the observer's model-based velocity in the error rate, the rest from the velocity filter (0 = filter only) (elevation)" causality="parameter" variability="fixed">

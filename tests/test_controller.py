@@ -8,7 +8,7 @@ import pytest
 from fmpy import simulate_fmu
 
 import ce150_reference as ref
-from fmu_session import Slave
+from fmu_session import FMICallException, Slave
 
 DOB, PD, PID = 1, 2, 3
 TS = 0.001
@@ -136,3 +136,63 @@ def test_pd_pushes_against_the_error(controller_fmu, offset_deg):
         assert np.all(u1 > 0.0)
     else:
         assert np.all(u1 == 0.0)
+
+
+def tuned_run(md, unzip_dir, mode, at, **change):
+    """u1 and u2 after each sample with the body held below its references (psi 5 deg below,
+    phi 2 deg off), the parameters `change` set between steps at `at` s."""
+    slave = Slave(md, unzip_dir)
+    slave.initialize({"mode": mode, "psi_ref": 0.0, "psi": math.radians(-5.0),
+                      "phi_ref": math.radians(2.0), "phi": 0.0})
+    rows = []
+    for k in range(int(2 * at / TS)):
+        if k == int(at / TS) and change:
+            slave.set(**change)
+        slave.step(k * TS, TS)
+        rows.append(slave.get("u1", "u2"))
+    log = slave.log_text()
+    slave.free()
+    return np.array(rows), log
+
+
+def tunable(md):
+    return {v.name for v in md.modelVariables if v.variability == "tunable"}
+
+
+def test_gains_and_limits_retune_mid_run_and_the_rest_stays_fixed(controller_md, controller_dir):
+    """Online tuning: a tunable parameter set between steps acts from the next sample with the
+    law's state kept; a fixed one is refused by name after initialization."""
+    names = tunable(controller_md)
+    for axis in ("psi", "phi"):
+        for gain in ("k", "k1", "l1", "l2", "Kp", "Ki", "Kd", "Trest", "dumax", "wref"):
+            assert f"{gain}_{axis}" in names
+    assert {"u1_min", "u1_max", "u2_min", "u2_max"} <= names
+    assert not {"Ts", "mode", "a1", "b1", "aN_psi", "Tm_phi"} & names
+    at = 1.0
+    n = int(at / TS)
+    for mode, gain in ((DOB, "k_phi"), (PD, "k_phi"), (PID, "Kp_phi")):
+        plain, _ = tuned_run(controller_md, controller_dir, mode, at)
+        start = next(float(v.start) for v in controller_md.modelVariables if v.name == gain)
+        tuned, log = tuned_run(controller_md, controller_dir, mode, at, **{gain: 3.0 * start})
+        assert "Error" not in log, log
+        # Identical before, the azimuth command different from the first sample after.
+        assert np.array_equal(plain[:n], tuned[:n])
+        assert abs(tuned[n, 1] - plain[n, 1]) > 1e-4, (mode, tuned[n, 1], plain[n, 1])
+    # The same value again changes nothing (the state is carried over exactly).
+    plain, _ = tuned_run(controller_md, controller_dir, PD, at)
+    same, _ = tuned_run(controller_md, controller_dir, PD, at, u1_max=1.0)
+    assert np.array_equal(plain, same)
+    # A lower limit binds at the next sample (PD: no command low-pass).
+    assert plain[n, 0] > 0.03
+    limited, _ = tuned_run(controller_md, controller_dir, PD, at, u1_max=0.02)
+    assert limited[n:, 0].max() <= 0.02 and np.array_equal(plain[:n], limited[:n])
+    # Fixed parameters and invalid values are refused with fmi2Error naming the variable.
+    for bad, why in (({"Ts": 0.002}, "Ts"), ({"aN_psi": 0.1}, "aN_psi"),
+                     ({"k_psi": -1.0}, "k_psi"), ({"u1_max": -0.5}, "u1_max")):
+        slave = Slave(controller_md, controller_dir)
+        slave.initialize({"mode": PD})
+        slave.step(0.0, TS)
+        with pytest.raises(FMICallException):
+            slave.set(**bad)
+        assert why in slave.log_text(), (bad, slave.log_text())
+        slave.free()

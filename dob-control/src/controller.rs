@@ -236,6 +236,10 @@ impl Axis {
             let step = self.p.du_max * ts;
             u = u.clamp(self.u_prev - step, self.u_prev + step);
         }
+        // The limits have the last word: one lowered by a retune binds at once, not at the
+        // ramp's rate or through the low-pass (with fixed limits u and u_prev are inside them
+        // already and this changes nothing).
+        u = saturate(u, self.u_min, self.u_max);
         let tau = self.prop.torque(u);
         let tau_observed = self.prop.torque(self.motor.step(u));
         if !(hold || settled) {
@@ -317,6 +321,27 @@ impl Controller {
             started: false,
             params,
         })
+    }
+
+    /// Changes the parameters during a run (online tuning, as Simulink External Mode does):
+    /// every filter, observer and integrator keeps its state and the new values act from the
+    /// next sample. The sample period and the mode cannot change (they define the state).
+    pub fn retune(&mut self, params: ControllerParams) -> Result<(), ParamError> {
+        let fixed = |name: &'static str, what: &str| ParamError {
+            name,
+            reason: format!("{what} cannot change during a run"),
+        };
+        if params.ts != self.params.ts {
+            return Err(fixed("Ts", "the sample period"));
+        }
+        if params.mode != self.params.mode {
+            return Err(fixed("mode", "the control law"));
+        }
+        let mut next = Controller::new(params)?;
+        next.set_state_vector(&self.state_vector())
+            .expect("controllers of one sample period share the state layout");
+        *self = next;
+        Ok(())
     }
 
     /// The parameters in use.

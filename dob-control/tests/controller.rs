@@ -318,3 +318,110 @@ fn stiction_escape_grows_the_push_at_rest_and_releases_it_at_breakaway() {
     let coulomb = moved.tau_dis_hat_phi;
     assert!(coulomb.abs() <= 0.001 + 1e-9, "after breakaway: {coulomb}");
 }
+
+/// Open loop: the body held on the lower stop (ψ = −45°, φ = 0) while the references ask for
+/// ψ = +10° (u1 climbs to its limit) and φ = +2° (u2 answers the small error in proportion).
+/// `change` is applied before sample `at`.
+fn held_run(
+    mode: Mode,
+    at: usize,
+    change: impl Fn(&mut Controller) -> Result<(), dob_control::ParamError>,
+) -> Vec<(f64, f64)> {
+    let d = ControllerParams::default();
+    let mut c = Controller::new(ControllerParams { mode, ..d }).unwrap();
+    let m = Measurements {
+        psi_ref: 10.0 * DEG,
+        phi_ref: 2.0 * DEG,
+        psi: -45.0 * DEG,
+        phi: 0.0,
+    };
+    (0..2 * at)
+        .map(|k| {
+            if k == at {
+                change(&mut c).unwrap();
+            }
+            let out = c.sample(&m);
+            (out.u1, out.u2)
+        })
+        .collect()
+}
+
+#[test]
+fn retuning_keeps_the_state_and_acts_from_the_next_sample() {
+    let d = ControllerParams::default();
+    let at = 1500;
+    for mode in [Mode::Dob, Mode::Pd, Mode::Pid] {
+        let plain = held_run(mode, at, |_| Ok(()));
+        // The same values again: nothing may move (the state is carried over exactly).
+        let same = held_run(mode, at, |c| {
+            let p = *c.params();
+            c.retune(p)
+        });
+        assert_eq!(
+            plain, same,
+            "{mode:?}: retuning to the same values moved the commands"
+        );
+        // A lower limit binds from the very next sample, through the ramp and the low-pass.
+        {
+            assert!(
+                plain[at].0 > 0.25,
+                "{mode:?}: u1 {} does not climb",
+                plain[at].0
+            );
+            let limited = held_run(mode, at, |c| {
+                c.retune(ControllerParams {
+                    u1_max: 0.2,
+                    mode,
+                    ..*c.params()
+                })
+            });
+            assert_eq!(
+                plain[..at],
+                limited[..at],
+                "{mode:?}: changed before the retune"
+            );
+            assert!(
+                limited[at..].iter().all(|&(u1, _)| u1 <= 0.2),
+                "{mode:?}: u1 above the new limit after the retune"
+            );
+        }
+        // A new azimuth gain: the same up to the change, a different u2 after it.
+        let gained = held_run(mode, at, |c| {
+            let p = *c.params();
+            c.retune(ControllerParams {
+                phi: AxisParams {
+                    k: 2.0 * p.phi.k,
+                    kp: 2.0 * p.phi.kp,
+                    ..p.phi
+                },
+                ..p
+            })
+        });
+        assert_eq!(plain[..at], gained[..at]);
+        let moved = (plain[at + 1].1 - gained[at + 1].1).abs();
+        assert!(moved > 1e-3, "{mode:?}: the gain moved u2 by {moved} only");
+    }
+    // What defines the state cannot change, and a bad value leaves the controller as it was.
+    let mut c = Controller::new(d).unwrap();
+    let e = c.retune(ControllerParams { ts: 2e-3, ..d }).unwrap_err();
+    assert_eq!(e.name, "Ts");
+    let e = c
+        .retune(ControllerParams {
+            mode: Mode::Pd,
+            ..d
+        })
+        .unwrap_err();
+    assert_eq!(e.name, "mode");
+    let bad = held_run(Mode::Dob, at, |c| {
+        let p = *c.params();
+        let e = c
+            .retune(ControllerParams {
+                psi: AxisParams { k: -1.0, ..p.psi },
+                ..p
+            })
+            .unwrap_err();
+        assert_eq!(e.name, "k_psi");
+        Ok(())
+    });
+    assert_eq!(bad, held_run(Mode::Dob, at, |_| Ok(())));
+}

@@ -125,9 +125,19 @@ impl Model for DOBController {
             vr::PSI => m.psi = v,
             vr::PHI => m.phi = v,
             _ => {
-                *self
+                let slot = self
                     .param(r)
-                    .ok_or("not a settable variable of this model")? = v
+                    .ok_or("not a settable variable of this model")?;
+                let old = std::mem::replace(slot, v);
+                // During the run only tunable parameters get here (the export layer refuses
+                // the rest): checked with the others now, in effect from the next sample, the
+                // law's state kept. Before, they are checked when initialization ends.
+                if let Some(law) = self.law.as_mut()
+                    && let Err(e) = law.retune(self.params)
+                {
+                    *self.param(r).expect("found above") = old;
+                    return Err(e.to_string());
+                }
             }
         }
         Ok(())

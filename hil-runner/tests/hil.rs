@@ -688,3 +688,79 @@ fn a_hil_run_takes_an_input_file_a_record_list_and_an_output_interval() {
     let run_json = json(&out.join("run.json"));
     assert_eq!(run_json["input"], input.to_str().unwrap());
 }
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn a_hil_run_retunes_the_controller_at_an_event() {
+    // The paper's experiment on the emulated card, once as shipped and once with the main
+    // motor's limit lowered to 0.35 at 3 s: the runs agree row for row before the event and
+    // u1 stays within the new limit from the first sample after it (the unchanged run needs
+    // more to lift the body towards −20°).
+    let [plant, controller] = require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let paper = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/paper.toml"
+    ))
+    .unwrap()
+    .replace("../dist/CE150Plant.fmu", plant.to_str().unwrap())
+    .replace("../dist/DOBController.fmu", controller.to_str().unwrap());
+    let runs: Vec<(Vec<String>, Vec<Vec<f64>>)> = [
+        "",
+        "[[events]]\nat = 3.0\nset = { \"controller.u1_max\" = 0.35 }\n",
+    ]
+    .iter()
+    .enumerate()
+    .map(|(k, events)| {
+        let cfg = dir.path().join(format!("paper{k}.toml"));
+        std::fs::write(&cfg, format!("{paper}\n{events}")).unwrap();
+        let out = dir.path().join(format!("out{k}"));
+        let o = run(&[
+            "hil",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--device",
+            "emulated",
+            "--clock",
+            "virtual",
+            "--stop",
+            "6",
+            // the card measures no rotor speeds
+            "--record",
+            "psi_ref,plant.psi,plant.phi,controller.u?",
+            "--no-plot",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        assert_card_safe(&out);
+        csv(&out.join("results.csv"))
+    })
+    .collect();
+    let (header, plain) = &runs[0];
+    let (header_e, tuned) = &runs[1];
+    assert_eq!(header, header_e);
+    let t = column(header, plain, "time");
+    let (u_plain, u_tuned) = (
+        column(header, plain, "controller.u1"),
+        column(header, tuned, "controller.u1"),
+    );
+    let first_after = t.iter().position(|&ti| ti > 3.0 + 1e-9).unwrap();
+    assert_eq!(
+        plain[..first_after],
+        tuned[..first_after],
+        "the runs differ before the event"
+    );
+    assert!(
+        u_plain[first_after..].iter().any(|&u| u > 0.4),
+        "the unchanged run never needs more than the new limit"
+    );
+    let worst = u_tuned[first_after..]
+        .iter()
+        .cloned()
+        .fold(f64::MIN, f64::max);
+    assert!(
+        worst <= 0.35,
+        "u1 reaches {worst} after the limit was lowered to 0.35"
+    );
+}
