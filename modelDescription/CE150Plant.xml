@@ -3,8 +3,12 @@
   fmiVersion="2.0"
   modelName="CE150Plant"
   guid="{5f1c2b0e-ce15-40a1-8b2d-0c150e1a2001}"
-  description="Humusoft CE 150 helicopter: elevation and azimuth with motors, reaction coupling, stiction and end stops"
-  generationTool="ce150-fmi"
+  description="Humusoft CE 150 helicopter: elevation and azimuth with motors, reaction coupling, stiction and end stops; after Salihbegović, Šokić, Osmić, Hebibović, &quot;High Performance Disturbance Observer based Control of the Nonlinear 2DOF Helicopter System&quot;, University of Sarajevo (eqs. 1-34, Table II)"
+  author="ce150-fmi contributors"
+  version="0.1.0"
+  copyright="Copyright (c) the ce150-fmi contributors"
+  license="MIT OR Apache-2.0"
+  generationTool="ce150-fmi 0.1.0"
   variableNamingConvention="structured"
   numberOfEventIndicators="4">
   <ModelExchange
@@ -24,6 +28,8 @@
     <Unit name="rad/s"><BaseUnit s="-1" rad="1"/><DisplayUnit name="deg/s" factor="57.29577951308232"/></Unit>
     <Unit name="rad/s2"><BaseUnit s="-2" rad="1"/></Unit>
     <Unit name="N.m"><BaseUnit kg="1" m="2" s="-2"/></Unit>
+    <Unit name="N.m/MU"><BaseUnit kg="1" m="2" s="-2"/></Unit>
+    <Unit name="N.m/MU2"><BaseUnit kg="1" m="2" s="-2"/></Unit>
     <Unit name="N.m.s/rad"><BaseUnit kg="1" m="2" s="-1" rad="-1"/></Unit>
     <Unit name="kg.m2"><BaseUnit kg="1" m="2"/></Unit>
     <Unit name="s"><BaseUnit s="1"/></Unit>
@@ -40,11 +46,11 @@
   </LogCategories>
   <DefaultExperiment startTime="0" stopTime="30" tolerance="1e-06" stepSize="0.001"/>
   <ModelVariables>
-    <ScalarVariable name="u1" valueReference="0" description="Main motor input (full scale 1 MU)" causality="input" variability="continuous">
-      <Real unit="MU" start="0.0"/>
+    <ScalarVariable name="u1" valueReference="0" description="Main motor input (full scale 1 MU; the card can drive it to -1 MU, the model is meant for u1 &gt;= 0 with a DAC offset around 0)" causality="input" variability="continuous">
+      <Real unit="MU" start="0.0" min="-1" max="1"/>
     </ScalarVariable>
     <ScalarVariable name="u2" valueReference="1" description="Side motor input (full scale 1 MU)" causality="input" variability="continuous">
-      <Real unit="MU" start="0.0"/>
+      <Real unit="MU" start="0.0" min="-1" max="1"/>
     </ScalarVariable>
     <ScalarVariable name="d_psi" valueReference="2" description="External disturbance torque on the elevation axis" causality="input" variability="continuous">
       <Real unit="N.m" start="0.0"/>
@@ -115,11 +121,11 @@
     <ScalarVariable name="tau_g" valueReference="103" description="Gravity torque amplitude (tau_g cos psi)" causality="parameter" variability="fixed">
       <Real unit="N.m" start="0.071"/>
     </ScalarVariable>
-    <ScalarVariable name="a1" valueReference="104" description="Main propeller coefficient of omega1^2 [N.m/MU^2]" causality="parameter" variability="fixed">
-      <Real unit="N.m" start="0.047"/>
+    <ScalarVariable name="a1" valueReference="104" description="Main propeller coefficient of omega1^2" causality="parameter" variability="fixed">
+      <Real unit="N.m/MU2" start="0.047"/>
     </ScalarVariable>
-    <ScalarVariable name="b1" valueReference="105" description="Main propeller coefficient of omega1 [N.m/MU]" causality="parameter" variability="fixed">
-      <Real unit="N.m" start="0.089"/>
+    <ScalarVariable name="b1" valueReference="105" description="Main propeller coefficient of omega1" causality="parameter" variability="fixed">
+      <Real unit="N.m/MU" start="0.089"/>
     </ScalarVariable>
     <ScalarVariable name="a_phi" valueReference="106" description="Moment of inertia about the azimuth axis (constant)" causality="parameter" variability="fixed">
       <Real unit="kg.m2" start="0.002"/>
@@ -130,11 +136,11 @@
     <ScalarVariable name="C_phi" valueReference="108" description="Coulomb friction (and stiction) torque, azimuth" causality="parameter" variability="fixed">
       <Real unit="N.m" start="0.001"/>
     </ScalarVariable>
-    <ScalarVariable name="a2" valueReference="109" description="Side propeller coefficient of omega2|omega2| [N.m/MU^2]" causality="parameter" variability="fixed">
-      <Real unit="N.m" start="0.268"/>
+    <ScalarVariable name="a2" valueReference="109" description="Side propeller coefficient of omega2|omega2|" causality="parameter" variability="fixed">
+      <Real unit="N.m/MU2" start="0.268"/>
     </ScalarVariable>
-    <ScalarVariable name="b2" valueReference="110" description="Side propeller coefficient of omega2 [N.m/MU]" causality="parameter" variability="fixed">
-      <Real unit="N.m" start="0.0408"/>
+    <ScalarVariable name="b2" valueReference="110" description="Side propeller coefficient of omega2" causality="parameter" variability="fixed">
+      <Real unit="N.m/MU" start="0.0408"/>
     </ScalarVariable>
     <ScalarVariable name="K_G" valueReference="111" description="Gyroscopic coefficient [N.m.s/(rad.MU)]" causality="parameter" variability="fixed">
       <Real unit="N.m.s/rad" start="0.0368"/>
@@ -143,7 +149,7 @@
       <Real unit="kg.m2" start="0.0032"/>
     </ScalarVariable>
     <ScalarVariable name="K" valueReference="113" description="Static gain of the main-motor reaction [N.m/MU]" causality="parameter" variability="fixed">
-      <Real unit="N.m" start="0.0352"/>
+      <Real unit="N.m/MU" start="0.0352"/>
     </ScalarVariable>
     <ScalarVariable name="T_z" valueReference="114" description="Zero time constant of the reaction filter" causality="parameter" variability="fixed">
       <Real unit="s" start="2.7"/>

@@ -3,8 +3,12 @@
   fmiVersion="2.0"
   modelName="DOBController"
   guid="{9d3e7a41-ce15-4c2b-8f60-d0bc0c150003}"
-  description="Disturbance-observer based controller of the CE 150 (PD + feed-forward outer loop, DOB inner loop per axis), with PD and PID baselines"
-  generationTool="ce150-fmi"
+  description="Disturbance-observer based controller of the CE 150 (PD + feed-forward outer loop, DOB inner loop per axis), with PD and PID baselines; after Salihbegović, Šokić, Osmić, Hebibović, &quot;High Performance Disturbance Observer based Control of the Nonlinear 2DOF Helicopter System&quot;, University of Sarajevo (eqs. 1-34, Table II)"
+  author="ce150-fmi contributors"
+  version="0.1.0"
+  copyright="Copyright (c) the ce150-fmi contributors"
+  license="MIT OR Apache-2.0"
+  generationTool="ce150-fmi 0.1.0"
   variableNamingConvention="flat"
   numberOfEventIndicators="0">
   <CoSimulation
@@ -19,6 +23,8 @@
     <Unit name="MU"/>
     <Unit name="MU/s"><BaseUnit s="-1"/></Unit>
     <Unit name="N.m"><BaseUnit kg="1" m="2" s="-2"/></Unit>
+    <Unit name="N.m/MU"><BaseUnit kg="1" m="2" s="-2"/></Unit>
+    <Unit name="N.m/MU2"><BaseUnit kg="1" m="2" s="-2"/></Unit>
     <Unit name="N.m.s/rad"><BaseUnit kg="1" m="2" s="-1" rad="-1"/></Unit>
     <Unit name="N.m/(rad.s)"><BaseUnit kg="1" m="2" s="-3" rad="-1"/></Unit>
     <Unit name="N.m/rad"><BaseUnit kg="1" m="2" s="-2" rad="-1"/></Unit>
@@ -27,6 +33,15 @@
     <Unit name="rad/s"><BaseUnit s="-1" rad="1"/></Unit>
     <Unit name="s"><BaseUnit s="1"/></Unit>
   </UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="ControlMode" description="The control law">
+      <Enumeration>
+        <Item name="dob" value="1" description="The paper's disturbance-observer based control"/>
+        <Item name="pd" value="2" description="PD baseline (observer off)"/>
+        <Item name="pid" value="3" description="PID baseline"/>
+      </Enumeration>
+    </SimpleType>
+  </TypeDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Events"/>
     <Category name="logCalls" description="Every FMI call"/>
@@ -37,10 +52,10 @@
   <DefaultExperiment startTime="0" stopTime="60" stepSize="0.001"/>
   <ModelVariables>
     <ScalarVariable name="psi_ref" valueReference="0" description="Elevation reference" causality="input" variability="continuous">
-      <Real unit="rad" displayUnit="deg" start="0.0"/>
+      <Real unit="rad" displayUnit="deg" start="0.0" min="-0.7853981633974483" max="0.7853981633974483"/>
     </ScalarVariable>
     <ScalarVariable name="phi_ref" valueReference="1" description="Azimuth reference" causality="input" variability="continuous">
-      <Real unit="rad" displayUnit="deg" start="0.0"/>
+      <Real unit="rad" displayUnit="deg" start="0.0" min="-2.2689280275926285" max="2.2689280275926285"/>
     </ScalarVariable>
     <ScalarVariable name="psi" valueReference="2" description="Measured elevation" causality="input" variability="continuous">
       <Real unit="rad" displayUnit="deg" start="0.0"/>
@@ -49,10 +64,10 @@
       <Real unit="rad" displayUnit="deg" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="u1" valueReference="4" description="Main motor command (after saturation)" causality="output" variability="discrete" initial="calculated">
-      <Real unit="MU"/>
+      <Real unit="MU" min="0" max="1"/>
     </ScalarVariable>
     <ScalarVariable name="u2" valueReference="5" description="Side motor command (after saturation)" causality="output" variability="discrete" initial="calculated">
-      <Real unit="MU"/>
+      <Real unit="MU" min="-1" max="1"/>
     </ScalarVariable>
     <ScalarVariable name="tau_psi" valueReference="6" description="Applied elevation torque prop(u1)" causality="output" variability="discrete" initial="calculated">
       <Real unit="N.m"/>
@@ -82,34 +97,34 @@
       <Real unit="s" start="0.001"/>
     </ScalarVariable>
     <ScalarVariable name="u1_min" valueReference="101" description="Main motor lower limit" causality="parameter" variability="tunable">
-      <Real unit="MU" start="0.0"/>
+      <Real unit="MU" start="0.0" min="0" max="1"/>
     </ScalarVariable>
     <ScalarVariable name="u1_max" valueReference="102" description="Main motor upper limit" causality="parameter" variability="tunable">
-      <Real unit="MU" start="1.0"/>
+      <Real unit="MU" start="1.0" min="0" max="1"/>
     </ScalarVariable>
     <ScalarVariable name="u2_min" valueReference="103" description="Side motor lower limit" causality="parameter" variability="tunable">
-      <Real unit="MU" start="-1.0"/>
+      <Real unit="MU" start="-1.0" min="-1" max="1"/>
     </ScalarVariable>
     <ScalarVariable name="u2_max" valueReference="104" description="Side motor upper limit" causality="parameter" variability="tunable">
-      <Real unit="MU" start="1.0"/>
+      <Real unit="MU" start="1.0" min="-1" max="1"/>
     </ScalarVariable>
-    <ScalarVariable name="a1" valueReference="105" description="Main propeller coefficient of u^2 [N.m/MU^2] (torque to voltage map)" causality="parameter" variability="fixed">
-      <Real unit="N.m" start="0.047"/>
+    <ScalarVariable name="a1" valueReference="105" description="Main propeller coefficient of u^2 (torque to voltage map)" causality="parameter" variability="fixed">
+      <Real unit="N.m/MU2" start="0.047"/>
     </ScalarVariable>
-    <ScalarVariable name="b1" valueReference="106" description="Main propeller coefficient of u [N.m/MU]" causality="parameter" variability="fixed">
-      <Real unit="N.m" start="0.089"/>
+    <ScalarVariable name="b1" valueReference="106" description="Main propeller coefficient of u" causality="parameter" variability="fixed">
+      <Real unit="N.m/MU" start="0.089"/>
     </ScalarVariable>
-    <ScalarVariable name="a2" valueReference="107" description="Side propeller coefficient of u|u| [N.m/MU^2]" causality="parameter" variability="fixed">
-      <Real unit="N.m" start="0.268"/>
+    <ScalarVariable name="a2" valueReference="107" description="Side propeller coefficient of u|u|" causality="parameter" variability="fixed">
+      <Real unit="N.m/MU2" start="0.268"/>
     </ScalarVariable>
-    <ScalarVariable name="b2" valueReference="108" description="Side propeller coefficient of u [N.m/MU]" causality="parameter" variability="fixed">
-      <Real unit="N.m" start="0.0408"/>
+    <ScalarVariable name="b2" valueReference="108" description="Side propeller coefficient of u" causality="parameter" variability="fixed">
+      <Real unit="N.m/MU" start="0.0408"/>
     </ScalarVariable>
     <ScalarVariable name="tau_g_ff" valueReference="109" description="Gravity feed-forward tau_g cos(psi) on the elevation (0 = off)" causality="parameter" variability="fixed">
       <Real unit="N.m" start="0.071"/>
     </ScalarVariable>
-    <ScalarVariable name="K_r_ff" valueReference="110" description="Reaction feed-forward gain K on the azimuth [N.m/MU] (0 = off)" causality="parameter" variability="fixed">
-      <Real unit="N.m" start="0.0352"/>
+    <ScalarVariable name="K_r_ff" valueReference="110" description="Reaction feed-forward gain K on the azimuth (0 = off)" causality="parameter" variability="fixed">
+      <Real unit="N.m/MU" start="0.0352"/>
     </ScalarVariable>
     <ScalarVariable name="Tz_ff" valueReference="111" description="Reaction model zero T_z" causality="parameter" variability="fixed">
       <Real unit="s" start="2.7"/>
@@ -252,8 +267,8 @@
     <ScalarVariable name="Tc_phi" valueReference="157" description="Target lag of the motor-lag compensator on the command, dob and pd modes (0 = none) (azimuth)" causality="parameter" variability="fixed">
       <Real unit="s" start="0.1"/>
     </ScalarVariable>
-    <ScalarVariable name="mode" valueReference="0" description="Control law: 1 = dob (paper), 2 = pd (observer off), 3 = pid" causality="parameter" variability="fixed">
-      <Integer start="1" min="1" max="3"/>
+    <ScalarVariable name="mode" valueReference="0" description="Control law: dob = 1 (the paper's), pd = 2 (observer off), pid = 3" causality="parameter" variability="fixed">
+      <Enumeration declaredType="ControlMode" start="1"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -69,3 +69,25 @@ def test_unknown_value_reference_is_an_error(fmu):
         slave.fmu.getReal([unknown])
     assert str(unknown) in slave.log_text()
     slave.free()
+
+
+@pytest.mark.parametrize("which,name,value", [
+    ("plant", "u1", 1.2), ("plant", "u1", -1.1), ("plant", "u2", -1.5),
+    ("controller", "psi_ref", math.radians(50.0)), ("controller", "u1_max", 1.5),
+])
+def test_a_value_outside_the_declared_range_is_an_error_naming_it(request, which, name, value):
+    """The FMUs answer fmi2Error for a value outside min/max, with the range in the message
+    (not clamped: a silent clamp would hide the importer's mistake); the instance stays
+    usable only as the standard allows (fmi2Error), and the value is not taken."""
+    md = request.getfixturevalue(f"{which}_md")
+    slave = Slave(md, request.getfixturevalue(f"{which}_dir"))
+    slave.initialize()
+    var = slave.variables[name]
+    with pytest.raises(FMICallException) as raised:
+        slave.set(**{name: value})
+    assert raised.value.status == FMI2_ERROR
+    text = slave.log_text()
+    assert f"'{name}'" in text and "outside its range" in text, text
+    shown = lambda x: repr(float(x)).removesuffix(".0")  # as Rust prints an f64
+    assert f"[{shown(var.min)}, {shown(var.max)}]" in text, text
+    slave.free()

@@ -110,3 +110,59 @@ def test_controller_variables(controller_md):
     assert int(parameters["mode"].start) == 1  # dob, the paper's controller
     assert float(parameters["Ts"].start) == 0.001
     assert unit_of(parameters["Ts"]) == "s"
+
+
+def test_mode_is_an_enumeration_with_the_integer_values_kept(controller_md):
+    mode = next(v for v in controller_md.modelVariables if v.name == "mode")
+    assert mode.type == "Enumeration" and mode.declaredType.name == "ControlMode"
+    assert {i.name: int(i.value) for i in mode.declaredType.items} == {"dob": 1, "pd": 2, "pid": 3}
+    assert int(mode.start) == 1
+
+
+def test_units_ranges_and_display_units_as_a_user_reads_them(plant_md, controller_md):
+    """Propeller maps are N.m per MU^2 and per MU; motor inputs and limits are ranged to the
+    motors' full scale; the references to the stops; every angle shows in degrees."""
+    for md in (plant_md, controller_md):
+        v = {x.name: x for x in md.modelVariables}
+        assert (unit_of(v["a1"]), unit_of(v["a2"])) == ("N.m/MU2", "N.m/MU2")
+        assert (unit_of(v["b1"]), unit_of(v["b2"])) == ("N.m/MU", "N.m/MU")
+        for x in md.modelVariables:
+            if unit_of(x) == "rad":
+                assert display_unit_of(x) == "deg", x.name
+    p = {x.name: x for x in plant_md.modelVariables}
+    assert (float(p["u1"].min), float(p["u1"].max)) == (-1.0, 1.0)  # the card's full scale
+    assert (float(p["u2"].min), float(p["u2"].max)) == (-1.0, 1.0)
+    c = {x.name: x for x in controller_md.modelVariables}
+    for n in ("u1_min", "u1_max", "u1"):
+        assert (float(c[n].min), float(c[n].max)) == (0.0, 1.0), n
+    for n in ("u2_min", "u2_max", "u2"):
+        assert (float(c[n].min), float(c[n].max)) == (-1.0, 1.0), n
+    # The references span the stops the plant declares.
+    assert float(c["psi_ref"].min) == float(p["psi_min"].start)
+    assert float(c["psi_ref"].max) == float(p["psi_max"].start)
+    assert float(c["phi_ref"].min) == float(p["phi_min"].start)
+    assert float(c["phi_ref"].max) == float(p["phi_max"].start)
+
+
+def test_metadata_names_the_project_its_version_and_the_paper(plant_fmu, controller_fmu):
+    """author, version (the workspace's), copyright, license, generationTool, a
+    generationDateAndTime that is the commit time of the sources (reproducible packing), and the
+    paper cited in the description."""
+    import tomllib
+    from pathlib import Path
+    from fmpy import read_model_description
+
+    root = Path(__file__).resolve().parent.parent
+    cargo = tomllib.loads((root / "Cargo.toml").read_text())["workspace"]["package"]
+    git = subprocess.run(
+        ["git", "log", "-1", "--format=%cd", "--date=format-local:%Y-%m-%dT%H:%M:%SZ"],
+        cwd=root, env={"TZ": "UTC", "PATH": "/usr/bin:/bin"}, capture_output=True, text=True)
+    for fmu in (plant_fmu, controller_fmu):
+        md = read_model_description(str(fmu))
+        assert md.author and md.copyright, fmu
+        assert md.version == cargo["version"]
+        assert md.license == cargo["license"]
+        assert md.generationTool == f"ce150-fmi {cargo['version']}"
+        if git.returncode == 0:
+            assert md.generationDateAndTime == git.stdout.strip(), fmu
+        assert "Salihbegović" in md.description and "2DOF Helicopter" in md.description

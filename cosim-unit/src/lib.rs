@@ -10,7 +10,7 @@ pub mod unit;
 
 pub use error::{FmuError, Status};
 pub use model_info::{
-    Causality, DefaultExperiment, DisplayUnit, Initial, ModelInfo, OutputDependencies, ValueKind,
-    VarInfo, VarType, Variability,
+    Causality, DefaultExperiment, DisplayUnit, EnumItem, Initial, ModelInfo, OutputDependencies,
+    ValueKind, VarInfo, VarType, Variability,
 };
 pub use unit::{CoSimUnit, Interface, StepEnd, UnitOptions};

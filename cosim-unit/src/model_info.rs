@@ -81,9 +81,32 @@ pub struct VarInfo {
     pub min: Option<f64>,
     pub max: Option<f64>,
     pub description: Option<String>,
+    /// An Enumeration's items, from its declared type (empty for other types).
+    pub items: Vec<EnumItem>,
+}
+
+/// One `<Item>` of an Enumeration type: a name for an Integer value.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct EnumItem {
+    pub name: String,
+    pub value: i32,
+    pub description: Option<String>,
 }
 
 impl VarInfo {
+    /// The value of the Enumeration item called `name`.
+    pub fn item(&self, name: &str) -> Option<i32> {
+        self.items.iter().find(|i| i.name == name).map(|i| i.value)
+    }
+
+    /// The name of the Enumeration item of `value`.
+    pub fn item_name(&self, value: i32) -> Option<&str> {
+        self.items
+            .iter()
+            .find(|i| i.value == value)
+            .map(|i| i.name.as_str())
+    }
+
     /// The display unit called `name` of this variable's unit.
     pub fn display(&self, name: &str) -> Option<&DisplayUnit> {
         self.display_units.iter().find(|d| d.name == name)

@@ -673,7 +673,23 @@ pub fn convert(var: &VarInfo, full: &str, v: &StartValue) -> Result<Value, Strin
                 StartValue::Text(s) => s.trim().parse::<i64>().ok(),
                 _ => None,
             };
-            let i = i.and_then(|i| i32::try_from(i).ok()).ok_or_else(bad)?;
+            // An Enumeration also takes its items' names (`--set controller.mode=pd`).
+            let item = match v {
+                StartValue::Text(s) if !var.items.is_empty() => var.item(s.trim()),
+                _ => None,
+            };
+            let i = item
+                .or_else(|| i.and_then(|i| i32::try_from(i).ok()))
+                .ok_or_else(|| match var.items.is_empty() {
+                    true => bad(),
+                    false => format!("'{full}' is an Enumeration; {v} is none of {}", items(var)),
+                })?;
+            if !var.items.is_empty() && var.item_name(i).is_none() {
+                return Err(format!(
+                    "'{full}' is an Enumeration; {i} is none of its items' values: {}",
+                    items(var)
+                ));
+            }
             in_range(var, full, i.into()).map(|_| Value::Integer(i))
         }
         Some(Kind::Boolean) => match v {
@@ -688,6 +704,16 @@ pub fn convert(var: &VarInfo, full: &str, v: &StartValue) -> Result<Value, Strin
             _ => Err(bad()),
         },
     }
+}
+
+/// An Enumeration's items as `name = value`, for messages.
+fn items(var: &VarInfo) -> String {
+    let all: Vec<String> = var
+        .items
+        .iter()
+        .map(|i| format!("{} = {}", i.name, i.value))
+        .collect();
+    all.join(", ")
 }
 
 /// A Real given as text: a number in the variable's unit, or a number followed by the name of

@@ -25,6 +25,7 @@ pub fn var(name: &str, vr: u32, ty: VarType, causality: Causality, start: Option
         min: None,
         max: None,
         description: None,
+        items: Vec::new(),
     }
 }
 

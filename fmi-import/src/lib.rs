@@ -42,7 +42,7 @@ pub use cosim_unit;
 pub use error::{FmuError, ImportError, Status};
 pub use fmu::{Fmu, extractions, read_model_description, unpack_archive};
 pub use model_info::{
-    Causality, DefaultExperiment, DisplayUnit, Initial, ModelInfo, OutputDependencies, VarInfo,
-    VarType, Variability,
+    Causality, DefaultExperiment, DisplayUnit, EnumItem, Initial, ModelInfo, OutputDependencies,
+    VarInfo, VarType, Variability,
 };
 pub use unit::{CoSimUnit, Interface, StepEnd, UnitOptions};

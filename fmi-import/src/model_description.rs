@@ -10,8 +10,8 @@ use quick_xml::Reader;
 use quick_xml::events::{BytesStart, Event};
 
 use crate::model_info::{
-    Causality, DefaultExperiment, DisplayUnit, Initial, ModelInfo, OutputDependencies, VarInfo,
-    VarType, Variability,
+    Causality, DefaultExperiment, DisplayUnit, EnumItem, Initial, ModelInfo, OutputDependencies,
+    VarInfo, VarType, Variability,
 };
 
 /// The model description plus interface flags the importer itself acts on.
@@ -110,6 +110,7 @@ pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
     let mut default_experiment = None;
     let mut simple_types: HashMap<String, TypeAttrs> = HashMap::new();
     let mut open_simple_type: Option<String> = None;
+    let mut enum_items: HashMap<String, Vec<EnumItem>> = HashMap::new();
     let mut display_units: HashMap<String, Vec<DisplayUnit>> = HashMap::new();
     let mut open_unit: Option<String> = None;
     let mut variables = Vec::new();
@@ -198,10 +199,38 @@ pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
                 simple_types.insert(type_name.clone(), TypeAttrs::default());
                 open_simple_type = Some(type_name);
             }
-            (Some("SimpleType"), ty @ ("Real" | "Integer")) => {
+            (Some("SimpleType"), ty @ ("Real" | "Integer" | "Enumeration")) => {
                 if let Some(t) = &open_simple_type {
                     let elem = format!("<{ty}> of type '{t}'");
                     simple_types.insert(t.clone(), TypeAttrs::read(&attrs, &elem)?);
+                    if ty == "Enumeration" {
+                        enum_items.entry(t.clone()).or_default();
+                    }
+                }
+            }
+            (Some("Enumeration"), "Item") => {
+                if let Some(t) = &open_simple_type {
+                    let elem = format!("<Item> of type '{t}'");
+                    let item_name = required(&attrs, "name", &elem)?;
+                    let text = required(&attrs, "value", &elem)?;
+                    let value = text.trim().parse::<i32>().map_err(|_| {
+                        format!("{elem} '{item_name}': value=\"{text}\" is not an integer")
+                    })?;
+                    let items = enum_items.entry(t.clone()).or_default();
+                    if items
+                        .iter()
+                        .any(|i| i.name == item_name || i.value == value)
+                    {
+                        return Err(format!(
+                            "{elem}: item '{item_name}' = {value} repeats a name or value"
+                        )
+                        .into());
+                    }
+                    items.push(EnumItem {
+                        name: item_name,
+                        value,
+                        description: attrs.get("description").cloned(),
+                    });
                 }
             }
             (Some("UnitDefinitions"), "Unit") => {
@@ -332,6 +361,21 @@ pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
             .unwrap_or_default();
         (v.var.unit, v.var.display_unit, v.var.min, v.var.max) =
             (a.unit, a.display_unit, a.min, a.max);
+        if v.var.ty == VarType::Enumeration {
+            let t = v.declared_type.as_ref().ok_or_else(|| {
+                format!(
+                    "Enumeration variable '{}' has no declaredType (FMI 2.0 requires one)",
+                    v.var.name
+                )
+            })?;
+            v.var.items = enum_items.get(t).cloned().ok_or_else(|| {
+                format!(
+                    "variable '{}' is of type '{t}', which <TypeDefinitions> does not define \
+                     as an Enumeration",
+                    v.var.name
+                )
+            })?;
+        }
     }
     check_variables(&variables)?;
     check_outputs(&outputs, &variables)?;
@@ -534,6 +578,7 @@ fn finish_var(v: OpenVar) -> Result<ParsedVar, String> {
             min: None,
             max: None,
             description: v.description,
+            items: Vec::new(),
         },
         attrs,
         declared_type,
@@ -656,6 +701,9 @@ mod tests {
   <UnitDefinitions><Unit name="m"/></UnitDefinitions>
   <TypeDefinitions>
     <SimpleType name="Height"><Real quantity="Length" unit="m"/></SimpleType>
+    <SimpleType name="Mode">
+      <Enumeration><Item name="fast" value="1"/><Item name="slow" value="-2" description="s"/></Enumeration>
+    </SimpleType>
   </TypeDefinitions>
   <DefaultExperiment startTime="0" stopTime="3" tolerance="1e-6"/>
   <VendorAnnotations><Tool name="t"><Real name="ignored"/></Tool></VendorAnnotations>
@@ -852,7 +900,25 @@ mod tests {
                 Variability::Tunable
             )
         );
+        assert_eq!(
+            (m.item("fast"), m.item("slow"), m.item("x")),
+            (Some(1), Some(-2), None)
+        );
+        assert_eq!(m.item_name(-2), Some("slow"));
+        assert_eq!(m.items[1].description.as_deref(), Some("s"));
         assert!(i.variable("nope").is_none());
+    }
+
+    #[test]
+    fn an_enumeration_needs_its_type_and_items_that_differ() {
+        let undeclared = XML.replace(r#"<Enumeration declaredType="Mode"/>"#, "<Enumeration/>");
+        assert!(invalid(&undeclared).contains("Enumeration variable 'mode' has no declaredType"));
+        let unknown = XML.replace(r#"declaredType="Mode"/>"#, r#"declaredType="Gear"/>"#);
+        assert!(invalid(&unknown).contains("variable 'mode' is of type 'Gear'"));
+        let twice = XML.replace(r#"value="-2""#, r#"value="1""#);
+        assert!(invalid(&twice).contains("item 'slow' = 1 repeats a name or value"));
+        let bad = XML.replace(r#"value="-2""#, r#"value="two""#);
+        assert!(invalid(&bad).contains("value=\"two\" is not an integer"));
     }
 
     /// The reason a description is invalid (panics on another kind of error).

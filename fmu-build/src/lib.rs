@@ -26,6 +26,9 @@ pub struct ScalarVariable {
     /// `derivative="k"`: this variable is the derivative of variable `k` (1-based).
     pub derivative: Option<usize>,
     pub unit: Option<String>,
+    /// The `min` and `max` attributes of the type element (Real, Integer, Enumeration).
+    pub min: Option<f64>,
+    pub max: Option<f64>,
 }
 
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -172,6 +175,8 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
                     description: get(&a, "description").map(String::from),
                     derivative: None,
                     unit: None,
+                    min: None,
+                    max: None,
                 });
             }
             (Some("ScalarVariable"), "Real" | "Integer" | "Boolean" | "String" | "Enumeration") => {
@@ -181,6 +186,14 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
                 v.ty = name.clone();
                 v.start = get(&a, "start").map(String::from);
                 v.unit = get(&a, "unit").map(String::from);
+                for (key, slot) in [("min", &mut v.min), ("max", &mut v.max)] {
+                    *slot = match get(&a, key) {
+                        Some(t) => Some(t.trim().parse::<f64>().map_err(|_| {
+                            format!("variable '{}': {key}=\"{t}\" is not a number", v.name)
+                        })?),
+                        None => None,
+                    };
+                }
                 v.derivative = match get(&a, "derivative") {
                     Some(d) => Some(d.parse().map_err(|_| {
                         format!("variable '{}': derivative=\"{d}\" is not an index", v.name)
@@ -327,7 +340,7 @@ pub fn render(md: &ModelDescription) -> Result<String, String> {
             s,
             "    ::fmu_export::Variable {{ name: {:?}, vr: {}, ty: ::fmu_export::VarType::{}, \
              causality: ::fmu_export::Causality::{}, variability: ::fmu_export::Variability::{}, \
-             initial: ::fmu_export::Initial::{}, start: {:?} }},",
+             initial: ::fmu_export::Initial::{}, start: {:?}, min: {:?}, max: {:?} }},",
             v.name,
             v.vr,
             v.ty,
@@ -335,6 +348,8 @@ pub fn render(md: &ModelDescription) -> Result<String, String> {
             variant("variability", &v.variability)?,
             variant("initial", &v.initial)?,
             v.start.as_deref(),
+            v.min,
+            v.max,
         )
         .unwrap();
     }

@@ -285,7 +285,7 @@ mod tests {
                         v.name
                     );
                 }
-                fmu_export::VarType::Integer => {
+                fmu_export::VarType::Integer | fmu_export::VarType::Enumeration => {
                     assert_eq!(m.get_integer(v.vr), s.parse::<i32>().unwrap(), "{}", v.name)
                 }
                 t => panic!("unexpected type {t:?} of {}", v.name),

@@ -58,6 +58,9 @@ pub struct Variable {
     pub initial: Initial,
     /// Start value as written in the XML (absent for calculated variables).
     pub start: Option<&'static str>,
+    /// The declared range: a value set outside it is refused (fmi2Error naming it).
+    pub min: Option<f64>,
+    pub max: Option<f64>,
 }
 
 /// What the layer needs to know about a model to serve it through the C ABI.

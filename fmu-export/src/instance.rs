@@ -156,6 +156,21 @@ fn describe(v: &Variable) -> String {
     format!("variable '{}' (vr {})", v.name, v.vr)
 }
 
+/// Refuses a value outside the variable's declared `min`/`max` (the standard lets an FMU
+/// answer fmi2Error; clamping would hide the importer's mistake).
+fn in_range(v: &Variable, x: f64) -> Result<(), Failure> {
+    if v.min.is_none_or(|m| x >= m) && v.max.is_none_or(|m| x <= m) {
+        return Ok(());
+    }
+    let bound = |b: Option<f64>, none: &str| b.map_or(none.to_string(), |b| b.to_string());
+    Err(Failure::error(format!(
+        "cannot set {} to {x}: outside its range [{}, {}]",
+        describe(v),
+        bound(v.min, "-inf"),
+        bound(v.max, "inf")
+    )))
+}
+
 impl<M: Model> Instance<M> {
     pub fn new(interface: Interface, logger: Logger, resource_path: Option<PathBuf>) -> Self {
         Instance {
@@ -365,6 +380,7 @@ impl<M: Model> Instance<M> {
                     describe(v)
                 )));
             }
+            in_range(v, x)?;
             self.model
                 .set_real(*vr, x)
                 .map_err(|e| Failure::error(format!("cannot set {} to {x}: {e}", describe(v))))?;
@@ -385,6 +401,7 @@ impl<M: Model> Instance<M> {
         self.check(allowed::SET)?;
         for (vr, &x) in vrs.iter().zip(values) {
             let v = self.check_settable(self.index_of(VarType::Integer, *vr)?)?;
+            in_range(v, x.into())?;
             self.model
                 .set_integer(*vr, x)
                 .map_err(|e| Failure::error(format!("cannot set {} to {x}: {e}", describe(v))))?;

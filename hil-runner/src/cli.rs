@@ -526,8 +526,8 @@ pub fn describe(info: &ModelInfo) -> String {
     }
     let _ = writeln!(
         s,
-        "\n{:<22} {:>5} {:<8} {:<12} {:<11} {:>12} {:<8} description",
-        "variable", "vr", "type", "causality", "variability", "start", "unit"
+        "\n{:<22} {:>5} {:<11} {:<12} {:<11} {:>14} {:<8} {:<22} description",
+        "variable", "vr", "type", "causality", "variability", "start", "unit", "range"
     );
     let order = |c: Causality| match c {
         Causality::Input => 0,
@@ -540,20 +540,63 @@ pub fn describe(info: &ModelInfo) -> String {
     let mut vars: Vec<_> = info.variables.iter().collect();
     vars.sort_by_key(|v| (order(v.causality), v.vr));
     for v in vars {
+        let (start, range) = shown(v);
         let _ = writeln!(
             s,
-            "{:<22} {:>5} {:<8} {:<12} {:<11} {:>12} {:<8} {}",
+            "{:<22} {:>5} {:<11} {:<12} {:<11} {:>14} {:<8} {:<22} {}",
             v.name,
             v.vr,
             format!("{:?}", v.ty),
             format!("{:?}", v.causality),
             format!("{:?}", v.variability),
-            v.start.as_deref().unwrap_or("-"),
+            start,
             v.unit.as_deref().unwrap_or(""),
+            range,
             v.description.as_deref().unwrap_or("")
         );
     }
     s
+}
+
+/// A variable's start and range as a user gives them: a Real in its display unit (`-45 deg`,
+/// `[-90, 90] deg`), an Enumeration's start with its item's name and its items as the range.
+fn shown(v: &crate::fmi::VarInfo) -> (String, String) {
+    let display = v.display_unit.as_deref().and_then(|d| v.display(d));
+    let num = |x: f64| match display {
+        Some(d) => format!("{}", (d.show(x) * 1e9).round() / 1e9),
+        None => format!("{x}"),
+    };
+    let suffix = display.map_or(String::new(), |d| format!(" {}", d.name));
+    if !v.items.is_empty() {
+        let start = v.start.as_deref().unwrap_or("-");
+        let name = start.trim().parse().ok().and_then(|i| v.item_name(i));
+        let items: Vec<String> = v
+            .items
+            .iter()
+            .map(|i| format!("{}={}", i.name, i.value))
+            .collect();
+        return (
+            name.map_or(start.to_string(), |n| format!("{start} ({n})")),
+            items.join(" "),
+        );
+    }
+    let start = match (v.start.as_deref(), v.ty) {
+        (None, _) => "-".to_string(),
+        (Some(t), crate::fmi::VarType::Real) => match t.trim().parse::<f64>() {
+            Ok(x) => format!("{}{suffix}", num(x)),
+            Err(_) => t.to_string(),
+        },
+        (Some(t), _) => t.to_string(),
+    };
+    let range = match (v.min, v.max) {
+        (None, None) => String::new(),
+        (lo, hi) => format!(
+            "[{}, {}]{suffix}",
+            lo.map_or("-inf".to_string(), num),
+            hi.map_or("inf".to_string(), num)
+        ),
+    };
+    (start, range)
 }
 
 /// `info`.

@@ -138,11 +138,16 @@ fn mode_label(
     units: &[Box<dyn CoSimUnit>],
 ) -> Result<String> {
     let variable = cfg.mode_variable.as_deref().unwrap_or_default();
+    // A value given by an Enumeration item's name (`--set controller.mode=pd`) is its value.
+    let item = |v: &StartValue| match v {
+        StartValue::Text(s) => Some(find_var(units, variable)?.item(s.trim())? as f64),
+        _ => None,
+    };
     let given = starts
         .iter()
         .rev()
         .find(|(n, _)| n == variable)
-        .and_then(|(_, v)| numeric(v));
+        .and_then(|(_, v)| numeric(v).or_else(|| item(v)));
     let xml =
         || find_var(units, variable).and_then(|v| v.start.as_deref()?.trim().parse::<f64>().ok());
     let value = given.or_else(xml);

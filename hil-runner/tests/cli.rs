@@ -727,30 +727,65 @@ fn start_values_in_display_units_and_ranges_from_the_model_description() {
         .unwrap();
     assert_eq!(first, rad);
 
-    // controller.mode declares min="1" max="3": 4 is refused before the run, with the range.
-    let out_dir = dir.path().join("refused");
-    let out = hil(&[
-        "simulate",
-        "--stop",
-        "0.5",
-        "--set",
-        "controller.mode=4",
-        "--out",
-        out_dir.to_str().unwrap(),
-    ]);
-    assert_eq!(out.status.code(), Some(1));
-    let err = text(&out.stderr);
-    assert!(
-        err.contains("'controller.mode' = 4 is outside its range [1, 3]"),
-        "{err}"
+    // controller.mode is an Enumeration (dob = 1, pd = 2, pid = 3): an item's name selects
+    // it as its value does, and what is neither is refused before the run, naming the items.
+    let by_name = dir.path().join("by-name");
+    let by_value = dir.path().join("by-value");
+    for (out_dir, mode) in [
+        (&by_name, "controller.mode=pd"),
+        (&by_value, "controller.mode=2"),
+    ] {
+        let out = hil(&[
+            "simulate",
+            "--stop",
+            "1",
+            "--set",
+            mode,
+            "--no-plot",
+            "--out",
+            d_str(out_dir),
+        ]);
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        assert_eq!(json(&out_dir.join("metrics.json"))["mode"], "pd");
+    }
+    assert_eq!(
+        std::fs::read(by_name.join("results.csv")).unwrap(),
+        std::fs::read(by_value.join("results.csv")).unwrap()
     );
-    assert!(!out_dir.exists(), "nothing written for a refused run");
+    for (bad, want) in [
+        (
+            "controller.mode=4",
+            "4 is none of its items' values: dob = 1, pd = 2, pid = 3",
+        ),
+        (
+            "controller.mode=lqr",
+            "'lqr' is none of dob = 1, pd = 2, pid = 3",
+        ),
+    ] {
+        let out_dir = dir.path().join("refused");
+        let out = hil(&[
+            "simulate",
+            "--stop",
+            "0.5",
+            "--set",
+            bad,
+            "--out",
+            d_str(&out_dir),
+        ]);
+        assert_eq!(out.status.code(), Some(1));
+        let err = text(&out.stderr);
+        assert!(
+            err.contains(&format!("'controller.mode' is an Enumeration; {want}")),
+            "{err}"
+        );
+        assert!(!out_dir.exists(), "nothing written for a refused run");
+    }
     let out = hil(&[
         "simulate",
         "--set",
         "plant.psi0=-30degs",
         "--out",
-        d_str(&out_dir),
+        d_str(&dir.path().join("refused")),
     ]);
     assert!(
         text(&out.stderr).contains("nor a number followed by rad or deg"),

@@ -939,3 +939,39 @@ fn declared_independence_breaks_a_loop_and_an_explicit_sequence_wins() {
     assert!(sys.algebraic_loops().is_empty());
     assert_eq!(sys.sequence(), ["g2", "g1"]);
 }
+
+#[test]
+fn an_enumeration_takes_its_items_names_or_values_and_nothing_else() {
+    use crate::unit::EnumItem;
+    let mut v = var(
+        "mode",
+        0,
+        VarType::Enumeration,
+        Causality::Parameter,
+        Some("1"),
+    );
+    v.items = ["dob", "pd", "pid"]
+        .iter()
+        .zip(1..)
+        .map(|(n, value)| EnumItem {
+            name: n.to_string(),
+            value,
+            description: None,
+        })
+        .collect();
+    let text = |s: &str| StartValue::Text(s.into());
+    assert_eq!(convert(&v, "c.mode", &text("pd")), Ok(Value::Integer(2)));
+    assert_eq!(convert(&v, "c.mode", &text(" pid ")), Ok(Value::Integer(3)));
+    assert_eq!(convert(&v, "c.mode", &text("2")), Ok(Value::Integer(2)));
+    assert_eq!(
+        convert(&v, "c.mode", &StartValue::Integer(1)),
+        Ok(Value::Integer(1))
+    );
+    let err = convert(&v, "c.mode", &text("lqr")).unwrap_err();
+    assert_eq!(
+        err,
+        "'c.mode' is an Enumeration; 'lqr' is none of dob = 1, pd = 2, pid = 3"
+    );
+    let err = convert(&v, "c.mode", &StartValue::Integer(4)).unwrap_err();
+    assert!(err.contains("4 is none of its items' values"), "{err}");
+}

@@ -26,6 +26,8 @@ const fn var(name: &'static str, vr: u32, ty: T, c: C, v: V, i: I) -> Variable {
         variability: v,
         initial: i,
         start: None,
+        min: None,
+        max: None,
     }
 }
 

@@ -538,6 +538,8 @@ impl Reader<'_> {
                         _ => return Err(bad(" boolean")),
                     },
                     "String" => StartValue::Text(text.to_string()),
+                    // An item's name, read through the variable's Enumeration type.
+                    "Enumeration" => StartValue::Text(text.trim().to_string()),
                     other => {
                         return Err(at(
                             v,

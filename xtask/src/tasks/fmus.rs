@@ -41,6 +41,61 @@ fn documentation_page(
     Ok(out)
 }
 
+/// The model description as packed: the source XML with `generationDateAndTime` set to the
+/// commit time of the sources (so packing the same commit twice gives the same archive), or
+/// as it is outside a git checkout. Written below the target directory.
+fn stamped_description(root: &Path, spec: &FmuSpec, text: &str) -> Result<PathBuf> {
+    let stamped = match commit_time(root) {
+        Some(t) => stamp(text, &t).with_context(|| spec.xml.to_string())?,
+        None => {
+            println!(
+                "note: not a git checkout: {} has no generationDateAndTime",
+                spec.name
+            );
+            text.to_string()
+        }
+    };
+    let out_dir = target_dir(root).join("fmu-doc").join(spec.name);
+    fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+    let out = out_dir.join("modelDescription.xml");
+    fs::write(&out, stamped).with_context(|| format!("writing {}", out.display()))?;
+    Ok(out)
+}
+
+/// The commit time of HEAD as an xs:dateTime in UTC, e.g. `2026-12-21T18:10:05Z`.
+fn commit_time(root: &Path) -> Option<String> {
+    let out = std::process::Command::new("git")
+        .current_dir(root)
+        .env("TZ", "UTC")
+        .args([
+            "log",
+            "-1",
+            "--format=%cd",
+            "--date=format-local:%Y-%m-%dT%H:%M:%SZ",
+        ])
+        .output()
+        .ok()?;
+    let t = String::from_utf8(out.stdout).ok()?.trim().to_string();
+    (out.status.success() && !t.is_empty()).then_some(t)
+}
+
+/// `text` with `generationDateAndTime="{time}"` after its `generationTool` attribute.
+fn stamp(text: &str, time: &str) -> Result<String> {
+    if text.contains("generationDateAndTime=") {
+        anyhow::bail!("generationDateAndTime is set at packing; the source must not give it");
+    }
+    let key = "generationTool=\"";
+    let start = text
+        .find(key)
+        .ok_or_else(|| anyhow::anyhow!("the description has no generationTool attribute"))?;
+    let end = start + key.len() + text[start + key.len()..].find('"').unwrap_or(0) + 1;
+    Ok(format!(
+        "{} generationDateAndTime=\"{time}\"{}",
+        &text[..end],
+        &text[end..]
+    ))
+}
+
 /// Cargo's target directory, honouring `CARGO_TARGET_DIR` like cargo itself.
 fn target_dir(root: &Path) -> PathBuf {
     match std::env::var_os("CARGO_TARGET_DIR") {
@@ -76,6 +131,10 @@ fn pack_one(root: &Path, release: &Path, spec: &FmuSpec) -> Result<PathBuf> {
     }
     let mut contents = pack::layout(&xml, &library, &interfaces, &root.join(spec.doc_dir))
         .with_context(|| spec.name.to_string())?;
+    contents.insert(
+        "modelDescription.xml".into(),
+        stamped_description(root, spec, &text)?,
+    );
     let page = documentation_page(root, spec, &md)?;
     contents.insert("documentation/index.html".into(), page);
     let out = root.join("dist").join(format!("{}.fmu", spec.name));
@@ -89,4 +148,22 @@ fn pack_one(root: &Path, release: &Path, spec: &FmuSpec) -> Result<PathBuf> {
         println!("  {name}");
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_time_goes_after_the_generation_tool_once() {
+        let xml = "<fmiModelDescription fmiVersion=\"2.0\" generationTool=\"t 1\" x=\"y\">";
+        assert_eq!(
+            stamp(xml, "2026-01-02T03:04:05Z").unwrap(),
+            "<fmiModelDescription fmiVersion=\"2.0\" generationTool=\"t 1\" \
+             generationDateAndTime=\"2026-01-02T03:04:05Z\" x=\"y\">"
+        );
+        let twice = stamp(xml, "2026-01-02T03:04:05Z").unwrap();
+        assert!(stamp(&twice, "2027-01-01T00:00:00Z").is_err());
+        assert!(stamp("<fmiModelDescription>", "2026-01-02T03:04:05Z").is_err());
+    }
 }
