@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # Installs what building and testing this project need, and nothing that is already there:
 #   - Debian packages: libclang-dev (bindgen in fmi-sys) and a TTF font (the plots' text);
+#   - the FMU binaries' build tools in .tools (cargo-zigbuild and zig: the glibc 2.17 baseline),
+#     pinned by scripts/build-tools.txt;
 #   - with no option: the pytest suite's Python environment in .venv, pinned by
-#     tests/requirements.txt and re-created only when that file or the Python version changes.
+#     tests/requirements.txt.
+# Each environment is re-created only when its list or the Python version changes.
 # Usage: scripts/bootstrap.sh [--rust-only]
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -37,25 +40,29 @@ else
   echo "bootstrap: not a Debian system; make sure these are installed: ${debian_packages[*]}" >&2
 fi
 
-[ "$python_part" -eq 1 ] || exit 0
-
 python=${PYTHON:-python3}
 command -v "$python" >/dev/null || { echo "bootstrap: $python not found (set PYTHON)" >&2; exit 1; }
 if ! "$python" -c 'import venv, ensurepip' 2>/dev/null; then
   if command -v dpkg-query >/dev/null; then apt_install python3-venv; fi
 fi
 
-requirements=tests/requirements.txt
-stamp=.venv/requirements.stamp
-want="$( { "$python" --version 2>&1; cat "$requirements"; } | sha256sum | cut -d' ' -f1)"
-if [ -x .venv/bin/python ] && [ "$(cat "$stamp" 2>/dev/null)" = "$want" ]; then
-  echo "bootstrap: .venv is up to date"
-  exit 0
-fi
+# venv DIR REQUIREMENTS: a virtual environment with exactly the pinned packages.
+venv() {
+  local dir=$1 requirements=$2
+  local stamp=$dir/requirements.stamp
+  local want
+  want="$( { "$python" --version 2>&1; cat "$requirements"; } | sha256sum | cut -d' ' -f1)"
+  if [ -x "$dir/bin/python" ] && [ "$(cat "$stamp" 2>/dev/null)" = "$want" ]; then
+    echo "bootstrap: $dir is up to date"
+    return
+  fi
+  echo "bootstrap: creating $dir from $requirements"
+  rm -rf "$dir"
+  "$python" -m venv "$dir"
+  "$dir/bin/python" -m pip install --quiet --disable-pip-version-check --no-input -r "$requirements"
+  echo "$want" > "$stamp"
+}
 
-echo "bootstrap: creating .venv from $requirements"
-rm -rf .venv
-"$python" -m venv .venv
-.venv/bin/python -m pip install --quiet --disable-pip-version-check --no-input -r "$requirements"
-echo "$want" > "$stamp"
-echo "bootstrap: .venv ready ($(.venv/bin/python -m pip --version | cut -d' ' -f1-2), $(.venv/bin/python --version))"
+venv .tools scripts/build-tools.txt
+[ "$python_part" -eq 1 ] || exit 0
+venv .venv tests/requirements.txt

@@ -469,7 +469,22 @@ pub fn compare(args: &CompareArgs) -> Result<i32> {
     if !args.exp.no_plot {
         let runs: Vec<(&str, &cosim::results::Trace)> =
             results.iter().map(|(l, o)| (*l, &o.trace)).collect();
-        figures::compare_figures(&args.exp.out, &base.axes, &base.motors, &runs)?;
+        // Figures of different settings must not look alike: the title says which one this is.
+        let mut setting = vec![format!("scenario {}", base.scenario)];
+        setting.push(match &args.exp.preset {
+            Some(p) => format!("preset {p}"),
+            None => "default tuning".into(),
+        });
+        if let Some(m) = args.exp.mismatch {
+            setting.push(format!("plant mismatch {m:+}"));
+        }
+        figures::compare_figures(
+            &args.exp.out,
+            &setting.join(", "),
+            &base.axes,
+            &base.motors,
+            &runs,
+        )?;
     }
     let rows: Vec<(&str, &RunMetrics)> = results.iter().map(|(l, o)| (*l, &o.metrics)).collect();
     print_report(args.exp.json, &report::compare_table(&rows), &doc)?;

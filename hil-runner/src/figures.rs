@@ -270,9 +270,11 @@ pub fn recorded_figure(dir: &Path, title: &str, trace: &Trace) -> Result<Vec<Pat
     )
 }
 
-/// Overlay figures of several runs (e.g. the controller modes) on the same scenario.
+/// Overlay figures of several runs (e.g. the controller modes) on the same scenario; `setting`
+/// (scenario, preset, …) goes into every title.
 pub fn compare_figures(
     dir: &Path,
+    setting: &str,
     axes: &[AxisEntry],
     motors: &[MotorEntry],
     runs: &[(&str, &Trace)],
@@ -308,7 +310,7 @@ pub fn compare_figures(
         files.extend(write_figure(
             dir,
             &format!("{COMPARE_PREFIX}{}", axis_stem(&axis.name)),
-            &format!("comparison: {}", axis.name),
+            &format!("comparison: {} ({setting})", axis.name),
             &[panel],
         )?);
     }
@@ -333,7 +335,7 @@ pub fn compare_figures(
         files.extend(write_figure(
             dir,
             &format!("{COMPARE_PREFIX}{CONTROL}"),
-            "comparison: control inputs",
+            &format!("comparison: control inputs ({setting})"),
             &panels,
         )?);
     }
@@ -361,7 +363,7 @@ pub fn compare_figures(
         files.extend(write_figure(
             dir,
             &format!("{COMPARE_PREFIX}{ERROR}"),
-            "comparison: tracking error",
+            &format!("comparison: tracking error ({setting})"),
             &panels,
         )?);
     }

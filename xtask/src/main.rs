@@ -2,6 +2,7 @@
 //! same steps run on a developer machine and in CI without a separate build system.
 
 mod catalog;
+mod glibc;
 mod model_identifier;
 mod pack;
 mod process;
@@ -15,7 +16,7 @@ const USAGE: &str = "\
 usage: cargo xtask <command> [options]
 
 commands:
-  fmus                 build the FMU libraries (release) and pack dist/*.fmu
+  fmus                 build the FMU libraries (release, glibc 2.17 baseline) and pack dist/*.fmu
   test [--rust-only | --py-only]
                        bootstrap, pack the FMUs, run `cargo test --workspace` and the pytest suite
   run [ARGS...]        bootstrap, pack the FMUs, run the paper's scenario into out/paper
@@ -26,7 +27,9 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let root = project_root();
     let result = match args.first().map(String::as_str) {
-        Some("fmus") if args.len() == 1 => tasks::fmus::run(&root).map(|_| ()),
+        Some("fmus") if args.len() == 1 => tasks::bootstrap(&root, tasks::Bootstrap::RustOnly)
+            .and_then(|()| tasks::fmus::run(&root))
+            .map(|_| ()),
         Some("fmus") => Err(anyhow::anyhow!(
             "`fmus` takes no arguments, got {:?}",
             &args[1..]

@@ -5,19 +5,40 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 
+use super::TOOLS_BIN;
 use crate::catalog::{FMUS, FmuSpec};
-use crate::{model_identifier, pack, process, symbols};
+use crate::{glibc, model_identifier, pack, process, symbols};
+
+/// The platform of the packed binaries: x86-64 Linux, linked against glibc 2.17's symbols so
+/// that they load on RHEL/CentOS 7, Ubuntu 18.04 and later (the host build, for the tests,
+/// stays as it is).
+pub const FMU_TARGET: &str = "x86_64-unknown-linux-gnu";
+const GLIBC_TARGET: &str = "x86_64-unknown-linux-gnu.2.17";
 
 /// Builds and packs every FMU of the catalog; returns the archives written.
 pub fn run(root: &Path) -> Result<Vec<PathBuf>> {
+    let tools = root.join(TOOLS_BIN);
+    if !tools.join("cargo-zigbuild").is_file() {
+        anyhow::bail!(
+            "{} has no cargo-zigbuild: run scripts/bootstrap.sh (it installs the glibc 2.17 \
+             toolchain from scripts/build-tools.txt)",
+            tools.display()
+        );
+    }
     let mut build = process::cargo(root);
-    build.args(["build", "--release"]);
+    // cargo finds `cargo zigbuild` on PATH, and cargo-zigbuild finds zig through the same
+    // environment's `python3 -m ziglang`.
+    let path = std::env::var_os("PATH").unwrap_or_default();
+    let mut dirs = vec![tools];
+    dirs.extend(std::env::split_paths(&path));
+    build.env("PATH", std::env::join_paths(dirs)?);
+    build.args(["zigbuild", "--release", "--target", GLIBC_TARGET]);
     for spec in FMUS {
         build.args(["-p", spec.crate_name]);
     }
     process::run(&mut build)?;
 
-    let release = target_dir(root).join("release");
+    let release = target_dir(root).join(FMU_TARGET).join("release");
     FMUS.iter()
         .map(|spec| pack_one(root, &release, spec))
         .collect()
@@ -117,12 +138,14 @@ fn pack_one(root: &Path, release: &Path, spec: &FmuSpec) -> Result<PathBuf> {
     let library = release.join(spec.lib_file);
     if !library.is_file() {
         anyhow::bail!(
-            "{}: {} was not built by `cargo build --release -p {}` (is crate-type cdylib?)",
+            "{}: {} was not built by `cargo zigbuild --release -p {}` (is crate-type cdylib?)",
             spec.name,
             library.display(),
             spec.crate_name
         );
     }
+    let bytes = fs::read(&library).with_context(|| format!("reading {}", library.display()))?;
+    glibc::check(&format!("{}: {}", spec.name, library.display()), &bytes)?;
     if !symbols::check(&library, &interfaces).with_context(|| spec.name.to_string())? {
         println!(
             "note: `nm` not found, export check of {} skipped",

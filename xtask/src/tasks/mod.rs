@@ -11,10 +11,14 @@ use anyhow::Result;
 
 use crate::process;
 
+/// Where `scripts/bootstrap.sh` installs the build tools of `scripts/build-tools.txt`
+/// (cargo-zigbuild and zig, for the FMU binaries' glibc 2.17 baseline).
+pub const TOOLS_BIN: &str = ".tools/bin";
+
 /// What `scripts/bootstrap.sh` installs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Bootstrap {
-    /// The Debian packages the Rust build needs.
+    /// The Debian packages the Rust build needs, and the build tools.
     RustOnly,
     /// Those plus the pinned Python environment of the pytest suite.
     Full,
