@@ -3,8 +3,8 @@
 
 use std::ffi::CString;
 
-use crate::abi::*;
-use crate::entry;
+use crate::fmi2::abi::*;
+use crate::fmi2::entry;
 use crate::model::Model;
 
 /// A Co-Simulation instance of `M`, initialised, freed on drop. Every call asserts `fmi2OK`.

@@ -2,21 +2,24 @@
 //!
 //! A model is a plain Rust type implementing [`Model`]; [`export_fmu!`] emits the complete set of
 //! `fmi2*` C symbols for Co-Simulation and Model Exchange, each forwarding to a generic function
-//! of [`entry`], where all raw pointers are checked and panics are caught. The state machine,
-//! logging and FMU-state serialization live in [`instance`], [`logger`] and [`state`].
+//! of the [`fmi2`] binding, where all raw pointers are checked and panics are caught, and where
+//! the state machine and the logger live. What does not depend on the FMI version is beside it:
+//! the [`Model`] trait, the [`ModelDescription`] table, FMU-state serialization ([`state`]).
+//! The `harness` feature adds the `harness` module (in-process sessions for benchmarks), which the
+//! shipped libraries do not contain.
 
 // The C constants keep the standard's spelling (`fmi2OK`, …), also where they are matched.
 #![allow(non_upper_case_globals)]
 
-pub mod abi;
 pub mod description;
-pub mod entry;
+pub mod fmi2;
+#[cfg(feature = "harness")]
 pub mod harness;
-pub mod instance;
-pub mod logger;
 pub mod model;
 pub mod state;
-pub mod uri;
+mod uri;
+
+pub use fmi2::abi;
 
 pub use description::{Causality, Initial, ModelDescription, VarType, Variability, Variable};
 pub use model::{EventUpdate, Model};
@@ -25,12 +28,12 @@ pub use state::{StateError, StateReader, StateWriter};
 /// Emits every FMI 2.0 function for the model type `$model`.
 ///
 /// The optional second argument names the module that provides the C types (default
-/// [`abi`]); the ABI test instantiates the macro with the official headers' types to prove
+/// [`fmi2::abi`]); the ABI test instantiates the macro with the official headers' types to prove
 /// that each exported signature matches the standard.
 #[macro_export]
 macro_rules! export_fmu {
     ($model:ty) => {
-        $crate::export_fmu!($model, $crate::abi);
+        $crate::export_fmu!($model, $crate::fmi2::abi);
     };
     ($model:ty, $abi:path) => {
         $crate::__export_fmu_items!($model, $abi);
@@ -47,7 +50,7 @@ macro_rules! __export_fmu_items {
         pub mod __fmi2_exports {
             use super::*;
             use $abi as a;
-            use $crate::entry as e;
+            use $crate::fmi2::entry as e;
             type M = $model;
 
             #[unsafe(no_mangle)]

@@ -27,6 +27,10 @@ pub trait Model: Clone + Send + 'static {
     /// A model with every variable at its start value.
     fn new() -> Self;
 
+    /// The FMU's `resources/` directory, when the importer gave a usable `file:` URI; called
+    /// once after [`Model::new`]. Models without resource files ignore it.
+    fn set_resources(&mut self, _dir: &std::path::Path) {}
+
     fn get_real(&mut self, vr: u32) -> f64;
     /// `value` is finite. Return `Err(reason)` to reject it (e.g. out of range).
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String>;

@@ -7,11 +7,11 @@ use std::ffi::{CStr, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::ptr;
 
-use crate::abi::*;
-use crate::instance::{
+use crate::fmi2::abi::*;
+use crate::fmi2::instance::{
     CallResult, Failure, INSTANCE_MAGIC, Instance, Interface, Phase, Snapshot, allowed,
 };
-use crate::logger::{LOG_CALLS, Logger};
+use crate::fmi2::logger::{LOG_CALLS, Logger};
 use crate::model::Model;
 use crate::uri::resource_path;
 
@@ -118,8 +118,11 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T
 }
 
 /// Checks an output pointer for a single value.
-fn out<'a, T>(p: *mut T, what: &str) -> Result<&'a mut T, Failure> {
-    // SAFETY: a non-NULL output pointer from the importer points to a writable `T`.
+///
+/// # Safety
+/// `p` must be NULL or point to a writable `T` that outlives `'a`.
+unsafe fn out<'a, T>(p: *mut T, what: &str) -> Result<&'a mut T, Failure> {
+    // SAFETY: per the contract, a non-NULL `p` points to a writable `T`.
     unsafe { p.as_mut() }.ok_or_else(|| Failure::error(format!("{what} is NULL")))
 }
 

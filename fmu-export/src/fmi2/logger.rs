@@ -2,7 +2,7 @@
 
 use std::ffi::CString;
 
-use crate::abi::*;
+use crate::fmi2::abi::*;
 
 /// Categories every FMU of this layer understands, in addition to the model's own.
 pub const LOG_EVENTS: &str = "logEvents";

@@ -1,14 +1,14 @@
 //! One FMU instance: the FMI 2.0 state machine around a [`Model`], in safe Rust.
 //!
 //! Every method here corresponds to one FMI function and receives arguments already converted
-//! from raw pointers by [`crate::entry`]. It answers `Ok(status)` or a [`Failure`] whose
+//! from raw pointers by `entry`. It answers `Ok(status)` or a [`Failure`] whose
 //! message the entry layer logs, prefixed by the function name.
 
 use std::path::PathBuf;
 
-use crate::abi::*;
 use crate::description::{Causality, Initial, VarType, Variability, Variable, VrIndex};
-use crate::logger::{LOG_EVENTS, Logger};
+use crate::fmi2::abi::*;
+use crate::fmi2::logger::{LOG_EVENTS, Logger};
 use crate::model::{EventUpdate, Model};
 use crate::state::{StateError, StateReader, StateWriter};
 
@@ -144,7 +144,8 @@ pub struct Instance<M: Model> {
     stop_time: Option<f64>,
     /// FMU states handed out and not yet freed: only these pointers are ever dereferenced.
     pub(crate) states: Vec<usize>,
-    pub resource_path: Option<PathBuf>,
+    /// The `resources/` directory, handed to the model again after a reset.
+    resources: Option<PathBuf>,
 }
 
 /// `a` and `b` are the same communication point up to rounding.
@@ -172,10 +173,14 @@ fn in_range(v: &Variable, x: f64) -> Result<(), Failure> {
 }
 
 impl<M: Model> Instance<M> {
-    pub fn new(interface: Interface, logger: Logger, resource_path: Option<PathBuf>) -> Self {
+    pub fn new(interface: Interface, logger: Logger, resources: Option<PathBuf>) -> Self {
+        let mut model = M::new();
+        if let Some(dir) = &resources {
+            model.set_resources(dir);
+        }
         Instance {
             magic: INSTANCE_MAGIC,
-            model: M::new(),
+            model,
             phase: Phase::Instantiated,
             interface,
             logger,
@@ -189,7 +194,7 @@ impl<M: Model> Instance<M> {
             start_time: 0.0,
             stop_time: None,
             states: Vec::new(),
-            resource_path,
+            resources,
         }
     }
 
@@ -285,6 +290,9 @@ impl<M: Model> Instance<M> {
     pub fn reset(&mut self) -> CallResult {
         self.check(allowed::ANY_BUT_FATAL)?;
         self.model = M::new();
+        if let Some(dir) = &self.resources {
+            self.model.set_resources(dir);
+        }
         self.phase = Phase::Instantiated;
         self.time = 0.0;
         self.start_time = 0.0;
