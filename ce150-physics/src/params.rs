@@ -1,111 +1,139 @@
 //! Plant parameters: the paper's Table II plus the stop, initial-state and solver settings.
 
-use std::f64::consts::PI;
-
-const DEG: f64 = PI / 180.0;
-
 /// Encoder resolution of the elevation axis, degrees per count (0.167° = 360°/2160).
 pub const K_PSI_DEG: f64 = 0.167;
 /// Encoder resolution of the azimuth axis, degrees per count (0.176° ≈ 360°/2048).
 pub const K_PHI_DEG: f64 = 0.176;
 
-/// CE 150 parameters. Names follow the paper; angles are in rad, motor speeds in machine units
-/// (MU, unit DC gain from the input), torques in N·m.
-#[allow(non_snake_case)]
-#[derive(Debug, Clone, PartialEq)]
-pub struct Params {
-    /// Elevation moment of inertia a_ψ [kg·m²].
-    pub a_psi: f64,
-    /// Elevation viscous friction B_ψ [N·m·s/rad].
-    pub B_psi: f64,
-    /// Elevation Coulomb (and stiction) friction C_ψ [N·m].
-    pub C_psi: f64,
-    /// Gravity torque amplitude τ_g = m g l [N·m]; the load is τ_g cos ψ.
-    pub tau_g: f64,
-    /// Main propeller: τ1 = a1 ω1² + b1 ω1 [N·m/MU²].
-    pub a1: f64,
-    /// Main propeller linear coefficient [N·m/MU].
-    pub b1: f64,
-    /// Azimuth moment of inertia a_φ [kg·m²] (constant, see `physics`).
-    pub a_phi: f64,
-    /// Azimuth viscous friction B_φ [N·m·s/rad].
-    pub B_phi: f64,
-    /// Azimuth Coulomb (and stiction) friction C_φ [N·m].
-    pub C_phi: f64,
-    /// Side propeller: τ2 = a2 ω2|ω2| + b2 ω2 [N·m/MU²].
-    pub a2: f64,
-    /// Side propeller linear coefficient [N·m/MU].
-    pub b2: f64,
-    /// Gyroscopic coefficient K_G [N·m·s/(rad·MU)].
-    pub K_G: f64,
-    /// Centrifugal coefficient K_c [kg·m²].
-    pub K_c: f64,
-    /// Main-motor reaction gain K [N·m/MU].
-    pub K: f64,
-    /// Reaction filter zero time constant T_z \[s\].
-    pub T_z: f64,
-    /// Reaction filter pole time constant T_p \[s\].
-    pub T_p: f64,
-    /// Main motor time constant T1 \[s\] (double pole).
-    pub T1: f64,
-    /// Side motor time constant T2 \[s\] (double pole).
-    pub T2: f64,
-    /// Lower elevation stop \[rad\].
-    pub psi_min: f64,
-    /// Upper elevation stop \[rad\].
-    pub psi_max: f64,
-    /// Lower azimuth stop \[rad\].
-    pub phi_min: f64,
-    /// Upper azimuth stop \[rad\].
-    pub phi_max: f64,
-    /// Initial elevation \[rad\].
-    pub psi0: f64,
-    /// Initial azimuth \[rad\].
-    pub phi0: f64,
-    /// Elevation encoder resolution [rad per count] (Table II K_ψ = 0.167°).
-    pub K_psi: f64,
-    /// Azimuth encoder resolution [rad per count] (Table II K_φ = 0.176°).
-    pub K_phi: f64,
-    /// Internal fixed RK4 step of the co-simulation `step` \[s\].
-    pub solver_step: f64,
-    /// Quantize the angle outputs to encoder counts.
-    pub quantize: bool,
+/// The parameters' start values, generated from `modelDescription/CE150Plant.xml` (the plant
+/// has no Integer parameter).
+// Generated literals: angles are written out in radians as the XML gives them.
+#[allow(dead_code, clippy::approx_constant)]
+mod xml {
+    include!(concat!(env!("OUT_DIR"), "/starts.rs"));
 }
 
-impl Default for Params {
-    /// Table II values; stops ψ ∈ [−45°, 45°], φ ∈ [−130°, 130°]; at rest on the lower stop.
-    fn default() -> Self {
-        Self {
-            a_psi: 0.005435,
-            B_psi: 0.016,
-            C_psi: 0.002,
-            tau_g: 0.071,
-            a1: 0.047,
-            b1: 0.089,
-            a_phi: 0.002,
-            B_phi: 0.006,
-            C_phi: 0.001,
-            a2: 0.268,
-            b2: 0.0408,
-            K_G: 0.0368,
-            K_c: 0.0032,
-            K: 0.0352,
-            T_z: 2.7,
-            T_p: 0.75,
-            T1: 0.1,
-            T2: 0.25,
-            psi_min: -45.0 * DEG,
-            psi_max: 45.0 * DEG,
-            phi_min: -130.0 * DEG,
-            phi_max: 130.0 * DEG,
-            psi0: -45.0 * DEG,
-            phi0: 0.0,
-            K_psi: K_PSI_DEG * DEG,
-            K_phi: K_PHI_DEG * DEG,
-            solver_step: DEFAULT_SOLVER_STEP,
-            quantize: false,
+/// The start value of Real parameter `name` in the model description.
+fn start(name: &str) -> f64 {
+    xml::REAL_STARTS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, v)| *v)
+        .unwrap_or_else(|| panic!("CE150Plant.xml declares no Real parameter {name}"))
+}
+
+/// The one table of the real parameters: each field is the FMI variable of its name, and its
+/// default is that variable's start in the model description.
+macro_rules! params {
+    ($($(#[doc = $doc:literal])* $f:ident,)*) => {
+        /// CE 150 parameters. Names follow the paper and are the FMI variables' names; angles
+        /// are in rad, motor speeds in machine units (MU, unit DC gain from the input), torques
+        /// in N·m. Defaults: the model description's start values (Table II; stops
+        /// ψ ∈ [−45°, 45°], φ ∈ [−130°, 130°]; at rest on the lower stop).
+        #[allow(non_snake_case)]
+        #[derive(Debug, Clone, PartialEq)]
+        pub struct Params {
+            $($(#[doc = $doc])* pub $f: f64,)*
+            /// Quantize the angle outputs to encoder counts.
+            pub quantize: bool,
         }
-    }
+
+        impl Default for Params {
+            fn default() -> Self {
+                Self {
+                    $($f: start(stringify!($f)),)*
+                    quantize: xml::BOOLEAN_STARTS
+                        .iter()
+                        .any(|&(n, b)| n == "quantize" && b),
+                }
+            }
+        }
+
+        impl Params {
+            /// The FMI names of the real parameters, in table order.
+            pub const REAL_NAMES: [&'static str; N_REALS] = [$(stringify!($f)),*];
+
+            /// All (name, value) pairs of the real-valued parameters, for uniform checks.
+            fn reals(&self) -> [(&'static str, f64); N_REALS] {
+                [$((stringify!($f), self.$f)),*]
+            }
+
+            /// The real parameter called `name` (its FMI variable's name).
+            pub fn real(&self, name: &str) -> Option<f64> {
+                match name {
+                    $(stringify!($f) => Some(self.$f),)*
+                    _ => None,
+                }
+            }
+
+            /// The real parameter called `name`, to change it.
+            pub fn real_mut(&mut self, name: &str) -> Option<&mut f64> {
+                match name {
+                    $(stringify!($f) => Some(&mut self.$f),)*
+                    _ => None,
+                }
+            }
+        }
+
+        const N_REALS: usize = [$(stringify!($f)),*].len();
+    };
+}
+
+params! {
+    /// Elevation moment of inertia a_ψ [kg·m²].
+    a_psi,
+    /// Elevation viscous friction B_ψ [N·m·s/rad].
+    B_psi,
+    /// Elevation Coulomb (and stiction) friction C_ψ [N·m].
+    C_psi,
+    /// Gravity torque amplitude τ_g = m g l [N·m]; the load is τ_g cos ψ.
+    tau_g,
+    /// Main propeller: τ1 = a1 ω1² + b1 ω1 [N·m/MU²].
+    a1,
+    /// Main propeller linear coefficient [N·m/MU].
+    b1,
+    /// Azimuth moment of inertia a_φ [kg·m²] (constant, see `physics`).
+    a_phi,
+    /// Azimuth viscous friction B_φ [N·m·s/rad].
+    B_phi,
+    /// Azimuth Coulomb (and stiction) friction C_φ [N·m].
+    C_phi,
+    /// Side propeller: τ2 = a2 ω2|ω2| + b2 ω2 [N·m/MU²].
+    a2,
+    /// Side propeller linear coefficient [N·m/MU].
+    b2,
+    /// Gyroscopic coefficient K_G [N·m·s/(rad·MU)].
+    K_G,
+    /// Centrifugal coefficient K_c [kg·m²].
+    K_c,
+    /// Main-motor reaction gain K [N·m/MU].
+    K,
+    /// Reaction filter zero time constant T_z \[s\].
+    T_z,
+    /// Reaction filter pole time constant T_p \[s\].
+    T_p,
+    /// Main motor time constant T1 \[s\] (double pole).
+    T1,
+    /// Side motor time constant T2 \[s\] (double pole).
+    T2,
+    /// Lower elevation stop \[rad\].
+    psi_min,
+    /// Upper elevation stop \[rad\].
+    psi_max,
+    /// Lower azimuth stop \[rad\].
+    phi_min,
+    /// Upper azimuth stop \[rad\].
+    phi_max,
+    /// Initial elevation \[rad\].
+    psi0,
+    /// Initial azimuth \[rad\].
+    phi0,
+    /// Elevation encoder resolution [rad per count] (Table II K_ψ = 0.167°).
+    K_psi,
+    /// Azimuth encoder resolution [rad per count] (Table II K_φ = 0.176°).
+    K_phi,
+    /// Internal fixed RK4 step of the co-simulation `step` \[s\].
+    solver_step,
 }
 
 /// Default internal step (1 ms, the controller's default sample period, so a 1 ms communication
@@ -115,39 +143,6 @@ impl Default for Params {
 pub const DEFAULT_SOLVER_STEP: f64 = 1e-3;
 
 impl Params {
-    /// All (name, value) pairs of the real-valued parameters, for uniform checks.
-    fn reals(&self) -> [(&'static str, f64); 27] {
-        [
-            ("a_psi", self.a_psi),
-            ("B_psi", self.B_psi),
-            ("C_psi", self.C_psi),
-            ("tau_g", self.tau_g),
-            ("a1", self.a1),
-            ("b1", self.b1),
-            ("a_phi", self.a_phi),
-            ("B_phi", self.B_phi),
-            ("C_phi", self.C_phi),
-            ("a2", self.a2),
-            ("b2", self.b2),
-            ("K_G", self.K_G),
-            ("K_c", self.K_c),
-            ("K", self.K),
-            ("T_z", self.T_z),
-            ("T_p", self.T_p),
-            ("T1", self.T1),
-            ("T2", self.T2),
-            ("psi_min", self.psi_min),
-            ("psi_max", self.psi_max),
-            ("phi_min", self.phi_min),
-            ("phi_max", self.phi_max),
-            ("psi0", self.psi0),
-            ("phi0", self.phi0),
-            ("K_psi", self.K_psi),
-            ("K_phi", self.K_phi),
-            ("solver_step", self.solver_step),
-        ]
-    }
-
     /// Checks that the parameters describe a well-posed model; the message names the parameter.
     pub fn validate(&self) -> Result<(), String> {
         for (name, v) in self.reals() {
@@ -216,6 +211,23 @@ impl Params {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_table_is_the_model_descriptions_and_agrees_with_the_constants() {
+        let names: Vec<&str> = xml::REAL_STARTS.iter().map(|(n, _)| *n).collect();
+        assert_eq!(names, Params::REAL_NAMES);
+        let p = Params::default();
+        assert_eq!(p.K_psi, K_PSI_DEG.to_radians());
+        assert_eq!(p.K_phi, K_PHI_DEG.to_radians());
+        assert_eq!(p.solver_step, DEFAULT_SOLVER_STEP);
+        assert!(!p.quantize);
+        let mut q = p.clone();
+        *q.real_mut("C_phi").unwrap() = 0.5;
+        assert_eq!(
+            (q.real("C_phi"), q.C_phi, q.real("nope")),
+            (Some(0.5), 0.5, None)
+        );
+    }
 
     #[test]
     fn defaults_are_valid_and_match_table_ii() {

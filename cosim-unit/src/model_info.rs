@@ -83,6 +83,8 @@ pub struct VarInfo {
     pub description: Option<String>,
     /// An Enumeration's items, from its declared type (empty for other types).
     pub items: Vec<EnumItem>,
+    /// `derivative="k"`: the 0-based index of the variable this one is the derivative of.
+    pub derivative: Option<usize>,
 }
 
 /// One `<Item>` of an Enumeration type: a name for an Integer value.
@@ -133,7 +135,7 @@ impl DisplayUnit {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum VarType {
     Real,
     Integer,
@@ -152,6 +154,15 @@ pub enum ValueKind {
 }
 
 impl VarType {
+    /// The type whose `fmi2Get/Set*` functions read the variable (an Enumeration is read as an
+    /// Integer).
+    pub fn access(self) -> VarType {
+        match self {
+            VarType::Enumeration => VarType::Integer,
+            t => t,
+        }
+    }
+
     pub fn value_kind(self) -> ValueKind {
         match self {
             VarType::Real => ValueKind::Real,
@@ -162,7 +173,7 @@ impl VarType {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Causality {
     Parameter,
     CalculatedParameter,
@@ -172,7 +183,7 @@ pub enum Causality {
     Independent,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Variability {
     Constant,
     Fixed,
@@ -181,7 +192,7 @@ pub enum Variability {
     Continuous,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Initial {
     Exact,
     Approx,

@@ -26,6 +26,7 @@ pub fn var(name: &str, vr: u32, ty: VarType, causality: Causality, start: Option
         max: None,
         description: None,
         items: Vec::new(),
+        derivative: None,
     }
 }
 

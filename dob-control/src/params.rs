@@ -44,90 +44,192 @@ impl Mode {
     }
 }
 
-/// Parameters of one axis (elevation ψ or azimuth φ).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct AxisParams {
-    /// Lyapunov convergence rate k of eq. 24 [1/s].
-    pub k: f64,
-    /// Sliding-surface slope k1 of eq. 15 [1/s].
-    pub k1: f64,
-    /// Observer coefficient l1 = product of the observer pole magnitudes [1/s²].
-    pub l1: f64,
-    /// Observer coefficient l2 = sum of the observer pole magnitudes [1/s].
-    pub l2: f64,
-    /// Nominal inertia a_N [kg·m²].
-    pub a_n: f64,
-    /// Prefilter bandwidth ω of ω³/(s + ω)³ [rad/s]; 0 = raw steps.
-    pub w_ref: f64,
-    /// Velocity filter time constant T_f \[s\]; 0 = plain difference.
-    pub t_vel: f64,
-    /// Motor time constant of the observer's motor model \[s\]; 0 = observer fed prop(u_sat).
-    pub t_motor: f64,
-    /// PID proportional gain [N·m/rad].
-    pub kp: f64,
-    /// PID integral gain [N·m/(rad·s)].
-    pub ki: f64,
-    /// PID derivative gain [N·m·s/rad].
-    pub kd: f64,
-    /// Lower end stop \[rad\].
-    pub stop_min: f64,
-    /// Upper end stop \[rad\].
-    pub stop_max: f64,
-    /// Observer hold band at the stops \[rad\]; 0 = never hold.
-    pub stop_band: f64,
-    /// Coulomb friction compensation [N·m]; 0 = off.
-    pub c_ff: f64,
-    /// Error band over which the friction compensation fades in \[rad\].
-    pub fc_band: f64,
-    /// Rest time after which an unchanged measurement holds the observer \[s\]; 0 = never.
-    pub t_rest: f64,
-    /// Slew-rate limit of the motor command [MU/s]; 0 = none.
-    pub du_max: f64,
-    /// Share of the observer's model-based velocity ẑ2 + l2 q in ė (the rest from the
-    /// filtered difference) \[1\]; 0 = filtered difference only.
-    pub v_obs: f64,
-    /// Time constant of the first-order low-pass on the motor command \[s\]; 0 = none.
-    pub t_u: f64,
-    /// Settle band around a settled reference \[rad\]; 0 = none.
-    pub db: f64,
-    /// Target lag T_c of the motor-lag compensator on the command (dob and pd modes): the
-    /// motor model's lag T_m is led to T_c \[s\]; 0 = none.
-    pub tc: f64,
+/// The parameters' start values, generated from `modelDescription/DOBController.xml`.
+// Generated literals: angles are written out in radians as the XML gives them.
+#[allow(dead_code, clippy::approx_constant)]
+mod xml {
+    include!(concat!(env!("OUT_DIR"), "/starts.rs"));
 }
 
-/// Parameters of the whole controller.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ControllerParams {
-    /// Elevation axis.
-    pub psi: AxisParams,
-    /// Azimuth axis.
-    pub phi: AxisParams,
+/// The start value of Real parameter `name` in the model description.
+fn start(name: &str) -> f64 {
+    xml::REAL_STARTS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, v)| *v)
+        .unwrap_or_else(|| panic!("DOBController.xml declares no Real parameter {name}"))
+}
+
+/// The one table of the per-axis parameters: each field once, with its FMI name as the text
+/// around the axis name (`k` is `k_psi` and `k_phi`, `stop_min` is `psi_stop_min`). It makes
+/// the struct, the names of both axes, the by-name access and the defaults (from the XML).
+macro_rules! axis_params {
+    ($($(#[doc = $doc:literal])* $f:ident: $pre:literal $post:literal,)*) => {
+        /// Parameters of one axis (elevation ψ or azimuth φ).
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        pub struct AxisParams {
+            $($(#[doc = $doc])* pub $f: f64,)*
+        }
+
+        /// The FMI names of one axis' fields.
+        pub(crate) struct AxisNames {
+            $(pub $f: &'static str,)*
+        }
+
+        pub(crate) const PSI_NAMES: AxisNames = AxisNames { $($f: concat!($pre, "psi", $post),)* };
+        pub(crate) const PHI_NAMES: AxisNames = AxisNames { $($f: concat!($pre, "phi", $post),)* };
+
+        impl AxisParams {
+            fn named(&self, n: &AxisNames, out: &mut Vec<(&'static str, f64)>) {
+                $(out.push((n.$f, self.$f));)*
+            }
+
+            fn field_mut(&mut self, n: &AxisNames, name: &str) -> Option<&mut f64> {
+                $(if name == n.$f {
+                    return Some(&mut self.$f);
+                })*
+                None
+            }
+
+            /// The model description's start values of the axis named by `n`.
+            fn from_xml(n: &AxisNames) -> AxisParams {
+                AxisParams { $($f: start(n.$f),)* }
+            }
+        }
+    };
+}
+
+axis_params! {
+    /// Lyapunov convergence rate k of eq. 24 [1/s].
+    k: "k_" "",
+    /// Sliding-surface slope k1 of eq. 15 [1/s].
+    k1: "k1_" "",
+    /// Observer coefficient l1 = product of the observer pole magnitudes [1/s²].
+    l1: "l1_" "",
+    /// Observer coefficient l2 = sum of the observer pole magnitudes [1/s].
+    l2: "l2_" "",
+    /// Nominal inertia a_N [kg·m²].
+    a_n: "aN_" "",
+    /// Prefilter bandwidth ω of ω³/(s + ω)³ [rad/s]; 0 = raw steps.
+    w_ref: "wref_" "",
+    /// Velocity filter time constant T_f \[s\]; 0 = plain difference.
+    t_vel: "Tv_" "",
+    /// Motor time constant of the observer's motor model \[s\]; 0 = observer fed prop(u_sat).
+    t_motor: "Tm_" "",
+    /// PID proportional gain [N·m/rad].
+    kp: "Kp_" "",
+    /// PID integral gain [N·m/(rad·s)].
+    ki: "Ki_" "",
+    /// PID derivative gain [N·m·s/rad].
+    kd: "Kd_" "",
+    /// Lower end stop \[rad\].
+    stop_min: "" "_stop_min",
+    /// Upper end stop \[rad\].
+    stop_max: "" "_stop_max",
+    /// Observer hold band at the stops \[rad\]; 0 = never hold.
+    stop_band: "stop_band_" "",
+    /// Coulomb friction compensation [N·m]; 0 = off.
+    c_ff: "Cff_" "",
+    /// Error band over which the friction compensation fades in \[rad\].
+    fc_band: "fc_band_" "",
+    /// Rest time after which an unchanged measurement holds the observer \[s\]; 0 = never.
+    t_rest: "Trest_" "",
+    /// Slew-rate limit of the motor command [MU/s]; 0 = none.
+    du_max: "dumax_" "",
+    /// Share of the observer's model-based velocity ẑ2 + l2 q in ė (the rest from the
+    /// filtered difference) \[1\]; 0 = filtered difference only.
+    v_obs: "vobs_" "",
+    /// Time constant of the first-order low-pass on the motor command \[s\]; 0 = none.
+    t_u: "Tu_" "",
+    /// Settle band around a settled reference \[rad\]; 0 = none.
+    db: "db_" "",
+    /// Target lag T_c of the motor-lag compensator on the command (dob and pd modes): the
+    /// motor model's lag T_m is led to T_c \[s\]; 0 = none.
+    tc: "Tc_" "",
+}
+
+/// The one table of the whole-controller parameters: field and FMI name, once.
+macro_rules! controller_params {
+    ($($(#[doc = $doc:literal])* $f:ident: $n:literal,)*) => {
+        /// Parameters of the whole controller. Defaults: the model description's start values
+        /// (the documented tuning: gains with ≥ 45° phase margin on the loop with motor lag and
+        /// one-sample delay, an observer fed by a motor model, gravity and reaction
+        /// feed-forward, observer hold on the end stops).
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        pub struct ControllerParams {
+            /// Elevation axis.
+            pub psi: AxisParams,
+            /// Azimuth axis.
+            pub phi: AxisParams,
+            /// Control law.
+            pub mode: Mode,
+            $($(#[doc = $doc])* pub $f: f64,)*
+        }
+
+        impl ControllerParams {
+            /// Every real parameter under its FMI variable name (`mode` is the one integer
+            /// parameter): lets a master set a whole parameter set on the FMU by name.
+            pub fn named_values(&self) -> Vec<(&'static str, f64)> {
+                let mut out = vec![$(($n, self.$f)),*];
+                self.psi.named(&PSI_NAMES, &mut out);
+                self.phi.named(&PHI_NAMES, &mut out);
+                out
+            }
+
+            /// The real parameter of FMI name `name`, if there is one.
+            pub fn real_mut(&mut self, name: &str) -> Option<&mut f64> {
+                $(if name == $n {
+                    return Some(&mut self.$f);
+                })*
+                self.psi
+                    .field_mut(&PSI_NAMES, name)
+                    .or_else(|| self.phi.field_mut(&PHI_NAMES, name))
+            }
+        }
+
+        impl Default for ControllerParams {
+            fn default() -> Self {
+                let mode = xml::INTEGER_STARTS
+                    .iter()
+                    .find(|(n, _)| *n == "mode")
+                    .and_then(|&(_, m)| Mode::from_code(m).ok())
+                    .expect("DOBController.xml gives mode a known start");
+                Self {
+                    psi: AxisParams::from_xml(&PSI_NAMES),
+                    phi: AxisParams::from_xml(&PHI_NAMES),
+                    mode,
+                    $($f: start($n),)*
+                }
+            }
+        }
+    };
+}
+
+controller_params! {
     /// Sample period \[s\].
-    pub ts: f64,
+    ts: "Ts",
     /// Main motor command range \[MU\].
-    pub u1_min: f64,
-    pub u1_max: f64,
+    u1_min: "u1_min",
+    u1_max: "u1_max",
     /// Side motor command range \[MU\].
-    pub u2_min: f64,
-    pub u2_max: f64,
+    u2_min: "u2_min",
+    u2_max: "u2_max",
     /// Main propeller τ1 = a1 ω² + b1 ω [N·m/MU², N·m/MU].
-    pub a1: f64,
-    pub b1: f64,
+    a1: "a1",
+    b1: "b1",
     /// Side propeller τ2 = a2 ω|ω| + b2 ω [N·m/MU², N·m/MU].
-    pub a2: f64,
-    pub b2: f64,
-    /// Control law.
-    pub mode: Mode,
+    a2: "a2",
+    b2: "b2",
     /// Gravity feed-forward τ_g cos ψ on the elevation [N·m]; 0 = off.
-    pub tau_g_ff: f64,
+    tau_g_ff: "tau_g_ff",
     /// Reaction feed-forward gain K on the azimuth [N·m/MU]; 0 = off.
-    pub k_r_ff: f64,
+    k_r_ff: "K_r_ff",
     /// Reaction model zero T_z \[s\].
-    pub tz_ff: f64,
+    tz_ff: "Tz_ff",
     /// Reaction model pole T_p \[s\].
-    pub tp_ff: f64,
+    tp_ff: "Tp_ff",
     /// Target lag T_c of the reaction feed-forward's motor-lag compensator \[s\]; 0 = none.
-    pub tc_ff: f64,
+    tc_ff: "Tc_ff",
 }
 
 /// A parameter that cannot be used, named by its FMI variable.
@@ -146,221 +248,6 @@ impl fmt::Display for ParamError {
 }
 
 impl std::error::Error for ParamError {}
-
-/// FMI names of one axis' fields.
-pub(crate) struct AxisNames {
-    pub k: &'static str,
-    pub k1: &'static str,
-    pub l1: &'static str,
-    pub l2: &'static str,
-    pub a_n: &'static str,
-    pub w_ref: &'static str,
-    pub t_vel: &'static str,
-    pub t_motor: &'static str,
-    pub kp: &'static str,
-    pub ki: &'static str,
-    pub kd: &'static str,
-    pub stop_min: &'static str,
-    pub stop_max: &'static str,
-    pub stop_band: &'static str,
-    pub c_ff: &'static str,
-    pub fc_band: &'static str,
-    pub t_rest: &'static str,
-    pub du_max: &'static str,
-    pub v_obs: &'static str,
-    pub t_u: &'static str,
-    pub db: &'static str,
-    pub tc: &'static str,
-}
-
-pub(crate) const PSI_NAMES: AxisNames = AxisNames {
-    k: "k_psi",
-    k1: "k1_psi",
-    l1: "l1_psi",
-    l2: "l2_psi",
-    a_n: "aN_psi",
-    w_ref: "wref_psi",
-    t_vel: "Tv_psi",
-    t_motor: "Tm_psi",
-    kp: "Kp_psi",
-    ki: "Ki_psi",
-    kd: "Kd_psi",
-    stop_min: "psi_stop_min",
-    stop_max: "psi_stop_max",
-    stop_band: "stop_band_psi",
-    c_ff: "Cff_psi",
-    fc_band: "fc_band_psi",
-    t_rest: "Trest_psi",
-    du_max: "dumax_psi",
-    v_obs: "vobs_psi",
-    t_u: "Tu_psi",
-    db: "db_psi",
-    tc: "Tc_psi",
-};
-
-pub(crate) const PHI_NAMES: AxisNames = AxisNames {
-    k: "k_phi",
-    k1: "k1_phi",
-    l1: "l1_phi",
-    l2: "l2_phi",
-    a_n: "aN_phi",
-    w_ref: "wref_phi",
-    t_vel: "Tv_phi",
-    t_motor: "Tm_phi",
-    kp: "Kp_phi",
-    ki: "Ki_phi",
-    kd: "Kd_phi",
-    stop_min: "phi_stop_min",
-    stop_max: "phi_stop_max",
-    stop_band: "stop_band_phi",
-    c_ff: "Cff_phi",
-    fc_band: "fc_band_phi",
-    t_rest: "Trest_phi",
-    du_max: "dumax_phi",
-    v_obs: "vobs_phi",
-    t_u: "Tu_phi",
-    db: "db_phi",
-    tc: "Tc_phi",
-};
-
-/// The per-axis half of the parameter table: every [`AxisParams`] field, whose FMI name is the
-/// same field of [`AxisNames`].
-macro_rules! axis_param_table {
-    ($($f:ident),* $(,)?) => {
-        impl AxisParams {
-            fn named(&self, n: &AxisNames, out: &mut Vec<(&'static str, f64)>) {
-                // No `..`: a field missing from the table is a compile error.
-                let AxisParams { $($f: _),* } = self;
-                let AxisNames { $($f: _),* } = n;
-                $(out.push((n.$f, self.$f));)*
-            }
-
-            fn field_mut(&mut self, n: &AxisNames, name: &str) -> Option<&mut f64> {
-                $(if name == n.$f {
-                    return Some(&mut self.$f);
-                })*
-                None
-            }
-        }
-    };
-}
-
-axis_param_table!(
-    k, k1, l1, l2, a_n, w_ref, t_vel, t_motor, kp, ki, kd, stop_min, stop_max, stop_band, c_ff,
-    fc_band, t_rest, du_max, v_obs, t_u, db, tc,
-);
-
-/// The whole-controller half of the parameter table: FMI name → field.
-macro_rules! param_table {
-    ($($n:literal => $f:ident),* $(,)?) => {
-        impl ControllerParams {
-            /// Every real parameter under its FMI variable name (`mode` is the one integer
-            /// parameter): lets a master set a whole parameter set on the FMU by name.
-            pub fn named_values(&self) -> Vec<(&'static str, f64)> {
-                // No `..`: a field missing from the table is a compile error.
-                let ControllerParams { $($f: _,)* psi: _, phi: _, mode: _ } = self;
-                let mut out = vec![$(($n, self.$f)),*];
-                self.psi.named(&PSI_NAMES, &mut out);
-                self.phi.named(&PHI_NAMES, &mut out);
-                out
-            }
-
-            /// The real parameter of FMI name `name`, if there is one.
-            pub fn real_mut(&mut self, name: &str) -> Option<&mut f64> {
-                $(if name == $n {
-                    return Some(&mut self.$f);
-                })*
-                self.psi
-                    .field_mut(&PSI_NAMES, name)
-                    .or_else(|| self.phi.field_mut(&PHI_NAMES, name))
-            }
-        }
-    };
-}
-
-param_table!(
-    "Ts" => ts, "u1_min" => u1_min, "u1_max" => u1_max, "u2_min" => u2_min,
-    "u2_max" => u2_max, "a1" => a1, "b1" => b1, "a2" => a2, "b2" => b2,
-    "tau_g_ff" => tau_g_ff, "K_r_ff" => k_r_ff, "Tz_ff" => tz_ff, "Tp_ff" => tp_ff,
-    "Tc_ff" => tc_ff,
-);
-
-const DEG: f64 = std::f64::consts::PI / 180.0;
-
-impl Default for ControllerParams {
-    /// The stable documented tuning (`fmu-controller/doc/index.html`): gains with ≥ 45° phase margin on the
-    /// loop with motor lag and one-sample delay, fast observer fed by a motor model,
-    /// gravity and reaction feed-forward, observer hold on the end stops.
-    fn default() -> Self {
-        let psi = AxisParams {
-            k: 2.0,
-            k1: 3.0,
-            l1: 100.0,
-            l2: 20.0,
-            a_n: 0.005435,
-            w_ref: 3.0,
-            t_vel: 0.02,
-            t_motor: 0.1,
-            kp: 0.005435 * 3.0 * 4.0,
-            ki: 0.005435 * 4.0,
-            kd: 0.005435 * 4.0,
-            stop_min: -45.0 * DEG,
-            stop_max: 45.0 * DEG,
-            stop_band: 0.5 * DEG,
-            c_ff: 0.002,
-            fc_band: 0.1 * DEG,
-            t_rest: 0.0,
-            du_max: 0.25,
-            v_obs: 1.0,
-            t_u: 0.02,
-            db: 0.0,
-            tc: 0.0,
-        };
-        let phi = AxisParams {
-            k: 2.5,
-            k1: 3.0,
-            l1: 100.0,
-            l2: 20.0,
-            a_n: 0.002,
-            w_ref: 2.0,
-            t_vel: 0.01,
-            t_motor: 0.25,
-            kp: 0.002 * 6.0,
-            ki: 0.002 * 3.0,
-            kd: 0.002 * 4.0,
-            stop_min: -130.0 * DEG,
-            stop_max: 130.0 * DEG,
-            stop_band: 0.5 * DEG,
-            c_ff: 0.001,
-            fc_band: 0.1 * DEG,
-            t_rest: 0.2,
-            du_max: 0.0,
-            v_obs: 1.0,
-            t_u: 0.02,
-            db: 0.0,
-            tc: 0.1,
-        };
-        Self {
-            psi,
-            phi,
-            ts: 1e-3,
-            u1_min: 0.0,
-            u1_max: 1.0,
-            u2_min: -1.0,
-            u2_max: 1.0,
-            a1: 0.047,
-            b1: 0.089,
-            a2: 0.268,
-            b2: 0.0408,
-            mode: Mode::Dob,
-            tau_g_ff: 0.071,
-            k_r_ff: 0.0352,
-            tz_ff: 2.7,
-            tp_ff: 0.75,
-            tc_ff: 0.0,
-        }
-    }
-}
 
 impl ControllerParams {
     /// The paper's pure law: k_ψ = 4, k1_ψ = 6, k_φ = 5, k1_φ = 20, l1_ψ = 0.6, l2_ψ = 1.7,

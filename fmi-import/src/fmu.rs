@@ -8,9 +8,9 @@ use crate::cs::CsUnit;
 use crate::error::ImportError;
 use crate::library::{Library, Needs, library_relpath};
 use crate::me::MeUnit;
-use crate::model_description::{self, Description, ParseError};
 use crate::model_info::{ModelInfo, ValueKind};
 use crate::unit::{CoSimUnit, Interface, UnitOptions};
+use fmi_schema::{self as model_description, Description, ParseError};
 
 const MODEL_DESCRIPTION: &str = "modelDescription.xml";
 

@@ -35,7 +35,6 @@ mod instance;
 mod library;
 mod logger;
 mod me;
-mod model_description;
 mod python;
 
 pub use cosim_unit;

@@ -1,258 +1,58 @@
-//! Reads a `modelDescription.xml` and generates the Rust table a model is served from.
+//! Generates the Rust tables a model is served from, from its `modelDescription.xml` read by the
+//! project's one reader (`fmi-schema`, which the importer uses too).
 //!
 //! Build scripts call [`generate`], so the XML is the one source of truth: a variable renamed or
 //! renumbered there is renamed or renumbered in the code, and a model that refers to a variable
-//! the XML lacks does not compile. `xtask` uses [`parse`] to learn the model identifier.
+//! the XML lacks does not compile; [`generate_starts`] gives a plain-Rust model its defaults.
+//! `xtask` uses [`parse`] to learn the model identifier and [`variables_html`] for the page.
 
 use std::collections::HashSet;
 use std::fmt::Write as _;
 use std::path::Path;
 
-use quick_xml::XmlVersion;
-use quick_xml::events::{BytesStart, Event};
-use quick_xml::reader::Reader;
+pub use fmi_schema::{Causality, Description, Initial, VarInfo, VarType, Variability};
 
-#[derive(Debug, Clone, PartialEq)]
-pub struct ScalarVariable {
-    pub name: String,
-    pub vr: u32,
-    /// `Real`, `Integer`, `Boolean`, `String` or `Enumeration`.
-    pub ty: String,
-    pub causality: String,
-    pub variability: String,
-    pub initial: String,
-    pub start: Option<String>,
-    pub description: Option<String>,
-    /// `derivative="k"`: this variable is the derivative of variable `k` (1-based).
-    pub derivative: Option<usize>,
-    pub unit: Option<String>,
-    /// The `min` and `max` attributes of the type element (Real, Integer, Enumeration).
-    pub min: Option<f64>,
-    pub max: Option<f64>,
-}
-
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct ModelDescription {
-    pub model_name: String,
-    pub guid: String,
-    pub number_of_event_indicators: usize,
-    pub cs_model_identifier: Option<String>,
-    pub me_model_identifier: Option<String>,
-    pub can_get_and_set_fmu_state: bool,
-    pub can_serialize_fmu_state: bool,
-    pub log_categories: Vec<String>,
-    pub variables: Vec<ScalarVariable>,
-    /// Indices (1-based, into `variables`) of the `ModelStructure/Derivatives` unknowns.
-    pub derivatives: Vec<usize>,
-    pub outputs: Vec<usize>,
-}
-
-impl ModelDescription {
-    /// The one model identifier (CS and ME must agree: the archive holds one binary).
-    pub fn model_identifier(&self) -> Result<&str, String> {
-        match (&self.cs_model_identifier, &self.me_model_identifier) {
-            (Some(a), Some(b)) if a != b => Err(format!(
-                "CoSimulation modelIdentifier '{a}' differs from ModelExchange '{b}'"
-            )),
-            (Some(a), _) | (None, Some(a)) => Ok(a),
-            (None, None) => Err("neither CoSimulation nor ModelExchange is declared".into()),
-        }
-    }
-}
-
-fn attrs(e: &BytesStart<'_>) -> Result<Vec<(String, String)>, String> {
-    e.attributes()
-        .map(|a| {
-            let a = a.map_err(|e| e.to_string())?;
-            let k = a.key.into_inner().to_string();
-            let v = a
-                .normalized_value(XmlVersion::Implicit1_0)
-                .map_err(|e| e.to_string())?
-                .into_owned();
-            Ok((k, v))
-        })
-        .collect()
-}
-
-fn get<'a>(a: &'a [(String, String)], k: &str) -> Option<&'a str> {
-    a.iter().find(|(n, _)| n == k).map(|(_, v)| v.as_str())
-}
-
-/// Default of `initial` when the XML omits it (FMI 2.0 table of section 2.2.7).
-fn default_initial(causality: &str, variability: &str) -> &'static str {
-    match (causality, variability) {
-        (_, "constant") => "exact",
-        ("parameter", _) => "exact",
-        ("calculatedParameter", _) => "calculated",
-        ("output" | "local", _) => "calculated",
-        _ => "exact",
-    }
-}
-
-/// Parses the parts of a model description this project's FMUs rely on.
-pub fn parse(xml: &str) -> Result<ModelDescription, String> {
-    let mut r = Reader::from_str(xml);
-    r.config_mut().trim_text(true);
-    let mut md = ModelDescription::default();
-    let mut path: Vec<String> = Vec::new();
-    let mut current: Option<ScalarVariable> = None;
-    loop {
-        let ev = r
-            .read_event()
-            .map_err(|e| format!("XML error at byte {}: {e}", r.buffer_position()))?;
-        let (e, empty) = match &ev {
-            Event::Start(e) => (e, false),
-            Event::Empty(e) => (e, true),
-            Event::End(_) => {
-                if path.pop().as_deref() == Some("ScalarVariable") {
-                    let v = current.take().ok_or("unbalanced ScalarVariable")?;
-                    if v.ty.is_empty() {
-                        return Err(format!("variable '{}' has no type element", v.name));
-                    }
-                    md.variables.push(v);
-                }
-                continue;
-            }
-            Event::Eof => break,
-            _ => continue,
-        };
-        let name = e.name().into_inner().to_string();
-        let a = attrs(e)?;
-        let parent = path.last().map(String::as_str);
-        match (parent, name.as_str()) {
-            (None, "fmiModelDescription") => {
-                md.model_name = get(&a, "modelName").unwrap_or_default().into();
-                md.guid = get(&a, "guid")
-                    .ok_or("fmiModelDescription lacks guid")?
-                    .into();
-                md.number_of_event_indicators = get(&a, "numberOfEventIndicators")
-                    .unwrap_or("0")
-                    .parse()
-                    .map_err(|_| "numberOfEventIndicators is not a number")?;
-            }
-            (Some("fmiModelDescription"), "CoSimulation" | "ModelExchange") => {
-                let id = get(&a, "modelIdentifier")
-                    .ok_or(format!("{name} lacks modelIdentifier"))?
-                    .to_string();
-                if name == "CoSimulation" {
-                    md.cs_model_identifier = Some(id);
-                } else {
-                    md.me_model_identifier = Some(id);
-                }
-                md.can_get_and_set_fmu_state |= get(&a, "canGetAndSetFMUstate") == Some("true");
-                md.can_serialize_fmu_state |= get(&a, "canSerializeFMUstate") == Some("true");
-            }
-            (Some("LogCategories"), "Category") => {
-                md.log_categories
-                    .push(get(&a, "name").ok_or("Category lacks name")?.into());
-            }
-            (Some("ModelVariables"), "ScalarVariable") => {
-                let vname = get(&a, "name")
-                    .ok_or("ScalarVariable lacks name")?
-                    .to_string();
-                let vr = get(&a, "valueReference")
-                    .and_then(|v| v.parse().ok())
-                    .ok_or(format!("variable '{vname}' lacks a valid valueReference"))?;
-                let causality = get(&a, "causality").unwrap_or("local").to_string();
-                let variability = get(&a, "variability")
-                    .unwrap_or(if causality == "parameter" {
-                        "fixed"
-                    } else {
-                        "continuous"
-                    })
-                    .to_string();
-                let initial = get(&a, "initial")
-                    .unwrap_or(default_initial(&causality, &variability))
-                    .to_string();
-                current = Some(ScalarVariable {
-                    name: vname,
-                    vr,
-                    ty: String::new(),
-                    causality,
-                    variability,
-                    initial,
-                    start: None,
-                    description: get(&a, "description").map(String::from),
-                    derivative: None,
-                    unit: None,
-                    min: None,
-                    max: None,
-                });
-            }
-            (Some("ScalarVariable"), "Real" | "Integer" | "Boolean" | "String" | "Enumeration") => {
-                let v = current
-                    .as_mut()
-                    .ok_or("type element outside ScalarVariable")?;
-                v.ty = name.clone();
-                v.start = get(&a, "start").map(String::from);
-                v.unit = get(&a, "unit").map(String::from);
-                for (key, slot) in [("min", &mut v.min), ("max", &mut v.max)] {
-                    *slot = match get(&a, key) {
-                        Some(t) => Some(t.trim().parse::<f64>().map_err(|_| {
-                            format!("variable '{}': {key}=\"{t}\" is not a number", v.name)
-                        })?),
-                        None => None,
-                    };
-                }
-                v.derivative = match get(&a, "derivative") {
-                    Some(d) => Some(d.parse().map_err(|_| {
-                        format!("variable '{}': derivative=\"{d}\" is not an index", v.name)
-                    })?),
-                    None => None,
-                };
-            }
-            (Some("Derivatives" | "Outputs"), "Unknown") => {
-                let i: usize = get(&a, "index")
-                    .and_then(|v| v.parse().ok())
-                    .ok_or("ModelStructure Unknown lacks a valid index")?;
-                if parent == Some("Derivatives") {
-                    md.derivatives.push(i);
-                } else {
-                    md.outputs.push(i);
-                }
-            }
-            _ => {}
-        }
-        if !empty {
-            path.push(name);
-        } else if name == "ScalarVariable" {
-            return Err("empty ScalarVariable element".into());
-        }
-    }
+/// Reads a model description and checks what the export layer relies on beyond the standard:
+/// one model identifier for both interfaces, one variable per value reference and access type
+/// (the layer serves no aliases), and every listed derivative naming its state.
+pub fn parse(xml: &str) -> Result<Description, String> {
+    let md = fmi_schema::parse(xml).map_err(|e| match e {
+        fmi_schema::ParseError::Version(v) => format!(
+            "fmiVersion {} is not 2.0",
+            v.as_deref().unwrap_or("(absent)")
+        ),
+        fmi_schema::ParseError::Invalid(reason) => reason,
+    })?;
     check(&md)?;
     Ok(md)
 }
 
-fn check(md: &ModelDescription) -> Result<(), String> {
+fn check(md: &Description) -> Result<(), String> {
     md.model_identifier()?;
+    let vars = &md.info.variables;
     let mut seen = HashSet::new();
-    for v in &md.variables {
-        let access = if v.ty == "Enumeration" {
-            "Integer"
-        } else {
-            v.ty.as_str()
-        };
-        if !seen.insert((access.to_string(), v.vr)) {
+    for v in vars {
+        if !seen.insert((v.ty.access(), v.vr)) {
             return Err(format!(
-                "value reference {} of type {access} is used twice (variable '{}')",
-                v.vr, v.name
+                "value reference {} of type {:?} is used twice (variable '{}')",
+                v.vr,
+                v.ty.access(),
+                v.name
             ));
         }
     }
-    let n = md.variables.len();
-    for &i in md.derivatives.iter().chain(&md.outputs) {
-        if i == 0 || i > n {
-            return Err(format!("ModelStructure index {i} is out of range"));
-        }
-    }
+    let n = vars.len();
     for &i in &md.derivatives {
-        let d = &md.variables[i - 1];
+        let d = vars
+            .get(i)
+            .ok_or(format!("ModelStructure index {} is out of range", i + 1))?;
         match d.derivative {
-            Some(k) if k >= 1 && k <= n => {}
+            Some(k) if k < n => {}
             Some(k) => {
                 return Err(format!(
-                    "'{}': derivative index {k} is out of range",
-                    d.name
+                    "'{}': derivative index {} is out of range",
+                    d.name,
+                    k + 1
                 ));
             }
             None => {
@@ -264,6 +64,12 @@ fn check(md: &ModelDescription) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// The `initial` of `v`: its attribute, else the standard's default.
+fn initial(v: &VarInfo) -> Initial {
+    v.initial
+        .unwrap_or_else(|| fmi_schema::default_initial(v.causality, v.variability))
 }
 
 /// Rust constant name of a variable: `K_c` → `K_C`, `d_psi` → `D_PSI`.
@@ -284,36 +90,11 @@ pub fn const_name(var: &str) -> String {
     s
 }
 
-fn variant(kind: &str, value: &str) -> Result<String, String> {
-    let mut c = value.chars();
-    let first = c
-        .next()
-        .ok_or(format!("empty {kind}"))?
-        .to_ascii_uppercase();
-    let v = format!("{first}{}", c.as_str());
-    let known: &[&str] = match kind {
-        "causality" => &[
-            "Parameter",
-            "CalculatedParameter",
-            "Input",
-            "Output",
-            "Local",
-            "Independent",
-        ],
-        "variability" => &["Constant", "Fixed", "Tunable", "Discrete", "Continuous"],
-        _ => &["Exact", "Approx", "Calculated"],
-    };
-    if known.contains(&v.as_str()) {
-        Ok(v)
-    } else {
-        Err(format!("unknown {kind} '{value}'"))
-    }
-}
-
 /// The Rust source of the model's table (`DESCRIPTION`, `VARIABLES`, `vr::*`).
-pub fn render(md: &ModelDescription) -> Result<String, String> {
+pub fn render(md: &Description) -> Result<String, String> {
     let mut s = String::new();
     let id = md.model_identifier()?;
+    let info = &md.info;
     let n_states = md.derivatives.len();
     writeln!(
         s,
@@ -321,32 +102,32 @@ pub fn render(md: &ModelDescription) -> Result<String, String> {
     )
     .unwrap();
     writeln!(s, "pub const MODEL_IDENTIFIER: &str = {id:?};").unwrap();
-    writeln!(s, "pub const GUID: &str = {:?};", md.guid).unwrap();
+    writeln!(s, "pub const GUID: &str = {:?};", info.guid).unwrap();
     writeln!(s, "pub const N_STATES: usize = {n_states};").unwrap();
     writeln!(
         s,
         "pub const N_EVENT_INDICATORS: usize = {};",
-        md.number_of_event_indicators
+        info.n_event_indicators
     )
     .unwrap();
     writeln!(
         s,
         "pub static VARIABLES: [::fmu_export::Variable; {}] = [",
-        md.variables.len()
+        info.variables.len()
     )
     .unwrap();
-    for v in &md.variables {
+    for v in &info.variables {
         writeln!(
             s,
-            "    ::fmu_export::Variable {{ name: {:?}, vr: {}, ty: ::fmu_export::VarType::{}, \
-             causality: ::fmu_export::Causality::{}, variability: ::fmu_export::Variability::{}, \
-             initial: ::fmu_export::Initial::{}, start: {:?}, min: {:?}, max: {:?} }},",
+            "    ::fmu_export::Variable {{ name: {:?}, vr: {}, ty: ::fmu_export::VarType::{:?}, \
+             causality: ::fmu_export::Causality::{:?}, variability: ::fmu_export::Variability::{:?}, \
+             initial: ::fmu_export::Initial::{:?}, start: {:?}, min: {:?}, max: {:?} }},",
             v.name,
             v.vr,
             v.ty,
-            variant("causality", &v.causality)?,
-            variant("variability", &v.variability)?,
-            variant("initial", &v.initial)?,
+            v.causality,
+            v.variability,
+            initial(v),
             v.start.as_deref(),
             v.min,
             v.max,
@@ -361,13 +142,13 @@ pub fn render(md: &ModelDescription) -> Result<String, String> {
          can_get_and_set_fmu_state: {}, can_serialize_fmu_state: {},\n    \
          number_of_continuous_states: {n_states}, number_of_event_indicators: {},\n    \
          log_categories: &{:?},\n    variables: &VARIABLES,\n}};",
-        md.model_name,
-        md.guid,
-        md.cs_model_identifier.is_some(),
-        md.me_model_identifier.is_some(),
+        info.model_name,
+        info.guid,
+        info.cs_model_identifier.is_some(),
+        info.me_model_identifier.is_some(),
         md.can_get_and_set_fmu_state,
         md.can_serialize_fmu_state,
-        md.number_of_event_indicators,
+        info.n_event_indicators,
         md.log_categories,
     )
     .unwrap();
@@ -378,7 +159,7 @@ pub fn render(md: &ModelDescription) -> Result<String, String> {
     .unwrap();
     writeln!(s, "#[allow(dead_code)]\npub mod vr {{").unwrap();
     let mut names = HashSet::new();
-    for v in &md.variables {
+    for v in &info.variables {
         let c = const_name(&v.name);
         if !names.insert(c.clone()) {
             return Err(format!("variable names collide as Rust constant {c}"));
@@ -397,7 +178,10 @@ pub fn render(md: &ModelDescription) -> Result<String, String> {
     let states: Vec<String> = md
         .derivatives
         .iter()
-        .map(|&i| format!("{:?}", state_of(md, i)))
+        .map(|&i| {
+            let k = info.variables[i].derivative.expect("checked by parse");
+            format!("{:?}", info.variables[k].name)
+        })
         .collect();
     writeln!(
         s,
@@ -408,12 +192,6 @@ pub fn render(md: &ModelDescription) -> Result<String, String> {
     Ok(s)
 }
 
-/// Name of the state whose derivative is variable `i` (1-based), via `derivative="k"`.
-fn state_of(md: &ModelDescription, i: usize) -> String {
-    let k = md.variables[i - 1].derivative.expect("checked by parse");
-    md.variables[k - 1].name.clone()
-}
-
 fn escape_html(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
@@ -422,26 +200,26 @@ fn escape_html(s: &str) -> String {
 
 /// The variables as an HTML table, for the FMU's documentation (so the page cannot drift
 /// from the model description it ships with).
-pub fn variables_html(md: &ModelDescription) -> String {
+pub fn variables_html(md: &Description) -> String {
     let mut s = String::from(
         "<table>\n<tr><th>name</th><th>causality</th><th>variability</th><th>type</th>\
          <th>unit</th><th>start</th><th>description</th></tr>\n",
     );
-    let mut rows: Vec<&ScalarVariable> = md.variables.iter().collect();
-    let rank = |c: &str| match c {
-        "input" => 0,
-        "output" => 1,
-        "parameter" => 2,
+    let mut rows: Vec<&VarInfo> = md.info.variables.iter().collect();
+    let rank = |c: Causality| match c {
+        Causality::Input => 0,
+        Causality::Output => 1,
+        Causality::Parameter => 2,
         _ => 3,
     };
-    rows.sort_by_key(|v| rank(&v.causality));
+    rows.sort_by_key(|v| rank(v.causality));
     for v in rows {
         writeln!(
             s,
-            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{:?}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             escape_html(&v.name),
-            v.causality,
-            v.variability,
+            fmi_schema::causality_text(v.causality),
+            fmi_schema::variability_text(v.variability),
             v.ty,
             escape_html(v.unit.as_deref().unwrap_or("")),
             escape_html(v.start.as_deref().unwrap_or("")),
@@ -453,10 +231,75 @@ pub fn variables_html(md: &ModelDescription) -> String {
     s
 }
 
+/// The start values of the parameters, as Rust constants: `REAL_STARTS`, `INTEGER_STARTS`
+/// (Integer and Enumeration) and `BOOLEAN_STARTS`, each a list of (name, value). A plain-Rust
+/// model takes its defaults from these, so the XML is the one place a default is written.
+pub fn render_starts(md: &Description) -> Result<String, String> {
+    let mut reals = Vec::new();
+    let mut integers = Vec::new();
+    let mut booleans = Vec::new();
+    for v in md
+        .info
+        .variables
+        .iter()
+        .filter(|v| v.causality == Causality::Parameter)
+    {
+        let Some(start) = v.start.as_deref().map(str::trim) else {
+            return Err(format!("parameter '{}' has no start value", v.name));
+        };
+        let bad = |what: &str| format!("parameter '{}': start=\"{start}\" is not {what}", v.name);
+        match v.ty {
+            VarType::Real => {
+                let x: f64 = start.parse().map_err(|_| bad("a number"))?;
+                if !x.is_finite() {
+                    return Err(bad("finite"));
+                }
+                reals.push(format!("({:?}, {x:?})", v.name));
+            }
+            VarType::Integer | VarType::Enumeration => {
+                let i: i32 = start.parse().map_err(|_| bad("an integer"))?;
+                integers.push(format!("({:?}, {i})", v.name));
+            }
+            VarType::Boolean => {
+                let b = match start {
+                    "true" | "1" => true,
+                    "false" | "0" => false,
+                    _ => return Err(bad("a boolean")),
+                };
+                booleans.push(format!("({:?}, {b})", v.name));
+            }
+            VarType::String => {}
+        }
+    }
+    let list = |ty: &str, name: &str, items: &[String]| {
+        format!(
+            "/// (name, start) of every {ty} parameter of the model description.\n\
+             pub const {name}: [(&str, {ty}); {}] = [{}];\n",
+            items.len(),
+            items.join(", ")
+        )
+    };
+    Ok(format!(
+        "// Generated from modelDescription.xml by fmu-build. Do not edit.\n{}{}{}",
+        list("f64", "REAL_STARTS", &reals),
+        list("i32", "INTEGER_STARTS", &integers),
+        list("bool", "BOOLEAN_STARTS", &booleans),
+    ))
+}
+
 /// Build-script entry: reads `xml`, writes `$OUT_DIR/<out_name>`, and tells Cargo to rerun
 /// when the XML changes.
 pub fn generate(xml: impl AsRef<Path>, out_name: &str) {
-    let xml = xml.as_ref();
+    write_generated(xml.as_ref(), out_name, render);
+}
+
+/// Build-script entry for a plain-Rust model: the parameters' start values
+/// ([`render_starts`]) in `$OUT_DIR/<out_name>`.
+pub fn generate_starts(xml: impl AsRef<Path>, out_name: &str) {
+    write_generated(xml.as_ref(), out_name, render_starts);
+}
+
+fn write_generated(xml: &Path, out_name: &str, render: fn(&Description) -> Result<String, String>) {
     println!("cargo:rerun-if-changed={}", xml.display());
     let text = std::fs::read_to_string(xml)
         .unwrap_or_else(|e| panic!("cannot read {}: {e}", xml.display()));
@@ -479,7 +322,7 @@ mod tests {
     <ScalarVariable name="x" valueReference="0" causality="output" variability="continuous" initial="exact"><Real start="1"/></ScalarVariable>
     <ScalarVariable name="der(x)" valueReference="1"><Real derivative="1"/></ScalarVariable>
     <ScalarVariable name="k" valueReference="2" causality="parameter" variability="tunable" description="gain &amp; more"><Real start="2.5"/></ScalarVariable>
-    <ScalarVariable name="mode" valueReference="0" causality="parameter"><Integer start="1"/></ScalarVariable>
+    <ScalarVariable name="mode" valueReference="0" causality="parameter" variability="fixed"><Integer start="1"/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs><Unknown index="1"/></Outputs>
@@ -491,28 +334,35 @@ mod tests {
     fn parses_attributes_defaults_and_structure() {
         let md = parse(XML).unwrap();
         assert_eq!(md.model_identifier().unwrap(), "M");
-        assert_eq!(md.guid, "{g}");
-        assert_eq!(md.number_of_event_indicators, 2);
+        assert_eq!(md.info.guid, "{g}");
+        assert_eq!(md.info.n_event_indicators, 2);
         assert!(md.can_get_and_set_fmu_state && md.can_serialize_fmu_state);
-        assert_eq!(md.variables.len(), 4);
-        let d = &md.variables[1];
+        let vars = &md.info.variables;
+        assert_eq!(vars.len(), 4);
+        let d = &vars[1];
         assert_eq!(
-            (d.causality.as_str(), d.variability.as_str()),
-            ("local", "continuous")
+            (d.causality, d.variability),
+            (Causality::Local, Variability::Continuous)
         );
-        assert_eq!(d.initial, "calculated");
-        let k = &md.variables[2];
+        assert_eq!(initial(d), Initial::Calculated);
+        let k = &vars[2];
         assert_eq!(
-            (k.initial.as_str(), k.start.as_deref()),
-            ("exact", Some("2.5"))
+            (initial(k), k.start.as_deref()),
+            (Initial::Exact, Some("2.5"))
         );
         assert_eq!(k.description.as_deref(), Some("gain & more"));
-        assert_eq!(md.variables[3].variability, "fixed");
-        assert_eq!(md.derivatives, vec![2]);
-        assert_eq!(md.outputs, vec![1]);
+        assert_eq!(vars[3].variability, Variability::Fixed);
+        assert_eq!(md.derivatives, vec![1]);
+        assert_eq!(md.info.outputs.len(), 1);
+        assert_eq!(md.log_categories, ["logEvents"]);
         let src = render(&md).unwrap();
         let html = variables_html(&md);
         assert!(html.contains("<td><code>k</code></td><td>parameter</td><td>tunable</td><td>Real</td><td></td><td>2.5</td><td>gain &amp; more</td>"), "{html}");
+        assert!(
+            src.contains("initial: ::fmu_export::Initial::Calculated"),
+            "{src}"
+        );
+        assert!(src.contains("ty: ::fmu_export::VarType::Real, causality: ::fmu_export::Causality::Parameter, variability: ::fmu_export::Variability::Tunable"), "{src}");
         // Rows by causality, stable within one: x (output), k, mode (parameters), then the local
         // der(x), which the XML lists second, so only the sort puts it last.
         let row = |name: &str| html.find(&format!("<code>{name}</code>")).unwrap();
@@ -522,6 +372,30 @@ mod tests {
         );
         assert!(src.contains("pub const DER_X_: u32 = 1;"));
         assert!(src.contains("pub const STATE_NAMES: [&str; 1] = [\"x\"];"));
+    }
+
+    #[test]
+    fn parameter_starts_become_typed_constants() {
+        let md = parse(XML).unwrap();
+        let src = render_starts(&md).unwrap();
+        assert!(
+            src.contains(r#"pub const REAL_STARTS: [(&str, f64); 1] = [("k", 2.5)];"#),
+            "{src}"
+        );
+        assert!(src.contains(r#"pub const INTEGER_STARTS: [(&str, i32); 1] = [("mode", 1)];"#));
+        assert!(src.contains("pub const BOOLEAN_STARTS: [(&str, bool); 0] = [];"));
+        let bad = parse(&XML.replace(r#"<Real start="2.5"/>"#, r#"<Real start="2,5"/>"#)).unwrap();
+        assert!(
+            render_starts(&bad)
+                .unwrap_err()
+                .contains("parameter 'k': start=\"2,5\"")
+        );
+        let none = parse(&XML.replace(r#"<Real start="2.5"/>"#, "<Real/>")).unwrap();
+        assert!(
+            render_starts(&none)
+                .unwrap_err()
+                .contains("'k' has no start value")
+        );
     }
 
     #[test]
@@ -536,7 +410,10 @@ mod tests {
             r#"<CoSimulation modelIdentifier="N""#,
         );
         assert!(parse(&ids).unwrap_err().contains("differs"));
-        let bad = XML.replace(r#"<Unknown index="2"/>"#, r#"<Unknown index="9"/>"#);
+        let bad = XML.replace(
+            r#"<Derivatives><Unknown index="2"/>"#,
+            r#"<Derivatives><Unknown index="9"/>"#,
+        );
         assert!(parse(&bad).unwrap_err().contains("out of range"));
         assert!(parse("<fmiModelDescription").is_err());
         let noder = XML.replace(r#"<Real derivative="1"/>"#, "<Real/>");

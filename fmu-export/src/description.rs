@@ -1,53 +1,11 @@
 //! Static description of a model, generated at build time from its `modelDescription.xml`
 //! by `fmu-build`, so the XML stays the one source of truth for every variable.
 
-/// Base type of a scalar variable.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum VarType {
-    Real,
-    Integer,
-    Boolean,
-    String,
-    Enumeration,
-}
+// The FMI 2.0 attribute types are the project's one set, shared with the model-description
+// reader and the master.
+pub use cosim_unit::{Causality, Initial, VarType, Variability};
 
-impl VarType {
-    /// Integers and enumerations share the `fmi2GetInteger`/`fmi2SetInteger` calls.
-    pub fn access(self) -> VarType {
-        match self {
-            VarType::Enumeration => VarType::Integer,
-            t => t,
-        }
-    }
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Causality {
-    Parameter,
-    CalculatedParameter,
-    Input,
-    Output,
-    Local,
-    Independent,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Variability {
-    Constant,
-    Fixed,
-    Tunable,
-    Discrete,
-    Continuous,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Initial {
-    Exact,
-    Approx,
-    Calculated,
-}
-
-/// One `ScalarVariable`.
+/// One `<ScalarVariable>` as the export layer serves it.
 #[derive(Clone, Copy, Debug)]
 pub struct Variable {
     pub name: &'static str,

@@ -45,32 +45,31 @@ const DERIVATIVE_VRS: [(u32, usize); 5] = [
     (vr::DER_X_R_, 8),
 ];
 
-macro_rules! params {
-    ($m:ident) => {
-        $m!(
-            A_PSI a_psi, B_PSI B_psi, C_PSI C_psi, TAU_G tau_g, A1 a1, B1 b1, A_PHI a_phi,
-            B_PHI B_phi, C_PHI C_phi, A2 a2, B2 b2, K_G K_G, K_C K_c, K K, T_Z T_z, T_P T_p,
-            T1 T1, T2 T2, PSI_MIN psi_min, PSI_MAX psi_max, PHI_MIN phi_min, PHI_MAX phi_max,
-            PSI0 psi0, PHI0 phi0, K_PSI K_psi, K_PHI K_phi, SOLVER_STEP solver_step
-        )
-    };
-}
-
 impl CE150Plant {
+    /// The FMI name of Real parameter `r` (inputs and outputs are matched before this).
+    fn param_name(r: u32) -> Option<&'static str> {
+        md::VARIABLES
+            .iter()
+            .find(|v| {
+                v.vr == r
+                    && v.ty == fmu_export::VarType::Real
+                    && v.causality == fmu_export::Causality::Parameter
+            })
+            .map(|v| v.name)
+    }
+
     fn param(&self, r: u32) -> Option<f64> {
-        let p = &self.plant.params;
-        macro_rules! get {
-            ($($c:ident $f:ident),*) => { match r { $(vr::$c => Some(p.$f),)* _ => None } };
-        }
-        params!(get)
+        self.plant.params.real(Self::param_name(r)?)
     }
 
     fn set_param(&mut self, r: u32, v: f64) -> bool {
-        let p = &mut self.plant.params;
-        macro_rules! set {
-            ($($c:ident $f:ident),*) => { match r { $(vr::$c => { p.$f = v; true })* _ => false } };
+        match Self::param_name(r).and_then(|n| self.plant.params.real_mut(n)) {
+            Some(slot) => {
+                *slot = v;
+                true
+            }
+            None => false,
         }
-        params!(set)
     }
 
     /// Parameters may only change before initialization ends, so the state is rebuilt from
@@ -189,10 +188,9 @@ impl Model for CE150Plant {
 
     fn save(&self, w: &mut StateWriter) {
         let p = &self.plant.params;
-        macro_rules! save {
-            ($($c:ident $f:ident),*) => { $(w.f64(stringify!($f), p.$f);)* };
+        for name in Params::REAL_NAMES {
+            w.f64(name, p.real(name).expect("a name of the table"));
         }
-        params!(save);
         w.bool("quantize", p.quantize);
         let i = &self.plant.inputs;
         w.f64s("inputs", &[i.u1, i.u2, i.d_psi, i.d_phi]);
@@ -203,10 +201,9 @@ impl Model for CE150Plant {
 
     fn restore(&mut self, r: &mut StateReader<'_>) -> Result<(), StateError> {
         let mut p = Params::default();
-        macro_rules! restore {
-            ($($c:ident $f:ident),*) => { $(p.$f = r.f64(stringify!($f))?;)* };
+        for name in Params::REAL_NAMES {
+            *p.real_mut(name).expect("a name of the table") = r.f64(name)?;
         }
-        params!(restore);
         p.quantize = r.bool("quantize")?;
         let mut u = [0.0; 4];
         r.f64s_into("inputs", &mut u)?;

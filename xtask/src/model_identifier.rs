@@ -3,7 +3,7 @@
 //! The XML is read with `fmu-build`, the same reader that generates the models' tables.
 
 use anyhow::{Result, anyhow};
-use fmu_build::ModelDescription;
+use fmu_build::Description as ModelDescription;
 
 /// The FMI 2.0 interfaces a model description declares, with their model identifiers.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -30,21 +30,10 @@ impl Interfaces {
 pub fn parse(xml: &str, origin: &str) -> Result<(Interfaces, ModelDescription)> {
     let md = fmu_build::parse(xml).map_err(|e| anyhow!("{origin}: {e}"))?;
     let interfaces = Interfaces {
-        co_simulation: md.cs_model_identifier.clone(),
-        model_exchange: md.me_model_identifier.clone(),
+        co_simulation: md.info.cs_model_identifier.clone(),
+        model_exchange: md.info.me_model_identifier.clone(),
     };
-    for id in interfaces.identifiers() {
-        let c_ident = id
-            .chars()
-            .next()
-            .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
-            && id.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
-        if !c_ident {
-            return Err(anyhow!(
-                "{origin}: modelIdentifier '{id}' is not a C identifier"
-            ));
-        }
-    }
+    // The reader has checked that each identifier is a C identifier (it names the binary).
     Ok((interfaces, md))
 }
 
@@ -83,6 +72,9 @@ mod tests {
         let e = parse(&md(r#"<CoSimulation modelIdentifier="a-b"/>"#, ""), "m.xml")
             .unwrap_err()
             .to_string();
-        assert!(e.contains("m.xml") && e.contains("'a-b'"), "{e}");
+        assert!(
+            e.contains("m.xml") && e.contains(r#"modelIdentifier="a-b" is not a C identifier"#),
+            "{e}"
+        );
     }
 }

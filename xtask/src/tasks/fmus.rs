@@ -46,11 +46,7 @@ pub fn run(root: &Path) -> Result<Vec<PathBuf>> {
 
 /// The FMU's `index.html` with its `<!-- VARIABLES -->` placeholder replaced by the table of the
 /// model description, written below the target directory.
-fn documentation_page(
-    root: &Path,
-    spec: &FmuSpec,
-    md: &fmu_build::ModelDescription,
-) -> Result<PathBuf> {
+fn documentation_page(root: &Path, spec: &FmuSpec, md: &fmu_build::Description) -> Result<PathBuf> {
     let source = root.join(spec.doc_dir).join("index.html");
     let html =
         fs::read_to_string(&source).with_context(|| format!("reading {}", source.display()))?;

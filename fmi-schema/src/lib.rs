@@ -1,4 +1,7 @@
-//! Reads `modelDescription.xml` with quick-xml into a [`ModelInfo`].
+//! The one reader of FMI 2.0 `modelDescription.xml` files, for the importer at run time
+//! (`fmi-import`) and for the FMUs' build scripts (`fmu-build`): quick-xml into a
+//! [`ModelInfo`] of `cosim-unit`'s types, plus what an exporter and an importer act on
+//! ([`Description`]).
 //!
 //! A hand-written reader rather than a full schema binding: unknown elements and attributes
 //! (vendor annotations, newer minor versions) are skipped instead of rejected, and every error
@@ -9,17 +12,51 @@ use std::collections::HashMap;
 use quick_xml::Reader;
 use quick_xml::events::{BytesStart, Event};
 
-use crate::model_info::{
+pub use cosim_unit::{
     Causality, DefaultExperiment, DisplayUnit, EnumItem, Initial, ModelInfo, OutputDependencies,
     VarInfo, VarType, Variability,
 };
 
-/// The model description plus interface flags the importer itself acts on.
+/// The model description: what a master needs ([`ModelInfo`]) plus the interface flags and
+/// structure an importer and an exporter act on.
 #[derive(Debug, Clone)]
-pub(crate) struct Description {
+pub struct Description {
     pub info: ModelInfo,
     /// `<ModelExchange completedIntegratorStepNotNeeded="true">`.
     pub me_completed_step_not_needed: bool,
+    /// `canGetAndSetFMUstate` / `canSerializeFMUstate` of either interface.
+    pub can_get_and_set_fmu_state: bool,
+    pub can_serialize_fmu_state: bool,
+    /// The `<LogCategories>` names, in order.
+    pub log_categories: Vec<String>,
+    /// `<ModelStructure><Derivatives>`: indices (0-based) of the derivative variables.
+    pub derivatives: Vec<usize>,
+}
+
+impl Description {
+    /// The one model identifier: Co-Simulation and Model Exchange must agree when both are
+    /// declared (an archive of this project holds one binary).
+    pub fn model_identifier(&self) -> Result<&str, String> {
+        let i = &self.info;
+        match (&i.cs_model_identifier, &i.me_model_identifier) {
+            (Some(a), Some(b)) if a != b => Err(format!(
+                "CoSimulation modelIdentifier '{a}' differs from ModelExchange '{b}'"
+            )),
+            (Some(a), _) | (None, Some(a)) => Ok(a),
+            (None, None) => Err("neither CoSimulation nor ModelExchange is declared".into()),
+        }
+    }
+}
+
+/// The `initial` a variable has when its attribute is absent (the standard's table).
+pub fn default_initial(causality: Causality, variability: Variability) -> Initial {
+    match (causality, variability) {
+        (_, Variability::Constant) | (Causality::Parameter, _) => Initial::Exact,
+        (Causality::CalculatedParameter | Causality::Output | Causality::Local, _) => {
+            Initial::Calculated
+        }
+        _ => Initial::Exact,
+    }
 }
 
 /// A variable while its `<ScalarVariable>` element is open.
@@ -40,6 +77,8 @@ struct TypeElement {
     start: Option<String>,
     attrs: TypeAttrs,
     declared_type: Option<String>,
+    /// `derivative="k"` of a Real: the 0-based index of the variable it is the derivative of.
+    derivative: Option<usize>,
 }
 
 /// The attributes a variable's type element shares with a `<SimpleType>`: where the
@@ -74,7 +113,7 @@ impl TypeAttrs {
 
 /// Why a model description was not read.
 #[derive(Debug, Clone, PartialEq)]
-pub(crate) enum ParseError {
+pub enum ParseError {
     /// The root element declares another FMI version (`fmiVersion` as found, or `None`):
     /// reported before anything else, since the rest of the file follows another schema.
     Version(Option<String>),
@@ -95,10 +134,10 @@ impl From<&str> for ParseError {
 }
 
 /// The one `fmiVersion` of FMI 2.0 (its schema fixes the attribute to "2.0").
-pub(crate) const FMI2_VERSION: &str = "2.0";
+pub const FMI2_VERSION: &str = "2.0";
 
 /// Parses the document.
-pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
+pub fn parse(xml: &str) -> Result<Description, ParseError> {
     let xml = xml.strip_prefix('\u{feff}').unwrap_or(xml);
     let mut reader = Reader::from_str(xml);
     let mut stack: Vec<String> = Vec::new();
@@ -115,8 +154,19 @@ pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
     let mut open_unit: Option<String> = None;
     let mut variables = Vec::new();
     let mut open_var: Option<OpenVar> = None;
-    let mut n_states = 0;
+    let mut derivatives = Vec::new();
+    let mut can_get_and_set_fmu_state = false;
+    let mut can_serialize_fmu_state = false;
+    let mut log_categories = Vec::new();
     let mut outputs = Vec::new();
+    // Either interface's capability: the archive holds one binary serving both.
+    let mut state_flags = |attrs: &HashMap<String, String>, elem: &str| -> Result<(), String> {
+        can_get_and_set_fmu_state |=
+            parse_bool(attrs, "canGetAndSetFMUstate", elem)?.unwrap_or(false);
+        can_serialize_fmu_state |=
+            parse_bool(attrs, "canSerializeFMUstate", elem)?.unwrap_or(false);
+        Ok(())
+    };
     let mut dependency_entries = 0usize;
 
     loop {
@@ -169,6 +219,7 @@ pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
             }
             (Some("fmiModelDescription"), "CoSimulation") => {
                 cs_id = Some(model_identifier(&attrs, "<CoSimulation>")?);
+                state_flags(&attrs, "<CoSimulation>")?;
                 cs_variable_step = parse_bool(
                     &attrs,
                     "canHandleVariableCommunicationStepSize",
@@ -178,6 +229,7 @@ pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
             }
             (Some("fmiModelDescription"), "ModelExchange") => {
                 me_id = Some(model_identifier(&attrs, "<ModelExchange>")?);
+                state_flags(&attrs, "<ModelExchange>")?;
                 me_completed_step_not_needed = parse_bool(
                     &attrs,
                     "completedIntegratorStepNotNeeded",
@@ -275,10 +327,38 @@ pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
                         start: attrs.get("start").cloned(),
                         attrs: TypeAttrs::read(&attrs, &elem)?,
                         declared_type: attrs.get("declaredType").cloned(),
+                        derivative: match attrs.get("derivative") {
+                            None => None,
+                            Some(d) => match d.trim().parse::<usize>() {
+                                Ok(k) if k >= 1 => Some(k - 1),
+                                _ => {
+                                    return Err(format!(
+                                        "variable '{}': derivative=\"{d}\" is not a variable \
+                                         index (1, 2, ...)",
+                                        v.name
+                                    )
+                                    .into());
+                                }
+                            },
+                        },
                     });
                 }
             }
-            (Some("Derivatives"), "Unknown") => n_states += 1,
+            (Some("Derivatives"), "Unknown") => {
+                let text = required(&attrs, "index", "<Derivatives><Unknown>")?;
+                match text.trim().parse::<usize>() {
+                    Ok(i) if i >= 1 => derivatives.push(i - 1),
+                    _ => {
+                        return Err(format!(
+                            "<Derivatives><Unknown>: '{text}' is not a variable index (1, 2, ...)"
+                        )
+                        .into());
+                    }
+                }
+            }
+            (Some("LogCategories"), "Category") => {
+                log_categories.push(required(&attrs, "name", "<Category>")?);
+            }
             (Some("Outputs"), "Unknown") => {
                 let index = |text: &str| -> Result<usize, String> {
                     match text.parse::<usize>() {
@@ -335,6 +415,7 @@ pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
         )
         .into());
     }
+    let n_states = derivatives.len();
     if n_states > MAX_ARRAY {
         return Err(format!(
             "<ModelStructure><Derivatives> lists {n_states} states, more than this importer's \
@@ -397,6 +478,10 @@ pub(crate) fn parse(xml: &str) -> Result<Description, ParseError> {
     Ok(Description {
         info,
         me_completed_step_not_needed,
+        can_get_and_set_fmu_state,
+        can_serialize_fmu_state,
+        log_categories,
+        derivatives,
     })
 }
 
@@ -429,7 +514,7 @@ fn check_outputs(outputs: &[OutputDependencies], variables: &[ParsedVar]) -> Res
 }
 
 /// Longest state or event-indicator vector accepted from a model description.
-pub(crate) const MAX_ARRAY: usize = 1_000_000;
+pub const MAX_ARRAY: usize = 1_000_000;
 
 /// `modelIdentifier`: the name of the shared library, so a C identifier (FMI 2.0 §2.2.1), never a
 /// path (`../../x` would load a library from outside the FMU).
@@ -454,7 +539,7 @@ fn model_identifier(attrs: &HashMap<String, String>, elem: &str) -> Result<Strin
 /// allowed causality/variability combinations.
 fn check_variables(variables: &[ParsedVar]) -> Result<(), String> {
     let mut names = std::collections::HashSet::new();
-    let mut settable: HashMap<(crate::model_info::ValueKind, u32), &str> = HashMap::new();
+    let mut settable: HashMap<(cosim_unit::ValueKind, u32), &str> = HashMap::new();
     for v in variables.iter().map(|p| &p.var) {
         if !names.insert(v.name.as_str()) {
             return Err(format!("two variables are named '{}'", v.name));
@@ -502,7 +587,8 @@ fn forbidden_combination(v: &VarInfo) -> Option<&'static str> {
     }
 }
 
-fn causality_text(c: Causality) -> &'static str {
+/// The XML spelling of a causality.
+pub fn causality_text(c: Causality) -> &'static str {
     match c {
         Causality::Parameter => "parameter",
         Causality::CalculatedParameter => "calculatedParameter",
@@ -513,7 +599,8 @@ fn causality_text(c: Causality) -> &'static str {
     }
 }
 
-fn variability_text(v: Variability) -> &'static str {
+/// The XML spelling of a variability.
+pub fn variability_text(v: Variability) -> &'static str {
     match v {
         Variability::Constant => "constant",
         Variability::Fixed => "fixed",
@@ -552,6 +639,7 @@ fn finish_var(v: OpenVar) -> Result<ParsedVar, String> {
         start,
         attrs,
         declared_type,
+        derivative,
     } = v.ty.ok_or_else(|| {
         format!(
             "variable '{}' has no type element (Real, Integer, ...)",
@@ -579,6 +667,7 @@ fn finish_var(v: OpenVar) -> Result<ParsedVar, String> {
             max: None,
             description: v.description,
             items: Vec::new(),
+            derivative,
         },
         attrs,
         declared_type,
@@ -907,6 +996,39 @@ mod tests {
         assert_eq!(m.item_name(-2), Some("slow"));
         assert_eq!(m.items[1].description.as_deref(), Some("s"));
         assert!(i.variable("nope").is_none());
+    }
+
+    #[test]
+    fn reads_what_an_exporter_needs_structure_flags_and_categories() {
+        let d = parse(XML).unwrap();
+        assert_eq!(d.derivatives, [2]);
+        assert_eq!(d.info.variable("der(h)").unwrap().derivative, Some(1));
+        assert_eq!(d.info.variable("h").unwrap().derivative, None);
+        assert!(!d.can_get_and_set_fmu_state && !d.can_serialize_fmu_state);
+        assert!(d.log_categories.is_empty());
+        assert_eq!(
+            d.model_identifier(),
+            Err("CoSimulation modelIdentifier 'bb_cs' differs from ModelExchange 'bb_me'".into())
+        );
+        let xml = XML
+            .replace(
+                r#"<CoSimulation modelIdentifier="bb_cs""#,
+                r#"<CoSimulation modelIdentifier="bb_me" canSerializeFMUstate="true""#,
+            )
+            .replace(
+                "<UnitDefinitions>",
+                r#"<LogCategories><Category name="logA"/><Category name="logB"/></LogCategories><UnitDefinitions>"#,
+            )
+            .replace(
+                r#"<ModelExchange modelIdentifier="bb_me""#,
+                r#"<ModelExchange modelIdentifier="bb_me" canGetAndSetFMUstate="true""#,
+            );
+        let d = parse(&xml).unwrap();
+        assert!(d.can_get_and_set_fmu_state && d.can_serialize_fmu_state);
+        assert_eq!(d.log_categories, ["logA", "logB"]);
+        assert_eq!(d.model_identifier(), Ok("bb_me"));
+        let bad = XML.replace(r#"derivative="2""#, r#"derivative="0""#);
+        assert!(invalid(&bad).contains("derivative=\"0\" is not a variable index"));
     }
 
     #[test]
