@@ -110,58 +110,58 @@
       <Real unit="MU/s" derivative="13"/>
     </ScalarVariable>
     <ScalarVariable name="a_psi" valueReference="100" description="Moment of inertia about the elevation axis" causality="parameter" variability="fixed">
-      <Real unit="kg.m2" start="0.005435"/>
+      <Real unit="kg.m2" start="0.005435" min="0"/>
     </ScalarVariable>
     <ScalarVariable name="B_psi" valueReference="101" description="Viscous friction, elevation" causality="parameter" variability="fixed">
-      <Real unit="N.m.s/rad" start="0.016"/>
+      <Real unit="N.m.s/rad" start="0.016" min="0"/>
     </ScalarVariable>
     <ScalarVariable name="C_psi" valueReference="102" description="Coulomb friction (and stiction) torque, elevation" causality="parameter" variability="fixed">
-      <Real unit="N.m" start="0.002"/>
+      <Real unit="N.m" start="0.002" min="0"/>
     </ScalarVariable>
     <ScalarVariable name="tau_g" valueReference="103" description="Gravity torque amplitude (tau_g cos psi)" causality="parameter" variability="fixed">
-      <Real unit="N.m" start="0.071"/>
+      <Real unit="N.m" start="0.071" min="0"/>
     </ScalarVariable>
     <ScalarVariable name="a1" valueReference="104" description="Main propeller coefficient of omega1^2" causality="parameter" variability="fixed">
-      <Real unit="N.m/MU2" start="0.047"/>
+      <Real unit="N.m/MU2" start="0.047" min="0"/>
     </ScalarVariable>
     <ScalarVariable name="b1" valueReference="105" description="Main propeller coefficient of omega1" causality="parameter" variability="fixed">
-      <Real unit="N.m/MU" start="0.089"/>
+      <Real unit="N.m/MU" start="0.089" min="0"/>
     </ScalarVariable>
     <ScalarVariable name="a_phi" valueReference="106" description="Moment of inertia about the azimuth axis (constant)" causality="parameter" variability="fixed">
-      <Real unit="kg.m2" start="0.002"/>
+      <Real unit="kg.m2" start="0.002" min="0"/>
     </ScalarVariable>
     <ScalarVariable name="B_phi" valueReference="107" description="Viscous friction, azimuth" causality="parameter" variability="fixed">
-      <Real unit="N.m.s/rad" start="0.006"/>
+      <Real unit="N.m.s/rad" start="0.006" min="0"/>
     </ScalarVariable>
     <ScalarVariable name="C_phi" valueReference="108" description="Coulomb friction (and stiction) torque, azimuth" causality="parameter" variability="fixed">
-      <Real unit="N.m" start="0.001"/>
+      <Real unit="N.m" start="0.001" min="0"/>
     </ScalarVariable>
     <ScalarVariable name="a2" valueReference="109" description="Side propeller coefficient of omega2|omega2|" causality="parameter" variability="fixed">
-      <Real unit="N.m/MU2" start="0.268"/>
+      <Real unit="N.m/MU2" start="0.268" min="0"/>
     </ScalarVariable>
     <ScalarVariable name="b2" valueReference="110" description="Side propeller coefficient of omega2" causality="parameter" variability="fixed">
-      <Real unit="N.m/MU" start="0.0408"/>
+      <Real unit="N.m/MU" start="0.0408" min="0"/>
     </ScalarVariable>
     <ScalarVariable name="K_G" valueReference="111" description="Gyroscopic coefficient [N.m.s/(rad.MU)]" causality="parameter" variability="fixed">
-      <Real unit="N.m.s/rad" start="0.0368"/>
+      <Real unit="N.m.s/rad" start="0.0368" min="0"/>
     </ScalarVariable>
     <ScalarVariable name="K_c" valueReference="112" description="Centrifugal coefficient" causality="parameter" variability="fixed">
-      <Real unit="kg.m2" start="0.0032"/>
+      <Real unit="kg.m2" start="0.0032" min="0"/>
     </ScalarVariable>
     <ScalarVariable name="K" valueReference="113" description="Static gain of the main-motor reaction [N.m/MU]" causality="parameter" variability="fixed">
-      <Real unit="N.m/MU" start="0.0352"/>
+      <Real unit="N.m/MU" start="0.0352" min="0"/>
     </ScalarVariable>
     <ScalarVariable name="T_z" valueReference="114" description="Zero time constant of the reaction filter" causality="parameter" variability="fixed">
-      <Real unit="s" start="2.7"/>
+      <Real unit="s" start="2.7" min="0"/>
     </ScalarVariable>
     <ScalarVariable name="T_p" valueReference="115" description="Pole time constant of the reaction filter" causality="parameter" variability="fixed">
-      <Real unit="s" start="0.75"/>
+      <Real unit="s" start="0.75" min="0"/>
     </ScalarVariable>
     <ScalarVariable name="T1" valueReference="116" description="Main motor time constant (critically damped 2nd order)" causality="parameter" variability="fixed">
-      <Real unit="s" start="0.1"/>
+      <Real unit="s" start="0.1" min="0"/>
     </ScalarVariable>
     <ScalarVariable name="T2" valueReference="117" description="Side motor time constant (critically damped 2nd order)" causality="parameter" variability="fixed">
-      <Real unit="s" start="0.25"/>
+      <Real unit="s" start="0.25" min="0"/>
     </ScalarVariable>
     <ScalarVariable name="psi_min" valueReference="118" description="Lower elevation stop" causality="parameter" variability="fixed">
       <Real unit="rad" displayUnit="deg" start="-0.7853981633974483"/>
@@ -182,13 +182,13 @@
       <Real unit="rad" displayUnit="deg" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="K_psi" valueReference="124" description="Elevation encoder resolution (0.167 deg per count)" causality="parameter" variability="fixed">
-      <Real unit="rad" displayUnit="deg" start="0.0029146998508305304"/>
+      <Real unit="rad" displayUnit="deg" start="0.0029146998508305304" min="0"/>
     </ScalarVariable>
     <ScalarVariable name="K_phi" valueReference="125" description="Azimuth encoder resolution (0.176 deg per count)" causality="parameter" variability="fixed">
-      <Real unit="rad" displayUnit="deg" start="0.00307177948351002"/>
+      <Real unit="rad" displayUnit="deg" start="0.00307177948351002" min="0"/>
     </ScalarVariable>
     <ScalarVariable name="solver_step" valueReference="126" description="Fixed step of the internal Co-Simulation integrator (RK4 on the grid t0 + n h; events located exactly)" causality="parameter" variability="fixed">
-      <Real unit="s" start="0.001"/>
+      <Real unit="s" start="0.001" min="0"/>
     </ScalarVariable>
     <ScalarVariable name="quantize" valueReference="0" description="Round psi and phi to encoder counts (K_psi, K_phi), zero at psi_min" causality="parameter" variability="fixed">
       <Boolean start="false"/>

@@ -96,7 +96,7 @@ pub enum Value {
 }
 
 impl Value {
-    fn as_f64(self) -> f64 {
+    pub fn as_f64(self) -> f64 {
         match self {
             Value::Real(v) => v,
             Value::Integer(v) => v.into(),

@@ -51,6 +51,9 @@ pub enum Command {
     Hil(crate::hil::HilArgs),
     /// Time the closed-loop paper scenario: this master, a direct Rust loop, an FMPy script.
     Bench(crate::bench::BenchArgs),
+    /// Run the experiment many times with varied parameters (grid or Monte Carlo) on every
+    /// core, and score every run; `sweep merge` combines shards run elsewhere.
+    Sweep(crate::sweep::SweepArgs),
     /// (internal) Serve one FMU to the master of --isolate on standard input and output.
     #[command(hide = true)]
     IsolateWorker {
@@ -631,6 +634,7 @@ pub fn main_with(cli: &Cli) -> Result<i32> {
         Command::ExportSsp { exp, package } => export_ssp(exp, package),
         Command::Hil(a) => crate::hil::hil(a),
         Command::Bench(a) => crate::bench::bench(a),
+        Command::Sweep(a) => crate::sweep::sweep(a),
         Command::IsolateWorker {
             fmu,
             instance,

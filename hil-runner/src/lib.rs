@@ -77,3 +77,4 @@ pub mod report;
 pub mod run;
 pub mod scenario;
 pub mod ssp;
+pub mod sweep;

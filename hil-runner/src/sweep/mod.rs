@@ -1,0 +1,413 @@
+//! `hil-runner sweep SPEC.toml`: the experiment run many times with varied parameters, on every
+//! core, each run scored as metrics.json scores it; and `sweep merge` for shards run elsewhere
+//! (a Slurm job array, a Kubernetes Indexed Job).
+//!
+//! The plan is fixed by the spec alone: draw d (grid point g, sample s: d = g·samples + s)
+//! gives the same values to every mode (a paired comparison), and run index
+//! i = d·modes + m. A shard `k/N` runs the indices with i mod N = k; its `runs.csv` rows are
+//! those a single process writes for them, so merging shards sorts rows back by index and
+//! gives the same bytes.
+
+pub mod sample;
+pub mod spec;
+pub mod table;
+
+use crate::cli::{ExperimentArgs, PathOrigin};
+use crate::config::{Config, InterfaceKind, ModeEntry};
+use crate::fmi::{CoSimUnit, Fmu, Interface, UnitOptions, VarInfo};
+use crate::run::{self, RunOptions, UnitLoader};
+use anyhow::{Context, Result, anyhow, bail};
+use cosim::system::StartValue;
+use sample::Param;
+use spec::Spec;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, mpsc};
+use table::{Row, Status};
+
+/// `sweep`.
+#[derive(Debug, Clone, clap::Args)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct SweepArgs {
+    #[command(subcommand)]
+    pub merge: Option<SweepCommand>,
+    /// The sweep spec (TOML): parameters to vary, modes, samples, seed, base experiment.
+    #[arg(value_name = "SPEC")]
+    pub spec: Option<PathBuf>,
+    /// Worker threads [default: every core].
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Run only the slice `K/N` of the plan (runs whose index is K modulo N).
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Keep every run's results.csv and metrics.json in OUT/traces/run-INDEX.
+    #[arg(long)]
+    pub keep_traces: bool,
+    /// The base experiment, as for `simulate` (a spec's `config`/`ssp` fills --config/--ssp).
+    #[command(flatten)]
+    pub exp: ExperimentArgs,
+}
+
+#[derive(Debug, Clone, clap::Subcommand)]
+pub enum SweepCommand {
+    /// Combine the output directories of shards into the files one process writes.
+    Merge {
+        /// The shards' output directories.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where to write runs.csv, summary.json and sweep.json.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+/// One planned run.
+#[derive(Debug, Clone)]
+pub struct Planned {
+    pub index: u64,
+    pub draw: u64,
+    pub mode: ModeEntry,
+    pub values: Vec<f64>,
+}
+
+/// `K/N` → (K, N).
+pub fn parse_shard(s: &str) -> Result<(u64, u64), String> {
+    let bad = || format!("--shard {s}: expected K/N with 0 <= K < N, e.g. 0/4");
+    let (k, n) = s.split_once('/').ok_or_else(bad)?;
+    let (k, n): (u64, u64) = (
+        k.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if n == 0 || k >= n {
+        return Err(bad());
+    }
+    Ok((k, n))
+}
+
+/// The plan of a spec over `modes` with `params` (spec order), whole or one shard.
+pub fn plan(
+    spec: &Spec,
+    params: &[Param],
+    modes: &[ModeEntry],
+    shard: Option<(u64, u64)>,
+) -> Vec<Planned> {
+    let mut out = Vec::new();
+    let m = modes.len() as u64;
+    for (g, grid) in spec.grid_points().iter().enumerate() {
+        for s in 0..spec.samples as u64 {
+            let draw = g as u64 * spec.samples as u64 + s;
+            let mut values = None;
+            for (k, mode) in modes.iter().enumerate() {
+                let index = draw * m + k as u64;
+                if shard.is_some_and(|(i, n)| index % n != i) {
+                    continue;
+                }
+                let values = values
+                    .get_or_insert_with(|| sample::draw(params, grid, spec.seed, draw))
+                    .clone();
+                out.push(Planned {
+                    index,
+                    draw,
+                    mode: mode.clone(),
+                    values,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// Loads each FMU of an experiment once; every worker instantiates from these.
+struct SharedFmus {
+    fmus: BTreeMap<PathBuf, Arc<Fmu>>,
+    tolerance: Option<f64>,
+}
+
+impl UnitLoader for &SharedFmus {
+    fn load(
+        &mut self,
+        instance: &str,
+        entry: &crate::config::FmuEntry,
+    ) -> Result<Box<dyn CoSimUnit>> {
+        let fmu = self
+            .fmus
+            .get(&entry.path)
+            .ok_or_else(|| anyhow!("instance '{instance}': {} not loaded", entry.path.display()))?;
+        let interface = match entry.interface {
+            InterfaceKind::Cs => Interface::CoSimulation,
+            InterfaceKind::Me => Interface::ModelExchange,
+        };
+        let opts = UnitOptions {
+            tolerance: self.tolerance,
+            ..UnitOptions::default()
+        };
+        fmu.instantiate(instance, interface, &opts)
+            .map_err(|e| anyhow!("instance '{instance}': {e}"))
+    }
+}
+
+/// The variable `instance.variable` of the loaded FMUs.
+fn variable<'a>(cfg: &Config, fmus: &'a SharedFmus, full: &str) -> Option<&'a VarInfo> {
+    let (inst, var) = full.split_once('.')?;
+    let entry = cfg.fmus.get(inst)?;
+    fmus.fmus.get(&entry.path)?.info().variable(var)
+}
+
+/// The varied parameters with their base values and ranges; every problem names the item.
+fn params(
+    spec: &Spec,
+    cfg: &Config,
+    fmus: &SharedFmus,
+    sets: &[(String, StartValue)],
+) -> Result<Vec<Param>> {
+    let lookup = |n: &str| variable(cfg, fmus, n).cloned();
+    let starts = run::start_values(cfg, sets, &lookup)?;
+    let mut out = Vec::new();
+    for v in &spec.varied {
+        let var = variable(cfg, fmus, &v.name).ok_or_else(|| {
+            anyhow!(
+                "sweep spec {}: '{}' is no variable of the experiment",
+                spec.path.display(),
+                v.name
+            )
+        })?;
+        if var.ty != crate::fmi::VarType::Real || var.causality != crate::fmi::Causality::Parameter
+        {
+            bail!(
+                "sweep spec {}: '{}' is a {:?} {:?}; only Real parameters are varied",
+                spec.path.display(),
+                v.name,
+                var.ty,
+                var.causality
+            );
+        }
+        let given = starts
+            .iter()
+            .rev()
+            .find(|(n, _)| *n == v.name)
+            .map(|(_, s)| s.clone());
+        let base = match given {
+            Some(s) => cosim::system::convert(var, &v.name, &s)
+                .map_err(|e| anyhow!("sweep spec {}: {e}", spec.path.display()))?
+                .as_f64(),
+            None => var
+                .start
+                .as_deref()
+                .and_then(|s| s.trim().parse::<f64>().ok())
+                .ok_or_else(|| anyhow!("'{}' has no numeric start value to vary", v.name))?,
+        };
+        let p = Param {
+            varied: v.clone(),
+            base,
+            min: var.min,
+            max: var.max,
+        };
+        p.check()
+            .map_err(|e| anyhow!("sweep spec {}: {e}", spec.path.display()))?;
+        out.push(p);
+    }
+    Ok(out)
+}
+
+/// The modes the spec asks for, from the experiment's `[[modes]]` (one unlabelled mode when
+/// the experiment declares none).
+fn modes(spec: &Spec, cfg: &Config) -> Result<Vec<ModeEntry>> {
+    match &spec.modes {
+        None if cfg.modes.is_empty() => Ok(vec![ModeEntry {
+            label: cfg.mode.clone().unwrap_or_else(|| "custom".into()),
+            value: i64::MIN,
+        }]),
+        None => Ok(cfg.modes.clone()),
+        Some(names) => names
+            .iter()
+            .map(|n| {
+                cfg.modes
+                    .iter()
+                    .find(|m| &m.label == n)
+                    .cloned()
+                    .ok_or_else(|| {
+                        let known: Vec<&str> = cfg.modes.iter().map(|m| m.label.as_str()).collect();
+                        anyhow!(
+                            "sweep spec {}: mode '{n}' is not one of the experiment's ({})",
+                            spec.path.display(),
+                            if known.is_empty() {
+                                "it declares none".to_string()
+                            } else {
+                                known.join(", ")
+                            }
+                        )
+                    })
+            })
+            .collect(),
+    }
+}
+
+/// One run: the base experiment in `mode` with the drawn values set.
+fn run_one(
+    base: &Config,
+    opts: &RunOptions,
+    loader: &SharedFmus,
+    params: &[Param],
+    p: &Planned,
+    traces: Option<&Path>,
+) -> Row {
+    let mut cfg = base.clone();
+    if p.mode.value != i64::MIN
+        && let Err(e) = cfg.select_mode(&p.mode)
+    {
+        return Row::failed(p, e);
+    }
+    let mut o = opts.clone();
+    o.out_dir = traces.map(|d| d.join(format!("run-{}", p.index)));
+    for (param, v) in params.iter().zip(&p.values) {
+        o.sets
+            .push((param.varied.name.clone(), StartValue::Real(*v)));
+    }
+    let mut l = loader;
+    match run::run(&cfg, &mut l, &o) {
+        Ok(out) => Row::from_metrics(p, &out.metrics, &base.axes, &base.motors),
+        Err(e) => Row::failed(p, format!("{e:#}")),
+    }
+}
+
+/// `sweep SPEC`; returns the exit status (130 when interrupted, with every finished run
+/// written).
+pub fn sweep(args: &SweepArgs) -> Result<i32> {
+    if let Some(SweepCommand::Merge { dirs, out }) = &args.merge {
+        table::merge(dirs, out)?;
+        return Ok(0);
+    }
+    let spec_path = args
+        .spec
+        .as_ref()
+        .ok_or_else(|| anyhow!("sweep needs a spec file (or `sweep merge DIR... --out DIR`)"))?;
+    let spec = Spec::load(spec_path).map_err(anyhow::Error::msg)?;
+    let shard = args
+        .shard
+        .as_deref()
+        .map(parse_shard)
+        .transpose()
+        .map_err(anyhow::Error::msg)?;
+    let mut exp = args.exp.clone();
+    if exp.config.is_none() && exp.ssp.is_none() {
+        exp.config.clone_from(&spec.config);
+        exp.ssp.clone_from(&spec.ssp);
+    }
+    if exp.stop.is_none() {
+        exp.stop = spec.stop_time;
+    }
+    let (cfg, mut opts) = crate::cli::experiment(&exp)?;
+    opts.plots = false;
+    opts.progress = false;
+    opts.out_dir = None;
+    opts.stop_on_signal = false;
+    opts.keep_trace = false;
+    // Each FMU once: the workers instantiate from these.
+    let origin = match &exp.config {
+        Some(p) => PathOrigin::Config(p.clone()),
+        None => PathOrigin::BuiltIn,
+    };
+    let mut fmus = SharedFmus {
+        fmus: BTreeMap::new(),
+        tolerance: cfg.tolerance,
+    };
+    for (instance, entry) in &cfg.fmus {
+        if !fmus.fmus.contains_key(&entry.path) {
+            let fmu = crate::cli::load_fmu(instance, &entry.path, &origin)?;
+            fmus.fmus.insert(entry.path.clone(), Arc::new(fmu));
+        }
+    }
+    let params = params(&spec, &cfg, &fmus, &opts.sets)?;
+    let modes = modes(&spec, &cfg)?;
+    let total = spec.grid_points().len() * spec.samples * modes.len();
+    if total > spec::MAX_RUNS {
+        bail!(
+            "sweep spec {}: {total} runs, more than the limit of {}",
+            spec.path.display(),
+            spec::MAX_RUNS
+        );
+    }
+    let planned = plan(&spec, &params, &modes, shard);
+    std::fs::create_dir_all(&exp.out)
+        .with_context(|| format!("creating output directory {}", exp.out.display()))?;
+    let columns = table::Columns::new(&params, &cfg.axes, &cfg.motors);
+    let mut sink = table::Sink::create(&exp.out, &columns, spec.seed)?;
+    let traces = args.keep_traces.then(|| exp.out.join("traces"));
+    let jobs = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1)
+        .min(planned.len().max(1));
+    crate::hil::signals::install().context("installing the SIGINT/SIGTERM handler")?;
+    let bar = progress(planned.len() as u64);
+    let next = AtomicUsize::new(0);
+    let (tx, rx) = mpsc::channel::<Row>();
+    let mut rows = Vec::with_capacity(planned.len());
+    std::thread::scope(|scope| -> Result<()> {
+        for _ in 0..jobs {
+            let tx = tx.clone();
+            let (cfg, opts, fmus, params, planned, next) =
+                (&cfg, &opts, &fmus, &params, &planned, &next);
+            let traces = traces.as_deref();
+            scope.spawn(move || {
+                while crate::hil::signals::pending().is_none() {
+                    let k = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(p) = planned.get(k) else { break };
+                    if tx
+                        .send(run_one(cfg, opts, fmus, params, p, traces))
+                        .is_err()
+                    {
+                        break;
+                    }
+                }
+            });
+        }
+        drop(tx);
+        for row in rx {
+            sink.append(&row)?;
+            bar.inc(1);
+            rows.push(row);
+        }
+        Ok(())
+    })?;
+    bar.finish_and_clear();
+    let interrupted = crate::hil::signals::pending().is_some() && rows.len() < planned.len();
+    rows.sort_by_key(|r| r.index);
+    let meta = table::SweepMeta {
+        spec: spec.path.display().to_string(),
+        seed: spec.seed,
+        samples: spec.samples,
+        modes: modes.iter().map(|m| m.label.clone()).collect(),
+        varied: params.iter().map(|p| p.varied.name.clone()).collect(),
+        planned_runs: total as u64,
+        shard: shard.map(|(k, n)| format!("{k}/{n}")),
+        runs: rows.len() as u64,
+        interrupted,
+    };
+    table::finish(&exp.out, &columns, &rows, &meta)?;
+    let failed = rows.iter().filter(|r| r.status == Status::Failed).count();
+    eprintln!(
+        "sweep: {} run(s){}, {failed} failed; wrote {}",
+        rows.len(),
+        if interrupted { " (interrupted)" } else { "" },
+        exp.out.display()
+    );
+    Ok(if interrupted { 130 } else { 0 })
+}
+
+fn progress(n: u64) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    let target = if std::io::stderr().is_terminal() {
+        indicatif::ProgressDrawTarget::stderr()
+    } else {
+        indicatif::ProgressDrawTarget::hidden()
+    };
+    let bar = indicatif::ProgressBar::with_draw_target(Some(n), target);
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed}, ETA {eta}")
+    {
+        bar.set_style(style);
+    }
+    bar
+}

@@ -1,0 +1,215 @@
+//! `hil-runner sweep` end to end on the packed FMUs: reproducible draws, shards that merge to
+//! the bytes one process writes, rows that are what `simulate` scores for the same settings,
+//! failures recorded without stopping the sweep, bad specs refused before any run.
+
+mod common;
+
+use common::{hil, json, require_fmus, text};
+use std::path::Path;
+
+fn write(dir: &Path, name: &str, body: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, body).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+fn csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut r = csv::Reader::from_path(path).unwrap();
+    let h = r.headers().unwrap().iter().map(String::from).collect();
+    let rows = r
+        .records()
+        .map(|x| x.unwrap().iter().map(String::from).collect())
+        .collect();
+    (h, rows)
+}
+
+const SPEC: &str = r#"
+modes = ["dob", "pd"]
+samples = 3
+seed = 11
+stop_time = 3.0
+[[vary]]
+names = ["plant.a_psi", "plant.C_phi"]
+dist = "uniform"
+spread = 0.3
+"#;
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn shards_merge_to_the_bytes_of_one_process_and_rows_are_what_simulate_scores() {
+    require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write(dir.path(), "spec.toml", SPEC);
+    let d = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    let o = hil(&["sweep", &spec, "--jobs", "2", "--out", &d("one")]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    for k in 0..3 {
+        let shard = format!("{k}/3");
+        let o = hil(&[
+            "sweep",
+            &spec,
+            "--jobs",
+            "1",
+            "--shard",
+            &shard,
+            "--out",
+            &d(&format!("s{k}")),
+        ]);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+    }
+    let o = hil(&[
+        "sweep",
+        "merge",
+        &d("s0"),
+        &d("s1"),
+        &d("s2"),
+        "--out",
+        &d("merged"),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    for f in ["runs.csv", "summary.json"] {
+        assert_eq!(
+            std::fs::read(dir.path().join("one").join(f)).unwrap(),
+            std::fs::read(dir.path().join("merged").join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+    // A shard alone is not the sweep: merging two of three is refused, naming a missing run.
+    let o = hil(&["sweep", "merge", &d("s0"), &d("s1"), "--out", &d("partial")]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o.stderr).contains("lack planned runs"),
+        "{}",
+        text(&o.stderr)
+    );
+
+    let (h, rows) = csv(&dir.path().join("one/runs.csv"));
+    assert_eq!(rows.len(), 6);
+    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+    // Runs 2d and 2d+1 are draw d in dob and pd, with the same values (a paired comparison);
+    // each value within ±30 % of its Table II value.
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r[col("index")], i.to_string());
+        assert_eq!(r[col("draw")], (i / 2).to_string());
+        assert_eq!(r[col("mode")], ["dob", "pd"][i % 2]);
+        assert_eq!(r[col("status")], "ok", "{r:?}");
+        for (name, table_ii) in [("plant.a_psi", 0.005435), ("plant.C_phi", 0.001)] {
+            let v: f64 = r[col(name)].parse().unwrap();
+            assert!((v / table_ii - 1.0).abs() <= 0.3, "{name} = {v}");
+            assert_eq!(r[col(name)], rows[i - i % 2][col(name)]);
+        }
+    }
+    assert_ne!(rows[0][col("plant.a_psi")], rows[2][col("plant.a_psi")]);
+    // Run 3 (pd, draw 1) is what `simulate` scores with the same settings.
+    let r = &rows[3];
+    let sim = d("sim");
+    let o = hil(&[
+        "simulate",
+        "--stop",
+        "3",
+        "--set",
+        "controller.mode=pd",
+        "--set",
+        &format!("plant.a_psi={}", r[col("plant.a_psi")]),
+        "--set",
+        &format!("plant.C_phi={}", r[col("plant.C_phi")]),
+        "--no-plot",
+        "--out",
+        &sim,
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let m = json(&Path::new(&sim).join("metrics.json"));
+    for (column, value) in [
+        ("psi.iae", &m["axes"]["psi"]["iae"]),
+        (
+            "phi.steady_state_error_pct",
+            &m["axes"]["phi"]["steady_state_error_pct"],
+        ),
+        ("u2.strain", &m["motors"]["u2"]["strain"]),
+    ] {
+        let got: f64 = r[col(column)].parse().unwrap();
+        assert_eq!(got, value.as_f64().unwrap(), "{column}");
+    }
+    // The summary's statistics are those of the rows.
+    let s = json(&dir.path().join("one/summary.json"));
+    let pd: Vec<f64> = rows
+        .iter()
+        .filter(|r| r[col("mode")] == "pd")
+        .map(|r| r[col("psi.iae")].parse().unwrap())
+        .collect();
+    let mean = pd.iter().sum::<f64>() / 3.0;
+    assert!((s["pd"]["metrics"]["psi.iae"]["mean"].as_f64().unwrap() - mean).abs() < 1e-12);
+    assert_eq!(s["pd"]["runs"], 3);
+    let max = pd.iter().cloned().fold(f64::MIN, f64::max);
+    assert_eq!(s["pd"]["metrics"]["psi.iae"]["max"].as_f64().unwrap(), max);
+    // pd never lifts the body off the stop in 3 s: none meets the 1.5 % criterion.
+    assert_eq!(s["pd"]["meets_criterion_fraction"], 0.0);
+}
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn a_failing_run_is_recorded_and_the_sweep_goes_on() {
+    require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    // solver_step 0.5 s is refused by the plant when initialization ends.
+    let spec = write(
+        dir.path(),
+        "spec.toml",
+        "modes = [\"dob\"]\nstop_time = 1.0\n[[vary]]\nname = \"plant.solver_step\"\ndist = \"grid\"\nvalues = [0.001, 0.5, 0.0005]\n",
+    );
+    let out = dir.path().join("out");
+    let o = hil(&["sweep", &spec, "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let (h, rows) = csv(&out.join("runs.csv"));
+    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+    let status: Vec<&str> = rows.iter().map(|r| r[col("status")].as_str()).collect();
+    assert_eq!(status, ["ok", "failed", "ok"]);
+    assert!(
+        rows[1][col("message")].contains("solver_step"),
+        "{:?}",
+        rows[1]
+    );
+    assert_eq!(rows[1][col("psi.iae")], "", "a failed run has no figures");
+    let s = json(&out.join("summary.json"));
+    assert_eq!(s["dob"]["failed"], 1);
+    assert_eq!(s["dob"]["metrics"]["psi.iae"]["n"], 2);
+}
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn a_bad_spec_is_refused_before_any_run_naming_the_item() {
+    require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    for (body, want) in [
+        (
+            "[[vary]]\nname = \"plant.mass\"\ndist = \"uniform\"\nspread = 0.1\n",
+            "'plant.mass' is no variable of the experiment",
+        ),
+        (
+            "[[vary]]\nname = \"plant.a_phi\"\ndist = \"uniform\"\nspread = 1.2\n",
+            "'plant.a_phi': uniform spread 1.2 around 0.002 spans",
+        ),
+        (
+            "[[vary]]\nname = \"plant.psi\"\ndist = \"uniform\"\nspread = 0.1\n",
+            "'plant.psi' is a Real Output; only Real parameters are varied",
+        ),
+        (
+            "modes = [\"lqr\"]\n",
+            "mode 'lqr' is not one of the experiment's (dob, pd, pid)",
+        ),
+    ] {
+        let spec = write(dir.path(), "bad.toml", body);
+        let out = dir.path().join("out");
+        let o = hil(&["sweep", &spec, "--out", out.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(1), "{body}");
+        assert!(
+            text(&o.stderr).contains(want),
+            "{body}: {}",
+            text(&o.stderr)
+        );
+        assert!(
+            !out.exists(),
+            "{body}: nothing is written before validation passes"
+        );
+    }
+}
