@@ -213,3 +213,39 @@ fn a_bad_spec_is_refused_before_any_run_naming_the_item() {
         );
     }
 }
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn the_shipped_table_ii_spec_runs_a_slice() {
+    require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    // 3000 planned runs (draw d, mode m: index 3d + m); shard 5/1000 is runs 5, 1005 and
+    // 2005: draw 1 in pid, draw 335 in dob, draw 668 in pd.
+    let o = hil(&[
+        "sweep",
+        "examples/sweep-table2.toml",
+        "--shard",
+        "5/1000",
+        "--stop",
+        "5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let (h, rows) = csv(&out.join("runs.csv"));
+    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+    let idx: Vec<&str> = rows.iter().map(|r| r[col("index")].as_str()).collect();
+    assert_eq!(idx, ["5", "1005", "2005"]);
+    let modes: Vec<&str> = rows.iter().map(|r| r[col("mode")].as_str()).collect();
+    assert_eq!(modes, ["pid", "dob", "pd"]);
+    let draws: Vec<&str> = rows.iter().map(|r| r[col("draw")].as_str()).collect();
+    assert_eq!(draws, ["1", "335", "668"]);
+    assert!(rows.iter().all(|r| r[col("status")] == "ok"), "{rows:?}");
+    assert_eq!(h.iter().filter(|c| c.starts_with("plant.")).count(), 18);
+    let meta = json(&out.join("sweep.json"));
+    assert_eq!(
+        (meta["planned_runs"].as_u64(), meta["shard"].as_str()),
+        (Some(3000), Some("5/1000"))
+    );
+}
