@@ -121,6 +121,7 @@ pub fn run_figures(
         let panel = Panel {
             title: format!("{} and reference", axis.output),
             y_label: format!("{} [{unit}]", axis.name),
+            x_label: None,
             series,
         };
         files.extend(write_figure(
@@ -137,6 +138,7 @@ pub fn run_figures(
             Some(Panel {
                 title: format!("control input {}", m.name),
                 y_label: format!("{} [MU]", m.name),
+                x_label: None,
                 series: vec![Series {
                     label: m.signal.clone(),
                     t,
@@ -160,6 +162,7 @@ pub fn run_figures(
             Some(Panel {
                 title: format!("tracking error e = {} - {}", a.output, a.reference),
                 y_label: format!("e_{} [{unit}]", a.name),
+                x_label: None,
                 series: vec![Series {
                     label: format!("e_{}", a.name),
                     t,
@@ -196,6 +199,7 @@ pub fn run_figures(
             Some(Panel {
                 title: format!("disturbance estimate, {}", a.name),
                 y_label: "torque [N m]".into(),
+                x_label: None,
                 series,
             })
         })
@@ -245,6 +249,7 @@ pub fn recorded_figure(dir: &Path, title: &str, trace: &Trace) -> Result<Vec<Pat
                     what
                 },
                 y_label: "value".into(),
+                x_label: None,
                 series: cols
                     .iter()
                     .take(MAX_SERIES)
@@ -305,6 +310,7 @@ pub fn compare_figures(
         let panel = Panel {
             title: format!("{} by controller", axis.output),
             y_label: format!("{} [{unit}]", axis.name),
+            x_label: None,
             series,
         };
         files.extend(write_figure(
@@ -319,6 +325,7 @@ pub fn compare_figures(
         .map(|m| Panel {
             title: format!("control input {}", m.name),
             y_label: format!("{} [MU]", m.name),
+            x_label: None,
             series: runs
                 .iter()
                 .filter_map(|(name, tr)| {
@@ -346,6 +353,7 @@ pub fn compare_figures(
             Panel {
                 title: format!("tracking error, {}", a.name),
                 y_label: format!("e_{} [{unit}]", a.name),
+                x_label: None,
                 series: runs
                     .iter()
                     .filter_map(|(name, tr)| {

@@ -42,6 +42,8 @@ pub struct Series<'a> {
 pub struct Panel<'a> {
     pub title: String,
     pub y_label: String,
+    /// The x axis's label; `None`: time \[s\].
+    pub x_label: Option<String>,
     pub series: Vec<Series<'a>>,
 }
 
@@ -151,7 +153,8 @@ where
             .map_err(|e| e.to_string())?;
         let mut mesh = chart.configure_mesh();
         if text {
-            mesh.x_desc("time [s]").y_desc(panel.y_label.as_str());
+            mesh.x_desc(panel.x_label.as_deref().unwrap_or("time [s]"))
+                .y_desc(panel.y_label.as_str());
         } else {
             mesh.x_labels(0).y_labels(0);
         }
@@ -266,6 +269,7 @@ mod tests {
             Panel {
                 title: "Elevation".into(),
                 y_label: "psi [deg]".into(),
+                x_label: None,
                 series: vec![
                     Series {
                         label: "psi".into(),
@@ -282,6 +286,7 @@ mod tests {
             Panel {
                 title: "Input".into(),
                 y_label: "u1 [MU]".into(),
+                x_label: None,
                 series: vec![Series {
                     label: "u1".into(),
                     t: &t,
@@ -315,6 +320,7 @@ mod tests {
         let panels = vec![Panel {
             title: "x".into(),
             y_label: "y".into(),
+            x_label: None,
             series: vec![Series {
                 label: "a".into(),
                 t: &t,

@@ -8,6 +8,7 @@
 //! those a single process writes for them, so merging shards sorts rows back by index and
 //! gives the same bytes.
 
+pub mod figures;
 pub mod sample;
 pub mod spec;
 pub mod table;
@@ -386,6 +387,9 @@ pub fn sweep(args: &SweepArgs) -> Result<i32> {
         interrupted,
     };
     table::finish(&exp.out, &columns, &rows, &meta)?;
+    if !exp.no_plot {
+        figures::write(&exp.out, &columns, &rows)?;
+    }
     let failed = rows.iter().filter(|r| r.status == Status::Failed).count();
     eprintln!(
         "sweep: {} run(s){}, {failed} failed; wrote {}",
