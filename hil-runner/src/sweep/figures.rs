@@ -6,9 +6,12 @@ use crate::plot::{Panel, PlotError, Series, write_figure};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+/// Per mode: sorted values and their CDF.
+type Cdfs = BTreeMap<String, (Vec<f64>, Vec<f64>)>;
+
 /// Sorted values and their empirical CDF (k/n) of metric `k`, per mode, from the runs that
 /// gave it.
-fn cdfs(rows: &[Row], k: usize) -> BTreeMap<String, (Vec<f64>, Vec<f64>)> {
+fn cdfs(rows: &[Row], k: usize) -> Cdfs {
     let mut by_mode: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     for r in rows {
         if let Some(v) = r.metrics.get(k).copied().flatten() {
@@ -29,13 +32,13 @@ fn cdfs(rows: &[Row], k: usize) -> BTreeMap<String, (Vec<f64>, Vec<f64>)> {
 /// Writes `sweep_steady_state` (one panel per axis) and `sweep_figures` (every other figure),
 /// PNG and SVG; returns the files.
 pub fn write(dir: &Path, columns: &Columns, rows: &[Row]) -> Result<Vec<PathBuf>, PlotError> {
-    let data: Vec<(String, BTreeMap<String, (Vec<f64>, Vec<f64>)>)> = columns
+    let data: Vec<(String, Cdfs)> = columns
         .metrics
         .iter()
         .enumerate()
         .map(|(k, name)| (name.clone(), cdfs(rows, k)))
         .collect();
-    fn panel<'a>(name: &str, d: &'a BTreeMap<String, (Vec<f64>, Vec<f64>)>) -> Panel<'a> {
+    fn panel<'a>(name: &str, d: &'a Cdfs) -> Panel<'a> {
         Panel {
             title: format!("{name}: fraction of runs at or below"),
             y_label: "fraction of runs".into(),

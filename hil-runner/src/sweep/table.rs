@@ -523,11 +523,11 @@ mod tests {
 
     #[test]
     fn percentiles_and_moments_match_numpy() {
-        // numpy.percentile([3, 1, 4, 1, 5], [5, 50, 95]) = [1, 3, 4.8]; std(ddof=1) = 1.8166
+        // numpy.percentile([3, 1, 4, 1, 5], [5, 50, 95]) = [1, 3, 4.8]; std(ddof=1) = √3.2
         let s = Stats::of(&[3.0, 1.0, 4.0, 1.0, 5.0]).unwrap();
         assert_eq!((s.p5, s.p50, s.p95, s.max, s.n), (1.0, 3.0, 4.8, 5.0, 5));
         assert!((s.mean - 2.8).abs() < 1e-15);
-        assert!((s.std - 1.816590212458495).abs() < 1e-12);
+        assert!((s.std - 1.7888543819998317).abs() < 1e-12);
         assert_eq!(Stats::of(&[]), None);
     }
 }
