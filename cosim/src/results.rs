@@ -263,6 +263,8 @@ pub struct ResultSink {
     /// See every row as it is recorded (`time` first): figures computed as the rows come, a
     /// stream, a check.
     observers: Vec<RowObserver>,
+    /// Rows go to `trace` (or its envelope); see [`ResultSink::keep_no_rows`].
+    keep_rows: bool,
 }
 
 /// Which rows the CSV file takes: the first at or after each t0 + k·dt.
@@ -302,6 +304,7 @@ impl ResultSink {
             unwritten: None,
             texts: Vec::new(),
             observers: Vec::new(),
+            keep_rows: true,
         }
     }
 
@@ -378,6 +381,13 @@ impl ResultSink {
         ));
     }
 
+    /// Keeps no row in memory (the observers, the CSV file and the row count still see every
+    /// one): for runs scored by an observer alone, such as the runs of a sweep.
+    pub fn keep_no_rows(&mut self) {
+        self.envelope = None;
+        self.keep_rows = false;
+    }
+
     /// Rows recorded.
     pub fn rows(&self) -> u64 {
         self.rows
@@ -398,7 +408,8 @@ impl ResultSink {
         self.rows += 1;
         match &mut self.envelope {
             Some(env) => env.add(row, &mut self.trace)?,
-            None => self.trace.push(row)?,
+            None if self.keep_rows => self.trace.push(row)?,
+            None => {}
         }
         for f in &mut self.observers {
             f(row);
@@ -469,11 +480,14 @@ struct Envelope {
     slice: Option<i64>,
     /// The tracked quantities: each column (time excluded), then each difference.
     differences: Vec<(usize, usize)>,
-    /// Per tracked quantity: the row of its least and of its greatest value so far in the
-    /// slice.
-    least: Vec<Vec<f64>>,
-    greatest: Vec<Vec<f64>>,
-    /// The newest row, kept for the end of the run.
+    /// The rows of the current slice, one after the other (a slice holds a bounded number).
+    rows: Vec<f64>,
+    row_len: usize,
+    /// Per tracked quantity: its least and greatest value in the slice, and the row (in
+    /// `rows`) where it first took it.
+    least: Vec<Option<(f64, usize)>>,
+    greatest: Vec<Option<(f64, usize)>>,
+    /// The newest row of the slices emitted, kept for the end of the run.
     last: Vec<f64>,
     first_done: bool,
 }
@@ -493,8 +507,10 @@ impl Envelope {
             width: span / buckets.max(1) as f64,
             slice: None,
             differences,
-            least: vec![Vec::new(); tracked],
-            greatest: vec![Vec::new(); tracked],
+            rows: Vec::new(),
+            row_len: width,
+            least: vec![None; tracked],
+            greatest: vec![None; tracked],
             last: Vec::new(),
             first_done: false,
         }
@@ -510,48 +526,55 @@ impl Envelope {
             self.emit(trace)?;
             self.slice = Some(slice);
         }
+        // Only the slice's rows are copied (once each); the extremes are kept as positions.
+        self.row_len = row.len();
+        let k = self.rows.len() / self.row_len.max(1);
+        self.rows.extend_from_slice(row);
         let columns = row.len() - 1;
-        let value = |q: usize, r: &[f64]| match q.checked_sub(columns) {
-            None => r[q + 1],
-            Some(d) => {
-                let (y, rf) = self.differences[d];
-                r[y] - r[rf]
-            }
-        };
         for q in 0..self.least.len() {
-            let v = value(q, row);
-            if self.least[q].is_empty() || v < value(q, &self.least[q]) {
-                self.least[q].clear();
-                self.least[q].extend_from_slice(row);
+            let v = match q.checked_sub(columns) {
+                None => row[q + 1],
+                Some(d) => {
+                    let (y, rf) = self.differences[d];
+                    row[y] - row[rf]
+                }
+            };
+            if self.least[q].is_none_or(|(m, _)| v < m) {
+                self.least[q] = Some((v, k));
             }
-            if self.greatest[q].is_empty() || v > value(q, &self.greatest[q]) {
-                self.greatest[q].clear();
-                self.greatest[q].extend_from_slice(row);
+            if self.greatest[q].is_none_or(|(m, _)| v > m) {
+                self.greatest[q] = Some((v, k));
             }
         }
-        self.last.clear();
-        self.last.extend_from_slice(row);
         Ok(())
     }
 
     /// Moves the slice's extreme rows into the trace, in time order, each once.
     fn emit(&mut self, trace: &mut Trace) -> io::Result<()> {
-        let mut rows: Vec<&Vec<f64>> = self
+        let n = self.row_len.max(1);
+        if self.rows.len() >= n {
+            self.last.clear();
+            self.last
+                .extend_from_slice(&self.rows[self.rows.len() - n..]);
+        }
+        let mut picked: Vec<usize> = self
             .least
             .iter()
             .chain(&self.greatest)
-            .filter(|r| !r.is_empty())
+            .filter_map(|e| e.map(|(_, k)| k))
             .collect();
-        rows.sort_by(|a, b| a[0].total_cmp(&b[0]));
-        rows.dedup_by(|a, b| a[0] == b[0]);
+        picked.sort_unstable();
+        picked.dedup();
         let last_t = trace.time().last().copied();
-        for r in rows {
+        for k in picked {
+            let r = &self.rows[k * n..(k + 1) * n];
             if Some(r[0]) != last_t {
                 trace.push(r)?;
             }
         }
-        self.least.iter_mut().for_each(Vec::clear);
-        self.greatest.iter_mut().for_each(Vec::clear);
+        self.rows.clear();
+        self.least.iter_mut().for_each(|e| *e = None);
+        self.greatest.iter_mut().for_each(|e| *e = None);
         Ok(())
     }
 

@@ -52,7 +52,7 @@ pub enum Command {
     /// Time the closed-loop paper scenario: this master, a direct Rust loop, an FMPy script.
     Bench(crate::bench::BenchArgs),
     /// Run the experiment many times with varied parameters (grid or Monte Carlo) on every
-    /// core, and score every run; `sweep merge` combines shards run elsewhere.
+    /// core, and score every run; "sweep merge" combines shards run elsewhere.
     Sweep(crate::sweep::SweepArgs),
     /// (internal) Serve one FMU to the master of --isolate on standard input and output.
     #[command(hide = true)]
@@ -306,6 +306,7 @@ pub fn experiment(args: &ExperimentArgs) -> Result<(Config, RunOptions)> {
         flush_each_row: false,
         stop_on_signal: true,
         keep_trace: false,
+        no_trace: false,
         call_timeout,
         record: args.record.clone(),
         output_interval: args.output_interval,

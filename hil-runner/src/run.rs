@@ -48,6 +48,9 @@ pub struct RunOptions {
     /// Keep every row in [`RunOutcome::trace`]; else only the extreme rows of 2000 time slices
     /// the figures need, so memory does not grow with the run.
     pub keep_trace: bool,
+    /// Keep no row in memory at all: the run is scored by its metrics alone (a sweep's runs;
+    /// no figures then).
+    pub no_trace: bool,
     /// A call into a unit that does not return within this ends the run: the rows so far are
     /// on disk (each is written through), metrics.json covers them and names the unit, the
     /// call and the time, and the process exits with status 2 (the call cannot be cancelled).
@@ -490,7 +493,9 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
         }
         None => ResultSink::in_memory(system.column_names()),
     };
-    if !opts.keep_trace {
+    if opts.no_trace {
+        sink.keep_no_rows();
+    } else if !opts.keep_trace {
         // The figures plot each axis's error too: keep the rows of its extremes.
         let col = |name: &str| system.column_names().iter().position(|c| c == name);
         let errors = cfg

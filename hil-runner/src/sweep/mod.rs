@@ -27,7 +27,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, mpsc};
 use table::{Row, Status};
 
-/// `sweep`.
+/// The sweep command's arguments.
 #[derive(Debug, Clone, clap::Args)]
 #[command(args_conflicts_with_subcommands = true)]
 pub struct SweepArgs {
@@ -39,13 +39,13 @@ pub struct SweepArgs {
     /// Worker threads [default: every core].
     #[arg(long)]
     pub jobs: Option<usize>,
-    /// Run only the slice `K/N` of the plan (runs whose index is K modulo N).
+    /// Run only the slice K/N of the plan (the runs whose index is K modulo N).
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
     /// Keep every run's results.csv and metrics.json in OUT/traces/run-INDEX.
     #[arg(long)]
     pub keep_traces: bool,
-    /// The base experiment, as for `simulate` (a spec's `config`/`ssp` fills --config/--ssp).
+    /// The base experiment, as for simulate (a spec's config or ssp fills --config or --ssp).
     #[command(flatten)]
     pub exp: ExperimentArgs,
 }
@@ -304,6 +304,7 @@ pub fn sweep(args: &SweepArgs) -> Result<i32> {
     opts.out_dir = None;
     opts.stop_on_signal = false;
     opts.keep_trace = false;
+    opts.no_trace = true;
     // Each FMU once: the workers instantiate from these.
     let origin = match &exp.config {
         Some(p) => PathOrigin::Config(p.clone()),
@@ -330,6 +331,7 @@ pub fn sweep(args: &SweepArgs) -> Result<i32> {
         );
     }
     let planned = plan(&spec, &params, &modes, shard);
+    crate::hil::signals::install().context("installing the SIGINT/SIGTERM handler")?;
     std::fs::create_dir_all(&exp.out)
         .with_context(|| format!("creating output directory {}", exp.out.display()))?;
     let columns = table::Columns::new(&params, &cfg.axes, &cfg.motors);
@@ -340,7 +342,6 @@ pub fn sweep(args: &SweepArgs) -> Result<i32> {
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .max(1)
         .min(planned.len().max(1));
-    crate::hil::signals::install().context("installing the SIGINT/SIGTERM handler")?;
     let bar = progress(planned.len() as u64);
     let next = AtomicUsize::new(0);
     let (tx, rx) = mpsc::channel::<Row>();
