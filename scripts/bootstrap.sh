@@ -17,7 +17,8 @@ case "${1:-}" in
   *) echo "bootstrap: unknown option '$1' (expected --rust-only)" >&2; exit 2 ;;
 esac
 
-debian_packages=(libclang-dev fonts-dejavu-core)
+# munge, slurmctld, slurmd, slurm-client: the one-node Slurm cluster the sweep test starts.
+debian_packages=(libclang-dev fonts-dejavu-core munge slurmctld slurmd slurm-client)
 
 installed() { dpkg-query -W -f='${Status}' "$1" 2>/dev/null | grep -q 'install ok installed'; }
 
