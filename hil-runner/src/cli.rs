@@ -54,6 +54,8 @@ pub enum Command {
     /// Run the experiment many times with varied parameters (grid or Monte Carlo) on every
     /// core, and score every run; "sweep merge" combines shards run elsewhere.
     Sweep(crate::sweep::SweepArgs),
+    /// Estimate plant parameters from a logged run (CMA-ES on the plant FMU's output error).
+    Identify(crate::identify::IdentifyArgs),
     /// (internal) Serve one FMU to the master of --isolate on standard input and output.
     #[command(hide = true)]
     IsolateWorker {
@@ -85,6 +87,10 @@ pub struct ExperimentArgs {
     /// Start value or parameter, instance.variable=value (repeatable).
     #[arg(long = "set", value_name = "INSTANCE.VAR=VALUE")]
     pub sets: Vec<String>,
+    /// A parameter file: a TOML [start] table of "instance.variable" = value (as identify
+    /// writes one); --set values win over it.
+    #[arg(long, value_name = "TOML")]
+    pub params: Option<PathBuf>,
     /// Input file (CSV as FMPy and fmusim read it): a time column, then columns named
     /// instance.variable (or a signal of the experiment, whose table they replace).
     #[arg(long, value_name = "CSV")]
@@ -220,6 +226,35 @@ impl UnitLoader for FmuLoader {
     }
 }
 
+/// A parameter file (`--params`): a TOML `[start]` table of `"instance.variable" = value`, as
+/// `identify` writes one.
+pub fn read_params(path: &Path) -> Result<Vec<(String, StartValue)>> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("reading parameter file {}", path.display()))?;
+    let table: toml::Table = toml::from_str(&text)
+        .map_err(|e| anyhow::anyhow!("parameter file {}: {e}", path.display()))?;
+    let at = |m: String| anyhow::anyhow!("parameter file {}: {m}", path.display());
+    if let Some(k) = table.keys().find(|k| *k != "start") {
+        return Err(at(format!(
+            "unknown table or key '{k}' (only [start] is read)"
+        )));
+    }
+    let Some(toml::Value::Table(start)) = table.get("start") else {
+        return Err(at("no [start] table".into()));
+    };
+    start
+        .iter()
+        .map(|(k, v)| {
+            if !k.contains('.') {
+                return Err(at(format!("'{k}' is not instance.variable")));
+            }
+            crate::config::start_value(k, v)
+                .map(|v| (k.clone(), v))
+                .map_err(|e| at(e.to_string()))
+        })
+        .collect()
+}
+
 /// The experiment the arguments describe, and the command-line adjustments.
 pub fn experiment(args: &ExperimentArgs) -> Result<(Config, RunOptions)> {
     let input = match &args.input {
@@ -267,12 +302,18 @@ pub fn experiment(args: &ExperimentArgs) -> Result<(Config, RunOptions)> {
         }
         ce150::apply_mismatch(&mut cfg, m);
     }
-    let sets: Vec<(String, StartValue)> = args
-        .sets
-        .iter()
-        .map(|s| parse_set(s))
-        .collect::<Result<_, _>>()
-        .map_err(anyhow::Error::msg)?;
+    // A parameter file first, so that a --set of the same variable wins.
+    let mut sets = match &args.params {
+        Some(path) => read_params(path)?,
+        None => Vec::new(),
+    };
+    sets.extend(
+        args.sets
+            .iter()
+            .map(|s| parse_set(s))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(anyhow::Error::msg)?,
+    );
     let order = args
         .order
         .as_deref()
@@ -636,6 +677,7 @@ pub fn main_with(cli: &Cli) -> Result<i32> {
         Command::Hil(a) => crate::hil::hil(a),
         Command::Bench(a) => crate::bench::bench(a),
         Command::Sweep(a) => crate::sweep::sweep(a),
+        Command::Identify(a) => crate::identify::command(a),
         Command::IsolateWorker {
             fmu,
             instance,

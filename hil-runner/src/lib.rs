@@ -66,6 +66,7 @@ pub mod config;
 pub mod figures;
 pub mod fmi;
 pub mod hil;
+pub mod identify;
 pub mod input;
 pub mod isolate;
 pub mod metrics;
