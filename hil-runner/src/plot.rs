@@ -226,6 +226,137 @@ pub fn write_figure(
     Ok(vec![png, svg])
 }
 
+/// One box of a box plot: the p5–p95 whiskers, the quartile box, the median, the maximum.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BoxStats {
+    pub label: String,
+    pub p5: f64,
+    pub p25: f64,
+    pub p50: f64,
+    pub p75: f64,
+    pub p95: f64,
+    pub max: f64,
+}
+
+/// A panel of boxes side by side (e.g. one per controller mode).
+#[derive(Debug, Clone)]
+pub struct BoxPanel {
+    pub title: String,
+    pub y_label: String,
+    pub boxes: Vec<BoxStats>,
+}
+
+fn draw_boxes<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    panels: &[BoxPanel],
+    text: bool,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let root = if text {
+        root.titled(title, ("sans-serif", 22))
+            .map_err(|e| e.to_string())?
+    } else {
+        root
+    };
+    let cols = panels.len().clamp(1, 3);
+    let rows = panels.len().div_ceil(cols).max(1);
+    let areas = root.split_evenly((rows, cols));
+    for (area, panel) in areas.iter().zip(panels) {
+        let n = panel.boxes.len().max(1);
+        let (y0, y1) = range(panel.boxes.iter().flat_map(|b| [b.p5, b.max]));
+        let mut builder = ChartBuilder::on(area);
+        builder
+            .margin(8)
+            .x_label_area_size(if text { 24 } else { 5 })
+            .y_label_area_size(if text { 60 } else { 5 });
+        if text {
+            builder.caption(&panel.title, ("sans-serif", 14));
+        }
+        let mut chart = builder
+            .build_cartesian_2d(-0.5..n as f64 - 0.5, y0..y1)
+            .map_err(|e| e.to_string())?;
+        let labels: Vec<String> = panel.boxes.iter().map(|b| b.label.clone()).collect();
+        let label_of = |x: &f64| {
+            let k = x.round();
+            if (x - k).abs() < 1e-9 && k >= 0.0 {
+                labels.get(k as usize).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
+        };
+        let mut mesh = chart.configure_mesh();
+        mesh.disable_x_mesh()
+            .x_labels(n * 2 + 1)
+            .x_label_formatter(&label_of);
+        if text {
+            mesh.y_desc(panel.y_label.as_str());
+        } else {
+            mesh.x_labels(0).y_labels(0);
+        }
+        mesh.draw().map_err(|e| e.to_string())?;
+        for (k, b) in panel.boxes.iter().enumerate() {
+            let (x, color) = (k as f64, COLORS[k % COLORS.len()]);
+            let style = color.stroke_width(2);
+            let line = |a: (f64, f64), c: (f64, f64)| PathElement::new(vec![a, c], style);
+            chart
+                .draw_series([
+                    line((x, b.p5), (x, b.p25)),
+                    line((x, b.p75), (x, b.p95)),
+                    line((x - 0.15, b.p5), (x + 0.15, b.p5)),
+                    line((x - 0.15, b.p95), (x + 0.15, b.p95)),
+                    line((x - 0.3, b.p50), (x + 0.3, b.p50)),
+                ])
+                .map_err(|e| e.to_string())?;
+            chart
+                .draw_series([Rectangle::new([(x - 0.3, b.p25), (x + 0.3, b.p75)], style)])
+                .map_err(|e| e.to_string())?;
+            chart
+                .draw_series([Cross::new((x, b.max), 5, style)])
+                .map_err(|e| e.to_string())?;
+        }
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
+/// Writes `dir/stem.png` and `dir/stem.svg` of box panels, three to a row; returns both.
+pub fn write_box_figure(
+    dir: &Path,
+    stem: &str,
+    title: &str,
+    panels: &[BoxPanel],
+) -> Result<Vec<PathBuf>, PlotError> {
+    let text = fonts_available();
+    let rows = panels.len().div_ceil(3).max(1) as u32;
+    let dims = (1200, 60 + 260 * rows);
+    let [png, svg] = FORMATS.map(|ext| dir.join(format!("{stem}.{ext}")));
+    let fail = |p: &Path| {
+        let p = p.display().to_string();
+        move |message: String| PlotError {
+            path: p.clone(),
+            message,
+        }
+    };
+    draw_boxes(
+        BitMapBackend::new(&png, dims).into_drawing_area(),
+        title,
+        panels,
+        text,
+    )
+    .map_err(fail(&png))?;
+    draw_boxes(
+        SVGBackend::new(&svg, dims).into_drawing_area(),
+        title,
+        panels,
+        text,
+    )
+    .map_err(fail(&svg))?;
+    Ok(vec![png, svg])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -580,7 +580,9 @@ fn paper_preset_runs_the_papers_own_gains() {
 
 #[test]
 fn help_texts_are_plain_text() {
-    for command in ["", "simulate", "compare", "info", "hil", "bench", "sweep", "identify"] {
+    for command in [
+        "", "simulate", "compare", "info", "hil", "bench", "sweep", "identify",
+    ] {
         let args: Vec<&str> = [command, "--help"]
             .into_iter()
             .filter(|a| !a.is_empty())

@@ -144,6 +144,29 @@ fn shards_merge_to_the_bytes_of_one_process_and_rows_are_what_simulate_scores() 
     assert_eq!(s["pd"]["metrics"]["psi.iae"]["max"].as_f64().unwrap(), max);
     // pd never lifts the body off the stop in 3 s: none meets the 1.5 % criterion.
     assert_eq!(s["pd"]["meets_criterion_fraction"], 0.0);
+    // The worst run (largest steady-state error) is run again with its figures.
+    let worst = rows
+        .iter()
+        .max_by(|a, b| {
+            let e = |r: &Vec<String>| {
+                let x: f64 = r[col("psi.steady_state_error_pct")].parse().unwrap();
+                let y: f64 = r[col("phi.steady_state_error_pct")].parse().unwrap();
+                x.max(y)
+            };
+            e(a).total_cmp(&e(b))
+        })
+        .unwrap();
+    let w = json(&dir.path().join("one/worst/metrics.json"));
+    assert_eq!(w["mode"], worst[col("mode")].as_str());
+    let iae: f64 = worst[col("psi.iae")].parse().unwrap();
+    assert_eq!(w["axes"]["psi"]["iae"].as_f64().unwrap(), iae);
+    for f in [
+        "one/worst/elevation.png",
+        "one/sweep_steady_state.png",
+        "one/sweep_figures.png",
+    ] {
+        assert!(dir.path().join(f).is_file(), "{f}");
+    }
 }
 
 #[test]

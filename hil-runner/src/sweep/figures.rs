@@ -1,8 +1,10 @@
-//! The sweep's figures: the distribution of each figure per mode as empirical CDFs (the
-//! steady-state errors against the 1.5 % criterion first), drawn from the rows alone.
+//! The sweep's figures, drawn from the rows alone: each figure's distribution per mode as box
+//! plots (p5–p95 whiskers, quartiles, median, maximum) and as empirical CDFs, the steady-state
+//! errors against the 1.5 % criterion in a figure of their own.
 
+use super::table::percentile;
 use super::table::{CRITERION_PCT, Columns, Row};
-use crate::plot::{Panel, PlotError, Series, write_figure};
+use crate::plot::{BoxPanel, BoxStats, Panel, PlotError, Series, write_box_figure, write_figure};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -29,8 +31,8 @@ fn cdfs(rows: &[Row], k: usize) -> Cdfs {
         .collect()
 }
 
-/// Writes `sweep_steady_state` (one panel per axis) and `sweep_figures` (every other figure),
-/// PNG and SVG; returns the files.
+/// Writes `sweep_steady_state` (one panel per axis), `sweep_figures` (every other figure's
+/// CDF) and `sweep_boxes` (every figure's box per mode), PNG and SVG; returns the files.
 pub fn write(dir: &Path, columns: &Columns, rows: &[Row]) -> Result<Vec<PathBuf>, PlotError> {
     let data: Vec<(String, Cdfs)> = columns
         .metrics
@@ -76,7 +78,40 @@ pub fn write(dir: &Path, columns: &Columns, rows: &[Row]) -> Result<Vec<PathBuf>
             &panels,
         )?);
     }
+    let boxes: Vec<BoxPanel> = data
+        .iter()
+        .filter(|(_, d)| !d.is_empty())
+        .map(|(name, d)| BoxPanel {
+            title: name.clone(),
+            y_label: name.rsplit('.').next().unwrap_or(name).to_string(),
+            boxes: d
+                .iter()
+                .map(|(mode, (sorted, _))| box_of(mode, sorted))
+                .collect(),
+        })
+        .collect();
+    if !boxes.is_empty() {
+        files.extend(write_box_figure(
+            dir,
+            "sweep_boxes",
+            "distribution per mode",
+            &boxes,
+        )?);
+    }
     Ok(files)
+}
+
+/// The box of sorted values (numpy's linear percentiles).
+fn box_of(label: &str, sorted: &[f64]) -> BoxStats {
+    BoxStats {
+        label: label.to_string(),
+        p5: percentile(sorted, 5.0),
+        p25: percentile(sorted, 25.0),
+        p50: percentile(sorted, 50.0),
+        p75: percentile(sorted, 75.0),
+        p95: percentile(sorted, 95.0),
+        max: sorted[sorted.len() - 1],
+    }
 }
 
 #[cfg(test)]
@@ -108,5 +143,11 @@ mod tests {
         let c = cdfs(&rows, 0);
         assert_eq!(c["dob"], (vec![0.1, 0.3], vec![0.5, 1.0]));
         assert_eq!(c["pd"], (vec![9.0], vec![1.0]));
+        // numpy.percentile([1, 2, 3, 4, 5], [5, 25, 50, 75, 95]) = [1.2, 2, 3, 4, 4.8]
+        let b = box_of("dob", &[1.0, 2.0, 3.0, 4.0, 5.0]);
+        assert_eq!(
+            (b.p5, b.p25, b.p50, b.p75, b.p95, b.max),
+            (1.2, 2.0, 3.0, 4.0, 4.8, 5.0)
+        );
     }
 }

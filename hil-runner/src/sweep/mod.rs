@@ -252,6 +252,7 @@ fn run_one(
     params: &[Param],
     p: &Planned,
     traces: Option<&Path>,
+    out_dir: Option<&Path>,
 ) -> Row {
     let mut cfg = base.clone();
     if p.mode.value != i64::MIN
@@ -260,7 +261,9 @@ fn run_one(
         return Row::failed(p, e);
     }
     let mut o = opts.clone();
-    o.out_dir = traces.map(|d| d.join(format!("run-{}", p.index)));
+    o.out_dir = out_dir
+        .map(Path::to_path_buf)
+        .or_else(|| traces.map(|d| d.join(format!("run-{}", p.index))));
     for (param, v) in params.iter().zip(&p.values) {
         o.sets
             .push((param.varied.name.clone(), StartValue::Real(*v)));
@@ -357,7 +360,7 @@ pub fn sweep(args: &SweepArgs) -> Result<i32> {
                     let k = next.fetch_add(1, Ordering::Relaxed);
                     let Some(p) = planned.get(k) else { break };
                     if tx
-                        .send(run_one(cfg, opts, fmus, params, p, traces))
+                        .send(run_one(cfg, opts, fmus, params, p, traces, None))
                         .is_err()
                     {
                         break;
@@ -390,6 +393,24 @@ pub fn sweep(args: &SweepArgs) -> Result<i32> {
     table::finish(&exp.out, &columns, &rows, &meta)?;
     if !exp.no_plot {
         figures::write(&exp.out, &columns, &rows)?;
+        // The worst finished run (largest steady-state error over the axes) again, with its
+        // trajectory, metrics and figures in OUT/worst.
+        if let Some(worst) = table::worst(&rows, &columns)
+            && let Some(p) = planned.iter().find(|p| p.index == worst)
+        {
+            let mut o = opts.clone();
+            o.no_trace = false;
+            o.plots = true;
+            let dir = exp.out.join("worst");
+            let _ = std::fs::remove_dir_all(&dir);
+            let row = run_one(&cfg, &o, &fmus, &params, p, None, Some(&dir));
+            if row.status == Status::Failed {
+                eprintln!(
+                    "warning: the worst run {worst} failed when run again: {}",
+                    row.message
+                );
+            }
+        }
     }
     let failed = rows.iter().filter(|r| r.status == Status::Failed).count();
     eprintln!(

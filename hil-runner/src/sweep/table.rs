@@ -245,9 +245,17 @@ pub struct Sink {
 
 impl Sink {
     pub fn create(dir: &Path, columns: &Columns, seed: u64) -> Result<Sink> {
+        // Nothing of an earlier sweep in this directory may pass for this one's.
         for stale in [RUNS_CSV, SUMMARY_JSON, SWEEP_JSON, PARTIAL] {
             let _ = std::fs::remove_file(dir.join(stale));
         }
+        for stem in ["sweep_steady_state", "sweep_figures", "sweep_boxes"] {
+            for ext in crate::plot::FORMATS {
+                let _ = std::fs::remove_file(dir.join(format!("{stem}.{ext}")));
+            }
+        }
+        let _ = std::fs::remove_dir_all(dir.join("worst"));
+        let _ = std::fs::remove_dir_all(dir.join("traces"));
         let path = dir.join(PARTIAL);
         let mut writer = csv::Writer::from_path(&path)
             .with_context(|| format!("creating {}", path.display()))?;
@@ -362,6 +370,22 @@ pub fn summary(rows: &[Row], columns: &Columns) -> BTreeMap<String, ModeSummary>
             )
         })
         .collect()
+}
+
+/// The index of the finished run with the largest steady-state error over the axes.
+pub fn worst(rows: &[Row], columns: &Columns) -> Option<u64> {
+    rows.iter()
+        .filter(|r| r.status == Status::Ok)
+        .filter_map(|r| {
+            let e = columns
+                .steady_state
+                .iter()
+                .filter_map(|&k| r.metrics.get(k).copied().flatten())
+                .fold(None, |m: Option<f64>, e| Some(m.map_or(e, |m| m.max(e))))?;
+            Some((e, r.index))
+        })
+        .max_by(|a, b| a.0.total_cmp(&b.0).then(b.1.cmp(&a.1)))
+        .map(|(_, i)| i)
 }
 
 fn write_json<T: Serialize>(path: &Path, v: &T) -> Result<()> {
@@ -514,7 +538,11 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
         interrupted,
         ..first
     };
-    finish(out, &columns, &rows, &meta)
+    finish(out, &columns, &rows, &meta)?;
+    // The distributions from the rows (the worst run's trajectory needs the FMUs: `sweep`
+    // draws it).
+    super::figures::write(out, &columns, &rows)?;
+    Ok(())
 }
 
 #[cfg(test)]
