@@ -145,25 +145,29 @@ fn shards_merge_to_the_bytes_of_one_process_and_rows_are_what_simulate_scores() 
     // pd never lifts the body off the stop in 3 s: none meets the 1.5 % criterion.
     assert_eq!(s["pd"]["meets_criterion_fraction"], 0.0);
     // The worst run (largest steady-state error) is run again with its figures.
+    // (the first of equal ones: pd's elevation never leaves the stop, 100 % in every pd run)
+    let e = |r: &Vec<String>| {
+        let x: f64 = r[col("psi.steady_state_error_pct")].parse().unwrap();
+        let y: f64 = r[col("phi.steady_state_error_pct")].parse().unwrap();
+        x.max(y)
+    };
     let worst = rows
         .iter()
-        .max_by(|a, b| {
-            let e = |r: &Vec<String>| {
-                let x: f64 = r[col("psi.steady_state_error_pct")].parse().unwrap();
-                let y: f64 = r[col("phi.steady_state_error_pct")].parse().unwrap();
-                x.max(y)
-            };
-            e(a).total_cmp(&e(b))
-        })
-        .unwrap();
-    let w = json(&dir.path().join("one/worst/metrics.json"));
+        .fold(&rows[0], |w, r| if e(r) > e(w) { r } else { w });
+    let w = json(&dir.path().join(format!(
+        "one/worst/run-{}/metrics.json",
+        worst[col("index")]
+    )));
     assert_eq!(w["mode"], worst[col("mode")].as_str());
     let iae: f64 = worst[col("psi.iae")].parse().unwrap();
     assert_eq!(w["axes"]["psi"]["iae"].as_f64().unwrap(), iae);
+    let figure = format!("one/worst/run-{}/elevation.png", worst[col("index")]);
     for f in [
-        "one/worst/elevation.png",
+        figure.as_str(),
         "one/sweep_steady_state.png",
         "one/sweep_figures.png",
+        "one/sweep_boxes.png",
+        "merged/sweep_boxes.png",
     ] {
         assert!(dir.path().join(f).is_file(), "{f}");
     }
@@ -271,4 +275,58 @@ fn the_shipped_table_ii_spec_runs_a_slice() {
         (meta["planned_runs"].as_u64(), meta["shard"].as_str()),
         (Some(3000), Some("5/1000"))
     );
+}
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn ctrl_c_stops_the_sweep_with_every_finished_run_written() {
+    require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    // 400 runs of 10 s: far more than finish in the second before the interrupt.
+    let spec = write(
+        dir.path(),
+        "spec.toml",
+        "modes = [\"dob\"]\nsamples = 400\nstop_time = 10.0\n[[vary]]\nname = \"plant.a_psi\"\ndist = \"uniform\"\nspread = 0.1\n",
+    );
+    let out = dir.path().join("out");
+    let mut child = common::command(&[
+        "sweep",
+        &spec,
+        "--jobs",
+        "2",
+        "--no-plot",
+        "--out",
+        out.to_str().unwrap(),
+    ])
+    .stdout(std::process::Stdio::null())
+    .stderr(std::process::Stdio::piped())
+    .spawn()
+    .unwrap();
+    // Interrupt once some runs are in the partial file.
+    let partial = out.join("runs.csv.partial");
+    let started = std::time::Instant::now();
+    while std::fs::read_to_string(&partial).map_or(0, |t| t.lines().count()) < 3 {
+        assert!(
+            started.elapsed().as_secs() < 60,
+            "no run finished within 60 s"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let kill = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", text(&o.stderr));
+    let (_, rows) = csv(&out.join("runs.csv"));
+    assert!(!rows.is_empty() && rows.len() < 400, "{} rows", rows.len());
+    let indices: Vec<u64> = rows.iter().map(|r| r[0].parse().unwrap()).collect();
+    assert!(indices.windows(2).all(|w| w[0] < w[1]), "sorted by index");
+    let meta = json(&out.join("sweep.json"));
+    assert_eq!(meta["interrupted"], true);
+    assert_eq!(meta["runs"].as_u64(), Some(rows.len() as u64));
+    assert!(!partial.exists());
+    let s = json(&out.join("summary.json"));
+    assert_eq!(s["dob"]["runs"].as_u64(), Some(rows.len() as u64));
 }

@@ -45,6 +45,10 @@ pub struct SweepArgs {
     /// Keep every run's results.csv and metrics.json in OUT/traces/run-INDEX.
     #[arg(long)]
     pub keep_traces: bool,
+    /// Run the K runs with the largest steady-state errors again, with their results.csv,
+    /// metrics.json and figures in OUT/worst/run-INDEX.
+    #[arg(long, value_name = "K", default_value_t = 1)]
+    pub keep_worst: usize,
     /// The base experiment, as for simulate (a spec's config or ssp fills --config or --ssp).
     #[command(flatten)]
     pub exp: ExperimentArgs,
@@ -393,23 +397,27 @@ pub fn sweep(args: &SweepArgs) -> Result<i32> {
     table::finish(&exp.out, &columns, &rows, &meta)?;
     if !exp.no_plot {
         figures::write(&exp.out, &columns, &rows)?;
-        // The worst finished run (largest steady-state error over the axes) again, with its
-        // trajectory, metrics and figures in OUT/worst.
-        if let Some(worst) = table::worst(&rows, &columns)
-            && let Some(p) = planned.iter().find(|p| p.index == worst)
-        {
-            let mut o = opts.clone();
-            o.no_trace = false;
-            o.plots = true;
-            let dir = exp.out.join("worst");
-            let _ = std::fs::remove_dir_all(&dir);
-            let row = run_one(&cfg, &o, &fmus, &params, p, None, Some(&dir));
-            if row.status == Status::Failed {
-                eprintln!(
-                    "warning: the worst run {worst} failed when run again: {}",
-                    row.message
-                );
-            }
+    }
+    // The worst finished runs (largest steady-state error over the axes) again, each with its
+    // trajectory, metrics and (unless --no-plot) figures.
+    for (rank, worst) in table::worst(&rows, &columns, args.keep_worst)
+        .into_iter()
+        .enumerate()
+    {
+        let Some(p) = planned.iter().find(|p| p.index == worst) else {
+            continue;
+        };
+        let mut o = opts.clone();
+        o.no_trace = false;
+        o.plots = !exp.no_plot;
+        let dir = exp.out.join("worst").join(format!("run-{worst}"));
+        let row = run_one(&cfg, &o, &fmus, &params, p, None, Some(&dir));
+        if row.status == Status::Failed {
+            eprintln!(
+                "warning: worst run #{} (run {worst}) failed when run again: {}",
+                rank + 1,
+                row.message
+            );
         }
     }
     let failed = rows.iter().filter(|r| r.status == Status::Failed).count();

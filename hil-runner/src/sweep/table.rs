@@ -372,9 +372,11 @@ pub fn summary(rows: &[Row], columns: &Columns) -> BTreeMap<String, ModeSummary>
         .collect()
 }
 
-/// The index of the finished run with the largest steady-state error over the axes.
-pub fn worst(rows: &[Row], columns: &Columns) -> Option<u64> {
-    rows.iter()
+/// The indices of the `k` finished runs with the largest steady-state error over the axes,
+/// worst first (ties: the lower index first).
+pub fn worst(rows: &[Row], columns: &Columns, k: usize) -> Vec<u64> {
+    let mut scored: Vec<(f64, u64)> = rows
+        .iter()
         .filter(|r| r.status == Status::Ok)
         .filter_map(|r| {
             let e = columns
@@ -384,8 +386,9 @@ pub fn worst(rows: &[Row], columns: &Columns) -> Option<u64> {
                 .fold(None, |m: Option<f64>, e| Some(m.map_or(e, |m| m.max(e))))?;
             Some((e, r.index))
         })
-        .max_by(|a, b| a.0.total_cmp(&b.0).then(b.1.cmp(&a.1)))
-        .map(|(_, i)| i)
+        .collect();
+    scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    scored.into_iter().take(k).map(|(_, i)| i).collect()
 }
 
 fn write_json<T: Serialize>(path: &Path, v: &T) -> Result<()> {
