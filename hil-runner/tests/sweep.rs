@@ -289,7 +289,7 @@ fn ctrl_c_stops_the_sweep_with_every_finished_run_written() {
         "modes = [\"dob\"]\nsamples = 400\nstop_time = 10.0\n[[vary]]\nname = \"plant.a_psi\"\ndist = \"uniform\"\nspread = 0.1\n",
     );
     let out = dir.path().join("out");
-    let mut child = common::command(&[
+    let child = common::command(&[
         "sweep",
         &spec,
         "--jobs",
