@@ -312,6 +312,12 @@ pub fn sweep(args: &SweepArgs) -> Result<i32> {
     opts.stop_on_signal = false;
     opts.keep_trace = false;
     opts.no_trace = true;
+    // Record only what the metrics read (every run is scored, none is plotted), unless the
+    // runs' results files are kept: fewer values to fetch from the FMUs each step.
+    let full_record = opts.record.clone();
+    if !args.keep_traces && opts.record.is_none() {
+        opts.record = Some(Vec::new());
+    }
     // Each FMU once: the workers instantiate from these.
     let origin = match &exp.config {
         Some(p) => PathOrigin::Config(p.clone()),
@@ -410,6 +416,7 @@ pub fn sweep(args: &SweepArgs) -> Result<i32> {
         let mut o = opts.clone();
         o.no_trace = false;
         o.plots = !exp.no_plot;
+        o.record.clone_from(&full_record);
         let dir = exp.out.join("worst").join(format!("run-{worst}"));
         let row = run_one(&cfg, &o, &fmus, &params, p, None, Some(&dir));
         if row.status == Status::Failed {
