@@ -13,15 +13,6 @@ mod xml {
     include!(concat!(env!("OUT_DIR"), "/starts.rs"));
 }
 
-/// The start value of Real parameter `name` in the model description.
-fn start(name: &str) -> f64 {
-    xml::REAL_STARTS
-        .iter()
-        .find(|(n, _)| *n == name)
-        .map(|(_, v)| *v)
-        .unwrap_or_else(|| panic!("CE150Plant.xml declares no Real parameter {name}"))
-}
-
 /// The one table of the real parameters: each field is the FMI variable of its name, and its
 /// default is that variable's start in the model description.
 macro_rules! params {
@@ -41,10 +32,8 @@ macro_rules! params {
         impl Default for Params {
             fn default() -> Self {
                 Self {
-                    $($f: start(stringify!($f)),)*
-                    quantize: xml::BOOLEAN_STARTS
-                        .iter()
-                        .any(|&(n, b)| n == "quantize" && b),
+                    $($f: xml::real_start(stringify!($f)),)*
+                    quantize: xml::boolean_start("quantize"),
                 }
             }
         }

@@ -51,15 +51,6 @@ mod xml {
     include!(concat!(env!("OUT_DIR"), "/starts.rs"));
 }
 
-/// The start value of Real parameter `name` in the model description.
-fn start(name: &str) -> f64 {
-    xml::REAL_STARTS
-        .iter()
-        .find(|(n, _)| *n == name)
-        .map(|(_, v)| *v)
-        .unwrap_or_else(|| panic!("DOBController.xml declares no Real parameter {name}"))
-}
-
 /// The one table of the per-axis parameters: each field once, with its FMI name as the text
 /// around the axis name (`k` is `k_psi` and `k_phi`, `stop_min` is `psi_stop_min`). It makes
 /// the struct, the names of both axes, the by-name access and the defaults (from the XML).
@@ -93,7 +84,7 @@ macro_rules! axis_params {
 
             /// The model description's start values of the axis named by `n`.
             fn from_xml(n: &AxisNames) -> AxisParams {
-                AxisParams { $($f: start(n.$f),)* }
+                AxisParams { $($f: xml::real_start(n.$f),)* }
             }
         }
     };
@@ -189,16 +180,13 @@ macro_rules! controller_params {
 
         impl Default for ControllerParams {
             fn default() -> Self {
-                let mode = xml::INTEGER_STARTS
-                    .iter()
-                    .find(|(n, _)| *n == "mode")
-                    .and_then(|&(_, m)| Mode::from_code(m).ok())
+                let mode = Mode::from_code(xml::integer_start("mode"))
                     .expect("DOBController.xml gives mode a known start");
                 Self {
                     psi: AxisParams::from_xml(&PSI_NAMES),
                     phi: AxisParams::from_xml(&PHI_NAMES),
                     mode,
-                    $($f: start($n),)*
+                    $($f: xml::real_start($n),)*
                 }
             }
         }

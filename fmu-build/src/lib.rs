@@ -279,11 +279,23 @@ pub fn render_starts(md: &Description) -> Result<String, String> {
             items.join(", ")
         )
     };
+    let lookup = |ty: &str, fun: &str, list: &str, kind: &str| {
+        format!(
+            "/// The start of the {kind} parameter `name`; a name the model description lacks is a \
+             bug of the model's table.\n\
+             pub fn {fun}(name: &str) -> {ty} {{\n    {list}.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)\n        \
+             .unwrap_or_else(|| panic!(\"{model}.xml declares no {kind} parameter {{name}}\"))\n}}\n",
+            model = md.info.model_name
+        )
+    };
     Ok(format!(
-        "// Generated from modelDescription.xml by fmu-build. Do not edit.\n{}{}{}",
+        "// Generated from modelDescription.xml by fmu-build. Do not edit.\n{}{}{}{}{}{}",
         list("f64", "REAL_STARTS", &reals),
         list("i32", "INTEGER_STARTS", &integers),
         list("bool", "BOOLEAN_STARTS", &booleans),
+        lookup("f64", "real_start", "REAL_STARTS", "Real"),
+        lookup("i32", "integer_start", "INTEGER_STARTS", "Integer"),
+        lookup("bool", "boolean_start", "BOOLEAN_STARTS", "Boolean"),
     ))
 }
 
@@ -384,6 +396,11 @@ mod tests {
         );
         assert!(src.contains(r#"pub const INTEGER_STARTS: [(&str, i32); 1] = [("mode", 1)];"#));
         assert!(src.contains("pub const BOOLEAN_STARTS: [(&str, bool); 0] = [];"));
+        assert!(
+            src.contains("pub fn real_start(name: &str) -> f64"),
+            "{src}"
+        );
+        assert!(src.contains("M.xml declares no Real parameter"), "{src}");
         let bad = parse(&XML.replace(r#"<Real start="2.5"/>"#, r#"<Real start="2,5"/>"#)).unwrap();
         assert!(
             render_starts(&bad)

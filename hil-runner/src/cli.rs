@@ -212,18 +212,29 @@ impl UnitLoader for FmuLoader {
             )?));
         }
         let fmu = load_fmu(instance, &entry.path, &self.origin)?;
-        let interface = match entry.interface {
-            InterfaceKind::Cs => Interface::CoSimulation,
-            InterfaceKind::Me => Interface::ModelExchange,
-        };
-        let opts = UnitOptions {
-            logging_on: log::log_enabled!(target: "fmu", log::Level::Debug),
-            tolerance: self.tolerance,
-            max_solver_step: None,
-        };
-        fmu.instantiate(instance, interface, &opts)
-            .map_err(|e| anyhow::anyhow!("instance '{instance}': {e}"))
+        instantiate(&fmu, instance, entry, self.tolerance)
     }
+}
+
+/// A unit of `fmu` as `entry` asks (its interface), with the master's tolerance; the FMU's
+/// debug logging follows the `fmu` log target.
+pub fn instantiate(
+    fmu: &Fmu,
+    instance: &str,
+    entry: &FmuEntry,
+    tolerance: Option<f64>,
+) -> Result<Box<dyn CoSimUnit>> {
+    let interface = match entry.interface {
+        InterfaceKind::Cs => Interface::CoSimulation,
+        InterfaceKind::Me => Interface::ModelExchange,
+    };
+    let opts = UnitOptions {
+        logging_on: log::log_enabled!(target: "fmu", log::Level::Debug),
+        tolerance,
+        max_solver_step: None,
+    };
+    fmu.instantiate(instance, interface, &opts)
+        .map_err(|e| anyhow::anyhow!("instance '{instance}': {e}"))
 }
 
 /// A parameter file (`--params`): a TOML `[start]` table of `"instance.variable" = value`, as

@@ -200,7 +200,23 @@ pub fn write_figure(
     panels: &[Panel],
 ) -> Result<Vec<PathBuf>, PlotError> {
     let text = fonts_available();
-    let dims = size(panels.len());
+    write_png_svg(
+        dir,
+        stem,
+        size(panels.len()),
+        |a| draw(a, title, panels, text),
+        |a| draw(a, title, panels, text),
+    )
+}
+
+/// Draws a figure once into `dir/stem.png` and once into `dir/stem.svg`; returns both paths.
+fn write_png_svg(
+    dir: &Path,
+    stem: &str,
+    dims: (u32, u32),
+    png_draw: impl FnOnce(DrawingArea<BitMapBackend, Shift>) -> Result<(), String>,
+    svg_draw: impl FnOnce(DrawingArea<SVGBackend, Shift>) -> Result<(), String>,
+) -> Result<Vec<PathBuf>, PlotError> {
     let [png, svg] = FORMATS.map(|ext| dir.join(format!("{stem}.{ext}")));
     let fail = |p: &Path| {
         let p = p.display().to_string();
@@ -209,20 +225,8 @@ pub fn write_figure(
             message,
         }
     };
-    draw(
-        BitMapBackend::new(&png, dims).into_drawing_area(),
-        title,
-        panels,
-        text,
-    )
-    .map_err(fail(&png))?;
-    draw(
-        SVGBackend::new(&svg, dims).into_drawing_area(),
-        title,
-        panels,
-        text,
-    )
-    .map_err(fail(&svg))?;
+    png_draw(BitMapBackend::new(&png, dims).into_drawing_area()).map_err(fail(&png))?;
+    svg_draw(SVGBackend::new(&svg, dims).into_drawing_area()).map_err(fail(&svg))?;
     Ok(vec![png, svg])
 }
 
@@ -331,30 +335,13 @@ pub fn write_box_figure(
 ) -> Result<Vec<PathBuf>, PlotError> {
     let text = fonts_available();
     let rows = panels.len().div_ceil(3).max(1) as u32;
-    let dims = (1200, 60 + 260 * rows);
-    let [png, svg] = FORMATS.map(|ext| dir.join(format!("{stem}.{ext}")));
-    let fail = |p: &Path| {
-        let p = p.display().to_string();
-        move |message: String| PlotError {
-            path: p.clone(),
-            message,
-        }
-    };
-    draw_boxes(
-        BitMapBackend::new(&png, dims).into_drawing_area(),
-        title,
-        panels,
-        text,
+    write_png_svg(
+        dir,
+        stem,
+        (1200, 60 + 260 * rows),
+        |a| draw_boxes(a, title, panels, text),
+        |a| draw_boxes(a, title, panels, text),
     )
-    .map_err(fail(&png))?;
-    draw_boxes(
-        SVGBackend::new(&svg, dims).into_drawing_area(),
-        title,
-        panels,
-        text,
-    )
-    .map_err(fail(&svg))?;
-    Ok(vec![png, svg])
 }
 
 #[cfg(test)]

@@ -14,8 +14,8 @@ pub mod spec;
 pub mod table;
 
 use crate::cli::{ExperimentArgs, PathOrigin};
-use crate::config::{Config, InterfaceKind, ModeEntry};
-use crate::fmi::{CoSimUnit, Fmu, Interface, UnitOptions, VarInfo};
+use crate::config::{Config, ModeEntry};
+use crate::fmi::{CoSimUnit, Fmu, VarInfo};
 use crate::run::{self, RunOptions, UnitLoader};
 use anyhow::{Context, Result, anyhow, bail};
 use cosim::system::StartValue;
@@ -139,16 +139,7 @@ impl UnitLoader for &SharedFmus {
             .fmus
             .get(&entry.path)
             .ok_or_else(|| anyhow!("instance '{instance}': {} not loaded", entry.path.display()))?;
-        let interface = match entry.interface {
-            InterfaceKind::Cs => Interface::CoSimulation,
-            InterfaceKind::Me => Interface::ModelExchange,
-        };
-        let opts = UnitOptions {
-            tolerance: self.tolerance,
-            ..UnitOptions::default()
-        };
-        fmu.instantiate(instance, interface, &opts)
-            .map_err(|e| anyhow!("instance '{instance}': {e}"))
+        crate::cli::instantiate(fmu, instance, entry, self.tolerance)
     }
 }
 
