@@ -127,7 +127,29 @@ impl Signal {
     /// The value at time `t`.
     pub fn value(&self, t: f64) -> f64 {
         // Index of the first breakpoint strictly after t: at a jump, the later value.
-        let next = self.times.partition_point(|&ti| ti <= t);
+        self.at(self.times.partition_point(|&ti| ti <= t), t)
+    }
+
+    /// [`Signal::value`] for times that mostly advance, as in a run: `hint` holds the index
+    /// the previous call found, which is tried (and its successor) before a search.
+    #[inline]
+    pub fn value_near(&self, t: f64, hint: &mut usize) -> f64 {
+        let times = &self.times;
+        let brackets = |next: usize| {
+            (next == 0 || times[next - 1] <= t) && times.get(next).is_none_or(|&tn| tn > t)
+        };
+        let next = match *hint {
+            h if h <= times.len() && brackets(h) => h,
+            h if h < times.len() && brackets(h + 1) => h + 1,
+            _ => times.partition_point(|&ti| ti <= t),
+        };
+        *hint = next;
+        self.at(next, t)
+    }
+
+    /// The value at `t`, given `next`, the index of the first breakpoint after `t`.
+    #[inline]
+    fn at(&self, next: usize, t: f64) -> f64 {
         if next == 0 || next == self.times.len() || self.interpolation == Interpolation::Hold {
             return self.values[next.saturating_sub(1)];
         }
@@ -184,6 +206,29 @@ pub struct Source {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn value_near_agrees_with_value_whatever_the_hint() {
+        let hold = Signal::with_jumps(vec![0.0, 1.0, 1.0, 2.5], vec![3.0, -1.0, 4.0, 7.0]).unwrap();
+        let linear = hold.clone().interpolated(Interpolation::Linear);
+        // Forward in small steps (the run's pattern), then backwards, then jumps: each call
+        // keeps the hint of the one before, so stale hints of every kind are exercised.
+        let mut ts: Vec<f64> = (-10..=300).map(|k| k as f64 * 0.01).collect();
+        ts.extend(ts.clone().iter().rev());
+        ts.extend([2.5, 0.0, 1.0, -1.0, 9.0, 1.0, 0.999, 2.4999]);
+        for s in [&hold, &linear] {
+            let mut hint = 0;
+            for &t in &ts {
+                assert_eq!(
+                    s.value_near(t, &mut hint).to_bits(),
+                    s.value(t).to_bits(),
+                    "t = {t}"
+                );
+            }
+            let mut wild = usize::MAX;
+            assert_eq!(s.value_near(1.5, &mut wild), s.value(1.5));
+        }
+    }
 
     #[test]
     fn value_holds_last_breakpoint() {

@@ -522,6 +522,8 @@ pub struct System {
     order: Order,
     links: Vec<Link>,
     sources: Vec<Source>,
+    /// Per source: the breakpoint index its last lookup found (times advance in a run).
+    source_hints: Vec<usize>,
     /// Per unit: its driven inputs and their feeds.
     inputs: Vec<Vec<(Port, Feed)>>,
     /// Per unit: the links it drives.
@@ -958,6 +960,7 @@ impl System {
             sequence: seq,
             order,
             links,
+            source_hints: vec![0; sources.len()],
             sources,
             inputs,
             outputs,
@@ -1088,7 +1091,12 @@ impl System {
             for (port, feed) in &self.inputs[u] {
                 let value = match *feed {
                     Feed::Link(l) => self.links[l].value,
-                    Feed::Source(s) => Some(typed(port.key.kind, self.sources[s].signal.value(t))),
+                    Feed::Source(s) => Some(typed(
+                        port.key.kind,
+                        self.sources[s]
+                            .signal
+                            .value_near(t, &mut self.source_hints[s]),
+                    )),
                 };
                 match value {
                     Some(Value::Real(x)) => (b.reals[r], r) = (x, r + 1),
@@ -1114,7 +1122,12 @@ impl System {
                             continue;
                         }
                     },
-                    Feed::Source(s) => typed(port.key.kind, self.sources[s].signal.value(t)),
+                    Feed::Source(s) => typed(
+                        port.key.kind,
+                        self.sources[s]
+                            .signal
+                            .value_near(t, &mut self.source_hints[s]),
+                    ),
                 };
                 match value {
                     Value::Real(x) => {
@@ -1252,7 +1265,9 @@ impl System {
         self.row_buf.push(t);
         for c in &self.columns {
             self.row_buf.push(match *c {
-                Column::Source(s) => self.sources[s].signal.value(t),
+                Column::Source(s) => self.sources[s]
+                    .signal
+                    .value_near(t, &mut self.source_hints[s]),
                 Column::Probe(u, slot) => self.readouts[u].value(slot).as_f64(),
             });
         }

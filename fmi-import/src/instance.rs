@@ -154,6 +154,7 @@ impl RawInstance {
     }
 
     /// An error for a call the importer refused to make.
+    #[cold]
     pub fn refuse(&self, call: &'static str, reason: String) -> FmuError {
         FmuError {
             instance: self.name.clone(),
@@ -164,6 +165,7 @@ impl RawInstance {
         }
     }
 
+    #[inline]
     fn usable(&self, call: &'static str) -> Result<(), FmuError> {
         match self.broken {
             None => Ok(()),
@@ -175,7 +177,16 @@ impl RawInstance {
     }
 
     /// Maps a returned status: Ok for fmi2OK, a logged warning for fmi2Warning, else an error.
+    #[inline]
     fn status(&mut self, call: &'static str, raw: b::fmi2Status) -> Result<(), FmuError> {
+        if raw == b::fmi2Status_fmi2OK {
+            return Ok(());
+        }
+        self.status_not_ok(call, raw)
+    }
+
+    #[cold]
+    fn status_not_ok(&mut self, call: &'static str, raw: b::fmi2Status) -> Result<(), FmuError> {
         let Some(status) = Status::from_raw(raw as i32) else {
             return Ok(());
         };
@@ -221,8 +232,11 @@ impl RawInstance {
                 format!("{} value references but {n_values} values", vrs.len()),
             ));
         }
-        let slot = &self.checked[kind as usize][call.starts_with("fmi2Set") as usize];
-        if slot.as_slice() == vrs {
+        // "fmi2Get…" or "fmi2Set…": the two directions keep separate caches.
+        let dir = (call.as_bytes().get(4) == Some(&b'S')) as usize;
+        let slot = &self.checked[kind as usize][dir];
+        // Element by element: these lists are short, and a library memcmp costs more here.
+        if slot.len() == vrs.len() && slot.iter().zip(vrs).all(|(a, b)| a == b) {
             return Ok(());
         }
         if let Some(vr) = vrs.iter().find(|&&vr| !self.fmu.vrs.contains(kind, vr)) {
@@ -231,7 +245,7 @@ impl RawInstance {
                 format!("no {kind:?} variable has value reference {vr}"),
             ));
         }
-        let slot = &mut self.checked[kind as usize][call.starts_with("fmi2Set") as usize];
+        let slot = &mut self.checked[kind as usize][dir];
         slot.clear();
         slot.extend_from_slice(vrs);
         Ok(())

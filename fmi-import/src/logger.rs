@@ -76,6 +76,7 @@ impl LogEnv {
     }
 
     /// Starts a new call: its messages are collected afresh.
+    #[inline]
     pub fn clear(&self) {
         // a plain load first: the flag is almost always clear, and a swap is a locked instruction
         if self.has_messages.load(Ordering::Acquire)

@@ -73,6 +73,7 @@ impl VrIndex {
         VrIndex { tables }
     }
 
+    #[inline]
     fn slot(t: VarType) -> usize {
         match t {
             VarType::Real => 0,
@@ -82,6 +83,7 @@ impl VrIndex {
         }
     }
 
+    #[inline]
     pub fn get(&self, access: VarType, vr: u32) -> Option<usize> {
         match self.tables[Self::slot(access)].get(vr as usize) {
             Some(&i) if i != NONE => Some(i as usize),

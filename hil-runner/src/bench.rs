@@ -58,7 +58,17 @@ pub struct BenchArgs {
     /// Stop time in seconds (the paper scenario lasts 60 s).
     #[arg(long, default_value_t = 60.0)]
     pub stop: f64,
+    /// Time the sweep of this spec (as hil-runner sweep SPEC runs it, on every core) against
+    /// runs of the FMPy script before and after it, instead of the single-run masters.
+    #[arg(long, value_name = "SPEC")]
+    pub sweep: Option<PathBuf>,
 }
+
+/// Sweep targets: 1000 runs of the 60 s paper scenario within 30 s, and the sweep at least
+/// 40 times faster than a loop of FMPy-scripted runs.
+pub const SWEEP_TARGET_RUNS: f64 = 1000.0;
+pub const SWEEP_TARGET_S: f64 = 30.0;
+pub const SWEEP_TARGET_VS_FMPY: f64 = 40.0;
 
 /// Wall times of one master over its runs \[s\].
 #[derive(Debug, Clone, PartialEq)]
@@ -300,6 +310,9 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
              Measure with `cargo run --release -p hil-runner -- bench`."
         );
     }
+    if let Some(spec) = &args.sweep {
+        return sweep_bench(args, spec);
+    }
     let sc = scenario::paper();
     let h = sc.step;
     let steps = StepPlan::new(0.0, args.stop, h).whole;
@@ -379,6 +392,127 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
         eprintln!("error: the masters computed different trajectories (tolerance 1e-9)");
         return Ok(1);
     }
+    Ok(0)
+}
+
+/// `bench --sweep SPEC`: the sweep's wall time against FMPy-scripted runs of the same FMUs
+/// on the paper scenario, `--runs` of them before the sweep and as many after it, so that a
+/// change in the machine's speed during the measurement shows in their spread. A loop of N
+/// FMPy-scripted runs is estimated as N times their median run (each timed inside the
+/// script: initialization, steps and recording, not Python's start or the unpacking).
+fn sweep_bench(args: &BenchArgs, spec: &Path) -> Result<i32> {
+    use clap::Parser;
+    #[derive(Parser)]
+    struct Wrapper {
+        #[command(flatten)]
+        sweep: crate::sweep::SweepArgs,
+    }
+    let tmp = tempfile::tempdir().context("creating a temporary directory")?;
+    let out = tmp.path().join("sweep");
+    let sweep_args = Wrapper::try_parse_from([
+        "sweep".as_ref(),
+        spec.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "--no-plot".as_ref(),
+        "--keep-worst".as_ref(),
+        "0".as_ref(),
+    ])
+    .map_err(|e| anyhow!("bench --sweep {}: {e}", spec.display()))?
+    .sweep;
+    let sc = scenario::paper();
+    let sc_file = tmp.path().join("scenario.json");
+    std::fs::write(&sc_file, scenario_json(&sc, args.stop).to_string())?;
+    let mut fmpy = Timing {
+        label: "FMPy script (FMU2Slave), one run".into(),
+        walls: vec![],
+    };
+    let fmpy_runs = |when: &str, fmpy: &mut Timing| -> Result<()> {
+        for run in 0..args.runs {
+            eprintln!("FMPy run {}/{} {when} the sweep ...", run + 1, args.runs);
+            let (_, w) = fmpy_loop(args, &sc_file, &tmp.path().join("fmpy.csv"))?;
+            fmpy.walls.push(w);
+        }
+        Ok(())
+    };
+    fmpy_runs("before", &mut fmpy)?;
+    eprintln!("sweep {} ...", spec.display());
+    let start = std::time::Instant::now();
+    let status = crate::sweep::sweep(&sweep_args)?;
+    let wall = start.elapsed().as_secs_f64();
+    if status != 0 {
+        bail!("the sweep was interrupted: no timing");
+    }
+    fmpy_runs("after", &mut fmpy)?;
+    let meta_path = out.join("sweep.json");
+    let meta: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(&meta_path)
+            .with_context(|| format!("reading {}", meta_path.display()))?,
+    )
+    .with_context(|| format!("parsing {}", meta_path.display()))?;
+    let varied = meta["varied"].as_array().map_or(0, Vec::len);
+    let (_, rows, _) = crate::sweep::table::read(&out.join("runs.csv"), varied)?;
+    let failed = rows
+        .iter()
+        .filter(|r| r.status == crate::sweep::table::Status::Failed)
+        .count();
+    if rows.is_empty() {
+        bail!("the sweep of {} made no runs: no timing", spec.display());
+    }
+    if failed > 0 {
+        eprintln!("warning: {failed} of the sweep's runs failed (they count in its time)");
+    }
+    let n = rows.len() as f64;
+    let jobs = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let per_run = wall / n;
+    let mut text = String::new();
+    let _ = writeln!(
+        text,
+        "sweep {}: {} runs in {wall:.2} s on {jobs} worker(s), {:.1} ms a run",
+        spec.display(),
+        rows.len(),
+        per_run * 1e3
+    );
+    let projected = per_run * SWEEP_TARGET_RUNS;
+    let verdict = if projected <= SWEEP_TARGET_S {
+        "met"
+    } else {
+        "MISSED"
+    };
+    let _ = writeln!(
+        text,
+        "{} runs at that rate: {projected:.1} s (target <= {SWEEP_TARGET_S} s): {verdict}",
+        SWEEP_TARGET_RUNS
+    );
+    let _ = writeln!(
+        text,
+        "{}: best {:.3} s, median {:.3} s over {} runs ({} before and {} after the sweep)",
+        fmpy.label,
+        fmpy.best(),
+        fmpy.median(),
+        fmpy.walls.len(),
+        args.runs,
+        args.runs
+    );
+    let _ = writeln!(
+        text,
+        "a loop of {} FMPy-scripted runs: {:.0} s at the median run",
+        rows.len(),
+        fmpy.median() * n
+    );
+    text.push_str(&ratio_line(
+        "sweep / FMPy-scripted runs speed (median FMPy run)",
+        fmpy.median() / per_run,
+        SWEEP_TARGET_VS_FMPY,
+    ));
+    text.push('\n');
+    text.push_str(&ratio_line(
+        "sweep / FMPy-scripted runs speed (fastest FMPy run)",
+        fmpy.best() / per_run,
+        SWEEP_TARGET_VS_FMPY,
+    ));
+    text.push('\n');
+    crate::output::print(&text)?;
     Ok(0)
 }
 

@@ -32,6 +32,9 @@ struct Rk4Scratch {
 
 impl Rk4Scratch {
     fn resize(&mut self, n: usize) {
+        if self.y.len() == n {
+            return; // every buffer already has the length (the common case: each step)
+        }
         for v in [
             &mut self.x0,
             &mut self.k1,

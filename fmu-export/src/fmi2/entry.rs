@@ -51,36 +51,49 @@ unsafe fn with<M: Model>(
     }
     match catch_unwind(AssertUnwindSafe(|| f(inst))) {
         Ok(Ok(status)) => status,
-        Ok(Err(fail)) => {
-            let status = fail.status;
-            inst.logger.log(
-                status,
-                Logger::category_for(status),
-                &format!("{func}: {}", fail.message),
-            );
-            if status == fmi2Fatal {
-                inst.phase = Phase::Fatal;
-            } else if status == fmi2Error && inst.phase != Phase::Fatal {
-                inst.phase = Phase::Error;
-            }
-            status
-        }
-        Err(p) => {
-            inst.phase = Phase::Fatal;
-            inst.logger.log(
-                fmi2Fatal,
-                Logger::category_for(fmi2Fatal),
-                &format!("{func}: internal error (panic): {}", panic_text(&*p)),
-            );
-            fmi2Fatal
-        }
+        Ok(Err(fail)) => failed(inst, func, fail),
+        Err(p) => panicked(inst, func, &*p),
     }
+}
+
+/// A call's [`Failure`]: logged, and the instance moved to `Error` or `Fatal`.
+#[cold]
+fn failed<M: Model>(inst: &mut Instance<M>, func: &str, fail: Failure) -> fmi2Status {
+    let status = fail.status;
+    inst.logger.log(
+        status,
+        Logger::category_for(status),
+        &format!("{func}: {}", fail.message),
+    );
+    if status == fmi2Fatal {
+        inst.phase = Phase::Fatal;
+    } else if status == fmi2Error && inst.phase != Phase::Fatal {
+        inst.phase = Phase::Error;
+    }
+    status
+}
+
+/// A panic caught at the boundary: logged, and the instance is unusable (`Fatal`).
+#[cold]
+fn panicked<M: Model>(
+    inst: &mut Instance<M>,
+    func: &str,
+    p: &(dyn std::any::Any + Send),
+) -> fmi2Status {
+    inst.phase = Phase::Fatal;
+    inst.logger.log(
+        fmi2Fatal,
+        Logger::category_for(fmi2Fatal),
+        &format!("{func}: internal error (panic): {}", panic_text(p)),
+    );
+    fmi2Fatal
 }
 
 /// A slice from an importer's array: length 0 may come with NULL, NULL with a length is an error.
 ///
 /// # Safety
 /// If non-NULL, `p` must point to `n` valid `T`.
+#[inline]
 unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], Failure> {
     if n == 0 {
         return Ok(&[]);
@@ -101,6 +114,7 @@ unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], Fai
 ///
 /// # Safety
 /// If non-NULL, `p` must point to `n` writable `T` not aliased by other arguments.
+#[inline]
 unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T], Failure> {
     if n == 0 {
         return Ok(&mut []);

@@ -101,6 +101,9 @@ pub struct Failure {
 }
 
 impl Failure {
+    /// Cold: every caller's failure branch moves out of the per-step path.
+    #[cold]
+    #[inline(never)]
     pub fn error(message: impl Into<String>) -> Self {
         Failure {
             status: fmi2Error,
@@ -159,17 +162,23 @@ fn describe(v: &Variable) -> String {
 
 /// Refuses a value outside the variable's declared `min`/`max` (the standard lets an FMU
 /// answer fmi2Error; clamping would hide the importer's mistake).
+#[inline]
 fn in_range(v: &Variable, x: f64) -> Result<(), Failure> {
     if v.min.is_none_or(|m| x >= m) && v.max.is_none_or(|m| x <= m) {
         return Ok(());
     }
+    Err(out_of_range(v, x))
+}
+
+#[cold]
+fn out_of_range(v: &Variable, x: f64) -> Failure {
     let bound = |b: Option<f64>, none: &str| b.map_or(none.to_string(), |b| b.to_string());
-    Err(Failure::error(format!(
+    Failure::error(format!(
         "cannot set {} to {x}: outside its range [{}, {}]",
         describe(v),
         bound(v.min, "-inf"),
         bound(v.max, "inf")
-    )))
+    ))
 }
 
 impl<M: Model> Instance<M> {
@@ -199,6 +208,7 @@ impl<M: Model> Instance<M> {
     }
 
     /// Checks the call order; the message names the state, for "Illegal call sequence" logs.
+    #[inline]
     pub fn check(&self, allowed: Allowed) -> Result<(), Failure> {
         if allowed.0 & self.phase as u16 != 0 {
             Ok(())
@@ -210,6 +220,7 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    #[inline]
     pub fn require(&self, interface: Interface) -> Result<(), Failure> {
         if self.interface == interface {
             Ok(())
@@ -302,6 +313,7 @@ impl<M: Model> Instance<M> {
 
     // ---- variables ----
 
+    #[inline]
     fn lookup(&self, access: VarType, vr: u32) -> Result<&'static Variable, Failure> {
         self.index_of(access, vr)
             .map(|i| &M::DESCRIPTION.variables[i])
@@ -343,11 +355,17 @@ impl<M: Model> Instance<M> {
         .fold(0, |m, p| m | p as u16)
     }
 
+    #[inline]
     fn check_settable(&self, i: usize) -> Result<&'static Variable, Failure> {
         let v = &M::DESCRIPTION.variables[i];
         if self.settable[i] & self.phase as u16 != 0 {
             return Ok(v);
         }
+        Err(Self::not_settable(v, self.phase))
+    }
+
+    #[cold]
+    fn not_settable(v: &Variable, phase: Phase) -> Failure {
         use Causality as C;
         use Variability as V;
         let why = match (v.causality, v.variability) {
@@ -356,13 +374,14 @@ impl<M: Model> Instance<M> {
                 "it is a fixed parameter and initialization is over".to_string()
             }
             (c, _) => format!(
-                "its causality is {c:?} and variability {:?} in state {:?}",
-                v.variability, self.phase
+                "its causality is {c:?} and variability {:?} in state {phase:?}",
+                v.variability
             ),
         };
-        Err(Failure::error(format!("cannot set {}: {why}", describe(v))))
+        Failure::error(format!("cannot set {}: {why}", describe(v)))
     }
 
+    #[inline]
     fn index_of(&self, access: VarType, vr: u32) -> Result<usize, Failure> {
         self.index.get(access, vr).ok_or_else(|| {
             Failure::error(format!("unknown value reference {vr} for type {access:?}"))

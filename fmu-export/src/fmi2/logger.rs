@@ -56,6 +56,7 @@ impl Logger {
     }
 
     /// Whether every FMI call is to be logged (category `logCalls`).
+    #[inline]
     pub fn log_calls(&self) -> bool {
         self.log_calls
     }
