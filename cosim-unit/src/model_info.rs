@@ -12,6 +12,9 @@ pub struct ModelInfo {
     /// `<CoSimulation canHandleVariableCommunicationStepSize="true">`.
     pub cs_variable_step: bool,
     pub me_model_identifier: Option<String>,
+    /// `canBeInstantiatedOnlyOncePerProcess="true"` on either interface: the binary keeps
+    /// global state, so one loaded copy serves one instance at a time.
+    pub once_per_process: bool,
     pub variables: Vec<VarInfo>,
     pub default_experiment: Option<DefaultExperiment>,
     /// Number of continuous states: the `<Unknown>` entries of `<ModelStructure><Derivatives>`.

@@ -73,6 +73,7 @@ impl Fake {
                 generation_tool: None,
                 cs_model_identifier: Some(format!("{name}Model")),
                 cs_variable_step: true,
+                once_per_process: false,
                 me_model_identifier: None,
                 variables: vars,
                 default_experiment: None,

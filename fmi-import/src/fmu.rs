@@ -551,6 +551,7 @@ mod tests {
             generation_tool: None,
             cs_model_identifier: Some(id.into()),
             cs_variable_step: false,
+            once_per_process: false,
             me_model_identifier: None,
             variables: vec![],
             default_experiment: None,

@@ -9,6 +9,7 @@ use fmi::fmi2::binding as b;
 
 use crate::error::{FmuError, ImportError, Status};
 use crate::fmu::Shared;
+use crate::library::ExclusiveClaim;
 use crate::library::Library;
 use crate::logger::LogEnv;
 use crate::model_info::ValueKind;
@@ -61,6 +62,8 @@ pub(crate) struct RawInstance {
     /// passes the same lists every step, and comparing one is cheaper than looking each
     /// reference up again.
     checked: [[Vec<u32>; 2]; 4],
+    /// Held while the instance lives, for an FMU that allows one instance per process.
+    exclusive: Option<ExclusiveClaim>,
 }
 
 // SAFETY: an FMI 2.0 instance may be called from any thread as long as calls do not overlap;
@@ -94,6 +97,19 @@ impl RawInstance {
             .map_err(|_| bad_arg("the GUID contains a NUL byte".into()))?;
         let resources = CString::new(fmu.resource_uri())
             .map_err(|_| bad_arg("the FMU path contains a NUL byte".into()))?;
+        // FMI 2.0 §2.2.1 canBeInstantiatedOnlyOncePerProcess: the binary keeps global state,
+        // so a second instance of the same loaded library would corrupt the first.
+        let exclusive = if fmu.desc.info.once_per_process {
+            Some(lib.claim_exclusive(name).map_err(|live| {
+                bad_arg(format!(
+                    "it declares canBeInstantiatedOnlyOncePerProcess and its instance '{live}' \
+                     is live in this process (each load of an FMU archive unpacks a copy of \
+                     its own, which can hold another instance)"
+                ))
+            })?)
+        } else {
+            None
+        };
         let log = LogEnv::new(name);
         let callbacks = Box::new(log.callbacks());
         let fmu_type = match interface {
@@ -146,6 +162,7 @@ impl RawInstance {
             time: None,
             broken: None,
             checked: Default::default(),
+            exclusive,
         })
     }
 
@@ -563,6 +580,8 @@ impl Drop for RawInstance {
                 "instance '{}': not freed because {call} returned fmi2Fatal",
                 self.name
             );
+            // Never freed, so the library's one instance stays taken.
+            std::mem::forget(self.exclusive.take());
             return;
         }
         if let Ok(free) = self.lib.binding.fmi2FreeInstance.as_ref() {

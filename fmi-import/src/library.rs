@@ -5,8 +5,10 @@
 //! symbol the importer uses is checked once at load, so a defective binary is an
 //! [`ImportError`] naming the missing functions instead.
 
+use std::collections::BTreeMap;
 use std::ffi::CStr;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 use fmi::fmi2::binding as b;
 
@@ -36,6 +38,25 @@ pub(crate) fn library_relpath(model_identifier: &str) -> Option<PathBuf> {
 /// A loaded FMU library whose required symbols were all found.
 pub(crate) struct Library {
     pub binding: b::Fmi2Binding,
+    /// The file loaded (canonical): the same file is the same library in this process, so
+    /// two FMUs loaded from one unpacked directory share it, and two archives unpacked
+    /// apart do not.
+    file: PathBuf,
+}
+
+/// Per library file: the live instance of an FMU that declares
+/// `canBeInstantiatedOnlyOncePerProcess`.
+static EXCLUSIVE: Mutex<BTreeMap<PathBuf, String>> = Mutex::new(BTreeMap::new());
+
+/// The claim of a library's one instance in this process, released when dropped.
+pub(crate) struct ExclusiveClaim(PathBuf);
+
+impl Drop for ExclusiveClaim {
+    fn drop(&mut self) {
+        if let Ok(mut live) = EXCLUSIVE.lock() {
+            live.remove(&self.0);
+        }
+    }
 }
 
 /// Which symbol set a library must provide.
@@ -142,7 +163,10 @@ impl Library {
                 symbols,
             });
         }
-        let lib = Library { binding };
+        let lib = Library {
+            binding,
+            file: full.canonicalize().unwrap_or(full),
+        };
         let mismatch = |what, found: String, expected| ImportError::PlatformMismatch {
             fmu: fmu.to_owned(),
             library: relpath.to_owned(),
@@ -167,6 +191,16 @@ impl Library {
             ));
         }
         Ok(lib)
+    }
+
+    /// Claims the library's one instance for `instance`; `Err` names the live one.
+    pub fn claim_exclusive(&self, instance: &str) -> Result<ExclusiveClaim, String> {
+        let mut live = EXCLUSIVE.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(other) = live.get(&self.file) {
+            return Err(other.clone());
+        }
+        live.insert(self.file.clone(), instance.to_string());
+        Ok(ExclusiveClaim(self.file.clone()))
     }
 
     /// Calls a `const char* f(void)` of the library and copies the result.

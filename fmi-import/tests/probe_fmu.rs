@@ -561,3 +561,78 @@ fn import_errors_name_the_file_and_the_problem() {
         );
     });
 }
+
+/// canBeInstantiatedOnlyOncePerProcess: one live instance per loaded copy of the library. A
+/// directory is one copy however often it is loaded; each load of an archive unpacks its own.
+#[test]
+fn an_fmu_that_allows_one_instance_per_process_gets_one_per_loaded_copy() {
+    with_probe(|dir| {
+        let root = scratch("once-per-process");
+        let once = root.join("once");
+        copy_dir(dir, &once);
+        let md = once.join("modelDescription.xml");
+        let xml = fs::read_to_string(&md).unwrap();
+        let marked = xml.replace(
+            r#"<CoSimulation modelIdentifier="probe""#,
+            r#"<CoSimulation modelIdentifier="probe" canBeInstantiatedOnlyOncePerProcess="true""#,
+        );
+        assert_ne!(marked, xml, "the fixture's <CoSimulation> element moved");
+        fs::write(&md, marked).unwrap();
+        let opts = UnitOptions::default();
+
+        let fmu = Fmu::load(&once).unwrap();
+        assert!(fmu.info().once_per_process);
+        assert!(!Fmu::load(dir).unwrap().info().once_per_process);
+        let first = fmu
+            .instantiate("first", Interface::CoSimulation, &opts)
+            .unwrap();
+        refused_named(
+            fmu.instantiate("second", Interface::CoSimulation, &opts),
+            "first",
+        );
+        // The same directory loaded again is the same library.
+        let again = Fmu::load(&once).unwrap();
+        refused_named(
+            again.instantiate("second", Interface::ModelExchange, &opts),
+            "first",
+        );
+        drop(first);
+        let mut second = again
+            .instantiate("second", Interface::CoSimulation, &opts)
+            .unwrap();
+        second.setup_experiment(0.0, None, None).unwrap();
+
+        // Two loads of the archive: two copies, an instance each at the same time.
+        let archive = root.join("once.fmu");
+        zip_dir(&once, &archive);
+        let (a, b) = (Fmu::load(&archive).unwrap(), Fmu::load(&archive).unwrap());
+        let mut units: Vec<Box<dyn CoSimUnit>> = [&a, &b]
+            .iter()
+            .map(|f| start(f, "copy", Interface::CoSimulation, &[(K, 2.0)], 0))
+            .collect();
+        refused_named(
+            a.instantiate("third", Interface::CoSimulation, &opts),
+            "copy",
+        );
+        for u in &mut units {
+            run(u.as_mut(), 0.01, 0, 10);
+        }
+        // Both computed the same trajectory, each in its own copy.
+        let x: Vec<f64> = units.iter_mut().map(|u| real(u.as_mut(), X)).collect();
+        assert!(
+            x[0].is_finite() && x[0].to_bits() == x[1].to_bits(),
+            "{x:?}"
+        );
+    });
+}
+
+fn refused_named(r: Result<Box<dyn CoSimUnit>, ImportError>, live: &str) {
+    let e = r
+        .err()
+        .expect("a second live instance must be refused")
+        .to_string();
+    assert!(
+        e.contains("canBeInstantiatedOnlyOncePerProcess") && e.contains(&format!("'{live}'")),
+        "{e}"
+    );
+}

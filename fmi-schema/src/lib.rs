@@ -144,6 +144,7 @@ pub fn parse(xml: &str) -> Result<Description, ParseError> {
     let mut root: Option<HashMap<String, String>> = None;
     let mut cs_id = None;
     let mut cs_variable_step = false;
+    let mut once_per_process = false;
     let mut me_id = None;
     let mut me_completed_step_not_needed = false;
     let mut default_experiment = None;
@@ -165,6 +166,8 @@ pub fn parse(xml: &str) -> Result<Description, ParseError> {
             parse_bool(attrs, "canGetAndSetFMUstate", elem)?.unwrap_or(false);
         can_serialize_fmu_state |=
             parse_bool(attrs, "canSerializeFMUstate", elem)?.unwrap_or(false);
+        once_per_process |=
+            parse_bool(attrs, "canBeInstantiatedOnlyOncePerProcess", elem)?.unwrap_or(false);
         Ok(())
     };
     let mut dependency_entries = 0usize;
@@ -468,6 +471,7 @@ pub fn parse(xml: &str) -> Result<Description, ParseError> {
         generation_tool: root.get("generationTool").cloned(),
         cs_model_identifier: cs_id,
         cs_variable_step,
+        once_per_process,
         me_model_identifier: me_id,
         variables: variables.into_iter().map(|v| v.var).collect(),
         default_experiment,

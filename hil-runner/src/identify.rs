@@ -298,6 +298,12 @@ pub fn identify(
             Err(_) => f64::MAX,
         }
     };
+    if fmu.info().once_per_process {
+        eprintln!(
+            "note: {} declares canBeInstantiatedOnlyOncePerProcess: candidates one at a time",
+            fmu.path().display()
+        );
+    }
     let mut points = Vec::new();
     for r in 0..restarts.max(1) {
         let mut state = CMAESOptions::new(vec![0.5; params.len()], 0.3)
@@ -307,7 +313,12 @@ pub fn identify(
             .tol_x(1e-6)
             .build(&objective)
             .map_err(|e| anyhow!("CMA-ES options: {e:?}"))?;
-        let end = state.run_parallel();
+        // Candidates in parallel are instances at once: not for an FMU that allows one.
+        let end = if fmu.info().once_per_process {
+            state.run()
+        } else {
+            state.run_parallel()
+        };
         let best = end
             .overall_best
             .ok_or_else(|| anyhow!("CMA-ES found no valid point (reasons: {:?})", end.reasons))?;

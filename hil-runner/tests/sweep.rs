@@ -330,3 +330,116 @@ fn ctrl_c_stops_the_sweep_with_every_finished_run_written() {
     let s = json(&out.join("summary.json"));
     assert_eq!(s["dob"]["runs"].as_u64(), Some(rows.len() as u64));
 }
+
+/// The plant archive with `canBeInstantiatedOnlyOncePerProcess="true"` on its interfaces,
+/// unpacked into `dir/plant` and packed again as `dir/plant.fmu`.
+fn once_per_process_plant(dir: &Path) -> (std::path::PathBuf, std::path::PathBuf) {
+    let [plant, _] = require_fmus();
+    let unpacked = dir.join("plant");
+    zip::ZipArchive::new(std::fs::File::open(plant).unwrap())
+        .unwrap()
+        .extract(&unpacked)
+        .unwrap();
+    let md = unpacked.join("modelDescription.xml");
+    let xml = std::fs::read_to_string(&md).unwrap();
+    let marked = xml.replacen(
+        "<CoSimulation",
+        "<CoSimulation canBeInstantiatedOnlyOncePerProcess=\"true\"",
+        1,
+    );
+    assert_ne!(marked, xml, "no <CoSimulation> element");
+    std::fs::write(&md, marked).unwrap();
+    let archive = dir.join("plant.fmu");
+    let mut w = zip::ZipWriter::new(std::fs::File::create(&archive).unwrap());
+    let opts = zip::write::SimpleFileOptions::default();
+    for entry in walk(&unpacked) {
+        let name = entry
+            .strip_prefix(&unpacked)
+            .unwrap()
+            .to_str()
+            .unwrap()
+            .to_string();
+        w.start_file(name, opts).unwrap();
+        std::io::copy(&mut std::fs::File::open(&entry).unwrap(), &mut w).unwrap();
+    }
+    w.finish().unwrap();
+    (archive, unpacked)
+}
+
+fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out
+}
+
+/// A plant that allows one instance per process: from its archive every worker gets a copy of
+/// its own and the rows are those of one worker; from a directory (one library) the sweep runs
+/// on one worker and says why.
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn an_fmu_that_allows_one_instance_per_process_still_sweeps_on_every_worker() {
+    let [_, controller] = require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let (archive, unpacked) = once_per_process_plant(dir.path());
+    let paper = std::fs::read_to_string(common::workspace().join("examples/paper.toml")).unwrap();
+    let config = |plant: &Path, name: &str| {
+        let body = paper
+            .replace(
+                "\"../dist/CE150Plant.fmu\"",
+                &format!("{:?}", plant.to_str().unwrap()),
+            )
+            .replace(
+                "\"../dist/DOBController.fmu\"",
+                &format!("{:?}", controller.to_str().unwrap()),
+            );
+        assert_ne!(
+            body, paper,
+            "examples/paper.toml no longer names the dist FMUs"
+        );
+        write(dir.path(), name, &body)
+    };
+    let spec = |cfg: &str, name: &str| {
+        write(
+            dir.path(),
+            name,
+            &format!(
+                "config = {cfg:?}\n{}",
+                SPEC.replace("samples = 3", "samples = 2")
+            ),
+        )
+    };
+    let from_archive = spec(&config(&archive, "archive.toml"), "archive-spec.toml");
+    let from_dir = spec(&config(&unpacked, "dir.toml"), "dir-spec.toml");
+    let d = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    let run = |spec: &str, jobs: &str, out: &str| {
+        let o = hil(&["sweep", spec, "--jobs", jobs, "--no-plot", "--out", &d(out)]);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        let (h, rows) = csv(&dir.path().join(out).join("runs.csv"));
+        let status = h.iter().position(|c| c == "status").unwrap();
+        assert!(
+            rows.iter().all(|r| r[status] == "ok"),
+            "a run failed: {rows:?}\n{}",
+            text(&o.stderr)
+        );
+        (
+            text(&o.stderr),
+            std::fs::read(dir.path().join(out).join("runs.csv")).unwrap(),
+        )
+    };
+    let (_, one) = run(&from_archive, "1", "a1");
+    let (_, two) = run(&from_archive, "2", "a2");
+    assert_eq!(one, two, "runs.csv on 2 workers differs from 1 worker");
+    let (stderr, from_directory) = run(&from_dir, "2", "d2");
+    assert!(
+        stderr.contains("canBeInstantiatedOnlyOncePerProcess") && stderr.contains("1 worker"),
+        "{stderr}"
+    );
+    assert_eq!(one, from_directory);
+}

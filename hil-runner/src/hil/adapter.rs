@@ -132,6 +132,7 @@ pub fn model_info(device: &str) -> ModelInfo {
         generation_tool: None,
         cs_model_identifier: None,
         cs_variable_step: false,
+        once_per_process: false,
         me_model_identifier: None,
         variables,
         default_experiment: None,

@@ -124,9 +124,32 @@ pub fn plan(
 }
 
 /// Loads each FMU of an experiment once; every worker instantiates from these.
+#[derive(Clone)]
 struct SharedFmus {
     fmus: BTreeMap<PathBuf, Arc<Fmu>>,
     tolerance: Option<f64>,
+}
+
+impl SharedFmus {
+    /// The FMUs that allow one instance per loaded copy (`canBeInstantiatedOnlyOncePerProcess`).
+    fn exclusive(&self) -> Vec<&Path> {
+        self.fmus
+            .iter()
+            .filter(|(_, f)| f.info().once_per_process)
+            .map(|(p, _)| p.as_path())
+            .collect()
+    }
+
+    /// The set for one more worker: the exclusive FMUs loaded again (each archive unpacks to
+    /// a copy of its own, whose library holds that worker's instance), the others shared.
+    fn for_another_worker(&self, origin: &PathOrigin) -> Result<SharedFmus> {
+        let mut set = self.clone();
+        for path in self.exclusive() {
+            let fmu = crate::cli::load_fmu("sweep worker", path, origin)?;
+            set.fmus.insert(path.to_path_buf(), Arc::new(fmu));
+        }
+        Ok(set)
+    }
 }
 
 impl UnitLoader for &SharedFmus {
@@ -341,20 +364,41 @@ pub fn sweep(args: &SweepArgs) -> Result<i32> {
     let columns = table::Columns::new(&params, &cfg.axes, &cfg.motors);
     let mut sink = table::Sink::create(&exp.out, &columns, spec.seed)?;
     let traces = args.keep_traces.then(|| exp.out.join("traces"));
-    let jobs = args
+    let mut jobs = args
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .max(1)
         .min(planned.len().max(1));
+    // An FMU unpacked in place (a directory) is one library, whatever the loads: with a
+    // single instance per process, one worker.
+    if let Some(dir) = fmus.exclusive().into_iter().find(|p| p.is_dir())
+        && jobs > 1
+    {
+        eprintln!(
+            "note: {} declares canBeInstantiatedOnlyOncePerProcess and is a directory (one \
+             copy of its library in this process): 1 worker instead of {jobs}; give its \
+             archive for parallel workers",
+            dir.display()
+        );
+        jobs = 1;
+    }
+    let worker_fmus: Vec<SharedFmus> = (0..jobs)
+        .map(|k| {
+            if k == 0 {
+                Ok(fmus.clone())
+            } else {
+                fmus.for_another_worker(&origin)
+            }
+        })
+        .collect::<Result<_>>()?;
     let bar = progress(planned.len() as u64);
     let next = AtomicUsize::new(0);
     let (tx, rx) = mpsc::channel::<Row>();
     let mut rows = Vec::with_capacity(planned.len());
     std::thread::scope(|scope| -> Result<()> {
-        for _ in 0..jobs {
+        for fmus in &worker_fmus {
             let tx = tx.clone();
-            let (cfg, opts, fmus, params, planned, next) =
-                (&cfg, &opts, &fmus, &params, &planned, &next);
+            let (cfg, opts, params, planned, next) = (&cfg, &opts, &params, &planned, &next);
             let traces = traces.as_deref();
             scope.spawn(move || {
                 while crate::hil::signals::pending().is_none() {
