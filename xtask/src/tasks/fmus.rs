@@ -33,6 +33,11 @@ pub fn run(root: &Path) -> Result<Vec<PathBuf>> {
     dirs.extend(std::env::split_paths(&path));
     build.env("PATH", std::env::join_paths(dirs)?);
     build.args(["zigbuild", "--release", "--target", GLIBC_TARGET]);
+    // Whole-program optimisation for the shipped binaries only (the host builds keep their
+    // profile): the export layer's checks inline into each model's entry points, which takes
+    // a few per cent off every FMI call, for some seconds of build.
+    build.env("CARGO_PROFILE_RELEASE_LTO", "fat");
+    build.env("CARGO_PROFILE_RELEASE_CODEGEN_UNITS", "1");
     for spec in FMUS {
         build.args(["-p", spec.crate_name]);
     }
