@@ -6,7 +6,7 @@
 //!
 //! - [`system`]: a validated system of units, connections, sources and start values, stepped
 //!   Gauss–Seidel (in an order from the dependency [`graph`], algebraic loops refused) or
-//!   Jacobi, with timed parameter changes;
+//!   Jacobi, with timed parameter changes; [`steer`]: changes asked for while it runs;
 //! - [`signal`]: the master's own sources (tables held or interpolated); [`input`]: FMPy-style
 //!   input files;
 //! - [`results`]: what a run records, in memory and as a CSV file in FMPy's conventions, with
@@ -54,6 +54,7 @@ pub mod graph;
 pub mod input;
 pub mod results;
 pub mod signal;
+pub mod steer;
 pub mod system;
 #[cfg(any(test, feature = "testing"))]
 #[doc(hidden)]

@@ -12,6 +12,7 @@
 use crate::graph::Graph;
 use crate::results::ResultSink;
 use crate::signal::{Interpolation, InterpolationRule, Signal, Source};
+use crate::steer::{Change, Ramp, Steering};
 use crate::unit::{
     Causality, CoSimUnit, FmuError, Initial, StepEnd, VarInfo, VarType, Variability,
 };
@@ -524,6 +525,12 @@ pub struct System {
     sources: Vec<Source>,
     /// Per source: the breakpoint index its last lookup found (times advance in a run).
     source_hints: Vec<usize>,
+    /// Per source: the ramp a [`Change::Source`] put in place of its table.
+    overrides: Vec<Option<Ramp>>,
+    /// Changes asked for during the run ([`System::set_steering`]).
+    steering: Option<Box<dyn Steering>>,
+    /// The text column that logs each applied change in the next row ([`System::add_change_column`]).
+    change_column: Option<usize>,
     /// Per unit: its driven inputs and their feeds.
     inputs: Vec<Vec<(Port, Feed)>>,
     /// Per unit: the links it drives.
@@ -807,6 +814,15 @@ fn source_fits(signal: &Signal, kind: Kind) -> Result<(), String> {
     }
 }
 
+/// A source's value at `t`: its table's, or the ramp a change put in its place from then on.
+#[inline]
+fn source_at(src: &Source, hint: &mut usize, ramp: &Option<Ramp>, t: f64) -> f64 {
+    match ramp {
+        Some(r) if t >= r.t0 => r.value(t),
+        _ => src.signal.value_near(t, hint),
+    }
+}
+
 /// A source's value as the type of the input it drives ([`source_fits`] checked it fits).
 fn typed(kind: Kind, v: f64) -> Value {
     match kind {
@@ -936,7 +952,7 @@ impl System {
         }
         let (cols, found) = r.columns(&record, &sources, &mut readouts);
         problems.extend(found);
-        let (timed, found) = r.events(&events);
+        let (timed, found) = r.events(&events, "the event");
         problems.extend(found);
         let validate::Wiring {
             inputs,
@@ -961,6 +977,9 @@ impl System {
             order,
             links,
             source_hints: vec![0; sources.len()],
+            overrides: vec![None; sources.len()],
+            steering: None,
+            change_column: None,
             sources,
             inputs,
             outputs,
@@ -1093,9 +1112,12 @@ impl System {
                     Feed::Link(l) => self.links[l].value,
                     Feed::Source(s) => Some(typed(
                         port.key.kind,
-                        self.sources[s]
-                            .signal
-                            .value_near(t, &mut self.source_hints[s]),
+                        source_at(
+                            &self.sources[s],
+                            &mut self.source_hints[s],
+                            &self.overrides[s],
+                            t,
+                        ),
                     )),
                 };
                 match value {
@@ -1124,9 +1146,12 @@ impl System {
                     },
                     Feed::Source(s) => typed(
                         port.key.kind,
-                        self.sources[s]
-                            .signal
-                            .value_near(t, &mut self.source_hints[s]),
+                        source_at(
+                            &self.sources[s],
+                            &mut self.source_hints[s],
+                            &self.overrides[s],
+                            t,
+                        ),
                     ),
                 };
                 match value {
@@ -1265,9 +1290,12 @@ impl System {
         self.row_buf.push(t);
         for c in &self.columns {
             self.row_buf.push(match *c {
-                Column::Source(s) => self.sources[s]
-                    .signal
-                    .value_near(t, &mut self.source_hints[s]),
+                Column::Source(s) => source_at(
+                    &self.sources[s],
+                    &mut self.source_hints[s],
+                    &self.overrides[s],
+                    t,
+                ),
                 Column::Probe(u, slot) => self.readouts[u].value(slot).as_f64(),
             });
         }
@@ -1275,6 +1303,9 @@ impl System {
             sink.texts.clone_from(&self.text_values);
         }
         sink.record(&self.row_buf)?;
+        if let Some(c) = self.change_column {
+            self.text_values[c].clear();
+        }
         Ok(())
     }
 
@@ -1403,23 +1434,155 @@ impl System {
         while let Some(e) = self.events.get(self.next_event)
             && e.at <= t + 1e-9 * h
         {
-            let (u, vr) = (e.port.key.unit, e.port.key.vr);
-            log::info!(
-                "t = {t} s: {}.{} = {}",
-                self.units[u].instance_name(),
-                e.port.variable,
-                e.value.as_f64()
-            );
-            let unit = &mut self.units[u];
-            match e.value {
-                Value::Real(x) => unit.set_real(&[vr], &[x]),
-                Value::Integer(x) => unit.set_integer(&[vr], &[x]),
-                Value::Boolean(x) => unit.set_boolean(&[vr], &[x]),
-            }
-            .map_err(|err| Self::at(err, t))?;
+            let (port, value) = (e.port.clone(), e.value);
+            self.set_now(&port, value, t)?;
             self.next_event += 1;
         }
         Ok(())
+    }
+
+    /// Sets one checked value now (an event's or a change's).
+    fn set_now(&mut self, port: &Port, value: Value, t: f64) -> Result<(), RunError> {
+        let (u, vr) = (port.key.unit, port.key.vr);
+        log::info!(
+            "t = {t} s: {}.{} = {}",
+            self.units[u].instance_name(),
+            port.variable,
+            value.as_f64()
+        );
+        let unit = &mut self.units[u];
+        match value {
+            Value::Real(x) => unit.set_real(&[vr], &[x]),
+            Value::Integer(x) => unit.set_integer(&[vr], &[x]),
+            Value::Boolean(x) => unit.set_boolean(&[vr], &[x]),
+        }
+        .map_err(|err| Self::at(err, t))
+    }
+
+    /// Where the run's changes come from (polled at every communication point, before the
+    /// step).
+    pub fn set_steering(&mut self, steering: Box<dyn Steering>) {
+        self.steering = Some(steering);
+    }
+
+    /// A text column `name` (after the String variables') in which each row lists the
+    /// changes applied at the communication point before it. Call before the sink is made
+    /// from [`System::text_column_names`].
+    pub fn add_change_column(&mut self, name: &str) {
+        if self.change_column.is_none() {
+            self.change_column = Some(self.text_values.len());
+            self.text_values.push(String::new());
+            self.text_column_names.push(name.to_string());
+        }
+    }
+
+    /// Applies every change the steering has for communication point `t`.
+    fn steer(&mut self, t: f64) -> Result<(), RunError> {
+        let Some(mut steering) = self.steering.take() else {
+            return Ok(());
+        };
+        let mut result = Ok(());
+        while let Some(change) = steering.next(t) {
+            match self.apply_change(t, &change) {
+                Ok(outcome) => {
+                    if let (Ok(text), Some(c)) = (&outcome, self.change_column) {
+                        let cell = &mut self.text_values[c];
+                        if !cell.is_empty() {
+                            cell.push_str("; ");
+                        }
+                        cell.push_str(&format!("t = {t} s: {text}"));
+                    }
+                    steering.outcome(t, &change, &outcome);
+                }
+                Err(e) => {
+                    steering.outcome(t, &change, &Err(e.to_string()));
+                    result = Err(e);
+                    break;
+                }
+            }
+        }
+        self.steering = Some(steering);
+        result
+    }
+
+    /// One change: `Ok(Ok(text))` applied, `Ok(Err(why))` refused (the run goes on), `Err`
+    /// when a unit failed to take a checked value.
+    fn apply_change(
+        &mut self,
+        t: f64,
+        change: &Change,
+    ) -> Result<Result<String, String>, RunError> {
+        match change {
+            Change::Set { variable, value } => {
+                let r = Resolver {
+                    units: &self.units,
+                    index: validate::index_units(&self.units).0,
+                };
+                let asked = TimedSet {
+                    at: t,
+                    name: variable.clone(),
+                    value: StartValue::Real(*value),
+                };
+                let (mut events, problems) = r.events(&[asked], "the change");
+                if let Some(why) = problems.into_iter().next() {
+                    return Ok(Err(why));
+                }
+                let Some(e) = events.pop() else {
+                    return Ok(Err(format!("'{variable}' did not resolve")));
+                };
+                self.set_now(&e.port, e.value, t)?;
+                Ok(Ok(format!("{variable} = {}", e.value.as_f64())))
+            }
+            Change::Source { name, to, ramp_s } => {
+                let Some(s) = self.sources.iter().position(|src| &src.name == name) else {
+                    let known: Vec<&str> = self.sources.iter().map(|s| s.name.as_str()).collect();
+                    return Ok(Err(format!(
+                        "no source '{name}' (sources: {})",
+                        if known.is_empty() {
+                            "none".to_string()
+                        } else {
+                            known.join(", ")
+                        }
+                    )));
+                };
+                if !to.is_finite() {
+                    return Ok(Err(format!("{name}: the value {to} is not finite")));
+                }
+                if !(ramp_s.is_finite() && *ramp_s >= 0.0) {
+                    return Ok(Err(format!(
+                        "{name}: the ramp time {ramp_s} s must be finite and not negative"
+                    )));
+                }
+                // The value must fit every input the source drives, as its table had to.
+                for (u, inputs) in self.inputs.iter().enumerate() {
+                    for (port, feed) in inputs {
+                        if !matches!(feed, Feed::Source(k) if *k == s) {
+                            continue;
+                        }
+                        let info = self.units[u].info();
+                        let full = format!("{}.{}", self.units[u].instance_name(), port.variable);
+                        if let Some(var) = info.variable(&port.variable)
+                            && let Err(why) = convert(var, &full, &StartValue::Real(*to))
+                        {
+                            return Ok(Err(format!("{name} cannot go to {to}: {why}")));
+                        }
+                    }
+                }
+                let from = source_at(
+                    &self.sources[s],
+                    &mut self.source_hints[s],
+                    &self.overrides[s],
+                    t,
+                );
+                self.overrides[s] = Some(Ramp {
+                    t0: t,
+                    from,
+                    to: *to,
+                    ramp_s: *ramp_s,
+                });
+                Ok(Ok(change.to_string()))
+            }
+        }
     }
 
     /// The times of the parameter changes.
@@ -1497,6 +1660,7 @@ impl System {
         for i in 0..plan.steps() {
             let (t, h) = plan.step(i);
             let t_next = plan.point(i + 1);
+            self.steer(t)?;
             let stop = self.step(t, h, t_next)?;
             stats.steps += 1;
             if let Some((u, time)) = stop {

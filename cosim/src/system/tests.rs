@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::signal::{InterpolationRule, Signal};
+use crate::steer::{Change, Steering};
 use crate::testing::{Fake, gain, integrator, logs, var};
 use crate::unit::OutputDependencies;
 
@@ -974,4 +975,133 @@ fn an_enumeration_takes_its_items_names_or_values_and_nothing_else() {
     );
     let err = convert(&v, "c.mode", &StartValue::Integer(4)).unwrap_err();
     assert!(err.contains("4 is none of its items' values"), "{err}");
+}
+
+/// A scripted [`Steering`]: each change at its time; every outcome kept.
+struct Script {
+    pending: Vec<(f64, Change)>,
+    outcomes: std::rc::Rc<std::cell::RefCell<Vec<(f64, String, Result<String, String>)>>>,
+}
+
+impl Steering for Script {
+    fn next(&mut self, t: f64) -> Option<Change> {
+        let i = self.pending.iter().position(|(at, _)| *at <= t + 1e-12)?;
+        Some(self.pending.remove(i).1)
+    }
+    fn outcome(&mut self, t: f64, change: &Change, result: &Result<String, String>) {
+        self.outcomes
+            .borrow_mut()
+            .push((t, change.to_string(), result.clone()));
+    }
+}
+
+#[test]
+fn changes_during_a_run_apply_at_their_point_refusals_leave_it_going_and_each_is_logged() {
+    let mut spec = spec_of(
+        vec![Box::new(integrator("int")), Box::new(tunable_rate("s"))],
+        &[],
+    );
+    // The table would jump to 100 at 3 s: a change takes the source over for the rest.
+    spec.sources = vec![Source {
+        name: "rate".into(),
+        signal: Signal::new(vec![0.0, 3.0], vec![1.0, 100.0]).unwrap(),
+        targets: vec!["int.u".into()],
+        rule: InterpolationRule::Given,
+    }];
+    spec.record = vec!["int.y".into(), "s.y".into(), "rate".into()];
+    let mut sys = System::new(spec).unwrap();
+    let set = |v: &str, x: f64| Change::Set {
+        variable: v.into(),
+        value: x,
+    };
+    let source = |n: &str, to: f64, ramp_s: f64| Change::Source {
+        name: n.into(),
+        to,
+        ramp_s,
+    };
+    let outcomes = std::rc::Rc::default();
+    sys.set_steering(Box::new(Script {
+        pending: vec![
+            (1.0, set("s.r", 2.0)),
+            (1.0, set("s.fixed", 1.0)),
+            (1.0, set("s.r", 11.0)),
+            (1.0, set("s.y", 0.0)),
+            (2.0, source("rate", 3.0, 1.0)),
+            (2.0, source("nope", 1.0, 0.0)),
+            (2.0, source("rate", f64::NAN, 0.0)),
+            (2.0, source("rate", 1.0, -1.0)),
+        ],
+        outcomes: std::rc::Rc::clone(&outcomes),
+    }));
+    sys.add_change_column("change");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("r.csv");
+    let mut sink =
+        ResultSink::with_csv_columns(sys.column_names(), &path, None, sys.text_column_names())
+            .unwrap();
+    run(&mut sys, 0.0, 4.0, 0.25, &mut sink).unwrap();
+
+    // y' = u with u held over each step: 1 to 2 s; from 2 s u ramps 1, 1.5, 2, 2.5 (at the
+    // step starts), then 3 (not the table's 100): y(3) = 2 + 0.25·7 = 3.75, y(4) = 6.75.
+    let int = sink.trace.column("int.y").unwrap();
+    let at = |c: &[f64], t: f64| c[(t / 0.25).round() as usize];
+    assert_eq!(
+        (at(int, 2.0), at(int, 3.0), at(int, 4.0)),
+        (2.0, 3.75, 6.75)
+    );
+    let rate = sink.trace.column("rate").unwrap();
+    assert_eq!(
+        [2.0, 2.25, 2.5, 2.75, 3.0, 4.0].map(|t| at(rate, t)),
+        [1.0, 1.5, 2.0, 2.5, 3.0, 3.0]
+    );
+    // s.y' = r: 1 up to 1 s, then 2 (the refused 11 changed nothing): y(4) = 1 + 2·3 = 7.
+    assert_eq!(at(sink.trace.column("s.y").unwrap(), 4.0), 7.0);
+
+    let got = outcomes.borrow();
+    let refusal = |i: usize| got[i].2.clone().err().unwrap_or_default();
+    assert_eq!(got.len(), 8);
+    assert_eq!(got[0].2, Ok("s.r = 2".into()));
+    assert!(
+        refusal(1).contains("cannot set 's.fixed': it is a parameter (fixed)"),
+        "{}",
+        refusal(1)
+    );
+    assert!(
+        refusal(2).contains("'s.r' = 11 is outside its range"),
+        "{}",
+        refusal(2)
+    );
+    assert!(
+        refusal(3).contains("cannot set 's.y': it is an output"),
+        "{}",
+        refusal(3)
+    );
+    assert_eq!(got[4].2, Ok("rate ramps to 3 over 1 s".into()));
+    assert!(
+        refusal(5).contains("no source 'nope' (sources: rate)"),
+        "{}",
+        refusal(5)
+    );
+    assert!(refusal(6).contains("not finite"), "{}", refusal(6));
+    assert!(refusal(7).contains("ramp time -1 s"), "{}", refusal(7));
+
+    // The change column: each applied change in the row after its point, the rest empty.
+    let mut r = csv::Reader::from_path(&path).unwrap();
+    let h = r.headers().unwrap().clone();
+    assert_eq!(h.iter().last(), Some("change"));
+    let rows: Vec<(f64, String)> = r
+        .records()
+        .map(|x| {
+            let x = x.unwrap();
+            (x[0].parse().unwrap(), x[x.len() - 1].to_string())
+        })
+        .collect();
+    let logged: Vec<&(f64, String)> = rows.iter().filter(|(_, c)| !c.is_empty()).collect();
+    assert_eq!(
+        logged,
+        [
+            &(1.25, "t = 1 s: s.r = 2".to_string()),
+            &(2.25, "t = 2 s: rate ramps to 3 over 1 s".to_string())
+        ]
+    );
 }

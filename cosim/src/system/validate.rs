@@ -364,11 +364,13 @@ impl Resolver<'_> {
     }
 
     /// Parameter changes during the run: tunable parameters only, values as start values.
-    pub(super) fn events(&self, events: &[TimedSet]) -> (Vec<Event>, Vec<String>) {
+    /// Each of `events` resolved and checked (a tunable parameter, a value that fits); `what`
+    /// names them in messages ("the event", "the change").
+    pub(super) fn events(&self, events: &[TimedSet], what: &str) -> (Vec<Event>, Vec<String>) {
         let mut problems = Vec::new();
         let mut timed = Vec::new();
         for e in events {
-            let what = format!("the event at {} s", e.at);
+            let what = format!("{what} at {} s", e.at);
             match self.var(&e.name) {
                 Ok((_, var))
                     if var.causality != Causality::Parameter
