@@ -977,10 +977,13 @@ fn an_enumeration_takes_its_items_names_or_values_and_nothing_else() {
     assert!(err.contains("4 is none of its items' values"), "{err}");
 }
 
+/// Each outcome a [`Script`] was told: time, change, result.
+type Outcomes = std::rc::Rc<std::cell::RefCell<Vec<(f64, String, Result<String, String>)>>>;
+
 /// A scripted [`Steering`]: each change at its time; every outcome kept.
 struct Script {
     pending: Vec<(f64, Change)>,
-    outcomes: std::rc::Rc<std::cell::RefCell<Vec<(f64, String, Result<String, String>)>>>,
+    outcomes: Outcomes,
 }
 
 impl Steering for Script {
@@ -1019,7 +1022,7 @@ fn changes_during_a_run_apply_at_their_point_refusals_leave_it_going_and_each_is
         to,
         ramp_s,
     };
-    let outcomes = std::rc::Rc::default();
+    let outcomes: Outcomes = std::rc::Rc::default();
     sys.set_steering(Box::new(Script {
         pending: vec![
             (1.0, set("s.r", 2.0)),
@@ -1088,7 +1091,7 @@ fn changes_during_a_run_apply_at_their_point_refusals_leave_it_going_and_each_is
     // The change column: each applied change in the row after its point, the rest empty.
     let mut r = csv::Reader::from_path(&path).unwrap();
     let h = r.headers().unwrap().clone();
-    assert_eq!(h.iter().last(), Some("change"));
+    assert_eq!(h.iter().next_back(), Some("change"));
     let rows: Vec<(f64, String)> = r
         .records()
         .map(|x| {
