@@ -145,6 +145,12 @@ pub struct ExperimentArgs {
 pub struct SimulateArgs {
     #[command(flatten)]
     pub exp: ExperimentArgs,
+    /// Pace the run by the wall clock, one communication step per step of time (with a
+    /// progress line; --live serves a view of it).
+    #[arg(long)]
+    pub realtime: bool,
+    #[command(flatten)]
+    pub live: crate::live::LiveArgs,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -372,6 +378,10 @@ pub fn experiment(args: &ExperimentArgs) -> Result<(Config, RunOptions)> {
             input: args.input.as_ref().map(|p| p.display().to_string()),
             sets: args.sets.clone(),
         },
+        live: None,
+        board: None,
+        realtime: false,
+        progress_line: false,
     };
     Ok((cfg, opts))
 }
@@ -439,7 +449,28 @@ pub fn export_ssp(args: &ExperimentArgs, package: &Path) -> Result<i32> {
 
 /// `simulate`; returns the exit status.
 pub fn simulate(args: &SimulateArgs) -> Result<i32> {
-    let (cfg, opts) = experiment(&args.exp)?;
+    let (cfg, mut opts) = experiment(&args.exp)?;
+    if args.live.live.is_some() && !args.realtime {
+        bail!(
+            "--live needs --realtime for simulate: a run at full speed is over before a page \
+             could follow it"
+        );
+    }
+    if args.realtime {
+        opts.realtime = true;
+        opts.progress = false;
+        opts.progress_line = !args.live.quiet;
+        opts.board = Some(Default::default());
+        opts.live = args
+            .live
+            .live
+            .as_ref()
+            .map(|addr| crate::live::LiveOptions {
+                addr: addr.clone(),
+                about: "simulate, paced by the wall clock".into(),
+                avoid_cpu: None,
+            });
+    }
     let mut loader = FmuLoader {
         tolerance: cfg.tolerance,
         origin: origin(&args.exp),
@@ -468,6 +499,8 @@ pub fn simulate(args: &SimulateArgs) -> Result<i32> {
 fn exit_code(m: &RunMetrics) -> i32 {
     match (&m.error, crate::hil::signals::pending()) {
         (None, _) => 0,
+        // STOP on the live page: a requested end.
+        (Some(_), Some(crate::hil::signals::LIVE_STOP)) => 0,
         (Some(_), Some(sig)) => 128 + sig,
         (Some(_), None) => 2,
     }

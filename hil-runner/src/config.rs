@@ -212,6 +212,17 @@ pub struct Config {
     pub axes: Vec<AxisEntry>,
     #[serde(default)]
     pub motors: Vec<MotorEntry>,
+    /// Plots of the live view besides one per axis and one of the motors (`[[live]]`).
+    #[serde(default)]
+    pub live: Vec<LivePlotEntry>,
+}
+
+/// One `[[live]]` plot: recorded columns shown together.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LivePlotEntry {
+    pub title: String,
+    pub columns: Vec<String>,
 }
 
 fn default_scenario() -> String {

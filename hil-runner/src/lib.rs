@@ -69,6 +69,7 @@ pub mod hil;
 pub mod identify;
 pub mod input;
 pub mod isolate;
+pub mod live;
 pub mod metrics;
 pub mod output;
 pub mod plot;

@@ -68,6 +68,16 @@ pub struct RunOptions {
     /// End the run at the next row on SIGINT/SIGTERM (with its results, metrics and the FMUs'
     /// temporary folders cleaned up). Off where a unit handles the signals itself (HIL).
     pub stop_on_signal: bool,
+    /// Serve the live view (`--live`).
+    pub live: Option<crate::live::LiveOptions>,
+    /// Where a paced run's figures go (the progress line, the live view); HIL's adapter
+    /// reports each period's deadlines on it too.
+    pub board: Option<Arc<crate::live::board::Board>>,
+    /// Pace the steps by the wall clock, one communication step per step of time
+    /// (`simulate --realtime`).
+    pub realtime: bool,
+    /// Draw the progress line of a wall-clock run on standard error.
+    pub progress_line: bool,
 }
 
 /// What a run produced. `metrics.error` is set when it stopped early.
@@ -470,6 +480,47 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
             .collect(),
     };
 
+    // The live view: its page from the system as built, its changes through the master's
+    // steering (each in the change column, which must exist before the file does).
+    let board = opts.board.clone().unwrap_or_default();
+    let live_link = match &opts.live {
+        Some(lo) => {
+            if opts.output_interval.is_some() {
+                bail!(
+                    "--live logs each change in the row after it, which --output-interval may \
+                     leave out of results.csv: use one or the other"
+                );
+            }
+            let spec = crate::live::spec::build(
+                cfg,
+                &unit_infos,
+                system.column_names(),
+                lo.about.clone(),
+                h,
+                stop,
+            )?;
+            let axes = cfg
+                .axes
+                .iter()
+                .filter_map(|a| {
+                    let col = |n: &str| system.column_names().iter().position(|c| c == n);
+                    Some((col(&a.output)? + 1, col(&a.reference)? + 1))
+                })
+                .collect();
+            let (loop_end, server_end) =
+                crate::live::link::channel(spec.row_indices(), axes, board.clone());
+            system.set_steering(Box::new(loop_end.steering));
+            system.add_change_column(crate::live::CHANGE_COLUMN);
+            Some((
+                loop_end.tap,
+                lo.addr.clone(),
+                spec,
+                server_end,
+                lo.avoid_cpu,
+            ))
+        }
+        None => None,
+    };
     let mut sink = match &opts.out_dir {
         Some(dir) => {
             std::fs::create_dir_all(dir)
@@ -493,6 +544,36 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
         }
         None => ResultSink::in_memory(system.column_names()),
     };
+    // The axis errors' row indices (time at 0) and their display, for the board.
+    let axis_columns: Vec<(usize, usize)> = cfg
+        .axes
+        .iter()
+        .filter_map(|a| {
+            let col = |n: &str| system.column_names().iter().position(|c| c == n);
+            Some((col(&a.output)? + 1, col(&a.reference)? + 1))
+        })
+        .collect();
+    let mut live_server = None;
+    match live_link {
+        Some((tap, addr, spec, server_end, avoid)) => {
+            let mut tap = tap;
+            sink.observe(move |row| tap.row(row));
+            let server = crate::live::server::start(&addr, spec, server_end, board.clone(), avoid)?;
+            eprintln!("live view: http://{}/", server.addr);
+            live_server = Some(server);
+        }
+        None if opts.progress_line || opts.board.is_some() => {
+            let b = board.clone();
+            let axes = axis_columns.clone();
+            let mut errors = Vec::new();
+            sink.observe(move |row| {
+                errors.clear();
+                errors.extend(axes.iter().map(|&(y, r)| row[y] - row[r]));
+                b.row(row[0], &errors);
+            });
+        }
+        None => {}
+    }
     if opts.no_trace {
         sink.keep_no_rows();
     } else if !opts.keep_trace {
@@ -538,8 +619,55 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     if opts.stop_on_signal {
         crate::hil::signals::install().context("installing the SIGINT/SIGTERM handler")?;
     }
+    // simulate --realtime: one communication step per step of wall-clock time.
+    let mut pacer = if opts.realtime {
+        let mut p = crate::hil::Pacer::new(
+            crate::hil::ClockKind::Wall,
+            h,
+            realtime::OverrunPolicy::Count,
+            realtime::VirtualClock::default(),
+            Duration::ZERO,
+            plan.steps(),
+        )
+        .map_err(anyhow::Error::msg)?;
+        p.start()
+            .map_err(|e| anyhow!("starting the wall-clock pacing: {e}"))?;
+        Some(p)
+    } else {
+        None
+    };
+    let line = opts.progress_line.then(|| {
+        let axes = cfg
+            .axes
+            .iter()
+            .map(|a| {
+                let scale = crate::live::spec::Scale::of(a.output.split_once('.').and_then(
+                    |(inst, var)| {
+                        let k = cfg.fmus.keys().position(|i| i == inst)?;
+                        unit_infos.get(k)?.variable(var)
+                    },
+                ));
+                (a.name.clone(), scale)
+            })
+            .collect();
+        crate::live::terminal::ProgressLine::start(
+            board.clone(),
+            stop,
+            axes,
+            opts.live.as_ref().and_then(|l| l.avoid_cpu),
+        )
+    });
+    board.set_state(crate::live::board::RunState::Running);
+    let mut periods = 0u64;
     let result = system.run(plan, &mut sink, &mut |t| {
         progress.update(t);
+        if let Some(p) = pacer.as_mut() {
+            // Count: a late step is counted, never skipped (the run is a simulation).
+            let _ = p.wait();
+            periods += 1;
+            let (missed, latency_ns) = p.progress();
+            board.period(periods, missed, latency_ns);
+        }
         match crate::hil::signals::pending() {
             Some(sig) if opts.stop_on_signal => {
                 ControlFlow::Break(format!("stopped by {}", crate::hil::signals::name(sig)))
@@ -551,6 +679,20 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     // must not wait for metrics and plots.
     drop(system);
     drop(watchdog);
+    board.set_state(crate::live::board::RunState::Finished);
+    if let Some(l) = line {
+        l.finish();
+    }
+    if let Some(p) = pacer.as_mut() {
+        p.finish();
+    }
+    if let Some(server) = live_server {
+        let note = match &result {
+            Ok(_) => "the run is complete".to_string(),
+            Err(e) => e.to_string(),
+        };
+        server.finish(&note);
+    }
     let wall = started.elapsed().as_secs_f64();
     progress.bar.finish_and_clear();
     // Reported once, by the caller (its standard error, metrics.json).

@@ -96,16 +96,23 @@ pub fn try_realtime(priority: i32, cpu: Option<usize>) -> RealtimeStatus {
 /// Restricts the calling thread to CPU `cpu` (`sched_setaffinity`). Fails for a CPU number
 /// beyond the kernel's set size or one the process may not use (offline, outside its cpuset).
 pub fn pin_to_cpu(cpu: usize) -> io::Result<()> {
+    pin_to_cpus(&[cpu])
+}
+
+/// Restricts the calling thread to `cpus` (as [`pin_to_cpu`], for a set).
+pub fn pin_to_cpus(cpus: &[usize]) -> io::Result<()> {
     // SAFETY: cpu_set_t is plain data; all-zero bytes are the empty set.
     let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
-    if cpu >= 8 * std::mem::size_of::<libc::cpu_set_t>() {
-        return Err(io::Error::new(
-            io::ErrorKind::InvalidInput,
-            format!("CPU {cpu} is beyond the largest CPU number this build can address"),
-        ));
+    for &cpu in cpus {
+        if cpu >= 8 * std::mem::size_of::<libc::cpu_set_t>() {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!("CPU {cpu} is beyond the largest CPU number this build can address"),
+            ));
+        }
+        // SAFETY: `cpu` is within the set's bit range (checked above).
+        unsafe { libc::CPU_SET(cpu, &mut set) };
     }
-    // SAFETY: `cpu` is within the set's bit range (checked above).
-    unsafe { libc::CPU_SET(cpu, &mut set) };
     // SAFETY: `set` is a valid cpu_set_t of the size passed; pid 0 is the calling thread.
     let rc = unsafe { libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) };
     if rc == 0 {
@@ -113,6 +120,16 @@ pub fn pin_to_cpu(cpu: usize) -> io::Result<()> {
     } else {
         Err(io::Error::last_os_error())
     }
+}
+
+/// Keeps the calling thread off CPU `cpu` (a real-time loop's): every other allowed CPU.
+/// Nothing changes when `cpu` is the only one.
+pub fn avoid_cpu(cpu: usize) -> io::Result<()> {
+    let others: Vec<usize> = allowed_cpus()?.into_iter().filter(|&c| c != cpu).collect();
+    if others.is_empty() {
+        return Ok(());
+    }
+    pin_to_cpus(&others)
 }
 
 /// The CPUs the calling thread may run on (`sched_getaffinity`).

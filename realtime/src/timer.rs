@@ -126,6 +126,11 @@ impl<C: Clock> PeriodicTimer<C> {
         self.period_ns
     }
 
+    /// Deadlines missed so far (cheap: for a live display, unlike [`PeriodicTimer::stats`]).
+    pub fn missed(&self) -> u64 {
+        self.rec.missed
+    }
+
     /// Fixes the schedule's origin at the current time: tick 0 is due now. Called by the first
     /// `wait_next` if not called before.
     pub fn start(&mut self) {

@@ -20,6 +20,7 @@ use super::safety::{HoldMonitor, StallMonitor, StopReason, check_loopback};
 use super::signals;
 use super::supervisor;
 use crate::fmi::{Causality, CoSimUnit, FmuError, ModelInfo, Status, StepEnd, VarInfo, VarType};
+use crate::live::board::Board;
 use mf624::regs::{DAC_ZERO, dac_code_to_volts, volts_to_dac_code};
 use mf624::{Axis, CardOptions, EncoderTracker, Mf624, Motor, WiringConfig};
 use realtime::{TimerError, TimingStats};
@@ -189,6 +190,8 @@ pub struct Mf624Plant<B: CardBackend> {
     warned_disturbances: bool,
     final_json: Option<PathBuf>,
     report: SharedReport,
+    /// Where each period's deadline figures go (the progress line, the live view).
+    board: Option<Arc<Board>>,
 }
 
 const AXES: [Axis; 2] = [Axis::Psi, Axis::Phi];
@@ -248,7 +251,14 @@ impl<B: CardBackend> Mf624Plant<B> {
             warned_disturbances: false,
             final_json,
             report,
+            board: None,
         })
+    }
+
+    /// Reports each period's missed deadlines and wake-up latency on `board`.
+    pub fn with_board(mut self, board: Arc<Board>) -> Self {
+        self.board = Some(board);
+        self
     }
 
     /// The driver, e.g. to inspect an emulated card in tests.
@@ -338,6 +348,10 @@ impl<B: CardBackend> Mf624Plant<B> {
             TimerError::Overrun { .. } => StopReason::Overrun(e.to_string()),
             other => StopReason::Card(other.to_string()),
         })?;
+        if let Some(b) = &self.board {
+            let (missed, latency_ns) = self.pacer.progress();
+            b.period(self.periods + 1, missed, latency_ns);
+        }
         // A signal that arrived during the sleep stops the run now, not a period later.
         if let Some(sig) = signals::pending() {
             return Err(StopReason::Signal(sig));

@@ -96,6 +96,8 @@ pub struct HilArgs {
     /// process crashes, hangs or is killed.
     #[arg(long)]
     pub no_supervisor: bool,
+    #[command(flatten)]
+    pub live: crate::live::LiveArgs,
 }
 
 /// Which card.
@@ -191,6 +193,8 @@ struct PlantSetup {
     report: SharedReport,
     /// Where the emulated plant's FMU path came from.
     origin: PathOrigin,
+    /// Each period's deadline figures, for the progress line and the live view.
+    board: Arc<crate::live::board::Board>,
 }
 
 impl PlantSetup {
@@ -267,7 +271,8 @@ impl PlantSetup {
             final_json,
             self.report.clone(),
         )
-        .map_err(anyhow::Error::msg)?;
+        .map_err(anyhow::Error::msg)?
+        .with_board(self.board.clone());
         Ok(Box::new(plant))
     }
 }
@@ -354,11 +359,18 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
         return supervised(args, &device);
     }
     let (mut cfg, mut opts) = crate::cli::experiment(&args.exp)?;
+    let live = args.live.live.is_some();
     let clock = match (args.clock.as_deref(), &device) {
         (Some("virtual"), Device::Uio(_)) => {
             bail!("--clock virtual needs --device emulated: a real card runs on the wall clock")
         }
+        (Some("virtual"), _) if live => bail!(
+            "--live needs the wall clock: on the virtual clock the run is over before a page \
+             could follow it (give --clock wall, or leave --clock out)"
+        ),
         (Some(c), _) => c.parse().map_err(anyhow::Error::msg)?,
+        // Watched live, the emulated card runs in real time.
+        (None, Device::Emulated) if live => ClockKind::Wall,
         (None, Device::Emulated) => ClockKind::Virtual,
         (None, Device::Uio(_)) => ClockKind::Wall,
     };
@@ -380,6 +392,16 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
         anyhow!("the experiment has no instance '{PLANT_INSTANCE}' for the card to stand in for")
     })?;
     let world = take_world_settings(&mut cfg, &mut opts.sets)?;
+    // The built-in loop records plant variables the card cannot provide (the motors' speeds):
+    // not asked for by the user, so dropped without a word.
+    if cfg.record_optional && args.exp.record.is_none() {
+        if let Some(record) = cfg.record.as_mut() {
+            record.retain(|n| {
+                n.strip_prefix("plant.")
+                    .is_none_or(|v| ADAPTER_VARIABLES.contains(&v))
+            });
+        }
+    }
     if device != Device::Emulated && (!world.values.is_empty() || !world.scales.is_empty()) {
         let names: Vec<&str> = world
             .values
@@ -407,6 +429,26 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
     // The adapter answers the signals itself, with the card's safe stop.
     opts.stop_on_signal = false;
     opts.progress = clock == ClockKind::Virtual;
+    let board = std::sync::Arc::new(crate::live::board::Board::default());
+    opts.board = Some(board.clone());
+    opts.progress_line = clock == ClockKind::Wall && !args.live.quiet;
+    opts.live = args
+        .live
+        .live
+        .as_ref()
+        .map(|addr| crate::live::LiveOptions {
+            addr: addr.clone(),
+            about: format!(
+                "HIL on the {} card, {} clock",
+                args.device,
+                if clock == ClockKind::Wall {
+                    "wall"
+                } else {
+                    "virtual"
+                }
+            ),
+            avoid_cpu: args.cpu,
+        });
     let out: &Path = &args.exp.out;
     std::fs::create_dir_all(out)
         .with_context(|| format!("creating output directory {}", out.display()))?;
@@ -440,6 +482,7 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
             final_json: final_json.clone(),
             report: report.clone(),
             origin,
+            board,
         },
     };
     // The loop runs on its own thread so that SCHED_FIFO ends with it: the figures are drawn
@@ -508,15 +551,23 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
             .map_or("all CPUs".to_string(), |c| format!("CPU {c}"));
         format!("; host steal time {ms:.1} ms ({on})")
     });
-    let summary = format!(
-        "timing: {} cycles at {} s, wake-up latency p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs, {} missed deadline(s){steal}\n",
-        t.cycles,
-        t.period_s,
-        t.latency_p50_us,
-        t.latency_p99_us,
-        t.latency_max_us,
-        t.missed_deadlines
-    );
+    // On the virtual clock a wake-up is exactly on time by construction: no latency figures.
+    let summary = match clock {
+        ClockKind::Wall => format!(
+            "timing: {} cycles at {} s, wake-up latency p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs, {} missed deadline(s){steal}\n",
+            t.cycles,
+            t.period_s,
+            t.latency_p50_us,
+            t.latency_p99_us,
+            t.latency_max_us,
+            t.missed_deadlines
+        ),
+        ClockKind::Virtual => format!(
+            "timing: {} cycles at {} s on the virtual clock (no wake-up latency: the clock \
+             waits for the loop), {} missed deadline(s)\n",
+            t.cycles, t.period_s, t.missed_deadlines
+        ),
+    };
     if args.exp.json {
         eprint!("{table}{summary}");
         crate::output::print(&format!("{}\n", serde_json::to_string_pretty(&doc)?))?;

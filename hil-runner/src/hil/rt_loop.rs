@@ -49,6 +49,7 @@ pub struct Pacer {
     timer: Timer,
     period_s: f64,
     last_wake_ns: u64,
+    last_latency_ns: u64,
 }
 
 impl Pacer {
@@ -88,6 +89,7 @@ impl Pacer {
             timer,
             period_s: h,
             last_wake_ns: 0,
+            last_latency_ns: 0,
         };
         match &mut pacer.timer {
             Timer::Virtual(t) => t.reserve(cycles + 1),
@@ -129,10 +131,20 @@ impl Pacer {
         };
         let elapsed = tick.wake_ns.saturating_sub(self.last_wake_ns);
         self.last_wake_ns = tick.wake_ns;
+        self.last_latency_ns = tick.latency_ns();
         Ok(match self.timer {
             Timer::Virtual(_) => self.period_s,
             Timer::Wall(_) => elapsed as f64 * 1e-9,
         })
+    }
+
+    /// Deadlines missed so far, and the last wake-up's latency \[ns\] (0 on the virtual clock,
+    /// where it means nothing).
+    pub fn progress(&self) -> (u64, u64) {
+        match &self.timer {
+            Timer::Virtual(t) => (t.missed(), 0),
+            Timer::Wall(t) => (t.missed(), self.last_latency_ns),
+        }
     }
 
     /// Ends the run and returns its statistics.

@@ -34,7 +34,7 @@ impl StopReason {
     pub fn exit_code(&self) -> i32 {
         match self {
             StopReason::Completed => 0,
-            StopReason::Signal(s) if *s == libc::SIGINT => 0,
+            StopReason::Signal(s) if *s == libc::SIGINT || *s == signals::LIVE_STOP => 0,
             StopReason::Signal(s) => 128 + s,
             _ => 2,
         }

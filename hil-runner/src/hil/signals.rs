@@ -97,6 +97,16 @@ pub fn install() -> io::Result<()> {
     Ok(())
 }
 
+/// Not a signal: the stop request of the live view's STOP button, answered as SIGINT is (the
+/// same safe stop, exit status 0).
+pub const LIVE_STOP: i32 = 0x1_0000;
+
+/// Requests the stop a Ctrl-C requests, from inside the process (the live view's STOP). A
+/// signal that came first keeps its name.
+pub fn request_stop() {
+    let _ = PENDING.compare_exchange(0, LIVE_STOP, Ordering::SeqCst, Ordering::SeqCst);
+}
+
 /// How many stop signals arrived so far.
 pub fn count() -> u32 {
     RECEIVED.load(Ordering::SeqCst)
@@ -127,6 +137,7 @@ pub fn name(sig: i32) -> &'static str {
         libc::SIGIO => "SIGIO",
         libc::SIGPWR => "SIGPWR",
         libc::SIGSTKFLT => "SIGSTKFLT",
+        LIVE_STOP => "the live view's STOP",
         s if (libc::SIGRTMIN()..=libc::SIGRTMAX()).contains(&s) => "a real-time signal",
         _ => "signal",
     }

@@ -397,6 +397,7 @@ impl Reader<'_> {
             events: Vec::new(),
             axes: Vec::new(),
             motors: Vec::new(),
+            live: Vec::new(),
         };
         cfg.validate().map_err(|e| format!("{}: {e}", self.file))?;
         Ok(cfg)

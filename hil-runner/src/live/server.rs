@@ -1,0 +1,425 @@
+//! The live view's HTTP side (`tiny_http`, threads of its own, kept off the loop's CPU):
+//! the page and its assets, `/api/info` (the [`LiveSpec`]), `/events` (Server-Sent Events:
+//! samples at most every 40 ms, the run's state, the outcome of each command), and
+//! `POST /api/command` (a reference step or ramp, a tunable parameter, STOP), checked against
+//! the spec and rate-limited before it is queued for the loop.
+
+use super::board::{Board, RunState};
+use super::link::{Command, Outcome, ServerEnd};
+use super::page;
+use super::spec::LiveSpec;
+use anyhow::{Context, Result, anyhow};
+use cosim::steer::Change;
+use serde_json::{Value, json};
+use std::io::Write;
+use std::net::SocketAddr;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// Pages watching at once (each is a thread and a connection).
+pub const MAX_CLIENTS: usize = 8;
+/// Commands let through: a burst of this many, refilled at [`COMMANDS_PER_S`].
+pub const COMMAND_BURST: f64 = 10.0;
+pub const COMMANDS_PER_S: f64 = 5.0;
+/// Largest command body read.
+const MAX_BODY: usize = 4096;
+/// How often the page is sent what is new.
+const TICK: Duration = Duration::from_millis(40);
+/// Samples a second the page is sent at most (every row of a slower run).
+const DISPLAY_RATE: f64 = 200.0;
+/// Messages waiting for a slow page before it is dropped.
+const CLIENT_BACKLOG: usize = 64;
+/// The longest ramp a command may ask for \[s\].
+const MAX_RAMP_S: f64 = 3600.0;
+
+struct Bucket {
+    tokens: f64,
+    at: Instant,
+}
+
+struct Shared {
+    spec: LiveSpec,
+    info: String,
+    commands: Mutex<rtrb::Producer<Command>>,
+    clients: Mutex<Vec<SyncSender<Arc<str>>>>,
+    next_id: AtomicU64,
+    bucket: Mutex<Bucket>,
+    board: Arc<Board>,
+    /// Set by [`LiveServer::finish`]: the hub sends the final state and closes the streams.
+    finished: Mutex<Option<String>>,
+    done: AtomicBool,
+}
+
+/// The running server; [`LiveServer::finish`] ends it.
+pub struct LiveServer {
+    shared: Arc<Shared>,
+    threads: Vec<JoinHandle<()>>,
+    pub addr: SocketAddr,
+}
+
+/// Binds `addr` and starts the server's threads (kept off CPU `avoid` when given).
+pub fn start(
+    addr: &str,
+    spec: LiveSpec,
+    end: ServerEnd,
+    board: Arc<Board>,
+    avoid: Option<usize>,
+) -> Result<LiveServer> {
+    let server = tiny_http::Server::http(addr)
+        .map_err(|e| anyhow!("--live {addr}: cannot listen there: {e}"))?;
+    let local = server
+        .server_addr()
+        .to_ip()
+        .ok_or_else(|| anyhow!("--live {addr}: not an IP address"))?;
+    let ServerEnd {
+        samples,
+        commands,
+        outcomes,
+        dropped,
+    } = end;
+    let shared = Arc::new(Shared {
+        info: spec.json().to_string(),
+        spec,
+        commands: Mutex::new(commands),
+        clients: Mutex::new(Vec::new()),
+        next_id: AtomicU64::new(1),
+        bucket: Mutex::new(Bucket {
+            tokens: COMMAND_BURST,
+            at: Instant::now(),
+        }),
+        board,
+        finished: Mutex::new(None),
+        done: AtomicBool::new(false),
+    });
+    let spawn = |name: &str, f: Box<dyn FnOnce() + Send>| {
+        std::thread::Builder::new()
+            .name(name.into())
+            .spawn(move || {
+                if let Some(cpu) = avoid {
+                    let _ = realtime::avoid_cpu(cpu);
+                }
+                f()
+            })
+            .with_context(|| format!("starting the live view's {name} thread"))
+    };
+    let s = shared.clone();
+    let hub = spawn(
+        "live-hub",
+        Box::new(move || hub(&s, samples, outcomes, &dropped)),
+    )?;
+    let s = shared.clone();
+    let accept = spawn(
+        "live-http",
+        Box::new(move || {
+            while !s.done.load(Ordering::Relaxed) {
+                match server.recv_timeout(Duration::from_millis(100)) {
+                    Ok(Some(rq)) => handle(&s, rq, avoid),
+                    Ok(None) => {}
+                    Err(_) => break,
+                }
+            }
+        }),
+    )?;
+    Ok(LiveServer {
+        shared,
+        threads: vec![hub, accept],
+        addr: local,
+    })
+}
+
+impl LiveServer {
+    /// Sends the pages the run's last state (`note`: how it ended), closes their streams and
+    /// stops the server.
+    pub fn finish(self, note: &str) {
+        if let Ok(mut f) = self.shared.finished.lock() {
+            *f = Some(note.to_string());
+        }
+        for t in self.threads {
+            let _ = t.join();
+        }
+    }
+}
+
+fn sse(event: &str, data: &Value) -> String {
+    format!("event: {event}\ndata: {data}\n\n")
+}
+
+/// Every [`TICK`]: the new samples (thinned to [`DISPLAY_RATE`]), outcomes and the state,
+/// to every page; at the end the final state, then the streams close.
+fn hub(
+    s: &Shared,
+    mut samples: rtrb::Consumer<super::link::Sample>,
+    mut outcomes: rtrb::Consumer<Outcome>,
+    dropped: &AtomicU64,
+) {
+    let spec = &s.spec;
+    let mut last_kept = f64::NEG_INFINITY;
+    let min_dt = 1.0 / DISPLAY_RATE - 1e-9;
+    loop {
+        std::thread::sleep(TICK);
+        let finished = s.finished.lock().ok().and_then(|f| f.clone());
+        let mut t = Vec::new();
+        let mut cols: Vec<Vec<f64>> = vec![Vec::new(); spec.columns.len()];
+        while let Ok(x) = samples.pop() {
+            if x.v[0] < last_kept + min_dt {
+                continue;
+            }
+            last_kept = x.v[0];
+            t.push(x.v[0]);
+            for (k, c) in spec.columns.iter().enumerate() {
+                cols[k].push(c.scale.show(x.v[k + 1]));
+            }
+        }
+        let mut msg = String::new();
+        if !t.is_empty() {
+            msg.push_str(&sse("samples", &json!({"t": t, "v": cols})));
+        }
+        while let Ok(o) = outcomes.pop() {
+            let (ok, text) = match o.result {
+                Ok(t) => (true, t),
+                Err(e) => (false, e),
+            };
+            msg.push_str(&sse(
+                "outcome",
+                &json!({"id": o.id, "t": o.t, "ok": ok, "text": text}),
+            ));
+        }
+        let r = s.board.read();
+        let clients = s.clients.lock().map_or(0, |c| c.len());
+        let state = match &finished {
+            Some(_) => RunState::Finished,
+            None if crate::hil::signals::pending().is_some() => RunState::Stopping,
+            None => r.state,
+        };
+        msg.push_str(&sse(
+            "status",
+            &json!({
+                "time": r.time, "periods": r.periods, "missed": r.missed,
+                "latency_us": r.latency_ns as f64 / 1e3,
+                "latency_max_us": r.latency_max_ns as f64 / 1e3,
+                "errors": r.errors, "state": state.label(), "note": finished,
+                "dropped": dropped.load(Ordering::Relaxed), "clients": clients,
+            }),
+        ));
+        let msg: Arc<str> = msg.into();
+        if let Ok(mut list) = s.clients.lock() {
+            list.retain(|c| match c.try_send(msg.clone()) {
+                Ok(()) => true,
+                // A page that cannot keep up is let go (it reconnects and starts afresh).
+                Err(TrySendError::Full(_) | TrySendError::Disconnected(_)) => false,
+            });
+            if finished.is_some() {
+                list.clear();
+            }
+        }
+        if finished.is_some() {
+            s.done.store(true, Ordering::Relaxed);
+            return;
+        }
+    }
+}
+
+fn respond(rq: tiny_http::Request, code: u16, ctype: &str, body: Vec<u8>) {
+    let header = tiny_http::Header::from_bytes(&b"Content-Type"[..], ctype.as_bytes())
+        .expect("a valid header");
+    let nocache = tiny_http::Header::from_bytes(&b"Cache-Control"[..], &b"no-store"[..])
+        .expect("a valid header");
+    let _ = rq.respond(
+        tiny_http::Response::from_data(body)
+            .with_status_code(code)
+            .with_header(header)
+            .with_header(nocache),
+    );
+}
+
+fn respond_json(rq: tiny_http::Request, code: u16, v: &Value) {
+    respond(rq, code, "application/json", v.to_string().into_bytes());
+}
+
+fn handle(s: &Arc<Shared>, mut rq: tiny_http::Request, avoid: Option<usize>) {
+    use tiny_http::Method;
+    let path = rq.url().split('?').next().unwrap_or("").to_string();
+    match (rq.method(), path.as_str()) {
+        (Method::Get, "/" | "/index.html") => {
+            respond(rq, 200, "text/html; charset=utf-8", page::INDEX.into())
+        }
+        (Method::Get, "/live.js") => respond(rq, 200, "text/javascript", page::SCRIPT.into()),
+        (Method::Get, "/uPlot.iife.min.js") => {
+            respond(rq, 200, "text/javascript", page::UPLOT_JS.into())
+        }
+        (Method::Get, "/uPlot.min.css") => respond(rq, 200, "text/css", page::UPLOT_CSS.into()),
+        (Method::Get, "/api/info") => {
+            respond(rq, 200, "application/json", s.info.clone().into_bytes())
+        }
+        (Method::Get, "/events") => subscribe(s, rq, avoid),
+        (Method::Post, "/api/command") => {
+            let mut body = Vec::new();
+            let too_big = {
+                use std::io::Read;
+                let r = rq
+                    .as_reader()
+                    .take(MAX_BODY as u64 + 1)
+                    .read_to_end(&mut body);
+                r.is_err() || body.len() > MAX_BODY
+            };
+            if too_big {
+                return respond_json(rq, 413, &json!({"error": "the command is too long"}));
+            }
+            let (code, v) = command(s, &body);
+            respond_json(rq, code, &v);
+        }
+        (Method::Get, _) => respond_json(rq, 404, &json!({"error": format!("no page {path}")})),
+        _ => respond_json(rq, 405, &json!({"error": "only GET and POST /api/command"})),
+    }
+}
+
+/// A page's event stream: the response head, then what the hub sends, until either side ends.
+fn subscribe(s: &Arc<Shared>, rq: tiny_http::Request, avoid: Option<usize>) {
+    let (tx, rx) = sync_channel::<Arc<str>>(CLIENT_BACKLOG);
+    {
+        let Ok(mut list) = s.clients.lock() else {
+            return;
+        };
+        if list.len() >= MAX_CLIENTS || s.done.load(Ordering::Relaxed) {
+            drop(list);
+            return respond_json(
+                rq,
+                503,
+                &json!({"error": format!("at most {MAX_CLIENTS} pages at once")}),
+            );
+        }
+        list.push(tx);
+    }
+    let mut w = rq.into_writer();
+    let spawned = std::thread::Builder::new()
+        .name("live-client".into())
+        .spawn(move || {
+            if let Some(cpu) = avoid {
+                let _ = realtime::avoid_cpu(cpu);
+            }
+            stream(&mut *w, &rx);
+        });
+    if spawned.is_err() {
+        log::warn!("live view: could not start a page's stream");
+    }
+}
+
+fn stream(w: &mut dyn Write, rx: &Receiver<Arc<str>>) {
+    let head = "HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nCache-Control: no-store\r\n\
+                Connection: close\r\n\r\nretry: 1000\n\n";
+    if w.write_all(head.as_bytes())
+        .and_then(|()| w.flush())
+        .is_err()
+    {
+        return;
+    }
+    while let Ok(msg) = rx.recv() {
+        if w.write_all(msg.as_bytes())
+            .and_then(|()| w.flush())
+            .is_err()
+        {
+            return;
+        }
+    }
+}
+
+/// Checks, rate-limits and queues one command; the HTTP status and the answer.
+fn command(s: &Shared, body: &[u8]) -> (u16, Value) {
+    let bad = |e: String| (400, json!({"error": e}));
+    let v: Value = match serde_json::from_slice(body) {
+        Ok(v) => v,
+        Err(e) => return bad(format!("not a JSON command: {e}")),
+    };
+    let kind = v["kind"].as_str().unwrap_or("");
+    let name = v["name"].as_str().unwrap_or("");
+    let number = |key: &str| v[key].as_f64();
+    let id = s.next_id.fetch_add(1, Ordering::Relaxed);
+    let cmd = match kind {
+        "stop" => Command::Stop { id },
+        "reference" => {
+            let Some(setting) = s.spec.source(name) else {
+                return bad(format!("no reference '{name}'"));
+            };
+            let Some(shown) = number("value") else {
+                return bad(format!("{name}: the value is missing or not a number"));
+            };
+            let to = match setting.check(shown) {
+                Ok(x) => x,
+                Err(e) => return bad(e),
+            };
+            let ramp_s = match v.get("ramp_s") {
+                None | Some(Value::Null) => 0.0,
+                Some(r) => match r.as_f64() {
+                    Some(r) if r.is_finite() && (0.0..=MAX_RAMP_S).contains(&r) => r,
+                    _ => {
+                        return bad(format!(
+                            "{name}: the ramp time must be a number of seconds in [0, {MAX_RAMP_S}]"
+                        ));
+                    }
+                },
+            };
+            Command::Change {
+                id,
+                change: Change::Source {
+                    name: name.to_string(),
+                    to,
+                    ramp_s,
+                },
+            }
+        }
+        "parameter" => {
+            let Some(setting) = s.spec.parameter(name) else {
+                return bad(format!("no tunable parameter '{name}'"));
+            };
+            let Some(shown) = number("value") else {
+                return bad(format!("{name}: the value is missing or not a number"));
+            };
+            match setting.check(shown) {
+                Ok(value) => Command::Change {
+                    id,
+                    change: Change::Set {
+                        variable: name.to_string(),
+                        value,
+                    },
+                },
+                Err(e) => return bad(e),
+            }
+        }
+        other => {
+            return bad(format!(
+                "unknown command kind '{other}' (reference, parameter or stop)"
+            ));
+        }
+    };
+    if s.done.load(Ordering::Relaxed) || s.finished.lock().map_or(true, |f| f.is_some()) {
+        return (409, json!({"error": "the run is over"}));
+    }
+    // STOP is never rate-limited.
+    if !matches!(cmd, Command::Stop { .. }) {
+        let Ok(mut b) = s.bucket.lock() else {
+            return (500, json!({"error": "rate limiter unavailable"}));
+        };
+        let now = Instant::now();
+        b.tokens =
+            (b.tokens + now.duration_since(b.at).as_secs_f64() * COMMANDS_PER_S).min(COMMAND_BURST);
+        b.at = now;
+        if b.tokens < 1.0 {
+            return (
+                429,
+                json!({"error": format!("too many commands: at most {COMMANDS_PER_S} a second")}),
+            );
+        }
+        b.tokens -= 1.0;
+    }
+    let pushed = s.commands.lock().map(|mut q| q.push(cmd).is_ok());
+    match pushed {
+        Ok(true) => (202, json!({"id": id, "queued": true})),
+        _ => (
+            503,
+            json!({"error": "the loop has not taken the earlier commands yet"}),
+        ),
+    }
+}
