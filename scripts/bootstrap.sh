@@ -18,7 +18,8 @@ case "${1:-}" in
 esac
 
 # munge, slurmctld, slurmd, slurm-client: the one-node Slurm cluster the sweep test starts.
-debian_packages=(libclang-dev fonts-dejavu-core munge slurmctld slurmd slurm-client)
+# chromium: the headless browser the live-view test drives.
+debian_packages=(libclang-dev fonts-dejavu-core munge slurmctld slurmd slurm-client chromium)
 
 installed() { dpkg-query -W -f='${Status}' "$1" 2>/dev/null | grep -q 'install ok installed'; }
 

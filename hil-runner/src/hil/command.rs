@@ -394,13 +394,14 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
     let world = take_world_settings(&mut cfg, &mut opts.sets)?;
     // The built-in loop records plant variables the card cannot provide (the motors' speeds):
     // not asked for by the user, so dropped without a word.
-    if cfg.record_optional && args.exp.record.is_none() {
-        if let Some(record) = cfg.record.as_mut() {
-            record.retain(|n| {
-                n.strip_prefix("plant.")
-                    .is_none_or(|v| ADAPTER_VARIABLES.contains(&v))
-            });
-        }
+    if cfg.record_optional
+        && args.exp.record.is_none()
+        && let Some(record) = cfg.record.as_mut()
+    {
+        record.retain(|n| {
+            n.strip_prefix("plant.")
+                .is_none_or(|v| ADAPTER_VARIABLES.contains(&v))
+        });
     }
     if device != Device::Emulated && (!world.values.is_empty() || !world.scales.is_empty()) {
         let names: Vec<&str> = world

@@ -1,0 +1,363 @@
+//! The live view in a real browser: headless Chromium (Debian's `chromium`, installed by the
+//! bootstrap) opens the page of an emulated HIL run on the wall clock, sees the plots update,
+//! is refused an out-of-range reference with a visible message, steps a reference and presses
+//! STOP; the run's results.csv logs the change and card_final.json shows the card safe. And
+//! the server against bad and excessive input without a browser.
+
+mod common;
+
+use common::{command, json, require_fmus};
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::TcpStream;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+/// The run, its stderr lines as they come, and the page's address.
+struct Run {
+    child: Child,
+    lines: mpsc::Receiver<String>,
+    addr: String,
+}
+
+fn start_run(out: &Path, stop: &str) -> Run {
+    require_fmus();
+    let args = [
+        "hil",
+        "--device",
+        "emulated",
+        "--stop",
+        stop,
+        "--live",
+        "127.0.0.1:0",
+        "--no-plot",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let mut child = command(&args)
+        .stderr(Stdio::piped())
+        .stdout(Stdio::null())
+        .spawn()
+        .expect("hil-runner starts");
+    let (tx, lines) = mpsc::channel();
+    let err = child.stderr.take().unwrap();
+    std::thread::spawn(move || {
+        for line in BufReader::new(err).lines().map_while(Result::ok) {
+            let _ = tx.send(line);
+        }
+    });
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let addr = loop {
+        let line = lines
+            .recv_timeout(deadline.saturating_duration_since(Instant::now()))
+            .expect("the run names its live view");
+        if let Some(rest) = line.strip_prefix("live view: http://") {
+            break rest.trim_end_matches('/').to_string();
+        }
+    };
+    Run { child, lines, addr }
+}
+
+fn wait_exit(run: &mut Run) -> (i32, String) {
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        if let Some(s) = run.child.try_wait().unwrap() {
+            let rest: Vec<String> = run.lines.try_iter().collect();
+            return (s.code().unwrap_or(-1), rest.join("\n"));
+        }
+        assert!(Instant::now() < deadline, "the run did not end");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+/// One HTTP/1.1 request on a fresh connection; the status and body.
+fn http(addr: &str, method: &str, path: &str, body: &str) -> (u16, String) {
+    let mut s = TcpStream::connect(addr).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    write!(
+        s,
+        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
+        body.len()
+    )
+    .unwrap();
+    let mut reply = String::new();
+    let _ = s.read_to_string(&mut reply);
+    let status = reply
+        .split_whitespace()
+        .nth(1)
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(0);
+    let body = reply
+        .split_once("\r\n\r\n")
+        .map(|(_, b)| b.to_string())
+        .unwrap_or_default();
+    (status, body)
+}
+
+fn chromium() -> PathBuf {
+    ["/usr/bin/chromium", "/usr/bin/chromium-browser"]
+        .iter()
+        .map(PathBuf::from)
+        .find(|p| p.is_file())
+        .expect("headless Chromium (Debian package chromium) is missing: run scripts/bootstrap.sh")
+}
+
+/// A headless browser and a DevTools connection to one page.
+struct Browser {
+    child: Child,
+    ws: tungstenite::WebSocket<tungstenite::stream::MaybeTlsStream<TcpStream>>,
+    next: u64,
+    _profile: tempfile::TempDir,
+}
+
+impl Browser {
+    fn open(url: &str) -> Browser {
+        let profile = tempfile::tempdir().unwrap();
+        let mut child = std::process::Command::new(chromium())
+            .args([
+                "--headless",
+                "--no-sandbox",
+                "--disable-gpu",
+                "--disable-dev-shm-usage",
+                "--no-first-run",
+                "--remote-debugging-port=0",
+                "--window-size=1400,1000",
+            ])
+            .arg(format!("--user-data-dir={}", profile.path().display()))
+            .arg("about:blank")
+            .stderr(Stdio::piped())
+            .stdout(Stdio::null())
+            .spawn()
+            .expect("chromium starts");
+        let err = BufReader::new(child.stderr.take().unwrap());
+        let (tx, rx) = mpsc::channel();
+        std::thread::spawn(move || {
+            for line in err.lines().map_while(Result::ok) {
+                let _ = tx.send(line);
+            }
+        });
+        let port = loop {
+            let line = rx
+                .recv_timeout(Duration::from_secs(60))
+                .expect("chromium prints its DevTools address");
+            if let Some(rest) = line.split("ws://127.0.0.1:").nth(1) {
+                break rest.split('/').next().unwrap().to_string();
+            }
+        };
+        let devtools = format!("127.0.0.1:{port}");
+        let (code, body) = http(&devtools, "PUT", &format!("/json/new?{url}"), "");
+        assert_eq!(code, 200, "{body}");
+        let target: serde_json::Value = serde_json::from_str(&body).unwrap();
+        let ws_url = target["webSocketDebuggerUrl"].as_str().unwrap().to_string();
+        let (ws, _) = tungstenite::connect(ws_url.as_str()).expect("DevTools WebSocket");
+        Browser {
+            child,
+            ws,
+            next: 1,
+            _profile: profile,
+        }
+    }
+
+    /// Evaluates `expr` in the page; its JSON value.
+    fn eval(&mut self, expr: &str) -> serde_json::Value {
+        let id = self.next;
+        self.next += 1;
+        let msg = serde_json::json!({"id": id, "method": "Runtime.evaluate",
+            "params": {"expression": expr, "returnByValue": true, "awaitPromise": true}});
+        self.ws
+            .send(tungstenite::Message::Text(msg.to_string().into()))
+            .unwrap();
+        loop {
+            let m = self.ws.read().expect("DevTools answers");
+            let Ok(t) = m.into_text() else { continue };
+            let v: serde_json::Value = serde_json::from_str(&t).unwrap();
+            if v["id"] == id {
+                return v["result"]["result"]["value"].clone();
+            }
+        }
+    }
+
+    /// Waits until `expr` is true in the page.
+    fn wait_for(&mut self, expr: &str, what: &str) {
+        let deadline = Instant::now() + Duration::from_secs(30);
+        while self.eval(&format!("!!({expr})")) != serde_json::Value::Bool(true) {
+            assert!(Instant::now() < deadline, "the page never showed {what}");
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+}
+
+impl Drop for Browser {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus) and chromium; cargo xtask test runs it"]
+fn a_browser_watches_the_run_changes_a_reference_and_stops_it_safely() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("live");
+    let mut run = start_run(&out, "30");
+    let mut b = Browser::open(&format!("http://{}/", run.addr));
+    b.wait_for("window.live && live.charts.length >= 3", "its plots");
+    b.wait_for("live.samples > 50", "samples");
+    let first = b.eval("[live.updates, live.t.length, live.t[live.t.length - 1]]");
+    std::thread::sleep(Duration::from_millis(1500));
+    let later = b.eval("[live.updates, live.t.length, live.t[live.t.length - 1]]");
+    let n = |v: &serde_json::Value, k: usize| v[k].as_f64().unwrap();
+    assert!(
+        n(&later, 0) > n(&first, 0) + 5.0,
+        "the plots did not redraw: {first} {later}"
+    );
+    assert!(
+        n(&later, 2) > n(&first, 2) + 0.5,
+        "time did not advance: {first} {later}"
+    );
+
+    // Out of range: refused on the page, visibly, and nothing reaches the loop.
+    b.eval(
+        "(() => { const r = document.getElementById('src-psi_ref');
+                  r.querySelector('input').value = '1000'; r.querySelector('button').click(); })()",
+    );
+    b.wait_for(
+        "document.getElementById('messages').textContent.includes('outside its range')",
+        "the refusal",
+    );
+    // A step of the elevation reference to 10 degrees, applied by the loop.
+    b.eval(
+        "(() => { const r = document.getElementById('src-psi_ref');
+                  r.querySelector('input').value = '10'; r.querySelector('button').click(); })()",
+    );
+    b.wait_for(
+        "Object.values(live.outcomes).some(o => o.ok && o.text.includes('psi_ref steps to'))",
+        "the change applied",
+    );
+    b.eval("document.getElementById('stop').click()");
+    b.wait_for(
+        "live.state === 'stopping' || live.state === 'finished'",
+        "the stop",
+    );
+    let (code, stderr) = wait_exit(&mut run);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        stderr.contains("stopped by the live view's STOP"),
+        "{stderr}"
+    );
+
+    // results.csv: the change in its row, the reference at 10° from there on; the run ended
+    // well before its 30 s.
+    let mut r = csv::Reader::from_path(out.join("results.csv")).unwrap();
+    let h = r.headers().unwrap().clone();
+    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+    let (t, psi_ref, change) = (col("time"), col("psi_ref"), col("live_change"));
+    let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
+    let logged: Vec<&csv::StringRecord> = rows.iter().filter(|x| !x[change].is_empty()).collect();
+    assert_eq!(logged.len(), 1, "{logged:?}");
+    assert!(
+        logged[0][change].contains("psi_ref steps to 0.1745329251"),
+        "{:?}",
+        logged[0]
+    );
+    let at: f64 = logged[0][t].parse().unwrap();
+    let ten = 10f64.to_radians();
+    for x in rows.iter().filter(|x| x[t].parse::<f64>().unwrap() >= at) {
+        assert!(
+            (x[psi_ref].parse::<f64>().unwrap() - ten).abs() < 1e-12,
+            "{x:?}"
+        );
+    }
+    let end: f64 = rows.last().unwrap()[t].parse().unwrap();
+    assert!(end > at && end < 29.0, "the run went on to {end} s");
+    let card = json(&out.join("card_final.json"));
+    assert_eq!(card["card"]["dacen"], false, "{card}");
+    for d in card["card"]["dac"].as_array().unwrap() {
+        assert_eq!(d["output_volts"].as_f64(), Some(0.0), "{card}");
+    }
+}
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn bad_commands_floods_and_a_second_page_leave_the_run_going() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("robust");
+    let mut run = start_run(&out, "6");
+    let addr = run.addr.clone();
+    let (code, info) = http(&addr, "GET", "/api/info", "");
+    assert_eq!(code, 200);
+    let info: serde_json::Value = serde_json::from_str(&info).unwrap();
+    assert!(
+        info["sources"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|s| s["name"] == "psi_ref")
+    );
+    let tunable: Vec<&str> = info["parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["name"].as_str().unwrap())
+        .collect();
+    assert!(tunable.contains(&"controller.u1_max"), "{tunable:?}");
+    for (body, want) in [
+        ("{not json", "not a JSON command"),
+        (r#"{"kind": "launch"}"#, "unknown command kind 'launch'"),
+        (
+            r#"{"kind": "parameter", "name": "controller.Ts", "value": 1}"#,
+            "no tunable parameter",
+        ),
+        (
+            r#"{"kind": "reference", "name": "psi_ref", "value": "x"}"#,
+            "not a number",
+        ),
+        (
+            r#"{"kind": "reference", "name": "psi_ref", "value": 5, "ramp_s": -1}"#,
+            "ramp time",
+        ),
+    ] {
+        let (code, reply) = http(&addr, "POST", "/api/command", body);
+        assert_eq!(code, 400, "{body}: {reply}");
+        assert!(reply.contains(want), "{body}: {reply}");
+    }
+    let (code, _) = http(&addr, "POST", "/api/command", &"x".repeat(10_000));
+    assert_eq!(code, 413);
+    // Two pages' streams at once.
+    let mut pages: Vec<TcpStream> = (0..2)
+        .map(|_| {
+            let mut s = TcpStream::connect(&addr).unwrap();
+            write!(s, "GET /events HTTP/1.1\r\nHost: {addr}\r\n\r\n").unwrap();
+            s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+            s
+        })
+        .collect();
+    for p in &mut pages {
+        let mut buf = [0u8; 4096];
+        let n = p.read(&mut buf).unwrap();
+        assert!(String::from_utf8_lossy(&buf[..n]).contains("text/event-stream"));
+    }
+    // A flood: the first burst goes through, the rest is refused as too many.
+    let body = r#"{"kind": "parameter", "name": "controller.u1_max", "value": 1}"#;
+    let codes: Vec<u16> = (0..40)
+        .map(|_| http(&addr, "POST", "/api/command", body).0)
+        .collect();
+    assert!(
+        codes.iter().filter(|&&c| c == 202).count() >= 5,
+        "{codes:?}"
+    );
+    assert!(codes.contains(&429), "{codes:?}");
+    drop(pages);
+    let (code, stderr) = wait_exit(&mut run);
+    assert_eq!(code, 0, "{stderr}");
+    let m = json(&out.join("metrics.json"));
+    // Every period ran: 6 s at 1 ms.
+    assert_eq!(m["hil"]["periods"], 6000, "{m}");
+    assert_eq!(m["hil"]["stop_reason"], "completed");
+    // After the run: nothing listens any more.
+    assert!(
+        TcpStream::connect(&addr).is_err(),
+        "the server outlived the run"
+    );
+}
