@@ -159,12 +159,11 @@ impl Browser {
         }
     }
 
-    /// Evaluates `expr` in the page; its JSON value.
-    fn eval(&mut self, expr: &str) -> serde_json::Value {
+    /// One DevTools call; its result.
+    fn call(&mut self, method: &str, params: serde_json::Value) -> serde_json::Value {
         let id = self.next;
         self.next += 1;
-        let msg = serde_json::json!({"id": id, "method": "Runtime.evaluate",
-            "params": {"expression": expr, "returnByValue": true, "awaitPromise": true}});
+        let msg = serde_json::json!({"id": id, "method": method, "params": params});
         self.ws
             .send(tungstenite::Message::Text(msg.to_string().into()))
             .unwrap();
@@ -173,9 +172,28 @@ impl Browser {
             let Ok(t) = m.into_text() else { continue };
             let v: serde_json::Value = serde_json::from_str(&t).unwrap();
             if v["id"] == id {
-                return v["result"]["result"]["value"].clone();
+                return v["result"].clone();
             }
         }
+    }
+
+    /// Evaluates `expr` in the page; its JSON value.
+    fn eval(&mut self, expr: &str) -> serde_json::Value {
+        let params = serde_json::json!({"expression": expr, "returnByValue": true,
+            "awaitPromise": true});
+        self.call("Runtime.evaluate", params)["result"]["value"].clone()
+    }
+
+    /// The page as a PNG.
+    fn screenshot(&mut self, path: &Path) {
+        let r = self.call(
+            "Page.captureScreenshot",
+            serde_json::json!({"format": "png"}),
+        );
+        let png = data_encoding::BASE64
+            .decode(r["data"].as_str().expect("a screenshot").as_bytes())
+            .unwrap();
+        std::fs::write(path, png).unwrap();
     }
 
     /// Waits until `expr` is true in the page.
@@ -235,6 +253,11 @@ fn a_browser_watches_the_run_changes_a_reference_and_stops_it_safely() {
         "Object.values(live.outcomes).some(o => o.ok && o.text.includes('psi_ref steps to'))",
         "the change applied",
     );
+    // LIVE_SCREENSHOT=FILE: the page a few seconds after the change (the README's picture).
+    if let Some(path) = std::env::var_os("LIVE_SCREENSHOT") {
+        std::thread::sleep(Duration::from_secs(4));
+        b.screenshot(Path::new(&path));
+    }
     b.eval("document.getElementById('stop').click()");
     b.wait_for(
         "live.state === 'stopping' || live.state === 'finished'",
