@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what building and testing this project need, and nothing that is already there:
-#   - Debian packages: libclang-dev (bindgen in fmi-sys) and a TTF font (the plots' text);
+#   - Debian packages: libclang-dev (bindgen in fmi-sys), a TTF font (the plots' text), munge
+#     and Slurm (the sweep's cluster test), chromium (the live view's browser test);
 #   - the FMU binaries' build tools in .tools (cargo-zigbuild and zig: the glibc 2.17 baseline),
 #     pinned by scripts/build-tools.txt;
 #   - with no option: the pytest suite's Python environment in .venv, pinned by

@@ -384,3 +384,115 @@ fn bad_commands_floods_and_a_second_page_leave_the_run_going() {
         "the server outlived the run"
     );
 }
+
+/// `simulate --realtime --live`: the co-simulation at wall-clock speed takes a tunable
+/// parameter from the page's API (logged in results.csv and binding from the next sample) and
+/// ends at STOP with status 0.
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn simulate_realtime_takes_changes_and_stops_from_the_live_view() {
+    require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sim");
+    let mut child = command(&[
+        "simulate",
+        "--realtime",
+        "--stop",
+        "20",
+        "--live",
+        "127.0.0.1:0",
+        "--no-plot",
+        "--out",
+        out.to_str().unwrap(),
+    ])
+    .stderr(Stdio::piped())
+    .stdout(Stdio::null())
+    .spawn()
+    .unwrap();
+    let (tx, lines) = mpsc::channel();
+    let err = child.stderr.take().unwrap();
+    std::thread::spawn(move || {
+        for line in BufReader::new(err).lines().map_while(Result::ok) {
+            let _ = tx.send(line);
+        }
+    });
+    let addr = loop {
+        let line = lines
+            .recv_timeout(Duration::from_secs(60))
+            .expect("a live view");
+        if let Some(rest) = line.strip_prefix("live view: http://") {
+            break rest.trim_end_matches('/').to_string();
+        }
+    };
+    let mut run = Run { child, lines, addr };
+    std::thread::sleep(Duration::from_millis(1500));
+    let (code, reply) = http(
+        &run.addr,
+        "POST",
+        "/api/command",
+        r#"{"kind": "parameter", "name": "controller.u1_max", "value": 0.3}"#,
+    );
+    assert_eq!(code, 202, "{reply}");
+    std::thread::sleep(Duration::from_millis(1000));
+    let (code, reply) = http(&run.addr, "POST", "/api/command", r#"{"kind": "stop"}"#);
+    assert_eq!(code, 202, "{reply}");
+    let (code, stderr) = wait_exit(&mut run);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        stderr.contains("stopped by the live view's STOP"),
+        "{stderr}"
+    );
+    let mut r = csv::Reader::from_path(out.join("results.csv")).unwrap();
+    let h = r.headers().unwrap().clone();
+    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+    let (t, u1, change) = (col("time"), col("controller.u1"), col("live_change"));
+    let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
+    let k = rows
+        .iter()
+        .position(|x| x[change].contains("controller.u1_max = 0.3"))
+        .expect("the change is logged");
+    let at: f64 = rows[k][t].parse().unwrap();
+    assert!(at > 1.0 && at < 5.0, "applied at {at} s");
+    // The controller samples every 1 ms: from the row after the change's, u1 ≤ 0.3.
+    for x in &rows[k + 1..] {
+        assert!(x[u1].parse::<f64>().unwrap() <= 0.3 + 1e-12, "{x:?}");
+    }
+    let end: f64 = rows.last().unwrap()[t].parse().unwrap();
+    assert!(end < 19.0, "the run went on to {end} s");
+}
+
+/// On the virtual clock the summary has no wake-up latency, and the built-in loop's variables
+/// the card cannot provide are not warned about.
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn a_virtual_clock_run_prints_no_latency_and_no_warnings_nobody_asked_for() {
+    require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("v");
+    let o = command(&[
+        "hil",
+        "--device",
+        "emulated",
+        "--stop",
+        "1",
+        "--no-plot",
+        "--out",
+        out.to_str().unwrap(),
+    ])
+    .output()
+    .unwrap();
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert!(o.status.success(), "{stderr}");
+    assert!(
+        stdout.contains("on the virtual clock (no wake-up latency"),
+        "{stdout}"
+    );
+    assert!(
+        !stdout.contains("latency p50") && !stdout.contains("latency p99"),
+        "{stdout}"
+    );
+    assert!(!stderr.to_lowercase().contains("warn"), "{stderr}");
+}
