@@ -24,7 +24,10 @@ async function send(cmd) {
     const r = await fetch("/api/command", {method: "POST", body: JSON.stringify(cmd)});
     const v = await r.json();
     if (r.status !== 202) { say(v.error || ("refused: HTTP " + r.status), false); return null; }
-    live.outcomes[v.id] = {cmd, pending: true};
+    // The loop's answer may come (over /events) before this one does.
+    const entry = live.outcomes[v.id] || {pending: true};
+    entry.cmd = cmd;
+    live.outcomes[v.id] = entry;
     return v.id;
   } catch (e) { say("not sent: " + e, false); return null; }
 }

@@ -21,11 +21,10 @@ pub struct Sample {
     pub v: [f64; MAX_COLUMNS + 1],
 }
 
-/// A validated request of the page.
+/// A validated change the page asked for (STOP does not queue: it sets the stop flag).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Command {
     Change { id: u64, change: Change },
-    Stop { id: u64 },
 }
 
 /// What became of command `id` at time `t`.
@@ -123,8 +122,7 @@ impl SampleTap {
     }
 }
 
-/// The page's commands as the master's [`Steering`]: a STOP asks for the same stop Ctrl-C
-/// does; every other command is a change, whose outcome goes back to the page.
+/// The page's changes as the master's [`Steering`]; each outcome goes back to the page.
 pub struct LiveSteering {
     commands: Consumer<Command>,
     outcomes: Producer<Outcome>,
@@ -132,33 +130,22 @@ pub struct LiveSteering {
     ids: VecDeque<u64>,
 }
 
-impl LiveSteering {
-    fn tell(&mut self, id: u64, t: f64, result: Result<String, String>) {
-        // A full ring (no page reading) loses the outcome, not the loop's time; the change
-        // itself is in results.csv.
-        let _ = self.outcomes.push(Outcome { id, t, result });
-    }
-}
-
 impl Steering for LiveSteering {
-    fn next(&mut self, t: f64) -> Option<Change> {
-        loop {
-            match self.commands.pop().ok()? {
-                Command::Stop { id } => {
-                    crate::hil::signals::request_stop();
-                    self.tell(id, t, Ok("stop requested".into()));
-                }
-                Command::Change { id, change } => {
-                    self.ids.push_back(id);
-                    return Some(change);
-                }
-            }
-        }
+    fn next(&mut self, _t: f64) -> Option<Change> {
+        let Command::Change { id, change } = self.commands.pop().ok()?;
+        self.ids.push_back(id);
+        Some(change)
     }
 
     fn outcome(&mut self, t: f64, _change: &Change, result: &Result<String, String>) {
         if let Some(id) = self.ids.pop_front() {
-            self.tell(id, t, result.clone());
+            // A full ring (no page reading) loses the outcome, not the loop's time; the
+            // change itself is in results.csv.
+            let _ = self.outcomes.push(Outcome {
+                id,
+                t,
+                result: result.clone(),
+            });
         }
     }
 }

@@ -1,8 +1,8 @@
 //! The live view's HTTP side (`tiny_http`, threads of its own, kept off the loop's CPU):
 //! the page and its assets, `/api/info` (the [`LiveSpec`]), `/events` (Server-Sent Events:
 //! samples at most every 40 ms, the run's state, the outcome of each command), and
-//! `POST /api/command` (a reference step or ramp, a tunable parameter, STOP), checked against
-//! the spec and rate-limited before it is queued for the loop.
+//! `POST /api/command` (a reference step or ramp, a tunable parameter: checked against the
+//! spec and rate-limited before it is queued for the loop; STOP: the stop flag at once).
 
 use super::board::{Board, RunState};
 use super::link::{Command, Outcome, ServerEnd};
@@ -338,7 +338,12 @@ fn command(s: &Shared, body: &[u8]) -> (u16, Value) {
     let number = |key: &str| v[key].as_f64();
     let id = s.next_id.fetch_add(1, Ordering::Relaxed);
     let cmd = match kind {
-        "stop" => Command::Stop { id },
+        // Straight to the flag Ctrl-C sets (an atomic the loop polls every period): a full
+        // command ring, a rate limit or a loop behind cannot hold a stop back.
+        "stop" => {
+            crate::hil::signals::request_stop();
+            return (202, json!({"id": id, "stopping": true}));
+        }
         "reference" => {
             let Some(setting) = s.spec.source(name) else {
                 return bad(format!("no reference '{name}'"));
@@ -397,8 +402,7 @@ fn command(s: &Shared, body: &[u8]) -> (u16, Value) {
     if s.done.load(Ordering::Relaxed) || s.finished.lock().map_or(true, |f| f.is_some()) {
         return (409, json!({"error": "the run is over"}));
     }
-    // STOP is never rate-limited.
-    if !matches!(cmd, Command::Stop { .. }) {
+    {
         let Ok(mut b) = s.bucket.lock() else {
             return (500, json!({"error": "rate limiter unavailable"}));
         };
