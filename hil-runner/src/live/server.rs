@@ -48,6 +48,9 @@ struct Shared {
     next_id: AtomicU64,
     bucket: Mutex<Bucket>,
     board: Arc<Board>,
+    /// Each queued command's description in the page's display units, by id: an applied
+    /// change is told back as asked (the loop's own text has the variable's unit).
+    asked: Mutex<std::collections::HashMap<u64, String>>,
     /// Set by [`LiveServer::finish`]: the hub sends the final state and closes the streams.
     finished: Mutex<Option<String>>,
     done: AtomicBool,
@@ -91,6 +94,7 @@ pub fn start(
             at: Instant::now(),
         }),
         board,
+        asked: Mutex::new(std::collections::HashMap::new()),
         finished: Mutex::new(None),
         done: AtomicBool::new(false),
     });
@@ -178,8 +182,9 @@ fn hub(
             msg.push_str(&sse("samples", &json!({"t": t, "v": cols})));
         }
         while let Ok(o) = outcomes.pop() {
+            let asked = s.asked.lock().ok().and_then(|mut a| a.remove(&o.id));
             let (ok, text) = match o.result {
-                Ok(t) => (true, t),
+                Ok(t) => (true, asked.unwrap_or(t)),
                 Err(e) => (false, e),
             };
             msg.push_str(&sse(
@@ -337,7 +342,7 @@ fn command(s: &Shared, body: &[u8]) -> (u16, Value) {
     let name = v["name"].as_str().unwrap_or("");
     let number = |key: &str| v[key].as_f64();
     let id = s.next_id.fetch_add(1, Ordering::Relaxed);
-    let cmd = match kind {
+    let (cmd, text) = match kind {
         // Straight to the flag Ctrl-C sets (an atomic the loop polls every period): a full
         // command ring, a rate limit or a loop behind cannot hold a stop back.
         "stop" => {
@@ -366,14 +371,23 @@ fn command(s: &Shared, body: &[u8]) -> (u16, Value) {
                     }
                 },
             };
-            Command::Change {
-                id,
-                change: Change::Source {
-                    name: name.to_string(),
-                    to,
-                    ramp_s,
+            let unit = &setting.scale.unit;
+            let text = if ramp_s > 0.0 {
+                format!("{name} ramps to {shown} {unit} over {ramp_s} s")
+            } else {
+                format!("{name} steps to {shown} {unit}")
+            };
+            (
+                Command::Change {
+                    id,
+                    change: Change::Source {
+                        name: name.to_string(),
+                        to,
+                        ramp_s,
+                    },
                 },
-            }
+                text,
+            )
         }
         "parameter" => {
             let Some(setting) = s.spec.parameter(name) else {
@@ -383,13 +397,16 @@ fn command(s: &Shared, body: &[u8]) -> (u16, Value) {
                 return bad(format!("{name}: the value is missing or not a number"));
             };
             match setting.check(shown) {
-                Ok(value) => Command::Change {
-                    id,
-                    change: Change::Set {
-                        variable: name.to_string(),
-                        value,
+                Ok(value) => (
+                    Command::Change {
+                        id,
+                        change: Change::Set {
+                            variable: name.to_string(),
+                            value,
+                        },
                     },
-                },
+                    format!("{name} = {shown} {}", setting.scale.unit),
+                ),
                 Err(e) => return bad(e),
             }
         }
@@ -418,7 +435,15 @@ fn command(s: &Shared, body: &[u8]) -> (u16, Value) {
         }
         b.tokens -= 1.0;
     }
+    if let Ok(mut a) = s.asked.lock() {
+        a.insert(id, text.trim_end().to_string());
+    }
     let pushed = s.commands.lock().map(|mut q| q.push(cmd).is_ok());
+    if !matches!(pushed, Ok(true))
+        && let Ok(mut a) = s.asked.lock()
+    {
+        a.remove(&id);
+    }
     match pushed {
         Ok(true) => (202, json!({"id": id, "queued": true})),
         _ => (
