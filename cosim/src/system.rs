@@ -1561,9 +1561,24 @@ impl System {
                         }
                         let info = self.units[u].info();
                         let full = format!("{}.{}", self.units[u].instance_name(), port.variable);
-                        if let Some(var) = info.variable(&port.variable)
-                            && let Err(why) = convert(var, &full, &StartValue::Real(*to))
-                        {
+                        let Some(var) = info.variable(&port.variable) else {
+                            continue;
+                        };
+                        // A ramp into an Integer or Boolean input would be rounded on the way.
+                        if *ramp_s > 0.0 && var.ty != VarType::Real {
+                            return Ok(Err(format!(
+                                "{name} drives {full}, which is {:?}: only a step (ramp 0) \
+                                 reaches it unrounded",
+                                var.ty
+                            )));
+                        }
+                        let value = match var.ty {
+                            VarType::Boolean if *to == 0.0 || *to == 1.0 => {
+                                StartValue::Boolean(*to == 1.0)
+                            }
+                            _ => StartValue::Real(*to),
+                        };
+                        if let Err(why) = convert(var, &full, &value) {
                             return Ok(Err(format!("{name} cannot go to {to}: {why}")));
                         }
                     }

@@ -102,9 +102,9 @@ impl RawInstance {
         let exclusive = if fmu.desc.info.once_per_process {
             Some(lib.claim_exclusive(name).map_err(|live| {
                 bad_arg(format!(
-                    "it declares canBeInstantiatedOnlyOncePerProcess and its instance '{live}' \
-                     is live in this process (each load of an FMU archive unpacks a copy of \
-                     its own, which can hold another instance)"
+                    "it declares canBeInstantiatedOnlyOncePerProcess and its instance {live} \
+                     holds this process's copy of it (each load of an FMU archive unpacks a \
+                     copy of its own, which can hold another instance)"
                 ))
             })?)
         } else {
@@ -581,7 +581,9 @@ impl Drop for RawInstance {
                 self.name
             );
             // Never freed, so the library's one instance stays taken.
-            std::mem::forget(self.exclusive.take());
+            if let Some(claim) = self.exclusive.take() {
+                claim.keep_after_fatal();
+            }
             return;
         }
         if let Ok(free) = self.lib.binding.fmi2FreeInstance.as_ref() {

@@ -51,6 +51,19 @@ static EXCLUSIVE: Mutex<BTreeMap<PathBuf, String>> = Mutex::new(BTreeMap::new())
 /// The claim of a library's one instance in this process, released when dropped.
 pub(crate) struct ExclusiveClaim(PathBuf);
 
+impl ExclusiveClaim {
+    /// The instance returned fmi2Fatal and is never freed: the library stays taken, and says
+    /// why to whoever asks next.
+    pub fn keep_after_fatal(self) {
+        if let Ok(mut live) = EXCLUSIVE.lock()
+            && let Some(who) = live.get_mut(&self.0)
+        {
+            who.push_str(" (never freed: it returned fmi2Fatal)");
+        }
+        std::mem::forget(self);
+    }
+}
+
 impl Drop for ExclusiveClaim {
     fn drop(&mut self) {
         if let Ok(mut live) = EXCLUSIVE.lock() {
@@ -199,7 +212,7 @@ impl Library {
         if let Some(other) = live.get(&self.file) {
             return Err(other.clone());
         }
-        live.insert(self.file.clone(), instance.to_string());
+        live.insert(self.file.clone(), format!("'{instance}'"));
         Ok(ExclusiveClaim(self.file.clone()))
     }
 

@@ -402,6 +402,26 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
 /// script: initialization, steps and recording, not Python's start or the unpacking).
 fn sweep_bench(args: &BenchArgs, spec: &Path) -> Result<i32> {
     use clap::Parser;
+    if args.no_fmpy {
+        bail!(
+            "bench --sweep measures the sweep against FMPy-scripted runs: --no-fmpy leaves nothing to compare"
+        );
+    }
+    let loaded = crate::sweep::spec::Spec::load(spec).map_err(anyhow::Error::msg)?;
+    if let Some(t) = loaded.stop_time
+        && t != args.stop
+    {
+        bail!(
+            "the spec's runs last {t} s and the FMPy runs --stop {} s: give --stop {t} for a fair ratio",
+            args.stop
+        );
+    }
+    if loaded.config.is_some() || loaded.ssp.is_some() {
+        eprintln!(
+            "note: the FMPy runs step --plant and --controller on the paper loop; the spec names \
+             an experiment of its own"
+        );
+    }
     #[derive(Parser)]
     struct Wrapper {
         #[command(flatten)]
@@ -468,7 +488,7 @@ fn sweep_bench(args: &BenchArgs, spec: &Path) -> Result<i32> {
     let mut text = String::new();
     let _ = writeln!(
         text,
-        "sweep {}: {} runs in {wall:.2} s on {jobs} worker(s), {:.1} ms a run",
+        "sweep {}: {} runs in {wall:.2} s on {jobs} core(s), {:.1} ms a run",
         spec.display(),
         rows.len(),
         per_run * 1e3

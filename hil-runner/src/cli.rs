@@ -382,6 +382,7 @@ pub fn experiment(args: &ExperimentArgs) -> Result<(Config, RunOptions)> {
         board: None,
         realtime: false,
         progress_line: false,
+        loop_cpu: None,
     };
     Ok((cfg, opts))
 }

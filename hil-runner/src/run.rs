@@ -78,6 +78,8 @@ pub struct RunOptions {
     pub realtime: bool,
     /// Draw the progress line of a wall-clock run on standard error.
     pub progress_line: bool,
+    /// The real-time loop's CPU (`hil --cpu`): the helper threads stay off it.
+    pub loop_cpu: Option<usize>,
 }
 
 /// What a run produced. `metrics.error` is set when it stopped early.
@@ -233,11 +235,17 @@ fn record_list(
             .chain(cfg.connections.iter().map(|c| c.from.clone()))
             .collect(),
     };
+    // The live view's plots are recorded too when it is on (they stay out of a --record file).
+    let live: &[crate::config::LivePlotEntry] = match opts.live {
+        Some(_) => &cfg.live,
+        None => &[],
+    };
     let needed = cfg
         .axes
         .iter()
         .flat_map(|a| [a.output.clone(), a.reference.clone()])
-        .chain(cfg.motors.iter().map(|m| m.signal.clone()));
+        .chain(cfg.motors.iter().map(|m| m.signal.clone()))
+        .chain(live.iter().flat_map(|p| p.columns.iter().cloned()));
     for n in needed {
         if !list.contains(&n) {
             list.push(n);
@@ -621,7 +629,7 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     }
     // simulate --realtime: one communication step per step of wall-clock time.
     let mut pacer = if opts.realtime {
-        let mut p = crate::hil::Pacer::new(
+        let p = crate::hil::Pacer::new(
             crate::hil::ClockKind::Wall,
             h,
             realtime::OverrunPolicy::Count,
@@ -630,16 +638,17 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
             plan.steps(),
         )
         .map_err(anyhow::Error::msg)?;
-        p.start()
-            .map_err(|e| anyhow!("starting the wall-clock pacing: {e}"))?;
         Some(p)
     } else {
         None
     };
     let line = opts.progress_line.then(|| {
+        // The axes the board's errors are of (those whose columns the run has), in order.
+        let has = |n: &str| system.column_names().iter().any(|c| c == n);
         let axes = cfg
             .axes
             .iter()
+            .filter(|a| has(&a.output) && has(&a.reference))
             .map(|a| {
                 let scale = crate::live::spec::Scale::of(a.output.split_once('.').and_then(
                     |(inst, var)| {
@@ -650,19 +659,18 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
                 (a.name.clone(), scale)
             })
             .collect();
-        crate::live::terminal::ProgressLine::start(
-            board.clone(),
-            stop,
-            axes,
-            opts.live.as_ref().and_then(|l| l.avoid_cpu),
-        )
+        crate::live::terminal::ProgressLine::start(board.clone(), stop, axes, opts.loop_cpu)
     });
     board.set_state(crate::live::board::RunState::Running);
     let mut periods = 0u64;
     let result = system.run(plan, &mut sink, &mut |t| {
         progress.update(t);
         if let Some(p) = pacer.as_mut() {
-            // Count: a late step is counted, never skipped (the run is a simulation).
+            // The schedule starts after the first step, not before the units' initialization
+            // (which no deadline covers). A late step is counted, never skipped.
+            if periods == 0 {
+                let _ = p.start();
+            }
             let _ = p.wait();
             periods += 1;
             let (missed, latency_ns) = p.progress();

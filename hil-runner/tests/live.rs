@@ -347,6 +347,20 @@ fn bad_commands_floods_and_a_second_page_leave_the_run_going() {
     }
     let (code, _) = http(&addr, "POST", "/api/command", &"x".repeat(10_000));
     assert_eq!(code, 413);
+    // A client that announces a body and stalls holds up nobody: the next command is taken.
+    let mut stalled = TcpStream::connect(&addr).unwrap();
+    write!(
+        stalled,
+        "POST /api/command HTTP/1.1\r\nHost: {addr}\r\nContent-Length: 500\r\n\r\n{{\"kind\""
+    )
+    .unwrap();
+    let (code, reply) = http(
+        &addr,
+        "POST",
+        "/api/command",
+        r#"{"kind": "parameter", "name": "controller.u1_max", "value": 1}"#,
+    );
+    assert_eq!(code, 202, "{reply}");
     // Two pages' streams at once.
     let mut pages: Vec<TcpStream> = (0..2)
         .map(|_| {
@@ -372,6 +386,7 @@ fn bad_commands_floods_and_a_second_page_leave_the_run_going() {
     );
     assert!(codes.contains(&429), "{codes:?}");
     drop(pages);
+    drop(stalled);
     let (code, stderr) = wait_exit(&mut run);
     assert_eq!(code, 0, "{stderr}");
     let m = json(&out.join("metrics.json"));

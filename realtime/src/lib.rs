@@ -26,7 +26,10 @@ mod steal;
 mod timer;
 
 pub use clock::{Clock, MonotonicClock, VirtualClock};
-pub use sched::{RealtimeStatus, allowed_cpus, avoid_cpu, pin_to_cpu, pin_to_cpus, try_realtime};
+pub use sched::{
+    RealtimeStatus, allowed_cpus, avoid_cpu, helper_thread, normal_scheduling, pin_to_cpu,
+    pin_to_cpus, try_realtime,
+};
 pub use stats::{EXACT_SAMPLES, Histogram, TimingRecorder, TimingStats, percentile};
 pub use steal::{parse_steal_ticks, steal_time};
 pub use timer::{OverrunPolicy, PeriodicTimer, Tick, TimerError};

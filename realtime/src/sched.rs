@@ -122,6 +122,28 @@ pub fn pin_to_cpus(cpus: &[usize]) -> io::Result<()> {
     }
 }
 
+/// Puts the calling thread back to normal scheduling (SCHED_OTHER): a helper thread spawned
+/// by a SCHED_FIFO loop inherits its policy and priority, and must not compete with it.
+pub fn normal_scheduling() -> io::Result<()> {
+    // SAFETY: sched_param is plain data; priority 0 is the only one SCHED_OTHER takes.
+    let param: libc::sched_param = unsafe { std::mem::zeroed() };
+    // SAFETY: pid 0 is the calling thread; `param` is a valid sched_param.
+    if unsafe { libc::sched_setscheduler(0, libc::SCHED_OTHER, &param) } == 0 {
+        Ok(())
+    } else {
+        Err(io::Error::last_os_error())
+    }
+}
+
+/// A helper thread of a real-time loop: normal scheduling, and off the loop's CPU `cpu` (when
+/// it is pinned).
+pub fn helper_thread(cpu: Option<usize>) {
+    let _ = normal_scheduling();
+    if let Some(cpu) = cpu {
+        let _ = avoid_cpu(cpu);
+    }
+}
+
 /// Keeps the calling thread off CPU `cpu` (a real-time loop's): every other allowed CPU.
 /// Nothing changes when `cpu` is the only one.
 pub fn avoid_cpu(cpu: usize) -> io::Result<()> {

@@ -1108,3 +1108,45 @@ fn changes_during_a_run_apply_at_their_point_refusals_leave_it_going_and_each_is
         ]
     );
 }
+
+#[test]
+fn a_change_of_an_integer_or_boolean_source_is_a_step_and_fits_its_type() {
+    let mut spec = spec_of(vec![Box::new(typed_inputs("t"))], &[]);
+    spec.sources = vec![
+        by_target("n", &[0.0], &[0.0], "t.n"),
+        by_target("b", &[0.0], &[0.0], "t.b"),
+    ];
+    spec.record = vec!["t.y".into()];
+    let mut sys = System::new(spec).unwrap();
+    let source = |n: &str, to: f64, ramp_s: f64| Change::Source {
+        name: n.into(),
+        to,
+        ramp_s,
+    };
+    let outcomes: Outcomes = std::rc::Rc::default();
+    sys.set_steering(Box::new(Script {
+        pending: vec![
+            (0.5, source("n", 3.0, 1.0)),
+            (0.5, source("n", 2.5, 0.0)),
+            (0.5, source("b", 2.0, 0.0)),
+            (0.5, source("n", 3.0, 0.0)),
+            (0.5, source("b", 1.0, 0.0)),
+        ],
+        outcomes: std::rc::Rc::clone(&outcomes),
+    }));
+    let mut sink = ResultSink::in_memory(sys.column_names());
+    run(&mut sys, 0.0, 1.0, 0.25, &mut sink).unwrap();
+    let got = outcomes.borrow();
+    let refusal = |i: usize| got[i].2.clone().err().unwrap_or_default();
+    assert!(
+        refusal(0).contains("only a step (ramp 0)"),
+        "{}",
+        refusal(0)
+    );
+    assert!(refusal(1).contains("n cannot go to 2.5"), "{}", refusal(1));
+    assert!(refusal(2).contains("b cannot go to 2"), "{}", refusal(2));
+    assert!(got[3].2.is_ok() && got[4].2.is_ok(), "{got:?}");
+    // y = u + 10 n + 100 b, from the step after the changes at 0.5 s: 130.
+    let y = sink.trace.column("t.y").unwrap();
+    assert_eq!((y[2], y[3], y[4]), (0.0, 130.0, 130.0));
+}

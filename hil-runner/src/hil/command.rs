@@ -433,6 +433,7 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
     let board = std::sync::Arc::new(crate::live::board::Board::default());
     opts.board = Some(board.clone());
     opts.progress_line = clock == ClockKind::Wall && !args.live.quiet;
+    opts.loop_cpu = args.cpu;
     opts.live = args
         .live
         .live

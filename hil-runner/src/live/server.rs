@@ -13,7 +13,7 @@ use cosim::steer::Change;
 use serde_json::{Value, json};
 use std::io::Write;
 use std::net::SocketAddr;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
@@ -24,8 +24,11 @@ pub const MAX_CLIENTS: usize = 8;
 /// Commands let through: a burst of this many, refilled at [`COMMANDS_PER_S`].
 pub const COMMAND_BURST: f64 = 10.0;
 pub const COMMANDS_PER_S: f64 = 5.0;
-/// Largest command body read.
-const MAX_BODY: usize = 4096;
+/// Largest command body taken: tiny_http reads a body up to 1 KB before it hands the request
+/// over, so taking no larger one means no handler ever waits on a client's slow body.
+const MAX_BODY: usize = 1024;
+/// Requests handled at once (each on a short thread of its own, so none can hold up another).
+const MAX_REQUESTS: usize = 32;
 /// How often the page is sent what is new.
 const TICK: Duration = Duration::from_millis(40);
 /// Samples a second the page is sent at most (every row of a slower run).
@@ -45,6 +48,9 @@ struct Shared {
     info: String,
     commands: Mutex<rtrb::Producer<Command>>,
     clients: Mutex<Vec<SyncSender<Arc<str>>>>,
+    /// Stream threads alive, counted until they end: one stuck writing to a page that stopped
+    /// reading still holds its place, so they stay bounded.
+    streams: Arc<AtomicUsize>,
     next_id: AtomicU64,
     bucket: Mutex<Bucket>,
     board: Arc<Board>,
@@ -56,11 +62,22 @@ struct Shared {
     done: AtomicBool,
 }
 
-/// The running server; [`LiveServer::finish`] ends it.
+/// The running server; [`LiveServer::finish`] ends it (dropped without, it ends by itself,
+/// telling the pages the run ended early).
 pub struct LiveServer {
     shared: Arc<Shared>,
     threads: Vec<JoinHandle<()>>,
     pub addr: SocketAddr,
+}
+
+impl Drop for LiveServer {
+    fn drop(&mut self) {
+        if let Ok(mut f) = self.shared.finished.lock()
+            && f.is_none()
+        {
+            *f = Some("the run ended before it started".into());
+        }
+    }
 }
 
 /// Binds `addr` and starts the server's threads (kept off CPU `avoid` when given).
@@ -71,7 +88,20 @@ pub fn start(
     board: Arc<Board>,
     avoid: Option<usize>,
 ) -> Result<LiveServer> {
-    let server = tiny_http::Server::http(addr)
+    // Made on a helper thread: tiny_http's own threads (its acceptor, each connection's)
+    // inherit that thread's normal scheduling, not a real-time loop's SCHED_FIFO and CPU.
+    let (tx, rx) = std::sync::mpsc::channel();
+    let bind = addr.to_string();
+    std::thread::Builder::new()
+        .name("live-bind".into())
+        .spawn(move || {
+            realtime::helper_thread(avoid);
+            let _ = tx.send(tiny_http::Server::http(bind).map_err(|e| e.to_string()));
+        })
+        .context("starting the live view")?;
+    let server = rx
+        .recv()
+        .map_err(|_| anyhow!("--live {addr}: the server did not start"))?
         .map_err(|e| anyhow!("--live {addr}: cannot listen there: {e}"))?;
     let local = server
         .server_addr()
@@ -88,6 +118,7 @@ pub fn start(
         spec,
         commands: Mutex::new(commands),
         clients: Mutex::new(Vec::new()),
+        streams: Arc::new(AtomicUsize::new(0)),
         next_id: AtomicU64::new(1),
         bucket: Mutex::new(Bucket {
             tokens: COMMAND_BURST,
@@ -102,9 +133,7 @@ pub fn start(
         std::thread::Builder::new()
             .name(name.into())
             .spawn(move || {
-                if let Some(cpu) = avoid {
-                    let _ = realtime::avoid_cpu(cpu);
-                }
+                realtime::helper_thread(avoid);
                 f()
             })
             .with_context(|| format!("starting the live view's {name} thread"))
@@ -118,9 +147,26 @@ pub fn start(
     let accept = spawn(
         "live-http",
         Box::new(move || {
+            let busy = Arc::new(AtomicUsize::new(0));
             while !s.done.load(Ordering::Relaxed) {
                 match server.recv_timeout(Duration::from_millis(100)) {
-                    Ok(Some(rq)) => handle(&s, rq, avoid),
+                    Ok(Some(rq)) if busy.load(Ordering::Relaxed) >= MAX_REQUESTS => {
+                        respond_json(rq, 503, &json!({"error": "too many requests at once"}));
+                    }
+                    Ok(Some(rq)) => {
+                        busy.fetch_add(1, Ordering::Relaxed);
+                        let (shared, done) = (s.clone(), busy.clone());
+                        let spawned = std::thread::Builder::new()
+                            .name("live-request".into())
+                            .spawn(move || {
+                                realtime::helper_thread(avoid);
+                                handle(&shared, rq, avoid);
+                                done.fetch_sub(1, Ordering::Relaxed);
+                            });
+                        if spawned.is_err() {
+                            busy.fetch_sub(1, Ordering::Relaxed);
+                        }
+                    }
                     Ok(None) => {}
                     Err(_) => break,
                 }
@@ -137,11 +183,12 @@ pub fn start(
 impl LiveServer {
     /// Sends the pages the run's last state (`note`: how it ended), closes their streams and
     /// stops the server.
-    pub fn finish(self, note: &str) {
+    pub fn finish(mut self, note: &str) {
         if let Ok(mut f) = self.shared.finished.lock() {
             *f = Some(note.to_string());
         }
-        for t in self.threads {
+        // Both end within a tick and a receive timeout: neither waits on a page.
+        for t in std::mem::take(&mut self.threads) {
             let _ = t.join();
         }
     }
@@ -261,17 +308,22 @@ fn handle(s: &Arc<Shared>, mut rq: tiny_http::Request, avoid: Option<usize>) {
         }
         (Method::Get, "/events") => subscribe(s, rq, avoid),
         (Method::Post, "/api/command") => {
+            if rq.body_length().is_none_or(|n| n > MAX_BODY) {
+                let e = format!("a command is at most {MAX_BODY} bytes, with its length given");
+                return respond_json(rq, 413, &json!({ "error": e }));
+            }
             let mut body = Vec::new();
-            let too_big = {
+            {
                 use std::io::Read;
-                let r = rq
+                if rq
                     .as_reader()
-                    .take(MAX_BODY as u64 + 1)
-                    .read_to_end(&mut body);
-                r.is_err() || body.len() > MAX_BODY
-            };
-            if too_big {
-                return respond_json(rq, 413, &json!({"error": "the command is too long"}));
+                    .take(MAX_BODY as u64)
+                    .read_to_end(&mut body)
+                    .is_err()
+                {
+                    let e = "the command could not be read";
+                    return respond_json(rq, 400, &json!({ "error": e }));
+                }
             }
             let (code, v) = command(s, &body);
             respond_json(rq, code, &v);
@@ -288,7 +340,7 @@ fn subscribe(s: &Arc<Shared>, rq: tiny_http::Request, avoid: Option<usize>) {
         let Ok(mut list) = s.clients.lock() else {
             return;
         };
-        if list.len() >= MAX_CLIENTS || s.done.load(Ordering::Relaxed) {
+        if s.streams.load(Ordering::Relaxed) >= MAX_CLIENTS || s.done.load(Ordering::Relaxed) {
             drop(list);
             return respond_json(
                 rq,
@@ -297,17 +349,19 @@ fn subscribe(s: &Arc<Shared>, rq: tiny_http::Request, avoid: Option<usize>) {
             );
         }
         list.push(tx);
+        s.streams.fetch_add(1, Ordering::Relaxed);
     }
+    let streams = s.streams.clone();
     let mut w = rq.into_writer();
     let spawned = std::thread::Builder::new()
         .name("live-client".into())
         .spawn(move || {
-            if let Some(cpu) = avoid {
-                let _ = realtime::avoid_cpu(cpu);
-            }
+            realtime::helper_thread(avoid);
             stream(&mut *w, &rx);
+            streams.fetch_sub(1, Ordering::Relaxed);
         });
     if spawned.is_err() {
+        s.streams.fetch_sub(1, Ordering::Relaxed);
         log::warn!("live view: could not start a page's stream");
     }
 }
@@ -371,6 +425,11 @@ fn command(s: &Shared, body: &[u8]) -> (u16, Value) {
                     }
                 },
             };
+            if setting.integer && ramp_s > 0.0 {
+                return bad(format!(
+                    "{name} drives a whole-number input: only a step (ramp 0) reaches it unrounded"
+                ));
+            }
             let unit = &setting.scale.unit;
             let text = if ramp_s > 0.0 {
                 format!("{name} ramps to {shown} {unit} over {ramp_s} s")

@@ -197,8 +197,11 @@ pub fn build(
     for (title, names) in wanted {
         let mut idx = Vec::new();
         for n in names {
+            // The built-in loop's units may lack a plotted variable (dropped from the record
+            // with a warning already): the plot goes without it.
             let Some(pos) = columns.iter().position(|c| *c == n) else {
-                bail!("live plot '{title}': '{n}' is not a recorded column of this run");
+                log::warn!("live plot '{title}': no column '{n}' in this run; plotted without it");
+                continue;
             };
             let k = match spec_columns.iter().position(|c| c.name == n) {
                 Some(k) => k,
@@ -213,10 +216,12 @@ pub fn build(
             };
             idx.push(k);
         }
-        plots.push(Plot {
-            title,
-            columns: idx,
-        });
+        if !idx.is_empty() {
+            plots.push(Plot {
+                title,
+                columns: idx,
+            });
+        }
     }
     if spec_columns.len() > MAX_COLUMNS {
         bail!(

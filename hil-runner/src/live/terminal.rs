@@ -39,7 +39,7 @@ pub fn text(board: &Board, stop_time: f64, axes: &[(String, Scale)], paced: bool
 }
 
 impl ProgressLine {
-    /// Starts drawing to standard error (off CPU `avoid`).
+    /// Starts drawing to standard error (normal scheduling, off CPU `avoid`).
     pub fn start(
         board: Arc<Board>,
         stop_time: f64,
@@ -52,9 +52,7 @@ impl ProgressLine {
         let thread = std::thread::Builder::new()
             .name("progress".into())
             .spawn(move || {
-                if let Some(cpu) = avoid {
-                    let _ = realtime::avoid_cpu(cpu);
-                }
+                realtime::helper_thread(avoid);
                 let every = if tty {
                     Duration::from_millis(250)
                 } else {
