@@ -464,13 +464,7 @@ pub fn simulate(args: &SimulateArgs) -> Result<i32> {
         opts.board = Some(Default::default());
         opts.live = args
             .live
-            .live
-            .as_ref()
-            .map(|addr| crate::live::LiveOptions {
-                addr: addr.clone(),
-                about: "simulate, paced by the wall clock".into(),
-                avoid_cpu: None,
-            });
+            .options("simulate, paced by the wall clock".into());
     }
     let mut loader = FmuLoader {
         tolerance: cfg.tolerance,

@@ -491,6 +491,15 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     // The live view: its page from the system as built, its changes through the master's
     // steering (each in the change column, which must exist before the file does).
     let board = opts.board.clone().unwrap_or_default();
+    // The axis errors' row indices (time at 0), for the board.
+    let axis_columns: Vec<(usize, usize)> = cfg
+        .axes
+        .iter()
+        .filter_map(|a| {
+            let col = |n: &str| system.column_names().iter().position(|c| c == n);
+            Some((col(&a.output)? + 1, col(&a.reference)? + 1))
+        })
+        .collect();
     let live_link = match &opts.live {
         Some(lo) => {
             if opts.output_interval.is_some() {
@@ -507,16 +516,8 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
                 h,
                 stop,
             )?;
-            let axes = cfg
-                .axes
-                .iter()
-                .filter_map(|a| {
-                    let col = |n: &str| system.column_names().iter().position(|c| c == n);
-                    Some((col(&a.output)? + 1, col(&a.reference)? + 1))
-                })
-                .collect();
             let (loop_end, server_end) =
-                crate::live::link::channel(spec.row_indices(), axes, board.clone());
+                crate::live::link::channel(spec.row_indices(), axis_columns.clone(), board.clone());
             system.set_steering(Box::new(loop_end.steering));
             system.add_change_column(crate::live::CHANGE_COLUMN);
             Some((
@@ -524,7 +525,7 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
                 lo.addr.clone(),
                 spec,
                 server_end,
-                lo.avoid_cpu,
+                opts.loop_cpu,
             ))
         }
         None => None,
@@ -552,15 +553,6 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
         }
         None => ResultSink::in_memory(system.column_names()),
     };
-    // The axis errors' row indices (time at 0) and their display, for the board.
-    let axis_columns: Vec<(usize, usize)> = cfg
-        .axes
-        .iter()
-        .filter_map(|a| {
-            let col = |n: &str| system.column_names().iter().position(|c| c == n);
-            Some((col(&a.output)? + 1, col(&a.reference)? + 1))
-        })
-        .collect();
     let mut live_server = None;
     match live_link {
         Some((tap, addr, spec, server_end, avoid)) => {

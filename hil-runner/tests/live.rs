@@ -21,21 +21,10 @@ struct Run {
     addr: String,
 }
 
-fn start_run(out: &Path, stop: &str) -> Run {
+/// Starts the binary with `args` (which serve a live view) and waits for its address.
+fn spawn_live(args: &[&str]) -> Run {
     require_fmus();
-    let args = [
-        "hil",
-        "--device",
-        "emulated",
-        "--stop",
-        stop,
-        "--live",
-        "127.0.0.1:0",
-        "--no-plot",
-        "--out",
-        out.to_str().unwrap(),
-    ];
-    let mut child = command(&args)
+    let mut child = command(args)
         .stderr(Stdio::piped())
         .stdout(Stdio::null())
         .spawn()
@@ -59,6 +48,22 @@ fn start_run(out: &Path, stop: &str) -> Run {
     Run { child, lines, addr }
 }
 
+/// An emulated HIL run on the wall clock, watched live.
+fn start_run(out: &Path, stop: &str) -> Run {
+    spawn_live(&[
+        "hil",
+        "--device",
+        "emulated",
+        "--stop",
+        stop,
+        "--live",
+        "127.0.0.1:0",
+        "--no-plot",
+        "--out",
+        out.to_str().unwrap(),
+    ])
+}
+
 fn wait_exit(run: &mut Run) -> (i32, String) {
     let deadline = Instant::now() + Duration::from_secs(60);
     loop {
@@ -69,6 +74,32 @@ fn wait_exit(run: &mut Run) -> (i32, String) {
         assert!(Instant::now() < deadline, "the run did not end");
         std::thread::sleep(Duration::from_millis(100));
     }
+}
+
+/// Waits for a run the page stopped: exit 0 and the stop named; its results.csv's header
+/// index of each of `columns` and its rows.
+fn stopped_results(
+    run: &mut Run,
+    out: &Path,
+    columns: &[&str],
+) -> (Vec<usize>, Vec<csv::StringRecord>) {
+    let (code, stderr) = wait_exit(run);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        stderr.contains("stopped by the live view's STOP"),
+        "{stderr}"
+    );
+    let mut r = csv::Reader::from_path(out.join("results.csv")).unwrap();
+    let h = r.headers().unwrap().clone();
+    let idx = columns
+        .iter()
+        .map(|name| {
+            h.iter()
+                .position(|c| c == *name)
+                .unwrap_or_else(|| panic!("no column {name}"))
+        })
+        .collect();
+    (idx, r.records().map(Result::unwrap).collect())
 }
 
 /// One HTTP/1.1 request on a fresh connection; the status and body.
@@ -263,20 +294,10 @@ fn a_browser_watches_the_run_changes_a_reference_and_stops_it_safely() {
         "live.state === 'stopping' || live.state === 'finished'",
         "the stop",
     );
-    let (code, stderr) = wait_exit(&mut run);
-    assert_eq!(code, 0, "{stderr}");
-    assert!(
-        stderr.contains("stopped by the live view's STOP"),
-        "{stderr}"
-    );
-
     // results.csv: the change in its row, the reference at 10° from there on; the run ended
     // well before its 30 s.
-    let mut r = csv::Reader::from_path(out.join("results.csv")).unwrap();
-    let h = r.headers().unwrap().clone();
-    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
-    let (t, psi_ref, change) = (col("time"), col("psi_ref"), col("live_change"));
-    let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
+    let (c, rows) = stopped_results(&mut run, &out, &["time", "psi_ref", "live_change"]);
+    let (t, psi_ref, change) = (c[0], c[1], c[2]);
     let logged: Vec<&csv::StringRecord> = rows.iter().filter(|x| !x[change].is_empty()).collect();
     assert_eq!(logged.len(), 1, "{logged:?}");
     assert!(
@@ -406,10 +427,9 @@ fn bad_commands_floods_and_a_second_page_leave_the_run_going() {
 #[test]
 #[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
 fn simulate_realtime_takes_changes_and_stops_from_the_live_view() {
-    require_fmus();
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("sim");
-    let mut child = command(&[
+    let mut run = spawn_live(&[
         "simulate",
         "--realtime",
         "--stop",
@@ -419,27 +439,7 @@ fn simulate_realtime_takes_changes_and_stops_from_the_live_view() {
         "--no-plot",
         "--out",
         out.to_str().unwrap(),
-    ])
-    .stderr(Stdio::piped())
-    .stdout(Stdio::null())
-    .spawn()
-    .unwrap();
-    let (tx, lines) = mpsc::channel();
-    let err = child.stderr.take().unwrap();
-    std::thread::spawn(move || {
-        for line in BufReader::new(err).lines().map_while(Result::ok) {
-            let _ = tx.send(line);
-        }
-    });
-    let addr = loop {
-        let line = lines
-            .recv_timeout(Duration::from_secs(60))
-            .expect("a live view");
-        if let Some(rest) = line.strip_prefix("live view: http://") {
-            break rest.trim_end_matches('/').to_string();
-        }
-    };
-    let mut run = Run { child, lines, addr };
+    ]);
     std::thread::sleep(Duration::from_millis(1500));
     let (code, reply) = http(
         &run.addr,
@@ -451,17 +451,8 @@ fn simulate_realtime_takes_changes_and_stops_from_the_live_view() {
     std::thread::sleep(Duration::from_millis(1000));
     let (code, reply) = http(&run.addr, "POST", "/api/command", r#"{"kind": "stop"}"#);
     assert_eq!(code, 202, "{reply}");
-    let (code, stderr) = wait_exit(&mut run);
-    assert_eq!(code, 0, "{stderr}");
-    assert!(
-        stderr.contains("stopped by the live view's STOP"),
-        "{stderr}"
-    );
-    let mut r = csv::Reader::from_path(out.join("results.csv")).unwrap();
-    let h = r.headers().unwrap().clone();
-    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
-    let (t, u1, change) = (col("time"), col("controller.u1"), col("live_change"));
-    let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
+    let (c, rows) = stopped_results(&mut run, &out, &["time", "controller.u1", "live_change"]);
+    let (t, u1, change) = (c[0], c[1], c[2]);
     let k = rows
         .iter()
         .position(|x| x[change].contains("controller.u1_max = 0.3"))

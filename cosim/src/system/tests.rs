@@ -977,6 +977,14 @@ fn an_enumeration_takes_its_items_names_or_values_and_nothing_else() {
     assert!(err.contains("4 is none of its items' values"), "{err}");
 }
 
+fn source(name: &str, to: f64, ramp_s: f64) -> Change {
+    Change::Source {
+        name: name.into(),
+        to,
+        ramp_s,
+    }
+}
+
 /// Each outcome a [`Script`] was told: time, change, result.
 type Outcomes = std::rc::Rc<std::cell::RefCell<Vec<(f64, String, Result<String, String>)>>>;
 
@@ -1016,11 +1024,6 @@ fn changes_during_a_run_apply_at_their_point_refusals_leave_it_going_and_each_is
     let set = |v: &str, x: f64| Change::Set {
         variable: v.into(),
         value: x,
-    };
-    let source = |n: &str, to: f64, ramp_s: f64| Change::Source {
-        name: n.into(),
-        to,
-        ramp_s,
     };
     let outcomes: Outcomes = std::rc::Rc::default();
     sys.set_steering(Box::new(Script {
@@ -1118,11 +1121,6 @@ fn a_change_of_an_integer_or_boolean_source_is_a_step_and_fits_its_type() {
     ];
     spec.record = vec!["t.y".into()];
     let mut sys = System::new(spec).unwrap();
-    let source = |n: &str, to: f64, ramp_s: f64| Change::Source {
-        name: n.into(),
-        to,
-        ramp_s,
-    };
     let outcomes: Outcomes = std::rc::Rc::default();
     sys.set_steering(Box::new(Script {
         pending: vec![

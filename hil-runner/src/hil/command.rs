@@ -434,23 +434,15 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
     opts.board = Some(board.clone());
     opts.progress_line = clock == ClockKind::Wall && !args.live.quiet;
     opts.loop_cpu = args.cpu;
-    opts.live = args
-        .live
-        .live
-        .as_ref()
-        .map(|addr| crate::live::LiveOptions {
-            addr: addr.clone(),
-            about: format!(
-                "HIL on the {} card, {} clock",
-                args.device,
-                if clock == ClockKind::Wall {
-                    "wall"
-                } else {
-                    "virtual"
-                }
-            ),
-            avoid_cpu: args.cpu,
-        });
+    opts.live = args.live.options(format!(
+        "HIL on the {} card, {} clock",
+        args.device,
+        if clock == ClockKind::Wall {
+            "wall"
+        } else {
+            "virtual"
+        }
+    ));
     let out: &Path = &args.exp.out;
     std::fs::create_dir_all(out)
         .with_context(|| format!("creating output directory {}", out.display()))?;

@@ -42,6 +42,14 @@ pub struct LiveOptions {
     pub addr: String,
     /// How the run is paced, for the page's header.
     pub about: String,
-    /// The loop's CPU, which the server's threads stay off.
-    pub avoid_cpu: Option<usize>,
+}
+
+impl LiveArgs {
+    /// The live view asked for, if any, with the page's header text.
+    pub fn options(&self, about: String) -> Option<LiveOptions> {
+        self.live.as_ref().map(|addr| LiveOptions {
+            addr: addr.clone(),
+            about,
+        })
+    }
 }
