@@ -3,7 +3,7 @@
 //! unit). The rest of the crate names `crate::fmi::…` only, so either is swapped in one place.
 
 pub use cosim_unit::{
-    Causality, CoSimUnit, DefaultExperiment, EnumItem, FmuError, Initial, Interface, ModelInfo,
-    OutputDependencies, Status, StepEnd, UnitOptions, VarInfo, VarType, Variability,
+    Causality, CoSimUnit, DefaultExperiment, DisplayUnit, EnumItem, FmuError, Initial, Interface,
+    ModelInfo, OutputDependencies, Status, StepEnd, UnitOptions, VarInfo, VarType, Variability,
 };
 pub use fmi_import::{Fmu, ImportError, extractions};

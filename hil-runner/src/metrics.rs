@@ -52,6 +52,39 @@ pub struct AxisMetrics {
     pub segments: Vec<SegmentMetrics>,
 }
 
+impl AxisMetrics {
+    /// The scalar figures' names, as metrics.json keys them, in the order of [`Self::figures`].
+    pub const FIGURES: [&str; 6] = [
+        "iae",
+        "ise",
+        "max_abs_error",
+        "overshoot_pct",
+        "settling_time_s",
+        "steady_state_error_pct",
+    ];
+
+    /// The scalar figures, in the order of [`Self::FIGURES`].
+    pub fn figures(&self) -> [Option<f64>; 6] {
+        [
+            Some(self.iae),
+            Some(self.ise),
+            self.max_abs_error,
+            self.overshoot_pct,
+            self.settling_time_s,
+            self.steady_state_error_pct,
+        ]
+    }
+}
+
+impl MotorMetrics {
+    /// The figures' names, as metrics.json keys them, in the order of [`Self::figures`].
+    pub const FIGURES: [&str; 2] = ["effort", "strain"];
+
+    pub fn figures(&self) -> [f64; 2] {
+        [self.effort, self.strain]
+    }
+}
+
 /// Per-motor figures: "power consumption" ∫u² dt and "motor strain" ∫|du/dt| dt.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MotorMetrics {
@@ -355,6 +388,40 @@ impl MetricsRecorder {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_figure_lists_name_each_value_as_metrics_json_does() {
+        let a = AxisMetrics {
+            iae: 1.0,
+            ise: 2.0,
+            max_abs_error: Some(3.0),
+            overshoot_pct: Some(4.0),
+            settling_time_s: None,
+            steady_state_error_pct: Some(6.0),
+            segments: vec![],
+        };
+        let json = serde_json::to_value(&a).unwrap();
+        for (name, value) in AxisMetrics::FIGURES.iter().zip(a.figures()) {
+            assert_eq!(json[name].as_f64(), value, "{name}");
+        }
+        let m = MotorMetrics {
+            effort: 7.0,
+            strain: 8.0,
+        };
+        let json = serde_json::to_value(m).unwrap();
+        for (name, value) in MotorMetrics::FIGURES.iter().zip(m.figures()) {
+            assert_eq!(json[name].as_f64(), Some(value), "{name}");
+        }
+        // Every scalar key of the JSON is listed.
+        let keys = serde_json::to_value(&a).unwrap();
+        let scalars = keys
+            .as_object()
+            .unwrap()
+            .keys()
+            .filter(|k| *k != "segments")
+            .count();
+        assert_eq!(scalars, AxisMetrics::FIGURES.len());
+    }
     use std::f64::consts::PI;
 
     fn grid(t_end: f64, h: f64) -> Vec<f64> {

@@ -119,6 +119,23 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// A white page, with the title when the backend draws text.
+fn titled<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    text: bool,
+) -> Result<DrawingArea<DB, Shift>, String>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    if !text {
+        return Ok(root);
+    }
+    root.titled(title, ("sans-serif", 22))
+        .map_err(|e| e.to_string())
+}
+
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     title: &str,
@@ -128,13 +145,7 @@ fn draw<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let root = if text {
-        root.titled(title, ("sans-serif", 22))
-            .map_err(|e| e.to_string())?
-    } else {
-        root
-    };
+    let root = titled(root, title, text)?;
     let areas = root.split_evenly((panels.len().max(1), 1));
     for (area, panel) in areas.iter().zip(panels) {
         let t_all = panel.series.iter().flat_map(|s| s.t.iter().copied());
@@ -259,13 +270,7 @@ fn draw_boxes<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let root = if text {
-        root.titled(title, ("sans-serif", 22))
-            .map_err(|e| e.to_string())?
-    } else {
-        root
-    };
+    let root = titled(root, title, text)?;
     let cols = panels.len().clamp(1, 3);
     let rows = panels.len().div_ceil(cols).max(1);
     let areas = root.split_evenly((rows, cols));

@@ -642,7 +642,7 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
             .iter()
             .filter(|a| has(&a.output) && has(&a.reference))
             .map(|a| {
-                let scale = crate::live::spec::Scale::of(a.output.split_once('.').and_then(
+                let scale = crate::live::spec::display_of(a.output.split_once('.').and_then(
                     |(inst, var)| {
                         let k = cfg.fmus.keys().position(|i| i == inst)?;
                         unit_infos.get(k)?.variable(var)

@@ -430,7 +430,7 @@ fn command(s: &Shared, body: &[u8]) -> (u16, Value) {
                     "{name} drives a whole-number input: only a step (ramp 0) reaches it unrounded"
                 ));
             }
-            let unit = &setting.scale.unit;
+            let unit = &setting.scale.name;
             let text = if ramp_s > 0.0 {
                 format!("{name} ramps to {shown} {unit} over {ramp_s} s")
             } else {
@@ -464,7 +464,7 @@ fn command(s: &Shared, body: &[u8]) -> (u16, Value) {
                             value,
                         },
                     },
-                    format!("{name} = {shown} {}", setting.scale.unit),
+                    format!("{name} = {shown} {}", setting.scale.name),
                 ),
                 Err(e) => return bad(e),
             }

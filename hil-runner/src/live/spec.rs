@@ -4,42 +4,22 @@
 //! sends is checked against it before it reaches the loop.
 
 use crate::config::Config;
-use crate::fmi::{Causality, ModelInfo, VarInfo, VarType, Variability};
+use crate::fmi::{Causality, DisplayUnit, ModelInfo, VarInfo, VarType, Variability};
 use anyhow::{Result, bail};
 use serde_json::{Value, json};
 
 use super::link::MAX_COLUMNS;
 
-/// A value's display: shown = factor · value + offset, in `unit`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Scale {
-    pub unit: String,
-    pub factor: f64,
-    pub offset: f64,
-}
-
-impl Scale {
-    /// The variable's display unit if it declares one, else its unit.
-    pub fn of(var: Option<&VarInfo>) -> Scale {
-        let unit = var.and_then(|v| v.unit.clone()).unwrap_or_default();
-        match var.and_then(|v| v.display(v.display_unit.as_deref()?)) {
-            Some(d) => Scale {
-                unit: d.name.clone(),
-                factor: d.factor,
-                offset: d.offset,
-            },
-            None => Scale {
-                unit,
-                factor: 1.0,
-                offset: 0.0,
-            },
-        }
-    }
-    pub fn show(&self, v: f64) -> f64 {
-        self.factor * v + self.offset
-    }
-    pub fn read(&self, shown: f64) -> f64 {
-        (shown - self.offset) / self.factor
+/// How the page shows a variable: its display unit if it declares one, else its own unit
+/// (factor 1).
+pub fn display_of(var: Option<&VarInfo>) -> DisplayUnit {
+    match var.and_then(|v| v.display(v.display_unit.as_deref()?)) {
+        Some(d) => d.clone(),
+        None => DisplayUnit {
+            name: var.and_then(|v| v.unit.clone()).unwrap_or_default(),
+            factor: 1.0,
+            offset: 0.0,
+        },
     }
 }
 
@@ -49,7 +29,7 @@ pub struct Column {
     pub name: String,
     /// Its index in a recorded row (time at 0).
     pub row_index: usize,
-    pub scale: Scale,
+    pub scale: DisplayUnit,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -63,7 +43,7 @@ pub struct Plot {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Setting {
     pub name: String,
-    pub scale: Scale,
+    pub scale: DisplayUnit,
     /// In the variable's unit.
     pub min: Option<f64>,
     pub max: Option<f64>,
@@ -92,10 +72,10 @@ impl Setting {
             return Err(format!(
                 "{} = {shown} {} is outside its range [{}, {}] {}",
                 self.name,
-                self.scale.unit,
+                self.scale.name,
                 b(self.min, "-inf"),
                 b(self.max, "inf"),
-                self.scale.unit
+                self.scale.name
             ));
         }
         Ok(v)
@@ -104,7 +84,7 @@ impl Setting {
     fn json(&self) -> Value {
         let s = |x: Option<f64>| x.map(|x| self.scale.show(x));
         json!({
-            "name": self.name, "unit": self.scale.unit, "min": s(self.min), "max": s(self.max),
+            "name": self.name, "unit": self.scale.name, "min": s(self.min), "max": s(self.max),
             "value": s(self.value), "description": self.description, "integer": self.integer,
         })
     }
@@ -129,7 +109,7 @@ impl LiveSpec {
         json!({
             "title": self.title, "about": self.about, "period_s": self.period_s,
             "stop_time": self.stop_time,
-            "columns": self.columns.iter().map(|c| json!({"name": c.name, "unit": c.scale.unit})).collect::<Vec<_>>(),
+            "columns": self.columns.iter().map(|c| json!({"name": c.name, "unit": c.scale.name})).collect::<Vec<_>>(),
             "plots": self.plots.iter().map(|p| json!({"title": p.title, "columns": p.columns})).collect::<Vec<_>>(),
             "sources": self.sources.iter().map(Setting::json).collect::<Vec<_>>(),
             "parameters": self.parameters.iter().map(Setting::json).collect::<Vec<_>>(),
@@ -167,9 +147,9 @@ pub fn build(
     stop_time: f64,
 ) -> Result<LiveSpec> {
     // A source's display is its first target's; a name without a dot is a source.
-    let scale_of = |name: &str| -> Scale {
+    let scale_of = |name: &str| -> DisplayUnit {
         if name.contains('.') {
-            return Scale::of(var(cfg, infos, name));
+            return display_of(var(cfg, infos, name));
         }
         let target = cfg
             .signals
@@ -177,7 +157,7 @@ pub fn build(
             .find(|s| s.name == name)
             .and_then(|s| s.to.first())
             .and_then(|t| var(cfg, infos, t));
-        Scale::of(target)
+        display_of(target)
     };
     let mut wanted: Vec<(String, Vec<String>)> = Vec::new();
     for a in &cfg.axes {
@@ -269,7 +249,7 @@ pub fn build(
                 .and_then(|x| x.as_float().or_else(|| x.as_integer().map(|i| i as f64)))
                 .or_else(|| v.start.as_deref()?.trim().parse().ok());
             parameters.push(Setting {
-                scale: Scale::of(Some(v)),
+                scale: display_of(Some(v)),
                 name,
                 min: v.min,
                 max: v.max,
@@ -297,8 +277,8 @@ mod tests {
 
     #[test]
     fn a_setting_reads_display_units_and_refuses_what_does_not_fit() {
-        let deg = Scale {
-            unit: "deg".into(),
+        let deg = DisplayUnit {
+            name: "deg".into(),
             factor: 180.0 / std::f64::consts::PI,
             offset: 0.0,
         };
@@ -325,8 +305,8 @@ mod tests {
         );
         let i = Setting {
             integer: true,
-            scale: Scale {
-                unit: String::new(),
+            scale: DisplayUnit {
+                name: String::new(),
                 factor: 1.0,
                 offset: 0.0,
             },

@@ -3,7 +3,7 @@
 //! thread of its own reading the loop's [`Board`].
 
 use super::board::Board;
-use super::spec::Scale;
+use crate::fmi::DisplayUnit;
 use std::io::{IsTerminal, Write};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -17,14 +17,14 @@ pub struct ProgressLine {
 }
 
 /// The line's text.
-pub fn text(board: &Board, stop_time: f64, axes: &[(String, Scale)], paced: bool) -> String {
+pub fn text(board: &Board, stop_time: f64, axes: &[(String, DisplayUnit)], paced: bool) -> String {
     let r = board.read();
     let mut s = format!("t = {:.2} / {stop_time} s", r.time);
     for ((name, scale), e) in axes.iter().zip(r.errors) {
         s.push_str(&format!(
             ", {name} error {:+.3} {}",
             e * scale.factor,
-            scale.unit
+            scale.name
         ));
     }
     s.push_str(&format!(", {} missed deadline(s)", r.missed));
@@ -43,7 +43,7 @@ impl ProgressLine {
     pub fn start(
         board: Arc<Board>,
         stop_time: f64,
-        axes: Vec<(String, Scale)>,
+        axes: Vec<(String, DisplayUnit)>,
         avoid: Option<usize>,
     ) -> ProgressLine {
         let stop = Arc::new(AtomicBool::new(false));
@@ -99,8 +99,8 @@ mod tests {
         let b = Board::default();
         b.row(12.5, &[0.01, -0.02]);
         b.period(12_500, 3, 42_000);
-        let deg = Scale {
-            unit: "deg".into(),
+        let deg = DisplayUnit {
+            name: "deg".into(),
             factor: 180.0 / std::f64::consts::PI,
             offset: 0.0,
         };

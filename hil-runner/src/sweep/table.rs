@@ -10,7 +10,7 @@
 use super::Planned;
 use super::sample::Param;
 use crate::config::{AxisEntry, MotorEntry};
-use crate::metrics::RunMetrics;
+use crate::metrics::{AxisMetrics, MotorMetrics, RunMetrics};
 use anyhow::{Context, Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -23,17 +23,6 @@ pub const SWEEP_JSON: &str = "sweep.json";
 const PARTIAL: &str = "runs.csv.partial";
 /// The paper's steady-state criterion (its Fig. 8: "about 1.5 %").
 pub const CRITERION_PCT: f64 = 1.5;
-
-/// The per-axis figures of metrics.json that go into runs.csv, in column order.
-const AXIS_FIGURES: [&str; 6] = [
-    "iae",
-    "ise",
-    "max_abs_error",
-    "overshoot_pct",
-    "settling_time_s",
-    "steady_state_error_pct",
-];
-const MOTOR_FIGURES: [&str; 2] = ["effort", "strain"];
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -76,19 +65,16 @@ impl Row {
     ) -> Row {
         let mut metrics = Vec::new();
         for a in axes {
-            let x = m.axes.get(&a.name);
-            metrics.extend([
-                x.map(|x| x.iae),
-                x.map(|x| x.ise),
-                x.and_then(|x| x.max_abs_error),
-                x.and_then(|x| x.overshoot_pct),
-                x.and_then(|x| x.settling_time_s),
-                x.and_then(|x| x.steady_state_error_pct),
-            ]);
+            match m.axes.get(&a.name) {
+                Some(x) => metrics.extend(x.figures()),
+                None => metrics.extend([None; AxisMetrics::FIGURES.len()]),
+            }
         }
         for u in motors {
-            let x = m.motors.get(&u.name);
-            metrics.extend([x.map(|x| x.effort), x.map(|x| x.strain)]);
+            match m.motors.get(&u.name) {
+                Some(x) => metrics.extend(x.figures().map(Some)),
+                None => metrics.extend([None; MotorMetrics::FIGURES.len()]),
+            }
         }
         // A run that stopped early (an FMU error, a non-finite value) is a failure; its
         // figures cover only the part that ran and stay out of the statistics.
@@ -138,7 +124,7 @@ impl Columns {
         let mut metrics = Vec::new();
         let mut steady_state = Vec::new();
         for a in axes {
-            for f in AXIS_FIGURES {
+            for f in AxisMetrics::FIGURES {
                 if f == "steady_state_error_pct" {
                     steady_state.push(metrics.len());
                 }
@@ -146,7 +132,11 @@ impl Columns {
             }
         }
         for u in motors {
-            metrics.extend(MOTOR_FIGURES.iter().map(|f| format!("{}.{f}", u.name)));
+            metrics.extend(
+                MotorMetrics::FIGURES
+                    .iter()
+                    .map(|f| format!("{}.{f}", u.name)),
+            );
         }
         Columns {
             varied: params.iter().map(|p| p.varied.name.clone()).collect(),
