@@ -31,11 +31,12 @@ impl InputFile {
     /// Reads `path`; every problem names the file, and the line and column where it lies.
     pub fn read(path: &Path) -> Result<InputFile, String> {
         let at = |what: String| format!("input file {}: {what}", path.display());
+        let file = crate::file::open_limited(path, crate::file::DATA_LIMIT)
+            .map_err(|e| at(e.to_string()))?;
         let mut reader = csv::ReaderBuilder::new()
             .trim(csv::Trim::All)
             .flexible(true)
-            .from_path(path)
-            .map_err(|e| at(e.to_string()))?;
+            .from_reader(file);
         let header = reader.headers().map_err(|e| at(e.to_string()))?.clone();
         let mut names: Vec<String> = header.iter().map(str::to_string).collect();
         if names.first().map(String::as_str) != Some("time") {
@@ -48,11 +49,12 @@ impl InputFile {
         if names.is_empty() {
             return Err(at("line 1: no column after 'time' to drive an input".into()));
         }
+        let mut seen = std::collections::HashSet::with_capacity(names.len());
         for (j, n) in names.iter().enumerate() {
             if n.is_empty() {
                 return Err(at(format!("line 1: column {} has no name", j + 2)));
             }
-            if names[..j].contains(n) {
+            if !seen.insert(n.as_str()) {
                 return Err(at(format!("line 1: two columns are named '{n}'")));
             }
         }

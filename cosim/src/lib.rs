@@ -50,6 +50,7 @@
 
 pub use cosim_unit as unit;
 
+pub mod file;
 pub mod graph;
 pub mod input;
 pub mod results;
