@@ -2,6 +2,9 @@
 # Installs what building and testing this project need, and nothing that is already there:
 #   - Debian packages: libclang-dev (bindgen in fmi-sys), a TTF font (the plots' text), munge
 #     and Slurm (the sweep's cluster test), chromium (the live view's browser test);
+#   - the live view's uPlot from the npm registry into hil-runner/web/node_modules (npm ci, at
+#     the version and integrity hil-runner/web/package-lock.json pins; hil-runner's build
+#     embeds it);
 #   - the FMU binaries' build tools in .tools (cargo-zigbuild and zig: the glibc 2.17 baseline),
 #     pinned by scripts/build-tools.txt;
 #   - with no option: the pytest suite's Python environment in .venv, pinned by
@@ -65,6 +68,20 @@ venv() {
   "$dir/bin/python" -m pip install --quiet --disable-pip-version-check --no-input -r "$requirements"
   echo "$want" > "$stamp"
 }
+
+# The live view's third-party code, from the npm registry as package-lock.json pins it (npm ci
+# checks each package's integrity hash); re-installed only when the lock file changes.
+web=hil-runner/web
+if ! command -v npm >/dev/null && command -v dpkg-query >/dev/null; then apt_install nodejs npm; fi
+command -v npm >/dev/null || { echo "bootstrap: npm not found (install Node.js and npm)" >&2; exit 1; }
+web_want="$(sha256sum "$web/package-lock.json" | cut -d' ' -f1)"
+if [ "$(cat "$web/node_modules/.lock.stamp" 2>/dev/null)" = "$web_want" ]; then
+  echo "bootstrap: $web/node_modules is up to date"
+else
+  echo "bootstrap: installing $web/node_modules from $web/package-lock.json"
+  npm ci --prefix "$web" --ignore-scripts --no-audit --no-fund --loglevel=error
+  echo "$web_want" > "$web/node_modules/.lock.stamp"
+fi
 
 venv .tools scripts/build-tools.txt
 [ "$python_part" -eq 1 ] || exit 0

@@ -464,7 +464,7 @@ pub fn simulate(args: &SimulateArgs) -> Result<i32> {
         opts.board = Some(Default::default());
         opts.live = args
             .live
-            .options("simulate, paced by the wall clock".into());
+            .options("simulate, paced by the wall clock".into())?;
     }
     let mut loader = FmuLoader {
         tolerance: cfg.tolerance,

@@ -14,12 +14,15 @@ pub const RESULTS_CSV: &str = "results.csv";
 pub const METRICS_JSON: &str = "metrics.json";
 /// What made a run and how it ended.
 pub const RUN_JSON: &str = "run.json";
+/// How a HIL run left the card (written by the loop or its supervisor).
+pub const CARD_FINAL: &str = "card_final.json";
 /// The metrics of every mode of a comparison.
 pub const COMPARE_JSON: &str = "compare.json";
 
 /// Whether `file` is a name one run writes (`simulate`, `hil`, each mode of `compare`).
 pub fn is_run_product(file: &str) -> bool {
-    matches!(file, RESULTS_CSV | METRICS_JSON | RUN_JSON) || figures::is_run_figure(file)
+    matches!(file, RESULTS_CSV | METRICS_JSON | RUN_JSON | CARD_FINAL)
+        || figures::is_run_figure(file)
 }
 
 /// Whether `file` is a name `compare` writes beside its modes' folders.

@@ -520,13 +520,18 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
                 crate::live::link::channel(spec.row_indices(), axis_columns.clone(), board.clone());
             system.set_steering(Box::new(loop_end.steering));
             system.add_change_column(crate::live::CHANGE_COLUMN);
-            Some((
-                loop_end.tap,
-                lo.addr.clone(),
+            // Bound before the output directory is touched: an address that cannot be
+            // served leaves an earlier run's files as they were.
+            let listener = crate::live::server::bind(&lo.addr)?;
+            let server = crate::live::server::start(
+                listener,
+                lo.access.clone(),
                 spec,
                 server_end,
+                board.clone(),
                 opts.loop_cpu,
-            ))
+            )?;
+            Some((loop_end.tap, server))
         }
         None => None,
     };
@@ -555,11 +560,11 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     };
     let mut live_server = None;
     match live_link {
-        Some((tap, addr, spec, server_end, avoid)) => {
+        Some((tap, server)) => {
             let mut tap = tap;
             sink.observe(move |row| tap.row(row));
-            let server = crate::live::server::start(&addr, spec, server_end, board.clone(), avoid)?;
-            eprintln!("live view: http://{}/", server.addr);
+            // The token is the run's secret: it goes to the operator's terminal only.
+            eprintln!("live view: {}", server.url());
             live_server = Some(server);
         }
         None if opts.progress_line || opts.board.is_some() => {

@@ -14,11 +14,42 @@ use std::process::{Child, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-/// The run, its stderr lines as they come, and the page's address.
+/// The run, its stderr lines as they come, the page's address and the run's token.
 struct Run {
     child: Child,
     lines: mpsc::Receiver<String>,
     addr: String,
+    token: String,
+    /// The lines before the address.
+    before: Vec<String>,
+}
+
+impl Run {
+    /// The page's URL with the token, as the terminal printed it.
+    fn url(&self) -> String {
+        format!("http://{}/?token={}", self.addr, self.token)
+    }
+
+    /// The `Authorization` header of the run's token.
+    fn bearer(&self) -> String {
+        format!("Authorization: Bearer {}", self.token)
+    }
+
+    /// A command from a client that is no browser: the token and a JSON body.
+    fn command(&self, body: &str) -> (u16, String) {
+        request(
+            &self.addr,
+            "POST",
+            "/api/command",
+            &[&self.bearer(), "Content-Type: application/json"],
+            body,
+        )
+    }
+
+    /// A GET with the token.
+    fn get(&self, path: &str) -> (u16, String) {
+        request(&self.addr, "GET", path, &[&self.bearer()], "")
+    }
 }
 
 /// Starts the binary with `args` (which serve a live view) and waits for its address.
@@ -37,15 +68,26 @@ fn spawn_live(args: &[&str]) -> Run {
         }
     });
     let deadline = Instant::now() + Duration::from_secs(60);
-    let addr = loop {
+    let mut before = Vec::new();
+    let (addr, token) = loop {
         let line = lines
             .recv_timeout(deadline.saturating_duration_since(Instant::now()))
-            .expect("the run names its live view");
+            .unwrap_or_else(|_| panic!("the run names its live view: {before:?}"));
         if let Some(rest) = line.strip_prefix("live view: http://") {
-            break rest.trim_end_matches('/').to_string();
+            let (addr, token) = rest
+                .split_once("/?token=")
+                .unwrap_or_else(|| panic!("the URL carries the token: {line}"));
+            break (addr.to_string(), token.to_string());
         }
+        before.push(line);
     };
-    Run { child, lines, addr }
+    Run {
+        child,
+        lines,
+        addr,
+        token,
+        before,
+    }
 }
 
 /// An emulated HIL run on the wall clock, watched live.
@@ -102,13 +144,28 @@ fn stopped_results(
     (idx, r.records().map(Result::unwrap).collect())
 }
 
-/// One HTTP/1.1 request on a fresh connection; the status and body.
+/// One HTTP/1.1 request on a fresh connection (Host: `addr`); the status and body.
 fn http(addr: &str, method: &str, path: &str, body: &str) -> (u16, String) {
+    request(addr, method, path, &[], body)
+}
+
+/// One HTTP/1.1 request with `headers` (Host: `addr` unless one is given); status and body.
+fn request(addr: &str, method: &str, path: &str, headers: &[&str], body: &str) -> (u16, String) {
     let mut s = TcpStream::connect(addr).unwrap();
     s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    let mut head = format!("{method} {path} HTTP/1.1\r\n");
+    if !headers
+        .iter()
+        .any(|h| h.to_ascii_lowercase().starts_with("host:"))
+    {
+        head.push_str(&format!("Host: {addr}\r\n"));
+    }
+    for h in headers {
+        head.push_str(&format!("{h}\r\n"));
+    }
     write!(
         s,
-        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
+        "{head}Content-Length: {}\r\nConnection: close\r\n\r\n{body}",
         body.len()
     )
     .unwrap();
@@ -250,7 +307,7 @@ fn a_browser_watches_the_run_changes_a_reference_and_stops_it_safely() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("live");
     let mut run = start_run(&out, "30");
-    let mut b = Browser::open(&format!("http://{}/", run.addr));
+    let mut b = Browser::open(&run.url());
     b.wait_for("window.live && live.charts.length >= 3", "its plots");
     b.wait_for("live.samples > 50", "samples");
     let first = b.eval("[live.updates, live.t.length, live.t[live.t.length - 1]]");
@@ -329,7 +386,7 @@ fn bad_commands_floods_and_a_second_page_leave_the_run_going() {
     let out = dir.path().join("robust");
     let mut run = start_run(&out, "6");
     let addr = run.addr.clone();
-    let (code, info) = http(&addr, "GET", "/api/info", "");
+    let (code, info) = run.get("/api/info");
     assert_eq!(code, 200);
     let info: serde_json::Value = serde_json::from_str(&info).unwrap();
     assert!(
@@ -362,31 +419,34 @@ fn bad_commands_floods_and_a_second_page_leave_the_run_going() {
             "ramp time",
         ),
     ] {
-        let (code, reply) = http(&addr, "POST", "/api/command", body);
+        let (code, reply) = run.command(body);
         assert_eq!(code, 400, "{body}: {reply}");
         assert!(reply.contains(want), "{body}: {reply}");
     }
-    let (code, _) = http(&addr, "POST", "/api/command", &"x".repeat(10_000));
+    let (code, _) = run.command(&"x".repeat(10_000));
     assert_eq!(code, 413);
     // A client that announces a body and stalls holds up nobody: the next command is taken.
     let mut stalled = TcpStream::connect(&addr).unwrap();
     write!(
         stalled,
-        "POST /api/command HTTP/1.1\r\nHost: {addr}\r\nContent-Length: 500\r\n\r\n{{\"kind\""
+        "POST /api/command HTTP/1.1\r\nHost: {addr}\r\n{}\r\nContent-Type: application/json\r\n\
+         Content-Length: 500\r\n\r\n{{\"kind\"",
+        run.bearer()
     )
     .unwrap();
-    let (code, reply) = http(
-        &addr,
-        "POST",
-        "/api/command",
-        r#"{"kind": "parameter", "name": "controller.u1_max", "value": 1}"#,
-    );
+    let (code, reply) =
+        run.command(r#"{"kind": "parameter", "name": "controller.u1_max", "value": 1}"#);
     assert_eq!(code, 202, "{reply}");
     // Two pages' streams at once.
     let mut pages: Vec<TcpStream> = (0..2)
         .map(|_| {
             let mut s = TcpStream::connect(&addr).unwrap();
-            write!(s, "GET /events HTTP/1.1\r\nHost: {addr}\r\n\r\n").unwrap();
+            write!(
+                s,
+                "GET /events HTTP/1.1\r\nHost: {addr}\r\n{}\r\n\r\n",
+                run.bearer()
+            )
+            .unwrap();
             s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
             s
         })
@@ -398,9 +458,7 @@ fn bad_commands_floods_and_a_second_page_leave_the_run_going() {
     }
     // A flood: the first burst goes through, the rest is refused as too many.
     let body = r#"{"kind": "parameter", "name": "controller.u1_max", "value": 1}"#;
-    let codes: Vec<u16> = (0..40)
-        .map(|_| http(&addr, "POST", "/api/command", body).0)
-        .collect();
+    let codes: Vec<u16> = (0..40).map(|_| run.command(body).0).collect();
     assert!(
         codes.iter().filter(|&&c| c == 202).count() >= 5,
         "{codes:?}"
@@ -441,15 +499,11 @@ fn simulate_realtime_takes_changes_and_stops_from_the_live_view() {
         out.to_str().unwrap(),
     ]);
     std::thread::sleep(Duration::from_millis(1500));
-    let (code, reply) = http(
-        &run.addr,
-        "POST",
-        "/api/command",
-        r#"{"kind": "parameter", "name": "controller.u1_max", "value": 0.3}"#,
-    );
+    let (code, reply) =
+        run.command(r#"{"kind": "parameter", "name": "controller.u1_max", "value": 0.3}"#);
     assert_eq!(code, 202, "{reply}");
     std::thread::sleep(Duration::from_millis(1000));
-    let (code, reply) = http(&run.addr, "POST", "/api/command", r#"{"kind": "stop"}"#);
+    let (code, reply) = run.command(r#"{"kind": "stop"}"#);
     assert_eq!(code, 202, "{reply}");
     let (c, rows) = stopped_results(&mut run, &out, &["time", "controller.u1", "live_change"]);
     let (t, u1, change) = (c[0], c[1], c[2]);

@@ -1,6 +1,20 @@
 // The live view: plots the run's columns as they arrive (Server-Sent Events from /events),
 // shows its state, and sends reference changes, parameter changes and STOP to /api/command.
+// Every call carries the run's token (from the URL the terminal printed) in an Authorization
+// header: no cookie, so another site's page cannot borrow the operator's access.
 "use strict";
+const TOKEN = (() => {
+  const q = new URLSearchParams(location.search);
+  const t = q.get("token");
+  if (t) {
+    // Kept for reloads of this tab, and taken out of the address bar (and its history).
+    sessionStorage.setItem("live-token", t);
+    history.replaceState(null, "", location.pathname);
+    return t;
+  }
+  return sessionStorage.getItem("live-token");
+})();
+const auth = () => (TOKEN ? {"Authorization": "Bearer " + TOKEN} : {});
 const WINDOW_S = 30;
 const COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"];
 const live = {info: null, t: [], cols: [], charts: [], paused: false, zoomed: false,
@@ -21,7 +35,8 @@ function say(text, ok) {
 
 async function send(cmd) {
   try {
-    const r = await fetch("/api/command", {method: "POST", body: JSON.stringify(cmd)});
+    const r = await fetch("/api/command", {method: "POST", body: JSON.stringify(cmd),
+      headers: Object.assign({"Content-Type": "application/json"}, auth())});
     const v = await r.json();
     if (r.status !== 202) { say(v.error || ("refused: HTTP " + r.status), false); return null; }
     // The loop's answer may come (over /events) before this one does.
@@ -117,8 +132,60 @@ function onOutcome(o) {
   say(`t = ${o.t.toFixed(3)} s: ${o.ok ? "applied: " : "refused: "}${o.text}`, o.ok);
 }
 
+const sleep = ms => new Promise(r => setTimeout(r, ms));
+
+// One Server-Sent Event block ("event: …\ndata: …").
+function dispatch(block) {
+  let event = "message", data = "";
+  for (const line of block.split("\n")) {
+    if (line.startsWith("event: ")) event = line.slice(7);
+    else if (line.startsWith("data: ")) data += line.slice(6);
+  }
+  if (!data) return;
+  const v = JSON.parse(data);
+  if (event === "samples") onSamples(v);
+  else if (event === "status") onStatus(v);
+  else if (event === "outcome") onOutcome(v);
+}
+
+// The event stream, read with fetch (EventSource cannot send the token header); reconnects
+// until the run is over.
+async function follow() {
+  while (!live.ended) {
+    try {
+      const r = await fetch("/events", {headers: auth(), cache: "no-store"});
+      if (r.status === 401 || r.status === 403 || r.status === 421) {
+        const v = await r.json().catch(() => ({}));
+        say("not allowed to watch: " + (v.error || ("HTTP " + r.status)), false);
+        document.getElementById("status").textContent = "not allowed";
+        return;
+      }
+      if (r.ok) {
+        const reader = r.body.getReader();
+        const text = new TextDecoder();
+        let buf = "";
+        for (;;) {
+          const {value, done} = await reader.read();
+          if (done) break;
+          buf += text.decode(value, {stream: true});
+          let k;
+          while ((k = buf.indexOf("\n\n")) >= 0) { dispatch(buf.slice(0, k)); buf = buf.slice(k + 2); }
+        }
+      }
+    } catch (e) { /* the server went away or the page's stream was let go: retry */ }
+    if (!live.ended) await sleep(1000);
+  }
+  document.getElementById("status").textContent += " (the run is over)";
+}
+
 async function main() {
-  const info = await (await fetch("/api/info")).json();
+  const r = await fetch("/api/info", {headers: auth(), cache: "no-store"});
+  const info = await r.json();
+  if (!r.ok) {
+    say("not allowed: " + (info.error || ("HTTP " + r.status)), false);
+    document.getElementById("status").textContent = "not allowed: open the URL with ?token=… that the terminal printed";
+    return;
+  }
   live.info = info;
   live.cols = info.columns.map(() => []);
   document.getElementById("title").textContent = info.title;
@@ -130,12 +197,11 @@ async function main() {
     live.paused = !live.paused; e.target.textContent = live.paused ? "Resume" : "Pause"; redraw(!live.paused);
   };
   document.getElementById("stop").onclick = () => send({kind: "stop"});
-  const es = new EventSource("/events");
-  es.addEventListener("samples", e => onSamples(JSON.parse(e.data)));
-  es.addEventListener("status", e => onStatus(JSON.parse(e.data)));
-  es.addEventListener("outcome", e => onOutcome(JSON.parse(e.data)));
-  es.onerror = () => {
-    if (live.ended) { es.close(); document.getElementById("status").textContent += " (the run is over)"; }
-  };
+  if (!TOKEN) {
+    // A public view: watching only.
+    for (const b of document.querySelectorAll("button.apply, #stop")) b.disabled = true;
+    say("read-only view: steering needs the URL with the run's token", false);
+  }
+  follow();
 }
 main();

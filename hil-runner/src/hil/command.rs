@@ -50,7 +50,7 @@ use std::time::Duration;
 pub const PLANT_INSTANCE: &str = "plant";
 
 /// The register state file written at the end of every run.
-pub const CARD_FINAL: &str = "card_final.json";
+pub use crate::products::CARD_FINAL;
 
 /// Variables of the adapter; other `plant.*` settings are parameters of the emulated plant.
 const ADAPTER_VARIABLES: [&str; 8] = [
@@ -442,12 +442,13 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
         } else {
             "virtual"
         }
-    ));
+    ))?;
     let out: &Path = &args.exp.out;
     std::fs::create_dir_all(out)
         .with_context(|| format!("creating output directory {}", out.display()))?;
+    // An earlier run's card_final.json goes with its other files, once this run is valid
+    // and about to write (run::run clears them): a refused run leaves it as it was.
     let final_json = out.join(CARD_FINAL);
-    let _ = std::fs::remove_file(&final_json);
 
     signals::install().context("installing the SIGINT/SIGTERM handler")?;
 
@@ -596,7 +597,6 @@ fn supervised(args: &HilArgs, device: &Device) -> Result<i32> {
                 .with_context(|| format!("MF624 card /dev/uio{n} (the supervisor's mapping)"))?,
         )),
     };
-    let _ = std::fs::remove_file(out.join(CARD_FINAL));
     supervisor::supervise(out, access, Duration::from_millis(args.watchdog_ms))
 }
 

@@ -268,10 +268,9 @@ impl Supervisor {
             _ => "ended".into(),
         };
         if phase == STARTING {
-            // The card was never enabled: nothing drives the motors; say so all the same.
-            self.report(&format!(
-                "the loop process {how} before the card was enabled"
-            ));
+            // The card was never enabled: nothing drives the motors, and an earlier run's
+            // card_final.json is left as it was (this run wrote none).
+            eprintln!("hil: supervisor: the loop process {how} before the card was enabled");
             return code.max(1);
         }
         self.zero_and_report(&format!("the loop process {how} with the card live"));
@@ -301,11 +300,6 @@ impl Supervisor {
             "hil: supervisor: {why}; {state} (see {})",
             self.final_json.display()
         );
-    }
-
-    fn report(&self, why: &str) {
-        self.write_final(why, true, None);
-        eprintln!("hil: supervisor: {why} (see {})", self.final_json.display());
     }
 
     fn write_final(&self, why: &str, ok: bool, card: Option<&CardSnapshot>) {

@@ -1,34 +1,48 @@
-//! The live view's HTTP side (`tiny_http`, threads of its own, kept off the loop's CPU):
-//! the page and its assets, `/api/info` (the [`LiveSpec`]), `/events` (Server-Sent Events:
-//! samples at most every 40 ms, the run's state, the outcome of each command), and
-//! `POST /api/command` (a reference step or ramp, a tunable parameter: checked against the
-//! spec and rate-limited before it is queued for the loop; STOP: the stop flag at once).
+//! The live view's HTTP side, on threads of its own kept off the loop's CPU: the page and its
+//! assets, `/api/info` (the [`LiveSpec`]), `/events` (Server-Sent Events: samples at most
+//! every 40 ms, the run's state, the outcome of each command), and `POST /api/command` (a
+//! reference step or ramp, a tunable parameter: checked against the spec and rate-limited
+//! before it is queued for the loop; STOP: the stop flag at once).
+//!
+//! Every request is checked by [`access`](super::access) (Host, Origin, token, content type)
+//! before it is routed, and read within [`http::Limits`]: one request per connection, each on
+//! a short thread of its own with a small stack, at most [`MAX_CONNECTIONS`] at once. An event
+//! stream's writes time out after [`STREAM_WRITE_TIMEOUT`] through a small send buffer, so a
+//! page that stops reading is let go within seconds and its place freed. What the process
+//! holds for its clients is bounded whatever they send.
 
+use super::access::{Access, Need, Refusal};
 use super::board::{Board, RunState};
+use super::http::{self, Limits, ReadError, Request};
 use super::link::{Command, Outcome, ServerEnd};
 use super::page;
 use super::spec::LiveSpec;
 use anyhow::{Context, Result, anyhow};
 use cosim::steer::Change;
 use serde_json::{Value, json};
-use std::io::Write;
-use std::net::SocketAddr;
+use std::collections::HashSet;
+use std::io::{Read, Write};
+use std::net::{Shutdown, SocketAddr, TcpListener, TcpStream};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-/// Pages watching at once (each is a thread and a connection).
+/// Pages watching at once (each an open event stream).
 pub const MAX_CLIENTS: usize = 8;
+/// Connections served at once (requests and streams); more are answered 503 and closed.
+pub const MAX_CONNECTIONS: usize = 64;
 /// Commands let through: a burst of this many, refilled at [`COMMANDS_PER_S`].
 pub const COMMAND_BURST: f64 = 10.0;
 pub const COMMANDS_PER_S: f64 = 5.0;
-/// Largest command body taken: tiny_http reads a body up to 1 KB before it hands the request
-/// over, so taking no larger one means no handler ever waits on a client's slow body.
-const MAX_BODY: usize = 1024;
-/// Requests handled at once (each on a short thread of its own, so none can hold up another).
-const MAX_REQUESTS: usize = 32;
+/// A write to a page that does not finish in this time drops the page.
+pub const STREAM_WRITE_TIMEOUT: Duration = Duration::from_secs(2);
+/// The send buffer of an event stream: small, so a page that stops reading blocks its
+/// writer (and is dropped) after seconds, not after megabytes.
+const STREAM_SEND_BUFFER: libc::c_int = 32 * 1024;
+/// A connection thread's stack: the handlers keep no large values on it.
+const THREAD_STACK: usize = 256 * 1024;
 /// How often the page is sent what is new.
 const TICK: Duration = Duration::from_millis(40);
 /// Samples a second the page is sent at most (every row of a slower run).
@@ -46,6 +60,8 @@ struct Bucket {
 struct Shared {
     spec: LiveSpec,
     info: String,
+    access: Access,
+    bound: SocketAddr,
     commands: Mutex<rtrb::Producer<Command>>,
     clients: Mutex<Vec<SyncSender<Arc<str>>>>,
     /// Stream threads alive, counted until they end: one stuck writing to a page that stopped
@@ -57,6 +73,9 @@ struct Shared {
     /// Each queued command's description in the page's display units, by id: an applied
     /// change is told back as asked (the loop's own text has the variable's unit).
     asked: Mutex<std::collections::HashMap<u64, String>>,
+    /// The kinds of refusal already logged (each is logged once), and how many there were.
+    refused_kinds: Mutex<HashSet<&'static str>>,
+    refusals: AtomicU64,
     /// Set by [`LiveServer::finish`]: the hub sends the final state and closes the streams.
     finished: Mutex<Option<String>>,
     done: AtomicBool,
@@ -80,33 +99,35 @@ impl Drop for LiveServer {
     }
 }
 
-/// Binds `addr` and starts the server's threads (kept off CPU `avoid` when given).
+/// Binds `addr` (`HOST:PORT`), naming it in any error: done before a run touches its output,
+/// so an address that cannot be served loses nothing.
+pub fn bind(addr: &str) -> Result<TcpListener> {
+    use std::net::ToSocketAddrs;
+    let addrs: Vec<SocketAddr> = addr
+        .to_socket_addrs()
+        .map_err(|e| anyhow!("--live {addr:?}: not an address of the form HOST:PORT ({e})"))?
+        .collect();
+    let listener = TcpListener::bind(&addrs[..])
+        .map_err(|e| anyhow!("--live {addr}: cannot listen there: {e}"))?;
+    listener
+        .set_nonblocking(true)
+        .context("--live: making the listener non-blocking")?;
+    Ok(listener)
+}
+
+/// Starts the server's threads on a bound `listener` (kept off CPU `avoid` when given).
 pub fn start(
-    addr: &str,
+    listener: TcpListener,
+    access: Access,
     spec: LiveSpec,
     end: ServerEnd,
     board: Arc<Board>,
     avoid: Option<usize>,
 ) -> Result<LiveServer> {
-    // Made on a helper thread: tiny_http's own threads (its acceptor, each connection's)
-    // inherit that thread's normal scheduling, not a real-time loop's SCHED_FIFO and CPU.
-    let (tx, rx) = std::sync::mpsc::channel();
-    let bind = addr.to_string();
-    std::thread::Builder::new()
-        .name("live-bind".into())
-        .spawn(move || {
-            realtime::helper_thread(avoid);
-            let _ = tx.send(tiny_http::Server::http(bind).map_err(|e| e.to_string()));
-        })
-        .context("starting the live view")?;
-    let server = rx
-        .recv()
-        .map_err(|_| anyhow!("--live {addr}: the server did not start"))?
-        .map_err(|e| anyhow!("--live {addr}: cannot listen there: {e}"))?;
-    let local = server
-        .server_addr()
-        .to_ip()
-        .ok_or_else(|| anyhow!("--live {addr}: not an IP address"))?;
+    let local = listener.local_addr().context("--live: the bound address")?;
+    if let Some(w) = super::access::exposure_warning(local, access.public_view) {
+        log::warn!("{w}");
+    }
     let ServerEnd {
         samples,
         commands,
@@ -116,6 +137,8 @@ pub fn start(
     let shared = Arc::new(Shared {
         info: spec.json().to_string(),
         spec,
+        access,
+        bound: local,
         commands: Mutex::new(commands),
         clients: Mutex::new(Vec::new()),
         streams: Arc::new(AtomicUsize::new(0)),
@@ -126,6 +149,8 @@ pub fn start(
         }),
         board,
         asked: Mutex::new(std::collections::HashMap::new()),
+        refused_kinds: Mutex::new(HashSet::new()),
+        refusals: AtomicU64::new(0),
         finished: Mutex::new(None),
         done: AtomicBool::new(false),
     });
@@ -144,35 +169,7 @@ pub fn start(
         Box::new(move || hub(&s, samples, outcomes, &dropped)),
     )?;
     let s = shared.clone();
-    let accept = spawn(
-        "live-http",
-        Box::new(move || {
-            let busy = Arc::new(AtomicUsize::new(0));
-            while !s.done.load(Ordering::Relaxed) {
-                match server.recv_timeout(Duration::from_millis(100)) {
-                    Ok(Some(rq)) if busy.load(Ordering::Relaxed) >= MAX_REQUESTS => {
-                        respond_json(rq, 503, &json!({"error": "too many requests at once"}));
-                    }
-                    Ok(Some(rq)) => {
-                        busy.fetch_add(1, Ordering::Relaxed);
-                        let (shared, done) = (s.clone(), busy.clone());
-                        let spawned = std::thread::Builder::new()
-                            .name("live-request".into())
-                            .spawn(move || {
-                                realtime::helper_thread(avoid);
-                                handle(&shared, rq, avoid);
-                                done.fetch_sub(1, Ordering::Relaxed);
-                            });
-                        if spawned.is_err() {
-                            busy.fetch_sub(1, Ordering::Relaxed);
-                        }
-                    }
-                    Ok(None) => {}
-                    Err(_) => break,
-                }
-            }
-        }),
-    )?;
+    let accept = spawn("live-http", Box::new(move || accept(&s, &listener, avoid)))?;
     Ok(LiveServer {
         shared,
         threads: vec![hub, accept],
@@ -181,15 +178,257 @@ pub fn start(
 }
 
 impl LiveServer {
+    /// The page's address with the run's token, as the terminal shows it.
+    pub fn url(&self) -> String {
+        format!(
+            "http://{}/?token={}",
+            self.addr,
+            self.shared.access.token.as_str()
+        )
+    }
+
     /// Sends the pages the run's last state (`note`: how it ended), closes their streams and
     /// stops the server.
     pub fn finish(mut self, note: &str) {
         if let Ok(mut f) = self.shared.finished.lock() {
             *f = Some(note.to_string());
         }
-        // Both end within a tick and a receive timeout: neither waits on a page.
+        // Both end within a tick and an accept poll: neither waits on a page.
         for t in std::mem::take(&mut self.threads) {
             let _ = t.join();
+        }
+        let n = self.shared.refusals.load(Ordering::Relaxed);
+        if n > 0 {
+            log::info!("live view: {n} request(s) refused in all");
+        }
+    }
+}
+
+/// Takes connections until the run is over, each on a thread of its own.
+fn accept(s: &Arc<Shared>, listener: &TcpListener, avoid: Option<usize>) {
+    let open = Arc::new(AtomicUsize::new(0));
+    while !s.done.load(Ordering::Relaxed) {
+        let stream = match listener.accept() {
+            Ok((stream, _)) => stream,
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                std::thread::sleep(Duration::from_millis(20));
+                continue;
+            }
+            Err(e) => {
+                log::debug!("live view: accept: {e}");
+                std::thread::sleep(Duration::from_millis(20));
+                continue;
+            }
+        };
+        if open.load(Ordering::Relaxed) >= MAX_CONNECTIONS {
+            // Answered without waiting on the client: whatever fits its buffer now.
+            let mut stream = stream;
+            let _ = stream.set_nonblocking(true);
+            let body =
+                format!("{{\"error\": \"more than {MAX_CONNECTIONS} connections at once\"}}");
+            let _ = http::respond(&mut stream, 503, "application/json", "", body.as_bytes());
+            continue;
+        }
+        open.fetch_add(1, Ordering::Relaxed);
+        let (shared, count) = (s.clone(), open.clone());
+        let spawned = std::thread::Builder::new()
+            .name("live-conn".into())
+            .stack_size(THREAD_STACK)
+            .spawn(move || {
+                realtime::helper_thread(avoid);
+                connection(&shared, stream);
+                count.fetch_sub(1, Ordering::Relaxed);
+            });
+        if spawned.is_err() {
+            open.fetch_sub(1, Ordering::Relaxed);
+        }
+    }
+}
+
+/// Answers `status` with `{"error": why}`, then lets the client read it before closing.
+fn answer_error(stream: &mut TcpStream, status: u16, why: &str) {
+    let body = json!({ "error": why }).to_string();
+    let extra = if status == 401 {
+        "WWW-Authenticate: Bearer realm=\"hil-runner live view\"\r\n"
+    } else {
+        ""
+    };
+    let _ = http::respond(stream, status, "application/json", extra, body.as_bytes());
+    linger(stream);
+}
+
+/// Closes gracefully: a client still sending (a body that was refused unread) would otherwise
+/// get a reset that may discard the answer before it reads it. Bounded in bytes and time.
+fn linger(stream: &mut TcpStream) {
+    let _ = stream.shutdown(Shutdown::Write);
+    let _ = stream.set_read_timeout(Some(Duration::from_millis(200)));
+    let mut sink = [0u8; 4096];
+    let mut left = 256 * 1024usize;
+    while left > 0 {
+        match stream.read(&mut sink) {
+            Ok(0) | Err(_) => break,
+            Ok(n) => left = left.saturating_sub(n),
+        }
+    }
+}
+
+/// Logs a refusal the first time its kind occurs, and counts every one.
+fn refused(s: &Shared, rq: Option<&Request>, kind: &'static str, why: &str) {
+    s.refusals.fetch_add(1, Ordering::Relaxed);
+    let first = s.refused_kinds.lock().is_ok_and(|mut k| k.insert(kind));
+    if first {
+        let what = rq.map_or(String::new(), |r| format!("{} {} ", r.method, r.path));
+        log::warn!(
+            "live view: refused {what}({kind}): {why} (further refusals of this kind are not logged)"
+        );
+    }
+}
+
+fn connection(s: &Arc<Shared>, mut stream: TcpStream) {
+    let _ = stream.set_nonblocking(false);
+    let _ = stream.set_nodelay(true);
+    let _ = stream.set_write_timeout(Some(STREAM_WRITE_TIMEOUT));
+    let rq = match http::read_request(&mut stream, Limits::default()) {
+        Ok(rq) => rq,
+        Err(ReadError::Gone) => return,
+        Err(ReadError::Refuse(status, kind, why)) => {
+            refused(s, None, kind, &why);
+            return answer_error(&mut stream, status, &why);
+        }
+    };
+    let (need, route) = match (rq.method.as_str(), rq.path.as_str()) {
+        ("GET", "/" | "/index.html") => (Need::Page, Route::Index),
+        ("GET", "/live.js") => (Need::Page, Route::Asset("text/javascript", page::SCRIPT)),
+        ("GET", "/uPlot.iife.min.js") => {
+            (Need::Page, Route::Asset("text/javascript", page::UPLOT_JS))
+        }
+        ("GET", "/uPlot.min.css") => (Need::Page, Route::Asset("text/css", page::UPLOT_CSS)),
+        ("GET", "/licenses") => (
+            Need::Page,
+            Route::Asset("text/plain; charset=utf-8", page::UPLOT_LICENSE),
+        ),
+        ("GET", "/api/info") => (Need::Read, Route::Info),
+        ("GET", "/events") => (Need::Read, Route::Events),
+        ("POST", "/api/command") => (Need::Steer, Route::Command),
+        // A CORS preflight: never granted, so no other origin gets past the browser.
+        ("OPTIONS", _) => (Need::Page, Route::Preflight),
+        ("GET", _) => (Need::Page, Route::Missing),
+        _ => (Need::Page, Route::Method),
+    };
+    if let Err(Refusal {
+        status,
+        kind,
+        reason,
+    }) = s.access.check(s.bound, need, &|name| rq.header(name))
+    {
+        refused(s, Some(&rq), kind, &reason);
+        return answer_error(&mut stream, status, &reason);
+    }
+    let ok = |stream: &mut TcpStream, ctype: &str, extra: &str, body: &[u8]| {
+        let _ = http::respond(stream, 200, ctype, extra, body);
+    };
+    match route {
+        Route::Index => ok(
+            &mut stream,
+            "text/html; charset=utf-8",
+            http::PAGE_POLICY,
+            page::INDEX.as_bytes(),
+        ),
+        Route::Asset(ctype, body) => ok(&mut stream, ctype, "", body.as_bytes()),
+        Route::Info => ok(&mut stream, "application/json", "", s.info.as_bytes()),
+        Route::Events => subscribe(s, stream),
+        Route::Command => {
+            let (code, v) = command(s, &rq.body);
+            if code >= 400 {
+                let why = v["error"].as_str().unwrap_or("refused");
+                log::debug!("live view: command refused: {why}");
+            }
+            let _ = http::respond(
+                &mut stream,
+                code,
+                "application/json",
+                "",
+                v.to_string().as_bytes(),
+            );
+        }
+        Route::Preflight => {
+            let why = "cross-origin requests are not allowed";
+            refused(s, Some(&rq), "preflight", why);
+            answer_error(&mut stream, 403, why);
+        }
+        Route::Missing => answer_error(&mut stream, 404, &format!("no page {}", rq.path)),
+        Route::Method => answer_error(&mut stream, 405, "only GET, and POST /api/command"),
+    }
+}
+
+enum Route {
+    Index,
+    Asset(&'static str, &'static str),
+    Info,
+    Events,
+    Command,
+    Preflight,
+    Missing,
+    Method,
+}
+
+/// A page's event stream: the response head, then what the hub sends, until either side ends.
+/// Runs on the connection's own thread.
+fn subscribe(s: &Arc<Shared>, mut stream: TcpStream) {
+    let (tx, rx) = sync_channel::<Arc<str>>(CLIENT_BACKLOG);
+    {
+        let Ok(mut list) = s.clients.lock() else {
+            return;
+        };
+        if s.streams.load(Ordering::Relaxed) >= MAX_CLIENTS || s.done.load(Ordering::Relaxed) {
+            drop(list);
+            let why = format!("at most {MAX_CLIENTS} pages at once");
+            return answer_error(&mut stream, 503, &why);
+        }
+        list.push(tx);
+        s.streams.fetch_add(1, Ordering::Relaxed);
+    }
+    small_send_buffer(&stream);
+    stream_to(&mut stream, &rx);
+    s.streams.fetch_sub(1, Ordering::Relaxed);
+}
+
+/// Shrinks a socket's send buffer, so that a reader that stops blocks its writer soon.
+fn small_send_buffer(stream: &TcpStream) {
+    use std::os::fd::AsRawFd;
+    let size = STREAM_SEND_BUFFER;
+    // SAFETY: setsockopt on an open socket this function borrows, with a pointer to a live
+    // c_int and its size.
+    let rc = unsafe {
+        libc::setsockopt(
+            stream.as_raw_fd(),
+            libc::SOL_SOCKET,
+            libc::SO_SNDBUF,
+            (&raw const size).cast(),
+            std::mem::size_of::<libc::c_int>() as libc::socklen_t,
+        )
+    };
+    if rc != 0 {
+        log::debug!(
+            "live view: setting a stream's send buffer: {}",
+            std::io::Error::last_os_error()
+        );
+    }
+}
+
+fn stream_to(w: &mut TcpStream, rx: &Receiver<Arc<str>>) {
+    if w.write_all(http::stream_head().as_bytes())
+        .and_then(|()| w.flush())
+        .is_err()
+    {
+        return;
+    }
+    while let Ok(msg) = rx.recv() {
+        if w.write_all(msg.as_bytes())
+            .and_then(|()| w.flush())
+            .is_err()
+        {
+            return;
         }
     }
 }
@@ -269,117 +508,6 @@ fn hub(
         }
         if finished.is_some() {
             s.done.store(true, Ordering::Relaxed);
-            return;
-        }
-    }
-}
-
-fn respond(rq: tiny_http::Request, code: u16, ctype: &str, body: Vec<u8>) {
-    let header = tiny_http::Header::from_bytes(&b"Content-Type"[..], ctype.as_bytes())
-        .expect("a valid header");
-    let nocache = tiny_http::Header::from_bytes(&b"Cache-Control"[..], &b"no-store"[..])
-        .expect("a valid header");
-    let _ = rq.respond(
-        tiny_http::Response::from_data(body)
-            .with_status_code(code)
-            .with_header(header)
-            .with_header(nocache),
-    );
-}
-
-fn respond_json(rq: tiny_http::Request, code: u16, v: &Value) {
-    respond(rq, code, "application/json", v.to_string().into_bytes());
-}
-
-fn handle(s: &Arc<Shared>, mut rq: tiny_http::Request, avoid: Option<usize>) {
-    use tiny_http::Method;
-    let path = rq.url().split('?').next().unwrap_or("").to_string();
-    match (rq.method(), path.as_str()) {
-        (Method::Get, "/" | "/index.html") => {
-            respond(rq, 200, "text/html; charset=utf-8", page::INDEX.into())
-        }
-        (Method::Get, "/live.js") => respond(rq, 200, "text/javascript", page::SCRIPT.into()),
-        (Method::Get, "/uPlot.iife.min.js") => {
-            respond(rq, 200, "text/javascript", page::UPLOT_JS.into())
-        }
-        (Method::Get, "/uPlot.min.css") => respond(rq, 200, "text/css", page::UPLOT_CSS.into()),
-        (Method::Get, "/api/info") => {
-            respond(rq, 200, "application/json", s.info.clone().into_bytes())
-        }
-        (Method::Get, "/events") => subscribe(s, rq, avoid),
-        (Method::Post, "/api/command") => {
-            if rq.body_length().is_none_or(|n| n > MAX_BODY) {
-                let e = format!("a command is at most {MAX_BODY} bytes, with its length given");
-                return respond_json(rq, 413, &json!({ "error": e }));
-            }
-            let mut body = Vec::new();
-            {
-                use std::io::Read;
-                if rq
-                    .as_reader()
-                    .take(MAX_BODY as u64)
-                    .read_to_end(&mut body)
-                    .is_err()
-                {
-                    let e = "the command could not be read";
-                    return respond_json(rq, 400, &json!({ "error": e }));
-                }
-            }
-            let (code, v) = command(s, &body);
-            respond_json(rq, code, &v);
-        }
-        (Method::Get, _) => respond_json(rq, 404, &json!({"error": format!("no page {path}")})),
-        _ => respond_json(rq, 405, &json!({"error": "only GET and POST /api/command"})),
-    }
-}
-
-/// A page's event stream: the response head, then what the hub sends, until either side ends.
-fn subscribe(s: &Arc<Shared>, rq: tiny_http::Request, avoid: Option<usize>) {
-    let (tx, rx) = sync_channel::<Arc<str>>(CLIENT_BACKLOG);
-    {
-        let Ok(mut list) = s.clients.lock() else {
-            return;
-        };
-        if s.streams.load(Ordering::Relaxed) >= MAX_CLIENTS || s.done.load(Ordering::Relaxed) {
-            drop(list);
-            return respond_json(
-                rq,
-                503,
-                &json!({"error": format!("at most {MAX_CLIENTS} pages at once")}),
-            );
-        }
-        list.push(tx);
-        s.streams.fetch_add(1, Ordering::Relaxed);
-    }
-    let streams = s.streams.clone();
-    let mut w = rq.into_writer();
-    let spawned = std::thread::Builder::new()
-        .name("live-client".into())
-        .spawn(move || {
-            realtime::helper_thread(avoid);
-            stream(&mut *w, &rx);
-            streams.fetch_sub(1, Ordering::Relaxed);
-        });
-    if spawned.is_err() {
-        s.streams.fetch_sub(1, Ordering::Relaxed);
-        log::warn!("live view: could not start a page's stream");
-    }
-}
-
-fn stream(w: &mut dyn Write, rx: &Receiver<Arc<str>>) {
-    let head = "HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nCache-Control: no-store\r\n\
-                Connection: close\r\n\r\nretry: 1000\n\n";
-    if w.write_all(head.as_bytes())
-        .and_then(|()| w.flush())
-        .is_err()
-    {
-        return;
-    }
-    while let Ok(msg) = rx.recv() {
-        if w.write_all(msg.as_bytes())
-            .and_then(|()| w.flush())
-            .is_err()
-        {
             return;
         }
     }
