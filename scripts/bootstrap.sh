@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what building and testing this project need, and nothing that is already there:
 #   - Debian packages: libclang-dev (bindgen in fmi-sys), a TTF font (the plots' text), munge
-#     and Slurm (the sweep's cluster test), chromium (the live view's browser test);
+#     and Slurm (the sweep's cluster test), chromium (the live view's browser test), valgrind
+#     (the test that commands run under a profiler);
 #   - the live view's uPlot from the npm registry into hil-runner/web/node_modules (npm ci, at
 #     the version and integrity hil-runner/web/package-lock.json pins; hil-runner's build
 #     embeds it);
@@ -22,8 +23,9 @@ case "${1:-}" in
 esac
 
 # munge, slurmctld, slurmd, slurm-client: the one-node Slurm cluster the sweep test starts.
-# chromium: the headless browser the live-view test drives.
-debian_packages=(libclang-dev fonts-dejavu-core munge slurmctld slurmd slurm-client chromium)
+# chromium: the headless browser the live-view test drives. valgrind: the test that every
+# command runs under a profiler.
+debian_packages=(libclang-dev fonts-dejavu-core munge slurmctld slurmd slurm-client chromium valgrind)
 
 installed() { dpkg-query -W -f='${Status}' "$1" 2>/dev/null | grep -q 'install ok installed'; }
 

@@ -622,7 +622,7 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     // With a call timeout every row must be on disk before a call that may never return.
     sink.flush_each_row = opts.flush_each_row || opts.call_timeout.is_some();
     if opts.stop_on_signal {
-        crate::hil::signals::install().context("installing the SIGINT/SIGTERM handler")?;
+        crate::hil::signals::install().context("installing the stop-signal handlers")?;
     }
     // simulate --realtime: one communication step per step of wall-clock time.
     let mut pacer = if opts.realtime {

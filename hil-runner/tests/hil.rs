@@ -431,6 +431,166 @@ fn every_stop_signal_stops_a_running_loop_safely() {
     }
 }
 
+/// The state letter of a process (`R`, `S`, `T` for stopped, …) from /proc, if it exists.
+fn process_state(pid: u32) -> Option<char> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // The state follows the command name's closing parenthesis.
+    stat.rsplit_once(')')?.1.trim_start().chars().next()
+}
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn job_control_signals_to_the_process_group_stop_the_run_instead_of_freezing_the_card() {
+    require_fmus();
+    // Ctrl-Z sends SIGTSTP to the terminal's foreground process group: the supervisor and
+    // the loop alike. SIGTTIN and SIGTTOU come to a background job that uses the terminal.
+    use std::os::unix::process::CommandExt;
+    for (signal, number) in [
+        ("TSTP", libc::SIGTSTP),
+        ("TTIN", libc::SIGTTIN),
+        ("TTOU", libc::SIGTTOU),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let mut child = command(&[
+            "hil",
+            "--clock",
+            "wall",
+            "--stop",
+            "30",
+            "--no-plot",
+            "--out",
+            dir.path().to_str().unwrap(),
+        ])
+        .process_group(0)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+        let csv = dir.path().join("results.csv");
+        let started = Instant::now();
+        while std::fs::read_to_string(&csv).map_or(0, |s| s.lines().count()) < 300 {
+            assert!(
+                started.elapsed() < Duration::from_secs(25),
+                "the run never got going"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let group = format!("-{}", child.id());
+        assert!(
+            Command::new("kill")
+                .args(["-s", signal, "--", &group])
+                .status()
+                .unwrap()
+                .success()
+        );
+        // Nothing of the job may stay stopped (state T) with the card live: the run ends.
+        let deadline = Instant::now() + Duration::from_secs(20);
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break s;
+            }
+            let stopped = process_state(child.id()) == Some('T');
+            if Instant::now() > deadline || stopped {
+                let _ = Command::new("kill")
+                    .args(["-s", "CONT", "--", &group])
+                    .status();
+                let _ = child.kill();
+                panic!("SIG{signal}: the job was suspended (or never ended) with the card live");
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        let mut stderr = String::new();
+        std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut stderr).unwrap();
+        assert_eq!(status.code(), Some(128 + number), "SIG{signal}: {stderr}");
+        let doc = assert_card_safe(dir.path());
+        assert_ne!(
+            doc["written_by"], "supervisor",
+            "the loop's own stop: {doc}"
+        );
+        let reason = doc["stop_reason"].as_str().unwrap();
+        assert!(
+            reason.starts_with(&format!("stopped by SIG{signal}")),
+            "{doc}"
+        );
+        let last = doc["last_sample_time_s"].as_f64().unwrap();
+        assert!(last > 0.2 && last < 30.0, "SIG{signal} at {last}");
+        assert_rows_up_to_the_stop(dir.path(), last);
+    }
+}
+
+/// Every command that runs FMUs also runs under a profiler: valgrind keeps a real-time signal
+/// for itself, which the stop-signal handlers must leave alone instead of failing.
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus) and valgrind; cargo xtask test runs it"]
+fn simulate_hil_and_sweep_run_under_valgrind() {
+    require_fmus();
+    let valgrind = ["/usr/bin/valgrind", "/usr/local/bin/valgrind"]
+        .into_iter()
+        .find(|p| Path::new(p).is_file())
+        .expect("valgrind is missing: run scripts/bootstrap.sh (Debian package valgrind)");
+    let dir = tempfile::tempdir().unwrap();
+    let spec = dir.path().join("sweep.toml");
+    std::fs::write(
+        &spec,
+        "modes = [\"dob\"]\nsamples = 1\nseed = 1\n[[vary]]\nname = \"plant.a_psi\"\n\
+         dist = \"uniform\"\nspread = 0.1\n",
+    )
+    .unwrap();
+    let out = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let bin = env!("CARGO_BIN_EXE_hil-runner");
+    let runs: [Vec<String>; 3] = [
+        vec![
+            "simulate".into(),
+            "--stop".into(),
+            "0.05".into(),
+            "--no-plot".into(),
+            "--out".into(),
+            out("sim"),
+        ],
+        vec![
+            "hil".into(),
+            "--device".into(),
+            "emulated".into(),
+            "--stop".into(),
+            "0.05".into(),
+            "--no-plot".into(),
+            "--out".into(),
+            out("hil"),
+        ],
+        vec![
+            "sweep".into(),
+            spec.to_str().unwrap().into(),
+            "--stop".into(),
+            "0.05".into(),
+            "--jobs".into(),
+            "1".into(),
+            "--keep-worst".into(),
+            "0".into(),
+            "--no-plot".into(),
+            "--out".into(),
+            out("sweep"),
+        ],
+    ];
+    for args in runs {
+        let o = Command::new(valgrind)
+            .args(["--tool=none", "--trace-children=yes", "-q", bin])
+            .args(&args)
+            .current_dir(common::workspace())
+            .output()
+            .unwrap();
+        let stderr = text(&o.stderr);
+        assert!(o.status.success(), "{} under valgrind: {stderr}", args[0]);
+        assert!(!stderr.contains("handler"), "{}: {stderr}", args[0]);
+    }
+    // Each wrote its results: 51 rows of 1 ms for the runs, one row for the sweep.
+    for d in ["sim", "hil"] {
+        let (_, rows) = csv(&dir.path().join(d).join("results.csv"));
+        assert_eq!(rows.len(), 51, "{d}");
+    }
+    let runs = std::fs::read_to_string(dir.path().join("sweep/runs.csv")).unwrap();
+    assert_eq!(runs.lines().count(), 2, "{runs}");
+}
+
 /// A HIL experiment whose controller is the probe FMU in `fail` mode from t = 1 s (x drives
 /// u1, ψ feeds its input), on the emulated card over the wall clock.
 fn crashing_controller(

@@ -450,7 +450,7 @@ pub fn hil(args: &HilArgs) -> Result<i32> {
     // and about to write (run::run clears them): a refused run leaves it as it was.
     let final_json = out.join(CARD_FINAL);
 
-    signals::install().context("installing the SIGINT/SIGTERM handler")?;
+    signals::install_for_hardware().context("installing the stop-signal handlers")?;
 
     let report: SharedReport = Arc::new(Mutex::new(HilReport::default()));
     let origin = crate::cli::origin(&args.exp);

@@ -7,6 +7,11 @@
 //! A second signal while a stop is pending ends the process at once (the default action),
 //! except while a card is live ([`set_card_live`]): then it is ignored with a notice, so a
 //! repeated Ctrl-C cannot kill the process between the request and the card's 0 V.
+//!
+//! A process that drives hardware ([`install_for_hardware`]) also takes the job-control
+//! signals (SIGTSTP from Ctrl-Z, SIGTTIN and SIGTTOU from a background job's terminal I/O) as
+//! stop requests: suspended, a process would leave a real card driving the motors with its
+//! last values. Elsewhere they keep their default (a simulation may well be suspended).
 
 use std::io;
 use std::sync::atomic::{AtomicBool, AtomicI32, AtomicU32, Ordering};
@@ -38,6 +43,20 @@ pub const STOP_SIGNALS: [libc::c_int; 13] = [
     libc::SIGIO,
     libc::SIGPWR,
 ];
+
+/// The job-control signals a hardware run takes as stop requests.
+pub const JOB_CONTROL_SIGNALS: [libc::c_int; 3] = [libc::SIGTSTP, libc::SIGTTIN, libc::SIGTTOU];
+
+extern "C" fn on_job_control(sig: libc::c_int) {
+    if sig != libc::SIGTSTP {
+        // A background job's terminal read or write raises these again each time it is
+        // retried: from now on they are ignored, so the I/O goes ahead (a write) or fails
+        // (a read) instead of repeating the signal forever.
+        // SAFETY: signal() is async-signal-safe (POSIX.1-2008 list).
+        unsafe { libc::signal(sig, libc::SIG_IGN) };
+    }
+    on_signal(sig);
+}
 
 extern "C" fn on_signal(sig: libc::c_int) {
     RECEIVED.fetch_add(1, Ordering::SeqCst);
@@ -79,20 +98,57 @@ fn all_stop_signals() -> impl Iterator<Item = libc::c_int> {
         .chain(libc::SIGRTMIN()..=libc::SIGRTMAX())
 }
 
-/// Installs the handler for every stop signal (idempotent).
+fn set_handler(sig: libc::c_int, handler: extern "C" fn(libc::c_int)) -> io::Result<()> {
+    // SAFETY: a zeroed sigaction is a valid "no flags, empty mask" value; the handler is an
+    // `extern "C" fn(c_int)` that touches only atomics and async-signal-safe calls.
+    let rc = unsafe {
+        let mut action: libc::sigaction = std::mem::zeroed();
+        action.sa_sigaction = handler as *const () as libc::sighandler_t;
+        libc::sigemptyset(&mut action.sa_mask);
+        libc::sigaction(sig, &action, std::ptr::null_mut())
+    };
+    if rc != 0 {
+        return Err(io::Error::last_os_error());
+    }
+    Ok(())
+}
+
+/// Installs the handler for every stop signal (idempotent). A real-time signal the system
+/// keeps for itself (a profiler such as valgrind reserves one) is left alone and named at
+/// debug level; any other refusal is an error naming the signal.
 pub fn install() -> io::Result<()> {
+    let realtime = libc::SIGRTMIN()..=libc::SIGRTMAX();
+    let mut kept = Vec::new();
     for sig in all_stop_signals() {
-        // SAFETY: a zeroed sigaction is a valid "no flags, empty mask" value; the handler is
-        // an `extern "C" fn(c_int)` that touches only an atomic and async-signal-safe calls.
-        let rc = unsafe {
-            let mut action: libc::sigaction = std::mem::zeroed();
-            action.sa_sigaction = on_signal as *const () as libc::sighandler_t;
-            libc::sigemptyset(&mut action.sa_mask);
-            libc::sigaction(sig, &action, std::ptr::null_mut())
-        };
-        if rc != 0 {
-            return Err(io::Error::last_os_error());
+        match set_handler(sig, on_signal) {
+            Ok(()) => {}
+            Err(e) if realtime.contains(&sig) && e.raw_os_error() == Some(libc::EINVAL) => {
+                kept.push(sig);
+            }
+            Err(e) => {
+                return Err(io::Error::new(
+                    e.kind(),
+                    format!("the handler of {} (signal {sig}): {e}", name(sig)),
+                ));
+            }
         }
+    }
+    if !kept.is_empty() {
+        log::debug!(
+            "stop signals: real-time signal(s) {kept:?} are reserved on this system (a profiler?) \
+             and keep their own handling"
+        );
+    }
+    Ok(())
+}
+
+/// [`install`], and the job-control signals as stop requests too: for a process that drives
+/// hardware, which must never be suspended with its outputs live.
+pub fn install_for_hardware() -> io::Result<()> {
+    install()?;
+    for sig in JOB_CONTROL_SIGNALS {
+        set_handler(sig, on_job_control)
+            .map_err(|e| io::Error::new(e.kind(), format!("the handler of {}: {e}", name(sig))))?;
     }
     Ok(())
 }
@@ -137,6 +193,9 @@ pub fn name(sig: i32) -> &'static str {
         libc::SIGIO => "SIGIO",
         libc::SIGPWR => "SIGPWR",
         libc::SIGSTKFLT => "SIGSTKFLT",
+        libc::SIGTSTP => "SIGTSTP (Ctrl-Z: a run that drives hardware is stopped, never suspended)",
+        libc::SIGTTIN => "SIGTTIN (a background job read the terminal)",
+        libc::SIGTTOU => "SIGTTOU (a background job wrote to the terminal)",
         LIVE_STOP => "the live view's STOP",
         s if (libc::SIGRTMIN()..=libc::SIGRTMAX()).contains(&s) => "a real-time signal",
         _ => "signal",

@@ -178,7 +178,7 @@ fn zero(access: &mut CardAccess, shared: &Shared) -> (bool, CardSnapshot) {
 /// Runs `hil` in a child process (this program with the same arguments) and supervises it;
 /// returns the exit status.
 pub fn supervise(out: &Path, access: CardAccess, watchdog: Duration) -> Result<i32> {
-    signals::install().context("installing the stop-signal handlers")?;
+    signals::install_for_hardware().context("installing the stop-signal handlers")?;
     // The supervisor's own handler must never end it by a repeated signal: it counts them.
     signals::set_card_live(true);
     let (fd, shared) = create()?;
