@@ -20,7 +20,7 @@ struct Run {
     lines: mpsc::Receiver<String>,
     addr: String,
     token: String,
-    /// The lines before the address.
+    /// The lines the run printed before the address.
     before: Vec<String>,
 }
 
@@ -487,17 +487,58 @@ fn bad_commands_floods_and_a_second_page_leave_the_run_going() {
 fn simulate_realtime_takes_changes_and_stops_from_the_live_view() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("sim");
+    // Served on every address, with a fixed token, a public view and one more host name.
+    let token = "0123456789abcdef0123456789abcdef-fixed";
+    let token_file = dir.path().join("token");
+    std::fs::write(&token_file, format!("{token}\n")).unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&token_file, std::fs::Permissions::from_mode(0o644)).unwrap();
     let mut run = spawn_live(&[
         "simulate",
         "--realtime",
         "--stop",
         "20",
         "--live",
-        "127.0.0.1:0",
+        "0.0.0.0:0",
+        "--live-token",
+        token_file.to_str().unwrap(),
+        "--live-public-view",
+        "--live-allow-host",
+        "rig.example",
         "--no-plot",
         "--out",
         out.to_str().unwrap(),
     ]);
+    assert_eq!(run.token, token);
+    let said = run.before.join("\n");
+    assert!(
+        said.contains("is served to every network this machine is on")
+            && said.contains("can watch the run")
+            && said.contains("SSH tunnel"),
+        "{said}"
+    );
+    assert!(
+        said.contains("other users can read it"),
+        "a 0644 token file: {said}"
+    );
+    // Watching needs no token now; steering still does. The named host and any IP literal
+    // (which no rebinding can forge) are this server; another name is not.
+    let port = run.addr.rsplit(':').next().unwrap().to_string();
+    for host in ["rig.example", "10.1.2.3", "localhost"] {
+        let h = format!("Host: {host}:{port}");
+        let (code, body) = request(&run.addr, "GET", "/api/info", &[&h], "");
+        assert_eq!(code, 200, "{host}: {body}");
+    }
+    let h = format!("Host: other.example:{port}");
+    assert_eq!(request(&run.addr, "GET", "/api/info", &[&h], "").0, 421);
+    let (code, body) = request(
+        &run.addr,
+        "POST",
+        "/api/command",
+        &["Content-Type: application/json"],
+        r#"{"kind": "stop"}"#,
+    );
+    assert_eq!(code, 401, "{body}");
     std::thread::sleep(Duration::from_millis(1500));
     let (code, reply) =
         run.command(r#"{"kind": "parameter", "name": "controller.u1_max", "value": 0.3}"#);
@@ -555,4 +596,624 @@ fn a_virtual_clock_run_prints_no_latency_and_no_warnings_nobody_asked_for() {
         "{stdout}"
     );
     assert!(!stderr.to_lowercase().contains("warn"), "{stderr}");
+}
+
+/// A web site of another origin (another port of this machine) whose page tries every way a
+/// page can send the live view a command without its token: "simple" cross-origin POSTs in
+/// `no-cors` mode (text/plain, form-urlencoded and multipart bodies: a reference step, a
+/// parameter, STOP), a CORS JSON POST, a read of the run's data, and a form POST into a frame.
+/// Returns its address; it serves until the test ends.
+fn hostile_site(live: &str) -> String {
+    let page = format!(
+        r#"<!doctype html><html><body>
+<iframe name="sink" style="display:none"></iframe>
+<form id="f" method="POST" action="http://{live}/api/command" enctype="text/plain" target="sink">
+<input name='{{"kind":"parameter","name":"controller.u1_max","value":0.4,"x":"' value='"}}'>
+</form>
+<script>
+window.attempts = {{done: false, results: []}};
+const target = "http://{live}/api/command";
+const tries = [
+  ["text/plain", '{{"kind":"parameter","name":"controller.u1_max","value":0.5}}'],
+  ["application/x-www-form-urlencoded", '{{"kind":"reference","name":"psi_ref","value":40}}'],
+  ["multipart/form-data; boundary=x", '{{"kind":"stop"}}'],
+  ["text/plain", '{{"kind":"stop"}}'],
+];
+async function go() {{
+  for (const [type, body] of tries) {{
+    try {{
+      await fetch(target, {{mode: "no-cors", method: "POST", headers: {{"Content-Type": type}}, body}});
+      attempts.results.push("sent " + type);
+    }} catch (e) {{ attempts.results.push("failed " + type + ": " + e); }}
+  }}
+  try {{
+    const r = await fetch(target, {{method: "POST", headers: {{"Content-Type": "application/json"}},
+                                   body: '{{"kind":"stop"}}'}});
+    attempts.results.push("cors answered " + r.status);
+  }} catch (e) {{ attempts.results.push("cors blocked"); }}
+  try {{
+    const r = await fetch("http://{live}/api/info");
+    attempts.results.push("info answered " + r.status);
+  }} catch (e) {{ attempts.results.push("info blocked"); }}
+  document.getElementById("f").submit();
+  await new Promise(r => setTimeout(r, 1500));
+  attempts.done = true;
+}}
+go();
+</script></body></html>"#
+    );
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = listener.local_addr().unwrap().to_string();
+    std::thread::spawn(move || {
+        for stream in listener.incoming() {
+            let Ok(mut s) = stream else { continue };
+            let mut buf = [0u8; 4096];
+            let _ = s.read(&mut buf);
+            let _ = write!(
+                s,
+                "HTTP/1.1 200 OK\r\nContent-Type: text/html\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{page}",
+                page.len()
+            );
+        }
+    });
+    addr
+}
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus) and chromium; cargo xtask test runs it"]
+fn a_page_of_another_origin_cannot_steer_or_stop_the_run_but_the_operators_page_can() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("hostile");
+    let mut run = start_run(&out, "40");
+    let site = hostile_site(&run.addr);
+    let mut b = Browser::open(&format!("http://{site}/"));
+    b.wait_for(
+        "window.attempts && attempts.done",
+        "the hostile page's attempts",
+    );
+    let seen = b.eval("attempts.results");
+    // The no-cors requests went out (the browser sends them; their answers are opaque), the
+    // CORS ones were stopped by the browser: no preflight is ever granted.
+    let seen: Vec<&str> = seen
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert_eq!(
+        seen.iter().filter(|r| r.starts_with("sent ")).count(),
+        4,
+        "{seen:?}"
+    );
+    assert!(
+        seen.contains(&"cors blocked") && seen.contains(&"info blocked"),
+        "{seen:?}"
+    );
+    // The server saw them and said why it refused, once per kind.
+    let mut log = run.before.clone();
+    let deadline = Instant::now() + Duration::from_secs(5);
+    while Instant::now() < deadline
+        && !(log.iter().any(|l| l.contains("(origin)"))
+            && log.iter().any(|l| l.contains("(preflight)")))
+    {
+        if let Ok(l) = run.lines.recv_timeout(Duration::from_millis(200)) {
+            log.push(l);
+        }
+    }
+    let origin: Vec<&String> = log.iter().filter(|l| l.contains("(origin)")).collect();
+    assert_eq!(origin.len(), 1, "logged once: {log:#?}");
+    assert!(origin[0].contains(&format!("http://{site}")), "{origin:?}");
+    assert!(log.iter().any(|l| l.contains("(preflight)")), "{log:#?}");
+    assert_eq!(
+        run.child.try_wait().unwrap(),
+        None,
+        "a foreign page stopped the run"
+    );
+
+    // The operator's page, with the token, still steers and stops it.
+    b.call("Page.navigate", serde_json::json!({"url": run.url()}));
+    b.wait_for(
+        "window.live && live.charts.length >= 3 && live.samples > 50",
+        "its plots",
+    );
+    // The token left the address bar once read.
+    assert_eq!(
+        b.eval("location.search"),
+        "",
+        "the token stays in the address bar"
+    );
+    b.eval(
+        "(() => { const r = document.getElementById('src-psi_ref');
+                  r.querySelector('input').value = '10'; r.querySelector('button').click(); })()",
+    );
+    b.wait_for(
+        "Object.values(live.outcomes).some(o => o.ok && o.text.includes('psi_ref steps to'))",
+        "the change applied",
+    );
+    b.eval("document.getElementById('stop').click()");
+    let (c, rows) = stopped_results(&mut run, &out, &["time", "controller.u1", "live_change"]);
+    let logged: Vec<&str> = rows
+        .iter()
+        .map(|x| &x[c[2]])
+        .filter(|x| !x.is_empty())
+        .collect();
+    // Only the operator's change: none of u1_max = 0.5 / 0.4, psi_ref = 40°.
+    assert_eq!(logged.len(), 1, "{logged:?}");
+    assert!(
+        logged[0].contains("psi_ref steps to 0.1745329251"),
+        "{logged:?}"
+    );
+    // u1 was never capped at 0.4 or 0.5 (the default limit is 1): it went above them.
+    assert!(
+        rows.iter().any(|x| x[c[1]].parse::<f64>().unwrap() > 0.55),
+        "u1 stayed low, as if a foreign u1_max had been applied"
+    );
+}
+
+/// `curl`, one case per header: what a foreign page or a rebinding name could send.
+fn curl(args: &[&str]) -> (u16, String) {
+    let o = std::process::Command::new("curl")
+        .args([
+            "-s",
+            "-S",
+            "--max-time",
+            "10",
+            "-o",
+            "-",
+            "-w",
+            "\n%{http_code}",
+        ])
+        .args(args)
+        .output()
+        .expect("curl runs");
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    let (body, code) = text.rsplit_once('\n').unwrap_or(("", "0"));
+    (code.trim().parse().unwrap_or(0), body.to_string())
+}
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn every_request_without_the_token_or_from_a_foreign_origin_or_host_is_refused_naming_why() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("headers");
+    let mut run = start_run(&out, "6");
+    let base = format!("http://{}", run.addr);
+    let cmd = format!("{base}/api/command");
+    let auth = run.bearer();
+    let evil_host = format!(
+        "Host: evil.example:{}",
+        run.addr.rsplit(':').next().unwrap()
+    );
+    let u1 = r#"{"kind":"parameter","name":"controller.u1_max","value":0.5}"#;
+    let psi = r#"{"kind":"reference","name":"psi_ref","value":40}"#;
+    let stop = r#"{"kind":"stop"}"#;
+    let (page, info, events) = (
+        format!("{base}/"),
+        format!("{base}/api/info"),
+        format!("{base}/events"),
+    );
+    let info_query = format!("{base}/api/info?token={}", run.token);
+    let cases: Vec<(Vec<&str>, u16, &str)> = vec![
+        // Cross-site "simple" POSTs: any page can make a browser send these.
+        (
+            vec![
+                "-H",
+                "Origin: http://evil.example",
+                "-H",
+                "Content-Type: text/plain",
+                "--data",
+                u1,
+                &cmd,
+            ],
+            403,
+            "another page's origin",
+        ),
+        (
+            vec![
+                "-H",
+                "Origin: http://evil.example",
+                "-H",
+                "Content-Type: application/x-www-form-urlencoded",
+                "--data",
+                psi,
+                &cmd,
+            ],
+            403,
+            "origin",
+        ),
+        (
+            vec!["-H", "Origin: http://evil.example", "-F", "a=b", &cmd],
+            403,
+            "origin",
+        ),
+        (
+            vec![
+                "-H",
+                "Origin: http://evil.example",
+                "-H",
+                "Content-Type: text/plain",
+                "--data",
+                stop,
+                &cmd,
+            ],
+            403,
+            "origin",
+        ),
+        // Even with the token, a command is JSON only.
+        (
+            vec![
+                "-H",
+                &auth,
+                "-H",
+                "Content-Type: text/plain",
+                "--data",
+                u1,
+                &cmd,
+            ],
+            415,
+            "application/json",
+        ),
+        (
+            vec![
+                "-H",
+                &auth,
+                "-H",
+                "Content-Type: application/x-www-form-urlencoded",
+                "--data",
+                stop,
+                &cmd,
+            ],
+            415,
+            "application/json",
+        ),
+        // DNS rebinding: a foreign name for this address.
+        (vec!["-H", &evil_host, &page], 421, "not this server's name"),
+        (
+            vec!["-H", &evil_host, "-H", &auth, &info],
+            421,
+            "--live-allow-host",
+        ),
+        (
+            vec!["-H", &evil_host, "-H", &auth, &events],
+            421,
+            "evil.example",
+        ),
+        (
+            vec![
+                "-H",
+                &evil_host,
+                "-H",
+                &auth,
+                "-H",
+                "Content-Type: application/json",
+                "--data",
+                stop,
+                &cmd,
+            ],
+            421,
+            "evil.example",
+        ),
+        // No token, a wrong one, the token in the query instead of the header.
+        (vec![&info], 401, "no token"),
+        (vec![&events], 401, "no token"),
+        (
+            vec!["-H", "Content-Type: application/json", "--data", stop, &cmd],
+            401,
+            "steering the run needs the run's token",
+        ),
+        (
+            vec![
+                "-H",
+                "Authorization: Bearer 0123456789abcdef0123456789abcdef",
+                "-H",
+                "Content-Type: application/json",
+                "--data",
+                stop,
+                &cmd,
+            ],
+            401,
+            "a wrong token",
+        ),
+        (vec![&info_query], 401, "no token"),
+        // A preflight is never granted.
+        (
+            vec![
+                "-X",
+                "OPTIONS",
+                "-H",
+                "Origin: http://evil.example",
+                "-H",
+                "Access-Control-Request-Method: POST",
+                &cmd,
+            ],
+            403,
+            "cross-origin",
+        ),
+    ];
+    for (args, code, why) in &cases {
+        let (got, body) = curl(args);
+        assert_eq!(got, *code, "{args:?}: {body}");
+        assert!(body.contains(why), "{args:?}: {body}");
+        assert!(!body.contains("Access-Control-Allow"), "{body}");
+    }
+    // The page itself (nothing secret) needs no token but a right Host, and forbids framing.
+    let o = std::process::Command::new("curl")
+        .args(["-s", "-i", &format!("{base}/")])
+        .output()
+        .unwrap();
+    let page = String::from_utf8_lossy(&o.stdout);
+    assert!(page.starts_with("HTTP/1.1 200"), "{page}");
+    assert!(
+        page.contains("frame-ancestors 'none'") && page.contains("Referrer-Policy: no-referrer"),
+        "{page}"
+    );
+    let (code, licence) = curl(&[&format!("{base}/licenses")]);
+    assert_eq!(code, 200);
+    assert!(
+        licence.contains("MIT") && licence.contains("Leon Sorokin"),
+        "{licence}"
+    );
+    // With the token the API answers.
+    let (code, info) = curl(&["-H", &auth, &format!("{base}/api/info")]);
+    assert_eq!(code, 200, "{info}");
+    assert!(info.contains("psi_ref"), "{info}");
+    // Nothing was applied, the run went on to its end, and each kind of refusal was logged once.
+    let (code, stderr) = wait_exit(&mut run);
+    assert_eq!(code, 0, "{stderr}");
+    let m = json(&out.join("metrics.json"));
+    assert_eq!(m["hil"]["periods"], 6000, "{m}");
+    let mut r = csv::Reader::from_path(out.join("results.csv")).unwrap();
+    let k = r
+        .headers()
+        .unwrap()
+        .iter()
+        .position(|h| h == "live_change")
+        .unwrap();
+    assert!(
+        r.records().all(|x| x.unwrap()[k].is_empty()),
+        "a refused command was applied"
+    );
+    let log = format!("{}\n{stderr}", run.before.join("\n"));
+    for kind in [
+        "(origin)",
+        "(content-type)",
+        "(host)",
+        "(token)",
+        "(preflight)",
+    ] {
+        assert_eq!(log.matches(kind).count(), 1, "{kind} logged once: {log}");
+    }
+}
+
+/// The loop process of a supervised `hil` run (the supervisor's child).
+fn loop_pid(supervisor: u32) -> u32 {
+    let children =
+        std::fs::read_to_string(format!("/proc/{supervisor}/task/{supervisor}/children"))
+            .unwrap_or_default();
+    children
+        .split_whitespace()
+        .next()
+        .and_then(|p| p.parse().ok())
+        .expect("the loop process")
+}
+
+/// A figure of /proc/PID/status in kB (`VmHWM`: the peak resident set).
+fn status_kb(pid: u32, key: &str) -> Option<u64> {
+    let s = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    let line = s.lines().find(|l| l.starts_with(key))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn floods_of_headers_and_stalled_pages_leave_the_loop_bounded_and_every_period_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("flood");
+    let mut run = start_run(&out, "20");
+    let pid = loop_pid(run.child.id());
+    std::thread::sleep(Duration::from_millis(1500));
+    let before = status_kb(pid, "VmHWM:").expect("the loop's peak memory");
+    let addr = run.addr.clone();
+    let mut attackers = Vec::new();
+    // Three clients that send 64 MB header lines.
+    for _ in 0..3 {
+        let addr = addr.clone();
+        attackers.push(std::thread::spawn(move || {
+            let mut s = TcpStream::connect(&addr).unwrap();
+            let _ = write!(s, "GET / HTTP/1.1\r\nHost: {addr}\r\nX-Flood: ");
+            let chunk = vec![b'a'; 1 << 20];
+            let mut sent = 0usize;
+            while sent < 64 << 20 && s.write_all(&chunk).is_ok() {
+                sent += chunk.len();
+            }
+            sent
+        }));
+    }
+    // Twelve pages that open the event stream and never read it, and forty clients that send
+    // their request a byte a second.
+    let bearer = run.bearer();
+    let stalled: Vec<TcpStream> = (0..12)
+        .map(|_| {
+            let mut s = TcpStream::connect(&addr).unwrap();
+            write!(
+                s,
+                "GET /events HTTP/1.1\r\nHost: {addr}\r\n{bearer}\r\n\r\n"
+            )
+            .unwrap();
+            s
+        })
+        .collect();
+    let slow: Vec<TcpStream> = (0..40)
+        .map(|_| {
+            let mut s = TcpStream::connect(&addr).unwrap();
+            let _ = s.write_all(b"G");
+            s
+        })
+        .collect();
+    for a in attackers {
+        let sent = a.join().unwrap();
+        // The server stopped reading at its limit and closed: far less than 64 MB went in.
+        assert!(
+            sent < 16 << 20,
+            "the server read {sent} bytes of one header"
+        );
+    }
+    // The stalled pages are let go: a new page gets its stream within seconds.
+    let deadline = Instant::now() + Duration::from_secs(15);
+    loop {
+        let (code, _) = {
+            let mut s = TcpStream::connect(&addr).unwrap();
+            s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+            write!(
+                s,
+                "GET /events HTTP/1.1\r\nHost: {addr}\r\n{bearer}\r\n\r\n"
+            )
+            .unwrap();
+            let mut buf = [0u8; 256];
+            let n = s.read(&mut buf).unwrap_or(0);
+            let head = String::from_utf8_lossy(&buf[..n]).into_owned();
+            (
+                head.split_whitespace()
+                    .nth(1)
+                    .and_then(|c| c.parse::<u16>().ok())
+                    .unwrap_or(0),
+                head,
+            )
+        };
+        if code == 200 {
+            break;
+        }
+        assert_eq!(code, 503, "a new page while the slots are held");
+        assert!(
+            Instant::now() < deadline,
+            "the stalled pages kept every slot"
+        );
+        std::thread::sleep(Duration::from_millis(500));
+    }
+    // The peak resident memory of the loop process while the flood went on.
+    let mut peak = before;
+    while run.child.try_wait().unwrap().is_none() {
+        match status_kb(pid, "VmHWM:") {
+            Some(kb) => peak = peak.max(kb),
+            None => break,
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    drop(stalled);
+    drop(slow);
+    let (code, stderr) = wait_exit(&mut run);
+    assert_eq!(code, 0, "{stderr}");
+    let grew_mb = (peak.saturating_sub(before)) as f64 / 1024.0;
+    eprintln!(
+        "loop process: peak resident memory {before} kB before the flood, {peak} kB during it"
+    );
+    assert!(
+        grew_mb < 40.0,
+        "the loop process grew by {grew_mb:.1} MB under the flood"
+    );
+    let m = json(&out.join("metrics.json"));
+    assert_eq!(m["hil"]["periods"], 20000, "{m}");
+    assert_eq!(m["hil"]["stop_reason"], "completed");
+}
+
+/// Every file of `dir` with its bytes.
+fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap())
+        .filter(|e| e.file_type().unwrap().is_file())
+        .map(|e| {
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                std::fs::read(e.path()).unwrap(),
+            )
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn a_run_that_is_refused_leaves_the_earlier_results_as_they_were() {
+    require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let busy = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let busy = busy.local_addr().unwrap().to_string();
+    let _held = std::net::TcpListener::bind(&busy).ok();
+    let run = |args: &[&str]| command(args).output().unwrap();
+
+    // simulate: results, metrics and run.json of a finished run.
+    let sim = dir.path().join("sim");
+    let d = sim.to_str().unwrap();
+    let o = run(&["simulate", "--stop", "2", "--out", d]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let kept = snapshot(&sim);
+    assert!(
+        kept.iter().any(|(n, _)| n == "results.csv") && kept.iter().any(|(n, _)| n == "run.json")
+    );
+    let busy_live = format!("--live={busy}");
+    for (live, why) in [
+        ("--live=127.0.0.1:99999", "not an address"),
+        ("--live=nonsense", "not an address"),
+        ("--live=", "not an address"),
+        (busy_live.as_str(), "cannot listen there"),
+    ] {
+        let o = run(&[
+            "simulate",
+            "--realtime",
+            live,
+            "--stop",
+            "2",
+            "--no-plot",
+            "--out",
+            d,
+        ]);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{live}: {stderr}");
+        assert!(stderr.contains(why), "{live}: {stderr}");
+        assert!(snapshot(&sim) == kept, "{live} changed {d}");
+    }
+
+    // hil: the same, and card_final.json too.
+    let hil = dir.path().join("hil");
+    let d = hil.to_str().unwrap();
+    let o = run(&[
+        "hil",
+        "--device",
+        "emulated",
+        "--stop",
+        "1",
+        "--no-plot",
+        "--out",
+        d,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let kept = snapshot(&hil);
+    assert!(kept.iter().any(|(n, _)| n == "card_final.json"), "{kept:?}");
+    for (args, why) in [
+        (vec![busy_live.as_str()], "cannot listen there"),
+        (
+            vec!["--wiring", "/nonexistent/wiring.toml"],
+            "/nonexistent/wiring.toml",
+        ),
+        (vec!["--fault", "bogus@1"], "bogus"),
+    ] {
+        let mut all = vec![
+            "hil",
+            "--device",
+            "emulated",
+            "--stop",
+            "1",
+            "--no-plot",
+            "--out",
+            d,
+        ];
+        all.extend(&args);
+        let o = run(&all);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(stderr.contains(why), "{args:?}: {stderr}");
+        assert!(snapshot(&hil) == kept, "{args:?} changed {d}");
+    }
 }

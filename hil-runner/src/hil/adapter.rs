@@ -187,6 +187,8 @@ pub struct Mf624Plant<B: CardBackend> {
     t_done: f64,
     periods: u64,
     stopped: bool,
+    /// Whether the card was initialized (its DACs enabled) in this run.
+    enabled: bool,
     warned_disturbances: bool,
     final_json: Option<PathBuf>,
     report: SharedReport,
@@ -248,6 +250,7 @@ impl<B: CardBackend> Mf624Plant<B> {
             t_done: 0.0,
             periods: 0,
             stopped: false,
+            enabled: false,
             warned_disturbances: false,
             final_json,
             report,
@@ -396,7 +399,9 @@ impl<B: CardBackend> Mf624Plant<B> {
         }
         let timing = self.pacer.finish();
         let snapshot = self.dev.bus_mut().snapshot(&self.written_codes);
-        if let Some(path) = &self.final_json {
+        // A card this run never enabled has nothing to report, and an earlier run's
+        // card_final.json stays as it was.
+        if let Some(path) = self.final_json.as_ref().filter(|_| self.enabled) {
             let doc = serde_json::json!({
                 "stop_reason": reason.to_string(),
                 "stop": &reason,
@@ -453,6 +458,7 @@ impl<B: CardBackend> CoSimUnit for Mf624Plant<B> {
         // and a supervisor zeroes the card if this process dies.
         signals::set_card_live(true);
         supervisor::card_live();
+        self.enabled = true;
         self.dev
             .init()
             .map_err(|e| self.error("fmi2EnterInitializationMode", t, format!("card init: {e}")))?;

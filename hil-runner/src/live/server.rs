@@ -42,7 +42,7 @@ pub const STREAM_WRITE_TIMEOUT: Duration = Duration::from_secs(2);
 /// writer (and is dropped) after seconds, not after megabytes.
 const STREAM_SEND_BUFFER: libc::c_int = 32 * 1024;
 /// A connection thread's stack: the handlers keep no large values on it.
-const THREAD_STACK: usize = 256 * 1024;
+const THREAD_STACK: usize = 128 * 1024;
 /// How often the page is sent what is new.
 const TICK: Duration = Duration::from_millis(40);
 /// Samples a second the page is sent at most (every row of a slower run).
