@@ -30,7 +30,7 @@ for r in $(seq "$rounds"); do
   run --live 127.0.0.1:0 --out "$out/page" >/dev/null 2>"$out/page.log" &
   loop=$!
   for _ in $(seq 100); do grep -q "live view: http" "$out/page.log" 2>/dev/null && break; sleep 0.1; done
-  url=$(grep -o 'http://[0-9.:]*/' "$out/page.log" | head -1)
+  url=$(grep -o 'http://[0-9.:]*/?token=[0-9a-f]*' "$out/page.log" | head -1)
   chromium --headless --no-sandbox --disable-gpu --disable-dev-shm-usage --no-first-run \
     --user-data-dir="$out/profile" --remote-debugging-port=0 "$url" >/dev/null 2>&1 &
   browser=$!
