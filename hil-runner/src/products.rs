@@ -72,6 +72,7 @@ mod tests {
             "control.svg",
             "error.png",
             "disturbance.svg",
+            "card_final.json",
         ] {
             assert!(is_run_product(f), "{f}");
             assert!(!is_compare_product(f), "{f}");
@@ -93,7 +94,6 @@ mod tests {
             "results.csv.bak",
             "my_error.png",
             "compare_disturbance.png",
-            "card_final.json",
         ] {
             assert!(!is_run_product(f) && !is_compare_product(f), "{f}");
         }

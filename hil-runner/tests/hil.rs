@@ -445,10 +445,12 @@ fn job_control_signals_to_the_process_group_stop_the_run_instead_of_freezing_the
     // Ctrl-Z sends SIGTSTP to the terminal's foreground process group: the supervisor and
     // the loop alike. SIGTTIN and SIGTTOU come to a background job that uses the terminal.
     use std::os::unix::process::CommandExt;
-    for (signal, number) in [
-        ("TSTP", libc::SIGTSTP),
-        ("TTIN", libc::SIGTTIN),
-        ("TTOU", libc::SIGTTOU),
+    // And Ctrl-Z twice: the second, while the run ends, must not suspend it either.
+    for (signal, number, times) in [
+        ("TSTP", libc::SIGTSTP, 1),
+        ("TTIN", libc::SIGTTIN, 1),
+        ("TTOU", libc::SIGTTOU, 1),
+        ("TSTP", libc::SIGTSTP, 2),
     ] {
         let dir = tempfile::tempdir().unwrap();
         let mut child = command(&[
@@ -476,13 +478,18 @@ fn job_control_signals_to_the_process_group_stop_the_run_instead_of_freezing_the
             std::thread::sleep(Duration::from_millis(20));
         }
         let group = format!("-{}", child.id());
-        assert!(
-            Command::new("kill")
-                .args(["-s", signal, "--", &group])
-                .status()
-                .unwrap()
-                .success()
-        );
+        for k in 0..times {
+            if k > 0 {
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            assert!(
+                Command::new("kill")
+                    .args(["-s", signal, "--", &group])
+                    .status()
+                    .unwrap()
+                    .success()
+            );
+        }
         // Nothing of the job may stay stopped (state T) with the card live: the run ends.
         let deadline = Instant::now() + Duration::from_secs(20);
         let status = loop {
@@ -503,15 +510,20 @@ fn job_control_signals_to_the_process_group_stop_the_run_instead_of_freezing_the
         std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut stderr).unwrap();
         assert_eq!(status.code(), Some(128 + number), "SIG{signal}: {stderr}");
         let doc = assert_card_safe(dir.path());
-        assert_ne!(
-            doc["written_by"], "supervisor",
-            "the loop's own stop: {doc}"
-        );
         let reason = doc["stop_reason"].as_str().unwrap();
-        assert!(
-            reason.starts_with(&format!("stopped by SIG{signal}")),
-            "{doc}"
-        );
+        if doc["written_by"] == "supervisor" {
+            // A second one while the card was live: the supervisor stopped it at once.
+            assert!(times > 1, "{doc}");
+            assert!(
+                reason.starts_with("supervisor: a second stop signal (SIGTSTP"),
+                "{doc}"
+            );
+        } else {
+            assert!(
+                reason.starts_with(&format!("stopped by SIG{signal}")),
+                "{doc}"
+            );
+        }
         let last = doc["last_sample_time_s"].as_f64().unwrap();
         assert!(last > 0.2 && last < 30.0, "SIG{signal} at {last}");
         assert_rows_up_to_the_stop(dir.path(), last);

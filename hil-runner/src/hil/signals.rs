@@ -55,7 +55,30 @@ extern "C" fn on_job_control(sig: libc::c_int) {
         // SAFETY: signal() is async-signal-safe (POSIX.1-2008 list).
         unsafe { libc::signal(sig, libc::SIG_IGN) };
     }
-    on_signal(sig);
+    RECEIVED.fetch_add(1, Ordering::SeqCst);
+    if PENDING
+        .compare_exchange(0, sig, Ordering::SeqCst, Ordering::SeqCst)
+        .is_ok()
+    {
+        return;
+    }
+    // Never the default action, not even once the card is safe: a process suspended while it
+    // writes its results would hold up the run's end (and a supervisor waiting on it).
+    if CARD_LIVE.load(Ordering::SeqCst) {
+        already_stopping();
+    }
+}
+
+/// Tells the terminal that a stop is under way (from a signal handler).
+fn already_stopping() {
+    const NOTE: &[u8] = b"hil: a stop is already under way; the card is being brought to 0 V\n";
+    // SAFETY: write(2) is async-signal-safe; a static buffer of its length. errno is saved
+    // and restored around it, as the interrupted code may be about to read it.
+    unsafe {
+        let errno = *libc::__errno_location();
+        libc::write(2, NOTE.as_ptr().cast(), NOTE.len());
+        *libc::__errno_location() = errno;
+    }
 }
 
 extern "C" fn on_signal(sig: libc::c_int) {
@@ -67,14 +90,7 @@ extern "C" fn on_signal(sig: libc::c_int) {
         return;
     }
     if CARD_LIVE.load(Ordering::SeqCst) {
-        const NOTE: &[u8] = b"hil: a stop is already under way; the card is being brought to 0 V\n";
-        // SAFETY: write(2) is async-signal-safe; a static buffer of its length. errno is
-        // saved and restored around it, as the interrupted code may be about to read it.
-        unsafe {
-            let errno = *libc::__errno_location();
-            libc::write(2, NOTE.as_ptr().cast(), NOTE.len());
-            *libc::__errno_location() = errno;
-        }
+        already_stopping();
         return;
     }
     // SAFETY: signal() and raise() are async-signal-safe (POSIX.1-2008 list).

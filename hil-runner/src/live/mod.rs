@@ -39,8 +39,8 @@ pub struct LiveArgs {
     /// instead of a fresh random one each run. Whoever has the token can steer the run.
     #[arg(long, value_name = "FILE", requires = "live")]
     pub live_token: Option<PathBuf>,
-    /// A host name the live view answers to besides its address, localhost, 127.0.0.1 and
-    /// [::1] (e.g. the rig's DNS name when it is served on the network); repeatable.
+    /// A host name the live view answers to besides its address, localhost and the loopback
+    /// addresses (e.g. the rig's DNS name when it is served on the network); repeatable.
     #[arg(long, value_name = "NAME", requires = "live")]
     pub live_allow_host: Vec<String>,
     /// Let anyone who reaches the live view watch its plots and state without the token
