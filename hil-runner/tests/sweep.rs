@@ -224,6 +224,17 @@ fn a_bad_spec_is_refused_before_any_run_naming_the_item() {
             "modes = [\"lqr\"]\n",
             "mode 'lqr' is not one of the experiment's (dob, pd, pid)",
         ),
+        (
+            // plant.phi0 starts at 0: ± 10 % of it is nothing.
+            "[[vary]]\nname = \"plant.phi0\"\ndist = \"uniform\"\nspread = 0.1\n",
+            "'plant.phi0': a relative spread of a parameter whose nominal value is 0 varies \
+             nothing: give `absolute = true`",
+        ),
+        (
+            // Within the limit per mode, past it in the experiment's three modes.
+            "samples = 4000000\n",
+            "4000000 draws × 3 modes is more than the limit of 10000000 runs",
+        ),
     ] {
         let spec = write(dir.path(), "bad.toml", body);
         let out = dir.path().join("out");
@@ -442,4 +453,391 @@ fn an_fmu_that_allows_one_instance_per_process_still_sweeps_on_every_worker() {
         "{stderr}"
     );
     assert_eq!(one, from_directory);
+}
+
+/// Four runs of a second: draws 0 and 1 in dob (runs 0, 2: shard 0/2) and pd (runs 1, 3:
+/// shard 1/2).
+const SMALL: &str = r#"
+modes = ["dob", "pd"]
+samples = 2
+seed = 3
+stop_time = 1.0
+[[vary]]
+name = "plant.a_psi"
+dist = "uniform"
+spread = 0.3
+"#;
+
+/// Runs `sweep SPEC --shard K/2` with `extra` options into `dir/out`; returns that path.
+fn shard(dir: &Path, spec: &str, k: u32, extra: &[&str], out: &str) -> String {
+    let out = dir.join(out).to_str().unwrap().to_string();
+    let shard = format!("{k}/2");
+    let mut args = vec!["sweep", spec, "--shard", &shard, "--no-plot", "--out", &out];
+    args.extend(extra);
+    let o = hil(&args);
+    assert!(o.status.success(), "{args:?}: {}", text(&o.stderr));
+    out
+}
+
+/// `sweep merge DIRS... --out OUT [extra]`.
+fn merge(dirs: &[&str], out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["sweep", "merge"];
+    args.extend(dirs);
+    args.extend(["--out", out.to_str().unwrap()]);
+    args.extend(extra);
+    hil(&args)
+}
+
+/// A copy of the shard directory `from` at `to`.
+fn copy_shard(from: &str, to: &Path) -> String {
+    std::fs::create_dir_all(to).unwrap();
+    for f in ["runs.csv", "sweep.json", "summary.json"] {
+        std::fs::copy(Path::new(from).join(f), to.join(f)).unwrap();
+    }
+    to.to_str().unwrap().to_string()
+}
+
+/// Rewrites `dir/runs.csv` with `edit` applied to its rows (header aside).
+fn edit_rows(dir: &str, edit: impl FnOnce(&[String], &mut Vec<Vec<String>>)) {
+    let path = Path::new(dir).join("runs.csv");
+    let (h, mut rows) = csv(&path);
+    edit(&h, &mut rows);
+    let mut w = csv::Writer::from_path(&path).unwrap();
+    w.write_record(&h).unwrap();
+    for r in &rows {
+        w.write_record(r).unwrap();
+    }
+    w.flush().unwrap();
+}
+
+/// Shards run with another spec, other options or another FMU are of another sweep: merge
+/// refuses them, naming what differs and both values; the same FMUs at other paths merge.
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn merge_refuses_shards_of_other_settings_naming_what_differs() {
+    let fmus = require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write(dir.path(), "spec.toml", SMALL);
+    let s0 = shard(dir.path(), &spec, 0, &[], "s0");
+    let s1 = shard(dir.path(), &spec, 1, &[], "s1");
+    let out = dir.path().join("merged");
+    let o = merge(&[&s0, &s1], &out, &[]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    // The same FMUs copied elsewhere (another node's paths): one sweep.
+    let elsewhere = dir.path().join("elsewhere");
+    std::fs::create_dir(&elsewhere).unwrap();
+    let copies = fmus.map(|f| {
+        let c = elsewhere.join(f.file_name().unwrap());
+        std::fs::copy(&f, &c).unwrap();
+        c.to_str().unwrap().to_string()
+    });
+    let moved = shard(
+        dir.path(),
+        &spec,
+        1,
+        &["--plant", &copies[0], "--controller", &copies[1]],
+        "moved",
+    );
+    let o = merge(&[&s0, &moved], &dir.path().join("m-moved"), &[]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    // Another plant archive: the same variables, a changed modelDescription.xml.
+    let (other_plant, _) = once_per_process_plant(dir.path());
+    let other_plant = other_plant.to_str().unwrap().to_string();
+    for (k, (extra, want)) in [
+        (
+            vec!["--stop", "0.6"],
+            "was run with --stop 0.6, {s0} with no --stop (the spec's or the experiment's stop \
+             time)",
+        ),
+        (
+            vec!["--set", "plant.tau_g=0.09"],
+            "was run with --set plant.tau_g=0.09, {s0} with no --set",
+        ),
+        (
+            vec!["--mismatch", "0.3"],
+            "was run with --mismatch 0.3, {s0} with no --mismatch",
+        ),
+        (
+            vec!["--interface", "me"],
+            "was run with --interface me, {s0} with no --interface",
+        ),
+        (
+            vec!["--plant", &other_plant],
+            "as 'plant', {s0} with an FMU of SHA-256",
+        ),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let v = shard(dir.path(), &spec, 1, &extra, &format!("v{k}"));
+        let out = dir.path().join(format!("m{k}"));
+        let o = merge(&[&s0, &v], &out, &[]);
+        assert_eq!(o.status.code(), Some(1), "{extra:?}");
+        let e = text(&o.stderr);
+        assert!(
+            e.contains(&format!("{v} is not a shard of the sweep {s0} is: {v} "))
+                && e.contains(&want.replace("{s0}", &s0)),
+            "{extra:?}: {e}"
+        );
+        assert!(!out.exists(), "{extra:?}: nothing is written");
+    }
+    // The spec's spread edited after shard 0 ran.
+    write(dir.path(), "spec.toml", &SMALL.replace("0.3", "0.2"));
+    let edited = shard(dir.path(), &spec, 1, &[], "edited");
+    let o = merge(&[&s0, &edited], &dir.path().join("m-edited"), &[]);
+    assert_eq!(o.status.code(), Some(1));
+    let sha = |t: &str| {
+        use sha2::Digest;
+        let h = sha2::Sha256::digest(t.as_bytes());
+        h.iter().map(|b| format!("{b:02x}")).collect::<String>()
+    };
+    assert!(
+        text(&o.stderr).contains(&format!(
+            "{edited} was run with a spec file of SHA-256 {}, {s0} with a spec file of SHA-256 {}",
+            sha(&SMALL.replace("0.3", "0.2")),
+            sha(SMALL)
+        )),
+        "{}",
+        text(&o.stderr)
+    );
+    // A parameter set beside an .ssd, edited between the shards: the same files are named,
+    // what they read differs.
+    let ssp = dir.path().join("p.ssp");
+    let o = hil(&[
+        "export-ssp",
+        "--set",
+        "plant.tau_g=0.071",
+        ssp.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let unpacked = dir.path().join("p");
+    zip::ZipArchive::new(std::fs::File::open(&ssp).unwrap())
+        .unwrap()
+        .extract(&unpacked)
+        .unwrap();
+    let ssd = unpacked.join("SystemStructure.ssd");
+    let ssd = ssd.to_str().unwrap();
+    let no_modes = write(
+        dir.path(),
+        "ssd-spec.toml",
+        &SMALL.replace("modes = [\"dob\", \"pd\"]", ""),
+    );
+    let a = shard(dir.path(), &no_modes, 0, &["--ssp", ssd], "ssd0");
+    let ssv = unpacked.join("resources/parameters.ssv");
+    let set = std::fs::read_to_string(&ssv).unwrap();
+    assert!(set.contains("\"0.071\""), "{set}");
+    std::fs::write(&ssv, set.replace("\"0.071\"", "\"0.072\"")).unwrap();
+    let b = shard(dir.path(), &no_modes, 1, &["--ssp", ssd], "ssd1");
+    let o = merge(&[&a, &b], &dir.path().join("m-ssd"), &[]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o.stderr).contains("with the experiment resolved to SHA-256")
+            && text(&o.stderr).contains("a file they read, such as an SSD's parameter set"),
+        "{}",
+        text(&o.stderr)
+    );
+}
+
+/// Every row must be the planned run of its index, in its shard: refused naming the file and
+/// line otherwise.
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn merge_refuses_a_row_that_is_not_the_planned_run_of_its_index() {
+    require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write(dir.path(), "spec.toml", SMALL);
+    let s0 = shard(dir.path(), &spec, 0, &[], "s0");
+    let s1 = shard(dir.path(), &spec, 1, &[], "s1");
+    type Edit = fn(&[String], &mut Vec<Vec<String>>);
+    let edits: [(Edit, &str); 5] = [
+        (
+            |h, rows| rows[0][pos(h, "index")] = "999".into(),
+            "line 2: run 999 is outside the plan of 4 runs (indices 0 to 3)",
+        ),
+        (
+            |h, rows| rows[0][pos(h, "mode")] = "pid".into(),
+            "line 2: run 1 is in mode 'pd' in the plan, not 'pid'",
+        ),
+        (
+            |h, rows| rows[1][pos(h, "draw")] = "0".into(),
+            "line 3: run 3 is draw 1 of the plan (index = draw × 2 modes + mode), not draw 0",
+        ),
+        (
+            // Run 2 is draw 1 in dob: a run of shard 0/2.
+            |h, rows| {
+                rows[0][pos(h, "index")] = "2".into();
+                rows[0][pos(h, "mode")] = "dob".into();
+                rows[0][pos(h, "draw")] = "1".into();
+            },
+            "line 2: run 2 is not of shard 1/2 (its index modulo 2 is 0)",
+        ),
+        (
+            |h, rows| rows[1][pos(h, "seed")] = "4".into(),
+            "line 3: run 3 names seed 4, the sweep's is 3",
+        ),
+    ];
+    for (k, (edit, want)) in edits.into_iter().enumerate() {
+        let bad = copy_shard(&s1, &dir.path().join(format!("bad{k}")));
+        edit_rows(&bad, edit);
+        let out = dir.path().join(format!("m{k}"));
+        let o = merge(&[&s0, &bad], &out, &[]);
+        assert_eq!(o.status.code(), Some(1), "{want}");
+        let e = text(&o.stderr);
+        assert!(e.contains(&format!("{bad}/runs.csv {want}")), "{e}");
+        assert!(!out.exists());
+    }
+    // One shard given twice.
+    let again = copy_shard(&s0, &dir.path().join("again"));
+    let o = merge(&[&s0, &s1, &again], &dir.path().join("m-again"), &[]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o.stderr).contains(&format!("run 0 is in {s0} and in {again}")),
+        "{}",
+        text(&o.stderr)
+    );
+}
+
+fn pos(h: &[String], name: &str) -> usize {
+    h.iter().position(|c| c == name).unwrap()
+}
+
+/// An interrupted shard or one not given leaves runs missing: refused, unless `--partial`
+/// asks for what there is; then summary.json and sweep.json say how many runs are missing.
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn runs_missing_are_merged_only_with_partial_which_the_files_record() {
+    require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write(dir.path(), "spec.toml", SMALL);
+    let s0 = shard(dir.path(), &spec, 0, &[], "s0");
+    let s1 = shard(dir.path(), &spec, 1, &[], "s1");
+    // Shard 1 as an interruption leaves it: run 3 not finished, sweep.json saying so.
+    let cut = copy_shard(&s1, &dir.path().join("cut"));
+    edit_rows(&cut, |_, rows| {
+        rows.pop();
+    });
+    let meta_path = Path::new(&cut).join("sweep.json");
+    let mut meta = json(&meta_path);
+    meta["interrupted"] = true.into();
+    meta["runs"] = 1.into();
+    meta["missing_runs"] = 1.into();
+    meta["partial"] = true.into();
+    std::fs::write(&meta_path, meta.to_string()).unwrap();
+    let out = dir.path().join("m");
+    let o = merge(&[&s0, &cut], &out, &[]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o.stderr).contains(&format!(
+            "{cut} was interrupted (1 of its runs missing): run that shard again, or give \
+             --partial"
+        )),
+        "{}",
+        text(&o.stderr)
+    );
+    assert!(!out.exists());
+    let o = merge(&[&s0, &cut], &out, &["--partial"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("partial: 1 of the 4 planned runs missing"),
+        "{}",
+        text(&o.stderr)
+    );
+    let s = json(&out.join("summary.json"));
+    assert_eq!(
+        (
+            &s["pd"]["partial"],
+            &s["pd"]["missing_runs"],
+            &s["pd"]["runs"]
+        ),
+        (&true.into(), &1.into(), &1.into())
+    );
+    assert!(s["dob"].get("partial").is_none(), "{}", s["dob"]);
+    // pd's statistics are those of its one row (run 1).
+    let (h, rows) = csv(&Path::new(&cut).join("runs.csv"));
+    let iae: f64 = rows[0][pos(&h, "psi.iae")].parse().unwrap();
+    assert_eq!(s["pd"]["metrics"]["psi.iae"]["mean"].as_f64(), Some(iae));
+    assert_eq!(s["pd"]["metrics"]["psi.iae"]["n"], 1);
+    let m = json(&out.join("sweep.json"));
+    assert_eq!(
+        (
+            &m["partial"],
+            &m["missing_runs"],
+            &m["interrupted"],
+            &m["runs"]
+        ),
+        (&true.into(), &1.into(), &true.into(), &3.into())
+    );
+    // Shard 1 not given at all: pd has no run.
+    let out = dir.path().join("alone");
+    let o = merge(&[&s0], &out, &[]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o.stderr).contains("lack planned runs (2 of 4; first missing: [1, 3])"),
+        "{}",
+        text(&o.stderr)
+    );
+    let o = merge(&[&s0], &out, &["--partial"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let s = json(&out.join("summary.json"));
+    assert_eq!(
+        (&s["pd"]["runs"], &s["pd"]["missing_runs"]),
+        (&0.into(), &2.into())
+    );
+    assert!(s["pd"]["failed_fraction"].is_null());
+    assert_eq!(s["dob"]["runs"], 2);
+    // A complete merge writes neither key.
+    let out = dir.path().join("whole");
+    let o = merge(&[&s0, &s1], &out, &[]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let m = json(&out.join("sweep.json"));
+    assert_eq!(
+        (&m["partial"], &m["missing_runs"]),
+        (&false.into(), &0.into())
+    );
+    let s = json(&out.join("summary.json"));
+    assert!(s["pd"].get("partial").is_none());
+}
+
+/// Specs that would exhaust memory or run nothing are refused before the experiment is
+/// loaded, naming the fix.
+#[test]
+fn a_spec_that_cannot_be_planned_is_refused_before_anything_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let grid: String = (1..=9)
+        .map(|k| {
+            format!("[[vary]]\nname = \"plant.x{k}\"\ndist = \"grid\"\nvalues = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]\n")
+        })
+        .collect();
+    for (spec, want) in [
+        (
+            "/dev/zero".to_string(),
+            "sweep spec /dev/zero: not a regular file".to_string(),
+        ),
+        (
+            write(dir.path(), "none.toml", "modes = []\n"),
+            "modes = []: name at least one mode".into(),
+        ),
+        (
+            write(dir.path(), "twice.toml", "modes = [\"dob\", \"dob\"]\n"),
+            "'dob' is listed twice".into(),
+        ),
+        (
+            write(dir.path(), "huge.toml", "samples = 6148914691236517206\n"),
+            "6148914691236517206 samples is more than the limit of 10000000 runs".into(),
+        ),
+        (
+            write(dir.path(), "grid.toml", &grid),
+            "the grids have more than 10000000 points".into(),
+        ),
+    ] {
+        let o = hil(&["sweep", &spec, "--out", out.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(1), "{spec}");
+        assert!(
+            text(&o.stderr).contains(&want),
+            "{spec}: {}",
+            text(&o.stderr)
+        );
+        assert!(!out.exists());
+    }
 }

@@ -4,11 +4,15 @@
 //!
 //! The plan is fixed by the spec alone: draw d (grid point g, sample s: d = g·samples + s)
 //! gives the same values to every mode (a paired comparison), and run index
-//! i = d·modes + m. A shard `k/N` runs the indices with i mod N = k; its `runs.csv` rows are
-//! those a single process writes for them, so merging shards sorts rows back by index and
-//! gives the same bytes.
+//! i = d·modes + m (`plan`, computed per index). A shard `k/N` runs the indices with
+//! i mod N = k; its `runs.csv` rows are those a single process writes for them, so merging
+//! shards sorts rows back by index and gives the same bytes. Each shard's `sweep.json`
+//! carries the fingerprint of what decided its runs (`fingerprint`); merge combines only
+//! shards whose fingerprints agree.
 
 pub mod figures;
+pub mod fingerprint;
+pub mod plan;
 pub mod sample;
 pub mod spec;
 pub mod table;
@@ -19,6 +23,7 @@ use crate::fmi::{CoSimUnit, Fmu, VarInfo};
 use crate::run::{self, RunOptions, UnitLoader};
 use anyhow::{Context, Result, anyhow, bail};
 use cosim::system::StartValue;
+pub use plan::{Plan, Planned};
 use sample::Param;
 use spec::Spec;
 use std::collections::BTreeMap;
@@ -64,16 +69,11 @@ pub enum SweepCommand {
         /// Where to write runs.csv, summary.json and sweep.json.
         #[arg(long)]
         out: PathBuf,
+        /// Merge although runs are missing (an interrupted shard, a shard not given):
+        /// summary.json and sweep.json then say `"partial": true` and how many are missing.
+        #[arg(long)]
+        partial: bool,
     },
-}
-
-/// One planned run.
-#[derive(Debug, Clone)]
-pub struct Planned {
-    pub index: u64,
-    pub draw: u64,
-    pub mode: ModeEntry,
-    pub values: Vec<f64>,
 }
 
 /// `K/N` → (K, N).
@@ -88,39 +88,6 @@ pub fn parse_shard(s: &str) -> Result<(u64, u64), String> {
         return Err(bad());
     }
     Ok((k, n))
-}
-
-/// The plan of a spec over `modes` with `params` (spec order), whole or one shard.
-pub fn plan(
-    spec: &Spec,
-    params: &[Param],
-    modes: &[ModeEntry],
-    shard: Option<(u64, u64)>,
-) -> Vec<Planned> {
-    let mut out = Vec::new();
-    let m = modes.len() as u64;
-    for (g, grid) in spec.grid_points().iter().enumerate() {
-        for s in 0..spec.samples as u64 {
-            let draw = g as u64 * spec.samples as u64 + s;
-            let mut values = None;
-            for (k, mode) in modes.iter().enumerate() {
-                let index = draw * m + k as u64;
-                if shard.is_some_and(|(i, n)| index % n != i) {
-                    continue;
-                }
-                let values = values
-                    .get_or_insert_with(|| sample::draw(params, grid, spec.seed, draw))
-                    .clone();
-                out.push(Planned {
-                    index,
-                    draw,
-                    mode: mode.clone(),
-                    values,
-                });
-            }
-        }
-    }
-    out
 }
 
 /// Loads each FMU of an experiment once; every worker instantiates from these.
@@ -296,8 +263,8 @@ fn run_one(
 /// `sweep SPEC`; returns the exit status (130 when interrupted, with every finished run
 /// written).
 pub fn sweep(args: &SweepArgs) -> Result<i32> {
-    if let Some(SweepCommand::Merge { dirs, out }) = &args.merge {
-        table::merge(dirs, out)?;
+    if let Some(SweepCommand::Merge { dirs, out, partial }) = &args.merge {
+        table::merge(dirs, out, *partial)?;
         return Ok(0);
     }
     let spec_path = args
@@ -349,15 +316,15 @@ pub fn sweep(args: &SweepArgs) -> Result<i32> {
     }
     let params = params(&spec, &cfg, &fmus, &opts.sets)?;
     let modes = modes(&spec, &cfg)?;
-    let total = spec.grid_points().len() * spec.samples * modes.len();
-    if total > spec::MAX_RUNS {
-        bail!(
-            "sweep spec {}: {total} runs, more than the limit of {}",
-            spec.path.display(),
-            spec::MAX_RUNS
-        );
-    }
-    let planned = plan(&spec, &params, &modes, shard);
+    let plan = Plan::new(&spec, &params, &modes, shard).map_err(anyhow::Error::msg)?;
+    let (fingerprint, fmu_paths) = fingerprint::Fingerprint::new(
+        &spec.sha256,
+        &args.exp,
+        exp.config.as_deref(),
+        exp.ssp.as_deref(),
+        &cfg,
+        &opts,
+    )?;
     crate::hil::signals::install().context("installing the SIGINT/SIGTERM handler")?;
     std::fs::create_dir_all(&exp.out)
         .with_context(|| format!("creating output directory {}", exp.out.display()))?;
@@ -368,7 +335,7 @@ pub fn sweep(args: &SweepArgs) -> Result<i32> {
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .max(1)
-        .min(planned.len().max(1));
+        .min(usize::try_from(plan.runs()).unwrap_or(usize::MAX).max(1));
     // An FMU unpacked in place (a directory) is one library, whatever the loads: with a
     // single instance per process, one worker.
     if let Some(dir) = fmus.exclusive().into_iter().find(|p| p.is_dir())
@@ -391,21 +358,21 @@ pub fn sweep(args: &SweepArgs) -> Result<i32> {
             }
         })
         .collect::<Result<_>>()?;
-    let bar = progress(planned.len() as u64);
+    let bar = progress(plan.runs());
     let next = AtomicUsize::new(0);
     let (tx, rx) = mpsc::channel::<Row>();
-    let mut rows = Vec::with_capacity(planned.len());
+    let mut rows = Vec::new();
     std::thread::scope(|scope| -> Result<()> {
         for fmus in &worker_fmus {
             let tx = tx.clone();
-            let (cfg, opts, params, planned, next) = (&cfg, &opts, &params, &planned, &next);
+            let (cfg, opts, params, plan, next) = (&cfg, &opts, &params, &plan, &next);
             let traces = traces.as_deref();
             scope.spawn(move || {
                 while crate::hil::signals::pending().is_none() {
                     let k = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(p) = planned.get(k) else { break };
+                    let Some(p) = plan.get(k as u64) else { break };
                     if tx
-                        .send(run_one(cfg, opts, fmus, params, p, traces, None))
+                        .send(run_one(cfg, opts, fmus, params, &p, traces, None))
                         .is_err()
                     {
                         break;
@@ -422,20 +389,26 @@ pub fn sweep(args: &SweepArgs) -> Result<i32> {
         Ok(())
     })?;
     bar.finish_and_clear();
-    let interrupted = crate::hil::signals::pending().is_some() && rows.len() < planned.len();
+    let interrupted = crate::hil::signals::pending().is_some() && (rows.len() as u64) < plan.runs();
     rows.sort_by_key(|r| r.index);
+    let labels: Vec<String> = modes.iter().map(|m| m.label.clone()).collect();
+    let missing = table::missing_by_mode(&labels, &plan.runs_per_mode(), &rows);
     let meta = table::SweepMeta {
         spec: spec.path.display().to_string(),
         seed: spec.seed,
         samples: spec.samples,
-        modes: modes.iter().map(|m| m.label.clone()).collect(),
+        modes: labels,
         varied: params.iter().map(|p| p.varied.name.clone()).collect(),
-        planned_runs: total as u64,
+        planned_runs: plan.total(),
         shard: shard.map(|(k, n)| format!("{k}/{n}")),
         runs: rows.len() as u64,
         interrupted,
+        partial: missing.values().any(|&n| n > 0),
+        missing_runs: missing.values().sum(),
+        fingerprint: Some(fingerprint),
+        fmu_paths,
     };
-    table::finish(&exp.out, &columns, &rows, &meta)?;
+    table::finish(&exp.out, &columns, &rows, &meta, &missing)?;
     if !exp.no_plot {
         figures::write(&exp.out, &columns, &rows)?;
     }
@@ -445,15 +418,13 @@ pub fn sweep(args: &SweepArgs) -> Result<i32> {
         .into_iter()
         .enumerate()
     {
-        let Some(p) = planned.iter().find(|p| p.index == worst) else {
-            continue;
-        };
+        let p = plan.run(worst);
         let mut o = opts.clone();
         o.no_trace = false;
         o.plots = !exp.no_plot;
         o.record.clone_from(&full_record);
         let dir = exp.out.join("worst").join(format!("run-{worst}"));
-        let row = run_one(&cfg, &o, &fmus, &params, p, None, Some(&dir));
+        let row = run_one(&cfg, &o, &fmus, &params, &p, None, Some(&dir));
         if row.status == Status::Failed {
             eprintln!(
                 "warning: worst run #{} (run {worst}) failed when run again: {}",

@@ -38,6 +38,14 @@ impl Param {
             )
         };
         let inside = |x: f64| self.min.is_none_or(|m| x >= m) && self.max.is_none_or(|m| x <= m);
+        // A relative width is spread·|nominal|: nothing at all around 0.
+        if matches!(v.dist, Dist::Uniform | Dist::Normal) && !v.absolute && self.base == 0.0 {
+            return Err(format!(
+                "'{}': a relative spread of a parameter whose nominal value is 0 varies nothing: \
+                 give `absolute = true` (the spread in the variable's unit)",
+                v.name
+            ));
+        }
         match v.dist {
             Dist::Uniform => {
                 let (lo, hi) = (self.base - self.width(), self.base + self.width());
@@ -62,7 +70,11 @@ impl Param {
             Dist::Normal => {}
             Dist::Lognormal => {
                 if self.base == 0.0 {
-                    return Err(format!("'{}' is 0: a lognormal spread keeps it 0", v.name));
+                    return Err(format!(
+                        "'{}' is 0: a lognormal spread keeps it 0; use uniform or normal with \
+                         `absolute = true`",
+                        v.name
+                    ));
                 }
                 // base · e^(σz) keeps the sign of base and is unbounded away from 0.
                 let bounded_out = if self.base > 0.0 {
@@ -206,9 +218,31 @@ mod tests {
             "{e}"
         );
         assert!(param(Dist::Lognormal, 0.3, 2.0, Some(0.0)).check().is_ok());
-        assert!(param(Dist::Lognormal, 0.3, 0.0, None).check().is_err());
+        let e = param(Dist::Lognormal, 0.3, 0.0, None).check().unwrap_err();
+        assert!(e.contains("absolute = true"), "{e}");
         let mut g = param(Dist::Grid, 0.0, 2.0, Some(0.0));
         g.varied.values = vec![1.0, -1.0];
         assert!(g.check().unwrap_err().contains("grid value -1 is outside"));
+    }
+
+    #[test]
+    fn a_relative_spread_around_0_is_refused_naming_the_fix() {
+        // ± 30 % of 0 is [0, 0]: every draw would be the nominal value.
+        for dist in [Dist::Uniform, Dist::Normal] {
+            let p = param(dist, 0.3, 0.0, None);
+            if dist == Dist::Uniform {
+                assert_eq!(draw(std::slice::from_ref(&p), &[], 3, 5), [0.0]);
+            }
+            let e = p.check().unwrap_err();
+            assert!(
+                e.contains("'p.x': a relative spread of a parameter whose nominal value is 0 varies nothing: give `absolute = true`"),
+                "{e}"
+            );
+            let mut abs = p.clone();
+            abs.varied.absolute = true;
+            assert!(abs.check().is_ok());
+            let x = draw(&[abs], &[], 3, 5)[0];
+            assert!(x != 0.0, "{dist:?}: {x}");
+        }
     }
 }

@@ -65,7 +65,7 @@ pub struct SpecFile {
     #[serde(default)]
     pub modes: Option<Vec<String>>,
     #[serde(default)]
-    pub samples: Option<usize>,
+    pub samples: Option<u64>,
     #[serde(default)]
     pub seed: u64,
     #[serde(default)]
@@ -93,18 +93,22 @@ pub struct Spec {
     pub config: Option<PathBuf>,
     pub ssp: Option<PathBuf>,
     pub modes: Option<Vec<String>>,
-    pub samples: usize,
+    pub samples: u64,
     pub seed: u64,
     pub stop_time: Option<f64>,
     pub varied: Vec<Varied>,
+    /// Grid points × samples: the draws every mode runs (at most [`MAX_RUNS`]).
+    pub draws: u64,
+    /// SHA-256 of the spec's text (part of the sweep's fingerprint).
+    pub sha256: String,
 }
 
 /// The most runs one sweep takes (grid points × samples × modes).
-pub const MAX_RUNS: usize = 10_000_000;
+pub const MAX_RUNS: u64 = 10_000_000;
 
 impl Spec {
     pub fn load(path: &Path) -> Result<Spec, String> {
-        let text = std::fs::read_to_string(path)
+        let text = cosim::file::read_text(path, cosim::file::SETTINGS_LIMIT)
             .map_err(|e| format!("sweep spec {}: {e}", path.display()))?;
         Spec::from_toml(&text, path)
     }
@@ -179,6 +183,47 @@ impl Spec {
         if file.config.is_some() && file.ssp.is_some() {
             return Err(at("give config or ssp, not both".into()));
         }
+        if let Some(modes) = &file.modes {
+            if modes.is_empty() {
+                return Err(at(
+                    "modes = []: name at least one mode, or leave modes out to run every mode \
+                     of the experiment"
+                        .into(),
+                ));
+            }
+            if let Some((k, m)) = modes
+                .iter()
+                .enumerate()
+                .find(|(k, m)| modes[..*k].contains(m))
+            {
+                return Err(at(format!(
+                    "modes: '{m}' is listed twice (#{} and #{}); list each mode once",
+                    modes.iter().position(|x| x == m).unwrap_or(0) + 1,
+                    k + 1
+                )));
+            }
+        }
+        // Counted without overflow and before anything is built for them.
+        let mut points: u64 = 1;
+        for v in varied.iter().filter(|v| v.dist == Dist::Grid) {
+            points = points
+                .checked_mul(v.values.len() as u64)
+                .filter(|&p| p <= MAX_RUNS)
+                .ok_or_else(|| {
+                    at(format!(
+                        "the grids have more than {MAX_RUNS} points together, the limit of runs"
+                    ))
+                })?;
+        }
+        let draws = points
+            .checked_mul(samples)
+            .filter(|&d| d <= MAX_RUNS)
+            .ok_or_else(|| {
+                at(format!(
+                    "{points} grid point(s) × {samples} samples is more than the limit of \
+                     {MAX_RUNS} runs"
+                ))
+            })?;
         Ok(Spec {
             path: path.to_path_buf(),
             config: file.config.map(|p| dir.join(p)),
@@ -188,26 +233,33 @@ impl Spec {
             seed: file.seed,
             stop_time: file.stop_time,
             varied,
+            draws,
+            sha256: super::fingerprint::sha256(text.as_bytes()),
         })
     }
 
-    /// The grid points: the cartesian product of every grid's values (one point, empty, when
-    /// there is no grid), the first grid varying slowest.
-    pub fn grid_points(&self) -> Vec<Vec<f64>> {
-        let mut points = vec![Vec::new()];
-        for v in self.varied.iter().filter(|v| v.dist == Dist::Grid) {
-            points = points
-                .into_iter()
-                .flat_map(|p| {
-                    v.values.iter().map(move |x| {
-                        let mut q = p.clone();
-                        q.push(*x);
-                        q
-                    })
-                })
-                .collect();
+    /// The number of grid points: the product of the grids' lengths (1 without a grid).
+    pub fn grid_len(&self) -> u64 {
+        self.draws / self.samples
+    }
+
+    /// Grid point `g` (below [`Spec::grid_len`]) of the cartesian product of every grid's
+    /// values, in spec order, the first grid varying slowest; empty without a grid.
+    pub fn grid_point(&self, g: u64) -> Vec<f64> {
+        let grids: Vec<&[f64]> = self
+            .varied
+            .iter()
+            .filter(|v| v.dist == Dist::Grid)
+            .map(|v| v.values.as_slice())
+            .collect();
+        let mut rest = g;
+        let mut point = vec![0.0; grids.len()];
+        for (k, values) in grids.iter().enumerate().rev() {
+            let n = values.len() as u64;
+            point[k] = values[(rest % n) as usize];
+            rest /= n;
         }
-        points
+        point
     }
 }
 
@@ -246,11 +298,55 @@ mod tests {
         assert_eq!((s.samples, s.seed), (3, 9));
         assert_eq!(s.varied.len(), 4);
         assert_eq!(s.varied[1].name, "plant.C_phi");
-        let g = s.grid_points();
-        assert_eq!(g.len(), 6);
-        assert_eq!(g[0], [0.2, 0.1]);
-        assert_eq!(g[1], [0.2, 0.12]);
-        assert_eq!(g[5], [0.3, 0.14]);
+        assert_eq!((s.grid_len(), s.draws), (6, 18));
+        assert_eq!(s.grid_point(0), [0.2, 0.1]);
+        assert_eq!(s.grid_point(1), [0.2, 0.12]);
+        assert_eq!(s.grid_point(3), [0.3, 0.1]);
+        assert_eq!(s.grid_point(5), [0.3, 0.14]);
+        assert_eq!(s.sha256.len(), 64);
+    }
+
+    #[test]
+    fn runs_past_the_limit_are_refused_without_overflow_or_building_them() {
+        // 6148914691236517206 · 3 = 2^64 + 2: wrapped, it was 2 runs and passed the limit.
+        let e = spec("samples = 6148914691236517206").unwrap_err();
+        assert!(
+            e.contains("1 grid point(s) × 6148914691236517206 samples is more than the limit"),
+            "{e}"
+        );
+        // 9 grids of 10 values: 10^9 points, refused by counting (listing them took 2.7 GB).
+        let grids = |n: usize| -> String {
+            (1..=n)
+                .map(|k| {
+                    format!(
+                        "[[vary]]\nname = \"p.x{k}\"\ndist = \"grid\"\n\
+                         values = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]\n"
+                    )
+                })
+                .collect()
+        };
+        let e = spec(&grids(9)).unwrap_err();
+        assert!(e.contains("grids have more than 10000000 points"), "{e}");
+        // 10^6 points × 10 samples is the limit itself, each point found by its number.
+        let s = spec(&format!("samples = 10\n{}", grids(6))).unwrap();
+        assert_eq!(s.draws, MAX_RUNS);
+        assert_eq!(s.grid_point(123_456), [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+        assert_eq!(s.grid_point(999_999), [9.0; 6]);
+        let e = spec(&format!("samples = 11\n{}", grids(6))).unwrap_err();
+        assert!(
+            e.contains("1000000 grid point(s) × 11 samples is more than the limit"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_spec_that_is_no_regular_file_is_refused_unread() {
+        // /dev/zero never ends: read whole it filled memory.
+        let e = Spec::load(Path::new("/dev/zero")).unwrap_err();
+        assert!(
+            e.starts_with("sweep spec /dev/zero: ") && e.contains("not a regular file"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -286,6 +382,14 @@ mod tests {
             ),
             ("samples = 0", "samples = 0"),
             ("sample = 3", "unknown field `sample`"),
+            (
+                "modes = []",
+                "modes = []: name at least one mode, or leave modes out",
+            ),
+            (
+                "modes = [\"dob\", \"pd\", \"dob\"]",
+                "'dob' is listed twice (#1 and #3); list each mode once",
+            ),
         ] {
             let e = spec(text).unwrap_err();
             assert!(e.contains("/d/s.toml") && e.contains(want), "{text:?}: {e}");

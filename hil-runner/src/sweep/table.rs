@@ -8,6 +8,7 @@
 //! form, so `summary.json` computed from a re-read `runs.csv` (as `merge` does) is the same.
 
 use super::Planned;
+use super::fingerprint::Fingerprint;
 use super::sample::Param;
 use crate::config::{AxisEntry, MotorEntry};
 use crate::metrics::{AxisMetrics, MotorMetrics, RunMetrics};
@@ -216,7 +217,7 @@ fn record(row: &Row, seed: u64, columns: &Columns) -> Vec<String> {
 pub struct SweepMeta {
     pub spec: String,
     pub seed: u64,
-    pub samples: usize,
+    pub samples: u64,
     pub modes: Vec<String>,
     pub varied: Vec<String>,
     pub planned_runs: u64,
@@ -224,6 +225,17 @@ pub struct SweepMeta {
     pub shard: Option<String>,
     pub runs: u64,
     pub interrupted: bool,
+    /// Runs of this directory's plan (its shard's, or the whole) have no row.
+    #[serde(default)]
+    pub partial: bool,
+    #[serde(default)]
+    pub missing_runs: u64,
+    /// What decides the runs; `None` only in a file of a version that wrote none.
+    #[serde(default)]
+    pub fingerprint: Option<Fingerprint>,
+    /// Per instance, where its FMU was read (for reading only: cluster nodes may differ).
+    #[serde(default)]
+    pub fmu_paths: BTreeMap<String, String>,
 }
 
 /// `runs.csv.partial`, a row per finished run, flushed at once.
@@ -311,21 +323,55 @@ impl Stats {
     }
 }
 
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ModeSummary {
     pub runs: usize,
     pub failed: usize,
-    pub failed_fraction: f64,
+    /// `null` for a mode none of whose runs is there (a partial merge).
+    pub failed_fraction: Option<f64>,
     /// Runs (of all, failed ones included) whose every axis settles within 1.5 %.
-    pub meets_criterion_fraction: f64,
+    pub meets_criterion_fraction: Option<f64>,
     pub criterion_pct: f64,
     /// Per figure over the runs that gave it; `null` when none did.
     pub metrics: BTreeMap<String, Option<Stats>>,
+    /// Planned runs of this mode have no row: the statistics are of the others only.
+    #[serde(skip_serializing_if = "is_false")]
+    pub partial: bool,
+    #[serde(skip_serializing_if = "is_zero")]
+    pub missing_runs: u64,
 }
 
-/// The summary of `rows`, per mode.
-pub fn summary(rows: &[Row], columns: &Columns) -> BTreeMap<String, ModeSummary> {
+/// Per mode, the planned runs (`planned`, in the order of `modes`) that `rows` lack.
+pub fn missing_by_mode(modes: &[String], planned: &[u64], rows: &[Row]) -> BTreeMap<String, u64> {
+    modes
+        .iter()
+        .zip(planned)
+        .map(|(m, &n)| {
+            let have = rows.iter().filter(|r| &r.mode == m).count() as u64;
+            (m.clone(), n.saturating_sub(have))
+        })
+        .collect()
+}
+
+/// The summary of `rows`, per mode; `missing` (per mode, the planned runs without a row) marks
+/// the modes whose statistics cover only part of the plan, and adds those with no row at all.
+pub fn summary(
+    rows: &[Row],
+    columns: &Columns,
+    missing: &BTreeMap<String, u64>,
+) -> BTreeMap<String, ModeSummary> {
     let mut by_mode: BTreeMap<&str, Vec<&Row>> = BTreeMap::new();
+    for (mode, _) in missing.iter().filter(|(_, n)| **n > 0) {
+        by_mode.entry(mode).or_default();
+    }
     for r in rows {
         by_mode.entry(&r.mode).or_default().push(r);
     }
@@ -347,15 +393,19 @@ pub fn summary(rows: &[Row], columns: &Columns) -> BTreeMap<String, ModeSummary>
                 })
                 .collect();
             let n = rs.len();
+            let fraction = |k: usize| (n > 0).then(|| k as f64 / n as f64);
+            let missing_runs = missing.get(mode).copied().unwrap_or(0);
             (
                 mode.to_string(),
                 ModeSummary {
                     runs: n,
                     failed,
-                    failed_fraction: failed as f64 / n as f64,
-                    meets_criterion_fraction: meets as f64 / n as f64,
+                    failed_fraction: fraction(failed),
+                    meets_criterion_fraction: fraction(meets),
                     criterion_pct: CRITERION_PCT,
                     metrics,
+                    partial: missing_runs > 0,
+                    missing_runs,
                 },
             )
         })
@@ -386,8 +436,15 @@ fn write_json<T: Serialize>(path: &Path, v: &T) -> Result<()> {
     std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))
 }
 
-/// Writes runs.csv (sorted rows), summary.json and sweep.json, and removes the partial file.
-pub fn finish(dir: &Path, columns: &Columns, rows: &[Row], meta: &SweepMeta) -> Result<()> {
+/// Writes runs.csv (sorted rows), summary.json (`missing` as for [`summary`]) and sweep.json,
+/// and removes the partial file.
+pub fn finish(
+    dir: &Path,
+    columns: &Columns,
+    rows: &[Row],
+    meta: &SweepMeta,
+    missing: &BTreeMap<String, u64>,
+) -> Result<()> {
     let path = dir.join(RUNS_CSV);
     let mut w =
         csv::Writer::from_path(&path).with_context(|| format!("creating {}", path.display()))?;
@@ -396,14 +453,27 @@ pub fn finish(dir: &Path, columns: &Columns, rows: &[Row], meta: &SweepMeta) -> 
         w.write_record(record(r, meta.seed, columns))?;
     }
     w.flush()?;
-    write_json(&dir.join(SUMMARY_JSON), &summary(rows, columns))?;
+    write_json(&dir.join(SUMMARY_JSON), &summary(rows, columns, missing))?;
     write_json(&dir.join(SWEEP_JSON), meta)?;
     let _ = std::fs::remove_file(dir.join(PARTIAL));
     Ok(())
 }
 
+/// One row of a runs.csv as read back: where it is and the seed it names.
+struct ReadRow {
+    line: u64,
+    seed: u64,
+    row: Row,
+}
+
 /// Reads a runs.csv back; `n_varied` as in [`Columns::from_header`].
 pub fn read(path: &Path, n_varied: usize) -> Result<(Columns, Vec<Row>, u64)> {
+    let (columns, rows) = read_lines(path, n_varied)?;
+    let seed = rows.last().map_or(0, |r| r.seed);
+    Ok((columns, rows.into_iter().map(|r| r.row).collect(), seed))
+}
+
+fn read_lines(path: &Path, n_varied: usize) -> Result<(Columns, Vec<ReadRow>)> {
     let at = |e: String| anyhow!("{}: {e}", path.display());
     let mut r = csv::Reader::from_path(path).map_err(|e| at(e.to_string()))?;
     let header: Vec<String> = r
@@ -415,7 +485,6 @@ pub fn read(path: &Path, n_varied: usize) -> Result<(Columns, Vec<Row>, u64)> {
     let columns = Columns::from_header(&header, n_varied).map_err(|e| at(e.to_string()))?;
     let (nv, nm) = (columns.varied.len(), columns.metrics.len());
     let mut rows = Vec::new();
-    let mut seed = 0;
     for rec in r.records() {
         let rec = rec.map_err(|e| at(e.to_string()))?;
         let line = rec.position().map_or(0, |p| p.line());
@@ -429,7 +498,6 @@ pub fn read(path: &Path, n_varied: usize) -> Result<(Columns, Vec<Row>, u64)> {
                 .parse::<u64>()
                 .map_err(|_| at(format!("line {line}: '{}' is not an index", &rec[k])))
         };
-        seed = int(2)?;
         let status = match &rec[4 + nv + nm] {
             "ok" => Status::Ok,
             "failed" => Status::Failed,
@@ -449,92 +517,207 @@ pub fn read(path: &Path, n_varied: usize) -> Result<(Columns, Vec<Row>, u64)> {
         } else {
             Vec::new()
         };
-        rows.push(Row {
-            index: int(0)?,
-            draw: int(1)?,
-            mode: rec[3].to_string(),
-            values: (0..nv).map(|k| num(4 + k)).collect::<Result<_>>()?,
-            metrics,
-            status,
-            message: rec[5 + nv + nm].to_string(),
+        rows.push(ReadRow {
+            line,
+            seed: int(2)?,
+            row: Row {
+                index: int(0)?,
+                draw: int(1)?,
+                mode: rec[3].to_string(),
+                values: (0..nv).map(|k| num(4 + k)).collect::<Result<_>>()?,
+                metrics,
+                status,
+                message: rec[5 + nv + nm].to_string(),
+            },
         });
     }
-    Ok((columns, rows, seed))
+    Ok((columns, rows))
+}
+
+/// A shard's sweep.json.
+fn read_meta(dir: &Path) -> Result<SweepMeta> {
+    let path = dir.join(SWEEP_JSON);
+    let text = cosim::file::read_text(&path, cosim::file::SETTINGS_LIMIT)
+        .map_err(|e| anyhow!("reading {}: {e}", path.display()))?;
+    let meta: SweepMeta =
+        serde_json::from_str(&text).with_context(|| format!("reading {}", path.display()))?;
+    if meta.modes.is_empty() {
+        bail!("{}: the sweep names no mode", path.display());
+    }
+    Ok(meta)
+}
+
+/// Each row of a shard's runs.csv is the planned run of its index (index = draw × modes +
+/// mode), of the shard's slice, under the sweep's seed; refused naming the file and line.
+fn check_rows(csv: &Path, meta: &SweepMeta, rows: &[ReadRow]) -> Result<()> {
+    let shard = meta
+        .shard
+        .as_deref()
+        .map(|s| {
+            super::parse_shard(s).map_err(|_| anyhow!("{}: shard '{s}' is not K/N", SWEEP_JSON))
+        })
+        .transpose()?;
+    let m = meta.modes.len() as u64;
+    for ReadRow { line, seed, row } in rows {
+        let at = |what: String| anyhow!("{} line {line}: {what}", csv.display());
+        let i = row.index;
+        if i >= meta.planned_runs {
+            return Err(at(format!(
+                "run {i} is outside the plan of {} runs (indices 0 to {})",
+                meta.planned_runs,
+                meta.planned_runs.saturating_sub(1)
+            )));
+        }
+        if row.draw != i / m {
+            return Err(at(format!(
+                "run {i} is draw {} of the plan (index = draw × {m} modes + mode), not draw {}",
+                i / m,
+                row.draw
+            )));
+        }
+        let mode = &meta.modes[(i % m) as usize];
+        if &row.mode != mode {
+            return Err(at(format!(
+                "run {i} is in mode '{mode}' in the plan, not '{}'",
+                row.mode
+            )));
+        }
+        if *seed != meta.seed {
+            return Err(at(format!(
+                "run {i} names seed {seed}, the sweep's is {}",
+                meta.seed
+            )));
+        }
+        if let Some((k, n)) = shard
+            && i % n != k
+        {
+            return Err(at(format!(
+                "run {i} is not of shard {k}/{n} (its index modulo {n} is {})",
+                i % n
+            )));
+        }
+    }
+    if rows.len() as u64 != meta.runs {
+        bail!(
+            "{} has {} runs, its {SWEEP_JSON} says {}",
+            csv.display(),
+            rows.len(),
+            meta.runs
+        );
+    }
+    Ok(())
 }
 
 /// `sweep merge`: the shards of one sweep into the files one process writes. Refuses shards
-/// of different sweeps, a run present twice, and (naming them) runs no shard has.
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
-    let mut all: Option<(Columns, SweepMeta)> = None;
-    let mut rows: Vec<Row> = Vec::new();
+/// whose fingerprints or plans differ (naming what differs), rows that are not the planned
+/// run of their index, a run present twice, and an interrupted shard or runs no shard has
+/// unless `partial`: then summary.json and sweep.json say how many runs are missing.
+pub fn merge(dirs: &[PathBuf], out: &Path, partial: bool) -> Result<()> {
+    let mut all: Option<(&Path, Columns, SweepMeta)> = None;
+    let mut rows: Vec<(Row, usize)> = Vec::new();
     let mut interrupted = false;
-    for d in dirs {
-        let meta_path = d.join(SWEEP_JSON);
-        let meta: SweepMeta = serde_json::from_str(
-            &std::fs::read_to_string(&meta_path)
-                .with_context(|| format!("reading {}", meta_path.display()))?,
-        )
-        .with_context(|| format!("reading {}", meta_path.display()))?;
-        let (columns, mut r, _) = read(&d.join(RUNS_CSV), meta.varied.len())?;
-        interrupted |= meta.interrupted;
+    for (k, d) in dirs.iter().enumerate() {
+        let meta = read_meta(d)?;
+        let Some(fp) = &meta.fingerprint else {
+            bail!(
+                "{} records no fingerprint of what decided its runs (an older hil-runner \
+                 wrote it): run that shard again",
+                d.join(SWEEP_JSON).display()
+            );
+        };
+        let csv = d.join(RUNS_CSV);
+        let (columns, r) = read_lines(&csv, meta.varied.len())?;
+        check_rows(&csv, &meta, &r)?;
         match &all {
-            None => all = Some((columns, meta)),
-            Some((c, m)) => {
-                let same = |a: &SweepMeta, b: &SweepMeta| {
-                    (
-                        a.seed,
-                        a.samples,
-                        &a.modes,
-                        &a.varied,
-                        a.planned_runs,
-                        &a.spec,
-                    ) == (
-                        b.seed,
-                        b.samples,
-                        &b.modes,
-                        &b.varied,
-                        b.planned_runs,
-                        &b.spec,
+            None => all = Some((d, columns, meta.clone())),
+            Some((d0, c0, m0)) => {
+                let (a, b) = (d0.display().to_string(), d.display().to_string());
+                let mut diffs = m0
+                    .fingerprint
+                    .as_ref()
+                    .map(|f0| f0.differences(&a, fp, &b))
+                    .unwrap_or_default();
+                let plan = |m: &SweepMeta| {
+                    format!(
+                        "{} planned runs of the modes {:?} varying {:?}, seed {}, {} samples",
+                        m.planned_runs, m.modes, m.varied, m.seed, m.samples
                     )
                 };
-                if *c != columns || !same(m, &meta) {
+                if plan(m0) != plan(&meta) {
+                    diffs.push(format!("{b} has {}, {a} {}", plan(&meta), plan(m0)));
+                }
+                if *c0 != columns {
+                    diffs.push(format!("{b}'s {RUNS_CSV} has other columns than {a}'s"));
+                }
+                if !diffs.is_empty() {
                     bail!(
-                        "{} is a shard of another sweep than {} (spec, seed, modes, varied \
-                         parameters or columns differ)",
-                        d.display(),
-                        dirs[0].display()
+                        "sweep merge: {b} is not a shard of the sweep {a} is: {}",
+                        diffs.join("; ")
                     );
                 }
             }
         }
-        rows.append(&mut r);
+        if meta.interrupted && !partial {
+            bail!(
+                "sweep merge: {} was interrupted ({} of its runs missing): run that shard \
+                 again, or give --partial to merge the runs there are",
+                d.display(),
+                meta.missing_runs
+            );
+        }
+        interrupted |= meta.interrupted;
+        rows.extend(r.into_iter().map(|r| (r.row, k)));
     }
-    let (columns, first) = all.ok_or_else(|| anyhow!("sweep merge: no directory given"))?;
-    rows.sort_by_key(|r| r.index);
-    if let Some(w) = rows.windows(2).find(|w| w[0].index == w[1].index) {
-        bail!("sweep merge: run {} is in two shards", w[0].index);
-    }
-    let missing: Vec<u64> = (0..first.planned_runs)
-        .filter(|i| rows.binary_search_by_key(i, |r| r.index).is_err())
-        .take(10)
-        .collect();
-    if !missing.is_empty() && !interrupted {
+    let (_, columns, first) = all.ok_or_else(|| anyhow!("sweep merge: no directory given"))?;
+    rows.sort_by_key(|(r, _)| r.index);
+    if let Some(w) = rows.windows(2).find(|w| w[0].0.index == w[1].0.index) {
         bail!(
-            "sweep merge: the shards lack planned runs (first missing: {:?}); merge every shard",
-            missing
+            "sweep merge: run {} is in {} and in {}",
+            w[0].0.index,
+            dirs[w[0].1].display(),
+            dirs[w[1].1].display()
         );
     }
+    let rows: Vec<Row> = rows.into_iter().map(|(r, _)| r).collect();
+    // Every row is a distinct planned index (checked above): the rest are missing.
+    let missing = first.planned_runs - rows.len() as u64;
+    if missing > 0 && !partial {
+        let first_missing: Vec<u64> = (0..first.planned_runs)
+            .filter(|i| rows.binary_search_by_key(i, |r| r.index).is_err())
+            .take(10)
+            .collect();
+        bail!(
+            "sweep merge: the shards lack planned runs ({missing} of {}; first missing: \
+             {first_missing:?}); merge every shard, or give --partial to merge the runs there \
+             are",
+            first.planned_runs
+        );
+    }
+    let by_mode = missing_by_mode(
+        &first.modes,
+        &super::plan::runs_per_mode(first.planned_runs, first.modes.len(), None),
+        &rows,
+    );
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let meta = SweepMeta {
         shard: None,
         runs: rows.len() as u64,
         interrupted,
+        partial: missing > 0,
+        missing_runs: missing,
         ..first
     };
-    finish(out, &columns, &rows, &meta)?;
+    finish(out, &columns, &rows, &meta, &by_mode)?;
     // The distributions from the rows (the worst run's trajectory needs the FMUs: `sweep`
     // draws it).
     super::figures::write(out, &columns, &rows)?;
+    if missing > 0 {
+        eprintln!(
+            "sweep merge: partial: {missing} of the {} planned runs missing; summary.json and \
+             sweep.json say so (\"partial\": true)",
+            meta.planned_runs
+        );
+    }
     Ok(())
 }
 
@@ -550,5 +733,45 @@ mod tests {
         assert!((s.mean - 2.8).abs() < 1e-15);
         assert!((s.std - 1.7888543819998317).abs() < 1e-12);
         assert_eq!(Stats::of(&[]), None);
+    }
+
+    fn row(index: u64, mode: &str, sse: f64) -> Row {
+        Row {
+            index,
+            draw: index / 2,
+            mode: mode.into(),
+            values: vec![],
+            metrics: vec![Some(sse)],
+            status: Status::Ok,
+            message: String::new(),
+        }
+    }
+
+    #[test]
+    fn a_summary_with_runs_missing_says_so_per_mode() {
+        let columns = Columns {
+            varied: vec![],
+            metrics: vec!["psi.steady_state_error_pct".into()],
+            steady_state: vec![0],
+        };
+        // 3 draws in dob and pd; runs 0 and 2 (dob) came back, no pd run did.
+        let rows = [row(0, "dob", 1.0), row(2, "dob", 2.0)];
+        let modes = ["dob".to_string(), "pd".to_string()];
+        let missing = missing_by_mode(&modes, &[3, 3], &rows);
+        assert_eq!(missing, [("dob".into(), 1), ("pd".into(), 3)].into());
+        let s = serde_json::to_value(summary(&rows, &columns, &missing)).unwrap();
+        assert_eq!(s["dob"]["partial"], true);
+        assert_eq!(s["dob"]["missing_runs"], 1);
+        assert_eq!(s["dob"]["runs"], 2);
+        assert_eq!(s["dob"]["meets_criterion_fraction"], 0.5);
+        assert_eq!(s["pd"]["runs"], 0);
+        assert_eq!(s["pd"]["missing_runs"], 3);
+        assert!(s["pd"]["failed_fraction"].is_null());
+        assert!(s["pd"]["metrics"]["psi.steady_state_error_pct"].is_null());
+        // Complete: neither key is written.
+        let all = [row(0, "dob", 1.0), row(1, "pd", 1.0)];
+        let none = missing_by_mode(&modes, &[1, 1], &all);
+        let s = serde_json::to_value(summary(&all, &columns, &none)).unwrap();
+        assert!(s["dob"].get("partial").is_none() && s["dob"].get("missing_runs").is_none());
     }
 }
