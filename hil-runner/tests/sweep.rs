@@ -74,6 +74,12 @@ fn shards_merge_to_the_bytes_of_one_process_and_rows_are_what_simulate_scores() 
             "{f} differs"
         );
     }
+    // One fingerprint for the process and every shard (nothing of a shard's own in it).
+    let fingerprint = |d: &str| json(&dir.path().join(d).join("sweep.json"))["fingerprint"].clone();
+    assert!(fingerprint("one")["fmus"]["plant"].is_string());
+    for d in ["s0", "s1", "s2", "merged"] {
+        assert_eq!(fingerprint(d), fingerprint("one"), "{d}");
+    }
     // A shard alone is not the sweep: merging two of three is refused, naming a missing run.
     let o = hil(&["sweep", "merge", &d("s0"), &d("s1"), "--out", &d("partial")]);
     assert_eq!(o.status.code(), Some(1));
@@ -337,9 +343,16 @@ fn ctrl_c_stops_the_sweep_with_every_finished_run_written() {
     let meta = json(&out.join("sweep.json"));
     assert_eq!(meta["interrupted"], true);
     assert_eq!(meta["runs"].as_u64(), Some(rows.len() as u64));
+    assert_eq!(meta["partial"], true);
+    assert_eq!(meta["missing_runs"].as_u64(), Some(400 - rows.len() as u64));
     assert!(!partial.exists());
     let s = json(&out.join("summary.json"));
     assert_eq!(s["dob"]["runs"].as_u64(), Some(rows.len() as u64));
+    assert_eq!(s["dob"]["partial"], true);
+    assert_eq!(
+        s["dob"]["missing_runs"].as_u64(),
+        Some(400 - rows.len() as u64)
+    );
 }
 
 /// The plant archive with `canBeInstantiatedOnlyOncePerProcess="true"` on its interfaces,
@@ -651,8 +664,13 @@ fn merge_refuses_a_row_that_is_not_the_planned_run_of_its_index() {
     type Edit = fn(&[String], &mut Vec<Vec<String>>);
     let edits: [(Edit, &str); 5] = [
         (
-            |h, rows| rows[0][pos(h, "index")] = "999".into(),
-            "line 2: run 999 is outside the plan of 4 runs (indices 0 to 3)",
+            // One more row, with an index past the plan.
+            |h, rows| {
+                let mut extra = rows[0].clone();
+                extra[pos(h, "index")] = "999".into();
+                rows.push(extra);
+            },
+            "line 4: run 999 is outside the plan of 4 runs (indices 0 to 3)",
         ),
         (
             |h, rows| rows[0][pos(h, "mode")] = "pid".into(),

@@ -41,13 +41,19 @@ fn feed_file(h: &mut Sha256, path: &Path) -> Result<()> {
     }
 }
 
-/// The regular files under `dir`, by their path relative to it (sorted: the order of the
-/// directory's entries on disk does not count).
+/// The files under `dir`, by their path relative to it (sorted by the caller: the order of
+/// the directory's entries on disk does not count). A symlink is followed, to a depth that
+/// stops a loop.
 fn files_under(dir: &Path, rel: &Path, out: &mut Vec<PathBuf>) -> Result<()> {
-    let entries = std::fs::read_dir(dir.join(rel))
-        .with_context(|| format!("hashing {}", dir.join(rel).display()))?;
-    for e in entries {
-        let e = e.with_context(|| format!("hashing {}", dir.join(rel).display()))?;
+    let here = dir.join(rel);
+    if rel.components().count() > 64 {
+        anyhow::bail!(
+            "hashing {}: nested more than 64 directories deep (a symlink loop?)",
+            here.display()
+        );
+    }
+    for e in std::fs::read_dir(&here).with_context(|| format!("hashing {}", here.display()))? {
+        let e = e.with_context(|| format!("hashing {}", here.display()))?;
         let r = rel.join(e.file_name());
         if dir.join(&r).is_dir() {
             files_under(dir, &r, out)?;

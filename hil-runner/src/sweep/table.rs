@@ -554,7 +554,12 @@ fn check_rows(csv: &Path, meta: &SweepMeta, rows: &[ReadRow]) -> Result<()> {
         .shard
         .as_deref()
         .map(|s| {
-            super::parse_shard(s).map_err(|_| anyhow!("{}: shard '{s}' is not K/N", SWEEP_JSON))
+            super::parse_shard(s).map_err(|_| {
+                anyhow!(
+                    "{}: shard '{s}' is not K/N",
+                    csv.with_file_name(SWEEP_JSON).display()
+                )
+            })
         })
         .transpose()?;
     let m = meta.modes.len() as u64;
@@ -671,12 +676,11 @@ pub fn merge(dirs: &[PathBuf], out: &Path, partial: bool) -> Result<()> {
     let (_, columns, first) = all.ok_or_else(|| anyhow!("sweep merge: no directory given"))?;
     rows.sort_by_key(|(r, _)| r.index);
     if let Some(w) = rows.windows(2).find(|w| w[0].0.index == w[1].0.index) {
-        bail!(
-            "sweep merge: run {} is in {} and in {}",
-            w[0].0.index,
-            dirs[w[0].1].display(),
-            dirs[w[1].1].display()
-        );
+        let (i, a, b) = (w[0].0.index, dirs[w[0].1].display(), dirs[w[1].1].display());
+        if w[0].1 == w[1].1 {
+            bail!("sweep merge: run {i} is in {a} twice");
+        }
+        bail!("sweep merge: run {i} is in {a} and in {b}");
     }
     let rows: Vec<Row> = rows.into_iter().map(|(r, _)| r).collect();
     // Every row is a distinct planned index (checked above): the rest are missing.
