@@ -448,8 +448,16 @@ pub fn export_ssp(args: &ExperimentArgs, package: &Path) -> Result<i32> {
     Ok(0)
 }
 
+/// The stop-signal handler, from before the experiment is loaded: a signal while the
+/// FMUs or a package are unpacked ends the command with their temporary folders removed
+/// (the run stops at its first row), not the process with them left behind.
+fn stop_on_signal() -> Result<()> {
+    crate::hil::signals::install().context("installing the SIGINT/SIGTERM handler")
+}
+
 /// `simulate`; returns the exit status.
 pub fn simulate(args: &SimulateArgs) -> Result<i32> {
+    stop_on_signal()?;
     let (cfg, mut opts) = experiment(&args.exp)?;
     if args.live.live.is_some() && !args.realtime {
         bail!(
@@ -503,6 +511,7 @@ fn exit_code(m: &RunMetrics) -> i32 {
 
 /// `compare`; returns the exit status.
 pub fn compare(args: &CompareArgs) -> Result<i32> {
+    stop_on_signal()?;
     let (base, opts) = experiment(&args.exp)?;
     let Some(variable) = base
         .mode_variable

@@ -2,6 +2,7 @@
 
 use clap::Parser;
 use hil_runner::cli::{Cli, main_with};
+use hil_runner::hil::signals;
 use hil_runner::output;
 
 fn main() {
@@ -15,7 +16,11 @@ fn main() {
         Err(e) if output::is_closed_pipe(&e) => 141,
         Err(e) => {
             eprintln!("error: {e:#}");
-            1
+            // A stop signal that ended the command (while loading): the shell's convention.
+            match signals::pending() {
+                Some(sig) if sig != signals::LIVE_STOP => 128 + sig,
+                _ => 1,
+            }
         }
     };
     std::process::exit(code);

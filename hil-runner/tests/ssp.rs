@@ -355,3 +355,141 @@ fn export_carries_the_tolerance_and_refuses_what_ssp_cannot_describe() {
         );
     });
 }
+
+/// The SSP 1.0 namespaces the reader checks roots against.
+const SSD_NS: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
+const SSV_NS: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValues";
+
+#[test]
+fn a_root_element_outside_its_ssp_namespace_is_refused_naming_both() {
+    // A system whose one component binds the parameter set `binding` (after the root `root`).
+    let system = |root: &str, binding: &str| {
+        format!(
+            r#"{root}
+  <ssd:System name="s">
+    <ssd:Elements>
+      <ssd:Component name="a" source="a.fmu" implementation="CoSimulation">
+        <ssd:ParameterBindings>{binding}</ssd:ParameterBindings>
+      </ssd:Component>
+    </ssd:Elements>
+  </ssd:System>
+</ssd:SystemStructureDescription>
+"#
+        )
+    };
+    let ssd_root = format!(
+        r#"<ssd:SystemStructureDescription version="1.0" name="s" xmlns:ssd="{SSD_NS}" xmlns:ssv="{SSV_NS}">"#
+    );
+    let file = r#"<ssd:ParameterBinding source="p.ssv"/>"#;
+    let inline = r#"<ssd:ParameterBinding><ssd:ParameterValues>
+          <ParameterSet version="1.0" name="p"><Parameters/></ParameterSet>
+        </ssd:ParameterValues></ssd:ParameterBinding>"#;
+    let ssv = |ns: &str| {
+        format!(
+            r#"<ssv:ParameterSet version="1.0" name="p" xmlns:ssv="{ns}"><ssv:Parameters/></ssv:ParameterSet>"#
+        )
+    };
+    let ssp2 = "http://ssp-standard.org/SSP2/SystemStructureDescription";
+    let cases = [
+        // No namespace at all, as a hand-written file might have it.
+        (
+            system(r#"<SystemStructureDescription version="1.0" name="s">"#, "")
+                .replace("ssd:", ""),
+            ssv(SSV_NS),
+            format!(
+                "x.ssd line 1: <SystemStructureDescription> is in no namespace, not in SSP 1.0's '{SSD_NS}'"
+            ),
+        ),
+        // Another standard's (or version's) namespace.
+        (
+            system(&ssd_root.replace(SSD_NS, ssp2), ""),
+            ssv(SSV_NS),
+            format!(
+                "x.ssd line 1: <SystemStructureDescription> is in the namespace '{ssp2}', not in SSP 1.0's '{SSD_NS}'"
+            ),
+        ),
+        // A parameter file that is no parameter-values document.
+        (
+            system(&ssd_root, file),
+            ssv(SSD_NS),
+            format!(
+                "x.ssd!p.ssv line 1: <ParameterSet> is in the namespace '{SSD_NS}', not in SSP 1.0's '{SSV_NS}'"
+            ),
+        ),
+        // Inline values whose set lacks its prefix.
+        (
+            system(&ssd_root, inline),
+            ssv(SSV_NS),
+            format!("x.ssd line 6: <ParameterSet> is in no namespace, not in SSP 1.0's '{SSV_NS}'"),
+        ),
+    ];
+    for (i, (ssd, ssv, want)) in cases.iter().enumerate() {
+        let dir = scratch(&format!("ssp-namespace-{i}"));
+        std::fs::write(dir.join("a.fmu"), "").unwrap();
+        std::fs::write(dir.join("p.ssv"), ssv).unwrap();
+        let path = dir.join("x.ssd");
+        std::fs::write(&path, ssd).unwrap();
+        let o = hil(&["simulate", "--ssp", path.to_str().unwrap()]);
+        let err = text(&o.stderr);
+        let want = format!("{}/{want}", dir.display());
+        assert_eq!(o.status.code(), Some(1), "{want}: {err}");
+        assert!(err.contains(&want), "{want}: {err}");
+    }
+}
+
+/// A stop signal while a package is read: the reading ends with the package's temporary
+/// folder removed (the signal's default action would end the process and leave it behind).
+#[test]
+fn a_stop_signal_while_a_package_is_read_leaves_no_temporary_folder() {
+    use std::os::unix::process::ExitStatusExt;
+    let dir = scratch("ssp-stopped");
+    let tmp = dir.join("tmp");
+    std::fs::create_dir_all(&tmp).unwrap();
+    // Some 10^6 elements: reading them takes long enough to be interrupted (before the line
+    // numbers were counted incrementally, hours).
+    let mut ssd = format!(
+        r#"<ssd:SystemStructureDescription version="1.0" name="s" xmlns:ssd="{SSD_NS}">
+  <ssd:System name="s"><ssd:Elements>
+"#
+    );
+    for _ in 0..900_000 {
+        ssd.push_str("<ssd:E/>\n");
+    }
+    ssd.push_str("</ssd:Elements></ssd:System></ssd:SystemStructureDescription>\n");
+    let pkg = dir.join("pkg");
+    std::fs::create_dir_all(&pkg).unwrap();
+    std::fs::write(pkg.join("SystemStructure.ssd"), ssd).unwrap();
+    let ssp = dir.join("big.ssp");
+    zip_dir(&pkg, &ssp);
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+        .args(["simulate", "--ssp", ssp.to_str().unwrap()])
+        .env("TMPDIR", &tmp)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Once the package's folder exists the process is reading it: then the signal.
+    let unpacking = || {
+        std::fs::read_dir(&tmp)
+            .unwrap()
+            .any(|e| e.unwrap().file_name().to_string_lossy().starts_with("ssp-"))
+    };
+    while !unpacking() && child.try_wait().unwrap().is_none() {
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    // SAFETY: kill(2) on the child this test spawned and has not yet waited for.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
+    let out = child.wait_with_output().unwrap();
+    let err = text(&out.stderr);
+    assert_eq!(out.status.signal(), None, "ended by a signal: {err}");
+    // Stopped while reading (128 + SIGINT), or refused once read (no component).
+    match out.status.code() {
+        Some(130) => assert!(err.contains("big.ssp: reading stopped by SIGINT"), "{err}"),
+        code => assert!(
+            code == Some(1) && err.contains("the system has no FMU component"),
+            "{code:?}: {err}"
+        ),
+    }
+    let left: Vec<_> = std::fs::read_dir(&tmp).unwrap().collect();
+    assert!(left.is_empty(), "temporary folders left: {left:?}");
+}

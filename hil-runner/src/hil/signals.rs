@@ -79,22 +79,57 @@ fn all_stop_signals() -> impl Iterator<Item = libc::c_int> {
         .chain(libc::SIGRTMIN()..=libc::SIGRTMAX())
 }
 
+/// Sets the handler of `sig`; returns the action it replaced.
+fn catch(sig: libc::c_int) -> io::Result<libc::sigaction> {
+    // SAFETY: a zeroed sigaction is a valid "no flags, empty mask" value; the handler is an
+    // `extern "C" fn(c_int)` that touches only an atomic and async-signal-safe calls; `old`
+    // is written by sigaction.
+    unsafe {
+        let mut action: libc::sigaction = std::mem::zeroed();
+        action.sa_sigaction = on_signal as *const () as libc::sighandler_t;
+        libc::sigemptyset(&mut action.sa_mask);
+        let mut old: libc::sigaction = std::mem::zeroed();
+        if libc::sigaction(sig, &action, &mut old) != 0 {
+            return Err(io::Error::last_os_error());
+        }
+        Ok(old)
+    }
+}
+
 /// Installs the handler for every stop signal (idempotent).
 pub fn install() -> io::Result<()> {
     for sig in all_stop_signals() {
-        // SAFETY: a zeroed sigaction is a valid "no flags, empty mask" value; the handler is
-        // an `extern "C" fn(c_int)` that touches only an atomic and async-signal-safe calls.
-        let rc = unsafe {
-            let mut action: libc::sigaction = std::mem::zeroed();
-            action.sa_sigaction = on_signal as *const () as libc::sighandler_t;
-            libc::sigemptyset(&mut action.sa_mask);
-            libc::sigaction(sig, &action, std::ptr::null_mut())
-        };
-        if rc != 0 {
-            return Err(io::Error::last_os_error());
-        }
+        catch(sig)?;
     }
     Ok(())
+}
+
+/// The handler installed while this lives, the actions before it restored when it drops: for
+/// a load before any run (an SSP package unpacked into a temporary folder), which polls
+/// [`pending`] and ends with an error (its folder removed) where the signal's default action
+/// would end the process and leave the folder behind. A signal received stays [`pending`].
+pub struct Catching {
+    saved: Vec<(libc::c_int, libc::sigaction)>,
+}
+
+impl Catching {
+    pub fn start() -> io::Result<Catching> {
+        let mut guard = Catching { saved: Vec::new() };
+        for sig in all_stop_signals() {
+            // On an error the guard restores the ones already replaced.
+            guard.saved.push((sig, catch(sig)?));
+        }
+        Ok(guard)
+    }
+}
+
+impl Drop for Catching {
+    fn drop(&mut self) {
+        for (sig, old) in self.saved.iter().rev() {
+            // SAFETY: restores an action sigaction returned for this signal.
+            unsafe { libc::sigaction(*sig, old, std::ptr::null_mut()) };
+        }
+    }
 }
 
 /// Not a signal: the stop request of the live view's STOP button, answered as SIGINT is (the

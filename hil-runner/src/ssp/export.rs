@@ -4,6 +4,7 @@
 //! units), and the master's signals as system input connectors whose tables travel in
 //! `resources/signals.csv` (an FMPy input file: a jump is a time given twice).
 
+use super::ns::{SSC, SSD as SSD_NS, SSV};
 use super::{ANNOTATION, SIGNALS_CSV, SSD};
 use crate::config::Config;
 use crate::fmi::{ModelInfo, VarType};
@@ -161,7 +162,7 @@ impl Export<'_> {
         let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
         let _ = writeln!(
             x,
-            r#"<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" version="1.0" name="{}" generationTool="{}">"#,
+            r#"<ssd:SystemStructureDescription xmlns:ssc="{SSC}" xmlns:ssd="{SSD_NS}" version="1.0" name="{}" generationTool="{}">"#,
             e(&cfg.scenario),
             e(&crate::provenance::tool())
         );
@@ -264,7 +265,7 @@ impl Export<'_> {
         let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
         let _ = writeln!(
             x,
-            r#"<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="{}">"#,
+            r#"<ssv:ParameterSet xmlns:ssv="{SSV}" version="1.0" name="{}">"#,
             escape(self.cfg.scenario.as_str())
         );
         let _ = writeln!(x, "  <ssv:Parameters>");

@@ -11,15 +11,23 @@
 //! variable connected to a system output connector, is recorded. What would change numbers if ignored — transformations on
 //! connections, parameter mappings, nested systems, other component types — is refused by
 //! name, with the file and line.
+//!
+//! Reading is bounded: the SSD and each `.ssv` file at most [`cosim::file::SETTINGS_LIMIT`],
+//! all parameter files read together at most [`PARAMETER_FILES_LIMIT`], a document at most
+//! [`xml::MAX_ELEMENTS`] elements; a root element outside its SSP 1.0 namespace is refused. A
+//! stop signal while a package is read ends the reading with an error, its folder removed.
 
 pub mod export;
 pub mod xml;
 
 use crate::config::SignalInterpolation;
 use crate::config::{Config, ConnectionEntry, FmuEntry, InterfaceKind, SignalEntry};
+use crate::hil::signals;
 use crate::input::InputFile;
+use cosim::file::{SETTINGS_LIMIT, human_bytes};
 use cosim::system::StartValue;
-use std::collections::BTreeMap;
+use std::cell::Cell;
+use std::collections::{BTreeMap, HashMap};
 use std::path::{Component as PathPart, Path, PathBuf};
 use xml::Node;
 
@@ -29,6 +37,21 @@ pub const SSD: &str = "SystemStructure.ssd";
 pub const SIGNALS_CSV: &str = "resources/signals.csv";
 /// Annotation type of the settings SSP 1.0 has no place for (step, order, sequence).
 pub const ANNOTATION: &str = "org.ce150-fmi.experiment";
+
+/// The SSP 1.0 namespaces of the files read and written (the standard's schemas' target
+/// namespaces).
+pub mod ns {
+    /// `ssd:`, the system structure description.
+    pub const SSD: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
+    /// `ssc:`, the elements the other formats share (connector types, annotations).
+    pub const SSC: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
+    /// `ssv:`, parameter values.
+    pub const SSV: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValues";
+}
+
+/// The most the parameter files a package binds may hold together, a file bound N times
+/// counted N times: the work of reading them is bounded whatever the SSD repeats.
+pub const PARAMETER_FILES_LIMIT: u64 = 4 * SETTINGS_LIMIT;
 
 /// An experiment read from an SSP, with the folder its FMUs were extracted to.
 #[derive(Debug)]
@@ -50,6 +73,35 @@ struct Connector {
 /// folder. Columns of `input` named after system input connectors drive them.
 pub fn import(path: &Path, input: Option<&InputFile>) -> Result<Imported, String> {
     let shown = path.display().to_string();
+    // A stop signal ends the reading, not the process: the extracted folder is removed.
+    let imported = {
+        let _catching = signals::Catching::start()
+            .map_err(|e| format!("{shown}: cannot install the stop-signal handler: {e}"))?;
+        read(path, &shown, input)
+    }?;
+    // One that came as the handler was restored.
+    not_stopped(&shown)?;
+    Ok(imported)
+}
+
+/// An error once a stop signal was received.
+fn not_stopped(shown: &str) -> Result<(), String> {
+    match signals::pending() {
+        Some(sig) => Err(format!(
+            "{shown}: reading stopped by {}",
+            signals::name(sig)
+        )),
+        None => Ok(()),
+    }
+}
+
+/// The text of an SSD or SSV file, at most [`SETTINGS_LIMIT`] bytes.
+fn read_text(path: &Path) -> Result<String, std::io::Error> {
+    cosim::file::read_text(path, SETTINGS_LIMIT)
+}
+
+fn read(path: &Path, shown: &str, input: Option<&InputFile>) -> Result<Imported, String> {
+    let shown = shown.to_string();
     let is_ssd = path.extension().is_some_and(|e| e == "ssd");
     let (dir, base, ssd_path) = if is_ssd {
         let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
@@ -69,17 +121,21 @@ pub fn import(path: &Path, input: Option<&InputFile>) -> Result<Imported, String
         let ssd = base.join(SSD);
         (Some(dir), base, ssd)
     };
+    not_stopped(&shown)?;
     let ssd_name = if is_ssd {
         shown.clone()
     } else {
         format!("{shown}!{SSD}")
     };
-    let text = std::fs::read_to_string(&ssd_path)
-        .map_err(|e| format!("{ssd_name}: cannot read it: {e}"))?;
+    let text = read_text(&ssd_path).map_err(|e| format!("{ssd_name}: cannot read it: {e}"))?;
     let root = xml::parse(&text).map_err(|e| format!("{ssd_name}: {e}"))?;
+    drop(text);
+    not_stopped(&shown)?;
     let config = Reader {
         file: &ssd_name,
+        package: &shown,
         base: &base,
+        parameter_bytes: Cell::new(0),
     }
     .experiment(&root, input)?;
     Ok(Imported { config, dir })
@@ -89,13 +145,31 @@ pub fn import(path: &Path, input: Option<&InputFile>) -> Result<Imported, String
 struct Reader<'a> {
     /// The SSD as named in messages.
     file: &'a str,
+    /// The package (or SSD) as named in messages.
+    package: &'a str,
     /// The folder that `source` attributes are relative to.
     base: &'a Path,
+    /// The bytes of parameter files read so far (see [`PARAMETER_FILES_LIMIT`]).
+    parameter_bytes: Cell<u64>,
 }
 
 impl Reader<'_> {
     fn err(&self, node: &Node, what: impl std::fmt::Display) -> String {
         format!("{} line {}: {what}", self.file, node.line)
+    }
+
+    /// Refuses `node` of `file` (the root of a document or of inline values) unless it is in
+    /// `namespace`: a file of another format or version would be read as if it were SSP 1.0.
+    fn in_namespace(node: &Node, file: &str, namespace: &str) -> Result<(), String> {
+        let found = match node.namespace.as_deref() {
+            Some(n) if n == namespace => return Ok(()),
+            Some(n) => format!("in the namespace '{n}'"),
+            None => "in no namespace".to_string(),
+        };
+        Err(format!(
+            "{file} line {}: <{}> is {found}, not in SSP 1.0's '{namespace}'",
+            node.line, node.name
+        ))
     }
 
     fn required<'n>(&self, node: &'n Node, key: &str) -> Result<&'n str, String> {
@@ -132,6 +206,7 @@ impl Reader<'_> {
                 ),
             ));
         }
+        Self::in_namespace(root, self.file, ns::SSD)?;
         let version = self.required(root, "version")?;
         if !version.starts_with("1.") {
             return Err(self.err(root, format!("SSP version {version} is not 1.x")));
@@ -149,6 +224,8 @@ impl Reader<'_> {
         // Every output connector is recorded, as SSP tools record connectors.
         let mut outputs = Vec::new();
         let mut starts: Vec<(String, StartValue)> = Vec::new();
+        // `implementation="any"`: each FMU's interfaces read once, however many use it.
+        let mut interfaces: HashMap<PathBuf, InterfaceKind> = HashMap::new();
         if let Some(elements) = system.child("Elements") {
             for e in &elements.children {
                 match e.name.as_str() {
@@ -173,10 +250,14 @@ impl Reader<'_> {
                             "CoSimulation" => InterfaceKind::Cs,
                             "ModelExchange" => InterfaceKind::Me,
                             // Co-Simulation where the FMU has it, else Model Exchange.
-                            "any" => match fmi_import::Fmu::read_info(&path) {
-                                Ok(info) if info.cs_model_identifier.is_none() => InterfaceKind::Me,
-                                _ => InterfaceKind::Cs,
-                            },
+                            "any" => *interfaces.entry(path.clone()).or_insert_with(|| {
+                                match fmi_import::Fmu::read_info(&path) {
+                                    Ok(info) if info.cs_model_identifier.is_none() => {
+                                        InterfaceKind::Me
+                                    }
+                                    _ => InterfaceKind::Cs,
+                                }
+                            }),
                             other => {
                                 return Err(self.err(
                                     e,
@@ -417,18 +498,21 @@ impl Reader<'_> {
         } else {
             Some(InputFile::read(&packaged)?)
         };
+        // Each file's columns by name, so that matching is linear in the inputs.
+        let tables: Vec<(&InputFile, HashMap<&str, usize>)> = input
+            .into_iter()
+            .chain(packaged.as_ref())
+            .map(|f| {
+                let columns = f.names.iter().enumerate();
+                (f, columns.map(|(j, n)| (n.as_str(), j)).collect())
+            })
+            .collect();
         let mut out = Vec::new();
         for (name, targets) in inputs {
-            let column = |f: &InputFile| {
-                f.names
-                    .iter()
-                    .position(|n| n == name)
-                    .map(|j| (f.times.clone(), f.columns[j].clone()))
-            };
-            let Some((times, values)) = input
-                .and_then(column)
-                .or_else(|| packaged.as_ref().and_then(column))
-            else {
+            let Some((times, values)) = tables.iter().find_map(|(f, columns)| {
+                let j = *columns.get(name.as_str())?;
+                Some((f.times.clone(), f.columns[j].clone()))
+            }) else {
                 return Err(self.err(
                     system,
                     format!(
@@ -476,10 +560,25 @@ impl Reader<'_> {
             let (set, file) = match (b.attr("source"), b.child("ParameterValues")) {
                 (Some(source), None) => {
                     let path = self.resource(b, source)?;
-                    let text = std::fs::read_to_string(&path)
+                    let text = read_text(&path)
                         .map_err(|e| self.err(b, format!("cannot read '{source}': {e}")))?;
-                    let shown = format!("{}!{source}", self.file.split('!').next().unwrap_or(""));
+                    let read = self.parameter_bytes.get() + text.len() as u64;
+                    self.parameter_bytes.set(read);
+                    if read > PARAMETER_FILES_LIMIT {
+                        return Err(self.err(
+                            b,
+                            format!(
+                                "the parameter files bound up to '{source}' hold {} together, \
+                                 more than the {} this reader takes (a file bound twice counts \
+                                 twice)",
+                                human_bytes(read),
+                                human_bytes(PARAMETER_FILES_LIMIT)
+                            ),
+                        ));
+                    }
+                    let shown = format!("{}!{source}", self.package);
                     let root = xml::parse(&text).map_err(|e| format!("{shown}: {e}"))?;
+                    not_stopped(self.package)?;
                     (root, shown)
                 }
                 (None, Some(values)) => match values.child("ParameterSet") {
@@ -504,6 +603,7 @@ impl Reader<'_> {
                     format!("expected <ssv:ParameterSet>, found <{}>", set.name),
                 ));
             }
+            Self::in_namespace(&set, &file, ns::SSV)?;
             for p in set
                 .child("Parameters")
                 .into_iter()
