@@ -8,6 +8,12 @@
 //! `plant.X` or `controller.X` (a HIL or `simulate` results.csv serves as it is); `d_psi`,
 //! `d_phi` are used when present. The plant starts at rest at the first logged angles (within
 //! its stops: sensor noise may log them just beyond).
+//!
+//! Every evaluation simulates the whole log, so its work is bounded before the fit starts: a
+//! time step more than [`MAX_GAP`] times the log's median is refused (a gap in the log would
+//! be simulated as one long interval on held inputs), and so are bounds that make the plant
+//! take more than [`MAX_PLANT_STEPS`] internal steps over the log (`solver_step` far below
+//! the logged step).
 
 use crate::fmi::{Fmu, Interface, UnitOptions};
 use anyhow::{Context, Result, anyhow, bail};
@@ -42,6 +48,13 @@ pub struct IdentifyArgs {
     pub no_plot: bool,
 }
 
+/// The largest time step of a log, as a multiple of its median step.
+pub const MAX_GAP: f64 = 100.0;
+
+/// The most internal steps the plant may take over the log in one evaluation (each
+/// logged interval at least one): at some 0.1 µs a step, a second an evaluation.
+pub const MAX_PLANT_STEPS: f64 = 1e7;
+
 /// A logged run: time and the columns the fit uses.
 #[derive(Debug, Clone)]
 pub struct Data {
@@ -58,10 +71,11 @@ impl Data {
     /// Reads `path`; every problem names the file and the column or line.
     pub fn read(path: &Path) -> Result<Data> {
         let at = |m: String| anyhow!("data {}: {m}", path.display());
+        let file = cosim::file::open_limited(path, cosim::file::DATA_LIMIT)
+            .map_err(|e| at(e.to_string()))?;
         let mut r = csv::ReaderBuilder::new()
             .trim(csv::Trim::All)
-            .from_path(path)
-            .map_err(|e| at(e.to_string()))?;
+            .from_reader(file);
         let header: Vec<String> = r
             .headers()
             .map_err(|e| at(e.to_string()))?
@@ -93,6 +107,8 @@ impl Data {
             need("phi")?,
         ];
         let (dp, df) = (find("d_psi"), find("d_phi"));
+        // The line of each row, for the time-step check once the median is known.
+        let mut lines = Vec::new();
         let mut d = Data {
             t: vec![],
             u1: vec![],
@@ -126,6 +142,7 @@ impl Data {
                 )));
             }
             d.t.push(t);
+            lines.push(line);
             d.u1.push(num(cols[1])?);
             d.u2.push(num(cols[2])?);
             d.psi.push(num(cols[3])?);
@@ -139,6 +156,20 @@ impl Data {
         }
         if d.t.len() < 10 {
             return Err(at(format!("{} rows: too few to fit anything", d.t.len())));
+        }
+        let median = median_step(&d);
+        for (i, w) in d.t.windows(2).enumerate() {
+            if w[1] - w[0] > MAX_GAP * median {
+                return Err(at(format!(
+                    "line {}: time {} is {} s after the previous row's {}, more than {MAX_GAP} \
+                     times the log's median step of {median} s: every evaluation would simulate \
+                     the gap on held inputs; give the log without it",
+                    lines[i + 1],
+                    w[1],
+                    w[1] - w[0],
+                    w[0]
+                )));
+            }
         }
         Ok(d)
     }
@@ -233,6 +264,61 @@ pub fn simulate(
     }
     unit.terminate()?;
     Ok([psi, phi])
+}
+
+/// The plant's internal steps over the log in one evaluation, at the smallest `solver_step`
+/// the bounds allow (its start in the model description when not estimated): refused above
+/// [`MAX_PLANT_STEPS`], naming the parameter. A plant without `solver_step` steps once an
+/// interval, which the log's size bounds.
+pub fn plant_steps_bounded(fmu: &Fmu, data: &Data, params: &[Bounded]) -> Result<()> {
+    const NAME: &str = "solver_step";
+    let Some(var) = fmu.info().variable(NAME) else {
+        return Ok(());
+    };
+    let given = params.iter().find(|p| p.name == NAME);
+    let h = match given {
+        Some(p) => p.lo,
+        None => match var
+            .start
+            .as_deref()
+            .and_then(|s| s.trim().parse::<f64>().ok())
+        {
+            Some(h) => h,
+            None => return Ok(()),
+        },
+    };
+    let steps: f64 = data
+        .t
+        .windows(2)
+        .map(|w| ((w[1] - w[0]) / h).ceil().max(1.0))
+        .sum();
+    if steps.is_nan() || steps > MAX_PLANT_STEPS {
+        let horizon = data.t[data.t.len() - 1] - data.t[0];
+        let (what, remedy) = match given {
+            Some(p) => (
+                format!("--param {NAME}={:?}:{:?}: at {h:?} s", p.lo, p.hi),
+                "raise the lower bound",
+            ),
+            None => (
+                format!("the plant's {NAME} of {h} s (its start value)"),
+                "give a shorter log",
+            ),
+        };
+        bail!(
+            "{what} the plant takes {steps:.3e} steps over the log's {horizon} s in every \
+             evaluation, more than the {MAX_PLANT_STEPS:e} identify takes: {remedy} (the log's \
+             median step is {} s)",
+            median_step(data)
+        );
+    }
+    Ok(())
+}
+
+/// The median of the log's time steps.
+fn median_step(data: &Data) -> f64 {
+    let mut steps: Vec<f64> = data.t.windows(2).map(|w| w[1] - w[0]).collect();
+    let mid = steps.len() / 2;
+    *steps.select_nth_unstable_by(mid, f64::total_cmp).1
 }
 
 /// RMS errors in degrees: (ψ, φ, both).
@@ -406,6 +492,7 @@ pub fn command(args: &IdentifyArgs) -> Result<i32> {
             );
         }
     }
+    plant_steps_bounded(&fmu, &data, &params)?;
     let mut report = identify(
         &fmu,
         &data,

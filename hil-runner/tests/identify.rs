@@ -209,6 +209,14 @@ fn bad_data_and_bounds_are_refused_naming_them() {
             "leave the parameter's range [0, inf]",
         ),
         (good.clone(), "a_psi=0.01:0.001", "LO < HI"),
+        // 1e-12 s internal steps over 0.19 s of log: 1.9e11 steps an evaluation.
+        (
+            good.clone(),
+            "solver_step=1e-12:1e-11",
+            "--param solver_step=1e-12:1e-11: at 1e-12 s the plant takes 1.900e11 steps over \
+             the log's 0.19 s in every evaluation, more than the 1e7 identify takes: raise the \
+             lower bound (the log's median step is 0.01 s)",
+        ),
     ] {
         let o = hil(&[
             "identify",
@@ -227,4 +235,36 @@ fn bad_data_and_bounds_are_refused_naming_them() {
         );
     }
     let _ = workspace();
+}
+
+/// A gap in the log would be simulated as one interval on held inputs, in every evaluation
+/// (the fit of a log with a 10^6 s gap never ended): refused, naming the line and the times.
+#[test]
+fn a_time_step_far_above_the_logs_median_is_refused_naming_the_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("gap.csv");
+    // Steps of 1 s, then one of 999 991 s (line 12: the header is line 1).
+    let mut csv = String::from("time,u1,u2,psi,phi\n");
+    for t in (0..10).chain(1_000_000..1_000_010) {
+        csv.push_str(&format!("{t},0,0,0,0\n"));
+    }
+    std::fs::write(&data, csv).unwrap();
+    let o = hil(&[
+        "identify",
+        "--data",
+        data.to_str().unwrap(),
+        "--param",
+        "a_psi=0.003:0.009",
+        "--out",
+        dir.path().join("o").to_str().unwrap(),
+    ]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    let want = format!(
+        "data {}: line 12: time 1000000 is 999991 s after the previous row's 9, more than 100 \
+         times the log's median step of 1 s",
+        data.display()
+    );
+    assert!(err.contains(&want), "{err}");
+    assert!(!dir.path().join("o").exists(), "nothing written");
 }
