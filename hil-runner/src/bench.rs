@@ -195,8 +195,8 @@ pub fn scenario_json(sc: &Scenario, stop: f64) -> serde_json::Value {
 
 /// Reads a results CSV in this crate's (and FMPy's) conventions into a trace.
 pub fn read_csv(path: &Path) -> Result<Trace> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let text = cosim::file::read_text(path, cosim::file::DATA_LIMIT)
+        .with_context(|| format!("reading {}", path.display()))?;
     let mut lines = text.lines();
     let header: Vec<String> = lines
         .next()

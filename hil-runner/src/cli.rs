@@ -246,7 +246,7 @@ pub fn instantiate(
 /// A parameter file (`--params`): a TOML `[start]` table of `"instance.variable" = value`, as
 /// `identify` writes one.
 pub fn read_params(path: &Path) -> Result<Vec<(String, StartValue)>> {
-    let text = std::fs::read_to_string(path)
+    let text = cosim::file::read_text(path, cosim::file::SETTINGS_LIMIT)
         .with_context(|| format!("reading parameter file {}", path.display()))?;
     let table: toml::Table = toml::from_str(&text)
         .map_err(|e| anyhow::anyhow!("parameter file {}: {e}", path.display()))?;

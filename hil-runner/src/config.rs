@@ -274,9 +274,11 @@ impl Config {
 
     /// Reads a file; relative FMU paths are taken relative to its directory.
     pub fn load(path: &Path) -> Result<Config, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|cause| ConfigError::Read {
-            path: path.display().to_string(),
-            cause,
+        let text = cosim::file::read_text(path, cosim::file::SETTINGS_LIMIT).map_err(|cause| {
+            ConfigError::Read {
+                path: path.display().to_string(),
+                cause,
+            }
         })?;
         let mut cfg = Config::from_toml(&text, &path.display().to_string())?;
         let base = path.parent().unwrap_or(Path::new("."));

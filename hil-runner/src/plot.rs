@@ -61,7 +61,8 @@ pub fn fonts_available() -> bool {
     *FONT.get_or_init(|| {
         let env = std::env::var("HIL_RUNNER_FONT").ok();
         for path in env.iter().map(String::as_str).chain(FONT_FILES) {
-            if let Ok(bytes) = std::fs::read(path) {
+            let file = std::path::Path::new(path);
+            if let Ok(bytes) = cosim::file::read_limited(file, cosim::file::DATA_LIMIT) {
                 // The font table needs 'static data; one font per process is leaked on purpose.
                 let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
                 if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok() {

@@ -104,7 +104,7 @@ impl HilConfig {
 
     /// Reads a file.
     pub fn load(path: &Path) -> Result<HilConfig, String> {
-        let text = std::fs::read_to_string(path)
+        let text = cosim::file::read_text(path, cosim::file::SETTINGS_LIMIT)
             .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
         Self::from_toml(&text, &path.display().to_string())
     }
