@@ -462,6 +462,8 @@ struct Readout {
     ints: Vec<i32>,
     bool_vrs: Vec<u32>,
     bools: Vec<bool>,
+    /// The slot of each variable read, found in constant time while the system is built.
+    slots: HashMap<(Kind, u32), usize>,
 }
 
 impl Readout {
@@ -472,9 +474,10 @@ impl Readout {
             Kind::Integer => &mut self.int_vrs,
             Kind::Boolean => &mut self.bool_vrs,
         };
-        let index = match vrs.iter().position(|&v| v == port.key.vr) {
-            Some(i) => i,
+        let index = match self.slots.get(&(port.key.kind, port.key.vr)) {
+            Some(&i) => i,
             None => {
+                self.slots.insert((port.key.kind, port.key.vr), vrs.len());
                 vrs.push(port.key.vr);
                 match port.key.kind {
                     Kind::Real => {
@@ -846,9 +849,34 @@ fn settable(var: &VarInfo) -> bool {
 struct Resolver<'a> {
     units: &'a [Box<dyn CoSimUnit>],
     index: HashMap<String, usize>,
+    /// Per unit, its variables by name: a name resolves in constant time, however many a
+    /// model or an input file has.
+    variables: Vec<HashMap<&'a str, usize>>,
 }
 
-impl Resolver<'_> {
+impl<'a> Resolver<'a> {
+    /// The names of `units`, and the problems with them (see [`validate::index_units`]).
+    fn new(units: &'a [Box<dyn CoSimUnit>]) -> (Resolver<'a>, Vec<String>) {
+        let (index, problems) = validate::index_units(units);
+        let variables = units
+            .iter()
+            .map(|u| {
+                let mut names = HashMap::new();
+                for (i, v) in u.info().variables.iter().enumerate() {
+                    // The first of a name, as a search from the front finds it.
+                    names.entry(v.name.as_str()).or_insert(i);
+                }
+                names
+            })
+            .collect();
+        let r = Resolver {
+            units,
+            index,
+            variables,
+        };
+        (r, problems)
+    }
+
     /// Resolves `instance.variable`.
     fn var(&self, full: &str) -> Result<(usize, &VarInfo), String> {
         let Some((inst, name)) = full.split_once('.') else {
@@ -863,7 +891,8 @@ impl Resolver<'_> {
             ));
         };
         let info = self.units[u].info();
-        info.variable(name).map(|v| (u, v)).ok_or_else(|| {
+        let found = self.variables[u].get(name).map(|&i| &info.variables[i]);
+        found.map(|v| (u, v)).ok_or_else(|| {
             format!(
                 "'{full}': instance '{inst}' ({}) has no variable '{name}'",
                 info.model_name
@@ -925,11 +954,7 @@ impl System {
             tolerance,
             events,
         } = spec;
-        let (index, mut problems) = validate::index_units(&units);
-        let r = Resolver {
-            units: &units,
-            index,
-        };
+        let (r, mut problems) = Resolver::new(&units);
         let (mut w, found) = r.connect(&connections);
         problems.extend(found);
         problems.extend(r.feed_sources(&mut sources, &mut w));
@@ -987,10 +1012,10 @@ impl System {
             starts,
             row_buf: Vec::with_capacity(columns.len() + 1),
             columns,
-            column_names: record
-                .into_iter()
-                .filter(|n| !text_column_names.contains(n))
-                .collect(),
+            column_names: {
+                let texts: std::collections::HashSet<&String> = text_column_names.iter().collect();
+                record.into_iter().filter(|n| !texts.contains(n)).collect()
+            },
             tolerance,
             watch: None,
             events: timed,
@@ -1514,10 +1539,7 @@ impl System {
     ) -> Result<Result<String, String>, RunError> {
         match change {
             Change::Set { variable, value } => {
-                let r = Resolver {
-                    units: &self.units,
-                    index: validate::index_units(&self.units).0,
-                };
+                let (r, _) = Resolver::new(&self.units);
                 let asked = TimedSet {
                     at: t,
                     name: variable.clone(),

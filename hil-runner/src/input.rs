@@ -5,7 +5,8 @@
 
 pub use cosim::input::InputFile;
 
-use crate::config::{Config, SignalEntry, SignalInterpolation};
+use crate::config::{Config, FmuEntry, SignalEntry, SignalInterpolation};
+use std::collections::{BTreeMap, HashMap};
 
 impl Config {
     /// Lets `input` drive the experiment: a column named after a signal replaces its table;
@@ -13,18 +14,34 @@ impl Config {
     /// whose input something else drives already is refused, naming both.
     pub fn apply_input(&mut self, input: &InputFile) -> Result<(), String> {
         let file = input.path.display().to_string();
+        // Signals by name, inputs by the first signal driving them, connections by the input
+        // they drive: each column is matched in constant time (a file may have 10^5 columns).
+        let mut by_name: HashMap<String, usize> = HashMap::new();
+        let mut driven: HashMap<String, usize> = HashMap::new();
+        for (k, s) in self.signals.iter().enumerate() {
+            by_name.entry(s.name.clone()).or_insert(k);
+            for t in &s.to {
+                driven.entry(t.clone()).or_insert(k);
+            }
+        }
+        let connected: HashMap<&str, &str> = self
+            .connections
+            .iter()
+            .rev()
+            .map(|c| (c.to.as_str(), c.from.as_str()))
+            .collect();
+        let table = |entry: &mut SignalEntry, values: &Vec<f64>| {
+            entry.times = input.times.clone();
+            entry.values = values.clone();
+            entry.unit = None;
+            entry.interpolation = SignalInterpolation::Auto;
+        };
         for (name, values) in input.names.iter().zip(&input.columns) {
-            let table = |entry: &mut SignalEntry| {
-                entry.times = input.times.clone();
-                entry.values = values.clone();
-                entry.unit = None;
-                entry.interpolation = SignalInterpolation::Auto;
-            };
-            if let Some(entry) = self.signals.iter_mut().find(|s| &s.name == name) {
-                table(entry);
+            if let Some(&k) = by_name.get(name) {
+                table(&mut self.signals[k], values);
                 continue;
             }
-            let full = self.input_name(name).ok_or_else(|| {
+            let full = input_name(&self.fmus, name).ok_or_else(|| {
                 let signals: Vec<&str> = self.signals.iter().map(|s| s.name.as_str()).collect();
                 let instances: Vec<&str> = self.fmus.keys().map(String::as_str).collect();
                 format!(
@@ -38,29 +55,30 @@ impl Config {
                     instances.join(", ")
                 )
             })?;
-            if let Some(s) = self.signals.iter().find(|s| s.to.contains(&full)) {
+            if let Some(&k) = driven.get(&full) {
+                let s = &self.signals[k].name;
                 return Err(format!(
-                    "input file {file}: column '{name}' drives '{full}', which signal '{}' \
-                     drives already; name the column '{}' to replace that signal's table",
-                    s.name, s.name
+                    "input file {file}: column '{name}' drives '{full}', which signal '{s}' \
+                     drives already; name the column '{s}' to replace that signal's table"
                 ));
             }
-            if let Some(c) = self.connections.iter().find(|c| c.to == full) {
+            if let Some(from) = connected.get(full.as_str()) {
                 return Err(format!(
                     "input file {file}: column '{name}' drives '{full}', which the connection \
-                     from '{}' drives already",
-                    c.from
+                     from '{from}' drives already"
                 ));
             }
             let mut entry = SignalEntry {
                 name: full.clone(),
-                to: vec![full],
+                to: vec![full.clone()],
                 times: Vec::new(),
                 values: Vec::new(),
                 unit: None,
                 interpolation: SignalInterpolation::Auto,
             };
-            table(&mut entry);
+            table(&mut entry, values);
+            by_name.entry(full.clone()).or_insert(self.signals.len());
+            driven.insert(full, self.signals.len());
             self.signals.push(entry);
         }
         // The tables are checked as the experiment file's are (time jumps, finite values).
@@ -70,18 +88,19 @@ impl Config {
         }
         Ok(())
     }
+}
 
-    /// `instance.variable` of a column name: as given when its instance exists, else the
-    /// variable of the experiment's one FMU (FMPy's files name variables alone).
-    fn input_name(&self, column: &str) -> Option<String> {
-        if let Some((inst, _)) = column.split_once('.')
-            && self.fmus.contains_key(inst)
-        {
-            return Some(column.to_string());
-        }
-        match self.fmus.keys().collect::<Vec<_>>()[..] {
-            [only] => Some(format!("{only}.{column}")),
-            _ => None,
-        }
+/// `instance.variable` of a column name: as given when its instance exists, else the variable
+/// of the experiment's one FMU (FMPy's files name variables alone).
+fn input_name(fmus: &BTreeMap<String, FmuEntry>, column: &str) -> Option<String> {
+    if let Some((inst, _)) = column.split_once('.')
+        && fmus.contains_key(inst)
+    {
+        return Some(column.to_string());
+    }
+    let mut instances = fmus.keys();
+    match (instances.next(), instances.next()) {
+        (Some(only), None) => Some(format!("{only}.{column}")),
+        _ => None,
     }
 }

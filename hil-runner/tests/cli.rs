@@ -1092,3 +1092,46 @@ fn the_shipped_paper_experiment_file_is_the_built_in_run() {
         json(&b.join("metrics.json"))["axes"]
     );
 }
+
+/// An input file of 10^5 columns is matched to the experiment column by column in constant
+/// time each (it took minutes when every column was compared with every signal and input
+/// before it): the column that cannot be taken, after all of them, is named as for a short
+/// file. The experiment is the built-in loop, refused before any FMU is loaded.
+#[test]
+fn a_wide_input_file_is_read_and_refused_at_its_last_column() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("wide.csv");
+    let n = 100_000;
+    for (last, want) in [
+        (
+            "controller.psi_ref",
+            "column 'controller.psi_ref' drives 'controller.psi_ref', which signal 'psi_ref' \
+             drives already",
+        ),
+        (
+            "plant.u1",
+            "column 'plant.u1' drives 'plant.u1', which the connection from 'controller.u1' \
+             drives already",
+        ),
+        // Driven by the first of the file's own columns.
+        ("plant.c0", "line 1: two columns are named 'plant.c0'"),
+    ] {
+        let mut header = String::from("time");
+        for i in 0..n {
+            header.push_str(&format!(",plant.c{i}"));
+        }
+        let row = format!("{}\n", vec!["0"; n + 2].join(","));
+        std::fs::write(&csv, format!("{header},{last}\n{row}{row}")).unwrap();
+        let out = hil(&[
+            "simulate",
+            "--input",
+            csv.to_str().unwrap(),
+            "--out",
+            dir.path().join("out").to_str().unwrap(),
+        ]);
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{}", &err[..err.len().min(500)]);
+        let want = format!("input file {}: {want}", csv.display());
+        assert!(err.contains(&want), "{}", &err[..err.len().min(500)]);
+    }
+}

@@ -193,20 +193,25 @@ impl Resolver<'_> {
         start_values: &[(String, StartValue)],
     ) -> (Starts, Vec<String>) {
         let mut problems = Vec::new();
-        // Start values: last one per variable wins.
-        let mut starts: Vec<(Port, Value)> = Vec::new();
-        let mut text_starts: Vec<(TextPort, String)> = Vec::new();
+        // Start values: last one per variable wins, applied where it was given (an earlier one
+        // is blanked, found by key, so that many start values take linear time).
+        let mut starts: Vec<Option<(Port, Value)>> = Vec::new();
+        let mut text_starts: Vec<Option<(TextPort, String)>> = Vec::new();
+        let mut start_at: HashMap<VarKey, usize> = HashMap::new();
+        let mut text_at: HashMap<(usize, u32), usize> = HashMap::new();
         for (full, v) in start_values {
             match self.var(full) {
                 Ok((unit, var)) if var.ty == VarType::String && settable(var) => match v {
                     StartValue::Text(t) => {
-                        text_starts.retain(|(p, _)| (p.unit, p.vr) != (unit, var.vr));
                         let port = TextPort {
                             unit,
                             vr: var.vr,
                             variable: var.name.clone(),
                         };
-                        text_starts.push((port, t.clone()));
+                        if let Some(i) = text_at.insert((unit, var.vr), text_starts.len()) {
+                            text_starts[i] = None;
+                        }
+                        text_starts.push(Some((port, t.clone())));
                     }
                     other => problems.push(format!(
                         "'{full}' is a String; {other} is not text (quote it in a config)"
@@ -223,8 +228,10 @@ impl Resolver<'_> {
                 )),
                 Ok((unit_idx, var)) => match (convert(var, full, v), Port::of(unit_idx, var)) {
                     (Ok(val), Some(port)) => {
-                        starts.retain(|(p, _)| p.key != port.key);
-                        starts.push((port, val));
+                        if let Some(i) = start_at.insert(port.key, starts.len()) {
+                            starts[i] = None;
+                        }
+                        starts.push(Some((port, val)));
                     }
                     (Err(e), _) => problems.push(e),
                     // `convert` refuses String variables, so this arm is not reached.
@@ -236,8 +243,8 @@ impl Resolver<'_> {
 
         (
             Starts {
-                values: starts,
-                texts: text_starts,
+                values: starts.into_iter().flatten().collect(),
+                texts: text_starts.into_iter().flatten().collect(),
             },
             problems,
         )
@@ -251,6 +258,12 @@ impl Resolver<'_> {
         text_starts: &[(TextPort, String)],
     ) -> Vec<String> {
         let mut problems = Vec::new();
+        // What drives or sets a variable, by key: checking every input takes linear time.
+        let text_driven: std::collections::HashSet<(usize, u32)> =
+            w.text_links.iter().map(|l| (l.to.unit, l.to.vr)).collect();
+        let text_set: std::collections::HashSet<(usize, u32)> =
+            text_starts.iter().map(|(p, _)| (p.unit, p.vr)).collect();
+        let set: std::collections::HashSet<VarKey> = starts.iter().map(|(p, _)| p.key).collect();
         for (u, unit) in self.units.iter().enumerate() {
             for var in unit
                 .info()
@@ -262,17 +275,11 @@ impl Resolver<'_> {
                 if key.is_some_and(|k| w.drivers.contains_key(&k)) {
                     continue;
                 }
-                if var.ty == VarType::String
-                    && w.text_links
-                        .iter()
-                        .any(|l| (l.to.unit, l.to.vr) == (u, var.vr))
-                {
+                if var.ty == VarType::String && text_driven.contains(&(u, var.vr)) {
                     continue;
                 }
-                let user_text = text_starts
-                    .iter()
-                    .any(|(p, _)| (p.unit, p.vr) == (u, var.vr) && var.ty == VarType::String);
-                let user_start = starts.iter().any(|(p, _)| Some(p.key) == key);
+                let user_text = var.ty == VarType::String && text_set.contains(&(u, var.vr));
+                let user_start = key.is_some_and(|k| set.contains(&k));
                 let full = format!("{}.{}", unit.instance_name(), var.name);
                 if user_start || user_text || var.start.is_some() {
                     log::info!("input '{full}' is not connected; it keeps its start value");
@@ -322,11 +329,16 @@ impl Resolver<'_> {
         let mut problems = Vec::new();
         let mut columns = Vec::new();
         let (mut text_columns, mut text_column_names) = (Vec::new(), Vec::new());
+        // The first source of each name (an input file may add thousands).
+        let mut source_at: HashMap<&str, usize> = HashMap::new();
+        for (k, s) in sources.iter().enumerate() {
+            source_at.entry(s.name.as_str()).or_insert(k);
+        }
         for name in record {
             // A unit's variable first: a source named after the input it drives (an input
             // file's column) is recorded as the unit sees it, as FMPy records it.
             let is_var = self.var(name).is_ok();
-            if let Some(k) = sources.iter().position(|s| &s.name == name)
+            if let Some(&k) = source_at.get(name.as_str())
                 && !is_var
             {
                 columns.push(Column::Source(k));
