@@ -36,7 +36,7 @@
 //!     sequence: vec![],
 //!     record: vec!["int.y".into()],
 //!     tolerance: None,
-//!     events: vec![],
+//!     events: Default::default(),
 //! })
 //! .unwrap();
 //! let mut sink = ResultSink::in_memory(system.column_names());

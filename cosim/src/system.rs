@@ -70,10 +70,21 @@ pub enum StartValue {
 impl StartValue {
     /// The value as the user gave it: text without the quotes `Display` adds.
     pub fn as_given(&self) -> String {
-        match self {
-            StartValue::Text(t) => t.clone(),
-            other => other.to_string(),
+        self.given().to_string()
+    }
+
+    /// [`StartValue::as_given`] to write, without a String of its own.
+    pub fn given(&self) -> impl fmt::Display + '_ {
+        struct Given<'a>(&'a StartValue);
+        impl fmt::Display for Given<'_> {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                match self.0 {
+                    StartValue::Text(t) => f.write_str(t),
+                    other => write!(f, "{other}"),
+                }
+            }
         }
+        Given(self)
     }
 }
 
@@ -116,11 +127,12 @@ pub struct TimedSet {
     pub value: StartValue,
 }
 
-/// A resolved [`TimedSet`].
+/// A resolved [`TimedSet`]: no name of its own (a run may have many), the unit's model
+/// description names the variable when a message needs it.
 #[derive(Debug, Clone)]
 struct Event {
     at: f64,
-    port: Port,
+    key: VarKey,
     value: Value,
 }
 
@@ -138,8 +150,9 @@ pub struct SystemSpec {
     /// Columns after `time`: a source name or `instance.variable`.
     pub record: Vec<String>,
     pub tolerance: Option<f64>,
-    /// Tunable parameters changed during the run, in time order.
-    pub events: Vec<TimedSet>,
+    /// Tunable parameters changed during the run, in time order; shared with the caller's
+    /// record of the run, not copied (a run may have many).
+    pub events: Arc<[TimedSet]>,
 }
 
 /// The model is inconsistent; every problem found is listed.
@@ -1459,22 +1472,29 @@ impl System {
         while let Some(e) = self.events.get(self.next_event)
             && e.at <= t + 1e-9 * h
         {
-            let (port, value) = (e.port.clone(), e.value);
-            self.set_now(&port, value, t)?;
+            let (key, value) = (e.key, e.value);
+            self.set_now(key, value, t)?;
             self.next_event += 1;
         }
         Ok(())
     }
 
     /// Sets one checked value now (an event's or a change's).
-    fn set_now(&mut self, port: &Port, value: Value, t: f64) -> Result<(), RunError> {
-        let (u, vr) = (port.key.unit, port.key.vr);
-        log::info!(
-            "t = {t} s: {}.{} = {}",
-            self.units[u].instance_name(),
-            port.variable,
-            value.as_f64()
-        );
+    fn set_now(&mut self, key: VarKey, value: Value, t: f64) -> Result<(), RunError> {
+        let (u, vr) = (key.unit, key.vr);
+        if log::log_enabled!(log::Level::Info) {
+            let info = self.units[u].info();
+            let var = info
+                .variables
+                .iter()
+                .find(|v| v.vr == vr && kind_of(v.ty) == Some(key.kind));
+            log::info!(
+                "t = {t} s: {}.{} = {}",
+                self.units[u].instance_name(),
+                var.map_or("?", |v| v.name.as_str()),
+                value.as_f64()
+            );
+        }
         let unit = &mut self.units[u];
         match value {
             Value::Real(x) => unit.set_real(&[vr], &[x]),
@@ -1552,7 +1572,7 @@ impl System {
                 let Some(e) = events.pop() else {
                     return Ok(Err(format!("'{variable}' did not resolve")));
                 };
-                self.set_now(&e.port, e.value, t)?;
+                self.set_now(e.key, e.value, t)?;
                 Ok(Ok(format!("{variable} = {}", e.value.as_f64())))
             }
             Change::Source { name, to, ramp_s } => {

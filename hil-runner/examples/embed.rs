@@ -35,7 +35,7 @@ fn main() -> anyhow::Result<()> {
         sequence: vec![],
         record: vec!["u1".into(), "plant.psi".into(), "plant.omega1".into()],
         tolerance: None,
-        events: vec![],
+        events: Default::default(),
     };
     let mut system = System::new(spec)?; // every problem of the model at once, or a system
     let mut sink = ResultSink::in_memory(system.column_names());

@@ -131,7 +131,65 @@ pub enum SignalInterpolation {
 pub struct EventEntry {
     /// When \[s\]: the values apply from the first communication point at or after it.
     pub at: f64,
-    pub set: BTreeMap<String, toml::Value>,
+    /// `instance.variable` = value, by name, read straight into start values: an event costs
+    /// its names and values, not a table of TOML values (a run may have many).
+    #[serde(deserialize_with = "set_values")]
+    pub set: Box<[(String, StartValue)]>,
+}
+
+/// The most values `[[events]]` may set in one experiment (each `set` entry counts): far
+/// beyond a schedule written by hand or generated for a run, and a bound on what a run keeps.
+pub const MAX_EVENT_VALUES: usize = 1_000_000;
+
+/// An event's `set` table as start values; a table or an array is refused where it stands.
+fn set_values<'de, D>(d: D) -> Result<Box<[(String, StartValue)]>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+{
+    struct Value(StartValue);
+    impl<'de> Deserialize<'de> for Value {
+        fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Value, D::Error> {
+            struct Visit;
+            impl serde::de::Visitor<'_> for Visit {
+                type Value = Value;
+                fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                    f.write_str("a number, boolean or string")
+                }
+                fn visit_f64<E>(self, x: f64) -> Result<Value, E> {
+                    Ok(Value(StartValue::Real(x)))
+                }
+                fn visit_i64<E>(self, i: i64) -> Result<Value, E> {
+                    Ok(Value(StartValue::Integer(i)))
+                }
+                fn visit_bool<E>(self, b: bool) -> Result<Value, E> {
+                    Ok(Value(StartValue::Boolean(b)))
+                }
+                fn visit_str<E>(self, t: &str) -> Result<Value, E> {
+                    Ok(Value(StartValue::Text(t.to_string())))
+                }
+            }
+            d.deserialize_any(Visit)
+        }
+    }
+    struct Visit;
+    impl<'de> serde::de::Visitor<'de> for Visit {
+        type Value = Box<[(String, StartValue)]>;
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("a table of instance.variable = value")
+        }
+        fn visit_map<M: serde::de::MapAccess<'de>>(
+            self,
+            mut m: M,
+        ) -> Result<Self::Value, M::Error> {
+            let mut out = Vec::with_capacity(m.size_hint().unwrap_or(0));
+            while let Some((name, Value(v))) = m.next_entry::<String, Value>()? {
+                out.push((name, v));
+            }
+            out.sort_by(|a: &(String, StartValue), b| a.0.cmp(&b.0));
+            Ok(out.into_boxed_slice())
+        }
+    }
+    d.deserialize_map(Visit)
 }
 
 /// A tracked axis for the metrics.
@@ -349,6 +407,7 @@ impl Config {
                 ));
             }
         }
+        let mut values = 0;
         for e in &self.events {
             if !e.at.is_finite() {
                 return Err(format!("event time must be finite, got {}", e.at));
@@ -356,6 +415,13 @@ impl Config {
             if e.set.is_empty() {
                 return Err(format!("the event at {} s sets nothing", e.at));
             }
+            values += e.set.len();
+        }
+        if values > MAX_EVENT_VALUES {
+            return Err(format!(
+                "[[events]] set {values} values, more than the {MAX_EVENT_VALUES} an experiment \
+                 may change during a run"
+            ));
         }
         for a in &self.axes {
             if let Some(m) = a.min_segment_s
@@ -418,19 +484,19 @@ impl Config {
     }
 
     /// The parameter changes in time order (file order among equal times).
-    pub fn events(&self) -> Result<Vec<TimedSet>, ConfigError> {
-        let mut out = Vec::new();
+    pub fn events(&self) -> Vec<TimedSet> {
+        let mut out = Vec::with_capacity(self.events.iter().map(|e| e.set.len()).sum());
         for e in &self.events {
-            for (name, v) in &e.set {
+            for (name, value) in &e.set {
                 out.push(TimedSet {
                     at: e.at,
                     name: name.clone(),
-                    value: start_value(name, v)?,
+                    value: value.clone(),
                 });
             }
         }
         out.sort_by(|a, b| a.at.total_cmp(&b.at));
-        Ok(out)
+        out
     }
 
     /// The label of a value of the mode variable.
@@ -635,6 +701,48 @@ reference = "ref"
                 .unwrap_err()
                 .to_string()
                 .contains("'a.t' must be")
+        );
+    }
+
+    #[test]
+    fn event_values_are_start_values_and_their_count_is_bounded() {
+        let text = "[fmus.a]\npath = \"a\"\n[[events]]\nat = 1.0\n\
+                    set = { \"a.k\" = 2, \"a.g\" = 0.5, \"a.on\" = true, \"a.t\" = \"30 deg\" }\n";
+        let mut c = Config::from_toml(text, "x.toml").unwrap();
+        // By name, as the variables of one event are applied.
+        let want = [
+            ("a.g", StartValue::Real(0.5)),
+            ("a.k", StartValue::Integer(2)),
+            ("a.on", StartValue::Boolean(true)),
+            ("a.t", StartValue::Text("30 deg".into())),
+        ];
+        let events = c.events();
+        assert_eq!(events.len(), 4);
+        for (e, (name, value)) in events.iter().zip(want) {
+            assert_eq!((e.at, e.name.as_str(), &e.value), (1.0, name, &value));
+        }
+        let e = Config::from_toml(&text.replace("= 2,", "= [2],"), "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("x.toml") && e.contains("expected a number, boolean or string"),
+            "{e}"
+        );
+        // The most a run takes, and one more.
+        let set = vec![(String::new(), StartValue::Real(0.0)); MAX_EVENT_VALUES - 4];
+        c.events.push(EventEntry {
+            at: 2.0,
+            set: set.into_boxed_slice(),
+        });
+        assert_eq!(c.validate(), Ok(()));
+        c.events[0].set = c.events[0].set.iter().cloned().cycle().take(5).collect();
+        assert_eq!(
+            c.validate().unwrap_err(),
+            format!(
+                "[[events]] set {} values, more than the {MAX_EVENT_VALUES} an experiment may \
+                 change during a run",
+                MAX_EVENT_VALUES + 1
+            )
         );
     }
 

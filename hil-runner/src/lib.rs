@@ -50,7 +50,7 @@
 //!     sequence: vec![],
 //!     record: vec!["plant.psi".into()],
 //!     tolerance: Some(1e-8),
-//!     events: vec![],
+//!     events: Default::default(),
 //! })?;
 //! let mut sink = ResultSink::in_memory(system.column_names());
 //! sink.observe(|row| println!("{row:?}"));

@@ -2,8 +2,10 @@
 //! `run.json` and under `"provenance"` in metrics.json, so a result file can be traced to
 //! what produced it and rerun.
 
+use cosim::system::{StartValue, TimedSet};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
+use std::sync::Arc;
 
 /// The settings a command line adds to an experiment (filled by the CLI).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -64,16 +66,67 @@ pub struct Provenance {
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub algebraic_loops: Vec<Vec<String>>,
     /// The tunable parameters changed during the run.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub events: Vec<EventProvenance>,
+    #[serde(default, skip_serializing_if = "Events::is_empty")]
+    pub events: Events,
 }
 
-/// One parameter change.
+/// One parameter change, as run.json gives it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EventProvenance {
     pub at: f64,
     pub name: String,
+    /// As given (a number, `true`/`false`, text such as `30 deg`).
     pub value: String,
+}
+
+/// The parameter changes of a run: the list the system runs, shared by every copy of the
+/// provenance (run.json's, metrics.json's, a stopped run's), each value formatted only as it
+/// is written — a run may have many.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Events(pub Arc<[TimedSet]>);
+
+impl Events {
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+}
+
+impl Serialize for Events {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::{SerializeSeq, SerializeStruct};
+        /// One change, its value as given, written without a String of its own.
+        struct Change<'a>(&'a TimedSet);
+        impl Serialize for Change<'_> {
+            fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                let mut e = s.serialize_struct("EventProvenance", 3)?;
+                e.serialize_field("at", &self.0.at)?;
+                e.serialize_field("name", &self.0.name)?;
+                e.serialize_field("value", &format_args!("{}", self.0.value.given()))?;
+                e.end()
+            }
+        }
+        let mut seq = s.serialize_seq(Some(self.0.len()))?;
+        for e in self.0.iter() {
+            seq.serialize_element(&Change(e))?;
+        }
+        seq.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for Events {
+    /// run.json's list; each value as the text it was given.
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Events, D::Error> {
+        let list = Vec::<EventProvenance>::deserialize(d)?;
+        Ok(Events(
+            list.into_iter()
+                .map(|e| TimedSet {
+                    at: e.at,
+                    name: e.name,
+                    value: StartValue::Text(e.value),
+                })
+                .collect(),
+        ))
+    }
 }
 
 /// `name version` of this program.

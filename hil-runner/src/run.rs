@@ -399,7 +399,7 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     let order = opts.order.unwrap_or_else(|| cfg.order());
     let unit_infos: Vec<crate::fmi::ModelInfo> = units.iter().map(|u| u.info().clone()).collect();
     let starts_given = starts.clone();
-    let events = cfg.events()?;
+    let events: std::sync::Arc<[cosim::system::TimedSet]> = cfg.events().into();
     let spec = SystemSpec {
         units,
         connections: cfg
@@ -478,14 +478,7 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
             .map(|(n, v)| (n.clone(), v.as_given()))
             .collect(),
         algebraic_loops: system.algebraic_loops().to_vec(),
-        events: events
-            .into_iter()
-            .map(|e| crate::provenance::EventProvenance {
-                at: e.at,
-                name: e.name,
-                value: e.value.as_given(),
-            })
-            .collect(),
+        events: crate::provenance::Events(events),
     };
 
     // The live view: its page from the system as built, its changes through the master's

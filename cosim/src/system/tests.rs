@@ -33,7 +33,7 @@ fn loop_spec(order: Order, k: f64, x0: f64) -> SystemSpec {
         sequence: vec!["ctrl".into(), "plant".into()],
         record: vec!["plant.y".into(), "ctrl.u".into()],
         tolerance: None,
-        events: vec![],
+        events: Default::default(),
     }
 }
 
@@ -122,7 +122,7 @@ fn start_values_sources_and_initialization_propagation() {
         sequence: vec![],
         record: vec!["u_src".into(), "plant.y".into(), "plant.x0".into()],
         tolerance: None,
-        events: vec![],
+        events: Default::default(),
     };
     let mut sys = System::new(spec).unwrap();
     let mut sink = ResultSink::in_memory(sys.column_names());
@@ -181,7 +181,7 @@ fn start_values_of_different_types_with_one_value_reference_all_apply() {
             sequence: vec![],
             record: vec!["s.y".into(), "s.m".into(), "s.b".into()],
             tolerance: None,
-            events: vec![],
+            events: Default::default(),
         };
         let mut sys = System::new(spec).unwrap();
         let mut sink = ResultSink::in_memory(sys.column_names());
@@ -225,7 +225,7 @@ fn connections_of_different_types_with_one_value_reference_are_distinct() {
             "s.y".into(),
         ],
         tolerance: None,
-        events: vec![],
+        events: Default::default(),
     };
     let mut sys = System::new(spec).expect("one driver per input, whatever the shared vr");
     let mut sink = ResultSink::in_memory(sys.column_names());
@@ -273,7 +273,7 @@ fn invalid_models_list_every_problem_by_name() {
         sequence: vec!["ghost".into()],
         record: vec!["plant.nope".into(), "no_source".into()],
         tolerance: None,
-        events: vec![],
+        events: Default::default(),
     };
     let err = System::new(spec).err().expect("invalid");
     let text = err.to_string();
@@ -308,7 +308,7 @@ fn unconnected_input_with_start_is_accepted() {
         sequence: vec![],
         record: vec!["plant.y".into()],
         tolerance: None,
-        events: vec![],
+        events: Default::default(),
     };
     assert!(System::new(spec).is_ok());
     // The gain's y has none: an error.
@@ -321,7 +321,7 @@ fn unconnected_input_with_start_is_accepted() {
         sequence: vec![],
         record: vec![],
         tolerance: None,
-        events: vec![],
+        events: Default::default(),
     };
     let err = System::new(spec).err().unwrap();
     assert_eq!(
@@ -338,7 +338,7 @@ fn unconnected_input_with_start_is_accepted() {
         sequence: vec![],
         record: vec!["ctrl.u".into()],
         tolerance: None,
-        events: vec![],
+        events: Default::default(),
     };
     let mut sys = System::new(spec).expect("the user's start value drives the input");
     let mut sink = ResultSink::in_memory(sys.column_names());
@@ -484,7 +484,7 @@ fn a_stop_inside_a_step_records_the_lone_unit_at_its_time_only() {
         sequence: vec![],
         record,
         tolerance: None,
-        events: vec![],
+        events: Default::default(),
     };
     let mut plant = integrator("plant");
     plant.terminate_at = Some(0.25);
@@ -549,7 +549,7 @@ fn a_stop_time_between_steps_takes_a_shorter_last_step_when_every_unit_can() {
             sequence: vec![],
             record: vec!["plant.y".into()],
             tolerance: None,
-            events: vec![],
+            events: Default::default(),
         }
     };
     logs::start();
@@ -590,7 +590,7 @@ fn initialization_that_does_not_converge_is_reported_with_the_variables() {
         sequence: vec![],
         record: vec!["a.u".into()],
         tolerance: None,
-        events: vec![],
+        events: Default::default(),
     };
     logs::start();
     let mut sys = System::new(spec).unwrap();
@@ -831,7 +831,8 @@ fn tunable_parameters_change_at_their_communication_points() {
     spec.events = vec![
         timed(0.75, "s.m", StartValue::Integer(-1)),
         timed(0.25, "s.r", StartValue::Real(4.0)),
-    ];
+    ]
+    .into();
     let mut sys = System::new(spec).unwrap();
     let mut sink = ResultSink::in_memory(sys.column_names());
     run(&mut sys, 0.0, 1.0, 0.125, &mut sink).unwrap();
@@ -849,7 +850,8 @@ fn an_event_on_anything_but_a_tunable_parameter_or_out_of_range_is_refused() {
         timed(0.5, "s.u", StartValue::Real(1.0)),
         timed(0.5, "s.r", StartValue::Real(11.0)),
         timed(0.5, "s.nothing", StartValue::Real(1.0)),
-    ];
+    ]
+    .into();
     let err = System::new(spec)
         .err()
         .expect("refused")
@@ -879,7 +881,7 @@ fn spec_of(units: Vec<Box<dyn CoSimUnit>>, connections: &[(&str, &str)]) -> Syst
         sequence: vec![],
         record: vec![],
         tolerance: None,
-        events: vec![],
+        events: Default::default(),
     }
 }
 

@@ -380,17 +380,19 @@ impl Resolver<'_> {
     /// names them in messages ("the event", "the change").
     pub(super) fn events(&self, events: &[TimedSet], what: &str) -> (Vec<Event>, Vec<String>) {
         let mut problems = Vec::new();
-        let mut timed = Vec::new();
+        let mut timed = Vec::with_capacity(events.len());
         for e in events {
-            let what = format!("{what} at {} s", e.at);
+            // Formatted only for a problem: a run may have many events.
+            let what = || format!("{what} at {} s", e.at);
             match self.var(&e.name) {
                 Ok((_, var))
                     if var.causality != Causality::Parameter
                         || var.variability != Variability::Tunable =>
                 {
                     problems.push(format!(
-                        "{what} cannot set '{}': it is {}{}; only a tunable parameter may \
+                        "{} cannot set '{}': it is {}{}; only a tunable parameter may \
                      change during a run",
+                        what(),
                         e.name,
                         causality_name(var.causality),
                         match var.variability {
@@ -403,15 +405,17 @@ impl Resolver<'_> {
                 Ok((unit, var)) => match (convert(var, &e.name, &e.value), Port::of(unit, var)) {
                     (Ok(value), Some(port)) => timed.push(Event {
                         at: e.at,
-                        port,
+                        key: port.key,
                         value,
                     }),
-                    (Err(msg), _) => problems.push(format!("{what}: {msg}")),
-                    (Ok(_), None) => {
-                        problems.push(format!("{what}: cannot set String variable '{}'", e.name))
-                    }
+                    (Err(msg), _) => problems.push(format!("{}: {msg}", what())),
+                    (Ok(_), None) => problems.push(format!(
+                        "{}: cannot set String variable '{}'",
+                        what(),
+                        e.name
+                    )),
                 },
-                Err(msg) => problems.push(format!("{what}: {msg}")),
+                Err(msg) => problems.push(format!("{}: {msg}", what())),
             }
         }
         timed.sort_by(|a, b| a.at.total_cmp(&b.at));
