@@ -172,3 +172,40 @@ fn an_ssd_or_ssv_past_the_settings_limit_is_refused_naming_it_and_the_limit() {
         &[&format!("{}: cannot read it", endless.display()), ENDLESS],
     );
 }
+
+/// However often an SSD binds a parameter file, the files it reads stay bounded: each binding
+/// reads its file again, and together they may hold `PARAMETER_FILES_LIMIT` (64 MiB).
+#[test]
+fn parameter_files_bound_again_and_again_are_refused_past_their_joint_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    // 1.5 MiB a file: the 43rd binding brings them to 64.5 MiB.
+    let ssv = format!(
+        "{}<ssv:ParameterSet version=\"1.0\" name=\"p\" \
+         xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\">\
+         <ssv:Parameters/></ssv:ParameterSet>",
+        " ".repeat(3 << 19)
+    );
+    let bindings = "          <ssd:ParameterBinding source=\"resources/p.ssv\"/>\n".repeat(50);
+    let ssd = String::from_utf8(ssd(0)).unwrap().replace(
+        "          <ssd:ParameterBinding source=\"resources/p.ssv\"/>\n",
+        &bindings,
+    );
+    let ssp = dir.path().join("rebound.ssp");
+    package(
+        &ssp,
+        &[
+            ("SystemStructure.ssd", ssd.as_bytes()),
+            ("resources/a.fmu", b""),
+            ("resources/p.ssv", ssv.as_bytes()),
+        ],
+    );
+    // Bindings from line 7 on: the 43rd on line 49.
+    refused(
+        &limited(&["simulate", "--ssp", ssp.to_str().unwrap()]),
+        &[
+            "SystemStructure.ssd line 49: the parameter files bound up to 'resources/p.ssv' \
+             hold 64.5 MiB together, more than the 64.0 MiB this reader takes (a file bound \
+             twice counts twice)",
+        ],
+    );
+}

@@ -101,7 +101,6 @@ fn read_text(path: &Path) -> Result<String, std::io::Error> {
 }
 
 fn read(path: &Path, shown: &str, input: Option<&InputFile>) -> Result<Imported, String> {
-    let shown = shown.to_string();
     let is_ssd = path.extension().is_some_and(|e| e == "ssd");
     let (dir, base, ssd_path) = if is_ssd {
         let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
@@ -121,19 +120,19 @@ fn read(path: &Path, shown: &str, input: Option<&InputFile>) -> Result<Imported,
         let ssd = base.join(SSD);
         (Some(dir), base, ssd)
     };
-    not_stopped(&shown)?;
+    not_stopped(shown)?;
     let ssd_name = if is_ssd {
-        shown.clone()
+        shown.to_string()
     } else {
         format!("{shown}!{SSD}")
     };
     let text = read_text(&ssd_path).map_err(|e| format!("{ssd_name}: cannot read it: {e}"))?;
     let root = xml::parse(&text).map_err(|e| format!("{ssd_name}: {e}"))?;
     drop(text);
-    not_stopped(&shown)?;
+    not_stopped(shown)?;
     let config = Reader {
         file: &ssd_name,
-        package: &shown,
+        package: shown,
         base: &base,
         parameter_bytes: Cell::new(0),
     }
