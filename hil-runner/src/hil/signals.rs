@@ -114,10 +114,16 @@ pub struct Catching {
 
 impl Catching {
     pub fn start() -> io::Result<Catching> {
+        let realtime = libc::SIGRTMIN()..=libc::SIGRTMAX();
         let mut guard = Catching { saved: Vec::new() };
         for sig in all_stop_signals() {
-            // On an error the guard restores the ones already replaced.
-            guard.saved.push((sig, catch(sig)?));
+            match catch(sig) {
+                Ok(old) => guard.saved.push((sig, old)),
+                // A real-time signal the system keeps for itself (a profiler reserves one).
+                Err(e) if realtime.contains(&sig) && e.raw_os_error() == Some(libc::EINVAL) => {}
+                // The guard restores the ones already replaced.
+                Err(e) => return Err(e),
+            }
         }
         Ok(guard)
     }
