@@ -70,10 +70,21 @@ pub enum StartValue {
 impl StartValue {
     /// The value as the user gave it: text without the quotes `Display` adds.
     pub fn as_given(&self) -> String {
-        match self {
-            StartValue::Text(t) => t.clone(),
-            other => other.to_string(),
+        self.given().to_string()
+    }
+
+    /// [`StartValue::as_given`] to write, without a String of its own.
+    pub fn given(&self) -> impl fmt::Display + '_ {
+        struct Given<'a>(&'a StartValue);
+        impl fmt::Display for Given<'_> {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                match self.0 {
+                    StartValue::Text(t) => f.write_str(t),
+                    other => write!(f, "{other}"),
+                }
+            }
         }
+        Given(self)
     }
 }
 
@@ -116,11 +127,12 @@ pub struct TimedSet {
     pub value: StartValue,
 }
 
-/// A resolved [`TimedSet`].
+/// A resolved [`TimedSet`]: no name of its own (a run may have many), the unit's model
+/// description names the variable when a message needs it.
 #[derive(Debug, Clone)]
 struct Event {
     at: f64,
-    port: Port,
+    key: VarKey,
     value: Value,
 }
 
@@ -138,8 +150,9 @@ pub struct SystemSpec {
     /// Columns after `time`: a source name or `instance.variable`.
     pub record: Vec<String>,
     pub tolerance: Option<f64>,
-    /// Tunable parameters changed during the run, in time order.
-    pub events: Vec<TimedSet>,
+    /// Tunable parameters changed during the run, in time order; shared with the caller's
+    /// record of the run, not copied (a run may have many).
+    pub events: Arc<[TimedSet]>,
 }
 
 /// The model is inconsistent; every problem found is listed.
@@ -462,6 +475,8 @@ struct Readout {
     ints: Vec<i32>,
     bool_vrs: Vec<u32>,
     bools: Vec<bool>,
+    /// The slot of each variable read, found in constant time while the system is built.
+    slots: HashMap<(Kind, u32), usize>,
 }
 
 impl Readout {
@@ -472,9 +487,10 @@ impl Readout {
             Kind::Integer => &mut self.int_vrs,
             Kind::Boolean => &mut self.bool_vrs,
         };
-        let index = match vrs.iter().position(|&v| v == port.key.vr) {
-            Some(i) => i,
+        let index = match self.slots.get(&(port.key.kind, port.key.vr)) {
+            Some(&i) => i,
             None => {
+                self.slots.insert((port.key.kind, port.key.vr), vrs.len());
                 vrs.push(port.key.vr);
                 match port.key.kind {
                     Kind::Real => {
@@ -846,9 +862,34 @@ fn settable(var: &VarInfo) -> bool {
 struct Resolver<'a> {
     units: &'a [Box<dyn CoSimUnit>],
     index: HashMap<String, usize>,
+    /// Per unit, its variables by name: a name resolves in constant time, however many a
+    /// model or an input file has.
+    variables: Vec<HashMap<&'a str, usize>>,
 }
 
-impl Resolver<'_> {
+impl<'a> Resolver<'a> {
+    /// The names of `units`, and the problems with them (see [`validate::index_units`]).
+    fn new(units: &'a [Box<dyn CoSimUnit>]) -> (Resolver<'a>, Vec<String>) {
+        let (index, problems) = validate::index_units(units);
+        let variables = units
+            .iter()
+            .map(|u| {
+                let mut names = HashMap::new();
+                for (i, v) in u.info().variables.iter().enumerate() {
+                    // The first of a name, as a search from the front finds it.
+                    names.entry(v.name.as_str()).or_insert(i);
+                }
+                names
+            })
+            .collect();
+        let r = Resolver {
+            units,
+            index,
+            variables,
+        };
+        (r, problems)
+    }
+
     /// Resolves `instance.variable`.
     fn var(&self, full: &str) -> Result<(usize, &VarInfo), String> {
         let Some((inst, name)) = full.split_once('.') else {
@@ -863,7 +904,8 @@ impl Resolver<'_> {
             ));
         };
         let info = self.units[u].info();
-        info.variable(name).map(|v| (u, v)).ok_or_else(|| {
+        let found = self.variables[u].get(name).map(|&i| &info.variables[i]);
+        found.map(|v| (u, v)).ok_or_else(|| {
             format!(
                 "'{full}': instance '{inst}' ({}) has no variable '{name}'",
                 info.model_name
@@ -925,11 +967,7 @@ impl System {
             tolerance,
             events,
         } = spec;
-        let (index, mut problems) = validate::index_units(&units);
-        let r = Resolver {
-            units: &units,
-            index,
-        };
+        let (r, mut problems) = Resolver::new(&units);
         let (mut w, found) = r.connect(&connections);
         problems.extend(found);
         problems.extend(r.feed_sources(&mut sources, &mut w));
@@ -987,10 +1025,10 @@ impl System {
             starts,
             row_buf: Vec::with_capacity(columns.len() + 1),
             columns,
-            column_names: record
-                .into_iter()
-                .filter(|n| !text_column_names.contains(n))
-                .collect(),
+            column_names: {
+                let texts: std::collections::HashSet<&String> = text_column_names.iter().collect();
+                record.into_iter().filter(|n| !texts.contains(n)).collect()
+            },
             tolerance,
             watch: None,
             events: timed,
@@ -1434,22 +1472,29 @@ impl System {
         while let Some(e) = self.events.get(self.next_event)
             && e.at <= t + 1e-9 * h
         {
-            let (port, value) = (e.port.clone(), e.value);
-            self.set_now(&port, value, t)?;
+            let (key, value) = (e.key, e.value);
+            self.set_now(key, value, t)?;
             self.next_event += 1;
         }
         Ok(())
     }
 
     /// Sets one checked value now (an event's or a change's).
-    fn set_now(&mut self, port: &Port, value: Value, t: f64) -> Result<(), RunError> {
-        let (u, vr) = (port.key.unit, port.key.vr);
-        log::info!(
-            "t = {t} s: {}.{} = {}",
-            self.units[u].instance_name(),
-            port.variable,
-            value.as_f64()
-        );
+    fn set_now(&mut self, key: VarKey, value: Value, t: f64) -> Result<(), RunError> {
+        let (u, vr) = (key.unit, key.vr);
+        if log::log_enabled!(log::Level::Info) {
+            let info = self.units[u].info();
+            let var = info
+                .variables
+                .iter()
+                .find(|v| v.vr == vr && kind_of(v.ty) == Some(key.kind));
+            log::info!(
+                "t = {t} s: {}.{} = {}",
+                self.units[u].instance_name(),
+                var.map_or("?", |v| v.name.as_str()),
+                value.as_f64()
+            );
+        }
         let unit = &mut self.units[u];
         match value {
             Value::Real(x) => unit.set_real(&[vr], &[x]),
@@ -1514,10 +1559,7 @@ impl System {
     ) -> Result<Result<String, String>, RunError> {
         match change {
             Change::Set { variable, value } => {
-                let r = Resolver {
-                    units: &self.units,
-                    index: validate::index_units(&self.units).0,
-                };
+                let (r, _) = Resolver::new(&self.units);
                 let asked = TimedSet {
                     at: t,
                     name: variable.clone(),
@@ -1530,7 +1572,7 @@ impl System {
                 let Some(e) = events.pop() else {
                     return Ok(Err(format!("'{variable}' did not resolve")));
                 };
-                self.set_now(&e.port, e.value, t)?;
+                self.set_now(e.key, e.value, t)?;
                 Ok(Ok(format!("{variable} = {}", e.value.as_f64())))
             }
             Change::Source { name, to, ramp_s } => {

@@ -114,39 +114,43 @@ fn all_stop_signals() -> impl Iterator<Item = libc::c_int> {
         .chain(libc::SIGRTMIN()..=libc::SIGRTMAX())
 }
 
-fn set_handler(sig: libc::c_int, handler: extern "C" fn(libc::c_int)) -> io::Result<()> {
+/// Sets the handler of `sig`; returns the action it replaced.
+fn catch(sig: libc::c_int, handler: extern "C" fn(libc::c_int)) -> io::Result<libc::sigaction> {
     // SAFETY: a zeroed sigaction is a valid "no flags, empty mask" value; the handler is an
-    // `extern "C" fn(c_int)` that touches only atomics and async-signal-safe calls.
-    let rc = unsafe {
+    // `extern "C" fn(c_int)` that touches only atomics and async-signal-safe calls; `old` is
+    // written by sigaction.
+    unsafe {
         let mut action: libc::sigaction = std::mem::zeroed();
         action.sa_sigaction = handler as *const () as libc::sighandler_t;
         libc::sigemptyset(&mut action.sa_mask);
-        libc::sigaction(sig, &action, std::ptr::null_mut())
-    };
-    if rc != 0 {
-        return Err(io::Error::last_os_error());
+        let mut old: libc::sigaction = std::mem::zeroed();
+        if libc::sigaction(sig, &action, &mut old) != 0 {
+            return Err(io::Error::last_os_error());
+        }
+        Ok(old)
     }
-    Ok(())
 }
 
-/// Installs the handler for every stop signal (idempotent). A real-time signal the system
-/// keeps for itself (a profiler such as valgrind reserves one) is left alone and named at
-/// debug level; any other refusal is an error naming the signal.
+/// Whether `sig` is a real-time signal the system keeps for itself (a profiler such as
+/// valgrind reserves one), which sigaction refuses with EINVAL.
+fn reserved(sig: libc::c_int, e: &io::Error) -> bool {
+    (libc::SIGRTMIN()..=libc::SIGRTMAX()).contains(&sig) && e.raw_os_error() == Some(libc::EINVAL)
+}
+
+/// An error of sigaction for `sig`, naming it.
+fn refused(sig: libc::c_int, e: io::Error) -> io::Error {
+    io::Error::new(e.kind(), format!("the handler of {} (signal {sig}): {e}", name(sig)))
+}
+
+/// Installs the handler for every stop signal (idempotent). A reserved real-time signal is
+/// left alone and named at debug level; any other refusal is an error naming the signal.
 pub fn install() -> io::Result<()> {
-    let realtime = libc::SIGRTMIN()..=libc::SIGRTMAX();
     let mut kept = Vec::new();
     for sig in all_stop_signals() {
-        match set_handler(sig, on_signal) {
-            Ok(()) => {}
-            Err(e) if realtime.contains(&sig) && e.raw_os_error() == Some(libc::EINVAL) => {
-                kept.push(sig);
-            }
-            Err(e) => {
-                return Err(io::Error::new(
-                    e.kind(),
-                    format!("the handler of {} (signal {sig}): {e}", name(sig)),
-                ));
-            }
+        match catch(sig, on_signal) {
+            Ok(_) => {}
+            Err(e) if reserved(sig, &e) => kept.push(sig),
+            Err(e) => return Err(refused(sig, e)),
         }
     }
     if !kept.is_empty() {
@@ -163,10 +167,41 @@ pub fn install() -> io::Result<()> {
 pub fn install_for_hardware() -> io::Result<()> {
     install()?;
     for sig in JOB_CONTROL_SIGNALS {
-        set_handler(sig, on_job_control)
-            .map_err(|e| io::Error::new(e.kind(), format!("the handler of {}: {e}", name(sig))))?;
+        catch(sig, on_job_control).map_err(|e| refused(sig, e))?;
     }
     Ok(())
+}
+
+/// The handler installed while this lives, the actions before it restored when it drops: for
+/// a load before any run (an SSP package unpacked into a temporary folder), which polls
+/// [`pending`] and ends with an error (its folder removed) where the signal's default action
+/// would end the process and leave the folder behind. A signal received stays [`pending`].
+pub struct Catching {
+    saved: Vec<(libc::c_int, libc::sigaction)>,
+}
+
+impl Catching {
+    pub fn start() -> io::Result<Catching> {
+        let mut guard = Catching { saved: Vec::new() };
+        for sig in all_stop_signals() {
+            match catch(sig, on_signal) {
+                Ok(old) => guard.saved.push((sig, old)),
+                Err(e) if reserved(sig, &e) => {}
+                // The guard restores the ones already replaced.
+                Err(e) => return Err(refused(sig, e)),
+            }
+        }
+        Ok(guard)
+    }
+}
+
+impl Drop for Catching {
+    fn drop(&mut self) {
+        for (sig, old) in self.saved.iter().rev() {
+            // SAFETY: restores an action sigaction returned for this signal.
+            unsafe { libc::sigaction(*sig, old, std::ptr::null_mut()) };
+        }
+    }
 }
 
 /// Not a signal: the stop request of the live view's STOP button, answered as SIGINT is (the
