@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="CE150Plant"
-  guid="{5f1c2b0e-ce15-40a1-8b2d-0c150e1a2001}"
+  guid="{5f1c2b0e-ce15-40a1-8b2d-0c150e1a2002}"
   description="Humusoft CE 150 helicopter: elevation and azimuth with motors, reaction coupling, stiction and end stops; after Salihbegović, Šokić, Osmić, Hebibović, &quot;High Performance Disturbance Observer based Control of the Nonlinear 2DOF Helicopter System&quot;, University of Sarajevo (eqs. 1-34, Table II)"
   author="ce150-fmi contributors"
   version="0.1.0"
@@ -187,8 +187,8 @@
     <ScalarVariable name="K_phi" valueReference="125" description="Azimuth encoder resolution (0.176 deg per count)" causality="parameter" variability="fixed">
       <Real unit="rad" displayUnit="deg" start="0.00307177948351002" min="0"/>
     </ScalarVariable>
-    <ScalarVariable name="solver_step" valueReference="126" description="Fixed step of the internal Co-Simulation integrator (RK4 on the grid t0 + n h; events located exactly)" causality="parameter" variability="fixed">
-      <Real unit="s" start="0.001" min="0"/>
+    <ScalarVariable name="solver_step" valueReference="126" description="Fixed step of the internal Co-Simulation integrator (RK4 on the grid t0 + n h; events located exactly), at most 0.1 s, the motors' time constant" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.001" min="0" max="0.1"/>
     </ScalarVariable>
     <ScalarVariable name="quantize" valueReference="0" description="Round psi and phi to encoder counts (K_psi, K_phi), zero at psi_min" causality="parameter" variability="fixed">
       <Boolean start="false"/>

@@ -187,8 +187,12 @@ def test_gains_and_limits_retune_mid_run_and_the_rest_stays_fixed(controller_md,
     limited, _ = tuned_run(controller_md, controller_dir, PD, at, u1_max=0.02)
     assert limited[n:, 0].max() <= 0.02 and np.array_equal(plain[:n], limited[:n])
     # Fixed parameters and invalid values are refused with fmi2Error naming the variable.
+    # Out of the declared ranges: a gain that destabilises the error dynamics, observer
+    # coefficients that overflow the discretisation (NaN) or give a finite, absurd estimate.
     for bad, why in (({"Ts": 0.002}, "Ts"), ({"aN_psi": 0.1}, "aN_psi"),
-                     ({"k_psi": -1.0}, "k_psi"), ({"u1_max": -0.5}, "u1_max")):
+                     ({"k_psi": -1.0}, "k_psi"), ({"u1_max": -0.5}, "u1_max"),
+                     ({"k_psi": -5.0}, "outside its range [0.1, 100]"),
+                     ({"l1_psi": 1e300}, "l1_psi"), ({"l1_psi": 1e308}, "outside its range")):
         slave = Slave(controller_md, controller_dir)
         slave.initialize({"mode": PD})
         slave.step(0.0, TS)

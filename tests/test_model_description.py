@@ -144,6 +144,52 @@ def test_units_ranges_and_display_units_as_a_user_reads_them(plant_md, controlle
     assert float(c["phi_ref"].max) == float(p["phi_max"].start)
 
 
+def test_every_tunable_parameter_declares_a_range_holding_its_start_and_the_paper_preset(
+        plant_md, controller_md):
+    """Online tuning cannot leave the range the law is meant to work in: every tunable
+    parameter declares min and max; every declared range holds its start and the paper preset's
+    value; the rates are bounded by 0.1/Ts for Ts at most 1 ms (docs of the FMU)."""
+    import tomllib
+    from pathlib import Path
+
+    for md in (plant_md, controller_md):
+        for v in md.modelVariables:
+            if v.causality == "parameter" and v.variability == "tunable":
+                assert v.min is not None and v.max is not None, v.name
+            lo = float(v.min) if v.min is not None else -math.inf
+            hi = float(v.max) if v.max is not None else math.inf
+            assert lo <= hi, v.name
+            if v.start is not None and v.type == "Real":
+                assert lo <= float(v.start) <= hi, v.name
+    c = {x.name: x for x in controller_md.modelVariables}
+    preset = Path(__file__).resolve().parent.parent / "examples" / "preset-paper.toml"
+    for full, value in tomllib.loads(preset.read_text())["start"].items():
+        v = c[full.removeprefix("controller.")]
+        lo = float(v.min) if v.min is not None else -math.inf
+        hi = float(v.max) if v.max is not None else math.inf
+        assert lo <= value <= hi, (full, value)
+    ts_max = float(c["Ts"].max)
+    assert ts_max == 0.001 and c["Ts"].min is None
+    p_max = 0.1 / ts_max
+    for axis in ("psi", "phi"):
+        def rng(name):
+            v = c[f"{name}_{axis}"]
+            return float(v.min), float(v.max)
+        assert rng("k") == rng("k1") == (0.1, p_max)
+        assert rng("l1") == pytest.approx((0.1 ** 2, p_max ** 2))
+        assert rng("l2") == pytest.approx((2 * 0.1, 2 * p_max))
+        assert rng("wref") == (0.0, p_max)
+        assert rng("dumax") == (0.0, 1.0 / ts_max)  # full scale per sample
+        assert rng("Trest") == (0.0, 10.0)
+        # PID: three poles at p_max on the nominal inertia, a s^3 + Kd s^2 + Kp s + Ki.
+        a = float(c[f"aN_{axis}"].start)
+        for gain, exact in (("Kp", 3 * a * p_max ** 2), ("Ki", a * p_max ** 3), ("Kd", 3 * a * p_max)):
+            lo, hi = rng(gain)
+            assert lo == 0.0 and exact <= hi + 1e-9 < 2 * exact, (gain, axis, hi, exact)
+    p = {x.name: x for x in plant_md.modelVariables}
+    assert float(p["solver_step"].max) == 0.1
+
+
 def test_metadata_names_the_project_its_version_and_the_paper(plant_fmu, controller_fmu):
     """author, version (the workspace's), copyright, license, generationTool, a
     generationDateAndTime that is the commit time of the sources (reproducible packing), and the

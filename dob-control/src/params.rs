@@ -277,8 +277,17 @@ impl ControllerParams {
         }
     }
 
-    /// Check every value; the first offending parameter is reported by its FMI name.
+    /// Check every value; the first offending parameter is reported by its FMI name. Each
+    /// value must be finite and within the range the model description declares for it (the
+    /// ranges and why they are what they are: the FMU's documentation); what a range cannot
+    /// say is checked here: strictly positive periods and inertias, ordered limits and stops.
     pub fn validate(&self) -> Result<(), ParamError> {
+        for (name, v) in self.named_values() {
+            finite(name, v)?;
+            if let Some(reason) = xml::outside_range(name, v) {
+                return Err(err(name, reason));
+            }
+        }
         positive("Ts", self.ts)?;
         validate_axis(&self.psi, &PSI_NAMES)?;
         validate_axis(&self.phi, &PHI_NAMES)?;
@@ -292,11 +301,6 @@ impl ControllerParams {
                 format!("{} must be > 0: the main rotor only pushes", self.u1_max),
             ));
         }
-        finite("tau_g_ff", self.tau_g_ff)?;
-        finite("K_r_ff", self.k_r_ff)?;
-        non_negative("Tz_ff", self.tz_ff)?;
-        non_negative("Tp_ff", self.tp_ff)?;
-        non_negative("Tc_ff", self.tc_ff)?;
         if self.tc_ff > 0.0 && self.phi.tc > 0.0 && self.phi.t_motor > 0.0 {
             return Err(err(
                 "Tc_ff",
@@ -312,28 +316,8 @@ impl ControllerParams {
 }
 
 fn validate_axis(a: &AxisParams, n: &AxisNames) -> Result<(), ParamError> {
-    positive(n.k, a.k)?;
-    positive(n.k1, a.k1)?;
-    // s² + l2 s + l1 is Hurwitz iff l1 > 0 and l2 > 0 (complex poles are allowed).
-    positive(n.l1, a.l1)?;
-    positive(n.l2, a.l2)?;
     positive(n.a_n, a.a_n)?;
-    non_negative(n.w_ref, a.w_ref)?;
-    non_negative(n.t_vel, a.t_vel)?;
-    non_negative(n.t_motor, a.t_motor)?;
-    non_negative(n.kp, a.kp)?;
-    non_negative(n.ki, a.ki)?;
-    non_negative(n.kd, a.kd)?;
     range(n.stop_min, n.stop_max, a.stop_min, a.stop_max)?;
-    non_negative(n.stop_band, a.stop_band)?;
-    non_negative(n.c_ff, a.c_ff)?;
-    non_negative(n.fc_band, a.fc_band)?;
-    non_negative(n.t_rest, a.t_rest)?;
-    non_negative(n.du_max, a.du_max)?;
-    unit_interval(n.v_obs, a.v_obs)?;
-    non_negative(n.t_u, a.t_u)?;
-    non_negative(n.db, a.db)?;
-    non_negative(n.tc, a.tc)?;
     Ok(())
 }
 
@@ -358,24 +342,6 @@ fn positive(name: &'static str, v: f64) -> Result<(), ParamError> {
     }
 }
 
-fn non_negative(name: &'static str, v: f64) -> Result<(), ParamError> {
-    finite(name, v)?;
-    if v >= 0.0 {
-        Ok(())
-    } else {
-        Err(err(name, format!("{v} must be >= 0")))
-    }
-}
-
-fn unit_interval(name: &'static str, v: f64) -> Result<(), ParamError> {
-    finite(name, v)?;
-    if (0.0..=1.0).contains(&v) {
-        Ok(())
-    } else {
-        Err(err(name, format!("{v} must lie in [0, 1]")))
-    }
-}
-
 fn range(lo_name: &'static str, hi_name: &'static str, lo: f64, hi: f64) -> Result<(), ParamError> {
     finite(lo_name, lo)?;
     finite(hi_name, hi)?;
@@ -387,8 +353,6 @@ fn range(lo_name: &'static str, hi_name: &'static str, lo: f64, hi: f64) -> Resu
 }
 
 fn propeller(a_name: &'static str, b_name: &'static str, a: f64, b: f64) -> Result<(), ParamError> {
-    non_negative(a_name, a)?;
-    non_negative(b_name, b)?;
     if a + b > 0.0 {
         Ok(())
     } else {
@@ -398,6 +362,9 @@ fn propeller(a_name: &'static str, b_name: &'static str, a: f64, b: f64) -> Resu
         ))
     }
 }
+
+#[cfg(test)]
+mod ranges;
 
 #[cfg(test)]
 mod tests {
@@ -551,6 +518,23 @@ mod tests {
                 "psi_stop_max",
             ),
             (ControllerParams { tp_ff: -0.1, ..d }, "Tp_ff"),
+            // Finite but outside the declared ranges: a gain that destabilises the error
+            // dynamics, an observer coefficient that overflows the discretisation.
+            (
+                ControllerParams {
+                    psi: AxisParams { k: -5.0, ..d.psi },
+                    ..d
+                },
+                "k_psi",
+            ),
+            (
+                ControllerParams {
+                    psi: AxisParams { l1: 1e308, ..d.psi },
+                    ..d
+                },
+                "l1_psi",
+            ),
+            (ControllerParams { ts: 0.01, ..d }, "Ts"),
         ];
         for (p, name) in cases {
             let e = p.validate().unwrap_err();

@@ -14,7 +14,8 @@ pub use fmi_schema::{Causality, Description, Initial, VarInfo, VarType, Variabil
 
 /// Reads a model description and checks what the export layer relies on beyond the standard:
 /// one model identifier for both interfaces, one variable per value reference and access type
-/// (the layer serves no aliases), and every listed derivative naming its state.
+/// (the layer serves no aliases), every listed derivative naming its state, and every declared
+/// range holding its variable's start (a default the FMU itself would refuse is a build error).
 pub fn parse(xml: &str) -> Result<Description, String> {
     let md = fmi_schema::parse(xml).map_err(|e| match e {
         fmi_schema::ParseError::Version(v) => format!(
@@ -41,6 +42,9 @@ fn check(md: &Description) -> Result<(), String> {
             ));
         }
     }
+    for v in vars {
+        check_range(v)?;
+    }
     let n = vars.len();
     for &i in &md.derivatives {
         let d = vars
@@ -64,6 +68,37 @@ fn check(md: &Description) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// A range is a range (min <= max) and holds the start value, if the variable has both.
+fn check_range(v: &VarInfo) -> Result<(), String> {
+    let (lo, hi) = (
+        v.min.unwrap_or(f64::NEG_INFINITY),
+        v.max.unwrap_or(f64::INFINITY),
+    );
+    if lo > hi {
+        return Err(format!("'{}': min {lo} exceeds max {hi}", v.name));
+    }
+    let start = v
+        .start
+        .as_deref()
+        .and_then(|s| s.trim().parse::<f64>().ok());
+    match start {
+        Some(x) if !(lo..=hi).contains(&x) => Err(format!(
+            "'{}': start {x} is outside its range [{lo}, {hi}]",
+            v.name
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// `[min, max]` of a variable with a declared bound, for the documentation ("" without one).
+fn range_text(v: &VarInfo) -> String {
+    let bound = |b: Option<f64>, none: &str| b.map_or(none.to_string(), |b| b.to_string());
+    match (v.min, v.max) {
+        (None, None) => String::new(),
+        (lo, hi) => format!("[{}, {}]", bound(lo, "−∞"), bound(hi, "∞")),
+    }
 }
 
 /// The `initial` of `v`: its attribute, else the standard's default.
@@ -203,7 +238,7 @@ fn escape_html(s: &str) -> String {
 pub fn variables_html(md: &Description) -> String {
     let mut s = String::from(
         "<table>\n<tr><th>name</th><th>causality</th><th>variability</th><th>type</th>\
-         <th>unit</th><th>start</th><th>description</th></tr>\n",
+         <th>unit</th><th>start</th><th>range</th><th>description</th></tr>\n",
     );
     let mut rows: Vec<&VarInfo> = md.info.variables.iter().collect();
     let rank = |c: Causality| match c {
@@ -216,13 +251,14 @@ pub fn variables_html(md: &Description) -> String {
     for v in rows {
         writeln!(
             s,
-            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{:?}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{:?}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             escape_html(&v.name),
             fmi_schema::causality_text(v.causality),
             fmi_schema::variability_text(v.variability),
             v.ty,
             escape_html(v.unit.as_deref().unwrap_or("")),
             escape_html(v.start.as_deref().unwrap_or("")),
+            range_text(v),
             escape_html(v.description.as_deref().unwrap_or("")),
         )
         .unwrap();
@@ -232,9 +268,13 @@ pub fn variables_html(md: &Description) -> String {
 }
 
 /// The start values of the parameters, as Rust constants: `REAL_STARTS`, `INTEGER_STARTS`
-/// (Integer and Enumeration) and `BOOLEAN_STARTS`, each a list of (name, value). A plain-Rust
-/// model takes its defaults from these, so the XML is the one place a default is written.
+/// (Integer and Enumeration) and `BOOLEAN_STARTS`, each a list of (name, value), and
+/// `REAL_RANGES`, (name, min, max) of the Real parameters (an undeclared bound infinite). A
+/// plain-Rust model takes its defaults and checks its values from these, so the XML is the one
+/// place a default or a range is written.
 pub fn render_starts(md: &Description) -> Result<String, String> {
+    let bound = |b: Option<f64>, none: &str| b.map_or(none.to_string(), |b| format!("{b:?}"));
+    let mut ranges = Vec::new();
     let mut reals = Vec::new();
     let mut integers = Vec::new();
     let mut booleans = Vec::new();
@@ -255,6 +295,12 @@ pub fn render_starts(md: &Description) -> Result<String, String> {
                     return Err(bad("finite"));
                 }
                 reals.push(format!("({:?}, {x:?})", v.name));
+                ranges.push(format!(
+                    "({:?}, {}, {})",
+                    v.name,
+                    bound(v.min, "f64::NEG_INFINITY"),
+                    bound(v.max, "f64::INFINITY")
+                ));
             }
             VarType::Integer | VarType::Enumeration => {
                 let i: i32 = start.parse().map_err(|_| bad("an integer"))?;
@@ -288,9 +334,22 @@ pub fn render_starts(md: &Description) -> Result<String, String> {
             model = md.info.model_name
         )
     };
+    let range_list = format!(
+        "/// (name, min, max) of every Real parameter of the model description; an undeclared \
+         bound is infinite.\n\
+         pub const REAL_RANGES: [(&str, f64, f64); {}] = [{}];\n\
+         /// Why `v` cannot be the Real parameter `name`: outside its declared range (`None` \
+         inside it, or for a name that is no Real parameter).\n\
+         pub fn outside_range(name: &str, v: f64) -> Option<String> {{\n    \
+         let &(_, lo, hi) = REAL_RANGES.iter().find(|(n, ..)| *n == name)?;\n    \
+         (!(lo..=hi).contains(&v)).then(|| format!(\"{{v}} is outside its declared range [{{lo}}, {{hi}}]\"))\n}}\n",
+        ranges.len(),
+        ranges.join(", ")
+    );
     Ok(format!(
-        "// Generated from modelDescription.xml by fmu-build. Do not edit.\n{}{}{}{}{}{}",
+        "// Generated from modelDescription.xml by fmu-build. Do not edit.\n{}{}{}{}{}{}{}",
         list("f64", "REAL_STARTS", &reals),
+        range_list,
         list("i32", "INTEGER_STARTS", &integers),
         list("bool", "BOOLEAN_STARTS", &booleans),
         lookup("f64", "real_start", "REAL_STARTS", "Real"),
@@ -333,7 +392,7 @@ mod tests {
   <ModelVariables>
     <ScalarVariable name="x" valueReference="0" causality="output" variability="continuous" initial="exact"><Real start="1"/></ScalarVariable>
     <ScalarVariable name="der(x)" valueReference="1"><Real derivative="1"/></ScalarVariable>
-    <ScalarVariable name="k" valueReference="2" causality="parameter" variability="tunable" description="gain &amp; more"><Real start="2.5"/></ScalarVariable>
+    <ScalarVariable name="k" valueReference="2" causality="parameter" variability="tunable" description="gain &amp; more"><Real start="2.5" min="0" max="10"/></ScalarVariable>
     <ScalarVariable name="mode" valueReference="0" causality="parameter" variability="fixed"><Integer start="1"/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
@@ -369,7 +428,11 @@ mod tests {
         assert_eq!(md.log_categories, ["logEvents"]);
         let src = render(&md).unwrap();
         let html = variables_html(&md);
-        assert!(html.contains("<td><code>k</code></td><td>parameter</td><td>tunable</td><td>Real</td><td></td><td>2.5</td><td>gain &amp; more</td>"), "{html}");
+        assert!(html.contains("<td><code>k</code></td><td>parameter</td><td>tunable</td><td>Real</td><td></td><td>2.5</td><td>[0, 10]</td><td>gain &amp; more</td>"), "{html}");
+        // No range, an empty cell; one bound, the other infinite.
+        assert!(html.contains("<td>1</td><td></td><td></td></tr>"), "{html}");
+        let half = parse(&XML.replace(r#" min="0" max="10""#, r#" min="0""#)).unwrap();
+        assert!(variables_html(&half).contains("<td>[0, ∞]</td>"));
         assert!(
             src.contains("initial: ::fmu_export::Initial::Calculated"),
             "{src}"
@@ -401,13 +464,24 @@ mod tests {
             "{src}"
         );
         assert!(src.contains("M.xml declares no Real parameter"), "{src}");
-        let bad = parse(&XML.replace(r#"<Real start="2.5"/>"#, r#"<Real start="2,5"/>"#)).unwrap();
+        assert!(
+            src.contains(r#"pub const REAL_RANGES: [(&str, f64, f64); 1] = [("k", 0.0, 10.0)];"#),
+            "{src}"
+        );
+        assert!(src.contains("pub fn outside_range(name: &str, v: f64) -> Option<String>"));
+        let open = parse(&XML.replace(r#" min="0" max="10""#, "")).unwrap();
+        assert!(
+            render_starts(&open)
+                .unwrap()
+                .contains(r#"[("k", f64::NEG_INFINITY, f64::INFINITY)]"#)
+        );
+        let bad = parse(&XML.replace(r#"start="2.5""#, r#"start="2,5""#)).unwrap();
         assert!(
             render_starts(&bad)
                 .unwrap_err()
                 .contains("parameter 'k': start=\"2,5\"")
         );
-        let none = parse(&XML.replace(r#"<Real start="2.5"/>"#, "<Real/>")).unwrap();
+        let none = parse(&XML.replace(r#"start="2.5""#, "")).unwrap();
         assert!(
             render_starts(&none)
                 .unwrap_err()
@@ -433,6 +507,14 @@ mod tests {
         );
         assert!(parse(&bad).unwrap_err().contains("out of range"));
         assert!(parse("<fmiModelDescription").is_err());
+        // A default outside its own range, and a range that is none.
+        let outside = XML.replace(r#"start="2.5""#, r#"start="12.5""#);
+        assert_eq!(
+            parse(&outside).unwrap_err(),
+            "'k': start 12.5 is outside its range [0, 10]"
+        );
+        let inverted = XML.replace(r#"min="0" max="10""#, r#"min="10" max="0""#);
+        assert_eq!(parse(&inverted).unwrap_err(), "'k': min 10 exceeds max 0");
         let noder = XML.replace(r#"<Real derivative="1"/>"#, "<Real/>");
         assert!(
             parse(&noder)
