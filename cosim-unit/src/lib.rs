@@ -6,6 +6,7 @@
 
 pub mod error;
 pub mod model_info;
+pub mod number;
 pub mod unit;
 
 pub use error::{FmuError, Status};
@@ -13,4 +14,5 @@ pub use model_info::{
     Causality, DefaultExperiment, DisplayUnit, EnumItem, Initial, ModelInfo, OutputDependencies,
     ValueKind, VarInfo, VarType, Variability,
 };
+pub use number::number_text;
 pub use unit::{CoSimUnit, Interface, StepEnd, UnitOptions};

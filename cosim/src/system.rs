@@ -169,10 +169,20 @@ impl std::error::Error for ModelError {}
 pub enum RunError {
     #[error("{0}")]
     Fmu(FmuError),
+    /// A unit's value, read to be recorded or passed on, is NaN or infinite.
     #[error("variable '{variable}' of instance '{instance}' is {value} at t = {time} s")]
     NonFinite {
         instance: String,
         variable: String,
+        value: f64,
+        time: f64,
+    },
+    /// A master-side source's value (interpolated or ramped) is NaN or infinite; `driving`
+    /// lists the inputs it feeds, ` (driving a.u, b.u)`, or is empty.
+    #[error("source '{name}'{driving} is {value} at t = {time} s")]
+    NonFiniteSource {
+        name: String,
+        driving: String,
         value: f64,
         time: f64,
     },
@@ -739,10 +749,18 @@ fn with_unit(var: &VarInfo, full: &str, text: &str) -> Result<f64, String> {
     names.sort_by_key(|n| std::cmp::Reverse(n.len()));
     for name in names {
         if let Some(x) = text.strip_suffix(name).and_then(number) {
-            return Ok(match var.display(name) {
+            let read = match var.display(name) {
                 Some(d) if Some(name) != unit => d.read(x),
                 _ => x,
-            });
+            };
+            // A display unit's factor or offset can carry a finite number beyond any.
+            return match read.is_finite() {
+                true => Ok(read),
+                false => Err(format!(
+                    "'{full}' = {text} is {read} in {}",
+                    unit.unwrap_or("its unit")
+                )),
+            };
         }
     }
     let known: Vec<&str> = unit
@@ -774,15 +792,21 @@ fn in_range(var: &VarInfo, full: &str, x: f64) -> Result<f64, String> {
         .unit
         .as_deref()
         .map_or(String::new(), |u| format!(" {u}"));
-    let mut msg = format!("'{full}' = {x}{unit} is outside its range [{lo}, {hi}]{unit}");
+    let n = crate::unit::number_text;
+    let mut msg = format!(
+        "'{full}' = {}{unit} is outside its range [{}, {}]{unit}",
+        n(x),
+        n(lo),
+        n(hi)
+    );
     if let Some(d) = var.display_unit.as_deref().and_then(|d| var.display(d)) {
         let (a, b) = (d.show(lo), d.show(hi));
         let name = &d.name;
         msg += &format!(
             " ({} {name}, outside [{}, {}] {name})",
-            d.show(x),
-            a.min(b),
-            a.max(b)
+            n(d.show(x)),
+            n(a.min(b)),
+            n(a.max(b))
         );
     }
     Err(msg)
@@ -815,11 +839,31 @@ fn source_fits(signal: &Signal, kind: Kind) -> Result<(), String> {
 }
 
 /// A source's value at `t`: its table's, or the ramp a change put in its place from then on.
+/// Its breakpoints are finite, but interpolating between two of them (or ramping) can
+/// overflow: such a value ends the run here, before it is recorded or set.
 #[inline]
-fn source_at(src: &Source, hint: &mut usize, ramp: &Option<Ramp>, t: f64) -> f64 {
-    match ramp {
+fn source_at(src: &Source, hint: &mut usize, ramp: &Option<Ramp>, t: f64) -> Result<f64, RunError> {
+    let v = match ramp {
         Some(r) if t >= r.t0 => r.value(t),
         _ => src.signal.value_near(t, hint),
+    };
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(non_finite_source(src, v, t))
+    }
+}
+
+#[cold]
+fn non_finite_source(src: &Source, value: f64, time: f64) -> RunError {
+    RunError::NonFiniteSource {
+        name: src.name.clone(),
+        driving: match src.targets.is_empty() {
+            true => String::new(),
+            false => format!(" (driving {})", src.targets.join(", ")),
+        },
+        value,
+        time,
     }
 }
 
@@ -1117,7 +1161,7 @@ impl System {
                             &mut self.source_hints[s],
                             &self.overrides[s],
                             t,
-                        ),
+                        )?,
                     )),
                 };
                 match value {
@@ -1151,7 +1195,7 @@ impl System {
                             &mut self.source_hints[s],
                             &self.overrides[s],
                             t,
-                        ),
+                        )?,
                     ),
                 };
                 match value {
@@ -1295,7 +1339,7 @@ impl System {
                     &mut self.source_hints[s],
                     &self.overrides[s],
                     t,
-                ),
+                )?,
                 Column::Probe(u, slot) => self.readouts[u].value(slot).as_f64(),
             });
         }
@@ -1588,7 +1632,14 @@ impl System {
                     &mut self.source_hints[s],
                     &self.overrides[s],
                     t,
-                );
+                )?;
+                if *ramp_s > 0.0 && !(to - from).is_finite() {
+                    return Ok(Err(format!(
+                        "{name}: a ramp from {} to {} overflows; step there (ramp 0)",
+                        crate::unit::number_text(from),
+                        crate::unit::number_text(*to)
+                    )));
+                }
                 self.overrides[s] = Some(Ramp {
                     t0: t,
                     from,

@@ -1092,3 +1092,52 @@ fn the_shipped_paper_experiment_file_is_the_built_in_run() {
         json(&b.join("metrics.json"))["axes"]
     );
 }
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn values_outside_the_controllers_declared_ranges_are_refused_before_the_run() {
+    // A gain that destabilises the error dynamics, observer coefficients that overflow the
+    // discretisation to NaN or to a finite, absurd estimate (a run once reported success on
+    // it): each refused before anything runs, naming the event or option and the range.
+    let [plant, controller] = require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let paper = std::fs::read_to_string(common::workspace().join("examples/paper.toml"))
+        .unwrap()
+        .replace("../dist/CE150Plant.fmu", plant.to_str().unwrap())
+        .replace("../dist/DOBController.fmu", controller.to_str().unwrap());
+    for (k, (name, value, range)) in [
+        ("k_psi", "-5.0", "[0.1, 100] 1/s"),
+        ("l1_psi", "1e300", "[0.01, 10000] 1/s2"),
+        ("l1_psi", "1e308", "[0.01, 10000] 1/s2"),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let cfg = dir.path().join(format!("paper{k}.toml"));
+        std::fs::write(
+            &cfg,
+            format!("{paper}\n[[events]]\nat = 2.0\nset = {{ \"controller.{name}\" = {value} }}\n"),
+        )
+        .unwrap();
+        let out_dir = dir.path().join(format!("out{k}"));
+        let args = ["--no-plot", "--out", out_dir.to_str().unwrap()];
+        let out = hil(&[&["simulate", "--config", cfg.to_str().unwrap()][..], &args].concat());
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(
+            err.contains(&format!("the event at 2 s: 'controller.{name}' = "))
+                && err.contains(&format!("is outside its range {range}")),
+            "{err}"
+        );
+        assert!(!out_dir.join("results.csv").exists(), "nothing ran");
+        // The same value as a start value.
+        let set = format!("controller.{name}={value}");
+        let out = hil(&[&["simulate", "--stop", "0.1", "--set", &set][..], &args].concat());
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(
+            err.contains(&format!("is outside its range {range}")),
+            "{err}"
+        );
+    }
+}

@@ -216,33 +216,85 @@ fn fmi2error_mid_run_names_instance_call_and_time_and_keeps_the_rows_before() {
 }
 
 #[test]
-fn a_nan_output_is_named_with_its_time_and_keeps_the_rows_before() {
+fn a_nan_or_infinite_output_is_named_with_its_time_and_keeps_the_rows_before() {
     with_probe(Build::Full, |probe| {
-        let dir = scratch("nan");
+        for (mode, shown) in [
+            (fail::NAN_FROM_T_EVENT, "NaN"),
+            (fail::INFINITE_FROM_T_EVENT, "inf"),
+        ] {
+            let dir = scratch(&format!("non-finite-{mode}"));
+            let fmu = dir.join("probe.fmu");
+            zip_dir(probe, &fmu);
+            // x turns NaN or +inf with the step that reaches t_event = 0.3 s.
+            let (out, out_dir) = simulate(
+                &dir,
+                &fmu,
+                &format!("\"probe.fail\" = {mode}\n\"probe.t_event\" = 0.3"),
+                "",
+            );
+            let err = stderr(&out);
+            assert_eq!(out.status.code(), Some(2), "{err}");
+            let want = format!("variable 'x' of instance 'probe' is {shown} at t = 0.3 s");
+            assert!(err.contains(&want), "missing «{want}» in: {err}");
+            let r = rows(&out_dir.join("results.csv"));
+            assert_eq!(r.len(), 30, "rows 0 … 0.29");
+            let (t_last, x_last) = *r.last().unwrap();
+            assert_eq!(t_last, 0.29);
+            assert!(
+                (x_last - (-0.29f64).exp()).abs() < 1e-12,
+                "x(0.29) = {x_last}"
+            );
+            // Nothing non-finite is written or scored: metrics.json says why the run ended.
+            assert_no_non_finite(&out_dir.join("results.csv"));
+            let m = metrics(&out_dir);
+            assert_eq!(m["error"].as_str(), Some(want.as_str()), "{m}");
+        }
+    });
+}
+
+/// metrics.json of a run.
+fn metrics(out_dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out_dir.join("metrics.json")).unwrap()).unwrap()
+}
+
+/// No cell of a results file reads as NaN or an infinity.
+fn assert_no_non_finite(csv: &Path) {
+    let text = std::fs::read_to_string(csv).unwrap();
+    for line in text.lines().skip(1) {
+        for cell in line.split(',') {
+            let x: f64 = cell.parse().unwrap_or_else(|_| panic!("{cell} in {line}"));
+            assert!(x.is_finite(), "{cell} in {line}");
+        }
+    }
+}
+
+#[test]
+fn a_signal_whose_interpolation_overflows_ends_the_run_naming_it_and_keeps_the_rows_before() {
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("source-overflow");
         let fmu = dir.join("probe.fmu");
         zip_dir(probe, &fmu);
-        // x turns NaN with the step that reaches t_event = 0.3 s.
-        let (out, out_dir) = simulate(
-            &dir,
-            &fmu,
-            &format!(
-                "\"probe.fail\" = {}\n\"probe.t_event\" = 0.3",
-                fail::NAN_FROM_T_EVENT
-            ),
-            "",
-        );
+        // Finite breakpoints whose linear interpolation overflows from 0.5 s (NaN there, as
+        // inf · 0, infinite after): the input it drives would be fed no number.
+        let signal = r#"
+[[signals]]
+name = "u_src"
+to = ["probe.u"]
+times = [0.0, 0.5, 1.0]
+values = [0.0, -1.7e308, 1.7e308]
+interpolation = "linear"
+"#;
+        let (out, out_dir) = simulate(&dir, &fmu, "", signal);
         let err = stderr(&out);
         assert_eq!(out.status.code(), Some(2), "{err}");
-        let want = "variable 'x' of instance 'probe' is NaN at t = 0.3 s";
+        let want = "source 'u_src' (driving probe.u) is NaN at t = 0.5 s";
         assert!(err.contains(want), "missing «{want}» in: {err}");
+        // The rows up to the step that would have taken it: 0, 0.01, …, 0.5.
         let r = rows(&out_dir.join("results.csv"));
-        assert_eq!(r.len(), 30, "rows 0 … 0.29");
-        let (t_last, x_last) = *r.last().unwrap();
-        assert_eq!(t_last, 0.29);
-        assert!(
-            (x_last - (-0.29f64).exp()).abs() < 1e-12,
-            "x(0.29) = {x_last}"
-        );
+        assert_eq!(r.len(), 51);
+        assert_eq!(r.last().unwrap().0, 0.5);
+        assert_no_non_finite(&out_dir.join("results.csv"));
+        assert_eq!(metrics(&out_dir)["error"].as_str(), Some(want));
     });
 }
 

@@ -414,6 +414,160 @@ fn non_finite_output_is_named_with_its_time() {
     assert_eq!(sink.trace.len(), 3, "rows at 0, 0.1, 0.2");
 }
 
+/// The loop of [`loop_spec`] whose plant output turns `bad` with the step that reaches 0.3 s.
+fn loop_turning(bad: f64, order: Order, record: &[&str]) -> System {
+    let mut plant = integrator("plant");
+    plant.step = Box::new(move |v, t, h| {
+        v[0] = if t + h >= 0.3 - 1e-12 {
+            bad
+        } else {
+            v[0] + h * v[1]
+        };
+        Ok(())
+    });
+    let mut spec = loop_spec(order, 1.0, 1.0);
+    spec.units[0] = Box::new(plant);
+    spec.record = record.iter().map(|s| s.to_string()).collect();
+    System::new(spec).unwrap()
+}
+
+#[test]
+fn a_value_turning_infinite_ends_the_run_whether_recorded_or_only_passed_on() {
+    for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+        for order in [Order::GaussSeidel, Order::Jacobi] {
+            // Recorded and connected; connected only (the controller's u is the one column).
+            for record in [&["plant.y", "ctrl.u"][..], &["ctrl.u"]] {
+                let mut sys = loop_turning(bad, order, record);
+                let mut sink = ResultSink::in_memory(sys.column_names());
+                let err = run(&mut sys, 0.0, 1.0, 0.1, &mut sink).unwrap_err();
+                match &err {
+                    RunError::NonFinite {
+                        instance,
+                        variable,
+                        value,
+                        time,
+                    } => {
+                        assert_eq!((instance.as_str(), variable.as_str()), ("plant", "y"));
+                        assert_eq!(value.to_bits(), bad.to_bits(), "{value}");
+                        assert!((time - 0.3).abs() < 1e-12, "{time}");
+                    }
+                    other => panic!("{order:?} {record:?}: unexpected {other}"),
+                }
+                // The rows of 0, 0.1 and 0.2, and none with the value.
+                assert_eq!(sink.trace.len(), 3, "{order:?} {record:?}");
+                assert!(sink.trace.time().last() < Some(&0.25));
+            }
+        }
+    }
+    // Recorded only: a lone unit, connected to nothing.
+    let mut lone = integrator("plant");
+    lone.step = Box::new(|v, t, _| {
+        v[0] = if t >= 0.5 - 1e-12 { f64::INFINITY } else { t };
+        Ok(())
+    });
+    let mut spec = spec_of(vec![Box::new(lone)], &[]);
+    spec.record = vec!["plant.y".into()];
+    let mut sys = System::new(spec).unwrap();
+    let mut sink = ResultSink::in_memory(sys.column_names());
+    let err = run(&mut sys, 0.0, 1.0, 0.25, &mut sink).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "variable 'y' of instance 'plant' is inf at t = 0.75 s"
+    );
+    assert_eq!(sink.trace.time(), [0.0, 0.25, 0.5]);
+}
+
+/// A linear table from 0 to −1.7e308 to 1.7e308: finite breakpoints whose interpolation
+/// overflows from 0.5 s (at 0.5 itself inf · 0 is NaN, after it inf).
+fn overflowing_source() -> Source {
+    Source {
+        name: "u_src".into(),
+        signal: Signal::new(vec![0.0, 0.5, 1.0], vec![0.0, -1.7e308, 1.7e308])
+            .unwrap()
+            .interpolated(Interpolation::Linear),
+        targets: vec!["plant.u".into()],
+        rule: InterpolationRule::Given,
+    }
+}
+
+#[test]
+fn a_source_whose_interpolation_overflows_ends_the_run_naming_it_and_its_time() {
+    // Recorded, the source fails on its row of 0.5 s; fed only, at the step from 0.5 s (whose
+    // start row holds the plant's finite value).
+    for (record, rows) in [(vec!["u_src", "plant.y"], 5), (vec!["plant.y"], 6)] {
+        let mut spec = spec_of(vec![Box::new(integrator("plant"))], &[]);
+        spec.sources = vec![overflowing_source()];
+        spec.record = record.iter().map(|s| s.to_string()).collect();
+        let mut sys = System::new(spec).unwrap();
+        let mut sink = ResultSink::in_memory(sys.column_names());
+        let err = run(&mut sys, 0.0, 1.0, 0.1, &mut sink).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "source 'u_src' (driving plant.u) is NaN at t = 0.5 s",
+            "{record:?}"
+        );
+        assert_eq!(sink.trace.len(), rows, "{record:?}");
+        // Every row kept is finite; y(0.4) = 1 + 0.1 (u(0) + … + u(0.3)), u(t) = −1.7e308 · 2t.
+        for name in sink.trace.names() {
+            let c = sink.trace.column(name).unwrap();
+            assert!(c.iter().all(|x| x.is_finite()), "{record:?} {name}");
+        }
+        let y4 = sink.trace.column("plant.y").unwrap()[4];
+        let want = 1.0 - 1.7e308 * 0.1 * 2.0 * (0.1 + 0.2 + 0.3);
+        assert!((y4 - want).abs() <= 1e-12 * want.abs(), "{y4} vs {want}");
+    }
+}
+
+#[test]
+fn a_ramp_that_would_overflow_is_refused_and_the_run_goes_on() {
+    let mut spec = spec_of(vec![Box::new(integrator("plant"))], &[]);
+    spec.sources = vec![Source {
+        name: "u_src".into(),
+        signal: Signal::new(vec![0.0], vec![-1.7e308]).unwrap(),
+        targets: vec!["plant.u".into()],
+        rule: InterpolationRule::Given,
+    }];
+    spec.record = vec!["u_src".into()];
+    let mut sys = System::new(spec).unwrap();
+    let outcomes: Outcomes = std::rc::Rc::default();
+    sys.set_steering(Box::new(Script {
+        pending: vec![(0.5, source("u_src", 1.7e308, 1.0))],
+        outcomes: std::rc::Rc::clone(&outcomes),
+    }));
+    let mut sink = ResultSink::in_memory(sys.column_names());
+    run(&mut sys, 0.0, 1.0, 0.25, &mut sink).unwrap();
+    let got = outcomes.borrow();
+    assert_eq!(
+        got[0].2,
+        Err("u_src: a ramp from -1.7e308 to 1.7e308 overflows; step there (ramp 0)".into())
+    );
+    assert!(
+        sink.trace
+            .column("u_src")
+            .unwrap()
+            .iter()
+            .all(|&u| u == -1.7e308)
+    );
+}
+
+#[test]
+fn a_value_a_display_unit_carries_beyond_any_number_is_refused() {
+    use crate::unit::DisplayUnit;
+    let mut v = var("x", 0, VarType::Real, Causality::Parameter, Some("1"));
+    v.unit = Some("m".into());
+    v.display_units = vec![DisplayUnit {
+        name: "Mm".into(),
+        factor: 1e-6,
+        offset: 0.0,
+    }];
+    let text = |s: &str| StartValue::Text(s.into());
+    assert_eq!(convert(&v, "a.x", &text("2 Mm")), Ok(Value::Real(2e6)));
+    assert_eq!(
+        convert(&v, "a.x", &text("1e305 Mm")),
+        Err("'a.x' = 1e305 Mm is inf in m".into())
+    );
+}
+
 #[test]
 fn order_parses_and_steps_count() {
     assert_eq!("jacobi".parse::<Order>(), Ok(Order::Jacobi));

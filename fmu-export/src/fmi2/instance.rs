@@ -11,6 +11,7 @@ use crate::fmi2::abi::*;
 use crate::fmi2::logger::{LOG_EVENTS, Logger};
 use crate::model::{EventUpdate, Model};
 use crate::state::{StateError, StateReader, StateWriter};
+use cosim_unit::number_text;
 
 /// States of the FMI 2.0 state machines (CS section 4.2.4, ME section 3.2.3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -172,10 +173,11 @@ fn in_range(v: &Variable, x: f64) -> Result<(), Failure> {
 
 #[cold]
 fn out_of_range(v: &Variable, x: f64) -> Failure {
-    let bound = |b: Option<f64>, none: &str| b.map_or(none.to_string(), |b| b.to_string());
+    let bound = |b: Option<f64>, none: &str| b.map_or(none.to_string(), number_text);
     Failure::error(format!(
-        "cannot set {} to {x}: outside its range [{}, {}]",
+        "cannot set {} to {}: outside its range [{}, {}]",
         describe(v),
+        number_text(x),
         bound(v.min, "-inf"),
         bound(v.max, "inf")
     ))

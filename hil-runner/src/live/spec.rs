@@ -60,18 +60,27 @@ impl Setting {
             return Err(format!("{}: {shown} is not a finite number", self.name));
         }
         let v = self.scale.read(shown);
+        let n = cosim_unit::number_text;
+        if !v.is_finite() {
+            return Err(format!(
+                "{}: {} {} is {v} in its unit",
+                self.name,
+                n(shown),
+                self.scale.name
+            ));
+        }
         if self.integer && v.fract() != 0.0 {
             return Err(format!("{}: {shown} is not a whole number", self.name));
         }
         let below = self.min.is_some_and(|m| v < m);
         let above = self.max.is_some_and(|m| v > m);
         if below || above {
-            let b = |x: Option<f64>, none: &str| {
-                x.map_or(none.to_string(), |x| format!("{}", self.scale.show(x)))
-            };
+            let b =
+                |x: Option<f64>, none: &str| x.map_or(none.to_string(), |x| n(self.scale.show(x)));
             return Err(format!(
-                "{} = {shown} {} is outside its range [{}, {}] {}",
+                "{} = {} {} is outside its range [{}, {}] {}",
                 self.name,
+                n(shown),
                 self.scale.name,
                 b(self.min, "-inf"),
                 b(self.max, "inf"),
@@ -313,5 +322,78 @@ mod tests {
             ..s
         };
         assert!(i.check(0.5).unwrap_err().contains("not a whole number"));
+        // A display unit whose factor carries a finite number beyond any.
+        let tiny = Setting {
+            scale: DisplayUnit {
+                name: "Mm".into(),
+                factor: 1e-6,
+                offset: 0.0,
+            },
+            min: None,
+            max: None,
+            ..i
+        };
+        assert_eq!(
+            tiny.check(1e305).unwrap_err(),
+            "psi_ref: 1e305 Mm is inf in its unit"
+        );
+    }
+
+    /// The page of the built-in loop offers every tunable parameter of DOBController within
+    /// the range its model description declares: the values that once aborted a run or gave
+    /// finite garbage are refused before they reach it, the defaults are accepted.
+    #[test]
+    fn the_controllers_gains_and_observer_poles_are_refused_outside_their_ranges() {
+        let read = |path: &str, xml: &str| {
+            fmi_import::read_model_description(std::path::Path::new(path), xml).unwrap()
+        };
+        let cfg = crate::ce150::paper_config(
+            std::path::Path::new("P.fmu"),
+            std::path::Path::new("C.fmu"),
+            crate::config::InterfaceKind::Cs,
+        );
+        // In the order of the experiment's units.
+        let infos: Vec<ModelInfo> = cfg
+            .fmus
+            .keys()
+            .map(|inst| match inst.as_str() {
+                "plant" => read(
+                    "CE150Plant.xml",
+                    include_str!("../../../modelDescription/CE150Plant.xml"),
+                ),
+                "controller" => read(
+                    "DOBController.xml",
+                    include_str!("../../../modelDescription/DOBController.xml"),
+                ),
+                other => panic!("unit {other}"),
+            })
+            .collect();
+        let spec = build(&cfg, &infos, &[], String::new(), 1e-3, 60.0).unwrap();
+        let tunable: Vec<&Setting> = spec
+            .parameters
+            .iter()
+            .filter(|s| s.name.starts_with("controller."))
+            .collect();
+        assert_eq!(tunable.len(), 4 + 2 * 10, "limits and ten per axis");
+        for s in &tunable {
+            assert!(
+                s.min.is_some() && s.max.is_some(),
+                "{} has no range",
+                s.name
+            );
+            let v = s.value.unwrap();
+            assert_eq!(s.check(v), Ok(v), "the default of {}", s.name);
+        }
+        let k = spec.parameter("controller.k_psi").unwrap();
+        assert_eq!(
+            k.check(-5.0).unwrap_err(),
+            "controller.k_psi = -5 1/s is outside its range [0.1, 100] 1/s"
+        );
+        let l1 = spec.parameter("controller.l1_psi").unwrap();
+        assert_eq!(
+            l1.check(1e308).unwrap_err(),
+            "controller.l1_psi = 1e308 1/s2 is outside its range [0.01, 10000] 1/s2"
+        );
+        assert!(l1.check(1e300).is_err() && l1.check(0.0).is_err());
     }
 }
