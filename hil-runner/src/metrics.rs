@@ -113,6 +113,40 @@ pub struct RunMetrics {
     pub provenance: Option<crate::provenance::Provenance>,
 }
 
+impl RunMetrics {
+    /// The first figure that is not a number, as `figure of axis 'name' is inf`: finite
+    /// recorded values can still overflow a sum or square (an error of 1e200 has no ISE), and
+    /// metrics.json would write such a figure as `null`, which means "nothing to take it from".
+    pub fn non_finite_figure(&self) -> Option<String> {
+        for (name, a) in &self.axes {
+            let scalars = AxisMetrics::FIGURES.iter().zip(a.figures());
+            let segments = a.segments.iter().flat_map(|s| {
+                [
+                    ("a segment's overshoot_pct", s.overshoot_pct),
+                    ("a segment's settling_time_s", s.settling_time_s),
+                    (
+                        "a segment's steady_state_error_pct",
+                        s.steady_state_error_pct,
+                    ),
+                ]
+            });
+            for (figure, v) in scalars.filter_map(|(f, v)| Some((*f, v?))).chain(segments) {
+                if !v.is_finite() {
+                    return Some(format!("{figure} of axis '{name}' is {v}"));
+                }
+            }
+        }
+        for (name, m) in &self.motors {
+            for (figure, v) in MotorMetrics::FIGURES.iter().zip(m.figures()) {
+                if !v.is_finite() {
+                    return Some(format!("{figure} of motor '{name}' is {v}"));
+                }
+            }
+        }
+        None
+    }
+}
+
 /// ∫ f dt by the trapezoidal rule over the samples.
 pub fn trapezoid(t: &[f64], f: &[f64]) -> f64 {
     t.windows(2)
@@ -630,6 +664,38 @@ mod tests {
         let s = &m.segments[0];
         assert_eq!((s.overshoot_pct, s.steady_state_error_pct), (0.0, 0.0));
         assert!(s.overshoot_pct.is_finite() && s.settling_time_s.is_finite());
+    }
+
+    #[test]
+    fn a_figure_that_overflows_from_finite_samples_is_named() {
+        let t = grid(3.0, 0.1);
+        let doc = |y: f64, u: f64| {
+            let (ys, us, r) = (vec![y; t.len()], vec![u; t.len()], vec![0.0; t.len()]);
+            RunMetrics {
+                scenario: "s".into(),
+                mode: "m".into(),
+                stop_time: 3.0,
+                step: 0.1,
+                wall_time_s: 0.0,
+                axes: BTreeMap::from([("x".to_string(), axis_metrics(&t, &ys, &r, MIN_SEGMENT_S))]),
+                motors: BTreeMap::from([("u".to_string(), motor_metrics(&t, &us))]),
+                error: None,
+                note: None,
+                provenance: None,
+            }
+        };
+        assert_eq!(doc(1.0, 1.0).non_finite_figure(), None);
+        // |e| = 1e200 integrates to 3e200, e² to 3e400: beyond any number, JSON would say null.
+        let big = doc(1e200, 1.0);
+        assert!((big.axes["x"].iae - 3e200).abs() < 1e-12 * 3e200);
+        assert_eq!(
+            big.non_finite_figure().as_deref(),
+            Some("ise of axis 'x' is inf")
+        );
+        assert_eq!(
+            doc(1.0, 1e160).non_finite_figure().as_deref(),
+            Some("effort of motor 'u' is inf")
+        );
     }
 
     #[test]

@@ -717,6 +717,14 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
         .ok()
         .and_then(|stats| stats.terminated)
         .map(|t| t.to_string());
+    // A figure is a number or the run is not scored: it ends as failed, saying which.
+    if metrics.error.is_none()
+        && let Some(what) = metrics.non_finite_figure()
+    {
+        metrics.error = Some(format!(
+            "the recorded values are finite but too large to score: {what}"
+        ));
+    }
     let mut files = Vec::new();
     if let Some(dir) = &opts.out_dir {
         files.push(dir.join(products::RESULTS_CSV));

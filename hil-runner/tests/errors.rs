@@ -299,6 +299,39 @@ interpolation = "linear"
 }
 
 #[test]
+fn finite_values_too_large_to_score_fail_the_run_instead_of_a_null_figure() {
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("too-large-to-score");
+        let fmu = dir.join("probe.fmu");
+        zip_dir(probe, &fmu);
+        // x = 1e200 e^{-t} tracks a reference 0: its IAE is a number, its ISE (≈ 4e399) none.
+        let axis = r#"
+[[signals]]
+name = "r"
+to = []
+times = [0.0]
+values = [0.0]
+[[axes]]
+name = "x"
+output = "probe.x"
+reference = "r"
+"#;
+        let (out, out_dir) = simulate(&dir, &fmu, "\"probe.x0\" = 1e200", axis);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        let want = "the recorded values are finite but too large to score: ise of axis 'x' is inf";
+        assert!(err.contains(want), "missing «{want}» in: {err}");
+        let m = metrics(&out_dir);
+        assert_eq!(m["error"].as_str(), Some(want));
+        let iae = m["axes"]["x"]["iae"].as_f64().unwrap();
+        let exact = 1e200 * (1.0 - (-1.0f64).exp());
+        assert!((iae - exact).abs() < 1e-3 * exact, "{iae} vs {exact}");
+        let csv = std::fs::read_to_string(out_dir.join("results.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 1 + 101, "the whole run is kept");
+    });
+}
+
+#[test]
 fn a_failed_initialization_is_said_once_without_a_table() {
     with_probe(Build::Full, |probe| {
         let dir = scratch("init-fails");
