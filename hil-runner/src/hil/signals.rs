@@ -139,7 +139,10 @@ fn reserved(sig: libc::c_int, e: &io::Error) -> bool {
 
 /// An error of sigaction for `sig`, naming it.
 fn refused(sig: libc::c_int, e: io::Error) -> io::Error {
-    io::Error::new(e.kind(), format!("the handler of {} (signal {sig}): {e}", name(sig)))
+    io::Error::new(
+        e.kind(),
+        format!("the handler of {} (signal {sig}): {e}", name(sig)),
+    )
 }
 
 /// Installs the handler for every stop signal (idempotent). A reserved real-time signal is
