@@ -452,7 +452,7 @@ pub fn export_ssp(args: &ExperimentArgs, package: &Path) -> Result<i32> {
 /// FMUs or a package are unpacked ends the command with their temporary folders removed
 /// (the run stops at its first row), not the process with them left behind.
 fn stop_on_signal() -> Result<()> {
-    crate::hil::signals::install().context("installing the SIGINT/SIGTERM handler")
+    realtime::signals::install().context("installing the SIGINT/SIGTERM handler")
 }
 
 /// `simulate`; returns the exit status.
@@ -500,10 +500,10 @@ pub fn simulate(args: &SimulateArgs) -> Result<i32> {
 /// 0 for a complete run; 128 + the signal for one a signal stopped (the shell's convention);
 /// 2 for any other early stop.
 fn exit_code(m: &RunMetrics) -> i32 {
-    match (&m.error, crate::hil::signals::pending()) {
+    match (&m.error, realtime::signals::pending()) {
         (None, _) => 0,
         // STOP on the live page: a requested end.
-        (Some(_), Some(crate::hil::signals::LIVE_STOP)) => 0,
+        (Some(_), Some(realtime::signals::LIVE_STOP)) => 0,
         (Some(_), Some(sig)) => 128 + sig,
         (Some(_), None) => 2,
     }
@@ -552,7 +552,7 @@ pub fn compare(args: &CompareArgs) -> Result<i32> {
             products::clear(&args.exp.out, products::is_compare_product)?;
         }
         results.push((label, outcome));
-        if crate::hil::signals::pending().is_some() {
+        if realtime::signals::pending().is_some() {
             break; // the modes that ran are written; the rest are not started
         }
     }

@@ -2,7 +2,7 @@
 
 use clap::Parser;
 use hil_runner::cli::{Cli, main_with};
-use hil_runner::hil::signals;
+use realtime::signals;
 use hil_runner::output;
 
 fn main() {

@@ -615,12 +615,12 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
     // With a call timeout every row must be on disk before a call that may never return.
     sink.flush_each_row = opts.flush_each_row || opts.call_timeout.is_some();
     if opts.stop_on_signal {
-        crate::hil::signals::install().context("installing the stop-signal handlers")?;
+        realtime::signals::install().context("installing the stop-signal handlers")?;
     }
     // simulate --realtime: one communication step per step of wall-clock time.
     let mut pacer = if opts.realtime {
-        let p = crate::hil::Pacer::new(
-            crate::hil::ClockKind::Wall,
+        let p = realtime::Pacer::new(
+            realtime::ClockKind::Wall,
             h,
             realtime::OverrunPolicy::Count,
             realtime::VirtualClock::default(),
@@ -666,9 +666,9 @@ pub fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Resu
             let (missed, latency_ns) = p.progress();
             board.period(periods, missed, latency_ns);
         }
-        match crate::hil::signals::pending() {
+        match realtime::signals::pending() {
             Some(sig) if opts.stop_on_signal => {
-                ControlFlow::Break(format!("stopped by {}", crate::hil::signals::name(sig)))
+                ControlFlow::Break(format!("stopped by {}", realtime::signals::name(sig)))
             }
             _ => ControlFlow::Continue(()),
         }

@@ -1,7 +1,7 @@
 //! The stop-signal handler in a process of its own (it is process-wide state): a repeated
 //! signal is ignored while a card is live, and ends the process once it is safe.
 
-use hil_runner::hil::signals;
+use realtime::signals;
 
 #[test]
 fn a_repeated_signal_waits_for_the_card_and_then_ends_the_process() {

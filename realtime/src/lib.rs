@@ -2,7 +2,8 @@
 //! (`clock_nanosleep(TIMER_ABSTIME)`), per-cycle timing statistics, an overrun policy,
 //! SCHED_FIFO, mlockall, minimal timer slack and CPU pinning when permitted, an optional
 //! busy-wait margin before each deadline, the host's steal time, and a virtual clock for
-//! deterministic runs.
+//! deterministic runs; [`Pacer`], one tick per communication step on either clock; and
+//! [`signals`], stop signals as a request a loop polls.
 //!
 //! ```
 //! use std::time::Duration;
@@ -20,12 +21,15 @@
 //! ```
 
 mod clock;
+mod pacer;
 mod sched;
+pub mod signals;
 mod stats;
 mod steal;
 mod timer;
 
 pub use clock::{Clock, MonotonicClock, VirtualClock};
+pub use pacer::{ClockKind, Pacer, parse_overrun};
 pub use sched::{
     RealtimeStatus, allowed_cpus, avoid_cpu, helper_thread, normal_scheduling, pin_to_cpu,
     pin_to_cpus, try_realtime,

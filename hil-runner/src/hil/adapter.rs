@@ -15,9 +15,9 @@
 
 use super::config::HilConfig;
 use super::device::{CardBackend, CardSnapshot};
-use super::rt_loop::Pacer;
+use realtime::Pacer;
 use super::safety::{HoldMonitor, StallMonitor, StopReason, check_loopback};
-use super::signals;
+use realtime::signals;
 use super::supervisor;
 use crate::fmi::{Causality, CoSimUnit, FmuError, ModelInfo, Status, StepEnd, VarInfo, VarType};
 use crate::live::board::Board;

@@ -11,10 +11,9 @@
 //! - [`adapter`]: the unit, the period (DAC → wait → read → checks) and the shutdown;
 //! - [`device`]: real vs. emulated card, fault injection, the final register snapshot;
 //! - [`world`]: the plant FMU behind the emulated card;
-//! - [`rt_loop`]: virtual and wall-clock pacing, overrun policy;
 //! - [`safety`]: stop reasons and exit codes, stall and DAC read-back checks;
 //! - [`faults`]: `--fault` specs; [`config`]: the `--wiring` TOML file;
-//! - [`signals`]: stop signals as a polled request; [`command`]: `hil-runner hil`;
+//! - [`command`]: `hil-runner hil` (pacing and stop signals are `realtime`'s);
 //! - [`supervisor`]: the process that outlives the loop and zeroes the card when it dies.
 
 pub mod adapter;
@@ -22,9 +21,7 @@ pub mod command;
 pub mod config;
 pub mod device;
 pub mod faults;
-pub mod rt_loop;
 pub mod safety;
-pub mod signals;
 pub mod supervisor;
 pub mod world;
 
@@ -32,6 +29,6 @@ pub use adapter::{HilReport, Mf624Plant, SharedReport};
 pub use command::{HilArgs, hil};
 pub use config::HilConfig;
 pub use device::{CardBackend, CardSnapshot, EmulatedBackend, LatencyClock};
-pub use rt_loop::{ClockKind, Pacer};
+pub use realtime::{ClockKind, Pacer};
 pub use safety::StopReason;
 pub use world::{HilWorld, PlantWorld};

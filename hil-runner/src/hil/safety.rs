@@ -1,7 +1,7 @@
 //! Why a HIL run stopped, and the run-time checks that stop it beyond the wiring's envelope
 //! and encoder-jump limits: a stalled axis (stuck encoder) and a DAC read-back mismatch.
 
-use super::signals;
+use realtime::signals;
 use mf624::{Axis, Motor};
 use serde::Serialize;
 use std::fmt;

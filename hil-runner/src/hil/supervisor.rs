@@ -10,7 +10,7 @@
 //! advances every period, the phase of the card (starting, live, safe), and the mirror.
 
 use super::device::{CardBackend, CardSnapshot};
-use super::signals;
+use realtime::signals;
 use anyhow::{Context, Result, bail};
 use mf624::Mf624;
 use mf624::regs::DAC_ZERO;

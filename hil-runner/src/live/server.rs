@@ -482,7 +482,7 @@ fn hub(
         let clients = s.clients.lock().map_or(0, |c| c.len());
         let state = match &finished {
             Some(_) => RunState::Finished,
-            None if crate::hil::signals::pending().is_some() => RunState::Stopping,
+            None if realtime::signals::pending().is_some() => RunState::Stopping,
             None => r.state,
         };
         msg.push_str(&sse(
@@ -528,7 +528,7 @@ fn command(s: &Shared, body: &[u8]) -> (u16, Value) {
         // Straight to the flag Ctrl-C sets (an atomic the loop polls every period): a full
         // command ring, a rate limit or a loop behind cannot hold a stop back.
         "stop" => {
-            crate::hil::signals::request_stop();
+            realtime::signals::request_stop();
             return (202, json!({"id": id, "stopping": true}));
         }
         "reference" => {

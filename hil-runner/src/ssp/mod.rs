@@ -22,7 +22,7 @@ pub mod xml;
 
 use crate::config::SignalInterpolation;
 use crate::config::{Config, ConnectionEntry, FmuEntry, InterfaceKind, SignalEntry};
-use crate::hil::signals;
+use realtime::signals;
 use crate::input::InputFile;
 use cosim::file::{SETTINGS_LIMIT, human_bytes};
 use cosim::system::StartValue;

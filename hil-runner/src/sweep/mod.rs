@@ -325,7 +325,7 @@ pub fn sweep(args: &SweepArgs) -> Result<i32> {
         &cfg,
         &opts,
     )?;
-    crate::hil::signals::install().context("installing the SIGINT/SIGTERM handler")?;
+    realtime::signals::install().context("installing the SIGINT/SIGTERM handler")?;
     std::fs::create_dir_all(&exp.out)
         .with_context(|| format!("creating output directory {}", exp.out.display()))?;
     let columns = table::Columns::new(&params, &cfg.axes, &cfg.motors);
@@ -368,7 +368,7 @@ pub fn sweep(args: &SweepArgs) -> Result<i32> {
             let (cfg, opts, params, plan, next) = (&cfg, &opts, &params, &plan, &next);
             let traces = traces.as_deref();
             scope.spawn(move || {
-                while crate::hil::signals::pending().is_none() {
+                while realtime::signals::pending().is_none() {
                     let k = next.fetch_add(1, Ordering::Relaxed);
                     let Some(p) = plan.get(k as u64) else { break };
                     if tx
@@ -389,7 +389,7 @@ pub fn sweep(args: &SweepArgs) -> Result<i32> {
         Ok(())
     })?;
     bar.finish_and_clear();
-    let interrupted = crate::hil::signals::pending().is_some() && (rows.len() as u64) < plan.runs();
+    let interrupted = realtime::signals::pending().is_some() && (rows.len() as u64) < plan.runs();
     rows.sort_by_key(|r| r.index);
     let labels: Vec<String> = modes.iter().map(|m| m.label.clone()).collect();
     let missing = table::missing_by_mode(&labels, &plan.runs_per_mode(), &rows);

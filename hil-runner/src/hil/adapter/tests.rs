@@ -5,7 +5,7 @@ use super::*;
 use crate::ce150;
 use crate::config::{FmuEntry, InterfaceKind};
 use crate::hil::device::{EmulatedBackend, LatencyClock};
-use crate::hil::rt_loop::ClockKind;
+use realtime::ClockKind;
 use crate::hil::world::PlantWorld;
 use crate::run::{self, RunOptions, UnitLoader};
 use cosim::testing::{fake_controller, fake_plant};
