@@ -3,8 +3,8 @@
 #   - Debian packages: libclang-dev (bindgen in fmi-sys), a TTF font (the plots' text), munge
 #     and Slurm (the sweep's cluster test), chromium (the live view's browser test), valgrind
 #     (the test that commands run under a profiler);
-#   - the live view's uPlot from the npm registry into hil-runner/web/node_modules (npm ci, at
-#     the version and integrity hil-runner/web/package-lock.json pins; hil-runner's build
+#   - the live view's uPlot from the npm registry into live/web/node_modules (npm ci, at
+#     the version and integrity live/web/package-lock.json pins; the live crate's build
 #     embeds it);
 #   - the FMU binaries' build tools in .tools (cargo-zigbuild and zig: the glibc 2.17 baseline),
 #     pinned by scripts/build-tools.txt;
@@ -73,7 +73,7 @@ venv() {
 
 # The live view's third-party code, from the npm registry as package-lock.json pins it (npm ci
 # checks each package's integrity hash); re-installed only when the lock file changes.
-web=hil-runner/web
+web=live/web
 if ! command -v npm >/dev/null && command -v dpkg-query >/dev/null; then apt_install nodejs npm; fi
 command -v npm >/dev/null || { echo "bootstrap: npm not found (install Node.js and npm)" >&2; exit 1; }
 web_want="$(sha256sum "$web/package-lock.json" | cut -d' ' -f1)"

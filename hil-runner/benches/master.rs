@@ -13,10 +13,10 @@
 #[path = "support/direct_loop.rs"]
 mod direct_loop;
 
+use experiment::ce150;
+use experiment::config::InterfaceKind;
+use experiment::scenario;
 use hil_runner::bench::{self, TARGET_VS_DIRECT, Timing};
-use hil_runner::ce150;
-use hil_runner::config::InterfaceKind;
-use hil_runner::scenario;
 
 fn main() -> anyhow::Result<()> {
     let runs: usize = std::env::var("BENCH_RUNS")

@@ -1,5 +1,6 @@
 //! The master as a library: a system built in code from any FMU, run with a row observer,
-//! its results read back; then an experiment file run through the same pipeline as the CLI.
+//! its results read back by name; then an experiment file run through the pipeline of
+//! `simulate` (the `experiment` crate), scored as metrics.json scores it (the `metrics` crate).
 //!
 //! ```sh
 //! cargo xtask fmus                              # packs dist/CE150Plant.fmu, DOBController.fmu
@@ -9,17 +10,16 @@
 use cosim::results::ResultSink;
 use cosim::signal::{InterpolationRule, Signal, Source};
 use cosim::system::{Order, StartValue, System, SystemSpec};
-use hil_runner::config::Config;
-use hil_runner::fmi::{Fmu, Interface, UnitOptions};
+use experiment::ce150;
+use experiment::fmi::{Fmu, Interface, UnitOptions};
+use experiment::{Config, FmuLoader, PathOrigin, RunOptions};
 use std::cell::Cell;
 use std::ops::ControlFlow;
 use std::rc::Rc;
 
 fn main() -> anyhow::Result<()> {
     // 1. In code: the plant alone, its main motor stepped to 0.62 MU at 0.5 s.
-    let plant = Fmu::load(hil_runner::ce150::default_fmu(
-        hil_runner::ce150::PLANT_FILE,
-    ))?;
+    let plant = Fmu::load(ce150::default_fmu(ce150::PLANT_FILE))?;
     let unit = plant.instantiate("plant", Interface::CoSimulation, &UnitOptions::default())?;
     let spec = SystemSpec {
         units: vec![unit],
@@ -41,7 +41,13 @@ fn main() -> anyhow::Result<()> {
     let mut sink = ResultSink::in_memory(system.column_names());
     let highest = Rc::new(Cell::new(f64::NEG_INFINITY));
     let seen = highest.clone();
-    sink.observe(move |row| seen.set(seen.get().max(row[2]))); // time, u1, plant.psi, …
+    // A row is the time, then the system's columns: find the one to watch by its name.
+    let psi_at = 1 + system
+        .column_names()
+        .iter()
+        .position(|c| c == "plant.psi")
+        .expect("recorded");
+    sink.observe(move |row| seen.set(seen.get().max(row[psi_at])));
     let plan = system.plan(0.0, 3.0, 1e-3);
     let stats = system.run(plan, &mut sink, &mut |_t| ControlFlow::Continue(()))?;
     let psi = sink.trace.column("plant.psi").expect("recorded");
@@ -53,29 +59,29 @@ fn main() -> anyhow::Result<()> {
         highest.get().to_degrees()
     );
 
-    // 2. From a file: the paper's experiment, shortened, through the CLI's own pipeline.
-    let mut cfg = Config::from_toml(hil_runner::ce150::PAPER_TOML, "examples/paper.toml")?;
+    // 2. From a file: the paper's experiment, shortened, through simulate's own pipeline.
+    let mut cfg = Config::from_toml(ce150::PAPER_TOML, "examples/paper.toml")?;
     for (name, entry) in cfg.fmus.iter_mut() {
         let file = match name.as_str() {
-            "plant" => hil_runner::ce150::PLANT_FILE,
-            _ => hil_runner::ce150::CONTROLLER_FILE,
+            "plant" => ce150::PLANT_FILE,
+            _ => ce150::CONTROLLER_FILE,
         };
-        entry.path = hil_runner::ce150::default_fmu(file);
+        entry.path = ce150::default_fmu(file);
     }
-    let opts = hil_runner::run::RunOptions {
+    let opts = RunOptions {
         stop: Some(5.0),
         ..Default::default()
     };
-    let mut loader = hil_runner::cli::FmuLoader {
-        tolerance: None,
-        origin: hil_runner::cli::PathOrigin::BuiltIn,
-        isolate: false,
-    };
-    let outcome = hil_runner::run::run(&cfg, &mut loader, &opts)?;
+    let mut loader = FmuLoader::new(PathOrigin::BuiltIn);
+    let outcome = metrics::run(&cfg, &mut loader, &opts, &mut [])?;
     let psi = &outcome.metrics.axes["psi"];
+    let measured = outcome.trace.column("plant.psi").expect("recorded");
     println!(
-        "paper loop, 5 s: mode {}, {} rows, psi IAE {:.3} rad s",
-        outcome.metrics.mode, outcome.rows, psi.iae
+        "paper loop, 5 s: mode {}, {} rows, psi IAE {:.3} rad s, psi at the end {:.2} deg",
+        outcome.metrics.mode,
+        outcome.rows,
+        psi.iae,
+        measured[measured.len() - 1].to_degrees()
     );
     Ok(())
 }

@@ -2,7 +2,7 @@
 //! FMUs stepped 60 000 times) in three masters that record the same outputs (ψ, φ, u1,
 //! u2 every step):
 //!
-//! - this master, through [`run::run`] exactly as `simulate` drives it, in memory, writing
+//! - this master, through [`metrics::run`] exactly as `simulate` drives it, in memory, writing
 //!   the CSV, and with `--isolate`;
 //! - an FMPy script stepping `FMU2Slave`s (`tests/tools/fmpy_master.py`).
 //!
@@ -13,15 +13,15 @@
 //! loading the FMUs. The traces are compared too: a fast loop that computes something
 //! else would be no benchmark.
 
-use crate::ce150;
-use crate::cli::FmuLoader;
-use crate::config::{Config, InterfaceKind};
-use crate::run::{self, RunOptions};
-use crate::scenario::{self, Scenario};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use cosim::results::Trace;
 use cosim::system::StepPlan;
+use experiment::ce150;
+use experiment::config::{Config, InterfaceKind};
+use experiment::results::read_csv;
+use experiment::scenario::{self, Scenario};
+use experiment::{FmuLoader, PathOrigin, RunOptions};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -158,7 +158,6 @@ pub fn master_loop_with(
 ) -> Result<(Trace, f64)> {
     let opts = RunOptions {
         out_dir: csv_dir.map(Path::to_path_buf),
-        plots: false,
         progress: false,
         // the trajectories are compared row by row
         keep_trace: true,
@@ -166,10 +165,10 @@ pub fn master_loop_with(
     };
     let mut loader = FmuLoader {
         tolerance: cfg.tolerance,
-        origin: crate::cli::PathOrigin::BuiltIn,
+        origin: PathOrigin::BuiltIn,
         isolate,
     };
-    let out = run::run(cfg, &mut loader, &opts)?;
+    let out = metrics::run(cfg, &mut loader, &opts, &mut [])?;
     if let Some(e) = out.metrics.error {
         bail!("the run stopped early: {e}");
     }
@@ -191,34 +190,6 @@ pub fn scenario_json(sc: &Scenario, stop: f64) -> serde_json::Value {
         })
         .collect();
     serde_json::json!({"start_time": 0.0, "stop_time": stop, "step": sc.step, "sources": sources})
-}
-
-/// Reads a results CSV in this crate's (and FMPy's) conventions into a trace.
-pub fn read_csv(path: &Path) -> Result<Trace> {
-    let text = cosim::file::read_text(path, cosim::file::DATA_LIMIT)
-        .with_context(|| format!("reading {}", path.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<String> = lines
-        .next()
-        .ok_or_else(|| anyhow!("{} is empty", path.display()))?
-        .split(',')
-        .map(|h| h.trim().trim_matches('"').to_string())
-        .collect();
-    if header.first().map(String::as_str) != Some("time") {
-        bail!("{}: the first column is not 'time'", path.display());
-    }
-    let mut trace = Trace::new(&header[1..]);
-    for (i, line) in lines.enumerate() {
-        let row: Vec<f64> = line
-            .split(',')
-            .map(|v| v.trim().parse::<f64>())
-            .collect::<Result<_, _>>()
-            .with_context(|| format!("{} line {}", path.display(), i + 2))?;
-        trace
-            .push(&row)
-            .with_context(|| format!("{} line {}", path.display(), i + 2))?;
-    }
-    Ok(trace)
 }
 
 /// One run of the FMPy script; returns its trace and the wall time it measured.
@@ -407,7 +378,7 @@ fn sweep_bench(args: &BenchArgs, spec: &Path) -> Result<i32> {
             "bench --sweep measures the sweep against FMPy-scripted runs: --no-fmpy leaves nothing to compare"
         );
     }
-    let loaded = crate::sweep::spec::Spec::load(spec).map_err(anyhow::Error::msg)?;
+    let loaded = sweep::spec::Spec::load(spec).map_err(anyhow::Error::msg)?;
     if let Some(t) = loaded.stop_time
         && t != args.stop
     {
@@ -425,7 +396,7 @@ fn sweep_bench(args: &BenchArgs, spec: &Path) -> Result<i32> {
     #[derive(Parser)]
     struct Wrapper {
         #[command(flatten)]
-        sweep: crate::sweep::SweepArgs,
+        sweep: crate::args::SweepArgs,
     }
     let tmp = tempfile::tempdir().context("creating a temporary directory")?;
     let out = tmp.path().join("sweep");
@@ -458,7 +429,7 @@ fn sweep_bench(args: &BenchArgs, spec: &Path) -> Result<i32> {
     fmpy_runs("before", &mut fmpy)?;
     eprintln!("sweep {} ...", spec.display());
     let start = std::time::Instant::now();
-    let status = crate::sweep::sweep(&sweep_args)?;
+    let status = sweep::sweep(&sweep_args.options()?)?;
     let wall = start.elapsed().as_secs_f64();
     if status != 0 {
         bail!("the sweep was interrupted: no timing");
@@ -471,10 +442,10 @@ fn sweep_bench(args: &BenchArgs, spec: &Path) -> Result<i32> {
     )
     .with_context(|| format!("parsing {}", meta_path.display()))?;
     let varied = meta["varied"].as_array().map_or(0, Vec::len);
-    let (_, rows, _) = crate::sweep::table::read(&out.join("runs.csv"), varied)?;
+    let (_, rows, _) = sweep::table::read(&out.join("runs.csv"), varied)?;
     let failed = rows
         .iter()
-        .filter(|r| r.status == crate::sweep::table::Status::Failed)
+        .filter(|r| r.status == sweep::table::Status::Failed)
         .count();
     if rows.is_empty() {
         bail!("the sweep of {} made no runs: no timing", spec.display());

@@ -1,9 +1,10 @@
 //! `hil-runner`: co-simulate the CE 150 plant and controller FMUs (see `hil-runner --help`).
 
 use clap::Parser;
-use hil_runner::cli::{Cli, main_with};
-use realtime::signals;
+use hil_runner::args::Cli;
+use hil_runner::cli::main_with;
 use hil_runner::output;
+use realtime::signals;
 
 fn main() {
     // Warnings and errors, and which libpython an FMU that embeds Python was given.

@@ -6,7 +6,7 @@
 use cosim::system::{Order, System, SystemSpec, TimedSet};
 use cosim::testing::{Fake, var};
 use cosim::unit::{Causality, VarType, Variability};
-use hil_runner::config::Config;
+use experiment::config::Config;
 use std::alloc::{GlobalAlloc, Layout, System as Heap};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};

@@ -11,8 +11,8 @@ mod direct_loop;
 mod probe_fmu;
 
 use cosim::results::Trace;
+use experiment::scenario;
 use hil_runner::bench;
-use hil_runner::scenario;
 use probe_fmu::{Build, fail, scratch, with_probe, zip_dir};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -47,7 +47,7 @@ fn simulate(dir: &Path, toml: &str) -> Trace {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    bench::read_csv(&out_dir.join("results.csv")).unwrap()
+    experiment::results::read_csv(&out_dir.join("results.csv")).unwrap()
 }
 
 fn probe_archive(dir: &Path, probe: &Path) -> PathBuf {
@@ -258,7 +258,7 @@ fn a_request_to_terminate_ends_the_run_normally_with_its_last_row() {
                 "{iface}: {stdout}"
             );
             assert!(!stderr.contains("fmi2Discard"), "{iface}: {stderr}");
-            let trace = bench::read_csv(&out_dir.join("results.csv")).unwrap();
+            let trace = experiment::results::read_csv(&out_dir.join("results.csv")).unwrap();
             assert_eq!(trace.len(), 6, "{iface}: rows at 0, 0.05, …, 0.25");
             assert_eq!(trace.time()[5], 0.25);
             let x = trace.column("probe.x").unwrap()[5];

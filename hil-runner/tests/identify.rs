@@ -5,8 +5,8 @@
 mod common;
 
 use common::{hil, require_fmus, text, workspace};
-use hil_runner::fmi::Fmu;
-use hil_runner::identify::{Bounded, Data, simulate};
+use experiment::fmi::Fmu;
+use identify::{Bounded, Data, simulate};
 use std::path::Path;
 
 /// The closed loop on the paper's references (or `input`'s), the plant's parameters changed.

@@ -87,7 +87,7 @@ fn package(dir: &Path, probe: &Path, ssd: &str) -> PathBuf {
 
 /// Column `name` of a results file, read by the crate's own reader.
 fn column(results: &Path, name: &str) -> Vec<f64> {
-    let trace = hil_runner::bench::read_csv(results).unwrap();
+    let trace = experiment::results::read_csv(results).unwrap();
     trace
         .column(name)
         .unwrap_or_else(|| panic!("no {name} in {:?}", trace.names()))

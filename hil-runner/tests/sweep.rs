@@ -184,11 +184,12 @@ fn shards_merge_to_the_bytes_of_one_process_and_rows_are_what_simulate_scores() 
 fn a_failing_run_is_recorded_and_the_sweep_goes_on() {
     require_fmus();
     let dir = tempfile::tempdir().unwrap();
-    // solver_step 0.5 s is refused by the plant when initialization ends.
+    // An initial elevation of 100 (rad or degrees: beyond the upper stop either way) is refused
+    // by the plant when initialization ends.
     let spec = write(
         dir.path(),
         "spec.toml",
-        "modes = [\"dob\"]\nstop_time = 1.0\n[[vary]]\nname = \"plant.solver_step\"\ndist = \"grid\"\nvalues = [0.001, 0.5, 0.0005]\n",
+        "modes = [\"dob\"]\nstop_time = 1.0\n[[vary]]\nname = \"plant.psi0\"\ndist = \"grid\"\nvalues = [0.0, 100.0, -0.1]\n",
     );
     let out = dir.path().join("out");
     let o = hil(&["sweep", &spec, "--out", out.to_str().unwrap()]);
@@ -197,11 +198,7 @@ fn a_failing_run_is_recorded_and_the_sweep_goes_on() {
     let col = |name: &str| h.iter().position(|c| c == name).unwrap();
     let status: Vec<&str> = rows.iter().map(|r| r[col("status")].as_str()).collect();
     assert_eq!(status, ["ok", "failed", "ok"]);
-    assert!(
-        rows[1][col("message")].contains("solver_step"),
-        "{:?}",
-        rows[1]
-    );
+    assert!(rows[1][col("message")].contains("psi0"), "{:?}", rows[1]);
     assert_eq!(rows[1][col("psi.iae")], "", "a failed run has no figures");
     let s = json(&out.join("summary.json"));
     assert_eq!(s["dob"]["failed"], 1);

@@ -2,9 +2,7 @@
 //! clock (CLOCK_MONOTONIC, `clock_nanosleep(TIMER_ABSTIME)`) or on a virtual clock that
 //! never sleeps, so that an emulated run is deterministic and as fast as the host allows.
 
-use crate::{
-    MonotonicClock, OverrunPolicy, PeriodicTimer, TimerError, TimingStats, VirtualClock,
-};
+use crate::{MonotonicClock, OverrunPolicy, PeriodicTimer, TimerError, TimingStats, VirtualClock};
 use std::time::Duration;
 
 /// Which clock paces the loop.

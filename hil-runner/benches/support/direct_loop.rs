@@ -8,8 +8,8 @@ use ce150_physics::{Inputs, Outputs, Params, Plant};
 use cosim::results::Trace;
 use cosim::system::StepPlan;
 use dob_control::{ControlOutput, Controller, ControllerParams, Measurements};
+use experiment::scenario::{Scenario, Signal};
 use hil_runner::bench::COLUMNS;
-use hil_runner::scenario::{Scenario, Signal};
 use std::time::Instant;
 
 fn signal<'a>(sc: &'a Scenario, name: &str) -> Result<&'a Signal> {

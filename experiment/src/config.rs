@@ -1,0 +1,774 @@
+//! The experiment file (TOML): FMUs, connections, start values, sources, timing,
+//! ordering, recorded columns and the signals metrics are computed on.
+//!
+//! ```toml
+//! scenario = "my-run"                 # name written to metrics.json
+//! stop_time = 60.0                    # \[s\]; else --stop, else the first FMU's default experiment
+//! step = 0.001                        # communication step \[s\]
+//! order = "gauss-seidel"              # or "jacobi"
+//! sequence = ["controller", "plant"]  # Gauss–Seidel order
+//! record = ["psi_ref", "plant.psi"]   # columns; default: every signal and connected output
+//!
+//! [fmus.plant]
+//! path = "dist/CE150Plant.fmu"        # relative to this file
+//! interface = "cs"                    # or "me" (integrated by the master)
+//! [fmus.controller]
+//! path = "dist/DOBController.fmu"
+//!
+//! [[connections]]
+//! from = "controller.u1"
+//! to = "plant.u1"
+//!
+//! mode_variable = "controller.mode"   # the parameter `compare` varies, and its values
+//! [[modes]]
+//! label = "dob"
+//! value = 1
+//!
+//! [start]                             # start values and parameters
+//! "controller.mode" = 2
+//! [scale]                             # start = factor × (given or model-description start)
+//! "plant.a_psi" = 1.3
+//!
+//! [[signals]]                         # sources computed by the master
+//! name = "psi_ref"
+//! to = ["controller.psi_ref"]
+//! times = [0, 15, 30, 45]
+//! values = [-20, 10, -30, 0]
+//! unit = "deg"                        # values given in degrees (stored in rad)
+//! interpolation = "hold"              # default; "linear", or "auto" (by the targets'
+//!                                     # variability, as for --input files)
+//!
+//!
+//! [[events]]                          # tunable parameters changed during the run
+//! at = 20.0                           # \[s\], at the first communication point from then
+//! set = { "controller.k_psi" = 3.0 }
+//!
+//! [[axes]]                            # tracking metrics: output vs. reference signal
+//! name = "psi"
+//! output = "plant.psi"
+//! reference = "psi_ref"
+//! min_segment_s = 2.0                 # shorter reference segments are not assessed
+//! [[motors]]                          # effort and strain of a recorded input
+//! name = "u1"
+//! signal = "controller.u1"
+//! ```
+
+use crate::scenario::{Interpolation, InterpolationRule, Signal, Source};
+use cosim::system::{Order, StartValue, TimedSet};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Which interface of an FMU the master instantiates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum InterfaceKind {
+    #[default]
+    Cs,
+    Me,
+}
+
+impl std::str::FromStr for InterfaceKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<InterfaceKind, String> {
+        match s {
+            "cs" => Ok(InterfaceKind::Cs),
+            "me" => Ok(InterfaceKind::Me),
+            _ => Err(format!("unknown interface '{s}' (expected cs or me)")),
+        }
+    }
+}
+
+/// One FMU instance.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FmuEntry {
+    pub path: PathBuf,
+    #[serde(default)]
+    pub interface: InterfaceKind,
+}
+
+/// An output → input connection.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConnectionEntry {
+    pub from: String,
+    pub to: String,
+}
+
+/// A source computed by the master from a table.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SignalEntry {
+    pub name: String,
+    #[serde(default)]
+    pub to: Vec<String>,
+    /// Non-decreasing; two equal times make a jump (the later value holds from then on).
+    pub times: Vec<f64>,
+    pub values: Vec<f64>,
+    /// `"deg"` converts the values to radians.
+    #[serde(default)]
+    pub unit: Option<String>,
+    #[serde(default)]
+    pub interpolation: SignalInterpolation,
+}
+
+/// How a signal's table is read between its breakpoints.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum SignalInterpolation {
+    /// Piecewise constant.
+    #[default]
+    Hold,
+    Linear,
+    /// Linear when every target is a continuous Real input, else held (input files).
+    Auto,
+}
+
+/// Tunable parameters set during the run.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EventEntry {
+    /// When \[s\]: the values apply from the first communication point at or after it.
+    pub at: f64,
+    /// `instance.variable` = value, by name, read straight into start values: an event costs
+    /// its names and values, not a table of TOML values (a run may have many).
+    #[serde(deserialize_with = "set_values")]
+    pub set: Box<[(String, StartValue)]>,
+}
+
+/// The most values `[[events]]` may set in one experiment (each `set` entry counts): far
+/// beyond a schedule written by hand or generated for a run, and a bound on what a run keeps.
+pub const MAX_EVENT_VALUES: usize = 1_000_000;
+
+/// An event's `set` table as start values; a table or an array is refused where it stands.
+fn set_values<'de, D>(d: D) -> Result<Box<[(String, StartValue)]>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+{
+    struct Value(StartValue);
+    impl<'de> Deserialize<'de> for Value {
+        fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Value, D::Error> {
+            struct Visit;
+            impl serde::de::Visitor<'_> for Visit {
+                type Value = Value;
+                fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                    f.write_str("a number, boolean or string")
+                }
+                fn visit_f64<E>(self, x: f64) -> Result<Value, E> {
+                    Ok(Value(StartValue::Real(x)))
+                }
+                fn visit_i64<E>(self, i: i64) -> Result<Value, E> {
+                    Ok(Value(StartValue::Integer(i)))
+                }
+                fn visit_bool<E>(self, b: bool) -> Result<Value, E> {
+                    Ok(Value(StartValue::Boolean(b)))
+                }
+                fn visit_str<E>(self, t: &str) -> Result<Value, E> {
+                    Ok(Value(StartValue::Text(t.to_string())))
+                }
+            }
+            d.deserialize_any(Visit)
+        }
+    }
+    struct Visit;
+    impl<'de> serde::de::Visitor<'de> for Visit {
+        type Value = Box<[(String, StartValue)]>;
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("a table of instance.variable = value")
+        }
+        fn visit_map<M: serde::de::MapAccess<'de>>(
+            self,
+            mut m: M,
+        ) -> Result<Self::Value, M::Error> {
+            let mut out = Vec::with_capacity(m.size_hint().unwrap_or(0));
+            while let Some((name, Value(v))) = m.next_entry::<String, Value>()? {
+                out.push((name, v));
+            }
+            out.sort_by(|a: &(String, StartValue), b| a.0.cmp(&b.0));
+            Ok(out.into_boxed_slice())
+        }
+    }
+    d.deserialize_map(Visit)
+}
+
+/// A tracked axis for the metrics.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxisEntry {
+    pub name: String,
+    pub output: String,
+    pub reference: String,
+    /// `"rad"` plots the axis in degrees.
+    #[serde(default)]
+    pub unit: Option<String>,
+    /// Shortest reference segment whose figures count \[s\] (default
+    /// `metrics::MIN_SEGMENT_S`); shorter ones are reported as `too_short`.
+    #[serde(default)]
+    pub min_segment_s: Option<f64>,
+}
+
+/// A motor input for the metrics.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotorEntry {
+    pub name: String,
+    pub signal: String,
+}
+
+/// One labelled value of the experiment's mode variable (`compare` runs each).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModeEntry {
+    pub label: String,
+    pub value: i64,
+}
+
+/// A whole experiment.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    #[serde(default = "default_scenario")]
+    pub scenario: String,
+    /// Label for metrics.json; derived from the mode variable's value when absent.
+    #[serde(default)]
+    pub mode: Option<String>,
+    /// The parameter that selects a mode (`controller.mode`), and its labelled values.
+    #[serde(default)]
+    pub mode_variable: Option<String>,
+    #[serde(default)]
+    pub modes: Vec<ModeEntry>,
+    #[serde(default)]
+    pub stop_time: Option<f64>,
+    #[serde(default)]
+    pub step: Option<f64>,
+    #[serde(default)]
+    pub start_time: Option<f64>,
+    #[serde(default)]
+    pub tolerance: Option<f64>,
+    #[serde(default = "default_order")]
+    pub order: String,
+    #[serde(default)]
+    pub sequence: Vec<String>,
+    pub fmus: BTreeMap<String, FmuEntry>,
+    #[serde(default)]
+    pub connections: Vec<ConnectionEntry>,
+    #[serde(default)]
+    pub start: BTreeMap<String, toml::Value>,
+    #[serde(default)]
+    pub scale: BTreeMap<String, f64>,
+    #[serde(default)]
+    pub signals: Vec<SignalEntry>,
+    #[serde(default)]
+    pub record: Option<Vec<String>>,
+    /// Drop recorded columns the FMUs lack instead of failing (the built-in loop).
+    #[serde(skip)]
+    pub record_optional: bool,
+    #[serde(default)]
+    pub events: Vec<EventEntry>,
+    #[serde(default)]
+    pub axes: Vec<AxisEntry>,
+    #[serde(default)]
+    pub motors: Vec<MotorEntry>,
+    /// Plots of the live view besides one per axis and one of the motors (`[[live]]`).
+    #[serde(default)]
+    pub live: Vec<LivePlotEntry>,
+}
+
+/// One `[[live]]` plot: recorded columns shown together.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LivePlotEntry {
+    pub title: String,
+    pub columns: Vec<String>,
+}
+
+fn default_scenario() -> String {
+    "custom".into()
+}
+
+fn default_order() -> String {
+    "gauss-seidel".into()
+}
+
+/// The experiment file could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("cannot read {path}: {cause}")]
+    Read { path: String, cause: std::io::Error },
+    #[error("{path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("{0}")]
+    Invalid(String),
+}
+
+/// Converts a TOML value to a start value; tables and arrays are rejected by name.
+pub fn start_value(name: &str, v: &toml::Value) -> Result<StartValue, ConfigError> {
+    match v {
+        toml::Value::Float(x) => Ok(StartValue::Real(*x)),
+        toml::Value::Integer(i) => Ok(StartValue::Integer(*i)),
+        toml::Value::Boolean(b) => Ok(StartValue::Boolean(*b)),
+        toml::Value::String(s) => Ok(StartValue::Text(s.clone())),
+        other => Err(ConfigError::Invalid(format!(
+            "start value '{name}' must be a number, boolean or string, not {}",
+            other.type_str()
+        ))),
+    }
+}
+
+impl Config {
+    /// Parses a TOML text; `path` only names the file in messages.
+    pub fn from_toml(text: &str, path: &str) -> Result<Config, ConfigError> {
+        let cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            path: path.into(),
+            message: e.to_string(),
+        })?;
+        cfg.check().map_err(|m| ConfigError::Parse {
+            path: path.into(),
+            message: m,
+        })?;
+        Ok(cfg)
+    }
+
+    /// Reads a file; relative FMU paths are taken relative to its directory.
+    pub fn load(path: &Path) -> Result<Config, ConfigError> {
+        let text = cosim::file::read_text(path, cosim::file::SETTINGS_LIMIT).map_err(|cause| {
+            ConfigError::Read {
+                path: path.display().to_string(),
+                cause,
+            }
+        })?;
+        let mut cfg = Config::from_toml(&text, &path.display().to_string())?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        for fmu in cfg.fmus.values_mut() {
+            if fmu.path.is_relative() {
+                fmu.path = base.join(&fmu.path);
+            }
+        }
+        Ok(cfg)
+    }
+
+    /// Checks what the file alone can tell (times, tolerance, signal tables, names).
+    pub fn validate(&self) -> Result<(), String> {
+        self.check()
+    }
+
+    fn check(&self) -> Result<(), String> {
+        if self.fmus.is_empty() {
+            return Err("no [fmus] given".into());
+        }
+        self.order.parse::<Order>()?;
+        for (what, v) in [
+            ("stop_time", self.stop_time),
+            ("step", self.step),
+            ("start_time", self.start_time),
+        ] {
+            if let Some(v) = v
+                && !v.is_finite()
+            {
+                return Err(format!("{what} must be finite, got {v}"));
+            }
+        }
+        if let Some(h) = self.step
+            && h <= 0.0
+        {
+            return Err(format!("step must be positive, got {h}"));
+        }
+        for (name, f) in &self.scale {
+            if !f.is_finite() {
+                return Err(format!("scale factor of '{name}' must be finite"));
+            }
+        }
+        if let Some(tol) = self.tolerance
+            && !(tol.is_finite() && tol > 0.0 && tol < 1.0)
+        {
+            return Err(format!(
+                "tolerance must be a relative tolerance between 0 and 1 (exclusive), got {tol}"
+            ));
+        }
+        let mut names = std::collections::HashSet::new();
+        for s in &self.signals {
+            if !names.insert(s.name.as_str()) {
+                return Err(format!("two signals are named '{}'", s.name));
+            }
+            self.signal_of(s)?;
+        }
+        if !self.modes.is_empty() && self.mode_variable.is_none() {
+            return Err("[[modes]] need a mode_variable (the parameter that selects them)".into());
+        }
+        for (i, m) in self.modes.iter().enumerate() {
+            if self.modes[..i]
+                .iter()
+                .any(|o| o.label == m.label || o.value == m.value)
+            {
+                return Err(format!(
+                    "two modes share the label or value of '{}'",
+                    m.label
+                ));
+            }
+        }
+        let mut values = 0;
+        for e in &self.events {
+            if !e.at.is_finite() {
+                return Err(format!("event time must be finite, got {}", e.at));
+            }
+            if e.set.is_empty() {
+                return Err(format!("the event at {} s sets nothing", e.at));
+            }
+            values += e.set.len();
+        }
+        if values > MAX_EVENT_VALUES {
+            return Err(format!(
+                "[[events]] set {values} values, more than the {MAX_EVENT_VALUES} an experiment \
+                 may change during a run"
+            ));
+        }
+        for a in &self.axes {
+            if let Some(m) = a.min_segment_s
+                && !(m.is_finite() && m >= 0.0)
+            {
+                return Err(format!(
+                    "axis '{}': min_segment_s must be a finite number >= 0, got {m}",
+                    a.name
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    pub(crate) fn signal_of(&self, s: &SignalEntry) -> Result<Signal, String> {
+        let factor = match s.unit.as_deref() {
+            None | Some("rad") | Some("") => 1.0,
+            Some("deg") => std::f64::consts::PI / 180.0,
+            Some(u) => {
+                return Err(format!(
+                    "signal '{}': unknown unit '{u}' (expected deg or rad)",
+                    s.name
+                ));
+            }
+        };
+        let interpolation = match s.interpolation {
+            SignalInterpolation::Linear => Interpolation::Linear,
+            SignalInterpolation::Hold | SignalInterpolation::Auto => Interpolation::Hold,
+        };
+        Signal::with_jumps(s.times.clone(), s.values.clone())
+            .map(|sig| sig.scaled(factor).interpolated(interpolation))
+            .map_err(|e| format!("signal '{}': {e}", s.name))
+    }
+
+    /// The master-side sources.
+    pub fn sources(&self) -> Result<Vec<Source>, ConfigError> {
+        self.signals
+            .iter()
+            .map(|s| {
+                Ok(Source {
+                    name: s.name.clone(),
+                    signal: self.signal_of(s).map_err(ConfigError::Invalid)?,
+                    targets: s.to.clone(),
+                    rule: if s.interpolation == SignalInterpolation::Auto {
+                        InterpolationRule::ByTarget
+                    } else {
+                        InterpolationRule::Given
+                    },
+                })
+            })
+            .collect()
+    }
+
+    /// The start values, in file order.
+    pub fn start_values(&self) -> Result<Vec<(String, StartValue)>, ConfigError> {
+        self.start
+            .iter()
+            .map(|(k, v)| Ok((k.clone(), start_value(k, v)?)))
+            .collect()
+    }
+
+    /// The parameter changes in time order (file order among equal times).
+    pub fn events(&self) -> Vec<TimedSet> {
+        let mut out = Vec::with_capacity(self.events.iter().map(|e| e.set.len()).sum());
+        for e in &self.events {
+            for (name, value) in &e.set {
+                out.push(TimedSet {
+                    at: e.at,
+                    name: name.clone(),
+                    value: value.clone(),
+                });
+            }
+        }
+        out.sort_by(|a, b| a.at.total_cmp(&b.at));
+        out
+    }
+
+    /// The label of a value of the mode variable.
+    pub fn mode_label(&self, value: i64) -> Option<&str> {
+        self.modes
+            .iter()
+            .find(|m| m.value == value)
+            .map(|m| m.label.as_str())
+    }
+
+    /// Selects a mode by its label, for the runs of `compare`.
+    pub fn select_mode(&mut self, mode: &ModeEntry) -> Result<(), String> {
+        let variable = self
+            .mode_variable
+            .clone()
+            .ok_or("the experiment names no mode_variable")?;
+        self.start
+            .insert(variable, toml::Value::Integer(mode.value));
+        self.mode = Some(mode.label.clone());
+        Ok(())
+    }
+
+    /// Whether this is the built-in CE 150 loop (whose figures are the paper's), not an
+    /// experiment from a file.
+    pub fn is_built_in(&self) -> bool {
+        self.record_optional
+    }
+
+    /// The evaluation order.
+    pub fn order(&self) -> Order {
+        self.order.parse().unwrap_or(Order::GaussSeidel)
+    }
+}
+
+/// Parses `instance.var=value` of `--set`: numbers, `true`/`false`, else text.
+pub fn parse_set(arg: &str) -> Result<(String, StartValue), String> {
+    let (name, value) = arg
+        .split_once('=')
+        .ok_or_else(|| format!("--set '{arg}': expected instance.variable=value"))?;
+    let (name, value) = (name.trim(), value.trim());
+    if !name.contains('.') {
+        return Err(format!(
+            "--set '{arg}': '{name}' is not of the form instance.variable"
+        ));
+    }
+    let v = if let Ok(i) = value.parse::<i64>() {
+        StartValue::Integer(i)
+    } else if let Ok(x) = value.parse::<f64>() {
+        StartValue::Real(x)
+    } else if value == "true" || value == "false" {
+        StartValue::Boolean(value == "true")
+    } else {
+        StartValue::Text(value.to_string())
+    };
+    Ok((name.to_string(), v))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const FULL: &str = r#"
+scenario = "demo"
+stop_time = 2.5
+step = 0.01
+order = "jacobi"
+sequence = ["b", "a"]
+record = ["ref", "a.y"]
+
+[fmus.a]
+path = "a.fmu"
+[fmus.b]
+path = "/abs/b.fmu"
+interface = "me"
+
+[[connections]]
+from = "a.y"
+to = "b.u"
+
+[start]
+"a.k" = 2
+"a.gain" = 0.5
+"a.on" = true
+"b.name" = "x"
+
+[scale]
+"b.m" = 1.3
+
+[[signals]]
+name = "ref"
+to = ["a.r"]
+times = [0, 1]
+values = [0, 90]
+unit = "deg"
+
+[[axes]]
+name = "y"
+output = "a.y"
+reference = "ref"
+"#;
+
+    #[test]
+    fn parses_every_section() {
+        let c = Config::from_toml(FULL, "demo.toml").unwrap();
+        assert_eq!(c.scenario, "demo");
+        assert_eq!((c.stop_time, c.step), (Some(2.5), Some(0.01)));
+        assert_eq!(c.order(), Order::Jacobi);
+        assert_eq!(c.sequence, vec!["b", "a"]);
+        assert_eq!(c.fmus["a"].interface, InterfaceKind::Cs);
+        assert_eq!(c.fmus["b"].interface, InterfaceKind::Me);
+        assert_eq!(
+            c.connections[0],
+            ConnectionEntry {
+                from: "a.y".into(),
+                to: "b.u".into()
+            }
+        );
+        let starts = c.start_values().unwrap();
+        assert!(starts.contains(&("a.k".into(), StartValue::Integer(2))));
+        assert!(starts.contains(&("a.gain".into(), StartValue::Real(0.5))));
+        assert!(starts.contains(&("a.on".into(), StartValue::Boolean(true))));
+        assert!(starts.contains(&("b.name".into(), StartValue::Text("x".into()))));
+        assert_eq!(c.scale["b.m"], 1.3);
+        let src = c.sources().unwrap();
+        assert_eq!(src[0].targets, vec!["a.r"]);
+        assert!((src[0].signal.value(1.0) - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
+        assert_eq!(
+            c.record.as_deref(),
+            Some(&["ref".to_string(), "a.y".to_string()][..])
+        );
+        assert_eq!(c.axes[0].output, "a.y");
+    }
+
+    #[test]
+    fn relative_fmu_paths_follow_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("exp.toml");
+        std::fs::write(&path, FULL).unwrap();
+        let c = Config::load(&path).unwrap();
+        assert_eq!(c.fmus["a"].path, dir.path().join("a.fmu"));
+        assert_eq!(c.fmus["b"].path, PathBuf::from("/abs/b.fmu"));
+    }
+
+    #[test]
+    fn errors_name_the_file_and_item() {
+        let e = Config::from_toml("stop_time = 1.0\n[fmus]\n", "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("x.toml") && e.contains("no [fmus]"), "{e}");
+        let e = Config::from_toml("order = \"sideways\"\n[fmus.a]\npath = \"a\"\n", "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("sideways"), "{e}");
+        let e = Config::from_toml(
+            "[fmus.a]\npath = \"a\"\n[[signals]]\nname = \"r\"\ntimes = [1, 0]\nvalues = [0, 1]\n",
+            "x.toml",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("signal 'r'") && e.contains("must not decrease"),
+            "{e}"
+        );
+        let e = Config::from_toml("[fmus.a]\npath = \"a\"\ntypo = 1\n", "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("typo"), "{e}");
+        let e = Config::from_toml("step = -1.0\n[fmus.a]\npath = \"a\"\n", "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("step must be positive"), "{e}");
+        for tol in ["nan", "0.0", "10.0", "-1e-6", "inf"] {
+            let e = Config::from_toml(
+                &format!("tolerance = {tol}\n[fmus.a]\npath = \"a\"\n"),
+                "x.toml",
+            )
+            .unwrap_err()
+            .to_string();
+            assert!(
+                e.contains("tolerance must be a relative tolerance"),
+                "{tol}: {e}"
+            );
+        }
+        let twice = "[fmus.a]\npath = \"a\"\n[[signals]]\nname = \"r\"\ntimes = [0]\nvalues = [1]\n\
+                     [[signals]]\nname = \"r\"\ntimes = [0]\nvalues = [2]\n";
+        let e = Config::from_toml(twice, "x.toml").unwrap_err().to_string();
+        assert!(
+            e.contains("x.toml") && e.contains("two signals are named 'r'"),
+            "{e}"
+        );
+        let e = Config::load(Path::new("/nonexistent/exp.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("/nonexistent/exp.toml"), "{e}");
+        let c = Config::from_toml(
+            "[fmus.a]\npath = \"a\"\n[start]\n\"a.t\" = [1, 2]\n",
+            "x.toml",
+        )
+        .unwrap();
+        assert!(
+            c.start_values()
+                .unwrap_err()
+                .to_string()
+                .contains("'a.t' must be")
+        );
+    }
+
+    #[test]
+    fn event_values_are_start_values_and_their_count_is_bounded() {
+        let text = "[fmus.a]\npath = \"a\"\n[[events]]\nat = 1.0\n\
+                    set = { \"a.k\" = 2, \"a.g\" = 0.5, \"a.on\" = true, \"a.t\" = \"30 deg\" }\n";
+        let mut c = Config::from_toml(text, "x.toml").unwrap();
+        // By name, as the variables of one event are applied.
+        let want = [
+            ("a.g", StartValue::Real(0.5)),
+            ("a.k", StartValue::Integer(2)),
+            ("a.on", StartValue::Boolean(true)),
+            ("a.t", StartValue::Text("30 deg".into())),
+        ];
+        let events = c.events();
+        assert_eq!(events.len(), 4);
+        for (e, (name, value)) in events.iter().zip(want) {
+            assert_eq!((e.at, e.name.as_str(), &e.value), (1.0, name, &value));
+        }
+        let e = Config::from_toml(&text.replace("= 2,", "= [2],"), "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("x.toml") && e.contains("expected a number, boolean or string"),
+            "{e}"
+        );
+        // The most a run takes, and one more.
+        let set = vec![(String::new(), StartValue::Real(0.0)); MAX_EVENT_VALUES - 4];
+        c.events.push(EventEntry {
+            at: 2.0,
+            set: set.into_boxed_slice(),
+        });
+        assert_eq!(c.validate(), Ok(()));
+        c.events[0].set = c.events[0].set.iter().cloned().cycle().take(5).collect();
+        assert_eq!(
+            c.validate().unwrap_err(),
+            format!(
+                "[[events]] set {} values, more than the {MAX_EVENT_VALUES} an experiment may \
+                 change during a run",
+                MAX_EVENT_VALUES + 1
+            )
+        );
+    }
+
+    #[test]
+    fn set_arguments() {
+        assert_eq!(
+            parse_set("controller.mode=2").unwrap(),
+            ("controller.mode".into(), StartValue::Integer(2))
+        );
+        assert_eq!(
+            parse_set("plant.a_psi = 0.006").unwrap(),
+            ("plant.a_psi".into(), StartValue::Real(0.006))
+        );
+        assert_eq!(
+            parse_set("a.b=true").unwrap(),
+            ("a.b".into(), StartValue::Boolean(true))
+        );
+        assert_eq!(
+            parse_set("a.b=hello").unwrap(),
+            ("a.b".into(), StartValue::Text("hello".into()))
+        );
+        assert!(
+            parse_set("a.b")
+                .unwrap_err()
+                .contains("expected instance.variable=value")
+        );
+        assert!(parse_set("mode=2").unwrap_err().contains("'mode'"));
+    }
+}

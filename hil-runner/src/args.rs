@@ -1,0 +1,389 @@
+//! The command line's arguments (clap), each turned into the options of the library that
+//! carries the command out.
+
+use anyhow::Result;
+use clap::{Args, Parser, Subcommand};
+use experiment::Source;
+use std::path::PathBuf;
+
+/// Co-simulation master for the CE 150 helicopter FMUs.
+#[derive(Debug, Parser)]
+#[command(name = "hil-runner", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run one experiment (default: CE 150 loop on the paper scenario).
+    Simulate(SimulateArgs),
+    /// Run the dob, pd and pid controller modes on the same experiment.
+    Compare(CompareArgs),
+    /// Write the experiment as an SSP 1.0 package: its FMUs, connections, start values
+    /// (resources/parameters.ssv) and signals (system inputs, tables in resources/signals.csv).
+    ExportSsp {
+        #[command(flatten)]
+        exp: ExperimentArgs,
+        /// The .ssp file to write.
+        #[arg(value_name = "SSP")]
+        package: PathBuf,
+    },
+    /// Show an FMU's variables, interfaces and default experiment.
+    Info {
+        /// Path to a .fmu file or an unpacked FMU directory.
+        fmu: PathBuf,
+    },
+    /// Run the experiment against the MF624 card, real or emulated (hardware in the loop).
+    Hil(HilArgs),
+    /// Time the closed-loop paper scenario: this master, a direct Rust loop, an FMPy script.
+    Bench(crate::bench::BenchArgs),
+    /// Run the experiment many times with varied parameters (grid or Monte Carlo) on every
+    /// core, and score every run; "sweep merge" combines shards run elsewhere.
+    Sweep(SweepArgs),
+    /// Estimate plant parameters from a logged run (CMA-ES on the plant FMU's output error).
+    Identify(IdentifyArgs),
+    /// (internal) Serve one FMU to the master of --isolate on standard input and output.
+    #[command(hide = true)]
+    IsolateWorker {
+        fmu: PathBuf,
+        instance: String,
+        interface: String,
+        #[arg(long)]
+        tolerance: Option<f64>,
+    },
+}
+
+/// Options shared by `simulate` and `compare`.
+#[derive(Debug, Clone, Args)]
+pub struct ExperimentArgs {
+    /// Plant FMU of the built-in loop [default: CE150Plant.fmu in $CE150_FMU_DIR, else in
+    /// dist/ of the working directory or of the repository]
+    #[arg(long, value_name = "FMU")]
+    pub plant: Option<PathBuf>,
+    /// Controller FMU of the built-in loop [default: DOBController.fmu, found as the plant]
+    #[arg(long, value_name = "FMU")]
+    pub controller: Option<PathBuf>,
+    /// Experiment file (TOML) replacing the built-in loop.
+    #[arg(long, conflicts_with = "ssp")]
+    pub config: Option<PathBuf>,
+    /// System of FMUs as an SSP 1.0 package (.ssp, or a .ssd file beside its resources)
+    /// replacing the built-in loop.
+    #[arg(long, value_name = "SSP")]
+    pub ssp: Option<PathBuf>,
+    /// Start value or parameter, instance.variable=value (repeatable).
+    #[arg(long = "set", value_name = "INSTANCE.VAR=VALUE")]
+    pub sets: Vec<String>,
+    /// A parameter file: a TOML [start] table of "instance.variable" = value (as identify
+    /// writes one); --set values win over it.
+    #[arg(long, value_name = "TOML")]
+    pub params: Option<PathBuf>,
+    /// Input file (CSV as FMPy and fmusim read it): a time column, then columns named
+    /// instance.variable (or a signal of the experiment, whose table they replace).
+    #[arg(long, value_name = "CSV")]
+    pub input: Option<PathBuf>,
+    /// Stop time in seconds.
+    #[arg(long)]
+    pub stop: Option<f64>,
+    /// Communication step in seconds.
+    #[arg(long)]
+    pub step: Option<f64>,
+    /// Evaluation order of the units.
+    #[arg(long, value_parser = ["gauss-seidel", "jacobi"])]
+    pub order: Option<String>,
+    /// Interface of the plant FMU (me: integrated by the master's solver).
+    #[arg(long, value_parser = ["cs", "me"])]
+    pub interface: Option<String>,
+    /// Controller preset: paper, the paper's pure law (its k, k1, l1, l2 per axis, with every
+    /// remedy of the default tuning off).
+    #[arg(long, value_parser = ["paper"])]
+    pub preset: Option<String>,
+    /// Scale the plant's a_psi, a_phi, tau_g, B_*, C_* by (1 + FRACTION).
+    #[arg(long, value_name = "FRACTION")]
+    pub mismatch: Option<f64>,
+    /// Columns of results.csv, comma-separated instance.variable names or glob patterns
+    /// ("plant.*", "controller.u?"), and signal names [default: the experiment's own list].
+    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    pub record: Option<Vec<String>>,
+    /// Interval of the rows of results.csv in seconds, a whole number of communication steps
+    /// [default: every step]; metrics and figures still use every step.
+    #[arg(long, value_name = "SECONDS")]
+    pub output_interval: Option<f64>,
+    /// Output directory.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Also print the metrics JSON on stdout (the table then goes to stderr).
+    #[arg(long)]
+    pub json: bool,
+    /// Do not draw figures.
+    #[arg(long)]
+    pub no_plot: bool,
+    /// End the run when a call into an FMU does not return within this many seconds, with
+    /// the results so far (every row is then written through at once).
+    #[arg(long, value_name = "SECONDS")]
+    pub call_timeout: Option<f64>,
+    /// Run each FMU in a process of its own: an FMU that crashes is reported with the results
+    /// up to then, instead of ending the master.
+    #[arg(long)]
+    pub isolate: bool,
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    pub exp: ExperimentArgs,
+    /// Pace the run by the wall clock, one communication step per step of time (with a
+    /// progress line; --live serves a view of it).
+    #[arg(long)]
+    pub realtime: bool,
+    #[command(flatten)]
+    pub live: LiveArgs,
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct CompareArgs {
+    #[command(flatten)]
+    pub exp: ExperimentArgs,
+}
+
+/// `--live` and `--quiet`, for the commands that run one experiment in real time.
+#[derive(Debug, Clone, Default, Args)]
+pub struct LiveArgs {
+    /// Serve a live view of the run (plots, state, reference and parameter changes, STOP) at
+    /// this address; without one at 127.0.0.1:8050, reachable from this machine only.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = live::DEFAULT_ADDR)]
+    pub live: Option<String>,
+    /// The live view's token from this file (at least 32 characters of A-Z a-z 0-9 - _ . ~)
+    /// instead of a fresh random one each run. Whoever has the token can steer the run.
+    #[arg(long, value_name = "FILE", requires = "live")]
+    pub live_token: Option<PathBuf>,
+    /// A host name the live view answers to besides its address, localhost and the loopback
+    /// addresses (e.g. the rig's DNS name when it is served on the network); repeatable.
+    #[arg(long, value_name = "NAME", requires = "live")]
+    pub live_allow_host: Vec<String>,
+    /// Let anyone who reaches the live view watch its plots and state without the token
+    /// (commands always need it).
+    #[arg(long, requires = "live")]
+    pub live_public_view: bool,
+    /// No progress line on the terminal during a wall-clock run.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct HilArgs {
+    #[command(flatten)]
+    pub exp: ExperimentArgs,
+    /// emulated, or the UIO device node of the uio_mf624 driver (/dev/uioN).
+    #[arg(long, default_value = "emulated")]
+    pub device: String,
+    /// Clock of the emulated card: virtual (deterministic, no sleeping) or wall. A real card
+    /// always runs on the wall clock.
+    #[arg(long, value_parser = ["virtual", "wall"])]
+    pub clock: Option<String>,
+    /// Missed deadlines: count, or stop:N after N consecutive ones.
+    #[arg(long, default_value = "count")]
+    pub overrun: String,
+    /// HIL configuration (TOML) with the tables wiring, safety and card.
+    #[arg(long, value_name = "FILE")]
+    pub wiring: Option<PathBuf>,
+    /// Fault injected into the emulated card, KIND@T or KIND@T:ARG (repeatable): encoder-stuck,
+    /// encoder-jump, dac-dead, adc-timeout, delay@T:US, panic.
+    #[arg(long = "fault", value_name = "SPEC")]
+    pub faults: Vec<String>,
+    /// SCHED_FIFO priority of the loop on the wall clock.
+    #[arg(long, default_value_t = 80)]
+    pub priority: i32,
+    /// Pin the loop's thread to this CPU (wall clock).
+    #[arg(long, value_name = "N")]
+    pub cpu: Option<usize>,
+    /// Busy-wait this many microseconds before each deadline instead of sleeping to it (wall clock):
+    /// hides the kernel timer's wake-up latency up to that margin, keeping one core busy.
+    #[arg(long, value_name = "US", default_value_t = 0)]
+    pub spin_us: u64,
+    /// Longest silence of the loop's heartbeat before the supervisor stops the loop and zeroes
+    /// the card, in milliseconds (longer than the stalls a virtual machine's host causes).
+    #[arg(long, value_name = "MS", default_value_t = 250)]
+    pub watchdog_ms: u64,
+    /// Run the loop in this process, without the supervisor that zeroes the card when the loop
+    /// process crashes, hangs or is killed.
+    #[arg(long)]
+    pub no_supervisor: bool,
+    #[command(flatten)]
+    pub live: LiveArgs,
+}
+
+/// The sweep command's arguments.
+#[derive(Debug, Clone, clap::Args)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct SweepArgs {
+    #[command(subcommand)]
+    pub merge: Option<SweepCommand>,
+    /// The sweep spec (TOML): parameters to vary, modes, samples, seed, base experiment.
+    #[arg(value_name = "SPEC")]
+    pub spec: Option<PathBuf>,
+    /// Worker threads [default: every core].
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Run only the slice K/N of the plan (the runs whose index is K modulo N).
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Keep every run's results.csv and metrics.json in OUT/traces/run-INDEX.
+    #[arg(long)]
+    pub keep_traces: bool,
+    /// Run the K runs with the largest steady-state errors again, with their results.csv,
+    /// metrics.json and figures in OUT/worst/run-INDEX.
+    #[arg(long, value_name = "K", default_value_t = 1)]
+    pub keep_worst: usize,
+    /// The base experiment, as for simulate (a spec's config or ssp fills --config or --ssp).
+    #[command(flatten)]
+    pub exp: ExperimentArgs,
+}
+
+#[derive(Debug, Clone, clap::Subcommand)]
+pub enum SweepCommand {
+    /// Combine the output directories of shards into the files one process writes.
+    Merge {
+        /// The shards' output directories.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where to write runs.csv, summary.json and sweep.json.
+        #[arg(long)]
+        out: PathBuf,
+        /// Merge although runs are missing (an interrupted shard, a shard not given):
+        /// summary.json and sweep.json then say `"partial": true` and how many are missing.
+        #[arg(long)]
+        partial: bool,
+    },
+}
+
+/// The identify command's arguments.
+#[derive(Debug, Clone, clap::Args)]
+pub struct IdentifyArgs {
+    /// The logged run (CSV: time, u1, u2, psi, phi; optional d_psi, d_phi).
+    #[arg(long, value_name = "CSV")]
+    pub data: PathBuf,
+    /// A plant parameter to estimate and its bounds, e.g. a_psi=0.003:0.008 (repeatable).
+    #[arg(long = "param", value_name = "NAME=LO:HI", required = true)]
+    pub params: Vec<String>,
+    /// The plant FMU [default: CE150Plant.fmu as for simulate].
+    #[arg(long, value_name = "FMU")]
+    pub plant: Option<PathBuf>,
+    /// Independent CMA-ES runs from different seeds (the estimates' spread).
+    #[arg(long, default_value_t = 3)]
+    pub restarts: usize,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Function evaluations per restart at most.
+    #[arg(long, default_value_t = 600)]
+    pub max_evals: usize,
+    #[arg(long, default_value = "out/identify")]
+    pub out: PathBuf,
+    /// Do not draw fit.png.
+    #[arg(long)]
+    pub no_plot: bool,
+}
+
+impl ExperimentArgs {
+    /// The experiment these name, for the experiment library.
+    pub fn source(&self) -> Source {
+        Source {
+            plant: self.plant.clone(),
+            controller: self.controller.clone(),
+            config: self.config.clone(),
+            ssp: self.ssp.clone(),
+            sets: self.sets.clone(),
+            params: self.params.clone(),
+            input: self.input.clone(),
+            stop: self.stop,
+            step: self.step,
+            order: self.order.clone(),
+            interface: self.interface.clone(),
+            preset: self.preset.clone(),
+            mismatch: self.mismatch,
+            record: self.record.clone(),
+            output_interval: self.output_interval,
+            out: self.out.clone(),
+            call_timeout: self.call_timeout,
+        }
+    }
+
+    /// How these load the experiment's FMUs.
+    pub fn loader(&self, tolerance: Option<f64>) -> experiment::FmuLoader {
+        experiment::FmuLoader {
+            tolerance,
+            origin: self.source().origin(),
+            isolate: self.isolate,
+        }
+    }
+}
+
+impl LiveArgs {
+    /// The live view and progress line these ask for.
+    pub fn request(&self) -> live::LiveRequest {
+        live::LiveRequest {
+            addr: self.live.clone(),
+            token_file: self.live_token.clone(),
+            allow_host: self.live_allow_host.clone(),
+            public_view: self.live_public_view,
+            quiet: self.quiet,
+        }
+    }
+}
+
+impl HilArgs {
+    /// The HIL run these ask for.
+    pub fn options(&self) -> hil::HilOptions {
+        hil::HilOptions {
+            exp: self.exp.source(),
+            isolate: self.exp.isolate,
+            json: self.exp.json,
+            plots: !self.exp.no_plot,
+            device: self.device.clone(),
+            clock: self.clock.clone(),
+            overrun: self.overrun.clone(),
+            wiring: self.wiring.clone(),
+            faults: self.faults.clone(),
+            priority: self.priority,
+            cpu: self.cpu,
+            spin_us: self.spin_us,
+            watchdog_ms: self.watchdog_ms,
+            no_supervisor: self.no_supervisor,
+            live: self.live.request(),
+        }
+    }
+}
+
+impl SweepArgs {
+    /// The sweep these ask for (not a merge).
+    pub fn options(&self) -> Result<sweep::SweepOptions> {
+        let spec = self.spec.clone().ok_or_else(|| {
+            anyhow::anyhow!("sweep needs a spec file (or `sweep merge DIR... --out DIR`)")
+        })?;
+        Ok(sweep::SweepOptions {
+            spec,
+            jobs: self.jobs,
+            shard: self.shard.clone(),
+            keep_traces: self.keep_traces,
+            keep_worst: self.keep_worst,
+            exp: self.exp.source(),
+            plots: !self.exp.no_plot,
+        })
+    }
+}
+
+impl IdentifyArgs {
+    /// The fit these ask for.
+    pub fn options(&self) -> identify::IdentifyOptions {
+        identify::IdentifyOptions {
+            data: self.data.clone(),
+            params: self.params.clone(),
+            plant: self.plant.clone(),
+            restarts: self.restarts,
+            seed: self.seed,
+            max_evals: self.max_evals,
+            out: self.out.clone(),
+            plots: !self.no_plot,
+        }
+    }
+}

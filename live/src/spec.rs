@@ -1,0 +1,399 @@
+//! What the live page shows and lets change, fixed before the run from the experiment and the
+//! units' model descriptions: the plotted columns in their display units, the plots, the
+//! sources (references) and the tunable parameters with their ranges. Every command the page
+//! sends is checked against it before it reaches the loop.
+
+use anyhow::{Result, bail};
+use experiment::config::Config;
+use experiment::fmi::{Causality, DisplayUnit, ModelInfo, VarInfo, VarType, Variability};
+use serde_json::{Value, json};
+
+use crate::link::MAX_COLUMNS;
+
+/// How the page shows a variable: its display unit if it declares one, else its own unit
+/// (factor 1).
+pub fn display_of(var: Option<&VarInfo>) -> DisplayUnit {
+    match var.and_then(|v| v.display(v.display_unit.as_deref()?)) {
+        Some(d) => d.clone(),
+        None => DisplayUnit {
+            name: var.and_then(|v| v.unit.clone()).unwrap_or_default(),
+            factor: 1.0,
+            offset: 0.0,
+        },
+    }
+}
+
+/// One plotted column.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Column {
+    pub name: String,
+    /// Its index in a recorded row (time at 0).
+    pub row_index: usize,
+    pub scale: DisplayUnit,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plot {
+    pub title: String,
+    /// Indices into [`LiveSpec::columns`].
+    pub columns: Vec<usize>,
+}
+
+/// A value the page may change: a source or a tunable parameter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Setting {
+    pub name: String,
+    pub scale: DisplayUnit,
+    /// In the variable's unit.
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    pub value: Option<f64>,
+    pub description: Option<String>,
+    /// Integer or Enumeration: whole numbers only.
+    pub integer: bool,
+}
+
+impl Setting {
+    /// The page's value (display units) in the variable's unit, checked.
+    pub fn check(&self, shown: f64) -> Result<f64, String> {
+        if !shown.is_finite() {
+            return Err(format!("{}: {shown} is not a finite number", self.name));
+        }
+        let v = self.scale.read(shown);
+        let n = cosim_unit::number_text;
+        if !v.is_finite() {
+            return Err(format!(
+                "{}: {} {} is {v} in its unit",
+                self.name,
+                n(shown),
+                self.scale.name
+            ));
+        }
+        if self.integer && v.fract() != 0.0 {
+            return Err(format!("{}: {shown} is not a whole number", self.name));
+        }
+        let below = self.min.is_some_and(|m| v < m);
+        let above = self.max.is_some_and(|m| v > m);
+        if below || above {
+            let b =
+                |x: Option<f64>, none: &str| x.map_or(none.to_string(), |x| n(self.scale.show(x)));
+            return Err(format!(
+                "{} = {} {} is outside its range [{}, {}] {}",
+                self.name,
+                n(shown),
+                self.scale.name,
+                b(self.min, "-inf"),
+                b(self.max, "inf"),
+                self.scale.name
+            ));
+        }
+        Ok(v)
+    }
+
+    fn json(&self) -> Value {
+        let s = |x: Option<f64>| x.map(|x| self.scale.show(x));
+        json!({
+            "name": self.name, "unit": self.scale.name, "min": s(self.min), "max": s(self.max),
+            "value": s(self.value), "description": self.description, "integer": self.integer,
+        })
+    }
+}
+
+/// Everything the page needs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LiveSpec {
+    pub title: String,
+    /// How the run is paced (device, clock), for the page's header.
+    pub about: String,
+    pub period_s: f64,
+    pub stop_time: f64,
+    pub columns: Vec<Column>,
+    pub plots: Vec<Plot>,
+    pub sources: Vec<Setting>,
+    pub parameters: Vec<Setting>,
+}
+
+impl LiveSpec {
+    pub fn json(&self) -> Value {
+        json!({
+            "title": self.title, "about": self.about, "period_s": self.period_s,
+            "stop_time": self.stop_time,
+            "columns": self.columns.iter().map(|c| json!({"name": c.name, "unit": c.scale.name})).collect::<Vec<_>>(),
+            "plots": self.plots.iter().map(|p| json!({"title": p.title, "columns": p.columns})).collect::<Vec<_>>(),
+            "sources": self.sources.iter().map(Setting::json).collect::<Vec<_>>(),
+            "parameters": self.parameters.iter().map(Setting::json).collect::<Vec<_>>(),
+        })
+    }
+
+    /// Row indices of the plotted columns, in order.
+    pub fn row_indices(&self) -> Vec<usize> {
+        self.columns.iter().map(|c| c.row_index).collect()
+    }
+
+    pub fn source(&self, name: &str) -> Option<&Setting> {
+        self.sources.iter().find(|s| s.name == name)
+    }
+
+    pub fn parameter(&self, name: &str) -> Option<&Setting> {
+        self.parameters.iter().find(|s| s.name == name)
+    }
+}
+
+fn var<'a>(cfg: &Config, infos: &'a [ModelInfo], full: &str) -> Option<&'a VarInfo> {
+    let (inst, name) = full.split_once('.')?;
+    let k = cfg.fmus.keys().position(|i| i == inst)?;
+    infos.get(k)?.variable(name)
+}
+
+/// The page of a run of `cfg` whose units describe themselves as `infos` (in the order of
+/// `cfg.fmus`) and whose rows have `columns` after the time.
+pub fn build(
+    cfg: &Config,
+    infos: &[ModelInfo],
+    columns: &[String],
+    about: String,
+    period_s: f64,
+    stop_time: f64,
+) -> Result<LiveSpec> {
+    // A source's display is its first target's; a name without a dot is a source.
+    let scale_of = |name: &str| -> DisplayUnit {
+        if name.contains('.') {
+            return display_of(var(cfg, infos, name));
+        }
+        let target = cfg
+            .signals
+            .iter()
+            .find(|s| s.name == name)
+            .and_then(|s| s.to.first())
+            .and_then(|t| var(cfg, infos, t));
+        display_of(target)
+    };
+    let mut wanted: Vec<(String, Vec<String>)> = Vec::new();
+    for a in &cfg.axes {
+        wanted.push((a.name.clone(), vec![a.output.clone(), a.reference.clone()]));
+    }
+    if !cfg.motors.is_empty() {
+        wanted.push((
+            "Motors".into(),
+            cfg.motors.iter().map(|m| m.signal.clone()).collect(),
+        ));
+    }
+    for p in &cfg.live {
+        wanted.push((p.title.clone(), p.columns.clone()));
+    }
+    let mut spec_columns: Vec<Column> = Vec::new();
+    let mut plots = Vec::new();
+    for (title, names) in wanted {
+        let mut idx = Vec::new();
+        for n in names {
+            // The built-in loop's units may lack a plotted variable (dropped from the record
+            // with a warning already): the plot goes without it.
+            let Some(pos) = columns.iter().position(|c| *c == n) else {
+                log::warn!("live plot '{title}': no column '{n}' in this run; plotted without it");
+                continue;
+            };
+            let k = match spec_columns.iter().position(|c| c.name == n) {
+                Some(k) => k,
+                None => {
+                    spec_columns.push(Column {
+                        scale: scale_of(&n),
+                        name: n,
+                        row_index: pos + 1,
+                    });
+                    spec_columns.len() - 1
+                }
+            };
+            idx.push(k);
+        }
+        if !idx.is_empty() {
+            plots.push(Plot {
+                title,
+                columns: idx,
+            });
+        }
+    }
+    if spec_columns.len() > MAX_COLUMNS {
+        bail!(
+            "the live view plots at most {MAX_COLUMNS} columns; the experiment's plots name {}",
+            spec_columns.len()
+        );
+    }
+    let mut sources = Vec::new();
+    for s in &cfg.signals {
+        // Range: the tightest over the inputs it drives.
+        let targets: Vec<&VarInfo> = s.to.iter().filter_map(|t| var(cfg, infos, t)).collect();
+        let min = targets.iter().filter_map(|v| v.min).reduce(f64::max);
+        let max = targets.iter().filter_map(|v| v.max).reduce(f64::min);
+        let factor = if s.unit.as_deref() == Some("deg") {
+            std::f64::consts::PI / 180.0
+        } else {
+            1.0
+        };
+        sources.push(Setting {
+            name: s.name.clone(),
+            scale: scale_of(&s.name),
+            min,
+            max,
+            value: s.values.first().map(|v| v * factor),
+            description: None,
+            integer: targets.iter().any(|v| !matches!(v.ty, VarType::Real)),
+        });
+    }
+    let mut parameters = Vec::new();
+    for (inst, info) in cfg.fmus.keys().zip(infos) {
+        for v in &info.variables {
+            if v.causality != Causality::Parameter || v.variability != Variability::Tunable {
+                continue;
+            }
+            if !matches!(
+                v.ty,
+                VarType::Real | VarType::Integer | VarType::Enumeration
+            ) {
+                continue;
+            }
+            let name = format!("{inst}.{}", v.name);
+            let start = cfg
+                .start
+                .get(&name)
+                .and_then(|x| x.as_float().or_else(|| x.as_integer().map(|i| i as f64)))
+                .or_else(|| v.start.as_deref()?.trim().parse().ok());
+            parameters.push(Setting {
+                scale: display_of(Some(v)),
+                name,
+                min: v.min,
+                max: v.max,
+                value: start,
+                description: v.description.clone(),
+                integer: v.ty != VarType::Real,
+            });
+        }
+    }
+    Ok(LiveSpec {
+        title: cfg.scenario.clone(),
+        about,
+        period_s,
+        stop_time,
+        columns: spec_columns,
+        plots,
+        sources,
+        parameters,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_setting_reads_display_units_and_refuses_what_does_not_fit() {
+        let deg = DisplayUnit {
+            name: "deg".into(),
+            factor: 180.0 / std::f64::consts::PI,
+            offset: 0.0,
+        };
+        let s = Setting {
+            name: "psi_ref".into(),
+            scale: deg,
+            min: Some(-0.5),
+            max: Some(1.0),
+            value: None,
+            description: None,
+            integer: false,
+        };
+        let v = s.check(45.0).unwrap();
+        assert!((v - std::f64::consts::FRAC_PI_4).abs() < 1e-15);
+        let e = s.check(60.0).unwrap_err();
+        assert!(
+            e.contains("psi_ref = 60 deg is outside its range [-28.6"),
+            "{e}"
+        );
+        assert!(
+            s.check(f64::NAN)
+                .unwrap_err()
+                .contains("not a finite number")
+        );
+        let i = Setting {
+            integer: true,
+            scale: DisplayUnit {
+                name: String::new(),
+                factor: 1.0,
+                offset: 0.0,
+            },
+            ..s
+        };
+        assert!(i.check(0.5).unwrap_err().contains("not a whole number"));
+        // A display unit whose factor carries a finite number beyond any.
+        let tiny = Setting {
+            scale: DisplayUnit {
+                name: "Mm".into(),
+                factor: 1e-6,
+                offset: 0.0,
+            },
+            min: None,
+            max: None,
+            ..i
+        };
+        assert_eq!(
+            tiny.check(1e305).unwrap_err(),
+            "psi_ref: 1e305 Mm is inf in its unit"
+        );
+    }
+
+    /// The page of the built-in loop offers every tunable parameter of DOBController within
+    /// the range its model description declares: the values that once aborted a run or gave
+    /// finite garbage are refused before they reach it, the defaults are accepted.
+    #[test]
+    fn the_controllers_gains_and_observer_poles_are_refused_outside_their_ranges() {
+        let read = |path: &str, xml: &str| {
+            fmi_import::read_model_description(std::path::Path::new(path), xml).unwrap()
+        };
+        let cfg = experiment::ce150::paper_config(
+            std::path::Path::new("P.fmu"),
+            std::path::Path::new("C.fmu"),
+            experiment::config::InterfaceKind::Cs,
+        );
+        // In the order of the experiment's units.
+        let infos: Vec<ModelInfo> = cfg
+            .fmus
+            .keys()
+            .map(|inst| match inst.as_str() {
+                "plant" => read(
+                    "CE150Plant.xml",
+                    include_str!("../../modelDescription/CE150Plant.xml"),
+                ),
+                "controller" => read(
+                    "DOBController.xml",
+                    include_str!("../../modelDescription/DOBController.xml"),
+                ),
+                other => panic!("unit {other}"),
+            })
+            .collect();
+        let spec = build(&cfg, &infos, &[], String::new(), 1e-3, 60.0).unwrap();
+        let tunable: Vec<&Setting> = spec
+            .parameters
+            .iter()
+            .filter(|s| s.name.starts_with("controller."))
+            .collect();
+        assert_eq!(tunable.len(), 4 + 2 * 10, "limits and ten per axis");
+        for s in &tunable {
+            assert!(
+                s.min.is_some() && s.max.is_some(),
+                "{} has no range",
+                s.name
+            );
+            let v = s.value.unwrap();
+            assert_eq!(s.check(v), Ok(v), "the default of {}", s.name);
+        }
+        let k = spec.parameter("controller.k_psi").unwrap();
+        assert_eq!(
+            k.check(-5.0).unwrap_err(),
+            "controller.k_psi = -5 1/s is outside its range [0.1, 100] 1/s"
+        );
+        let l1 = spec.parameter("controller.l1_psi").unwrap();
+        assert_eq!(
+            l1.check(1e308).unwrap_err(),
+            "controller.l1_psi = 1e308 1/s2 is outside its range [0.01, 10000] 1/s2"
+        );
+        assert!(l1.check(1e300).is_err() && l1.check(0.0).is_err());
+    }
+}
