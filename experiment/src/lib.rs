@@ -5,7 +5,7 @@
 //!   one (the built-in loop, `--config`, `--ssp`, `--input`, `--set`, …) into a [`Config`];
 //! - [`loader`]: FMUs loaded through `fmi-import` ([`fmi`] holds the types), or each in a
 //!   process of its own ([`isolate`]);
-//! - [`run`]: loads, checks and runs one experiment, writes `results.csv` and `run.json`, and
+//! - [`mod@run`]: loads, checks and runs one experiment, writes `results.csv` and `run.json`, and
 //!   takes what scores or shows the run (metrics, the live view) as [`run::RunHook`]s;
 //! - [`results`]: a results CSV read back; [`products`]: the names of the files a run writes;
 //!   [`provenance`]: what made a run; [`board`]: the figures a paced run shows;

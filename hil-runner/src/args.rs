@@ -74,7 +74,7 @@ pub struct ExperimentArgs {
     /// Start value or parameter, instance.variable=value (repeatable).
     #[arg(long = "set", value_name = "INSTANCE.VAR=VALUE")]
     pub sets: Vec<String>,
-    /// A parameter file: a TOML [start] table of "instance.variable" = value (as identify
+    /// A parameter file: a TOML `[start]` table of "instance.variable" = value (as identify
     /// writes one); --set values win over it.
     #[arg(long, value_name = "TOML")]
     pub params: Option<PathBuf>,

@@ -5,7 +5,7 @@
 //! before it is queued for the loop; STOP: the stop flag at once).
 //!
 //! Every request is checked by [`access`](crate::access) (Host, Origin, token, content type)
-//! before it is routed, and read within [`http::Limits`]: one request per connection, each on
+//! before it is routed, and read within `http::Limits`: one request per connection, each on
 //! a short thread of its own with a small stack, at most [`MAX_CONNECTIONS`] at once. An event
 //! stream's writes time out after [`STREAM_WRITE_TIMEOUT`] through a small send buffer, so a
 //! page that stops reading is let go within seconds and its place freed. What the process

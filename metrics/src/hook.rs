@@ -155,7 +155,7 @@ impl RunOutcome {
     }
 }
 
-/// Runs `cfg` as [`experiment::run`] does, scored: metrics.json beside results.csv, and the
+/// Runs `cfg` as [`experiment::run()`] does, scored: metrics.json beside results.csv, and the
 /// metrics returned. `hooks` show it besides (the live view).
 pub fn run(
     cfg: &Config,

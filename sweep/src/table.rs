@@ -466,7 +466,7 @@ struct ReadRow {
     row: Row,
 }
 
-/// Reads a runs.csv back; `n_varied` as in [`Columns::from_header`].
+/// Reads a runs.csv back; `n_varied` as in `Columns::from_header`.
 pub fn read(path: &Path, n_varied: usize) -> Result<(Columns, Vec<Row>, u64)> {
     let (columns, rows) = read_lines(path, n_varied)?;
     let seed = rows.last().map_or(0, |r| r.seed);
