@@ -3,7 +3,7 @@
 use std::sync::Arc;
 
 use crate::error::{FmuError, ImportError, Status};
-use crate::fmu::Shared;
+use crate::loaded::Shared;
 use crate::instance::RawInstance;
 use crate::model_info::ModelInfo;
 use crate::unit::{CoSimUnit, Interface, StepEnd, UnitOptions};

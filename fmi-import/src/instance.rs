@@ -8,7 +8,7 @@ use std::sync::Arc;
 use fmi::fmi2::binding as b;
 
 use crate::error::{FmuError, ImportError, Status};
-use crate::fmu::Shared;
+use crate::loaded::Shared;
 use crate::library::ExclusiveClaim;
 use crate::library::Library;
 use crate::logger::LogEnv;

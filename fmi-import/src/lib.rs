@@ -33,13 +33,15 @@ mod error;
 mod fmu;
 mod instance;
 mod library;
+mod loaded;
 mod logger;
 mod me;
 mod python;
 
 pub use cosim_unit;
 pub use error::{FmuError, ImportError, Status};
-pub use fmu::{Fmu, extractions, read_model_description, unpack_archive};
+pub use fmu::{Fmu, read_model_description, unpack_archive};
+pub use loaded::extractions;
 pub use model_info::{
     Causality, DefaultExperiment, DisplayUnit, EnumItem, Initial, ModelInfo, OutputDependencies,
     VarInfo, VarType, Variability,
