@@ -37,7 +37,7 @@ pub enum Command {
     /// Run the experiment against the MF624 card, real or emulated (hardware in the loop).
     Hil(HilArgs),
     /// Time the closed-loop paper scenario: this master, a direct Rust loop, an FMPy script.
-    Bench(crate::bench::BenchArgs),
+    Bench(BenchArgs),
     /// Run the experiment many times with varied parameters (grid or Monte Carlo) on every
     /// core, and score every run; "sweep merge" combines shards run elsewhere.
     Sweep(SweepArgs),
@@ -386,4 +386,34 @@ impl IdentifyArgs {
             plots: !self.no_plot,
         }
     }
+}
+
+/// Options of `hil-runner bench`.
+#[derive(Debug, Clone, Args)]
+pub struct BenchArgs {
+    /// Plant FMU [default: as for simulate]
+    #[arg(long, value_name = "FMU", default_value_os_t = experiment::ce150::default_fmu(experiment::ce150::PLANT_FILE))]
+    pub plant: PathBuf,
+    /// Controller FMU [default: as for simulate]
+    #[arg(long, value_name = "FMU", default_value_os_t = experiment::ce150::default_fmu(experiment::ce150::CONTROLLER_FILE))]
+    pub controller: PathBuf,
+    /// Timed runs of each master; the best one counts.
+    #[arg(long, default_value_t = 3)]
+    pub runs: usize,
+    /// Skip the FMPy script.
+    #[arg(long)]
+    pub no_fmpy: bool,
+    /// Python interpreter with FMPy.
+    #[arg(long, default_value = ".venv/bin/python")]
+    pub python: PathBuf,
+    /// The FMPy master script.
+    #[arg(long, default_value = "tests/tools/fmpy_master.py")]
+    pub fmpy_script: PathBuf,
+    /// Stop time in seconds (the paper scenario lasts 60 s).
+    #[arg(long, default_value_t = 60.0)]
+    pub stop: f64,
+    /// Time the sweep of this spec (as hil-runner sweep SPEC runs it, on every core) against
+    /// runs of the FMPy script before and after it, instead of the single-run masters.
+    #[arg(long, value_name = "SPEC")]
+    pub sweep: Option<PathBuf>,
 }

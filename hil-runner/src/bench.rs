@@ -14,7 +14,7 @@
 //! else would be no benchmark.
 
 use anyhow::{Context, Result, anyhow, bail};
-use clap::Args;
+use crate::args::BenchArgs;
 use cosim::results::Trace;
 use cosim::system::StepPlan;
 use experiment::ce150;
@@ -23,7 +23,7 @@ use experiment::results::read_csv;
 use experiment::scenario::{self, Scenario};
 use experiment::{FmuLoader, PathOrigin, RunOptions};
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 /// Recorded columns after `time`, as the master names them.
@@ -34,35 +34,6 @@ pub const COLUMNS: [&str; 4] = ["plant.psi", "plant.phi", "controller.u1", "cont
 pub const TARGET_VS_DIRECT: f64 = 0.9;
 pub const TARGET_VS_FMPY: f64 = 200.0;
 
-/// Options of `hil-runner bench`.
-#[derive(Debug, Clone, Args)]
-pub struct BenchArgs {
-    /// Plant FMU [default: as for simulate]
-    #[arg(long, value_name = "FMU", default_value_os_t = ce150::default_fmu(ce150::PLANT_FILE))]
-    pub plant: PathBuf,
-    /// Controller FMU [default: as for simulate]
-    #[arg(long, value_name = "FMU", default_value_os_t = ce150::default_fmu(ce150::CONTROLLER_FILE))]
-    pub controller: PathBuf,
-    /// Timed runs of each master; the best one counts.
-    #[arg(long, default_value_t = 3)]
-    pub runs: usize,
-    /// Skip the FMPy script.
-    #[arg(long)]
-    pub no_fmpy: bool,
-    /// Python interpreter with FMPy.
-    #[arg(long, default_value = ".venv/bin/python")]
-    pub python: PathBuf,
-    /// The FMPy master script.
-    #[arg(long, default_value = "tests/tools/fmpy_master.py")]
-    pub fmpy_script: PathBuf,
-    /// Stop time in seconds (the paper scenario lasts 60 s).
-    #[arg(long, default_value_t = 60.0)]
-    pub stop: f64,
-    /// Time the sweep of this spec (as hil-runner sweep SPEC runs it, on every core) against
-    /// runs of the FMPy script before and after it, instead of the single-run masters.
-    #[arg(long, value_name = "SPEC")]
-    pub sweep: Option<PathBuf>,
-}
 
 /// Sweep targets: 1000 runs of the 60 s paper scenario within 30 s, and the sweep at least
 /// 40 times faster than a loop of FMPy-scripted runs.
