@@ -3,8 +3,8 @@
 use std::sync::Arc;
 
 use crate::error::{FmuError, ImportError, Status};
-use crate::loaded::Shared;
 use crate::instance::RawInstance;
+use crate::loaded::Shared;
 use crate::model_info::ModelInfo;
 use crate::unit::{CoSimUnit, Interface, StepEnd, UnitOptions};
 

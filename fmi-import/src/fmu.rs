@@ -6,8 +6,8 @@ use std::sync::Arc;
 
 use crate::cs::CsUnit;
 use crate::error::ImportError;
-use crate::loaded::{Extraction, LIVE_EXTRACTIONS, Shared, VrSet};
 use crate::library::{Library, Needs, library_relpath};
+use crate::loaded::{Extraction, LIVE_EXTRACTIONS, Shared, VrSet};
 use crate::me::MeUnit;
 use crate::model_info::ModelInfo;
 use crate::unit::{CoSimUnit, Interface, UnitOptions};

@@ -8,9 +8,9 @@ use std::sync::Arc;
 use fmi::fmi2::binding as b;
 
 use crate::error::{FmuError, ImportError, Status};
-use crate::loaded::Shared;
 use crate::library::ExclusiveClaim;
 use crate::library::Library;
+use crate::loaded::Shared;
 use crate::logger::LogEnv;
 use crate::model_info::ValueKind;
 use crate::unit::Interface;

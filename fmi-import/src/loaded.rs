@@ -67,7 +67,8 @@ impl Drop for Extraction {
     }
 }
 
-pub(crate) static LIVE_EXTRACTIONS: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+pub(crate) static LIVE_EXTRACTIONS: std::sync::Mutex<Vec<PathBuf>> =
+    std::sync::Mutex::new(Vec::new());
 
 /// The temporary folders of the archives loaded and not yet dropped: what a process that must
 /// end at once (an FMU call that never returns) removes on its way out.
@@ -102,7 +103,6 @@ pub(crate) fn file_uri(path: &Path) -> String {
     }
     uri
 }
-
 
 #[cfg(test)]
 mod tests {

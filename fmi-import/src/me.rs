@@ -23,8 +23,8 @@ use std::sync::Arc;
 use hybrid_ode::{DormandPrince45, EventOutcome, HybridSystem, SolverError};
 
 use crate::error::{FmuError, ImportError, Status};
-use crate::loaded::Shared;
 use crate::instance::RawInstance;
+use crate::loaded::Shared;
 use crate::model_info::{ModelInfo, VarType, Variability};
 use crate::unit::{CoSimUnit, Interface, StepEnd, UnitOptions};
 

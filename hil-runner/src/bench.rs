@@ -13,8 +13,8 @@
 //! loading the FMUs. The traces are compared too: a fast loop that computes something
 //! else would be no benchmark.
 
-use anyhow::{Context, Result, anyhow, bail};
 use crate::args::BenchArgs;
+use anyhow::{Context, Result, anyhow, bail};
 use cosim::results::Trace;
 use cosim::system::StepPlan;
 use experiment::ce150;
@@ -33,7 +33,6 @@ pub const COLUMNS: [&str; 4] = ["plant.psi", "plant.phi", "controller.u1", "cont
 /// script.
 pub const TARGET_VS_DIRECT: f64 = 0.9;
 pub const TARGET_VS_FMPY: f64 = 200.0;
-
 
 /// Sweep targets: 1000 runs of the 60 s paper scenario within 30 s, and the sweep at least
 /// 40 times faster than a loop of FMPy-scripted runs.

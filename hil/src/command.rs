@@ -350,15 +350,58 @@ pub fn timing_objects(
     (timing, hil)
 }
 
-/// Runs `hil`; returns the exit status.
+/// Runs `hil`; returns the exit status. The steps: the clock ([`clock_for`]), the experiment
+/// made ready for the card ([`prepare`]), the loop on its own thread ([`run_loop`]), then
+/// metrics.json with the timing, figures and the terminal's report ([`report`]).
 pub fn hil(args: &HilOptions, print: &mut dyn FnMut(&str) -> Result<()>) -> Result<i32> {
     let device: Device = args.device.parse().map_err(anyhow::Error::msg)?;
     if !supervisor::attach()? && !args.no_supervisor {
         return supervised(args, &device);
     }
-    let (mut cfg, mut opts) = experiment::resolve(&args.exp)?;
+    let clock = clock_for(args, &device)?;
+    let mut run = prepare(args, &device, clock)?;
+    signals::install_for_hardware().context("installing the stop-signal handlers")?;
+    let (outcome, rt) = run_loop(args, clock, &mut run)?;
+    let HilRun {
+        cfg,
+        loader,
+        report: shared,
+        final_json,
+        faults,
+        ..
+    } = run;
+    drop(loader);
+    let out: &Path = &args.exp.out;
+    if args.plots && !outcome.trace.is_empty() {
+        let title = format!(
+            "{} ({}, HIL {})",
+            cfg.scenario, outcome.metrics.mode, args.device
+        );
+        figures::run_figures(out, &title, &cfg.axes, &cfg.motors, &outcome.trace)?;
+    }
+    let r = adapter::lock(&shared).clone();
+    let (timing, hil) = timing_objects(&r, &args.device, clock, &args.overrun, &rt, &faults);
+    let mut doc = serde_json::to_value(&outcome.metrics)?;
+    if let Some(map) = doc.as_object_mut() {
+        map.insert("timing".into(), timing.clone());
+        map.insert("hil".into(), hil);
+    }
+    write_json(&out.join(experiment::products::METRICS_JSON), &doc)?;
+    if let Err(e) = outcome.not_started() {
+        eprintln!("hil: {}", card_state(&r, &final_json));
+        return Err(e);
+    }
+    report(args, clock, &outcome, &r, &rt, &doc, print)?;
+    eprintln!("hil: {}", card_state(&r, &final_json));
+    // Without a stop reason the adapter was never built or never shut down.
+    Ok(r.stop.as_ref().map_or(2, |reason| reason.exit_code()))
+}
+
+/// The clock of the run: a real card's is the wall clock; the emulated card's is virtual
+/// unless asked otherwise or watched live.
+fn clock_for(args: &HilOptions, device: &Device) -> Result<ClockKind> {
     let live = args.live.addr.is_some();
-    let clock = match (args.clock.as_deref(), &device) {
+    Ok(match (args.clock.as_deref(), device) {
         (Some("virtual"), Device::Uio(_)) => {
             bail!("--clock virtual needs --device emulated: a real card runs on the wall clock")
         }
@@ -371,7 +414,25 @@ pub fn hil(args: &HilOptions, print: &mut dyn FnMut(&str) -> Result<()>) -> Resu
         (None, Device::Emulated) if live => ClockKind::Wall,
         (None, Device::Emulated) => ClockKind::Virtual,
         (None, Device::Uio(_)) => ClockKind::Wall,
-    };
+    })
+}
+
+/// A HIL run made ready: the experiment with the card standing in for the plant.
+struct HilRun {
+    cfg: Config,
+    opts: experiment::RunOptions,
+    loader: HilLoader,
+    watch: live::Watch,
+    report: SharedReport,
+    final_json: PathBuf,
+    faults: Vec<FaultSpec>,
+}
+
+/// The experiment of `args` for the card: the plant's parameters moved to the emulated plant
+/// (refused on a physical one), the period fixed, the rows written through, the loader that
+/// builds the adapter.
+fn prepare(args: &HilOptions, device: &Device, clock: ClockKind) -> Result<HilRun> {
+    let (mut cfg, mut opts) = experiment::resolve(&args.exp)?;
     let policy = parse_overrun(&args.overrun).map_err(anyhow::Error::msg)?;
     let faults: Vec<FaultSpec> = args
         .faults
@@ -379,7 +440,7 @@ pub fn hil(args: &HilOptions, print: &mut dyn FnMut(&str) -> Result<()>) -> Resu
         .map(|f| f.parse())
         .collect::<Result<_, String>>()
         .map_err(anyhow::Error::msg)?;
-    if !faults.is_empty() && device != Device::Emulated {
+    if !faults.is_empty() && *device != Device::Emulated {
         bail!("--fault needs --device emulated: faults are injected into the emulated card");
     }
     let hil_cfg = match &args.wiring {
@@ -401,7 +462,7 @@ pub fn hil(args: &HilOptions, print: &mut dyn FnMut(&str) -> Result<()>) -> Resu
                 .is_none_or(|v| ADAPTER_VARIABLES.contains(&v))
         });
     }
-    if device != Device::Emulated && (!world.values.is_empty() || !world.scales.is_empty()) {
+    if *device != Device::Emulated && (!world.values.is_empty() || !world.scales.is_empty()) {
         let names: Vec<&str> = world
             .values
             .iter()
@@ -449,14 +510,11 @@ pub fn hil(args: &HilOptions, print: &mut dyn FnMut(&str) -> Result<()>) -> Resu
     std::fs::create_dir_all(out)
         .with_context(|| format!("creating output directory {}", out.display()))?;
     // An earlier run's card_final.json goes with its other files, once this run is valid
-    // and about to write (run::run clears them): a refused run leaves it as it was.
+    // and about to write (the run clears them): a refused run leaves it as it was.
     let final_json = out.join(CARD_FINAL);
-
-    signals::install_for_hardware().context("installing the stop-signal handlers")?;
-
     let report: SharedReport = Arc::new(Mutex::new(HilReport::default()));
     let origin = args.exp.origin();
-    let mut loader = HilLoader {
+    let loader = HilLoader {
         fmus: FmuLoader {
             tolerance: cfg.tolerance,
             origin: origin.clone(),
@@ -482,9 +540,25 @@ pub fn hil(args: &HilOptions, print: &mut dyn FnMut(&str) -> Result<()>) -> Resu
             board,
         },
     };
-    // The loop runs on its own thread so that SCHED_FIFO ends with it: the figures are drawn
-    // afterwards at normal priority.
-    let plots = args.plots;
+    Ok(HilRun {
+        cfg,
+        opts,
+        loader,
+        watch,
+        report,
+        final_json,
+        faults,
+    })
+}
+
+/// The loop on a thread of its own, so that SCHED_FIFO ends with it: the figures are drawn
+/// afterwards at normal priority. A panic in the loop (the card is already shut down by
+/// then) stays a panic.
+fn run_loop(
+    args: &HilOptions,
+    clock: ClockKind,
+    run: &mut HilRun,
+) -> Result<(metrics::RunOutcome, RealtimeReport)> {
     let (outcome, rt) = std::thread::scope(|scope| {
         let worker = std::thread::Builder::new()
             .name("hil-loop".into())
@@ -496,7 +570,8 @@ pub fn hil(args: &HilOptions, print: &mut dyn FnMut(&str) -> Result<()>) -> Resu
                 }
                 let cpu = status.as_ref().and_then(|s| s.cpu);
                 let steal_before = status.as_ref().and_then(|_| steal_time(cpu).ok());
-                let outcome = metrics::run(&cfg, &mut loader, &opts, &mut [&mut watch]);
+                let outcome =
+                    metrics::run(&run.cfg, &mut run.loader, &run.opts, &mut [&mut run.watch]);
                 let host_steal_ms = steal_before
                     .zip(steal_time(cpu).ok())
                     .map(|(a, b)| b.saturating_sub(a).as_secs_f64() * 1e3);
@@ -507,7 +582,6 @@ pub fn hil(args: &HilOptions, print: &mut dyn FnMut(&str) -> Result<()>) -> Resu
                 };
                 (outcome, rt)
             })?;
-        // A panic in the loop (the card is already shut down by then) stays a panic.
         Ok::<_, std::io::Error>(
             worker
                 .join()
@@ -515,28 +589,20 @@ pub fn hil(args: &HilOptions, print: &mut dyn FnMut(&str) -> Result<()>) -> Resu
         )
     })
     .context("starting the HIL loop thread")?;
-    let outcome = outcome?;
-    drop(loader);
-    if plots && !outcome.trace.is_empty() {
-        let title = format!(
-            "{} ({}, HIL {})",
-            cfg.scenario, outcome.metrics.mode, args.device
-        );
-        figures::run_figures(out, &title, &cfg.axes, &cfg.motors, &outcome.trace)?;
-    }
-    let r = adapter::lock(&report).clone();
-    let (timing, hil) = timing_objects(&r, &args.device, clock, &args.overrun, &rt, &faults);
-    let mut doc = serde_json::to_value(&outcome.metrics)?;
-    if let Some(map) = doc.as_object_mut() {
-        map.insert("timing".into(), timing.clone());
-        map.insert("hil".into(), hil);
-    }
-    write_json(&out.join(experiment::products::METRICS_JSON), &doc)?;
-    if let Err(e) = outcome.not_started() {
-        eprintln!("hil: {}", card_state(&r, &final_json));
-        return Err(e);
-    }
+    Ok((outcome?, rt))
+}
 
+/// The metrics table, the timing line and (with `--json`) the metrics document; and why the
+/// run stopped early when the card's own reason does not say it.
+fn report(
+    args: &HilOptions,
+    clock: ClockKind,
+    outcome: &metrics::RunOutcome,
+    r: &HilReport,
+    rt: &RealtimeReport,
+    doc: &serde_json::Value,
+    print: &mut dyn FnMut(&str) -> Result<()>,
+) -> Result<()> {
     let table = report::table(&outcome.metrics);
     let t = r.timing.unwrap_or_default();
     let steal = rt.host_steal_ms.map_or(String::new(), |ms| {
@@ -566,7 +632,7 @@ pub fn hil(args: &HilOptions, print: &mut dyn FnMut(&str) -> Result<()>) -> Resu
     };
     if args.json {
         eprint!("{table}{summary}");
-        print(&format!("{}\n", serde_json::to_string_pretty(&doc)?))?;
+        print(&format!("{}\n", serde_json::to_string_pretty(doc)?))?;
     } else {
         print(&format!("{table}{summary}"))?;
     }
@@ -578,9 +644,7 @@ pub fn hil(args: &HilOptions, print: &mut dyn FnMut(&str) -> Result<()>) -> Resu
     {
         eprintln!("{line}");
     }
-    eprintln!("hil: {}", card_state(&r, &final_json));
-    // Without a stop reason the adapter was never built or never shut down.
-    Ok(r.stop.as_ref().map_or(2, |reason| reason.exit_code()))
+    Ok(())
 }
 
 /// The supervisor's side: its own access to the card, then the loop in a child process.
