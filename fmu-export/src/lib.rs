@@ -1,10 +1,13 @@
-//! FMI 2.0 export layer, written once for every FMU of this project.
+//! FMI 2.0 and FMI 3.0 export layer, written once for every FMU of this project.
 //!
 //! A model is a plain Rust type implementing [`Model`]; [`export_fmu!`] emits the complete set of
 //! `fmi2*` C symbols for Co-Simulation and Model Exchange, each forwarding to a generic function
 //! of the [`fmi2`] binding, where all raw pointers are checked and panics are caught, and where
 //! the state machine and the logger live. What does not depend on the FMI version is beside it:
 //! the [`Model`] trait, the [`ModelDescription`] table, FMU-state serialization ([`state`]).
+//! [`export_fmu3!`] emits the `fmi3*` symbols over the same model through the [`fmi3`]
+//! binding; a library exports one version or the other, so each archive ships a binary of
+//! its own FMI version.
 //! The `harness` feature adds the `harness` module (in-process sessions for benchmarks), which the
 //! shipped libraries do not contain.
 
@@ -13,6 +16,7 @@
 
 pub mod description;
 pub mod fmi2;
+pub mod fmi3;
 #[cfg(feature = "harness")]
 pub mod harness;
 pub mod model;
