@@ -264,7 +264,13 @@ impl Model for DOBController {
     }
 }
 
+// The library exports one FMI version: FMI 2.0 by default (`dist/DOBController.fmu`), FMI 3.0 with
+// the `fmi3` feature (`dist/fmi3/DOBController.fmu`), so each archive ships a binary of its own
+// version and the FMI 2.0 one stays what it was.
+#[cfg(not(feature = "fmi3"))]
 fmu_export::export_fmu!(DOBController);
+#[cfg(feature = "fmi3")]
+fmu_export::export_fmu3!(DOBController);
 
 #[cfg(test)]
 mod tests {

@@ -225,7 +225,13 @@ impl Model for CE150Plant {
     }
 }
 
+// The library exports one FMI version: FMI 2.0 by default (`dist/CE150Plant.fmu`), FMI 3.0 with
+// the `fmi3` feature (`dist/fmi3/CE150Plant.fmu`), so each archive ships a binary of its own
+// version and the FMI 2.0 one stays what it was.
+#[cfg(not(feature = "fmi3"))]
 fmu_export::export_fmu!(CE150Plant);
+#[cfg(feature = "fmi3")]
+fmu_export::export_fmu3!(CE150Plant);
 
 #[cfg(test)]
 mod tests {

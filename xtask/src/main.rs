@@ -2,6 +2,7 @@
 //! same steps run on a developer machine and in CI without a separate build system.
 
 mod catalog;
+mod fmi3_description;
 mod glibc;
 mod model_identifier;
 mod pack;

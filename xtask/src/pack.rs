@@ -16,18 +16,27 @@ use crate::model_identifier::Interfaces;
 /// Where each archive entry comes from: archive name → file on disk.
 pub type Contents = BTreeMap<String, PathBuf>;
 
-/// The FMI 2.0 layout: `modelDescription.xml`, the library once per model identifier under
-/// `binaries/linux64/`, and the whole documentation directory (which must hold `index.html`).
+/// The platform folder of x86-64 Linux binaries in an FMI 2.0 archive.
+pub const FMI2_PLATFORM: &str = "linux64";
+/// The same in an FMI 3.0 archive (its platform tuple, §2.5.1.4).
+pub const FMI3_PLATFORM: &str = "x86_64-linux";
+
+/// The archive layout: `modelDescription.xml`, the library once per model identifier under
+/// `binaries/<platform>/`, and the whole documentation directory (which must hold `index.html`).
 pub fn layout(
     xml: &Path,
     library: &Path,
     interfaces: &Interfaces,
     doc_dir: &Path,
+    platform: &str,
 ) -> Result<Contents> {
     let mut contents = Contents::new();
     contents.insert("modelDescription.xml".into(), xml.to_path_buf());
     for id in interfaces.identifiers() {
-        contents.insert(format!("binaries/linux64/{id}.so"), library.to_path_buf());
+        contents.insert(
+            format!("binaries/{platform}/{id}.so"),
+            library.to_path_buf(),
+        );
     }
     let index = doc_dir.join("index.html");
     if !index.is_file() {
@@ -148,6 +157,7 @@ mod tests {
             &lib,
             &interfaces("Plant", Some("PlantME")),
             &s.0.join("doc"),
+            FMI2_PLATFORM,
         )
         .unwrap();
         let names: Vec<&str> = contents.keys().map(String::as_str).collect();
@@ -170,7 +180,14 @@ mod tests {
         let xml = s.file("md.xml", "<xml/>");
         let lib = s.file("libx.so", "ELF");
         s.file("doc/readme.txt", "text");
-        let err = layout(&xml, &lib, &interfaces("P", None), &s.0.join("doc")).unwrap_err();
+        let err = layout(
+            &xml,
+            &lib,
+            &interfaces("P", None),
+            &s.0.join("doc"),
+            FMI3_PLATFORM,
+        )
+        .unwrap_err();
         let msg = err.to_string();
         assert!(msg.contains("index.html") && msg.contains("doc"), "{msg}");
     }

@@ -1,5 +1,7 @@
-//! Checks that a library exports every FMI 2.0 function its interfaces require. Importers such
-//! as FMPy resolve all of them when loading, so one missing export makes the FMU unusable.
+//! Checks that a library exports every function of its FMI version that its interfaces require,
+//! and none of the other version's. Importers such as FMPy resolve all of them when loading, so
+//! one missing export makes the FMU unusable; and each archive ships a binary of its own version
+//! (the FMI 2.0 one exactly what it was before FMI 3.0 was added).
 
 use std::path::Path;
 use std::process::Command;
@@ -61,7 +63,134 @@ const MODEL_EXCHANGE: &[&str] = &[
     "fmi2GetNominalsOfContinuousStates",
 ];
 
-/// The functions the declared interfaces require, in the standard's order.
+/// Every function of `fmi3Functions.h` (FMI 3.0.x): the FMI 3.0 binding exports them all,
+/// whatever the interfaces, since FMPy's FMI 3.0 classes resolve the common ones and those of
+/// their interface at load, and an FMU that offers a function's feature nowhere answers
+/// `fmi3Error` from it.
+pub const FMI3: &[&str] = &[
+    "fmi3GetVersion",
+    "fmi3SetDebugLogging",
+    "fmi3InstantiateModelExchange",
+    "fmi3InstantiateCoSimulation",
+    "fmi3InstantiateScheduledExecution",
+    "fmi3FreeInstance",
+    "fmi3EnterInitializationMode",
+    "fmi3ExitInitializationMode",
+    "fmi3EnterEventMode",
+    "fmi3Terminate",
+    "fmi3Reset",
+    "fmi3GetFloat32",
+    "fmi3GetFloat64",
+    "fmi3GetInt8",
+    "fmi3GetUInt8",
+    "fmi3GetInt16",
+    "fmi3GetUInt16",
+    "fmi3GetInt32",
+    "fmi3GetUInt32",
+    "fmi3GetInt64",
+    "fmi3GetUInt64",
+    "fmi3GetBoolean",
+    "fmi3GetString",
+    "fmi3GetBinary",
+    "fmi3GetClock",
+    "fmi3SetFloat32",
+    "fmi3SetFloat64",
+    "fmi3SetInt8",
+    "fmi3SetUInt8",
+    "fmi3SetInt16",
+    "fmi3SetUInt16",
+    "fmi3SetInt32",
+    "fmi3SetUInt32",
+    "fmi3SetInt64",
+    "fmi3SetUInt64",
+    "fmi3SetBoolean",
+    "fmi3SetString",
+    "fmi3SetBinary",
+    "fmi3SetClock",
+    "fmi3GetNumberOfVariableDependencies",
+    "fmi3GetVariableDependencies",
+    "fmi3GetFMUState",
+    "fmi3SetFMUState",
+    "fmi3FreeFMUState",
+    "fmi3SerializedFMUStateSize",
+    "fmi3SerializeFMUState",
+    "fmi3DeserializeFMUState",
+    "fmi3GetDirectionalDerivative",
+    "fmi3GetAdjointDerivative",
+    "fmi3EnterConfigurationMode",
+    "fmi3ExitConfigurationMode",
+    "fmi3GetIntervalDecimal",
+    "fmi3GetIntervalFraction",
+    "fmi3GetShiftDecimal",
+    "fmi3GetShiftFraction",
+    "fmi3SetIntervalDecimal",
+    "fmi3SetIntervalFraction",
+    "fmi3SetShiftDecimal",
+    "fmi3SetShiftFraction",
+    "fmi3EvaluateDiscreteStates",
+    "fmi3UpdateDiscreteStates",
+    "fmi3EnterContinuousTimeMode",
+    "fmi3CompletedIntegratorStep",
+    "fmi3SetTime",
+    "fmi3SetContinuousStates",
+    "fmi3GetContinuousStateDerivatives",
+    "fmi3GetEventIndicators",
+    "fmi3GetContinuousStates",
+    "fmi3GetNominalsOfContinuousStates",
+    "fmi3GetNumberOfEventIndicators",
+    "fmi3GetNumberOfContinuousStates",
+    "fmi3EnterStepMode",
+    "fmi3GetOutputDerivatives",
+    "fmi3DoStep",
+    "fmi3ActivateModelPartition",
+];
+
+/// The FMI version of a library's exports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Version {
+    Fmi2,
+    Fmi3,
+}
+
+impl Version {
+    /// The prefix every function of the version has.
+    fn prefix(self) -> &'static str {
+        match self {
+            Version::Fmi2 => "fmi2",
+            Version::Fmi3 => "fmi3",
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Version::Fmi2 => "FMI 2.0",
+            Version::Fmi3 => "FMI 3.0",
+        }
+    }
+
+    /// The functions a library of this version must export for `interfaces`.
+    pub fn required(self, interfaces: &Interfaces) -> Vec<&'static str> {
+        match self {
+            Version::Fmi2 => required(interfaces),
+            Version::Fmi3 => FMI3.to_vec(),
+        }
+    }
+}
+
+/// Defined symbols of the other FMI version (`fmi2…` in an FMI 3.0 library and the reverse).
+pub fn foreign<'a>(nm_output: &'a str, version: Version) -> Vec<&'a str> {
+    let other = match version {
+        Version::Fmi2 => Version::Fmi3,
+        Version::Fmi3 => Version::Fmi2,
+    };
+    nm_output
+        .lines()
+        .filter_map(|line| line.split_whitespace().last())
+        .filter(|name| name.starts_with(other.prefix()))
+        .collect()
+}
+
+/// The FMI 2.0 functions the declared interfaces require, in the standard's order.
 pub fn required(interfaces: &Interfaces) -> Vec<&'static str> {
     let mut names = COMMON.to_vec();
     if interfaces.co_simulation.is_some() {
@@ -87,8 +216,9 @@ pub fn missing<'a>(nm_output: &str, required: &[&'a str]) -> Vec<&'a str> {
 }
 
 /// Runs the check with `nm`. Returns `Ok(false)` when `nm` is not installed (the check is then
-/// skipped), an error naming the library and the missing functions when exports are missing.
-pub fn check(library: &Path, interfaces: &Interfaces) -> Result<bool> {
+/// skipped), an error naming the library and the missing functions when exports are missing,
+/// or the other version's when it exports any.
+pub fn check(library: &Path, interfaces: &Interfaces, version: Version) -> Result<bool> {
     let output = match Command::new("nm")
         .arg("-D")
         .arg("--defined-only")
@@ -106,16 +236,24 @@ pub fn check(library: &Path, interfaces: &Interfaces) -> Result<bool> {
             String::from_utf8_lossy(&output.stderr).trim()
         );
     }
-    let absent = missing(
-        &String::from_utf8_lossy(&output.stdout),
-        &required(interfaces),
-    );
+    let nm = String::from_utf8_lossy(&output.stdout);
+    let absent = missing(&nm, &version.required(interfaces));
     if !absent.is_empty() {
         bail!(
-            "{} does not export {} required FMI 2.0 function(s): {}",
+            "{} does not export {} required {} function(s): {}",
             library.display(),
             absent.len(),
+            version.name(),
             absent.join(", ")
+        );
+    }
+    let other = foreign(&nm, version);
+    if !other.is_empty() {
+        bail!(
+            "{} is an {} library but exports {}",
+            library.display(),
+            version.name(),
+            other.join(", ")
         );
     }
     Ok(true)
@@ -210,6 +348,24 @@ mod tests {
             want.sort_unstable();
             assert_eq!(got, want, "{interfaces:?}");
         }
+    }
+
+    #[test]
+    fn fmi3_list_is_the_header_once_each() {
+        // fmi3Functions.h (FMI 3.0.x) defines 75 functions.
+        let mut names = FMI3.to_vec();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), FMI3.len());
+        assert_eq!(FMI3.len(), 75);
+        assert!(FMI3.iter().all(|n| n.starts_with("fmi3")));
+    }
+
+    #[test]
+    fn the_other_versions_symbols_are_found() {
+        let nm = "0000000000012340 T fmi2DoStep\n0000000000012350 T fmi3GetVersion\n";
+        assert_eq!(foreign(nm, Version::Fmi3), ["fmi2DoStep"]);
+        assert_eq!(foreign(nm, Version::Fmi2), ["fmi3GetVersion"]);
     }
 
     #[test]

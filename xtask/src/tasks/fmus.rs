@@ -1,4 +1,7 @@
-//! `cargo xtask fmus`: build the FMU libraries in release mode and pack `dist/*.fmu`.
+//! `cargo xtask fmus`: build the FMU libraries in release mode and pack `dist/*.fmu` (FMI 2.0)
+//! and `dist/fmi3/*.fmu` (FMI 3.0). Each version's archive gets a library of its own, built from
+//! the same crate with and without its `fmi3` feature: the FMI 2.0 archives stay exactly what
+//! they were, and neither library exports the other version's functions.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -7,6 +10,7 @@ use anyhow::{Context, Result};
 
 use super::TOOLS_BIN;
 use crate::catalog::{FMUS, FmuSpec};
+use crate::symbols::Version;
 use crate::{glibc, model_identifier, pack, process, symbols};
 
 /// The platform of the packed binaries: x86-64 Linux, linked against glibc 2.17's symbols so
@@ -15,7 +19,8 @@ use crate::{glibc, model_identifier, pack, process, symbols};
 pub const FMU_TARGET: &str = "x86_64-unknown-linux-gnu";
 const GLIBC_TARGET: &str = "x86_64-unknown-linux-gnu.2.17";
 
-/// Builds and packs every FMU of the catalog; returns the archives written.
+/// Builds and packs every FMU of the catalog, FMI 2.0 then FMI 3.0; returns the archives
+/// written.
 pub fn run(root: &Path) -> Result<Vec<PathBuf>> {
     let tools = root.join(TOOLS_BIN);
     if !tools.join("cargo-zigbuild").is_file() {
@@ -25,11 +30,26 @@ pub fn run(root: &Path) -> Result<Vec<PathBuf>> {
             tools.display()
         );
     }
+    let release = target_dir(root).join(FMU_TARGET).join("release");
+    let mut written = Vec::new();
+    for version in [Version::Fmi2, Version::Fmi3] {
+        // The second build replaces the libraries of the first in the target directory, so
+        // each version is packed before the next is built.
+        build(root, &tools, version)?;
+        for spec in FMUS {
+            written.push(pack_one(root, &release, &spec, version)?);
+        }
+    }
+    Ok(written)
+}
+
+/// `cargo zigbuild --release` of every FMU crate, with the `fmi3` feature for FMI 3.0.
+fn build(root: &Path, tools: &Path, version: Version) -> Result<()> {
     let mut build = process::cargo(root);
     // cargo finds `cargo zigbuild` on PATH, and cargo-zigbuild finds zig through the same
     // environment's `python3 -m ziglang`.
     let path = std::env::var_os("PATH").unwrap_or_default();
-    let mut dirs = vec![tools];
+    let mut dirs = vec![tools.to_path_buf()];
     dirs.extend(std::env::split_paths(&path));
     build.env("PATH", std::env::join_paths(dirs)?);
     build.args(["zigbuild", "--release", "--target", GLIBC_TARGET]);
@@ -41,22 +61,29 @@ pub fn run(root: &Path) -> Result<Vec<PathBuf>> {
     for spec in FMUS {
         build.args(["-p", spec.crate_name]);
     }
-    process::run(&mut build)?;
-
-    let release = target_dir(root).join(FMU_TARGET).join("release");
-    FMUS.iter()
-        .map(|spec| pack_one(root, &release, spec))
-        .collect()
+    if version == Version::Fmi3 {
+        let features: Vec<String> = FMUS
+            .iter()
+            .map(|spec| format!("{}/fmi3", spec.crate_name))
+            .collect();
+        build.args(["--features", &features.join(",")]);
+    }
+    process::run(&mut build)
 }
 
 /// The FMU's `index.html` with its `<!-- VARIABLES -->` placeholder replaced by the table of the
 /// model description, written below the target directory.
-fn documentation_page(root: &Path, spec: &FmuSpec, md: &fmu_build::Description) -> Result<PathBuf> {
+fn documentation_page(
+    root: &Path,
+    spec: &FmuSpec,
+    md: &fmu_build::Description,
+    version: Version,
+) -> Result<PathBuf> {
     let source = root.join(spec.doc_dir).join("index.html");
     let html =
         fs::read_to_string(&source).with_context(|| format!("reading {}", source.display()))?;
     let page = html.replace("<!-- VARIABLES -->", &fmu_build::variables_html(md));
-    let out_dir = target_dir(root).join("fmu-doc").join(spec.name);
+    let out_dir = doc_out_dir(root, spec, version);
     fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
     let out = out_dir.join("index.html");
     fs::write(&out, page).with_context(|| format!("writing {}", out.display()))?;
@@ -66,7 +93,12 @@ fn documentation_page(root: &Path, spec: &FmuSpec, md: &fmu_build::Description) 
 /// The model description as packed: the source XML with `generationDateAndTime` set to the
 /// commit time of the sources (so packing the same commit twice gives the same archive), or
 /// as it is outside a git checkout. Written below the target directory.
-fn stamped_description(root: &Path, spec: &FmuSpec, text: &str) -> Result<PathBuf> {
+fn stamped_description(
+    root: &Path,
+    spec: &FmuSpec,
+    text: &str,
+    version: Version,
+) -> Result<PathBuf> {
     let stamped = match commit_time(root) {
         Some(t) => stamp(text, &t).with_context(|| spec.xml.to_string())?,
         None => {
@@ -77,11 +109,20 @@ fn stamped_description(root: &Path, spec: &FmuSpec, text: &str) -> Result<PathBu
             text.to_string()
         }
     };
-    let out_dir = target_dir(root).join("fmu-doc").join(spec.name);
+    let out_dir = doc_out_dir(root, spec, version);
     fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
     let out = out_dir.join("modelDescription.xml");
     fs::write(&out, stamped).with_context(|| format!("writing {}", out.display()))?;
     Ok(out)
+}
+
+/// Where the packed files of one FMU and version are written (below the target directory).
+fn doc_out_dir(root: &Path, spec: &FmuSpec, version: Version) -> PathBuf {
+    let base = target_dir(root).join("fmu-doc");
+    match version {
+        Version::Fmi2 => base.join(spec.name),
+        Version::Fmi3 => base.join("fmi3").join(spec.name),
+    }
 }
 
 /// The commit time of HEAD as an xs:dateTime in UTC, e.g. `2026-12-21T18:10:05Z`.
@@ -126,16 +167,26 @@ fn target_dir(root: &Path) -> PathBuf {
     }
 }
 
-fn pack_one(root: &Path, release: &Path, spec: &FmuSpec) -> Result<PathBuf> {
+fn pack_one(root: &Path, release: &Path, spec: &FmuSpec, version: Version) -> Result<PathBuf> {
     let xml = root.join(spec.xml);
-    let text = fs::read_to_string(&xml).with_context(|| {
+    let source = fs::read_to_string(&xml).with_context(|| {
         format!(
             "{}: cannot read the model description {}",
             spec.name,
             xml.display()
         )
     })?;
-    let (interfaces, md) = model_identifier::parse(&text, spec.xml)?;
+    let (interfaces, md) = model_identifier::parse(&source, spec.xml)?;
+    // FMI 3.0's description is written from the FMI 2.0 one, the one source of truth.
+    let (text, platform, dist) = match version {
+        Version::Fmi2 => (source, pack::FMI2_PLATFORM, root.join("dist")),
+        Version::Fmi3 => (
+            crate::fmi3_description::model_description(&source)
+                .map_err(|e| anyhow::anyhow!("{}: FMI 3.0 description: {e}", spec.xml))?,
+            pack::FMI3_PLATFORM,
+            root.join("dist").join("fmi3"),
+        ),
+    };
     let library = release.join(spec.lib_file);
     if !library.is_file() {
         anyhow::bail!(
@@ -147,21 +198,27 @@ fn pack_one(root: &Path, release: &Path, spec: &FmuSpec) -> Result<PathBuf> {
     }
     let bytes = fs::read(&library).with_context(|| format!("reading {}", library.display()))?;
     glibc::check(&format!("{}: {}", spec.name, library.display()), &bytes)?;
-    if !symbols::check(&library, &interfaces).with_context(|| spec.name.to_string())? {
+    if !symbols::check(&library, &interfaces, version).with_context(|| spec.name.to_string())? {
         println!(
             "note: `nm` not found, export check of {} skipped",
             spec.lib_file
         );
     }
-    let mut contents = pack::layout(&xml, &library, &interfaces, &root.join(spec.doc_dir))
-        .with_context(|| spec.name.to_string())?;
+    let mut contents = pack::layout(
+        &xml,
+        &library,
+        &interfaces,
+        &root.join(spec.doc_dir),
+        platform,
+    )
+    .with_context(|| spec.name.to_string())?;
     contents.insert(
         "modelDescription.xml".into(),
-        stamped_description(root, spec, &text)?,
+        stamped_description(root, spec, &text, version)?,
     );
-    let page = documentation_page(root, spec, &md)?;
+    let page = documentation_page(root, spec, &md, version)?;
     contents.insert("documentation/index.html".into(), page);
-    let out = root.join("dist").join(format!("{}.fmu", spec.name));
+    let out = dist.join(format!("{}.fmu", spec.name));
     pack::write_archive(&contents, &out)?;
     println!(
         "wrote {} ({} bytes):",

@@ -1,0 +1,502 @@
+//! The FMI 3.0 `modelDescription.xml` of a model, written from its FMI 2.0 one, so the
+//! project's one source of truth (`modelDescription/*.xml`) describes both archives.
+//!
+//! The translation is mechanical and total: every element the FMI 2.0 description uses is
+//! carried over (units and display units, enumeration types, log categories, the default
+//! experiment, each variable with its attributes, the model structure), value references are
+//! renumbered by the FMI 3.0 binding's rule ([`fmu_export::fmi3::vr`]), and what FMI 3.0 asks
+//! for beyond FMI 2.0 is added: the independent variable `time` and one `Float64` variable per
+//! event indicator. The capability flags say what the FMI 3.0 binding does, not more:
+//! Co-Simulation without event mode, early return or intermediate update, no directional
+//! derivatives. Anything this reader does not know is an error rather than silently dropped.
+
+use std::collections::HashMap;
+use std::fmt::Write as _;
+
+use fmu_export::fmi3::vr;
+use quick_xml::Reader;
+use quick_xml::events::Event;
+
+use fmu_build::VarType;
+
+/// One element of the source document: name, attributes in document order, children.
+#[derive(Debug, Default)]
+struct Element {
+    name: String,
+    attrs: Vec<(String, String)>,
+    children: Vec<Element>,
+}
+
+impl Element {
+    fn attr(&self, key: &str) -> Option<&str> {
+        self.attrs
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.as_str())
+    }
+
+    fn child(&self, name: &str) -> Option<&Element> {
+        self.children.iter().find(|c| c.name == name)
+    }
+
+    fn children_named<'a>(&'a self, name: &'a str) -> impl Iterator<Item = &'a Element> + 'a {
+        self.children.iter().filter(move |c| c.name == name)
+    }
+}
+
+fn element(e: &quick_xml::events::BytesStart<'_>) -> Result<Element, String> {
+    let name = e.local_name().into_inner().to_owned();
+    let mut attrs = Vec::new();
+    for a in e.attributes() {
+        let a = a.map_err(|err| format!("<{name}>: malformed attribute: {err}"))?;
+        let key = a.key.local_name().into_inner().to_owned();
+        let value = a
+            .normalized_value(quick_xml::XmlVersion::Implicit1_0)
+            .map_err(|err| format!("<{name}> attribute {key}: {err}"))?
+            .into_owned();
+        attrs.push((key, value));
+    }
+    Ok(Element {
+        name,
+        attrs,
+        children: Vec::new(),
+    })
+}
+
+/// Reads the document into a tree (text content is ignored: the FMI 2.0 schema has none).
+fn tree(xml: &str) -> Result<Element, String> {
+    let mut reader = Reader::from_str(xml);
+    let mut stack: Vec<Element> = vec![Element::default()];
+    loop {
+        let pos = reader.buffer_position();
+        let event = reader
+            .read_event()
+            .map_err(|e| format!("XML syntax error near byte {pos}: {e}"))?;
+        match event {
+            Event::Start(e) => stack.push(element(&e)?),
+            Event::Empty(e) => {
+                let el = element(&e)?;
+                stack.last_mut().ok_or("unbalanced tags")?.children.push(el);
+            }
+            Event::End(_) => {
+                let done = stack.pop().ok_or("unbalanced end tag")?;
+                stack.last_mut().ok_or("unbalanced end tag")?.children.push(done);
+            }
+            Event::Eof => break,
+            _ => {}
+        }
+    }
+    let mut root = stack.pop().ok_or("empty document")?;
+    if !stack.is_empty() {
+        return Err("the document ends inside an element".into());
+    }
+    root.children
+        .pop()
+        .filter(|r| r.name == "fmiModelDescription")
+        .ok_or_else(|| "the root element is not <fmiModelDescription>".into())
+}
+
+/// Text for an attribute value in double quotes.
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// ` key="value"` for each pair whose value is present.
+fn attrs(pairs: &[(&str, Option<String>)]) -> String {
+    let mut s = String::new();
+    for (k, v) in pairs {
+        if let Some(v) = v {
+            write!(s, " {k}=\"{}\"", escape(v)).unwrap();
+        }
+    }
+    s
+}
+
+/// The FMI 3.0 element of an FMI 2.0 type element.
+fn type_name(fmi2: &str) -> Result<&'static str, String> {
+    Ok(match fmi2 {
+        "Real" => "Float64",
+        "Integer" => "Int32",
+        "Boolean" => "Boolean",
+        "String" => "String",
+        "Enumeration" => "Enumeration",
+        other => return Err(format!("unknown variable type <{other}>")),
+    })
+}
+
+fn var_type(fmi2: &str) -> VarType {
+    match fmi2 {
+        "Real" => VarType::Real,
+        "Integer" => VarType::Integer,
+        "Boolean" => VarType::Boolean,
+        "Enumeration" => VarType::Enumeration,
+        _ => VarType::String,
+    }
+}
+
+/// The attributes of a type element that FMI 3.0 keeps under the same name.
+const TYPE_ATTRIBUTES: [&str; 9] = [
+    "declaredType",
+    "quantity",
+    "unit",
+    "displayUnit",
+    "relativeQuantity",
+    "min",
+    "max",
+    "nominal",
+    "unbounded",
+];
+
+/// The variables of the source, each with its type element and FMI 3.0 value reference.
+struct Var<'a> {
+    sv: &'a Element,
+    ty: &'a Element,
+    vr3: u32,
+}
+
+/// `index` (1-based, as FMI 2.0 writes it) to the FMI 3.0 value reference of that variable.
+fn by_index(vars: &[Var<'_>], index: &str, what: &str) -> Result<u32, String> {
+    let i: usize = index
+        .trim()
+        .parse()
+        .map_err(|_| format!("{what}: index '{index}' is not a number"))?;
+    i.checked_sub(1)
+        .and_then(|i| vars.get(i))
+        .map(|v| v.vr3)
+        .ok_or_else(|| format!("{what}: index {i} names no variable"))
+}
+
+/// A dependency list of indices as a list of value references.
+fn dependencies(vars: &[Var<'_>], list: &str, what: &str) -> Result<String, String> {
+    list.split_whitespace()
+        .map(|i| by_index(vars, i, what).map(|v| v.to_string()))
+        .collect::<Result<Vec<_>, _>>()
+        .map(|v| v.join(" "))
+}
+
+/// Writes `<Tag valueReference=".." [dependencies=".." dependenciesKind=".."]/>` per unknown.
+fn unknowns(
+    out: &mut String,
+    vars: &[Var<'_>],
+    list: Option<&Element>,
+    tag: &str,
+) -> Result<(), String> {
+    for u in list.into_iter().flat_map(|l| l.children_named("Unknown")) {
+        let index = u.attr("index").ok_or(format!("<{tag}>: an Unknown without index"))?;
+        let vr3 = by_index(vars, index, tag)?;
+        let deps = u
+            .attr("dependencies")
+            .map(|d| dependencies(vars, d, tag))
+            .transpose()?;
+        writeln!(
+            out,
+            "    <{tag} valueReference=\"{vr3}\"{}/>",
+            attrs(&[
+                ("dependencies", deps),
+                (
+                    "dependenciesKind",
+                    u.attr("dependenciesKind").map(str::to_string)
+                ),
+            ])
+        )
+        .unwrap();
+    }
+    Ok(())
+}
+
+/// The FMI 3.0 model description of the FMI 2.0 document `fmi2_xml` (which must pass
+/// [`fmu_build::parse`], the checks every build of the model makes).
+pub fn model_description(fmi2_xml: &str) -> Result<String, String> {
+    let md = fmu_build::parse(fmi2_xml)?;
+    let root = tree(fmi2_xml)?;
+    let mut out = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    let get = |k: &str| root.attr(k).map(str::to_string);
+    writeln!(
+        out,
+        "<fmiModelDescription\n  fmiVersion=\"3.0\"{}>",
+        [
+            ("modelName", get("modelName")),
+            ("instantiationToken", get("guid")),
+            ("description", get("description")),
+            ("author", get("author")),
+            ("version", get("version")),
+            ("copyright", get("copyright")),
+            ("license", get("license")),
+            ("generationTool", get("generationTool")),
+            ("variableNamingConvention", get("variableNamingConvention")),
+        ]
+        .iter()
+        .filter_map(|(k, v)| v.as_ref().map(|v| format!("\n  {k}=\"{}\"", escape(v))))
+        .collect::<String>()
+    )
+    .unwrap();
+
+    // Interfaces: what the FMI 3.0 binding implements.
+    let flag = |e: &Element, k: &str| e.attr(k).map(|v| v == "true" || v == "1");
+    let common = |e: &Element| {
+        vec![
+            ("modelIdentifier", e.attr("modelIdentifier").map(str::to_string)),
+            (
+                "canBeInstantiatedOnlyOncePerProcess",
+                flag(e, "canBeInstantiatedOnlyOncePerProcess")
+                    .filter(|&b| b)
+                    .map(|b| b.to_string()),
+            ),
+            (
+                "canGetAndSetFMUState",
+                Some(flag(e, "canGetAndSetFMUstate").unwrap_or(false).to_string()),
+            ),
+            (
+                "canSerializeFMUState",
+                Some(flag(e, "canSerializeFMUstate").unwrap_or(false).to_string()),
+            ),
+            ("providesDirectionalDerivatives", Some("false".into())),
+            ("providesAdjointDerivatives", Some("false".into())),
+        ]
+    };
+    if let Some(me) = root.child("ModelExchange") {
+        let mut a = common(me);
+        let not_needed = flag(me, "completedIntegratorStepNotNeeded").unwrap_or(false);
+        a.push(("needsCompletedIntegratorStep", Some((!not_needed).to_string())));
+        a.push(("providesEvaluateDiscreteStates", Some("false".into())));
+        writeln!(out, "  <ModelExchange{}/>", attrs(&a)).unwrap();
+    }
+    if let Some(cs) = root.child("CoSimulation") {
+        let mut a = common(cs);
+        a.push((
+            "canHandleVariableCommunicationStepSize",
+            Some(
+                flag(cs, "canHandleVariableCommunicationStepSize")
+                    .unwrap_or(false)
+                    .to_string(),
+            ),
+        ));
+        a.push(("maxOutputDerivativeOrder", Some("0".into())));
+        a.push(("providesIntermediateUpdate", Some("false".into())));
+        a.push(("mightReturnEarlyFromDoStep", Some("false".into())));
+        a.push(("canReturnEarlyAfterIntermediateUpdate", Some("false".into())));
+        a.push(("hasEventMode", Some("false".into())));
+        a.push(("providesEvaluateDiscreteStates", Some("false".into())));
+        writeln!(out, "  <CoSimulation{}/>", attrs(&a)).unwrap();
+    }
+
+    // Units: the same elements and attributes in both versions.
+    let mut units = Vec::new();
+    if let Some(defs) = root.child("UnitDefinitions") {
+        out.push_str("  <UnitDefinitions>\n");
+        for u in defs.children_named("Unit") {
+            let name = u.attr("name").ok_or("a <Unit> without name")?;
+            units.push(name.to_string());
+            write!(out, "    <Unit name=\"{}\">", escape(name)).unwrap();
+            for c in &u.children {
+                if c.name != "BaseUnit" && c.name != "DisplayUnit" {
+                    return Err(format!("<Unit name=\"{name}\">: unknown child <{}>", c.name));
+                }
+                let a: Vec<(&str, Option<String>)> = c
+                    .attrs
+                    .iter()
+                    .map(|(k, v)| (k.as_str(), Some(v.clone())))
+                    .collect();
+                write!(out, "<{}{}/>", c.name, attrs(&a)).unwrap();
+            }
+            out.push_str("</Unit>\n");
+        }
+        out.push_str("  </UnitDefinitions>\n");
+    }
+
+    // Declared types.
+    if let Some(defs) = root.child("TypeDefinitions") {
+        out.push_str("  <TypeDefinitions>\n");
+        for t in defs.children_named("SimpleType") {
+            let name = t.attr("name").ok_or("a <SimpleType> without name")?;
+            let body = t
+                .children
+                .first()
+                .ok_or(format!("<SimpleType name=\"{name}\"> has no type element"))?;
+            let mut a = vec![
+                ("name", Some(name.to_string())),
+                ("description", t.attr("description").map(str::to_string)),
+            ];
+            for k in TYPE_ATTRIBUTES.iter().filter(|k| **k != "declaredType") {
+                a.push((k, body.attr(k).map(str::to_string)));
+            }
+            let tag = format!("{}Type", type_name(&body.name)?);
+            if body.name == "Enumeration" {
+                writeln!(out, "    <{tag}{}>", attrs(&a)).unwrap();
+                for item in body.children_named("Item") {
+                    writeln!(
+                        out,
+                        "      <Item{}/>",
+                        attrs(&[
+                            ("name", item.attr("name").map(str::to_string)),
+                            ("value", item.attr("value").map(str::to_string)),
+                            ("description", item.attr("description").map(str::to_string)),
+                        ])
+                    )
+                    .unwrap();
+                }
+                writeln!(out, "    </{tag}>").unwrap();
+            } else {
+                writeln!(out, "    <{tag}{}/>", attrs(&a)).unwrap();
+            }
+        }
+        out.push_str("  </TypeDefinitions>\n");
+    }
+
+    if let Some(cats) = root.child("LogCategories") {
+        out.push_str("  <LogCategories>\n");
+        for c in cats.children_named("Category") {
+            writeln!(
+                out,
+                "    <Category{}/>",
+                attrs(&[
+                    ("name", c.attr("name").map(str::to_string)),
+                    ("description", c.attr("description").map(str::to_string)),
+                ])
+            )
+            .unwrap();
+        }
+        out.push_str("  </LogCategories>\n");
+    }
+    if let Some(d) = root.child("DefaultExperiment") {
+        let a: Vec<(&str, Option<String>)> = ["startTime", "stopTime", "tolerance", "stepSize"]
+            .iter()
+            .map(|k| (*k, d.attr(k).map(str::to_string)))
+            .collect();
+        writeln!(out, "  <DefaultExperiment{}/>", attrs(&a)).unwrap();
+    }
+
+    // Variables, renumbered.
+    let model_vars = root.child("ModelVariables").ok_or("no <ModelVariables>")?;
+    let mut vars = Vec::new();
+    for sv in model_vars.children_named("ScalarVariable") {
+        let name = sv.attr("name").unwrap_or("?");
+        let ty = sv
+            .children
+            .iter()
+            .find(|c| c.name != "Annotations")
+            .ok_or(format!("variable '{name}' has no type element"))?;
+        let vr2: u32 = sv
+            .attr("valueReference")
+            .and_then(|v| v.trim().parse().ok())
+            .ok_or(format!("variable '{name}': no valueReference"))?;
+        let vr3 = vr::of(var_type(&ty.name), vr2).ok_or(format!(
+            "variable '{name}': value reference {vr2} is outside the FMI 3.0 numbering's block \
+             (at most {})",
+            vr::BLOCK - 1
+        ))?;
+        vars.push(Var { sv, ty, vr3 });
+    }
+    out.push_str("  <ModelVariables>\n");
+    writeln!(
+        out,
+        "    <Float64 name=\"time\" valueReference=\"{}\" description=\"Simulation time\" \
+         causality=\"independent\" variability=\"continuous\"{}/>",
+        vr::TIME,
+        if units.iter().any(|u| u == "s") {
+            " unit=\"s\""
+        } else {
+            ""
+        }
+    )
+    .unwrap();
+    for v in &vars {
+        let name = v.sv.attr("name").unwrap_or("?");
+        let tag = type_name(&v.ty.name)?;
+        let mut a = vec![
+            ("name", Some(name.to_string())),
+            ("valueReference", Some(v.vr3.to_string())),
+            ("description", v.sv.attr("description").map(str::to_string)),
+            ("causality", v.sv.attr("causality").map(str::to_string)),
+            ("variability", v.sv.attr("variability").map(str::to_string)),
+            ("initial", v.sv.attr("initial").map(str::to_string)),
+        ];
+        for k in TYPE_ATTRIBUTES {
+            a.push((k, v.ty.attr(k).map(str::to_string)));
+        }
+        a.push(("start", v.ty.attr("start").map(str::to_string)));
+        let derivative = v
+            .ty
+            .attr("derivative")
+            .map(|k| by_index(&vars, k, &format!("'{name}' derivative")))
+            .transpose()?;
+        a.push(("derivative", derivative.map(|d| d.to_string())));
+        a.push(("reinit", v.ty.attr("reinit").map(str::to_string)));
+        writeln!(out, "    <{tag}{}/>", attrs(&a)).unwrap();
+    }
+    let n_indicators = md.info.n_event_indicators;
+    if n_indicators > vr::MAX_EVENT_INDICATORS {
+        return Err(format!(
+            "{n_indicators} event indicators: at most {} fit the FMI 3.0 numbering",
+            vr::MAX_EVENT_INDICATORS
+        ));
+    }
+    let taken: HashMap<&str, ()> = vars
+        .iter()
+        .filter_map(|v| v.sv.attr("name"))
+        .map(|n| (n, ()))
+        .collect();
+    let indicator_name = |k: usize| format!("event_indicator_{}", k + 1);
+    for k in 0..n_indicators {
+        let name = indicator_name(k);
+        if taken.contains_key(name.as_str()) || name == "time" {
+            return Err(format!("a variable is named '{name}', which FMI 3.0 needs for an event indicator"));
+        }
+        writeln!(
+            out,
+            "    <Float64 name=\"{name}\" valueReference=\"{}\" description=\"Event indicator {} \
+             (fmi3GetEventIndicators): a zero crossing is a state event\" causality=\"local\" \
+             variability=\"continuous\" initial=\"calculated\"/>",
+            vr::EVENT_INDICATOR_BASE + k as u32,
+            k + 1
+        )
+        .unwrap();
+    }
+    out.push_str("  </ModelVariables>\n");
+
+    // The structure, by value reference.
+    let structure = root.child("ModelStructure");
+    out.push_str("  <ModelStructure>\n");
+    let section = |name: &str| structure.and_then(|s| s.child(name));
+    unknowns(&mut out, &vars, section("Outputs"), "Output")?;
+    unknowns(
+        &mut out,
+        &vars,
+        section("Derivatives"),
+        "ContinuousStateDerivative",
+    )?;
+    unknowns(&mut out, &vars, section("InitialUnknowns"), "InitialUnknown")?;
+    for k in 0..n_indicators {
+        writeln!(
+            out,
+            "    <EventIndicator valueReference=\"{}\"/>",
+            vr::EVENT_INDICATOR_BASE + k as u32
+        )
+        .unwrap();
+    }
+    out.push_str("  </ModelStructure>\n</fmiModelDescription>\n");
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn project_xml(name: &str) -> String {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../modelDescription")
+            .join(name);
+        std::fs::read_to_string(path).unwrap()
+    }
+
+    #[test]
+    fn dump() {
+        for n in ["CE150Plant.xml", "DOBController.xml"] {
+            let x = model_description(&project_xml(n)).unwrap();
+            std::fs::write(format!("/tmp/fmi3-{n}"), x).unwrap();
+        }
+    }
+}
