@@ -1,5 +1,6 @@
-"""Fixtures: the packed FMUs in dist/ (built by `cargo xtask fmus`, which `cargo xtask test`
-runs first), their model descriptions, and extracted copies for FMU2Slave."""
+"""Fixtures: the packed FMUs in dist/ (FMI 2.0) and dist/fmi3/ (FMI 3.0), built by `cargo xtask
+fmus`, which `cargo xtask test` runs first; their model descriptions, and extracted copies for
+FMU2Slave and FMU3Slave."""
 
 from pathlib import Path
 
@@ -45,3 +46,33 @@ def plant_dir(plant_fmu, tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def controller_dir(controller_fmu, tmp_path_factory) -> Path:
     return Path(extract(str(controller_fmu), str(tmp_path_factory.mktemp("controller"))))
+
+
+@pytest.fixture(scope="session")
+def plant3_fmu() -> Path:
+    return _fmu("fmi3/CE150Plant")
+
+
+@pytest.fixture(scope="session")
+def controller3_fmu() -> Path:
+    return _fmu("fmi3/DOBController")
+
+
+@pytest.fixture(scope="session")
+def plant3_md(plant3_fmu):
+    return read_model_description(str(plant3_fmu))
+
+
+@pytest.fixture(scope="session")
+def controller3_md(controller3_fmu):
+    return read_model_description(str(controller3_fmu))
+
+
+@pytest.fixture(scope="session")
+def plant3_dir(plant3_fmu, tmp_path_factory) -> Path:
+    return Path(extract(str(plant3_fmu), str(tmp_path_factory.mktemp("plant3"))))
+
+
+@pytest.fixture(scope="session")
+def controller3_dir(controller3_fmu, tmp_path_factory) -> Path:
+    return Path(extract(str(controller3_fmu), str(tmp_path_factory.mktemp("controller3"))))

@@ -173,6 +173,12 @@ pub fn fmi3_type_name(ty: VarType) -> &'static str {
     }
 }
 
+/// "a Float64", "an Int32": for messages.
+fn with_article(type_name: &str) -> String {
+    let vowel = type_name.starts_with(['A', 'E', 'I', 'O', 'U']);
+    format!("{} {type_name}", if vowel { "an" } else { "a" })
+}
+
 /// The function family that reads a variable of type `ty`.
 fn kind_of(ty: VarType) -> Kind {
     match ty {
@@ -453,7 +459,7 @@ impl<M: Model> Instance<M> {
                 .index
                 .get(access, vr2)
                 .map(|i| &M::DESCRIPTION.variables[i])
-                .map(|v| format!("'{}' is a {}", v.name, fmi3_type_name(v.ty))),
+                .map(|v| format!("'{}' is {}", v.name, with_article(fmi3_type_name(v.ty)))),
             Target::Time => Some("'time' is a Float64".into()),
             Target::EventIndicator(k) if k < M::DESCRIPTION.number_of_event_indicators => {
                 Some(format!("event indicator {} is a Float64", k + 1))
