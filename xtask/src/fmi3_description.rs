@@ -80,7 +80,11 @@ fn tree(xml: &str) -> Result<Element, String> {
             }
             Event::End(_) => {
                 let done = stack.pop().ok_or("unbalanced end tag")?;
-                stack.last_mut().ok_or("unbalanced end tag")?.children.push(done);
+                stack
+                    .last_mut()
+                    .ok_or("unbalanced end tag")?
+                    .children
+                    .push(done);
             }
             Event::Eof => break,
             _ => {}
@@ -185,7 +189,9 @@ fn unknowns(
     tag: &str,
 ) -> Result<(), String> {
     for u in list.into_iter().flat_map(|l| l.children_named("Unknown")) {
-        let index = u.attr("index").ok_or(format!("<{tag}>: an Unknown without index"))?;
+        let index = u
+            .attr("index")
+            .ok_or(format!("<{tag}>: an Unknown without index"))?;
         let vr3 = by_index(vars, index, tag)?;
         let deps = u
             .attr("dependencies")
@@ -238,7 +244,10 @@ pub fn model_description(fmi2_xml: &str) -> Result<String, String> {
     let flag = |e: &Element, k: &str| e.attr(k).map(|v| v == "true" || v == "1");
     let common = |e: &Element| {
         vec![
-            ("modelIdentifier", e.attr("modelIdentifier").map(str::to_string)),
+            (
+                "modelIdentifier",
+                e.attr("modelIdentifier").map(str::to_string),
+            ),
             (
                 "canBeInstantiatedOnlyOncePerProcess",
                 flag(e, "canBeInstantiatedOnlyOncePerProcess")
@@ -260,7 +269,10 @@ pub fn model_description(fmi2_xml: &str) -> Result<String, String> {
     if let Some(me) = root.child("ModelExchange") {
         let mut a = common(me);
         let not_needed = flag(me, "completedIntegratorStepNotNeeded").unwrap_or(false);
-        a.push(("needsCompletedIntegratorStep", Some((!not_needed).to_string())));
+        a.push((
+            "needsCompletedIntegratorStep",
+            Some((!not_needed).to_string()),
+        ));
         a.push(("providesEvaluateDiscreteStates", Some("false".into())));
         writeln!(out, "  <ModelExchange{}/>", attrs(&a)).unwrap();
     }
@@ -277,7 +289,10 @@ pub fn model_description(fmi2_xml: &str) -> Result<String, String> {
         a.push(("maxOutputDerivativeOrder", Some("0".into())));
         a.push(("providesIntermediateUpdate", Some("false".into())));
         a.push(("mightReturnEarlyFromDoStep", Some("false".into())));
-        a.push(("canReturnEarlyAfterIntermediateUpdate", Some("false".into())));
+        a.push((
+            "canReturnEarlyAfterIntermediateUpdate",
+            Some("false".into()),
+        ));
         a.push(("hasEventMode", Some("false".into())));
         a.push(("providesEvaluateDiscreteStates", Some("false".into())));
         writeln!(out, "  <CoSimulation{}/>", attrs(&a)).unwrap();
@@ -293,7 +308,10 @@ pub fn model_description(fmi2_xml: &str) -> Result<String, String> {
             write!(out, "    <Unit name=\"{}\">", escape(name)).unwrap();
             for c in &u.children {
                 if c.name != "BaseUnit" && c.name != "DisplayUnit" {
-                    return Err(format!("<Unit name=\"{name}\">: unknown child <{}>", c.name));
+                    return Err(format!(
+                        "<Unit name=\"{name}\">: unknown child <{}>",
+                        c.name
+                    ));
                 }
                 let a: Vec<(&str, Option<String>)> = c
                     .attrs
@@ -418,11 +436,10 @@ pub fn model_description(fmi2_xml: &str) -> Result<String, String> {
             a.push((k, v.ty.attr(k).map(str::to_string)));
         }
         a.push(("start", v.ty.attr("start").map(str::to_string)));
-        let derivative = v
-            .ty
-            .attr("derivative")
-            .map(|k| by_index(&vars, k, &format!("'{name}' derivative")))
-            .transpose()?;
+        let derivative =
+            v.ty.attr("derivative")
+                .map(|k| by_index(&vars, k, &format!("'{name}' derivative")))
+                .transpose()?;
         a.push(("derivative", derivative.map(|d| d.to_string())));
         a.push(("reinit", v.ty.attr("reinit").map(str::to_string)));
         writeln!(out, "    <{tag}{}/>", attrs(&a)).unwrap();
@@ -443,7 +460,9 @@ pub fn model_description(fmi2_xml: &str) -> Result<String, String> {
     for k in 0..n_indicators {
         let name = indicator_name(k);
         if taken.contains_key(name.as_str()) || name == "time" {
-            return Err(format!("a variable is named '{name}', which FMI 3.0 needs for an event indicator"));
+            return Err(format!(
+                "a variable is named '{name}', which FMI 3.0 needs for an event indicator"
+            ));
         }
         writeln!(
             out,
@@ -468,7 +487,12 @@ pub fn model_description(fmi2_xml: &str) -> Result<String, String> {
         section("Derivatives"),
         "ContinuousStateDerivative",
     )?;
-    unknowns(&mut out, &vars, section("InitialUnknowns"), "InitialUnknown")?;
+    unknowns(
+        &mut out,
+        &vars,
+        section("InitialUnknowns"),
+        "InitialUnknown",
+    )?;
     for k in 0..n_indicators {
         writeln!(
             out,

@@ -1,0 +1,748 @@
+//! The FMI 3.0 binding on the test model: the state machines of Co-Simulation and Model
+//! Exchange (each illegal call answered fmi3Error with a logged reason naming the function and
+//! the state), NULL pointers, NaN and infinite values, unknown and mistyped value references,
+//! a panic contained as fmi3Fatal, and FMU state. Expectations are the standard's rules and the
+//! model's exact solution.
+
+mod common;
+use common::*;
+use fmu_export::fmi3::abi::*;
+use fmu_export::fmi3::vr;
+use std::ffi::{CStr, CString, c_char};
+use std::ptr::{null, null_mut};
+use std::sync::Mutex;
+
+fmu_export::export_fmu3!(Decay);
+use __fmi3_exports::*;
+
+/// Every message any instance logged: (status, category, text). Instances are told apart by
+/// the name the layer puts before each message.
+static LOG: Mutex<Vec<(fmi3Status, String, String)>> = Mutex::new(Vec::new());
+
+unsafe extern "C" fn capture(
+    _env: fmi3InstanceEnvironment,
+    status: fmi3Status,
+    category: fmi3String,
+    message: fmi3String,
+) {
+    // SAFETY: the layer passes valid NUL-terminated strings.
+    let text = |p: *const c_char| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned();
+    LOG.lock()
+        .unwrap()
+        .push((status, text(category), text(message)));
+}
+
+fn logs(instance: &str) -> Vec<String> {
+    let prefix = format!("{instance}: ");
+    LOG.lock()
+        .unwrap()
+        .iter()
+        .filter(|(_, _, m)| m.starts_with(&prefix))
+        .map(|(_, _, m)| m.clone())
+        .collect()
+}
+
+fn has(instance: &str, needles: &[&str]) {
+    let l = logs(instance);
+    assert!(
+        l.iter().any(|m| needles.iter().all(|n| m.contains(n))),
+        "no log of {instance} contains {needles:?}: {l:?}"
+    );
+}
+
+const F: fmi3Boolean = fmi3False;
+const T: fmi3Boolean = fmi3True;
+
+fn cs(name: &str, token: &str) -> fmi3Instance {
+    let n = CString::new(name).unwrap();
+    let g = CString::new(token).unwrap();
+    // SAFETY: valid strings and callback for the duration of the call.
+    unsafe {
+        fmi3InstantiateCoSimulation(
+            n.as_ptr(),
+            g.as_ptr(),
+            c"/tmp/resources/".as_ptr(),
+            F,
+            F,
+            F,
+            F,
+            null(),
+            0,
+            null_mut(),
+            Some(capture),
+            None,
+        )
+    }
+}
+
+fn me(name: &str) -> fmi3Instance {
+    let n = CString::new(name).unwrap();
+    let g = CString::new(GUID).unwrap();
+    // SAFETY: valid strings and callback for the duration of the call.
+    unsafe {
+        fmi3InstantiateModelExchange(
+            n.as_ptr(),
+            g.as_ptr(),
+            null(),
+            F,
+            F,
+            null_mut(),
+            Some(capture),
+        )
+    }
+}
+
+/// A CS instance in step mode at t = 0, stop time 10.
+fn ready(name: &str) -> fmi3Instance {
+    let c = cs(name, GUID);
+    assert!(!c.is_null());
+    // SAFETY: live instance.
+    unsafe {
+        assert_eq!(fmi3EnterInitializationMode(c, F, 0.0, 0.0, T, 10.0), fmi3OK);
+        assert_eq!(fmi3ExitInitializationMode(c), fmi3OK);
+    }
+    c
+}
+
+fn get(c: fmi3Instance, r: u32) -> f64 {
+    let mut v = f64::NAN;
+    // SAFETY: live instance, one value.
+    assert_eq!(unsafe { fmi3GetFloat64(c, &r, 1, &mut v, 1) }, fmi3OK);
+    v
+}
+
+fn set(c: fmi3Instance, r: u32, v: f64) -> fmi3Status {
+    // SAFETY: live instance, one value.
+    unsafe { fmi3SetFloat64(c, &r, 1, &v, 1) }
+}
+
+struct Step {
+    status: fmi3Status,
+    event: fmi3Boolean,
+    terminate: fmi3Boolean,
+    early: fmi3Boolean,
+    last: f64,
+}
+
+fn step(c: fmi3Instance, t: f64, h: f64) -> Step {
+    let (mut event, mut terminate, mut early, mut last) = (9u8, 9u8, 9u8, f64::NAN);
+    // SAFETY: live instance, valid output pointers.
+    let status = unsafe {
+        fmi3DoStep(
+            c,
+            t,
+            h,
+            T,
+            &mut event,
+            &mut terminate,
+            &mut early,
+            &mut last,
+        )
+    };
+    Step {
+        status,
+        event,
+        terminate,
+        early,
+        last,
+    }
+}
+
+fn free(c: fmi3Instance) {
+    // SAFETY: the instance came from an instantiate function and is freed once.
+    unsafe { fmi3FreeInstance(c) }
+}
+
+#[test]
+fn version_and_value_references_by_type_block() {
+    // SAFETY: a static string.
+    let v = unsafe { CStr::from_ptr(fmi3GetVersion()) };
+    assert_eq!(v.to_str().unwrap(), "3.0");
+    // The test model's Integer and Boolean share the Real x's FMI 2.0 number 0; in FMI 3.0
+    // each has its own.
+    assert_eq!(vr::of(fmu_export::VarType::Real, VR_X), Some(0));
+    assert_eq!(
+        vr::of(fmu_export::VarType::Integer, VR_EVENTS),
+        Some(10_000)
+    );
+    assert_eq!(vr::of(fmu_export::VarType::Boolean, VR_FLAG), Some(20_000));
+    let c = ready("numbers");
+    let mut events = -1i32;
+    let mut flag = 9u8;
+    // SAFETY: live instance, one value each.
+    unsafe {
+        assert_eq!(fmi3GetInt32(c, &10_000, 1, &mut events, 1), fmi3OK);
+        assert_eq!(fmi3GetBoolean(c, &20_000, 1, &mut flag, 1), fmi3OK);
+    }
+    assert_eq!((events, flag), (0, F));
+    assert_eq!(get(c, vr::TIME), 0.0);
+    free(c);
+}
+
+#[test]
+fn cs_step_matches_the_exact_solution_and_answers_no_event() {
+    let c = ready("exact3");
+    assert_eq!(set(c, VR_U, 3.0), fmi3OK);
+    let (h, k, u) = (0.01, 2.0, 3.0);
+    // x' = −k x + u, x(0) = 1: x(t) = u/k + (1 − u/k) e^{−k t}.
+    let exact = |t: f64| u / k + (1.0 - u / k) * (-k * t).exp();
+    for i in 0..100 {
+        let s = step(c, i as f64 * h, h);
+        assert_eq!(s.status, fmi3OK);
+        assert_eq!((s.event, s.terminate, s.early), (F, F, F));
+        let t = (i + 1) as f64 * h;
+        assert!((s.last - t).abs() < 1e-12, "lastSuccessfulTime {}", s.last);
+        assert!((get(c, VR_X) - exact(t)).abs() < 1e-12);
+        assert!((get(c, vr::TIME) - t).abs() < 1e-12);
+    }
+    free(c);
+}
+
+#[test]
+fn instantiation_checks_token_name_event_mode_and_tolerates_no_logger() {
+    assert!(cs("token", "{not-it}").is_null());
+    has(
+        "token",
+        &[
+            "fmi3InstantiateCoSimulation",
+            "wrong instantiationToken '{not-it}'",
+            GUID,
+        ],
+    );
+    // SAFETY: NULL arguments are what is tested; the callback outlives the calls.
+    unsafe {
+        assert!(
+            fmi3InstantiateCoSimulation(
+                null(),
+                c"{decay-test-guid}".as_ptr(),
+                null(),
+                F,
+                F,
+                F,
+                F,
+                null(),
+                0,
+                null_mut(),
+                Some(capture),
+                None,
+            )
+            .is_null()
+        );
+        assert!(
+            fmi3InstantiateCoSimulation(
+                c"notoken".as_ptr(),
+                null(),
+                null(),
+                F,
+                F,
+                F,
+                F,
+                null(),
+                0,
+                null_mut(),
+                Some(capture),
+                None,
+            )
+            .is_null()
+        );
+        has("notoken", &["instantiationToken is NULL"]);
+        assert!(
+            fmi3InstantiateCoSimulation(
+                c"eventmode".as_ptr(),
+                c"{decay-test-guid}".as_ptr(),
+                null(),
+                F,
+                F,
+                T,
+                F,
+                null(),
+                0,
+                null_mut(),
+                Some(capture),
+                None,
+            )
+            .is_null()
+        );
+        has("eventmode", &["eventModeUsed is true", "hasEventMode"]);
+        // Required intermediate variables are never read (providesIntermediateUpdate="false"),
+        // and FMI 3.0 allows a NULL logger: such an instance works and logs nothing.
+        let vrs = [VR_X];
+        let quiet = fmi3InstantiateCoSimulation(
+            c"quiet".as_ptr(),
+            c"{decay-test-guid}".as_ptr(),
+            null(),
+            F,
+            T,
+            F,
+            T,
+            vrs.as_ptr(),
+            1,
+            null_mut(),
+            None,
+            None,
+        );
+        assert!(!quiet.is_null());
+        assert_eq!(fmi3ExitInitializationMode(quiet), fmi3Error);
+        fmi3FreeInstance(quiet);
+        assert!(
+            fmi3InstantiateScheduledExecution(
+                c"se".as_ptr(),
+                c"{decay-test-guid}".as_ptr(),
+                null(),
+                F,
+                F,
+                null_mut(),
+                Some(capture),
+                None,
+                None,
+                None,
+            )
+            .is_null()
+        );
+        has("se", &["does not implement Scheduled Execution"]);
+    }
+}
+
+#[test]
+fn illegal_call_sequences_are_errors_naming_the_state() {
+    let c = cs("order", GUID);
+    // SAFETY: live instances.
+    unsafe {
+        assert_eq!(step(c, 0.0, 0.1).status, fmi3Error);
+        has(
+            "order",
+            &["fmi3DoStep", "Illegal call sequence", "Instantiated"],
+        );
+        // After an error only reset (or free) brings the instance back.
+        assert_eq!(
+            fmi3EnterInitializationMode(c, F, 0.0, 0.0, F, 0.0),
+            fmi3Error
+        );
+        has("order", &["fmi3EnterInitializationMode", "state Error"]);
+        assert_eq!(fmi3Reset(c), fmi3OK);
+        assert_eq!(fmi3EnterInitializationMode(c, F, 0.0, 0.0, F, 0.0), fmi3OK);
+        assert_eq!(
+            fmi3EnterInitializationMode(c, F, 0.0, 0.0, F, 0.0),
+            fmi3Error
+        );
+        has(
+            "order",
+            &["fmi3EnterInitializationMode", "InitializationMode"],
+        );
+        free(c);
+
+        // Model Exchange functions on a Co-Simulation instance, and event mode.
+        let c = ready("cs-only");
+        let mut x = [0.0];
+        assert_eq!(fmi3GetContinuousStates(c, x.as_mut_ptr(), 1), fmi3Error);
+        has(
+            "cs-only",
+            &["fmi3GetContinuousStates", "created for CoSimulation"],
+        );
+        free(c);
+        let c = ready("no-event-mode");
+        assert_eq!(fmi3EnterEventMode(c), fmi3Error);
+        has(
+            "no-event-mode",
+            &["fmi3EnterEventMode", "hasEventMode=\"false\""],
+        );
+        free(c);
+        let c = ready("step-mode");
+        assert_eq!(fmi3EnterStepMode(c), fmi3Error);
+        has("step-mode", &["fmi3EnterStepMode", "never leaves it"]);
+        free(c);
+
+        // DoStep on a Model Exchange instance; ME calls out of their modes.
+        let m = me("me-order");
+        assert_eq!(fmi3EnterInitializationMode(m, F, 0.0, 0.0, F, 0.0), fmi3OK);
+        assert_eq!(fmi3ExitInitializationMode(m), fmi3OK);
+        assert_eq!(step(m, 0.0, 0.1).status, fmi3Error);
+        has("me-order", &["fmi3DoStep", "created for ModelExchange"]);
+        free(m);
+        let m = me("me-modes");
+        assert_eq!(fmi3EnterInitializationMode(m, F, 0.0, 0.0, F, 0.0), fmi3OK);
+        assert_eq!(fmi3ExitInitializationMode(m), fmi3OK);
+        let x = [0.5];
+        assert_eq!(fmi3SetContinuousStates(m, x.as_ptr(), 1), fmi3Error);
+        has("me-modes", &["fmi3SetContinuousStates", "state EventMode"]);
+        free(m);
+        let m = me("me-modes2");
+        assert_eq!(fmi3EnterInitializationMode(m, F, 0.0, 0.0, F, 0.0), fmi3OK);
+        assert_eq!(fmi3ExitInitializationMode(m), fmi3OK);
+        assert_eq!(fmi3EnterContinuousTimeMode(m), fmi3OK);
+        let (mut a, mut b, mut cc, mut d, mut e, mut t) = (0, 0, 0, 0, 0, 0.0);
+        assert_eq!(
+            fmi3UpdateDiscreteStates(m, &mut a, &mut b, &mut cc, &mut d, &mut e, &mut t),
+            fmi3Error
+        );
+        has(
+            "me-modes2",
+            &["fmi3UpdateDiscreteStates", "ContinuousTimeMode"],
+        );
+        free(m);
+    }
+}
+
+#[test]
+fn null_pointers_are_errors_and_empty_arrays_may_be_null() {
+    // SAFETY: NULL arguments are what is tested.
+    unsafe {
+        let mut v = 0.0;
+        assert_eq!(fmi3GetFloat64(null_mut(), &0, 1, &mut v, 1), fmi3Error);
+        assert_eq!(step(null_mut(), 0.0, 1.0).status, fmi3Error);
+        fmi3FreeInstance(null_mut());
+        let c = ready("nulls");
+        assert_eq!(fmi3GetFloat64(c, null(), 0, null_mut(), 0), fmi3OK);
+        assert_eq!(fmi3GetFloat32(c, null(), 0, null_mut(), 0), fmi3OK);
+        assert_eq!(fmi3GetFloat64(c, null(), 1, &mut v, 1), fmi3Error);
+        has(
+            "nulls",
+            &[
+                "fmi3GetFloat64",
+                "valueReferences is NULL but its length is 1",
+            ],
+        );
+        free(c);
+        let c = ready("nulls2");
+        let (mut a, mut b, mut l) = (0u8, 0u8, 0.0);
+        assert_eq!(
+            fmi3DoStep(c, 0.0, 0.1, T, null_mut(), &mut a, &mut b, &mut l),
+            fmi3Error
+        );
+        has("nulls2", &["fmi3DoStep", "eventHandlingNeeded is NULL"]);
+        free(c);
+        let c = ready("nulls3");
+        assert_eq!(fmi3GetFMUState(c, null_mut()), fmi3Error);
+        has("nulls3", &["fmi3GetFMUState", "FMUState is NULL"]);
+        free(c);
+        let c = ready("nulls4");
+        assert_eq!(fmi3SetFMUState(c, null_mut()), fmi3Error);
+        has("nulls4", &["fmi3SetFMUState", "FMUState is NULL"]);
+        free(c);
+    }
+}
+
+#[test]
+fn non_finite_values_are_refused_naming_the_variable() {
+    let c = ready("nan");
+    assert_eq!(set(c, VR_U, f64::NAN), fmi3Error);
+    has("nan", &["fmi3SetFloat64", "non-finite value NaN", "'u'"]);
+    free(c);
+    let c = ready("inf");
+    assert_eq!(set(c, VR_U, f64::INFINITY), fmi3Error);
+    has("inf", &["non-finite value inf", "'u'"]);
+    free(c);
+    let c = ready("nan-step");
+    assert_eq!(step(c, 0.0, f64::NAN).status, fmi3Error);
+    has("nan-step", &["fmi3DoStep", "communicationStepSize NaN"]);
+    free(c);
+    let c = cs("nan-start", GUID);
+    // SAFETY: live instance.
+    unsafe {
+        assert_eq!(
+            fmi3EnterInitializationMode(c, F, 0.0, f64::NAN, F, 0.0),
+            fmi3Error
+        );
+    }
+    has("nan-start", &["startTime NaN is not finite"]);
+    free(c);
+    let m = me("nan-states");
+    // SAFETY: live instance, arrays of the lengths passed.
+    unsafe {
+        assert_eq!(fmi3EnterInitializationMode(m, F, 0.0, 0.0, F, 0.0), fmi3OK);
+        assert_eq!(fmi3ExitInitializationMode(m), fmi3OK);
+        assert_eq!(fmi3EnterContinuousTimeMode(m), fmi3OK);
+        let x = [f64::INFINITY];
+        assert_eq!(fmi3SetContinuousStates(m, x.as_ptr(), 1), fmi3Error);
+        assert_eq!(fmi3SetTime(m, f64::NAN), fmi3Error);
+    }
+    has(
+        "nan-states",
+        &["fmi3SetContinuousStates", "non-finite value inf"],
+    );
+    free(m);
+}
+
+#[test]
+fn unknown_and_mistyped_value_references_are_refused() {
+    let c = ready("unknown");
+    assert_eq!(set(c, 12_345, 1.0), fmi3Error);
+    has(
+        "unknown",
+        &["fmi3SetFloat64", "unknown value reference 12345"],
+    );
+    free(c);
+    let c = ready("mistyped");
+    let mut i = 0i32;
+    // SAFETY: live instance, one value.
+    unsafe {
+        // vr 0 is the Float64 x; Int32 functions do not read it.
+        assert_eq!(fmi3GetInt32(c, &0, 1, &mut i, 1), fmi3Error);
+    }
+    has(
+        "mistyped",
+        &["fmi3GetInt32", "'x' is a Float64 variable, not Int32"],
+    );
+    free(c);
+    let c = ready("absent");
+    let mut f = 0f32;
+    // SAFETY: live instance, one value.
+    unsafe {
+        assert_eq!(fmi3GetFloat32(c, &VR_K, 1, &mut f, 1), fmi3Error);
+    }
+    has(
+        "absent",
+        &["fmi3GetFloat32", "'k' is a Float64 variable, not Float32"],
+    );
+    free(c);
+    let c = ready("counts");
+    let r = [VR_X, VR_U];
+    let mut out = [0.0; 3];
+    // SAFETY: live instance, arrays of the lengths passed.
+    unsafe {
+        assert_eq!(
+            fmi3GetFloat64(c, r.as_ptr(), 2, out.as_mut_ptr(), 3),
+            fmi3Error
+        );
+    }
+    has("counts", &["nValues 3 differs from nValueReferences 2"]);
+    free(c);
+    let c = ready("indicator");
+    assert_eq!(set(c, vr::EVENT_INDICATOR_BASE, 1.0), fmi3Error);
+    has("indicator", &["cannot set event indicator 1"]);
+    free(c);
+    let c = ready("fixed");
+    assert_eq!(set(c, VR_K, 3.0), fmi3Error);
+    has(
+        "fixed",
+        &["cannot set variable 'k' (vr 2)", "fixed parameter"],
+    );
+    free(c);
+    // A tunable parameter may change between steps; an output never.
+    let c = ready("tunable");
+    assert_eq!(set(c, VR_G, 3.0), fmi3OK);
+    assert_eq!(set(c, VR_X, 3.0), fmi3Error);
+    has("tunable", &["cannot set variable 'x' (vr 0)", "Output"]);
+    free(c);
+}
+
+#[test]
+fn a_panic_is_fatal_and_contained() {
+    let c = cs("panic3", GUID);
+    // SAFETY: live instance.
+    unsafe {
+        assert_eq!(fmi3EnterInitializationMode(c, F, 0.0, 0.0, F, 0.0), fmi3OK);
+        assert_eq!(set(c, VR_PANIC_AT, 0.05), fmi3OK);
+        assert_eq!(fmi3ExitInitializationMode(c), fmi3OK);
+        assert_eq!(step(c, 0.0, 0.1).status, fmi3Fatal);
+        has(
+            "panic3",
+            &[
+                "fmi3DoStep",
+                "internal error (panic)",
+                "model failure injected",
+            ],
+        );
+        // Fatal: nothing but free any more, not even reset.
+        assert_eq!(fmi3Reset(c), fmi3Error);
+        let mut v = 0.0;
+        assert_eq!(fmi3GetFloat64(c, &VR_X, 1, &mut v, 1), fmi3Error);
+    }
+    free(c);
+}
+
+#[test]
+fn model_exchange_follows_the_equations_and_the_event_iteration() {
+    let m = me("me3");
+    assert!(!m.is_null());
+    // SAFETY: live instance, arrays of the lengths passed.
+    unsafe {
+        assert_eq!(fmi3EnterInitializationMode(m, F, 0.0, 0.0, F, 0.0), fmi3OK);
+        assert_eq!(set(m, VR_U, 1.0), fmi3OK);
+        assert_eq!(fmi3ExitInitializationMode(m), fmi3OK);
+        let (mut need, mut term, mut nom, mut val, mut def, mut next) = (9, 9, 9, 9, 9, 1.0);
+        assert_eq!(
+            fmi3UpdateDiscreteStates(
+                m, &mut need, &mut term, &mut nom, &mut val, &mut def, &mut next
+            ),
+            fmi3OK
+        );
+        assert_eq!((need, term, nom, val, def), (F, F, F, F, F));
+        assert_eq!(fmi3EnterContinuousTimeMode(m), fmi3OK);
+        let (mut n, mut z) = (0usize, [0.0]);
+        assert_eq!(fmi3GetNumberOfContinuousStates(m, &mut n), fmi3OK);
+        assert_eq!(n, 1);
+        assert_eq!(fmi3GetNumberOfEventIndicators(m, &mut n), fmi3OK);
+        assert_eq!(n, 1);
+        assert_eq!(fmi3SetTime(m, 0.25), fmi3OK);
+        let x = [0.8];
+        assert_eq!(fmi3SetContinuousStates(m, x.as_ptr(), 1), fmi3OK);
+        let mut dx = [0.0];
+        assert_eq!(
+            fmi3GetContinuousStateDerivatives(m, dx.as_mut_ptr(), 1),
+            fmi3OK
+        );
+        assert_eq!(dx[0], -2.0 * 0.8 + 1.0);
+        assert_eq!(get(m, VR_DER_X), dx[0]);
+        assert_eq!(fmi3GetEventIndicators(m, z.as_mut_ptr(), 1), fmi3OK);
+        assert_eq!(z[0], 0.8 - X_TH);
+        assert_eq!(get(m, vr::EVENT_INDICATOR_BASE), z[0]);
+        assert_eq!(get(m, vr::TIME), 0.25);
+        // A wrong array length is refused, naming both.
+        let mut two = [0.0; 2];
+        assert_eq!(
+            fmi3GetContinuousStateDerivatives(m, two.as_mut_ptr(), 2),
+            fmi3Error
+        );
+    }
+    has(
+        "me3",
+        &["derivatives: array length 2 does not match the model's 1"],
+    );
+    free(m);
+
+    let m = me("me3-events");
+    // SAFETY: live instance.
+    unsafe {
+        assert_eq!(fmi3EnterInitializationMode(m, F, 0.0, 0.0, F, 0.0), fmi3OK);
+        assert_eq!(fmi3ExitInitializationMode(m), fmi3OK);
+        assert_eq!(fmi3EnterContinuousTimeMode(m), fmi3OK);
+        let (mut enter, mut term) = (9u8, 9u8);
+        assert_eq!(
+            fmi3CompletedIntegratorStep(m, T, &mut enter, &mut term),
+            fmi3OK
+        );
+        assert_eq!((enter, term), (F, F));
+        assert_eq!(fmi3EnterEventMode(m), fmi3OK);
+        let (mut a, mut b, mut c, mut d, mut e, mut t) = (0, 0, 0, 0, 0, 0.0);
+        assert_eq!(
+            fmi3UpdateDiscreteStates(m, &mut a, &mut b, &mut c, &mut d, &mut e, &mut t),
+            fmi3OK
+        );
+        let mut events = 0i32;
+        assert_eq!(fmi3GetInt32(m, &10_000, 1, &mut events, 1), fmi3OK);
+        assert_eq!(events, 1, "one event iteration counted by the model");
+        assert_eq!(fmi3EnterContinuousTimeMode(m), fmi3OK);
+        assert_eq!(fmi3Terminate(m), fmi3OK);
+    }
+    free(m);
+}
+
+#[test]
+fn fmu_state_round_trips_and_refuses_foreign_states() {
+    let c = ready("state3");
+    assert_eq!(set(c, VR_U, 2.5), fmi3OK);
+    assert_eq!(step(c, 0.0, 0.1).status, fmi3OK);
+    let mut s: fmi3FMUState = null_mut();
+    // SAFETY: live instance; the state pointers are the layer's.
+    unsafe {
+        assert_eq!(fmi3GetFMUState(c, &mut s), fmi3OK);
+        assert_eq!(step(c, 0.1, 0.1).status, fmi3OK);
+        let after = get(c, VR_X);
+        assert_eq!(fmi3SetFMUState(c, s), fmi3OK);
+        assert_eq!(step(c, 0.1, 0.1).status, fmi3OK);
+        assert_eq!(get(c, VR_X).to_bits(), after.to_bits());
+
+        let mut size = 0usize;
+        assert_eq!(fmi3SerializedFMUStateSize(c, s, &mut size), fmi3OK);
+        let mut buf = vec![0u8; size];
+        assert_eq!(fmi3SerializeFMUState(c, s, buf.as_mut_ptr(), size), fmi3OK);
+        let mut copy: fmi3FMUState = null_mut();
+        assert_eq!(
+            fmi3DeserializeFMUState(c, buf.as_ptr(), size, &mut copy),
+            fmi3OK
+        );
+        assert_eq!(fmi3SetFMUState(c, copy), fmi3OK);
+        assert_eq!(step(c, 0.1, 0.1).status, fmi3OK);
+        assert_eq!(get(c, VR_X).to_bits(), after.to_bits());
+        assert_eq!(fmi3FreeFMUState(c, &mut copy), fmi3OK);
+        assert!(copy.is_null());
+        // A freed state is no state.
+        assert_eq!(fmi3SetFMUState(c, s), fmi3OK);
+        let stale = s;
+        assert_eq!(fmi3FreeFMUState(c, &mut s), fmi3OK);
+        assert_eq!(fmi3SetFMUState(c, stale), fmi3Error);
+        has("state3", &["fmi3SetFMUState", "was already freed"]);
+        free(c);
+
+        // The FMI 2.0 binding's bytes (the same format, another phase field) are refused.
+        let c = ready("state3-foreign");
+        let mut w = fmu_export::StateWriter::new();
+        w.i64("phase", 4);
+        let bytes = w.finish(GUID);
+        let mut t: fmi3FMUState = null_mut();
+        assert_eq!(
+            fmi3DeserializeFMUState(c, bytes.as_ptr(), bytes.len(), &mut t),
+            fmi3Error
+        );
+        has(
+            "state3-foreign",
+            &["'phase' where 'fmi3_phase' was expected"],
+        );
+        free(c);
+    }
+}
+
+#[test]
+fn features_not_offered_answer_error_with_the_reason() {
+    let c = ready("dd");
+    let (u, k, seed) = ([VR_X], [VR_U], [1.0]);
+    let mut out = [0.0];
+    // SAFETY: live instance, arrays of the lengths passed.
+    unsafe {
+        assert_eq!(
+            fmi3GetDirectionalDerivative(
+                c,
+                u.as_ptr(),
+                1,
+                k.as_ptr(),
+                1,
+                seed.as_ptr(),
+                1,
+                out.as_mut_ptr(),
+                1
+            ),
+            fmi3Error
+        );
+    }
+    has(
+        "dd",
+        &[
+            "fmi3GetDirectionalDerivative",
+            "providesDirectionalDerivatives is false",
+        ],
+    );
+    free(c);
+    let c = ready("config");
+    // SAFETY: live instance.
+    unsafe { assert_eq!(fmi3EnterConfigurationMode(c), fmi3Error) };
+    has("config", &["no structural parameters"]);
+    free(c);
+    let c = ready("clock");
+    let mut tick = 0u8;
+    // SAFETY: live instance, one value.
+    unsafe { assert_eq!(fmi3GetClock(c, &VR_X, 1, &mut tick), fmi3Error) };
+    has(
+        "clock",
+        &["fmi3GetClock", "'x' is a Float64 variable, not Clock"],
+    );
+    free(c);
+}
+
+#[test]
+fn instances_in_parallel_threads_agree() {
+    let run = || {
+        let c = ready(&format!("thread-{:?}", std::thread::current().id()));
+        assert_eq!(set(c, VR_U, 0.7), fmi3OK);
+        let mut xs = Vec::new();
+        for i in 0..200 {
+            assert_eq!(step(c, i as f64 * 0.01, 0.01).status, fmi3OK);
+            xs.push(get(c, VR_X).to_bits());
+        }
+        free(c);
+        xs
+    };
+    let handles: Vec<_> = (0..4).map(|_| std::thread::spawn(run)).collect();
+    let results: Vec<_> = handles.into_iter().map(|h| h.join().unwrap()).collect();
+    assert!(results.windows(2).all(|w| w[0] == w[1]));
+}
