@@ -516,11 +516,148 @@ mod tests {
         std::fs::read_to_string(path).unwrap()
     }
 
+    /// The attributes of the first element `<tag name="name" …/>` of `xml`.
+    fn element<'a>(xml: &'a str, tag: &str, name: &str) -> &'a str {
+        let key = format!("<{tag} name=\"{name}\"");
+        let start = xml
+            .find(&key)
+            .unwrap_or_else(|| panic!("no {key} in\n{xml}"));
+        &xml[start..start + xml[start..].find("/>").unwrap()]
+    }
+
+    const XML: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="M" guid="{g}" generationTool="t"
+  description="a &quot;quoted&quot; &amp; escaped text" numberOfEventIndicators="2">
+  <ModelExchange modelIdentifier="M" canGetAndSetFMUstate="true" completedIntegratorStepNotNeeded="true"/>
+  <CoSimulation modelIdentifier="M" canHandleVariableCommunicationStepSize="true"/>
+  <UnitDefinitions><Unit name="s"><BaseUnit s="1"/><DisplayUnit name="ms" factor="1000"/></Unit></UnitDefinitions>
+  <TypeDefinitions><SimpleType name="Mode"><Enumeration><Item name="a" value="1"/><Item name="b" value="2"/></Enumeration></SimpleType></TypeDefinitions>
+  <ModelVariables>
+    <ScalarVariable name="x" valueReference="0" causality="output" variability="continuous" initial="calculated"><Real unit="s" displayUnit="ms"/></ScalarVariable>
+    <ScalarVariable name="der(x)" valueReference="1" causality="local" variability="continuous" initial="calculated"><Real derivative="1"/></ScalarVariable>
+    <ScalarVariable name="u" valueReference="2" causality="input" variability="continuous"><Real start="0" min="-1" max="1"/></ScalarVariable>
+    <ScalarVariable name="n" valueReference="0" causality="parameter" variability="fixed"><Integer start="3"/></ScalarVariable>
+    <ScalarVariable name="on" valueReference="0" causality="parameter" variability="tunable"><Boolean start="true"/></ScalarVariable>
+    <ScalarVariable name="mode" valueReference="1" causality="parameter" variability="fixed"><Enumeration declaredType="Mode" start="2"/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs><Unknown index="1" dependencies="3"/></Outputs>
+    <Derivatives><Unknown index="2"/></Derivatives>
+    <InitialUnknowns><Unknown index="1"/><Unknown index="2"/></InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>"#;
+
     #[test]
-    fn dump() {
-        for n in ["CE150Plant.xml", "DOBController.xml"] {
-            let x = model_description(&project_xml(n)).unwrap();
-            std::fs::write(format!("/tmp/fmi3-{n}"), x).unwrap();
+    fn every_element_is_carried_over_and_renumbered() {
+        let out = model_description(XML).unwrap();
+        assert!(out.contains("fmiVersion=\"3.0\""), "{out}");
+        assert!(out.contains("instantiationToken=\"{g}\""));
+        assert!(out.contains("description=\"a &quot;quoted&quot; &amp; escaped text\""));
+        assert!(!out.contains("guid=") && !out.contains("numberOfEventIndicators"));
+        // One vr per type block: x, n, on share the FMI 2.0 number 0.
+        assert!(element(&out, "Float64", "x").contains("valueReference=\"0\""));
+        assert!(element(&out, "Int32", "n").contains("valueReference=\"10000\""));
+        assert!(element(&out, "Boolean", "on").contains("valueReference=\"20000\""));
+        let mode = element(&out, "Enumeration", "mode");
+        assert!(
+            mode.contains("valueReference=\"10001\"") && mode.contains("declaredType=\"Mode\"")
+        );
+        assert!(mode.contains("start=\"2\""));
+        let u = element(&out, "Float64", "u");
+        for a in [
+            "min=\"-1\"",
+            "max=\"1\"",
+            "start=\"0\"",
+            "causality=\"input\"",
+        ] {
+            assert!(u.contains(a), "{a} in {u}");
         }
+        assert!(element(&out, "Float64", "x").contains("displayUnit=\"ms\""));
+        // derivative="1" (the index of x) becomes x's value reference.
+        assert!(element(&out, "Float64", "der(x)").contains("derivative=\"0\""));
+        assert!(element(&out, "Float64", "time").contains("valueReference=\"40000\""));
+        assert!(
+            element(&out, "Float64", "time")
+                .contains("causality=\"independent\" variability=\"continuous\" unit=\"s\"")
+        );
+        for k in 1..=2 {
+            let z = element(&out, "Float64", &format!("event_indicator_{k}"));
+            assert!(
+                z.contains(&format!("valueReference=\"{}\"", 40000 + k)),
+                "{z}"
+            );
+            assert!(out.contains(&format!(
+                "<EventIndicator valueReference=\"{}\"/>",
+                40000 + k
+            )));
+        }
+        assert!(out.contains("<DisplayUnit name=\"ms\" factor=\"1000\"/>"));
+        assert!(out.contains("<EnumerationType name=\"Mode\">"));
+        assert!(out.contains("<Item name=\"b\" value=\"2\"/>"));
+        // The structure by value reference, dependencies too (index 3 is u, vr 2).
+        assert!(out.contains("<Output valueReference=\"0\" dependencies=\"2\"/>"));
+        assert!(out.contains("<ContinuousStateDerivative valueReference=\"1\"/>"));
+        assert!(out.contains(
+            "<InitialUnknown valueReference=\"0\"/>\n    <InitialUnknown valueReference=\"1\"/>"
+        ));
+        // Capabilities: what the FMI 3.0 binding does.
+        assert!(out.contains("needsCompletedIntegratorStep=\"false\""));
+        assert!(out.contains("hasEventMode=\"false\""));
+        assert!(out.contains("canHandleVariableCommunicationStepSize=\"true\""));
+        assert!(out.contains("providesDirectionalDerivatives=\"false\""));
+        // Sections in the order of the FMI 3.0 schema.
+        let order = [
+            "<ModelExchange",
+            "<CoSimulation",
+            "<UnitDefinitions",
+            "<TypeDefinitions",
+            "<ModelVariables",
+            "<ModelStructure",
+        ];
+        let at: Vec<usize> = order.iter().map(|t| out.find(t).unwrap()).collect();
+        assert!(at.windows(2).all(|w| w[0] < w[1]), "{at:?}");
+    }
+
+    #[test]
+    fn what_cannot_be_translated_is_refused() {
+        let big = XML.replace(
+            r#"name="u" valueReference="2""#,
+            r#"name="u" valueReference="10000""#,
+        );
+        assert!(
+            model_description(&big)
+                .unwrap_err()
+                .contains("outside the FMI 3.0 numbering")
+        );
+        let taken = XML.replace(r#"name="u""#, r#"name="event_indicator_2""#);
+        assert!(
+            model_description(&taken)
+                .unwrap_err()
+                .contains("event_indicator_2")
+        );
+        let unit = XML.replace(r#"<BaseUnit s="1"/>"#, r#"<Offset s="1"/>"#);
+        assert!(
+            model_description(&unit)
+                .unwrap_err()
+                .contains("unknown child <Offset>")
+        );
+        let dep = XML.replace(r#"dependencies="3""#, r#"dependencies="9""#);
+        let e = model_description(&dep).unwrap_err();
+        assert!(e.contains('9'), "{e}");
+    }
+
+    #[test]
+    fn the_project_descriptions_translate() {
+        let plant = model_description(&project_xml("CE150Plant.xml")).unwrap();
+        assert_eq!(plant.matches("<EventIndicator ").count(), 4);
+        assert_eq!(plant.matches("<ContinuousStateDerivative ").count(), 9);
+        assert!(element(&plant, "Boolean", "quantize").contains("valueReference=\"20000\""));
+        // tau_r (vr 15) depends on u1 (vr 0) directly.
+        assert!(plant.contains("<Output valueReference=\"15\" dependencies=\"0\"/>"));
+        assert!(element(&plant, "Float64", "psi_dot").contains("derivative=\"4\""));
+        let controller = model_description(&project_xml("DOBController.xml")).unwrap();
+        assert!(!controller.contains("<ModelExchange"));
+        assert!(!controller.contains("<EventIndicator"));
+        assert!(element(&controller, "Enumeration", "mode").contains("valueReference=\"10000\""));
     }
 }

@@ -178,7 +178,7 @@ impl Version {
 }
 
 /// Defined symbols of the other FMI version (`fmi2…` in an FMI 3.0 library and the reverse).
-pub fn foreign<'a>(nm_output: &'a str, version: Version) -> Vec<&'a str> {
+pub fn foreign(nm_output: &str, version: Version) -> Vec<&str> {
     let other = match version {
         Version::Fmi2 => Version::Fmi3,
         Version::Fmi3 => Version::Fmi2,

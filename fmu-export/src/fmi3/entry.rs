@@ -165,6 +165,8 @@ fn resources(path: Option<String>) -> Option<PathBuf> {
 ///
 /// # Safety
 /// String arguments NULL or NUL-terminated, valid for the call.
+// The C function's arguments, passed on as they are.
+#[allow(clippy::too_many_arguments)]
 unsafe fn instantiate<M: Model>(
     func: &str,
     interface: Interface,
