@@ -2,8 +2,9 @@
 fmu-manipulation-toolbox, described as the FMI 2.0 ones are (one source of truth), and
 numerically the same FMUs: FMPy's CS runs of the FMI 3.0 plant and controller give the FMI 2.0
 archives' values to 1e-12, its ME run the same angles within the solver's tolerance, and the
-closed loop of the two FMI 3.0 FMUs in FMPy is the FMI 2.0 loop's. The bad-input rules of the
-FMI 2.0 layer hold for FMI 3.0 too, as FMPy sees them."""
+closed loop of the two FMI 3.0 FMUs in FMPy is the FMI 2.0 loop's, as it is in an FMI 3.0
+container that fmucontainer builds (a second, independent FMI 3.0 importer in C). The
+bad-input rules of the FMI 2.0 layer hold for FMI 3.0 too, as FMPy sees them."""
 
 import ctypes
 import math
@@ -129,7 +130,9 @@ def test_the_description_is_the_fmi2_one(which, request):
     md3 = request.getfixturevalue(f"{which}3_md")
     assert md3.fmiVersion == "3.0"
     assert md3.instantiationToken == md2.guid
-    assert (md3.modelName, md3.description) == (md2.modelName, md2.description)
+    for attr in ("modelName", "description", "author", "version", "copyright", "license",
+                 "generationTool", "generationDateAndTime", "variableNamingConvention"):
+        assert getattr(md3, attr) == getattr(md2, attr), attr
     d2, d3 = md2.defaultExperiment, md3.defaultExperiment
     assert (d3.startTime, d3.stopTime, d3.tolerance, d3.stepSize) == (
         d2.startTime, d2.stopTime, d2.tolerance, d2.stepSize)
@@ -372,3 +375,56 @@ def test_bad_calls_are_refused_with_a_reason(plant3_md, plant3_dir, controller3_
         c.fmu.setInt32([c.vr("mode")], [2])
     assert "'mode' is an Enumeration variable, not Int32" in c.log_text()
     c.free()
+
+
+LOOP_CSV = """rule;from_fmu;from_port;to_fmu;to_port
+FMU;DOBController.fmu;;;
+FMU;CE150Plant.fmu;;;
+LINK;CE150Plant.fmu;psi;DOBController.fmu;psi
+LINK;CE150Plant.fmu;phi;DOBController.fmu;phi
+LINK;DOBController.fmu;u1;CE150Plant.fmu;u1
+LINK;DOBController.fmu;u2;CE150Plant.fmu;u2
+INPUT;;psi_ref;DOBController.fmu;psi_ref
+INPUT;;phi_ref;DOBController.fmu;phi_ref
+OUTPUT;CE150Plant.fmu;psi;;psi
+OUTPUT;CE150Plant.fmu;phi;;phi
+"""
+
+
+def container(tmp_path, name, plant, controller):
+    """fmucontainer's FMI 3.0 container of the loop (its own C runtime imports the two FMUs,
+    steps them in the listed order, controller first, at 1 ms); returns the archive."""
+    work = tmp_path / name
+    work.mkdir()
+    (work / "CE150Plant.fmu").write_bytes(Path(plant).read_bytes())
+    (work / "DOBController.fmu").write_bytes(Path(controller).read_bytes())
+    (work / "loop.csv").write_text(LOOP_CSV)
+    run = subprocess.run(
+        [sys.executable, "-m", "fmu_manipulation_toolbox.cli.fmucontainer", "-container", "loop.csv:0.001",
+         "-fmi", "3", "-sequential", "-no-auto-input", "-no-auto-output", "-no-auto-link"],
+        cwd=work, capture_output=True, text=True, timeout=300,
+    )
+    assert run.returncode == 0 and (work / "loop.fmu").is_file(), run.stdout + run.stderr
+    return work / "loop.fmu"
+
+
+def test_fmucontainer_runs_the_fmi3_loop_as_the_fmi2_one_and_as_fmpy(
+        tmp_path, plant_fmu, controller_fmu, plant3_fmu, controller3_fmu,
+        plant3_md, plant3_dir, controller3_md, controller3_dir):
+    starts = {"psi_ref": math.radians(-10.0), "phi_ref": math.radians(20.0)}
+    runs = {}
+    for version, plant, ctrl in (("fmi2", plant_fmu, controller_fmu), ("fmi3", plant3_fmu, controller3_fmu)):
+        loop = container(tmp_path, version, plant, ctrl)
+        inside = set(zipfile.ZipFile(loop).namelist())
+        platform = "x86_64-linux" if version == "fmi3" else "linux64"
+        assert any(n.endswith(f"binaries/{platform}/CE150Plant.so") for n in inside), inside
+        runs[version] = simulate_fmu(str(loop), stop_time=LOOP_STOP, output_interval=H,
+                                     start_values=starts, output=["psi", "phi"])
+    for name in ("psi", "phi"):
+        np.testing.assert_array_equal(runs["fmi3"][name], runs["fmi2"][name], err_msg=name)
+    # The container's sequential order is the scripted loop's Gauss-Seidel, controller first.
+    log = closed_loop(Slave3(plant3_md, plant3_dir, instance_name="plant"),
+                      Slave3(controller3_md, controller3_dir, instance_name="controller"))
+    np.testing.assert_array_equal(runs["fmi3"]["psi"][:-1], log[:, 0])
+    np.testing.assert_array_equal(runs["fmi3"]["phi"][:-1], log[:, 1])
+    assert runs["fmi3"]["psi"][-1] > ref.PSI_MIN + math.radians(15.0)
