@@ -250,7 +250,8 @@ def test_closed_loop_of_the_fmi3_fmus_is_the_fmi2_loop(plant_md, plant_dir, cont
                       Slave(controller_md, controller_dir, instance_name="controller"))
     three = closed_loop(Slave3(plant3_md, plant3_dir, instance_name="plant"),
                         Slave3(controller3_md, controller3_dir, instance_name="controller"))
-    np.testing.assert_allclose(three, two, rtol=0, atol=1e-12)
+    # One model, one law, one call sequence: the same bits.
+    np.testing.assert_array_equal(three, two)
     assert abs(three[0, 0] - ref.PSI_MIN) < 1e-12
     assert three[-1, 0] > ref.PSI_MIN + math.radians(15.0)  # lifted off
 

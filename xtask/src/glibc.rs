@@ -149,32 +149,38 @@ mod tests {
 
     /// The packed FMUs: every versioned symbol of every binary is at most GLIBC_2.17.
     #[test]
-    #[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+    #[ignore = "needs dist/*.fmu and dist/fmi3/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
     fn the_packed_binaries_load_on_glibc_2_17() {
         let dist = Path::new(env!("CARGO_MANIFEST_DIR")).join("../dist");
         let mut binaries = 0;
-        for fmu in ["CE150Plant.fmu", "DOBController.fmu"] {
-            let file = std::fs::File::open(dist.join(fmu)).unwrap();
-            let mut zip = zip::ZipArchive::new(file).unwrap();
-            let names: Vec<String> = zip.file_names().map(|n| n.unwrap().to_string()).collect();
-            let platforms: Vec<&String> = names
-                .iter()
-                .filter(|n| n.starts_with("binaries/"))
-                .collect();
-            assert!(
-                platforms.iter().all(|n| n.starts_with("binaries/linux64/")),
-                "{fmu}: {platforms:?}"
-            );
-            for name in names.iter().filter(|n| n.ends_with(".so")) {
-                let mut bytes = Vec::new();
-                zip.by_name(name).unwrap().read_to_end(&mut bytes).unwrap();
-                let all = versioned_symbols(&bytes).unwrap();
-                assert!(all.len() > 10, "{fmu} {name}: only {all:?}");
-                let newer = newer_than_baseline(&bytes).unwrap();
-                assert!(newer.is_empty(), "{fmu} {name} needs {newer:?}");
-                binaries += 1;
+        // FMI 2.0 archives in dist/, FMI 3.0 ones in dist/fmi3/, each with its platform folder.
+        for (dir, platform) in [("", "linux64"), ("fmi3/", "x86_64-linux")] {
+            for fmu in ["CE150Plant.fmu", "DOBController.fmu"] {
+                let fmu = format!("{dir}{fmu}");
+                let file = std::fs::File::open(dist.join(&fmu)).unwrap();
+                let mut zip = zip::ZipArchive::new(file).unwrap();
+                let names: Vec<String> = zip.file_names().map(|n| n.unwrap().to_string()).collect();
+                let platforms: Vec<&String> = names
+                    .iter()
+                    .filter(|n| n.starts_with("binaries/"))
+                    .collect();
+                assert!(
+                    platforms
+                        .iter()
+                        .all(|n| n.starts_with(&format!("binaries/{platform}/"))),
+                    "{fmu}: {platforms:?}"
+                );
+                for name in names.iter().filter(|n| n.ends_with(".so")) {
+                    let mut bytes = Vec::new();
+                    zip.by_name(name).unwrap().read_to_end(&mut bytes).unwrap();
+                    let all = versioned_symbols(&bytes).unwrap();
+                    assert!(all.len() > 10, "{fmu} {name}: only {all:?}");
+                    let newer = newer_than_baseline(&bytes).unwrap();
+                    assert!(newer.is_empty(), "{fmu} {name} needs {newer:?}");
+                    binaries += 1;
+                }
             }
         }
-        assert_eq!(binaries, 2);
+        assert_eq!(binaries, 4);
     }
 }
