@@ -746,3 +746,85 @@ fn instances_in_parallel_threads_agree() {
     let results: Vec<_> = handles.into_iter().map(|h| h.join().unwrap()).collect();
     assert!(results.windows(2).all(|w| w[0] == w[1]));
 }
+
+/// A model whose FMI 2.0 value reference is beyond the FMI 3.0 numbering's block.
+#[derive(Clone)]
+struct BigVr;
+
+static BIG_VARS: [fmu_export::Variable; 1] = [fmu_export::Variable {
+    name: "far",
+    vr: vr::BLOCK,
+    ty: fmu_export::VarType::Real,
+    causality: fmu_export::Causality::Output,
+    variability: fmu_export::Variability::Continuous,
+    initial: fmu_export::Initial::Calculated,
+    start: None,
+    min: None,
+    max: None,
+}];
+
+static BIG_MD: fmu_export::ModelDescription = fmu_export::ModelDescription {
+    model_name: "Big",
+    model_identifier: "Big",
+    guid: "{big}",
+    co_simulation: true,
+    model_exchange: false,
+    can_get_and_set_fmu_state: false,
+    can_serialize_fmu_state: false,
+    number_of_continuous_states: 0,
+    number_of_event_indicators: 0,
+    log_categories: &[],
+    variables: &BIG_VARS,
+};
+
+impl fmu_export::Model for BigVr {
+    const DESCRIPTION: &'static fmu_export::ModelDescription = &BIG_MD;
+    fn new() -> Self {
+        BigVr
+    }
+    fn get_real(&mut self, _vr: u32) -> f64 {
+        0.0
+    }
+    fn set_real(&mut self, _vr: u32, _value: f64) -> Result<(), String> {
+        Err("no".into())
+    }
+    fn exit_initialization(&mut self, _t0: f64) -> Result<(), String> {
+        Ok(())
+    }
+    fn do_step(&mut self, _t: f64, _h: f64) -> Result<(), String> {
+        Ok(())
+    }
+    fn save(&self, _w: &mut fmu_export::StateWriter) {}
+    fn restore(
+        &mut self,
+        _r: &mut fmu_export::StateReader<'_>,
+    ) -> Result<(), fmu_export::StateError> {
+        Ok(())
+    }
+}
+
+#[test]
+fn a_value_reference_beyond_the_numbering_fails_instantiation() {
+    // SAFETY: valid strings and callback for the duration of the call.
+    let c = unsafe {
+        fmu_export::fmi3::entry::instantiate_co_simulation::<BigVr>(
+            c"big".as_ptr(),
+            c"{big}".as_ptr(),
+            null(),
+            F,
+            F,
+            F,
+            F,
+            null_mut(),
+            Some(capture),
+        )
+    };
+    assert!(c.is_null());
+    has(
+        "big",
+        &[
+            "variable 'far' has value reference 10000",
+            "FMI 3.0 numbering",
+        ],
+    );
+}

@@ -14,6 +14,7 @@ use crate::fmi3::instance::{
     allowed,
 };
 use crate::fmi3::logger::{LOG_CALLS, Logger};
+use crate::fmi3::vr;
 use crate::model::Model;
 use crate::uri::resource_path;
 
@@ -216,6 +217,21 @@ unsafe fn instantiate<M: Model>(
                 ));
             }
             None => return fail("instantiationToken is NULL".into()),
+        }
+        if let Some(v) = md.variables.iter().find(|v| vr::of(v.ty, v.vr).is_none()) {
+            return fail(format!(
+                "variable '{}' has value reference {}, beyond the FMI 3.0 numbering's block of {}",
+                v.name,
+                v.vr,
+                vr::BLOCK
+            ));
+        }
+        if md.number_of_event_indicators > vr::MAX_EVENT_INDICATORS {
+            return fail(format!(
+                "{} event indicators are more than the FMI 3.0 numbering's {}",
+                md.number_of_event_indicators,
+                vr::MAX_EVENT_INDICATORS
+            ));
         }
         if let Err(msg) = check() {
             return fail(msg);

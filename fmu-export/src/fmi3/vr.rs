@@ -6,7 +6,8 @@
 //! keeps its number (`Float64`), an Integer (`Int32`) or Enumeration is `10000 + vr`, a Boolean
 //! `20000 + vr`, a String `30000 + vr`; the independent variable `time` is 40000 and event
 //! indicator `k` (from 0) `40001 + k`. A model description whose FMI 2.0 numbers reach 10000
-//! is refused at build time ([`of`] answers `None`), so the blocks never overlap.
+//! ([`of`] answers `None`) is refused when its FMI 3.0 description is written, and such a
+//! model's instantiation fails naming the variable, so the blocks never overlap.
 //! `fmu-build` writes the FMI 3.0 XML with [`of`], the layer reads a reference with [`decode`]:
 //! one rule for both.
 
