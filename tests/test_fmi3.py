@@ -88,6 +88,8 @@ def test_archive_layout_and_exports(which, request):
     # The FMI 2.0 archive holds the same files but its binary, in its own place.
     fmi2 = set(zipfile.ZipFile(request.getfixturevalue(f"{which}_fmu")).namelist())
     assert {n.replace("binaries/linux64/", "binaries/x86_64-linux/") for n in fmi2} == names
+    page = zipfile.ZipFile(fmu).read("documentation/index.html").decode()
+    assert "FMI 3.0 archive." in page and "<table>" in page
     # Each binary exports its own version's functions only.
     lib = request.getfixturevalue(f"{which}3_dir") / "binaries" / "x86_64-linux" / f"{identifiers.pop()}.so"
     nm = subprocess.run(["nm", "-D", "--defined-only", str(lib)], capture_output=True, text=True)

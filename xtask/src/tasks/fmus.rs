@@ -82,7 +82,10 @@ fn documentation_page(
     let source = root.join(spec.doc_dir).join("index.html");
     let html =
         fs::read_to_string(&source).with_context(|| format!("reading {}", source.display()))?;
-    let page = html.replace("<!-- VARIABLES -->", &fmu_build::variables_html(md));
+    let mut page = html.replace("<!-- VARIABLES -->", &fmu_build::variables_html(md));
+    if version == Version::Fmi3 {
+        page = with_fmi3_note(&page)?;
+    }
     let out_dir = doc_out_dir(root, spec, version);
     fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
     let out = out_dir.join("index.html");
@@ -114,6 +117,26 @@ fn stamped_description(
     let out = out_dir.join("modelDescription.xml");
     fs::write(&out, stamped).with_context(|| format!("writing {}", out.display()))?;
     Ok(out)
+}
+
+/// The page is written once, for the FMI 2.0 archive (whose files stay as they were); the FMI
+/// 3.0 archive's copy says, after its heading, how to read it for FMI 3.0.
+const FMI3_NOTE: &str = "<p><strong>FMI 3.0 archive.</strong> This is the FMI 3.0 build of the \
+same model (<code>binaries/x86_64-linux</code>, the FMI 3.0 functions only). The page is written \
+for FMI 2.0: read each <code>fmi2…</code> function and status as its <code>fmi3…</code> \
+counterpart (<code>fmi2Error</code> as <code>fmi3Error</code>, <code>fmi2DoStep</code> as \
+<code>fmi3DoStep</code>), Real as Float64, Integer as Int32 (an Enumeration is read with \
+<code>fmi3GetInt64</code>). FMI 3.0 value references are unique across types: a Real keeps its \
+number, an Integer or Enumeration is 10000 + its number, a Boolean 20000 + its number; \
+<code>time</code> is 40000 and event indicator k is 40000 + k, as modelDescription.xml \
+lists them.</p>";
+
+fn with_fmi3_note(page: &str) -> Result<String> {
+    let at = page
+        .find("</h1>")
+        .ok_or_else(|| anyhow::anyhow!("the documentation page has no <h1> heading"))?
+        + "</h1>".len();
+    Ok(format!("{}\n{FMI3_NOTE}{}", &page[..at], &page[at..]))
 }
 
 /// Where the packed files of one FMU and version are written (below the target directory).
@@ -234,6 +257,17 @@ fn pack_one(root: &Path, release: &Path, spec: &FmuSpec, version: Version) -> Re
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_fmi3_page_says_so_after_its_heading() {
+        let page = with_fmi3_note("<body>\n<h1>M</h1>\n<p>as an FMI 2.0 FMU</p>").unwrap();
+        assert!(
+            page.starts_with("<body>\n<h1>M</h1>\n<p><strong>FMI 3.0 archive."),
+            "{page}"
+        );
+        assert!(page.ends_with("<p>as an FMI 2.0 FMU</p>"));
+        assert!(with_fmi3_note("<body>no heading</body>").is_err());
+    }
 
     #[test]
     fn the_time_goes_after_the_generation_tool_once() {
