@@ -76,3 +76,8 @@ def plant3_dir(plant3_fmu, tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def controller3_dir(controller3_fmu, tmp_path_factory) -> Path:
     return Path(extract(str(controller3_fmu), str(tmp_path_factory.mktemp("controller3"))))
+
+
+@pytest.fixture(scope="session")
+def controller_se_fmu() -> Path:
+    return _fmu("fmi3/DOBControllerSE")

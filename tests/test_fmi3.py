@@ -17,8 +17,9 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
-from fmpy import simulate_fmu
+from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
+from fmpy.fmi3 import FMU3ScheduledExecution, fmi3ValueReference
 from fmpy.validation import validate_fmu
 from lxml import etree
 
@@ -45,7 +46,10 @@ def description_xml(fmu) -> bytes:
         return z.read("modelDescription.xml")
 
 
-@pytest.mark.parametrize("which", ["plant3_fmu", "controller3_fmu"])
+ALL3 = ["plant3_fmu", "controller3_fmu", "controller_se_fmu"]
+
+
+@pytest.mark.parametrize("which", ALL3)
 def test_fmpy_validator_finds_no_problem(which, request):
     fmu = request.getfixturevalue(which)
     assert validate_fmu(str(fmu)) == []
@@ -55,7 +59,7 @@ def test_fmpy_validator_finds_no_problem(which, request):
     assert "No problems found" in cli.stdout
 
 
-@pytest.mark.parametrize("which", ["plant3_fmu", "controller3_fmu"])
+@pytest.mark.parametrize("which", ALL3)
 def test_the_fmi3_schema_validates_the_description(which, request):
     schema = etree.XMLSchema(etree.parse(str(SCHEMA)))
     doc = etree.fromstring(description_xml(request.getfixturevalue(which)))
@@ -63,7 +67,7 @@ def test_the_fmi3_schema_validates_the_description(which, request):
     assert doc.get("fmiVersion") == "3.0"
 
 
-@pytest.mark.parametrize("which", ["plant3_fmu", "controller3_fmu"])
+@pytest.mark.parametrize("which", ALL3)
 def test_fmu_manipulation_toolbox_checks_it_clean(which, request):
     fmu = request.getfixturevalue(which)
     run = subprocess.run(
@@ -431,3 +435,56 @@ def test_fmucontainer_runs_the_fmi3_loop_as_the_fmi2_one_and_as_fmpy(
     np.testing.assert_array_equal(runs["fmi3"]["psi"][:-1], log[:, 0])
     np.testing.assert_array_equal(runs["fmi3"]["phi"][:-1], log[:, 1])
     assert runs["fmi3"]["psi"][-1] > ref.PSI_MIN + math.radians(15.0)
+
+
+def test_scheduled_execution_ticks_compute_the_cs_samples(controller_se_fmu, controller3_md, controller3_dir,
+                                                          tmp_path):
+    """DOBControllerSE.fmu: one input clock of period Ts; each fmi3ActivateModelPartition at a
+    tick gives the outputs a CS step of Ts gives, bit for bit, in every mode."""
+    md = read_model_description(str(controller_se_fmu))
+    assert md.coSimulation is None and md.modelExchange is None
+    assert md.scheduledExecution.modelIdentifier == "DOBController"
+    (clock,) = [v for v in md.modelVariables if v.type == "Clock"]
+    assert (clock.causality, clock.intervalVariability) == ("input", "fixed")
+    by_name = {v.name: v for v in md.modelVariables}
+    for name in ["psi_ref", "phi_ref", "psi", "phi", *CONTROLLER_OUTPUTS]:
+        assert by_name[name].clocks == [clock], name
+    unzip = extract(str(controller_se_fmu), str(tmp_path / "se"))
+    ts = 0.001
+    for mode in (1, 2, 3):
+        messages = []
+        se = FMU3ScheduledExecution(guid=md.instantiationToken, unzipDirectory=unzip,
+                                    modelIdentifier="DOBController", instanceName="se")
+        se.instantiate(logMessage=lambda env, status, cat, msg: messages.append(msg.decode()))
+        se.enterInitializationMode(startTime=0.0)
+        se.setInt64([by_name["mode"].valueReference], [mode])
+        se.exitInitializationMode()
+        vrs = (fmi3ValueReference * 1)(clock.valueReference)
+        interval, qualifier = (ctypes.c_double * 1)(), (ctypes.c_int * 1)()
+        se.getIntervalDecimal(vrs, interval, qualifier)
+        assert (interval[0], qualifier[0]) == (ts, 2)  # the period Ts, "changed" at first
+
+        cs = Slave3(controller3_md, controller3_dir)
+        cs.initialize(start_values={"mode": mode})
+        ins = controller_inputs()
+        out_vrs = [by_name[n].valueReference for n in CONTROLLER_OUTPUTS]
+        in_names = ["psi_ref", "phi_ref", "psi", "phi"]
+        in_vrs = [by_name[n].valueReference for n in in_names]
+        u1 = []
+        for k in range(3000):
+            t = k * ts
+            values = [float(np.interp(t, ins["time"], ins[n])) for n in in_names]
+            se.setFloat64(in_vrs, values)
+            se.activateModelPartition(clock.valueReference, t)
+            cs.set(**dict(zip(in_names, values)))
+            cs.step(t, ts)
+            outputs = se.getFloat64(out_vrs)
+            assert outputs == cs.fmu.getFloat64(out_vrs), (mode, t)
+            u1.append(outputs[0])
+        assert np.ptp(u1) > 0.1, mode  # the law acted
+        # A tick off the clock's grid is refused with the reason.
+        with pytest.raises(FMICallException):
+            se.activateModelPartition(clock.valueReference, 10.0)
+        assert any("is not the sample clock's next tick" in m for m in messages), messages
+        se.freeInstance()
+        cs.free()

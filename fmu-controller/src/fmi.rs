@@ -80,6 +80,9 @@ fn sample_before(t0: f64, k: u64, ts: f64, end: f64) -> bool {
 
 impl Model for DOBController {
     const DESCRIPTION: &'static ModelDescription = &md::DESCRIPTION;
+    /// FMI 3.0 Scheduled Execution: a tick of the sample clock every `Ts` computes one sample
+    /// (`do_step(t, Ts)`), as `cargo xtask fmus` declares it in `dist/fmi3/DOBControllerSE.fmu`.
+    const SAMPLE_PERIOD: Option<u32> = Some(vr::TS);
 
     fn new() -> Self {
         let params = ControllerParams::default();

@@ -24,6 +24,11 @@ pub trait Model: Clone + Send + 'static {
     /// Generated from `modelDescription.xml` by `fmu-build`.
     const DESCRIPTION: &'static ModelDescription;
 
+    /// FMI 3.0 Scheduled Execution: the (FMI 2.0) value reference of the Real parameter whose
+    /// value is the period of the model's one periodic input clock, whose partition is one
+    /// [`Model::do_step`] of that period. `None` (the default): no Scheduled Execution.
+    const SAMPLE_PERIOD: Option<u32> = None;
+
     /// A model with every variable at its start value.
     fn new() -> Self;
 

@@ -299,7 +299,7 @@ fn instantiation_checks_token_name_event_mode_and_tolerates_no_logger() {
             )
             .is_null()
         );
-        has("se", &["does not implement Scheduled Execution"]);
+        has("se", &["Decay does not implement ScheduledExecution"]);
     }
 }
 
@@ -827,4 +827,152 @@ fn a_value_reference_beyond_the_numbering_fails_instantiation() {
             "FMI 3.0 numbering",
         ],
     );
+}
+
+/// The test model with Scheduled Execution: its tunable `g` is the sample period.
+#[derive(Clone)]
+struct Sampled(Decay);
+
+impl fmu_export::Model for Sampled {
+    const DESCRIPTION: &'static fmu_export::ModelDescription = &MD;
+    const SAMPLE_PERIOD: Option<u32> = Some(VR_G);
+    fn new() -> Self {
+        Sampled(Decay::new())
+    }
+    fn get_real(&mut self, vr: u32) -> f64 {
+        self.0.get_real(vr)
+    }
+    fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
+        self.0.set_real(vr, value)
+    }
+    fn exit_initialization(&mut self, t0: f64) -> Result<(), String> {
+        self.0.exit_initialization(t0)
+    }
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
+        self.0.do_step(t, h)
+    }
+    fn save(&self, w: &mut fmu_export::StateWriter) {
+        self.0.save(w)
+    }
+    fn restore(
+        &mut self,
+        r: &mut fmu_export::StateReader<'_>,
+    ) -> Result<(), fmu_export::StateError> {
+        self.0.restore(r)
+    }
+}
+
+#[test]
+fn scheduled_execution_activates_one_period_per_tick() {
+    use fmu_export::fmi3::entry as e;
+    // SAFETY: valid strings, callback and arrays for the duration of each call; the instance
+    // is freed once.
+    unsafe {
+        let c = e::instantiate_scheduled_execution::<Sampled>(
+            c"sampled".as_ptr(),
+            c"{decay-test-guid}".as_ptr(),
+            null(),
+            F,
+            null_mut(),
+            Some(capture),
+        );
+        assert!(!c.is_null());
+        let (g, u) = (0.1, 3.0);
+        assert_eq!(
+            e::enter_initialization_mode::<Sampled>(c, F, 0.0, 0.0, F, 0.0),
+            fmi3OK
+        );
+        assert_eq!(e::set_float64::<Sampled>(c, &VR_G, 1, &g, 1), fmi3OK);
+        assert_eq!(e::set_float64::<Sampled>(c, &VR_U, 1, &u, 1), fmi3OK);
+        // No partition before initialization is over.
+        assert_eq!(
+            e::activate_model_partition::<Sampled>(c, vr::SAMPLE_CLOCK, 0.0),
+            fmi3Error
+        );
+        has(
+            "sampled",
+            &["fmi3ActivateModelPartition", "InitializationMode"],
+        );
+        free_sampled(c);
+
+        let c = e::instantiate_scheduled_execution::<Sampled>(
+            c"sampled2".as_ptr(),
+            c"{decay-test-guid}".as_ptr(),
+            null(),
+            F,
+            null_mut(),
+            Some(capture),
+        );
+        assert_eq!(
+            e::enter_initialization_mode::<Sampled>(c, F, 0.0, 0.0, F, 0.0),
+            fmi3OK
+        );
+        assert_eq!(e::set_float64::<Sampled>(c, &VR_G, 1, &g, 1), fmi3OK);
+        assert_eq!(e::exit_initialization_mode::<Sampled>(c), fmi3OK);
+        // The interval: the period parameter, "changed" (2) first, "unchanged" (1) after.
+        let (mut interval, mut q) = (0.0, 0u32);
+        assert_eq!(
+            e::get_interval_decimal::<Sampled>(c, &vr::SAMPLE_CLOCK, 1, &mut interval, &mut q),
+            fmi3OK
+        );
+        assert_eq!((interval, q), (g, 2));
+        assert_eq!(
+            e::get_interval_decimal::<Sampled>(c, &vr::SAMPLE_CLOCK, 1, &mut interval, &mut q),
+            fmi3OK
+        );
+        assert_eq!(q, 1);
+        // Inputs set between ticks; each tick integrates one period exactly as a CS step does.
+        assert_eq!(e::set_float64::<Sampled>(c, &VR_U, 1, &u, 1), fmi3OK);
+        let (k, x0) = (2.0, 1.0);
+        for n in 0..20 {
+            let t = n as f64 * g;
+            assert_eq!(
+                e::activate_model_partition::<Sampled>(c, vr::SAMPLE_CLOCK, t),
+                fmi3OK
+            );
+            let mut x = 0.0;
+            assert_eq!(e::get_float64::<Sampled>(c, &VR_X, 1, &mut x, 1), fmi3OK);
+            let tt = t + g;
+            let exact = u / k + (x0 - u / k) * (-k * tt).exp();
+            assert!((x - exact).abs() < 1e-12, "t = {tt}: {x} vs {exact}");
+        }
+        // A tick off the grid, or of another clock, is refused with the reason.
+        assert_eq!(
+            e::activate_model_partition::<Sampled>(c, vr::SAMPLE_CLOCK, 5.0),
+            fmi3Error
+        );
+        has(
+            "sampled2",
+            &["activationTime 5 is not the sample clock's next tick 2"],
+        );
+        free_sampled(c);
+
+        let c = e::instantiate_scheduled_execution::<Sampled>(
+            c"sampled3".as_ptr(),
+            c"{decay-test-guid}".as_ptr(),
+            null(),
+            F,
+            null_mut(),
+            Some(capture),
+        );
+        assert_eq!(
+            e::enter_initialization_mode::<Sampled>(c, F, 0.0, 0.0, F, 0.0),
+            fmi3OK
+        );
+        assert_eq!(e::exit_initialization_mode::<Sampled>(c), fmi3OK);
+        assert_eq!(
+            e::activate_model_partition::<Sampled>(c, VR_X, 0.0),
+            fmi3Error
+        );
+        has(
+            "sampled3",
+            &["value reference 0: 'x' is a Float64 variable, not Clock"],
+        );
+        free_sampled(c);
+    }
+}
+
+fn free_sampled(c: fmi3Instance) {
+    // SAFETY: the instance came from `instantiate_scheduled_execution::<Sampled>`.
+    unsafe { fmu_export::fmi3::entry::free_instance::<Sampled>(c) }
 }

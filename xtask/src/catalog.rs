@@ -14,6 +14,10 @@ pub struct FmuSpec {
     pub xml: &'static str,
     /// Every file in it goes to `documentation/`; `index.html` must be there.
     pub doc_dir: &'static str,
+    /// The Real parameter that is the period of the model's sample clock, for an FMI 3.0
+    /// Scheduled Execution archive `dist/fmi3/<name>SE.fmu` (the model's `SAMPLE_PERIOD` names
+    /// the same parameter); `None`: no such archive.
+    pub sample_period: Option<&'static str>,
 }
 
 pub const FMUS: [FmuSpec; 2] = [
@@ -23,6 +27,7 @@ pub const FMUS: [FmuSpec; 2] = [
         lib_file: "libfmu_plant.so",
         xml: "modelDescription/CE150Plant.xml",
         doc_dir: "fmu-plant/doc",
+        sample_period: None,
     },
     FmuSpec {
         name: "DOBController",
@@ -30,6 +35,7 @@ pub const FMUS: [FmuSpec; 2] = [
         lib_file: "libfmu_controller.so",
         xml: "modelDescription/DOBController.xml",
         doc_dir: "fmu-controller/doc",
+        sample_period: Some("Ts"),
     },
 ];
 

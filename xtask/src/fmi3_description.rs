@@ -181,18 +181,23 @@ fn dependencies(vars: &[Var<'_>], list: &str, what: &str) -> Result<String, Stri
         .map(|v| v.join(" "))
 }
 
-/// Writes `<Tag valueReference=".." [dependencies=".." dependenciesKind=".."]/>` per unknown.
+/// Writes `<Tag valueReference=".." [dependencies=".." dependenciesKind=".."]/>` per unknown
+/// (but those `skip` names).
 fn unknowns(
     out: &mut String,
     vars: &[Var<'_>],
     list: Option<&Element>,
     tag: &str,
+    skip: &dyn Fn(u32) -> bool,
 ) -> Result<(), String> {
     for u in list.into_iter().flat_map(|l| l.children_named("Unknown")) {
         let index = u
             .attr("index")
             .ok_or(format!("<{tag}>: an Unknown without index"))?;
         let vr3 = by_index(vars, index, tag)?;
+        if skip(vr3) {
+            continue;
+        }
         let deps = u
             .attr("dependencies")
             .map(|d| dependencies(vars, d, tag))
@@ -216,7 +221,31 @@ fn unknowns(
 /// The FMI 3.0 model description of the FMI 2.0 document `fmi2_xml` (which must pass
 /// [`fmu_build::parse`], the checks every build of the model makes).
 pub fn model_description(fmi2_xml: &str) -> Result<String, String> {
+    write(fmi2_xml, None)
+}
+
+/// The same model as FMI 3.0 Scheduled Execution only: one periodic input clock `sample`
+/// (value reference [`vr::SAMPLE_CLOCK`]) whose interval is the Real parameter `period`, the
+/// model's inputs and outputs clocked by it (inputs become discrete: they are read at the
+/// ticks), and the clocked outputs out of the initial unknowns (they are computed at the ticks,
+/// not in initialization). The model's `Model::SAMPLE_PERIOD` must name the same parameter.
+pub fn scheduled_description(fmi2_xml: &str, period: &str) -> Result<String, String> {
+    write(fmi2_xml, Some(period))
+}
+
+fn write(fmi2_xml: &str, scheduled: Option<&str>) -> Result<String, String> {
     let md = fmu_build::parse(fmi2_xml)?;
+    if let Some(period) = scheduled {
+        let p = md.info.variables.iter().find(|v| v.name == period);
+        if !p.is_some_and(|v| {
+            v.ty == VarType::Real && v.causality == fmu_build::Causality::Parameter
+        }) {
+            return Err(format!("the sample period '{period}' is no Real parameter"));
+        }
+        if md.info.cs_model_identifier.is_none() {
+            return Err("Scheduled Execution takes the Co-Simulation model identifier".into());
+        }
+    }
     let root = tree(fmi2_xml)?;
     let mut out = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     let get = |k: &str| root.attr(k).map(str::to_string);
@@ -266,7 +295,11 @@ pub fn model_description(fmi2_xml: &str) -> Result<String, String> {
             ("providesAdjointDerivatives", Some("false".into())),
         ]
     };
-    if let Some(me) = root.child("ModelExchange") {
+    if scheduled.is_some() {
+        let cs = root.child("CoSimulation").ok_or("no <CoSimulation>")?;
+        writeln!(out, "  <ScheduledExecution{}/>", attrs(&common(cs))).unwrap();
+    }
+    if let Some(me) = root.child("ModelExchange").filter(|_| scheduled.is_none()) {
         let mut a = common(me);
         let not_needed = flag(me, "completedIntegratorStepNotNeeded").unwrap_or(false);
         a.push((
@@ -276,7 +309,7 @@ pub fn model_description(fmi2_xml: &str) -> Result<String, String> {
         a.push(("providesEvaluateDiscreteStates", Some("false".into())));
         writeln!(out, "  <ModelExchange{}/>", attrs(&a)).unwrap();
     }
-    if let Some(cs) = root.child("CoSimulation") {
+    if let Some(cs) = root.child("CoSimulation").filter(|_| scheduled.is_none()) {
         let mut a = common(cs);
         a.push((
             "canHandleVariableCommunicationStepSize",
@@ -421,15 +454,38 @@ pub fn model_description(fmi2_xml: &str) -> Result<String, String> {
         }
     )
     .unwrap();
+    if let Some(period) = scheduled {
+        writeln!(
+            out,
+            "    <Clock name=\"sample\" valueReference=\"{}\" description=\"Sample clock: a tick \
+             every {} (fmi3GetIntervalDecimal); fmi3ActivateModelPartition at a tick computes one \
+             sample\" causality=\"input\" variability=\"discrete\" intervalVariability=\"fixed\" \
+             priority=\"0\"/>",
+            vr::SAMPLE_CLOCK,
+            escape(period)
+        )
+        .unwrap();
+    }
+    let is_port = |v: &Var<'_>| matches!(v.sv.attr("causality"), Some("input" | "output"));
+    let clocked: Vec<u32> = match scheduled {
+        Some(_) => vars.iter().filter(|v| is_port(v)).map(|v| v.vr3).collect(),
+        None => Vec::new(),
+    };
     for v in &vars {
         let name = v.sv.attr("name").unwrap_or("?");
         let tag = type_name(&v.ty.name)?;
+        let is_clocked = clocked.contains(&v.vr3);
+        let variability = match v.sv.attr("variability") {
+            Some("continuous") if is_clocked => Some("discrete".to_string()),
+            other => other.map(str::to_string),
+        };
         let mut a = vec![
             ("name", Some(name.to_string())),
             ("valueReference", Some(v.vr3.to_string())),
             ("description", v.sv.attr("description").map(str::to_string)),
             ("causality", v.sv.attr("causality").map(str::to_string)),
-            ("variability", v.sv.attr("variability").map(str::to_string)),
+            ("variability", variability),
+            ("clocks", is_clocked.then(|| vr::SAMPLE_CLOCK.to_string())),
             ("initial", v.sv.attr("initial").map(str::to_string)),
         ];
         for k in TYPE_ATTRIBUTES {
@@ -480,18 +536,22 @@ pub fn model_description(fmi2_xml: &str) -> Result<String, String> {
     let structure = root.child("ModelStructure");
     out.push_str("  <ModelStructure>\n");
     let section = |name: &str| structure.and_then(|s| s.child(name));
-    unknowns(&mut out, &vars, section("Outputs"), "Output")?;
+    let none = |_: u32| false;
+    unknowns(&mut out, &vars, section("Outputs"), "Output", &none)?;
     unknowns(
         &mut out,
         &vars,
         section("Derivatives"),
         "ContinuousStateDerivative",
+        &none,
     )?;
+    let clocked_output = |vr3: u32| clocked.contains(&vr3);
     unknowns(
         &mut out,
         &vars,
         section("InitialUnknowns"),
         "InitialUnknown",
+        &clocked_output,
     )?;
     for k in 0..n_indicators {
         writeln!(
@@ -644,6 +704,46 @@ mod tests {
         let dep = XML.replace(r#"dependencies="3""#, r#"dependencies="9""#);
         let e = model_description(&dep).unwrap_err();
         assert!(e.contains('9'), "{e}");
+    }
+
+    #[test]
+    fn the_scheduled_flavour_clocks_the_ports_and_only_them() {
+        let xml = XML.replace(
+            r#"name="n" valueReference="0" causality="parameter" variability="fixed"><Integer start="3"/>"#,
+            r#"name="T" valueReference="3" causality="parameter" variability="fixed"><Real start="0.01"/>"#,
+        );
+        let out = scheduled_description(&xml, "T").unwrap();
+        assert!(
+            out.contains("<ScheduledExecution modelIdentifier=\"M\""),
+            "{out}"
+        );
+        assert!(!out.contains("<CoSimulation") && !out.contains("<ModelExchange"));
+        let clock = element(&out, "Clock", "sample");
+        assert!(
+            clock.contains("valueReference=\"50000\"")
+                && clock.contains("intervalVariability=\"fixed\"")
+        );
+        let u = element(&out, "Float64", "u");
+        assert!(
+            u.contains("variability=\"discrete\" clocks=\"50000\""),
+            "{u}"
+        );
+        assert!(element(&out, "Float64", "x").contains("clocks=\"50000\""));
+        assert!(!element(&out, "Float64", "T").contains("clocks="));
+        assert!(!element(&out, "Float64", "der(x)").contains("clocks="));
+        // The clocked output is no initial unknown; the state derivative stays one.
+        assert!(!out.contains("<InitialUnknown valueReference=\"0\"/>"));
+        assert!(out.contains("<InitialUnknown valueReference=\"1\"/>"));
+        assert!(
+            scheduled_description(&xml, "u")
+                .unwrap_err()
+                .contains("no Real parameter")
+        );
+        assert!(
+            scheduled_description(&xml, "nope")
+                .unwrap_err()
+                .contains("no Real parameter")
+        );
     }
 
     #[test]

@@ -199,6 +199,7 @@ unsafe fn instantiate<M: Model>(
         let offered = match interface {
             Interface::ModelExchange => md.model_exchange,
             Interface::CoSimulation => md.co_simulation,
+            Interface::ScheduledExecution => M::SAMPLE_PERIOD.is_some(),
         };
         if !offered {
             return fail(format!(
@@ -316,29 +317,70 @@ pub unsafe fn instantiate_co_simulation<M: Model>(
     }
 }
 
-/// Scheduled Execution is not offered (no `<ScheduledExecution>` in the description): NULL, with
-/// the reason logged when a logger is given.
+/// Scheduled Execution, for a model that names its sample period
+/// ([`Model::SAMPLE_PERIOD`]); NULL with the reason logged for any other. The clock-update and
+/// preemption callbacks are never called: the one clock is an input clock the importer
+/// schedules, and the partition runs to its end.
 ///
 /// # Safety
 /// Arguments as for `fmi3InstantiateScheduledExecution`.
 pub unsafe fn instantiate_scheduled_execution<M: Model>(
     instance_name: fmi3String,
+    token: fmi3String,
+    resource_path: fmi3String,
+    logging_on: fmi3Boolean,
     env: fmi3InstanceEnvironment,
     log: fmi3LogMessageCallback,
 ) -> fmi3Instance {
-    let _ = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: NULL or NUL-terminated.
-        let name = unsafe { text(instance_name) };
-        Logger::new(log, env, name.as_deref().unwrap_or("?"), false).log(
-            fmi3Error,
-            "logStatusError",
-            &format!(
-                "fmi3InstantiateScheduledExecution: {} does not implement Scheduled Execution",
-                M::DESCRIPTION.model_identifier
-            ),
-        );
-    }));
-    ptr::null_mut()
+    // SAFETY: forwarded per contract.
+    unsafe {
+        instantiate::<M>(
+            "fmi3InstantiateScheduledExecution",
+            Interface::ScheduledExecution,
+            instance_name,
+            token,
+            resource_path,
+            logging_on,
+            env,
+            log,
+            || Ok(()),
+        )
+    }
+}
+
+/// # Safety
+/// Arguments as for `fmi3ActivateModelPartition`.
+pub unsafe fn activate_model_partition<M: Model>(
+    c: fmi3Instance,
+    clock: fmi3ValueReference,
+    t: fmi3Float64,
+) -> fmi3Status {
+    // SAFETY: `c` per contract.
+    unsafe {
+        with::<M>(c, "fmi3ActivateModelPartition", |i| {
+            i.activate_model_partition(clock, t)
+        })
+    }
+}
+
+/// # Safety
+/// Arguments as for `fmi3GetIntervalDecimal`.
+pub unsafe fn get_interval_decimal<M: Model>(
+    c: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    n: usize,
+    intervals: *mut fmi3Float64,
+    qualifiers: *mut fmi3IntervalQualifier,
+) -> fmi3Status {
+    // SAFETY: `c` per contract; the three arrays hold `n` elements.
+    unsafe {
+        with::<M>(c, "fmi3GetIntervalDecimal", |i| {
+            let vrs = slice(vr, n, "valueReferences")?;
+            let out = slice_mut(intervals, n, "intervals")?;
+            let q = slice_mut(qualifiers, n, "qualifiers")?;
+            i.interval(vrs, out, q)
+        })
+    }
 }
 
 /// # Safety
@@ -670,11 +712,15 @@ pub unsafe fn set_fmu_state<M: Model>(c: fmi3Instance, state: fmi3FMUState) -> f
             let p = registered(i, state)?;
             // SAFETY: registered pointers are live boxes owned by this instance.
             let snap = (*p).clone();
-            let cs_phase = matches!(snap.phase, Phase::StepMode);
-            let me_phase = matches!(snap.phase, Phase::EventMode | Phase::ContinuousTimeMode);
-            if (cs_phase && i.interface != Interface::CoSimulation)
-                || (me_phase && i.interface != Interface::ModelExchange)
-            {
+            let fits = match snap.phase {
+                Phase::StepMode => i.interface == Interface::CoSimulation,
+                Phase::EventMode | Phase::ContinuousTimeMode => {
+                    i.interface == Interface::ModelExchange
+                }
+                Phase::ClockActivationMode => i.interface == Interface::ScheduledExecution,
+                _ => true,
+            };
+            if !fits {
                 return Err(Failure::error(format!(
                     "FMUState in state {:?} does not fit a {:?} instance",
                     snap.phase, i.interface

@@ -16,10 +16,12 @@ use crate::model::{EventUpdate, Model};
 use crate::state::{StateError, StateReader, StateWriter};
 use cosim_unit::number_text;
 
-/// States of the FMI 3.0 state machines (§3.2 Model Exchange, §4.2 Co-Simulation) that these
-/// FMUs can be in: no structural parameters (so no configuration modes), no clocks, and
-/// Co-Simulation without event mode (`hasEventMode="false"`), so a CS instance goes from
-/// initialization straight to step mode and stays there.
+/// States of the FMI 3.0 state machines (§3.2 Model Exchange, §4.2 Co-Simulation, §5.2
+/// Scheduled Execution) that these FMUs can be in: no structural parameters (so no
+/// configuration modes), Co-Simulation without event mode (`hasEventMode="false"`), so a CS
+/// instance goes from initialization straight to step mode and stays there, and Scheduled
+/// Execution with one periodic input clock, so an SE instance goes from initialization to clock
+/// activation mode and stays there.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Phase {
     Instantiated = 1 << 0,
@@ -33,6 +35,8 @@ pub enum Phase {
     Terminated = 1 << 5,
     Error = 1 << 6,
     Fatal = 1 << 7,
+    /// SE: between (and during) activations of the model partition.
+    ClockActivationMode = 1 << 8,
 }
 
 impl Phase {
@@ -50,6 +54,7 @@ impl Phase {
             Terminated,
             Error,
             Fatal,
+            ClockActivationMode,
         ]
         .into_iter()
         .find(|p| p.code() == c)
@@ -73,18 +78,35 @@ pub mod allowed {
             | EventMode
             | ContinuousTimeMode
             | StepMode
+            | ClockActivationMode
             | Terminated
             | Error
     );
     pub const INSTANTIATED: Allowed = phases!(Instantiated);
     pub const INIT: Allowed = phases!(InitializationMode);
-    pub const TERMINATE: Allowed = phases!(EventMode | ContinuousTimeMode | StepMode);
+    pub const TERMINATE: Allowed =
+        phases!(EventMode | ContinuousTimeMode | StepMode | ClockActivationMode);
     /// Getters; in Error only for diagnosis, as FMI 2.0 allowed.
     pub const GET: Allowed = phases!(
-        InitializationMode | EventMode | ContinuousTimeMode | StepMode | Terminated | Error
+        InitializationMode
+            | EventMode
+            | ContinuousTimeMode
+            | StepMode
+            | ClockActivationMode
+            | Terminated
+            | Error
     );
-    pub const SET: Allowed =
-        phases!(Instantiated | InitializationMode | EventMode | ContinuousTimeMode | StepMode);
+    pub const SET: Allowed = phases!(
+        Instantiated
+            | InitializationMode
+            | EventMode
+            | ContinuousTimeMode
+            | StepMode
+            | ClockActivationMode
+    );
+    pub const CLOCK_ACTIVATION: Allowed = phases!(ClockActivationMode);
+    /// `fmi3GetIntervalDecimal`: after initialization, when the importer schedules the clock.
+    pub const INTERVAL: Allowed = phases!(EventMode | ClockActivationMode);
     pub const STEP: Allowed = phases!(StepMode);
     pub const ENTER_EVENT: Allowed = phases!(ContinuousTimeMode);
     pub const EVENT: Allowed = phases!(EventMode);
@@ -126,6 +148,7 @@ pub type CallResult = Result<fmi3Status, Failure>;
 pub enum Interface {
     ModelExchange,
     CoSimulation,
+    ScheduledExecution,
 }
 
 /// Everything the future of an instance depends on: an in-memory FMU state is one of these.
@@ -247,6 +270,9 @@ pub struct Instance<M: Model> {
     resources: Option<PathBuf>,
     /// Scratch for one event indicator read through `fmi3GetFloat64`.
     indicators: Vec<f64>,
+    /// SE: the sample clock's interval was reported since initialization (the next report
+    /// says "unchanged").
+    interval_reported: bool,
 }
 
 impl<M: Model> Instance<M> {
@@ -273,6 +299,7 @@ impl<M: Model> Instance<M> {
             states: Vec::new(),
             resources,
             indicators: vec![0.0; M::DESCRIPTION.number_of_event_indicators],
+            interval_reported: false,
         }
     }
 
@@ -353,7 +380,9 @@ impl<M: Model> Instance<M> {
         self.phase = match self.interface {
             Interface::CoSimulation => Phase::StepMode,
             Interface::ModelExchange => Phase::EventMode,
+            Interface::ScheduledExecution => Phase::ClockActivationMode,
         };
+        self.interval_reported = false;
         Ok(fmi3OK)
     }
 
@@ -373,6 +402,7 @@ impl<M: Model> Instance<M> {
         self.time = 0.0;
         self.start_time = 0.0;
         self.stop_time = None;
+        self.interval_reported = false;
         Ok(fmi3OK)
     }
 
@@ -391,8 +421,12 @@ impl<M: Model> Instance<M> {
             }
             (Phase::InitializationMode, C::Input, _) => true,
             (Phase::InitializationMode, C::Parameter, _) => v.initial == Initial::Exact,
-            (Phase::StepMode | Phase::EventMode, C::Input, _) => true,
-            (Phase::StepMode | Phase::EventMode, C::Parameter, V::Tunable) => true,
+            (Phase::StepMode | Phase::EventMode | Phase::ClockActivationMode, C::Input, _) => true,
+            (
+                Phase::StepMode | Phase::EventMode | Phase::ClockActivationMode,
+                C::Parameter,
+                V::Tunable,
+            ) => true,
             (Phase::ContinuousTimeMode, C::Input, V::Continuous) => true,
             _ => false,
         }
@@ -407,6 +441,7 @@ impl<M: Model> Instance<M> {
             EventMode,
             ContinuousTimeMode,
             StepMode,
+            ClockActivationMode,
         ]
         .into_iter()
         .filter(|&p| Self::settable_in(p, v))
@@ -463,6 +498,9 @@ impl<M: Model> Instance<M> {
             Target::Time => Some("'time' is a Float64".into()),
             Target::EventIndicator(k) if k < M::DESCRIPTION.number_of_event_indicators => {
                 Some(format!("event indicator {} is a Float64", k + 1))
+            }
+            Target::SampleClock if M::SAMPLE_PERIOD.is_some() => {
+                Some("the sample clock is a Clock".into())
             }
             _ => None,
         };
@@ -657,6 +695,62 @@ impl<M: Model> Instance<M> {
             .map_err(|e| Failure::error(format!("step from t = {t} with h = {h} failed: {e}")))?;
         self.time = t + h;
         Ok(self.time)
+    }
+
+    // ---- Scheduled Execution ----
+
+    /// The sample clock's period: the value of the model's period parameter.
+    fn sample_period(&mut self) -> Result<f64, Failure> {
+        let p = M::SAMPLE_PERIOD.ok_or_else(|| Failure::error("the FMU has no clocks"))?;
+        Ok(self.model.get_real(p))
+    }
+
+    fn check_clock(&self, vr3: u32) -> Result<(), Failure> {
+        if vr::decode(vr3) == Target::SampleClock && M::SAMPLE_PERIOD.is_some() {
+            Ok(())
+        } else {
+            Err(self.wrong_reference(Kind::Clock, vr3))
+        }
+    }
+
+    /// `fmi3GetIntervalDecimal` of the sample clock: its period, "changed" the first time after
+    /// initialization and "unchanged" after (the period is a fixed parameter).
+    pub fn interval(
+        &mut self,
+        vrs: &[u32],
+        intervals: &mut [f64],
+        qualifiers: &mut [u32],
+    ) -> CallResult {
+        self.check(allowed::INTERVAL)?;
+        for (k, &vr3) in vrs.iter().enumerate() {
+            self.check_clock(vr3)?;
+            intervals[k] = self.sample_period()?;
+            qualifiers[k] = if self.interval_reported { 1 } else { 2 };
+        }
+        self.interval_reported = true;
+        Ok(fmi3OK)
+    }
+
+    /// `fmi3ActivateModelPartition`: one tick of the sample clock at `t`, which must be the
+    /// instance's time (the start, then each previous tick plus the period). The partition is
+    /// one step of the period, as a CS step of one sample computes it.
+    pub fn activate_model_partition(&mut self, clock: u32, t: f64) -> CallResult {
+        self.require(Interface::ScheduledExecution)?;
+        self.check(allowed::CLOCK_ACTIVATION)?;
+        self.check_clock(clock)?;
+        let h = self.sample_period()?;
+        if !t.is_finite() || !same_time(t, self.time, h) {
+            return Err(Failure::error(format!(
+                "activationTime {t} is not the sample clock's next tick {} (period {h})",
+                self.time
+            )));
+        }
+        // The importer's time, as a CS step takes it, so both interfaces compute the same bits.
+        self.model.do_step(t, h).map_err(|e| {
+            Failure::error(format!("partition at t = {t} (period {h}) failed: {e}"))
+        })?;
+        self.time = t + h;
+        Ok(fmi3OK)
     }
 
     // ---- Model Exchange ----

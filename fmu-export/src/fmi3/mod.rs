@@ -5,9 +5,11 @@
 //!
 //! What it offers, as the generated modelDescription.xml declares it: Co-Simulation (no event
 //! mode, no early return, no intermediate update) and Model Exchange with state events,
-//! `Float64`/`Int32`/`Boolean`/`Enumeration` variables, FMU state get/set/serialize. What it
-//! does not (answered `fmi3Error` with the reason): Scheduled Execution, clocks, directional and
-//! adjoint derivatives, configuration modes, `fmi3EvaluateDiscreteStates`, output derivatives.
+//! `Float64`/`Int32`/`Boolean`/`Enumeration` variables, FMU state get/set/serialize, and for a
+//! model that names its sample period ([`crate::Model::SAMPLE_PERIOD`]) Scheduled Execution
+//! with one periodic input clock. What it does not (answered `fmi3Error` with the reason):
+//! other clocks, directional and adjoint derivatives, configuration modes,
+//! `fmi3EvaluateDiscreteStates`, output derivatives.
 
 pub mod abi;
 // Public only for `export_fmu3!`, whose expansion in the model's crate calls it.
@@ -126,18 +128,28 @@ macro_rules! __export_fmu3_items {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
                 name: a::fmi3String,
-                _token: a::fmi3String,
-                _res: a::fmi3String,
+                token: a::fmi3String,
+                res: a::fmi3String,
                 _visible: a::fmi3Boolean,
-                _logging: a::fmi3Boolean,
+                logging: a::fmi3Boolean,
                 env: a::fmi3InstanceEnvironment,
                 log: a::fmi3LogMessageCallback,
                 _clock_update: a::fmi3ClockUpdateCallback,
                 _lock: a::fmi3LockPreemptionCallback,
                 _unlock: a::fmi3UnlockPreemptionCallback,
             ) -> a::fmi3Instance {
-                // SAFETY: forwarded unchanged; `entry` checks every pointer.
-                unsafe { e::instantiate_scheduled_execution::<M>(name, env, log) }
+                // SAFETY: forwarded unchanged; `entry` checks every pointer. The callbacks are
+                // never called (one input clock, partitions run to their end).
+                unsafe {
+                    e::instantiate_scheduled_execution::<M>(
+                        name,
+                        token,
+                        res,
+                        logging as u8,
+                        env,
+                        log,
+                    )
+                }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3FreeInstance(c: a::fmi3Instance) {
@@ -350,13 +362,13 @@ macro_rules! __export_fmu3_items {
                 c: a::fmi3Instance,
                 vr: *const a::fmi3ValueReference,
                 n: usize,
-                _intervals: *mut a::fmi3Float64,
-                _qualifiers: *mut a::fmi3IntervalQualifier,
+                intervals: *mut a::fmi3Float64,
+                qualifiers: *mut a::fmi3IntervalQualifier,
             ) -> a::fmi3Status {
-                // SAFETY: forwarded unchanged; `entry` checks every pointer.
+                // SAFETY: forwarded unchanged; `entry` checks every pointer (the qualifier is a
+                // C enum, an unsigned int in both declarations).
                 unsafe {
-                    e::absent_type::<M>(c, "fmi3GetIntervalDecimal", Kind::Clock, false, vr, n)
-                        as _
+                    e::get_interval_decimal::<M>(c, vr, n, intervals, qualifiers as *mut _) as _
                 }
             }
             #[unsafe(no_mangle)]
@@ -453,18 +465,11 @@ macro_rules! __export_fmu3_items {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3ActivateModelPartition(
                 c: a::fmi3Instance,
-                _clock: a::fmi3ValueReference,
-                _t: a::fmi3Float64,
+                clock: a::fmi3ValueReference,
+                t: a::fmi3Float64,
             ) -> a::fmi3Status {
                 // SAFETY: forwarded unchanged; `entry` checks every pointer.
-                unsafe {
-                    e::not_provided::<M>(
-                        c,
-                        "fmi3ActivateModelPartition",
-                        p::ANY_BUT_FATAL,
-                        "Scheduled Execution is not implemented",
-                    ) as _
-                }
+                unsafe { e::activate_model_partition::<M>(c, clock, t) as _ }
             }
 
             // ---- dependencies, derivatives, configuration ----

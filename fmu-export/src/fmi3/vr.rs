@@ -4,12 +4,12 @@
 //! the plant's Boolean `quantize` and its Real `u1` are both 0. FMI 3.0 makes them unique across
 //! all variables (§2.4.7), so its description numbers each type in a block of its own: a Real
 //! keeps its number (`Float64`), an Integer (`Int32`) or Enumeration is `10000 + vr`, a Boolean
-//! `20000 + vr`, a String `30000 + vr`; the independent variable `time` is 40000 and event
-//! indicator `k` (from 0) `40001 + k`. A model description whose FMI 2.0 numbers reach 10000
-//! ([`of`] answers `None`) is refused when its FMI 3.0 description is written, and such a
-//! model's instantiation fails naming the variable, so the blocks never overlap.
-//! `fmu-build` writes the FMI 3.0 XML with [`of`], the layer reads a reference with [`decode`]:
-//! one rule for both.
+//! `20000 + vr`, a String `30000 + vr`; the independent variable `time` is 40000, event
+//! indicator `k` (from 0) `40001 + k`, and the sample clock of Scheduled Execution 50000. A
+//! model description whose FMI 2.0 numbers reach 10000 ([`of`] answers `None`) is refused when
+//! its FMI 3.0 description is written, and such a model's instantiation fails naming the
+//! variable, so the blocks never overlap. xtask writes the FMI 3.0 XML with [`of`], the layer
+//! reads a reference with [`decode`]: one rule for both.
 
 use crate::description::VarType;
 
@@ -24,6 +24,8 @@ pub const TIME: u32 = 4 * BLOCK;
 pub const EVENT_INDICATOR_BASE: u32 = TIME + 1;
 /// At most this many event indicators fit their block.
 pub const MAX_EVENT_INDICATORS: usize = (BLOCK - 1) as usize;
+/// The sample clock of a model with Scheduled Execution ([`crate::Model::SAMPLE_PERIOD`]).
+pub const SAMPLE_CLOCK: u32 = 5 * BLOCK;
 
 /// The FMI 3.0 value reference of the FMI 2.0 variable (`ty`, `vr`); `None` when `vr` is
 /// outside the blocks.
@@ -49,6 +51,8 @@ pub enum Target {
     Time,
     /// Event indicator `k` (0-based).
     EventIndicator(usize),
+    /// The sample clock.
+    SampleClock,
     /// Outside every block.
     Unknown,
 }
@@ -64,6 +68,7 @@ pub const fn decode(vr3: u32) -> Target {
         3 => Target::Variable(VarType::String, vr),
         4 if vr == 0 => Target::Time,
         4 => Target::EventIndicator((vr - 1) as usize),
+        5 if vr == 0 => Target::SampleClock,
         _ => Target::Unknown,
     }
 }
@@ -91,7 +96,9 @@ mod tests {
         assert_eq!(decode(TIME), Target::Time);
         assert_eq!(decode(40_001), Target::EventIndicator(0));
         assert_eq!(decode(40_004), Target::EventIndicator(3));
-        assert_eq!(decode(50_000), Target::Unknown);
+        assert_eq!(decode(50_000), Target::SampleClock);
+        assert_eq!(decode(50_001), Target::Unknown);
+        assert_eq!(decode(60_000), Target::Unknown);
         assert_eq!(decode(u32::MAX), Target::Unknown);
     }
 }

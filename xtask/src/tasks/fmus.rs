@@ -37,7 +37,10 @@ pub fn run(root: &Path) -> Result<Vec<PathBuf>> {
         // each version is packed before the next is built.
         build(root, &tools, version)?;
         for spec in FMUS {
-            written.push(pack_one(root, &release, &spec, version)?);
+            written.push(pack_one(root, &release, &spec, version, None)?);
+            if let (Version::Fmi3, Some(period)) = (version, spec.sample_period) {
+                written.push(pack_one(root, &release, &spec, version, Some(period))?);
+            }
         }
     }
     Ok(written)
@@ -78,6 +81,7 @@ fn documentation_page(
     spec: &FmuSpec,
     md: &fmu_build::Description,
     version: Version,
+    archive: &str,
 ) -> Result<PathBuf> {
     let source = root.join(spec.doc_dir).join("index.html");
     let html =
@@ -86,7 +90,7 @@ fn documentation_page(
     if version == Version::Fmi3 {
         page = with_fmi3_note(&page)?;
     }
-    let out_dir = doc_out_dir(root, spec, version);
+    let out_dir = doc_out_dir(root, archive, version);
     fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
     let out = out_dir.join("index.html");
     fs::write(&out, page).with_context(|| format!("writing {}", out.display()))?;
@@ -101,6 +105,7 @@ fn stamped_description(
     spec: &FmuSpec,
     text: &str,
     version: Version,
+    archive: &str,
 ) -> Result<PathBuf> {
     let stamped = match commit_time(root) {
         Some(t) => stamp(text, &t).with_context(|| spec.xml.to_string())?,
@@ -112,7 +117,7 @@ fn stamped_description(
             text.to_string()
         }
     };
-    let out_dir = doc_out_dir(root, spec, version);
+    let out_dir = doc_out_dir(root, archive, version);
     fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
     let out = out_dir.join("modelDescription.xml");
     fs::write(&out, stamped).with_context(|| format!("writing {}", out.display()))?;
@@ -140,11 +145,11 @@ fn with_fmi3_note(page: &str) -> Result<String> {
 }
 
 /// Where the packed files of one FMU and version are written (below the target directory).
-fn doc_out_dir(root: &Path, spec: &FmuSpec, version: Version) -> PathBuf {
+fn doc_out_dir(root: &Path, archive: &str, version: Version) -> PathBuf {
     let base = target_dir(root).join("fmu-doc");
     match version {
-        Version::Fmi2 => base.join(spec.name),
-        Version::Fmi3 => base.join("fmi3").join(spec.name),
+        Version::Fmi2 => base.join(archive),
+        Version::Fmi3 => base.join("fmi3").join(archive),
     }
 }
 
@@ -190,7 +195,15 @@ fn target_dir(root: &Path) -> PathBuf {
     }
 }
 
-fn pack_one(root: &Path, release: &Path, spec: &FmuSpec, version: Version) -> Result<PathBuf> {
+/// Packs one archive: `version`'s, or with `scheduled` (FMI 3.0 only) the Scheduled Execution
+/// one, whose sample clock's period is that parameter, as `dist/fmi3/<name>SE.fmu`.
+fn pack_one(
+    root: &Path,
+    release: &Path,
+    spec: &FmuSpec,
+    version: Version,
+    scheduled: Option<&str>,
+) -> Result<PathBuf> {
     let xml = root.join(spec.xml);
     let source = fs::read_to_string(&xml).with_context(|| {
         format!(
@@ -204,11 +217,18 @@ fn pack_one(root: &Path, release: &Path, spec: &FmuSpec, version: Version) -> Re
     let (text, platform, dist) = match version {
         Version::Fmi2 => (source, pack::FMI2_PLATFORM, root.join("dist")),
         Version::Fmi3 => (
-            crate::fmi3_description::model_description(&source)
-                .map_err(|e| anyhow::anyhow!("{}: FMI 3.0 description: {e}", spec.xml))?,
+            match scheduled {
+                None => crate::fmi3_description::model_description(&source),
+                Some(period) => crate::fmi3_description::scheduled_description(&source, period),
+            }
+            .map_err(|e| anyhow::anyhow!("{}: FMI 3.0 description: {e}", spec.xml))?,
             pack::FMI3_PLATFORM,
             root.join("dist").join("fmi3"),
         ),
+    };
+    let archive = match scheduled {
+        None => spec.name.to_string(),
+        Some(_) => format!("{}SE", spec.name),
     };
     let library = release.join(spec.lib_file);
     if !library.is_file() {
@@ -237,11 +257,11 @@ fn pack_one(root: &Path, release: &Path, spec: &FmuSpec, version: Version) -> Re
     .with_context(|| spec.name.to_string())?;
     contents.insert(
         "modelDescription.xml".into(),
-        stamped_description(root, spec, &text, version)?,
+        stamped_description(root, spec, &text, version, &archive)?,
     );
-    let page = documentation_page(root, spec, &md, version)?;
+    let page = documentation_page(root, spec, &md, version, &archive)?;
     contents.insert("documentation/index.html".into(), page);
-    let out = dist.join(format!("{}.fmu", spec.name));
+    let out = dist.join(format!("{archive}.fmu"));
     pack::write_archive(&contents, &out)?;
     println!(
         "wrote {} ({} bytes):",
