@@ -108,6 +108,18 @@ fn hand_declared_types_have_the_header_layout() {
     assert_eq!(ours::fmi3Discard, sys::fmi3Status_fmi3Discard);
     assert_eq!(ours::fmi3Error, sys::fmi3Status_fmi3Error);
     assert_eq!(ours::fmi3Fatal, sys::fmi3Status_fmi3Fatal);
+    assert_eq!(
+        ours::fmi3IntervalNotYetKnown,
+        sys::fmi3IntervalQualifier_fmi3IntervalNotYetKnown
+    );
+    assert_eq!(
+        ours::fmi3IntervalUnchanged,
+        sys::fmi3IntervalQualifier_fmi3IntervalUnchanged
+    );
+    assert_eq!(
+        ours::fmi3IntervalChanged,
+        sys::fmi3IntervalQualifier_fmi3IntervalChanged
+    );
     // Our logger type is the header's, so the macro passes it on unchanged (this line would
     // not compile otherwise).
     let header: sys::fmi3LogMessageCallback = None;

@@ -45,6 +45,9 @@ pub const fmi3Fatal: fmi3Status = 4;
 
 pub type fmi3DependencyKind = c_uint;
 pub type fmi3IntervalQualifier = c_uint;
+pub const fmi3IntervalNotYetKnown: fmi3IntervalQualifier = 0;
+pub const fmi3IntervalUnchanged: fmi3IntervalQualifier = 1;
+pub const fmi3IntervalChanged: fmi3IntervalQualifier = 2;
 
 /// The importer's logger: not variadic in FMI 3.0, the message is passed as it is. May be NULL.
 pub type fmi3LogMessageCallback =

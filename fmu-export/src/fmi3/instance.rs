@@ -725,7 +725,11 @@ impl<M: Model> Instance<M> {
         for (k, &vr3) in vrs.iter().enumerate() {
             self.check_clock(vr3)?;
             intervals[k] = self.sample_period()?;
-            qualifiers[k] = if self.interval_reported { 1 } else { 2 };
+            qualifiers[k] = if self.interval_reported {
+                fmi3IntervalUnchanged
+            } else {
+                fmi3IntervalChanged
+            };
         }
         self.interval_reported = true;
         Ok(fmi3OK)
