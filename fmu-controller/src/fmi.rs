@@ -80,6 +80,9 @@ fn sample_before(t0: f64, k: u64, ts: f64, end: f64) -> bool {
 
 impl Model for DOBController {
     const DESCRIPTION: &'static ModelDescription = &md::DESCRIPTION;
+    /// FMI 3.0 Scheduled Execution: a tick of the sample clock every `Ts` computes one sample
+    /// (`do_step(t, Ts)`), as `cargo xtask fmus` declares it in `dist/fmi3/DOBControllerSE.fmu`.
+    const SAMPLE_PERIOD: Option<u32> = Some(vr::TS);
 
     fn new() -> Self {
         let params = ControllerParams::default();
@@ -264,7 +267,13 @@ impl Model for DOBController {
     }
 }
 
+// The library exports one FMI version: FMI 2.0 by default (`dist/DOBController.fmu`), FMI 3.0 with
+// the `fmi3` feature (`dist/fmi3/DOBController.fmu`), so each archive ships a binary of its own
+// version and the FMI 2.0 one stays what it was.
+#[cfg(not(feature = "fmi3"))]
 fmu_export::export_fmu!(DOBController);
+#[cfg(feature = "fmi3")]
+fmu_export::export_fmu3!(DOBController);
 
 #[cfg(test)]
 mod tests {
