@@ -5,8 +5,9 @@
 //! its solver, or a hardware adapter. It knows nothing of what the units model.
 //!
 //! - [`system`]: a validated system of units, connections, sources and start values, stepped
-//!   Gauss–Seidel (in an order from the dependency [`graph`], algebraic loops refused) or
-//!   Jacobi, with timed parameter changes; [`steer`]: changes asked for while it runs;
+//!   Gauss–Seidel (in an order from the dependency [`graph`]; an algebraic loop is found and
+//!   reported, not iterated: each step uses the values the loop has at that point) or Jacobi,
+//!   with timed parameter changes; [`steer`]: changes asked for while it runs;
 //! - [`signal`]: the master's own sources (tables held or interpolated); [`input`]: FMPy-style
 //!   input files;
 //! - [`results`]: what a run records, in memory and as a CSV file in FMPy's conventions, with

@@ -83,10 +83,10 @@ pub struct ExperimentArgs {
     #[arg(long, value_name = "CSV")]
     pub input: Option<PathBuf>,
     /// Stop time in seconds.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub stop: Option<f64>,
     /// Communication step in seconds.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub step: Option<f64>,
     /// Evaluation order of the units.
     #[arg(long, value_parser = ["gauss-seidel", "jacobi"])]
@@ -99,7 +99,7 @@ pub struct ExperimentArgs {
     #[arg(long, value_parser = ["paper"])]
     pub preset: Option<String>,
     /// Scale the plant's a_psi, a_phi, tau_g, B_*, C_* by (1 + FRACTION).
-    #[arg(long, value_name = "FRACTION")]
+    #[arg(long, allow_negative_numbers = true, value_name = "FRACTION")]
     pub mismatch: Option<f64>,
     /// Columns of results.csv, comma-separated instance.variable names or glob patterns
     /// ("plant.*", "controller.u?"), and signal names [default: the experiment's own list].
@@ -107,7 +107,7 @@ pub struct ExperimentArgs {
     pub record: Option<Vec<String>>,
     /// Interval of the rows of results.csv in seconds, a whole number of communication steps
     /// [default: every step]; metrics and figures still use every step.
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, allow_negative_numbers = true, value_name = "SECONDS")]
     pub output_interval: Option<f64>,
     /// Output directory.
     #[arg(long, default_value = "out")]
@@ -120,7 +120,7 @@ pub struct ExperimentArgs {
     pub no_plot: bool,
     /// End the run when a call into an FMU does not return within this many seconds, with
     /// the results so far (every row is then written through at once).
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, allow_negative_numbers = true, value_name = "SECONDS")]
     pub call_timeout: Option<f64>,
     /// Run each FMU in a process of its own: an FMU that crashes is reported with the results
     /// up to then, instead of ending the master.
@@ -192,18 +192,28 @@ pub struct HilArgs {
     #[arg(long = "fault", value_name = "SPEC")]
     pub faults: Vec<String>,
     /// SCHED_FIFO priority of the loop on the wall clock.
-    #[arg(long, default_value_t = 80)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 80)]
     pub priority: i32,
     /// Pin the loop's thread to this CPU (wall clock).
-    #[arg(long, value_name = "N")]
+    #[arg(long, allow_negative_numbers = true, value_name = "N")]
     pub cpu: Option<usize>,
     /// Busy-wait this many microseconds before each deadline instead of sleeping to it (wall clock):
     /// hides the kernel timer's wake-up latency up to that margin, keeping one core busy.
-    #[arg(long, value_name = "US", default_value_t = 0)]
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        value_name = "US",
+        default_value_t = 0
+    )]
     pub spin_us: u64,
     /// Longest silence of the loop's heartbeat before the supervisor stops the loop and zeroes
     /// the card, in milliseconds (longer than the stalls a virtual machine's host causes).
-    #[arg(long, value_name = "MS", default_value_t = 250)]
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        value_name = "MS",
+        default_value_t = 250
+    )]
     pub watchdog_ms: u64,
     /// Run the loop in this process, without the supervisor that zeroes the card when the loop
     /// process crashes, hangs or is killed.
@@ -223,7 +233,7 @@ pub struct SweepArgs {
     #[arg(value_name = "SPEC")]
     pub spec: Option<PathBuf>,
     /// Worker threads [default: every core].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub jobs: Option<usize>,
     /// Run only the slice K/N of the plan (the runs whose index is K modulo N).
     #[arg(long, value_name = "K/N")]
@@ -233,7 +243,12 @@ pub struct SweepArgs {
     pub keep_traces: bool,
     /// Run the K runs with the largest steady-state errors again, with their results.csv,
     /// metrics.json and figures in OUT/worst/run-INDEX.
-    #[arg(long, value_name = "K", default_value_t = 1)]
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        value_name = "K",
+        default_value_t = 1
+    )]
     pub keep_worst: usize,
     /// The base experiment, as for simulate (a spec's config or ssp fills --config or --ssp).
     #[command(flatten)]
@@ -270,12 +285,12 @@ pub struct IdentifyArgs {
     #[arg(long, value_name = "FMU")]
     pub plant: Option<PathBuf>,
     /// Independent CMA-ES runs from different seeds (the estimates' spread).
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 3)]
     pub restarts: usize,
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1)]
     pub seed: u64,
     /// Function evaluations per restart at most.
-    #[arg(long, default_value_t = 600)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 600)]
     pub max_evals: usize,
     #[arg(long, default_value = "out/identify")]
     pub out: PathBuf,
@@ -398,7 +413,7 @@ pub struct BenchArgs {
     #[arg(long, value_name = "FMU", default_value_os_t = experiment::ce150::default_fmu(experiment::ce150::CONTROLLER_FILE))]
     pub controller: PathBuf,
     /// Timed runs of each master; the best one counts.
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 3)]
     pub runs: usize,
     /// Skip the FMPy script.
     #[arg(long)]
@@ -410,7 +425,7 @@ pub struct BenchArgs {
     #[arg(long, default_value = "tests/tools/fmpy_master.py")]
     pub fmpy_script: PathBuf,
     /// Stop time in seconds (the paper scenario lasts 60 s).
-    #[arg(long, default_value_t = 60.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 60.0)]
     pub stop: f64,
     /// Time the sweep of this spec (as hil-runner sweep SPEC runs it, on every core) against
     /// runs of the FMPy script before and after it, instead of the single-run masters.

@@ -1184,3 +1184,57 @@ fn values_outside_the_controllers_declared_ranges_are_refused_before_the_run() {
         );
     }
 }
+
+/// A negative number is an option's value, as a user types it (`--stop -1`, `--mismatch
+/// -0.3`), not an unknown option: refused by the option's own rule, or taken.
+#[test]
+fn negative_numbers_are_option_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    for (option, value) in [
+        ("--stop", "-1"),
+        ("--step", "-0.001"),
+        ("--output-interval", "-2"),
+    ] {
+        let o = hil(&["simulate", option, value, "--out", out.to_str().unwrap()]);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{err}");
+        assert!(
+            err.contains(&format!("{option} {value}: must be a positive number")),
+            "{err}"
+        );
+    }
+    let o = hil(&[
+        "simulate",
+        "--mismatch",
+        "-1.5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = text(&o.stderr);
+    assert!(
+        err.contains("--mismatch -1.5: the fraction must be finite and greater than -1"),
+        "{err}"
+    );
+}
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn a_negative_mismatch_runs_as_the_plant_scaled_down() {
+    require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("out");
+    let o = hil(&[
+        "simulate",
+        "--stop",
+        "0.2",
+        "--mismatch",
+        "-0.3",
+        "--no-plot",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let run = json(&out_dir.join("run.json"));
+    assert_eq!(run["mismatch"], -0.3);
+}
