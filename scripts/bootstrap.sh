@@ -1,15 +1,16 @@
 #!/usr/bin/env bash
 # Installs what building and testing this project need, and nothing that is already there:
-#   - Debian packages: libclang-dev (bindgen in fmi-sys), a TTF font (the plots' text), munge
-#     and Slurm (the sweep's cluster test), chromium (the live view's browser test), valgrind
-#     (the test that commands run under a profiler);
+#   - Debian packages: libclang-dev (bindgen in fmi-sys) and a TTF font (the plots' text) for
+#     the main job; for the tests also munge and Slurm (the sweep's cluster test), chromium (the
+#     live view's browser test), valgrind (the test that commands run under a profiler);
 #   - the live view's uPlot from the npm registry into live/web/node_modules (npm ci, at
 #     the version and integrity live/web/package-lock.json pins; the live crate's build
 #     embeds it);
 #   - the FMU binaries' build tools in .tools (cargo-zigbuild and zig: the glibc 2.17 baseline),
 #     pinned by scripts/build-tools.txt;
-#   - with no option: the pytest suite's Python environment in .venv, pinned by
-#     tests/requirements.txt.
+#   - with no option (the test command): the test-only Debian packages above and the pytest
+#     suite's Python environment in .venv, pinned by tests/requirements.txt. --rust-only (the
+#     main job, `cargo xtask run`) installs neither.
 # Each environment is re-created only when its list or the Python version changes.
 # Usage: scripts/bootstrap.sh [--rust-only]
 set -euo pipefail
@@ -22,10 +23,14 @@ case "${1:-}" in
   *) echo "bootstrap: unknown option '$1' (expected --rust-only)" >&2; exit 2 ;;
 esac
 
-# munge, slurmctld, slurmd, slurm-client: the one-node Slurm cluster the sweep test starts.
-# chromium: the headless browser the live-view test drives. valgrind: the test that every
-# command runs under a profiler.
-debian_packages=(libclang-dev fonts-dejavu-core munge slurmctld slurmd slurm-client chromium valgrind)
+# What the main job builds with: bindgen's libclang, the plots' font.
+debian_packages=(libclang-dev fonts-dejavu-core)
+# What only the tests use. munge, slurmctld, slurmd, slurm-client: the one-node Slurm cluster
+# the sweep test starts. chromium: the headless browser the live-view test drives. valgrind:
+# the test that every command runs under a profiler.
+if [ "$python_part" -eq 1 ]; then
+  debian_packages+=(munge slurmctld slurmd slurm-client chromium valgrind)
+fi
 
 installed() { dpkg-query -W -f='${Status}' "$1" 2>/dev/null | grep -q 'install ok installed'; }
 
