@@ -57,6 +57,7 @@ pub mod input;
 pub mod results;
 pub mod signal;
 pub mod steer;
+pub mod suggest;
 pub mod system;
 #[cfg(any(test, feature = "testing"))]
 #[doc(hidden)]

@@ -937,24 +937,45 @@ impl<'a> Resolver<'a> {
     /// Resolves `instance.variable`.
     fn var(&self, full: &str) -> Result<(usize, &VarInfo), String> {
         let Some((inst, name)) = full.split_once('.') else {
-            return Err(format!("'{full}' is not of the form instance.variable"));
+            return Err(format!(
+                "'{full}' is not of the form instance.variable{}",
+                self.owners_hint(full)
+            ));
         };
         let Some(&u) = self.index.get(inst) else {
             let mut known: Vec<&str> = self.index.keys().map(String::as_str).collect();
             known.sort_unstable();
             return Err(format!(
-                "'{full}': unknown instance '{inst}' (instances: {})",
-                known.join(", ")
+                "'{full}': unknown instance '{inst}' (instances: {}){}",
+                known.join(", "),
+                crate::suggest::did_you_mean(inst, known.iter().copied())
             ));
         };
         let info = self.units[u].info();
         let found = self.variables[u].get(name).map(|&i| &info.variables[i]);
         found.map(|v| (u, v)).ok_or_else(|| {
             format!(
-                "'{full}': instance '{inst}' ({}) has no variable '{name}'",
-                info.model_name
+                "'{full}': instance '{inst}' ({}) has no variable '{name}'{}",
+                info.model_name,
+                crate::suggest::did_you_mean(name, info.variables.iter().map(|v| v.name.as_str()))
             )
         })
+    }
+
+    /// `: did you mean a.x, b.x?` for a bare variable name that units have.
+    fn owners_hint(&self, name: &str) -> String {
+        let mut owners: Vec<String> = self
+            .units
+            .iter()
+            .zip(&self.variables)
+            .filter(|(_, vars)| vars.contains_key(name))
+            .map(|(u, _)| format!("{}.{name}", u.instance_name()))
+            .collect();
+        owners.sort_unstable();
+        match owners.is_empty() {
+            true => String::new(),
+            false => format!(": did you mean {}?", owners.join(", ")),
+        }
     }
 
     /// A String variable of the wanted causality.

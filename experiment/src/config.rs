@@ -317,6 +317,21 @@ pub fn start_value(name: &str, v: &toml::Value) -> Result<StartValue, ConfigErro
 }
 
 impl Config {
+    /// `instance.variable` of a name: as given when its instance exists, else the variable of
+    /// the experiment's one FMU (as FMPy names variables alone); `None` with several FMUs.
+    pub fn qualify(&self, name: &str) -> Option<String> {
+        if let Some((inst, _)) = name.split_once('.')
+            && self.fmus.contains_key(inst)
+        {
+            return Some(name.to_string());
+        }
+        let mut instances = self.fmus.keys();
+        match (instances.next(), instances.next()) {
+            (Some(only), None) => Some(format!("{only}.{name}")),
+            _ => None,
+        }
+    }
+
     /// Parses a TOML text; `path` only names the file in messages.
     pub fn from_toml(text: &str, path: &str) -> Result<Config, ConfigError> {
         let cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
@@ -537,10 +552,8 @@ pub fn parse_set(arg: &str) -> Result<(String, StartValue), String> {
         .split_once('=')
         .ok_or_else(|| format!("--set '{arg}': expected instance.variable=value"))?;
     let (name, value) = (name.trim(), value.trim());
-    if !name.contains('.') {
-        return Err(format!(
-            "--set '{arg}': '{name}' is not of the form instance.variable"
-        ));
+    if name.is_empty() {
+        return Err(format!("--set '{arg}': expected instance.variable=value"));
     }
     let v = if let Ok(i) = value.parse::<i64>() {
         StartValue::Integer(i)
@@ -769,6 +782,27 @@ reference = "ref"
                 .unwrap_err()
                 .contains("expected instance.variable=value")
         );
-        assert!(parse_set("mode=2").unwrap_err().contains("'mode'"));
+        // A bare name is taken: with one FMU it is that FMU's variable (Config::qualify).
+        assert_eq!(
+            parse_set("mode=2").unwrap(),
+            ("mode".into(), StartValue::Integer(2))
+        );
+        assert!(parse_set("=2").is_err());
+    }
+
+    #[test]
+    fn a_bare_name_is_the_variable_of_the_one_fmu() {
+        let one = Config::from_toml("[fmus.ball]\npath = \"b.fmu\"\n", "t").unwrap();
+        assert_eq!(one.qualify("h").as_deref(), Some("ball.h"));
+        assert_eq!(one.qualify("ball.h").as_deref(), Some("ball.h"));
+        // A variable whose name has a dot (a Modelica component's): still the one FMU's.
+        assert_eq!(one.qualify("spring.s").as_deref(), Some("ball.spring.s"));
+        let two = Config::from_toml(
+            "[fmus.a]\npath = \"a.fmu\"\n[fmus.b]\npath = \"b.fmu\"\n",
+            "t",
+        )
+        .unwrap();
+        assert_eq!(two.qualify("h"), None);
+        assert_eq!(two.qualify("b.h").as_deref(), Some("b.h"));
     }
 }

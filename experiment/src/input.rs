@@ -5,8 +5,8 @@
 
 pub use cosim::input::InputFile;
 
-use crate::config::{Config, FmuEntry, SignalEntry, SignalInterpolation};
-use std::collections::{BTreeMap, HashMap};
+use crate::config::{Config, SignalEntry, SignalInterpolation};
+use std::collections::HashMap;
 
 impl Config {
     /// Lets `input` drive the experiment: a column named after a signal replaces its table;
@@ -41,7 +41,7 @@ impl Config {
                 table(&mut self.signals[k], values);
                 continue;
             }
-            let full = input_name(&self.fmus, name).ok_or_else(|| {
+            let full = self.qualify(name).ok_or_else(|| {
                 let signals: Vec<&str> = self.signals.iter().map(|s| s.name.as_str()).collect();
                 let instances: Vec<&str> = self.fmus.keys().map(String::as_str).collect();
                 format!(
@@ -87,20 +87,5 @@ impl Config {
                 .map_err(|e| format!("input file {file}: {e}"))?;
         }
         Ok(())
-    }
-}
-
-/// `instance.variable` of a column name: as given when its instance exists, else the variable
-/// of the experiment's one FMU (FMPy's files name variables alone).
-fn input_name(fmus: &BTreeMap<String, FmuEntry>, column: &str) -> Option<String> {
-    if let Some((inst, _)) = column.split_once('.')
-        && fmus.contains_key(inst)
-    {
-        return Some(column.to_string());
-    }
-    let mut instances = fmus.keys();
-    match (instances.next(), instances.next()) {
-        (Some(only), None) => Some(format!("{only}.{column}")),
-        _ => None,
     }
 }

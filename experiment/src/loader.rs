@@ -16,6 +16,8 @@ pub enum PathOrigin {
     BuiltIn,
     /// `[fmus.NAME] path` of this experiment file.
     Config(PathBuf),
+    /// Given on the command line as it is.
+    Given,
 }
 
 /// Loads the FMU of `instance`, naming the path once and what to do when it is missing.
@@ -25,6 +27,7 @@ pub fn load_fmu(instance: &str, path: &Path, origin: &PathOrigin) -> Result<Fmu>
             PathOrigin::BuiltIn => format!(
                 "build the project's FMUs with `cargo xtask fmus`, or give one with --{instance}"
             ),
+            PathOrigin::Given => "as given on the command line".to_string(),
             PathOrigin::Config(file) => format!(
                 "the path of [fmus.{instance}] in {}, taken relative to that file",
                 file.display()

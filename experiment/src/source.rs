@@ -14,6 +14,9 @@ use std::path::PathBuf;
 /// gives it (`None`: not given).
 #[derive(Debug, Clone, Default)]
 pub struct Source {
+    /// FMUs run alone, each with no connections (`simulate X.fmu [Y.fmu …]`), replacing the
+    /// built-in loop: every output recorded, the first one's default experiment.
+    pub fmus: Vec<PathBuf>,
     /// The built-in loop's plant FMU [default: [`ce150::default_fmu`]].
     pub plant: Option<PathBuf>,
     /// The built-in loop's controller FMU.
@@ -51,9 +54,11 @@ pub struct Source {
 impl Source {
     /// Where the experiment's FMU paths come from.
     pub fn origin(&self) -> PathOrigin {
-        self.config
-            .clone()
-            .map_or(PathOrigin::BuiltIn, PathOrigin::Config)
+        match (&self.config, self.fmus.is_empty()) {
+            (Some(file), _) => PathOrigin::Config(file.clone()),
+            (None, false) => PathOrigin::Given,
+            (None, true) => PathOrigin::BuiltIn,
+        }
     }
 }
 
@@ -66,6 +71,7 @@ pub fn resolve(args: &Source) -> Result<(Config, RunOptions)> {
     };
     let mut resources = None;
     let mut cfg = match (&args.config, &args.ssp) {
+        _ if !args.fmus.is_empty() => of_fmus(&args.fmus)?,
         (Some(path), _) => Config::load(path)?,
         (None, Some(path)) => {
             let imported = crate::ssp::import(path, input.as_ref()).map_err(anyhow::Error::msg)?;
@@ -117,6 +123,12 @@ pub fn resolve(args: &Source) -> Result<(Config, RunOptions)> {
             .collect::<Result<Vec<_>, _>>()
             .map_err(anyhow::Error::msg)?,
     );
+    // With one FMU a variable may be named alone, as FMPy names it.
+    for (name, _) in &mut sets {
+        if let Some(full) = cfg.qualify(name) {
+            *name = full;
+        }
+    }
     let order = args
         .order
         .as_deref()
@@ -167,4 +179,54 @@ pub fn resolve(args: &Source) -> Result<(Config, RunOptions)> {
         realtime: false,
     };
     Ok((cfg, opts))
+}
+
+/// An experiment of FMUs alone: each an instance named after its model (`_2`, `_3` … for a
+/// model given twice), in Co-Simulation where it has it, else Model Exchange.
+pub fn of_fmus(paths: &[PathBuf]) -> Result<Config> {
+    let mut text = String::new();
+    let mut names: Vec<String> = Vec::new();
+    let mut scenario = Vec::new();
+    for path in paths {
+        if !path.exists() {
+            bail!("{} does not exist", path.display());
+        }
+        let info = crate::fmi::Fmu::read_info(path)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        let stem: String = info
+            .model_name
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '_' {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        let stem = if stem.is_empty() {
+            "fmu".to_string()
+        } else {
+            stem
+        };
+        let mut name = stem.clone();
+        let mut k = 1;
+        while names.contains(&name) {
+            k += 1;
+            name = format!("{stem}_{k}");
+        }
+        let interface = match info.cs_model_identifier {
+            Some(_) => "cs",
+            None => "me",
+        };
+        let path = toml::Value::String(path.display().to_string());
+        text.push_str(&format!(
+            "[fmus.{name}]\npath = {path}\ninterface = \"{interface}\"\n"
+        ));
+        scenario.push(info.model_name.clone());
+        names.push(name);
+    }
+    let scenario = toml::Value::String(scenario.join(" + "));
+    let text = format!("scenario = {scenario}\n{text}");
+    Ok(Config::from_toml(&text, "the FMUs given")?)
 }

@@ -74,8 +74,8 @@ pub struct ExperimentArgs {
     /// Start value or parameter, instance.variable=value (repeatable).
     #[arg(long = "set", value_name = "INSTANCE.VAR=VALUE")]
     pub sets: Vec<String>,
-    /// A parameter file: a TOML `[start]` table of "instance.variable" = value (as identify
-    /// writes one); --set values win over it.
+    /// A parameter file: TOML whose start table maps "instance.variable" to a value (as
+    /// identify writes one); --set values win over it.
     #[arg(long, value_name = "TOML")]
     pub params: Option<PathBuf>,
     /// Input file (CSV as FMPy and fmusim read it): a time column, then columns named
@@ -130,6 +130,10 @@ pub struct ExperimentArgs {
 
 #[derive(Debug, Clone, Args)]
 pub struct SimulateArgs {
+    /// FMUs to run alone (no connections), each with every output recorded and the first
+    /// one's default experiment, instead of the built-in loop (as fmpy simulate X.fmu).
+    #[arg(value_name = "FMU", conflicts_with_all = ["config", "ssp", "plant", "controller"])]
+    pub fmus: Vec<PathBuf>,
     #[command(flatten)]
     pub exp: ExperimentArgs,
     /// Pace the run by the wall clock, one communication step per step of time (with a
@@ -303,6 +307,7 @@ impl ExperimentArgs {
     /// The experiment these name, for the experiment library.
     pub fn source(&self) -> Source {
         Source {
+            fmus: Vec::new(),
             plant: self.plant.clone(),
             controller: self.controller.clone(),
             config: self.config.clone(),

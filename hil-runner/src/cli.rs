@@ -70,7 +70,11 @@ fn stop_on_signal() -> Result<()> {
 /// `simulate`; returns the exit status.
 pub fn simulate(args: &SimulateArgs) -> Result<i32> {
     stop_on_signal()?;
-    let (cfg, mut opts) = experiment::resolve(&args.exp.source())?;
+    let source = experiment::Source {
+        fmus: args.fmus.clone(),
+        ..args.exp.source()
+    };
+    let (cfg, mut opts) = experiment::resolve(&source)?;
     if args.live.live.is_some() && !args.realtime {
         anyhow::bail!(
             "--live needs --realtime for simulate: a run at full speed is over before a page \
@@ -90,7 +94,10 @@ pub fn simulate(args: &SimulateArgs) -> Result<i32> {
             None,
         );
     }
-    let mut loader = args.exp.loader(cfg.tolerance);
+    let mut loader = experiment::FmuLoader {
+        origin: source.origin(),
+        ..args.exp.loader(cfg.tolerance)
+    };
     let mut outcome = metrics::run(&cfg, &mut loader, &opts, &mut [&mut watch])?;
     outcome.not_started()?;
     if !args.exp.no_plot {

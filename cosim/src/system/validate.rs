@@ -358,9 +358,16 @@ impl Resolver<'_> {
                         text_column_names.push(name.clone());
                     }
                 },
-                Err(_) if !name.contains('.') => {
-                    problems.push(format!("cannot record '{name}': no source of that name"))
-                }
+                Err(_) if !name.contains('.') => problems.push(format!(
+                    "cannot record '{name}': no source of that name{}",
+                    match self.owners_hint(name) {
+                        hint if hint.is_empty() => crate::suggest::did_you_mean(
+                            name,
+                            sources.iter().map(|s| s.name.as_str())
+                        ),
+                        hint => hint,
+                    }
+                )),
                 Err(e) => problems.push(format!("cannot record {e}")),
             }
         }

@@ -99,32 +99,47 @@ pub(super) fn mode_label(
     }
 }
 
-/// The names `patterns` stand for: each name as it is, each glob pattern (`*`, `?`, `[…]`) as
-/// every signal and `instance.variable` it matches, in declaration order. A pattern that
-/// matches nothing is an error naming it; String variables are left out of a pattern's matches
-/// (they go to text columns only when named).
+/// The names `patterns` stand for: each name as it is (with one FMU a variable may be named
+/// alone), each glob pattern (`*`, `?`, `[…]`) as every signal and `instance.variable` it
+/// matches, in declaration order — with one FMU matched against the variable's own name too
+/// (`--record 'h*'`). The independent variable (time, already the first column) is no match;
+/// String variables are (they go to the file's text columns). A pattern that matches nothing
+/// is an error naming it.
 fn expand_patterns(
     patterns: &[String],
     cfg: &Config,
     units: &[Box<dyn CoSimUnit>],
 ) -> Result<Vec<String>> {
+    let single = units.len() == 1;
     let mut out = Vec::new();
     for p in patterns {
         if !p.contains(['*', '?', '[']) {
-            out.push(p.clone());
+            let signal = cfg.signals.iter().any(|s| &s.name == p);
+            out.push(match signal {
+                true => p.clone(),
+                false => cfg.qualify(p).unwrap_or_else(|| p.clone()),
+            });
             continue;
         }
         let pattern = glob::Pattern::new(p).map_err(|e| anyhow!("record pattern '{p}': {e}"))?;
-        let signals = cfg.signals.iter().map(|s| s.name.clone());
+        let signals = cfg
+            .signals
+            .iter()
+            .filter(|s| pattern.matches(&s.name))
+            .map(|s| s.name.clone());
         let variables = units.iter().flat_map(|u| {
             u.info()
                 .variables
                 .iter()
-                .filter(|v| v.ty != crate::fmi::VarType::String)
+                .filter(|v| v.causality != crate::fmi::Causality::Independent)
+                .filter(|v| {
+                    pattern.matches(&format!("{}.{}", u.instance_name(), v.name))
+                        || (single && pattern.matches(&v.name))
+                })
                 .map(|v| format!("{}.{}", u.instance_name(), v.name))
         });
         let before = out.len();
-        out.extend(signals.chain(variables).filter(|n| pattern.matches(n)));
+        out.extend(signals.chain(variables));
         if out.len() == before {
             bail!("record pattern '{p}' matches no signal or variable");
         }
@@ -146,11 +161,19 @@ pub(super) fn record_list(
     let mut list: Vec<String> = match (&chosen, &cfg.record) {
         (Some(c), _) => c.clone(),
         (None, Some(r)) => expand_patterns(r, cfg, units)?,
+        // As FMPy records: the signals, and every output of every unit.
         (None, None) => cfg
             .signals
             .iter()
             .map(|s| s.name.clone())
             .chain(cfg.connections.iter().map(|c| c.from.clone()))
+            .chain(units.iter().flat_map(|u| {
+                u.info()
+                    .variables
+                    .iter()
+                    .filter(|v| v.causality == crate::fmi::Causality::Output)
+                    .map(|v| format!("{}.{}", u.instance_name(), v.name))
+            }))
             .collect(),
     };
     // What the hooks show is recorded too (it stays out of a --record file).
