@@ -17,8 +17,9 @@ pub const CONTROLLER_FILE: &str = "DOBController.fmu";
 pub const FMU_DIR_ENV: &str = "CE150_FMU_DIR";
 
 /// Where a default FMU is looked for: in `$CE150_FMU_DIR` when set; else in `dist/` of the
-/// working directory when it is there; else in `dist/` of the repository this program was
-/// built from (so the commands work from any directory of a checkout, or outside it).
+/// working directory when it is there; else in `dist/` of the checkout this program runs from
+/// (`<checkout>/target/<profile>/hil-runner`), so the commands work from any directory of a
+/// checkout. Not the checkout it was built in: a binary copied elsewhere finds no stale FMUs.
 pub fn default_fmu(file: &str) -> PathBuf {
     if let Some(dir) = std::env::var_os(FMU_DIR_ENV) {
         return PathBuf::from(dir).join(file);
@@ -27,9 +28,12 @@ pub fn default_fmu(file: &str) -> PathBuf {
     if here.is_file() {
         return here;
     }
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .map_or(here.clone(), |repo| repo.join("dist").join(file))
+    let exe = std::env::current_exe().ok();
+    exe.iter()
+        .flat_map(|e| e.ancestors().skip(1).take(4))
+        .map(|dir| dir.join("dist").join(file))
+        .find(|p| p.is_file())
+        .unwrap_or(here)
 }
 
 /// The paper's experiment, as shipped in `examples/paper.toml`.

@@ -296,7 +296,8 @@ pub struct IdentifyArgs {
     /// Function evaluations per restart at most.
     #[arg(long, allow_negative_numbers = true, default_value_t = 600)]
     pub max_evals: usize,
-    #[arg(long, default_value = "out/identify")]
+    /// Output directory (identify.json, params.toml, fitted.csv, fit.png), as for the other commands.
+    #[arg(long, default_value = "out")]
     pub out: PathBuf,
     /// Do not draw fit.png.
     #[arg(long)]

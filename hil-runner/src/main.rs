@@ -10,6 +10,14 @@ fn main() {
     // Warnings and errors, and which libpython an FMU that embeds Python was given.
     let default = "warn,fmi_import::python=info";
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(default)).init();
+    // A crash inside an FMU's code ends the master: say so, and how to contain it.
+    if let Err(e) = signals::note_faults(
+        "hil-runner: the process crashed (a fault such as SIGSEGV), most likely in the code of \
+         an FMU it loaded; --isolate runs each FMU in a process of its own, which reports such \
+         a crash with the results up to then\n",
+    ) {
+        eprintln!("warning: {e}");
+    }
     let cli = Cli::parse();
     let code = match main_with(&cli) {
         Ok(code) => code,

@@ -652,3 +652,44 @@ fn an_isolated_fmu_that_crashes_is_reported_with_the_results_up_to_then() {
         }
     });
 }
+
+/// Without --isolate a crash in an FMU ends the master, with a word on what happened and how
+/// to contain it (not a bare "Segmentation fault"); the rows before it are on disk.
+#[test]
+fn a_crash_in_an_fmu_without_isolate_says_how_to_contain_it() {
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("crash-unisolated");
+        let fmu = dir.join("probe.fmu");
+        zip_dir(probe, &fmu);
+        let cfg = dir.join("crash.toml");
+        std::fs::write(
+            &cfg,
+            format!(
+                "stop_time = 1.0\nstep = 0.01\nrecord = [\"probe.x\"]\n[fmus.probe]\npath = \"{}\"\n\
+                 [start]\n\"probe.level\" = -1.0\n\"probe.fail\" = {}\n",
+                fmu.display(),
+                fail::SEGFAULT_FROM_T_EVENT
+            ),
+        )
+        .unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+            .args([
+                "simulate",
+                "--config",
+                cfg.to_str().unwrap(),
+                "--no-plot",
+                "--out",
+            ])
+            .arg(dir.join("out"))
+            .output()
+            .unwrap();
+        let err = stderr(&out);
+        use std::os::unix::process::ExitStatusExt;
+        assert_eq!(out.status.signal(), Some(libc::SIGSEGV), "{err}");
+        assert!(err.contains("most likely in the code of an FMU"), "{err}");
+        assert!(
+            err.contains("--isolate runs each FMU in a process of its own"),
+            "{err}"
+        );
+    });
+}

@@ -116,12 +116,23 @@ fn all_stop_signals() -> impl Iterator<Item = libc::c_int> {
 
 /// Sets the handler of `sig`; returns the action it replaced.
 fn catch(sig: libc::c_int, handler: extern "C" fn(libc::c_int)) -> io::Result<libc::sigaction> {
+    catch_with(sig, handler, 0)
+}
+
+/// [`catch`] with `flags` (`SA_ONSTACK`: on the thread's alternate stack, where Rust's runtime
+/// has one, so a stack overflow still reaches it).
+fn catch_with(
+    sig: libc::c_int,
+    handler: extern "C" fn(libc::c_int),
+    flags: libc::c_int,
+) -> io::Result<libc::sigaction> {
     // SAFETY: a zeroed sigaction is a valid "no flags, empty mask" value; the handler is an
     // `extern "C" fn(c_int)` that touches only atomics and async-signal-safe calls; `old` is
     // written by sigaction.
     unsafe {
         let mut action: libc::sigaction = std::mem::zeroed();
         action.sa_sigaction = handler as *const () as libc::sighandler_t;
+        action.sa_flags = flags;
         libc::sigemptyset(&mut action.sa_mask);
         let mut old: libc::sigaction = std::mem::zeroed();
         if libc::sigaction(sig, &action, &mut old) != 0 {
@@ -247,6 +258,10 @@ pub fn name(sig: i32) -> &'static str {
         libc::SIGIO => "SIGIO",
         libc::SIGPWR => "SIGPWR",
         libc::SIGSTKFLT => "SIGSTKFLT",
+        libc::SIGSEGV => "SIGSEGV",
+        libc::SIGBUS => "SIGBUS",
+        libc::SIGILL => "SIGILL",
+        libc::SIGFPE => "SIGFPE",
         libc::SIGTSTP => "SIGTSTP (Ctrl-Z: a run that drives hardware is stopped, never suspended)",
         libc::SIGTTIN => "SIGTTIN (a background job read the terminal)",
         libc::SIGTTOU => "SIGTTOU (a background job wrote to the terminal)",
@@ -254,6 +269,47 @@ pub fn name(sig: i32) -> &'static str {
         s if (libc::SIGRTMIN()..=libc::SIGRTMAX()).contains(&s) => "a real-time signal",
         _ => "signal",
     }
+}
+
+/// The faults [`note_faults`] says a word about.
+const FAULTS: [libc::c_int; 4] = [libc::SIGSEGV, libc::SIGBUS, libc::SIGILL, libc::SIGFPE];
+
+/// The note and the actions before [`note_faults`], for its handler.
+static FAULT_NOTE: std::sync::OnceLock<&'static str> = std::sync::OnceLock::new();
+static FAULT_BEFORE: [std::sync::OnceLock<libc::sigaction>; 4] =
+    [const { std::sync::OnceLock::new() }; 4];
+
+extern "C" fn on_fault(sig: libc::c_int) {
+    if let Some(note) = FAULT_NOTE.get() {
+        // SAFETY: write(2) is async-signal-safe; the note is a static string.
+        unsafe { libc::write(2, note.as_ptr().cast(), note.len()) };
+    }
+    // The action before comes back (Rust's own, which names a stack overflow, or the default)
+    // and the faulting instruction runs again into it.
+    if let Some(k) = FAULTS.iter().position(|&f| f == sig)
+        && let Some(old) = FAULT_BEFORE[k].get()
+    {
+        // SAFETY: restores an action sigaction returned for this signal.
+        unsafe { libc::sigaction(sig, old, std::ptr::null_mut()) };
+    } else {
+        // SAFETY: signal() is async-signal-safe.
+        unsafe { libc::signal(sig, libc::SIG_DFL) };
+    }
+}
+
+/// Writes `note` to standard error when a fault of the process itself (SIGSEGV, SIGBUS,
+/// SIGILL, SIGFPE: most likely in a loaded library's code) is about to end it, instead of a
+/// bare "Segmentation fault"; the fault then ends the process as it would have. Once per
+/// process; later calls keep the first note.
+pub fn note_faults(note: &'static str) -> io::Result<()> {
+    if FAULT_NOTE.set(note).is_err() {
+        return Ok(());
+    }
+    for (k, sig) in FAULTS.into_iter().enumerate() {
+        let old = catch_with(sig, on_fault, libc::SA_ONSTACK).map_err(|e| refused(sig, e))?;
+        let _ = FAULT_BEFORE[k].set(old);
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -265,7 +321,11 @@ mod tests {
         assert_eq!(name(libc::SIGINT), "SIGINT");
         assert_eq!(name(libc::SIGTERM), "SIGTERM");
         assert_eq!(name(libc::SIGHUP), "SIGHUP");
-        assert_eq!(name(libc::SIGSEGV), "signal", "a fault is no stop request");
+        assert_eq!(
+            name(libc::SIGCHLD),
+            "signal",
+            "not a signal this module handles"
+        );
         for sig in STOP_SIGNALS {
             assert_ne!(name(sig), "signal", "{sig} has a name");
         }
