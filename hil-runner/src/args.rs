@@ -36,7 +36,8 @@ pub enum Command {
     },
     /// Run the experiment against the MF624 card, real or emulated (hardware in the loop).
     Hil(HilArgs),
-    /// Time the closed-loop paper scenario: this master, a direct Rust loop, an FMPy script.
+    /// Time the closed-loop paper scenario: this master (in memory, with its CSV file, with
+    /// --isolate) and an FMPy script; the direct Rust loop is cargo bench -p hil-runner.
     Bench(BenchArgs),
     /// Run the experiment many times with varied parameters (grid or Monte Carlo) on every
     /// core, and score every run; "sweep merge" combines shards run elsewhere.
@@ -413,10 +414,10 @@ impl IdentifyArgs {
 #[derive(Debug, Clone, Args)]
 pub struct BenchArgs {
     /// Plant FMU [default: as for simulate]
-    #[arg(long, value_name = "FMU", default_value_os_t = experiment::ce150::default_fmu(experiment::ce150::PLANT_FILE))]
+    #[arg(long, value_name = "FMU", hide_default_value = true, default_value_os_t = experiment::ce150::default_fmu(experiment::ce150::PLANT_FILE))]
     pub plant: PathBuf,
     /// Controller FMU [default: as for simulate]
-    #[arg(long, value_name = "FMU", default_value_os_t = experiment::ce150::default_fmu(experiment::ce150::CONTROLLER_FILE))]
+    #[arg(long, value_name = "FMU", hide_default_value = true, default_value_os_t = experiment::ce150::default_fmu(experiment::ce150::CONTROLLER_FILE))]
     pub controller: PathBuf,
     /// Timed runs of each master; the best one counts.
     #[arg(long, allow_negative_numbers = true, default_value_t = 3)]

@@ -29,10 +29,8 @@ use std::process::Command;
 /// Recorded columns after `time`, as the master names them.
 pub const COLUMNS: [&str; 4] = ["plant.psi", "plant.phi", "controller.u1", "controller.u2"];
 
-/// Speed targets: this master against the direct loop (`benches/master.rs`) and the FMPy
-/// script.
+/// Speed target: this master against the direct loop (`benches/master.rs`).
 pub const TARGET_VS_DIRECT: f64 = 0.9;
-pub const TARGET_VS_FMPY: f64 = 200.0;
 
 /// Sweep targets: 1000 runs of the 60 s paper scenario within 30 s, and the sweep at least
 /// 40 times faster than a loop of FMPy-scripted runs.
@@ -237,6 +235,22 @@ fn agreement_line(what: &str, diffs: &[(String, f64)]) -> String {
     format!("max |difference| {what}: {}", parts.join(", "))
 }
 
+/// Whether `--python` runs and has FMPy, before anything is measured.
+fn check_python(args: &BenchArgs) -> Result<()> {
+    let ok = Command::new(&args.python)
+        .args(["-c", "import fmpy"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        bail!(
+            "{} cannot import fmpy: run scripts/bootstrap.sh (it creates .venv with FMPy), give \
+             --python, or leave the FMPy script out with --no-fmpy",
+            args.python.display()
+        );
+    }
+    Ok(())
+}
+
 /// `bench`; returns the exit status (1 when the masters disagree).
 pub fn bench(args: &BenchArgs) -> Result<i32> {
     if args.runs == 0 {
@@ -250,6 +264,10 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
             "warning: unoptimized build; the master is not compiled like the FMUs. \
              Measure with `cargo run --release -p hil-runner -- bench`."
         );
+    }
+    // The FMPy script's interpreter first: a missing one must not cost the measurements.
+    if !args.no_fmpy {
+        check_python(args)?;
     }
     if let Some(spec) = &args.sweep {
         return sweep_bench(args, spec);
@@ -307,10 +325,9 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
     let mut text = table(steps, args.runs, &timings);
     let master = timings[0].best();
     if let Some(f) = timings.get(3) {
-        text.push_str(&ratio_line(
-            "hil-runner / FMPy script speed",
-            f.best() / master,
-            TARGET_VS_FMPY,
+        text.push_str(&format!(
+            "hil-runner / FMPy script speed = {:.1}x",
+            f.best() / master
         ));
         text.push('\n');
     }

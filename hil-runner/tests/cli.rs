@@ -1238,3 +1238,20 @@ fn a_negative_mismatch_runs_as_the_plant_scaled_down() {
     let run = json(&out_dir.join("run.json"));
     assert_eq!(run["mismatch"], -0.3);
 }
+
+/// `bench` checks the FMPy interpreter before it measures anything (a missing one costs no
+/// measurement), and its help states each default once, without a machine's path.
+#[test]
+fn bench_checks_its_python_first_and_says_its_defaults_once() {
+    let o = hil(&["bench", "--python", "/nonexistent/python", "--runs", "1"]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("/nonexistent/python cannot import fmpy") && !err.contains("run 1/1"),
+        "{err}"
+    );
+    let help = text(&hil(&["bench", "--help"]).stdout);
+    let plant = help.lines().find(|l| l.contains("--plant")).unwrap();
+    assert_eq!(plant.matches("default").count(), 1, "{plant}");
+    assert!(!plant.contains(".fmu]"), "{plant}");
+}
