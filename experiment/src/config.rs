@@ -1,57 +1,10 @@
 //! The experiment file (TOML): FMUs, connections, start values, sources, timing,
 //! ordering, recorded columns and the signals metrics are computed on.
 //!
-//! ```toml
-//! scenario = "my-run"                 # name written to metrics.json
-//! stop_time = 60.0                    # \[s\]; else --stop, else the first FMU's default experiment
-//! step = 0.001                        # communication step \[s\]
-//! order = "gauss-seidel"              # or "jacobi"
-//! sequence = ["controller", "plant"]  # Gauss–Seidel order
-//! record = ["psi_ref", "plant.psi"]   # columns; default: every signal and connected output
-//!
-//! [fmus.plant]
-//! path = "dist/CE150Plant.fmu"        # relative to this file
-//! interface = "cs"                    # or "me" (integrated by the master)
-//! [fmus.controller]
-//! path = "dist/DOBController.fmu"
-//!
-//! [[connections]]
-//! from = "controller.u1"
-//! to = "plant.u1"
-//!
-//! mode_variable = "controller.mode"   # the parameter `compare` varies, and its values
-//! [[modes]]
-//! label = "dob"
-//! value = 1
-//!
-//! [start]                             # start values and parameters
-//! "controller.mode" = 2
-//! [scale]                             # start = factor × (given or model-description start)
-//! "plant.a_psi" = 1.3
-//!
-//! [[signals]]                         # sources computed by the master
-//! name = "psi_ref"
-//! to = ["controller.psi_ref"]
-//! times = [0, 15, 30, 45]
-//! values = [-20, 10, -30, 0]
-//! unit = "deg"                        # values given in degrees (stored in rad)
-//! interpolation = "hold"              # default; "linear", or "auto" (by the targets'
-//!                                     # variability, as for --input files)
-//!
-//!
-//! [[events]]                          # tunable parameters changed during the run
-//! at = 20.0                           # \[s\], at the first communication point from then
-//! set = { "controller.k_psi" = 3.0 }
-//!
-//! [[axes]]                            # tracking metrics: output vs. reference signal
-//! name = "psi"
-//! output = "plant.psi"
-//! reference = "psi_ref"
-//! min_segment_s = 2.0                 # shorter reference segments are not assessed
-//! [[motors]]                          # effort and strain of a recorded input
-//! name = "u1"
-//! signal = "controller.u1"
-//! ```
+//! Every key, its type, default and meaning, with examples the test suite parses and runs:
+//! `docs/experiment.md` (`hil-runner/tests/experiment_doc.rs` checks the page against this
+//! parser's keys). What decides the timing: the command line, then the file, then the FMUs'
+//! default experiment.
 
 use crate::scenario::{Interpolation, InterpolationRule, Signal, Source};
 use cosim::system::{Order, StartValue, TimedSet};

@@ -187,6 +187,7 @@ pub fn of_fmus(paths: &[PathBuf]) -> Result<Config> {
     let mut text = String::new();
     let mut names: Vec<String> = Vec::new();
     let mut scenario = Vec::new();
+    let mut timing = String::new();
     for path in paths {
         if !path.exists() {
             bail!("{} does not exist", path.display());
@@ -223,10 +224,25 @@ pub fn of_fmus(paths: &[PathBuf]) -> Result<Config> {
         text.push_str(&format!(
             "[fmus.{name}]\npath = {path}\ninterface = \"{interface}\"\n"
         ));
+        // The first FMU's default experiment is the run's (as the instances' alphabetical order
+        // would not keep it).
+        if names.is_empty()
+            && let Some(d) = &info.default_experiment
+        {
+            for (key, v) in [
+                ("start_time", d.start),
+                ("stop_time", d.stop),
+                ("step", d.step),
+            ] {
+                if let Some(v) = v {
+                    timing.push_str(&format!("{key} = {}\n", toml::Value::Float(v)));
+                }
+            }
+        }
         scenario.push(info.model_name.clone());
         names.push(name);
     }
     let scenario = toml::Value::String(scenario.join(" + "));
-    let text = format!("scenario = {scenario}\n{text}");
+    let text = format!("scenario = {scenario}\n{timing}{text}");
     Ok(Config::from_toml(&text, "the FMUs given")?)
 }

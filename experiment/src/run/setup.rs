@@ -213,6 +213,37 @@ pub(super) fn selection_of(chosen: &[String], columns: &[String]) -> Vec<usize> 
         .collect()
 }
 
+/// Says once, when the FMUs' default experiments differ, which one the run takes (the
+/// first FMU's that has one).
+fn note_differing_defaults(infos: &[&crate::fmi::ModelInfo]) {
+    let with: Vec<_> = infos
+        .iter()
+        .filter_map(|i| Some((i.model_name.as_str(), i.default_experiment?)))
+        .collect();
+    let key = |d: &crate::fmi::DefaultExperiment| (d.start, d.stop, d.step);
+    if with.iter().all(|(_, d)| key(d) == key(&with[0].1)) {
+        return;
+    }
+    let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v} s"));
+    let list: Vec<String> = with
+        .iter()
+        .map(|(m, d)| {
+            format!(
+                "{m}: start {}, stop {}, step {}",
+                f(d.start),
+                f(d.stop),
+                f(d.step)
+            )
+        })
+        .collect();
+    log::warn!(
+        "the FMUs' default experiments differ ({}): the run takes {}'s where the experiment \
+         and the command line give none",
+        list.join("; "),
+        with[0].0
+    );
+}
+
 /// Start time, stop time and communication step of a run: the command line, else the
 /// experiment, else the first FMU's default experiment (else t0 = 0 and [`DEFAULT_STEP`]);
 /// refused when they cannot make a run.
@@ -222,6 +253,14 @@ pub fn timing(
     infos: &[&crate::fmi::ModelInfo],
 ) -> Result<(f64, f64, f64)> {
     let default_exp = infos.iter().find_map(|i| i.default_experiment);
+    let given = (
+        cfg.start_time.is_some(),
+        opts.stop.or(cfg.stop_time).is_some(),
+        opts.step.or(cfg.step).is_some(),
+    );
+    if given != (true, true, true) {
+        note_differing_defaults(infos);
+    }
     let t0 = cfg
         .start_time
         .or(default_exp.as_ref().and_then(|d| d.start))
