@@ -31,8 +31,13 @@ pub struct Source {
     pub params: Option<PathBuf>,
     /// An input file (CSV as FMPy reads it).
     pub input: Option<PathBuf>,
+    /// The start time \[s\] (`--start-time`), over the file's and the FMUs' default.
+    pub start_time: Option<f64>,
     pub stop: Option<f64>,
     pub step: Option<f64>,
+    /// The relative tolerance of the master's Model Exchange solver and of FMUs that take one
+    /// (`--relative-tolerance`), over the file's `tolerance`.
+    pub relative_tolerance: Option<f64>,
     /// `gauss-seidel` or `jacobi`.
     pub order: Option<String>,
     /// The interface of instance `plant`: `cs` or `me`.
@@ -92,10 +97,13 @@ pub fn resolve(args: &Source) -> Result<(Config, RunOptions)> {
     };
     if let Some(i) = &args.interface {
         let kind: InterfaceKind = i.parse().map_err(anyhow::Error::msg)?;
-        match cfg.fmus.get_mut("plant") {
-            Some(p) => p.interface = kind,
+        // The instance 'plant', or an experiment's one FMU.
+        let single = cfg.fmus.len() == 1;
+        match cfg.fmus.iter_mut().find(|(n, _)| *n == "plant" || single) {
+            Some((_, p)) => p.interface = kind,
             None => bail!(
-                "--interface applies to the instance 'plant', which the experiment does not have"
+                "--interface applies to the instance 'plant' (or to an experiment's one FMU), \
+                 which the experiment does not have"
             ),
         }
     }
@@ -145,6 +153,18 @@ pub fn resolve(args: &Source) -> Result<(Config, RunOptions)> {
         {
             bail!("{what} {v}: must be a positive number");
         }
+    }
+    if let Some(t) = args.start_time {
+        if !t.is_finite() {
+            bail!("--start-time {t}: must be a finite number of seconds");
+        }
+        cfg.start_time = Some(t);
+    }
+    if let Some(tol) = args.relative_tolerance {
+        if !(tol.is_finite() && tol > 0.0 && tol < 1.0) {
+            bail!("--relative-tolerance {tol}: must be a number between 0 and 1");
+        }
+        cfg.tolerance = Some(tol);
     }
     let call_timeout = match args.call_timeout {
         Some(s) if s.is_finite() && s > 0.0 => Some(std::time::Duration::from_secs_f64(s)),

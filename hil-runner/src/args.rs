@@ -83,12 +83,19 @@ pub struct ExperimentArgs {
     /// instance.variable (or a signal of the experiment, whose table they replace).
     #[arg(long, value_name = "CSV")]
     pub input: Option<PathBuf>,
+    /// Start time in seconds [default: the experiment's, else the FMU's default experiment, else 0].
+    #[arg(long, allow_negative_numbers = true, value_name = "SECONDS")]
+    pub start_time: Option<f64>,
     /// Stop time in seconds.
     #[arg(long, allow_negative_numbers = true)]
     pub stop: Option<f64>,
     /// Communication step in seconds.
     #[arg(long, allow_negative_numbers = true)]
     pub step: Option<f64>,
+    /// Relative tolerance of the Model Exchange solver (and of FMUs that take one) [default:
+    /// the experiment's tolerance, else the solver's].
+    #[arg(long, allow_negative_numbers = true, value_name = "TOL")]
+    pub relative_tolerance: Option<f64>,
     /// Evaluation order of the units.
     #[arg(long, value_parser = ["gauss-seidel", "jacobi"])]
     pub order: Option<String>,
@@ -317,8 +324,10 @@ impl ExperimentArgs {
             sets: self.sets.clone(),
             params: self.params.clone(),
             input: self.input.clone(),
+            start_time: self.start_time,
             stop: self.stop,
             step: self.step,
+            relative_tolerance: self.relative_tolerance,
             order: self.order.clone(),
             interface: self.interface.clone(),
             preset: self.preset.clone(),

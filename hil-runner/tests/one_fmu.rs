@@ -150,3 +150,77 @@ fn with_two_fmus_a_bare_name_is_refused_naming_who_has_it() {
         "{err}"
     );
 }
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn start_time_and_relative_tolerance_as_fmpy_takes_them() {
+    let [plant, _] = require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let path = plant.to_str().unwrap();
+    let o = hil(&[
+        "simulate",
+        path,
+        "--interface",
+        "me",
+        "--start-time",
+        "5",
+        "--stop",
+        "6",
+        "--relative-tolerance",
+        "1e-9",
+        "--no-plot",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    // --interface applies to the one FMU.
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert_eq!(
+        json(&out.join("run.json"))["units"]["CE150Plant"]["interface"],
+        "me"
+    );
+    let o = hil(&[
+        "simulate",
+        path,
+        "--start-time",
+        "5",
+        "--stop",
+        "6",
+        "--relative-tolerance",
+        "1e-9",
+        "--no-plot",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let run = json(&out.join("run.json"));
+    assert_eq!(run["start_time"], 5.0);
+    assert_eq!(run["tolerance"], 1e-9);
+    assert_eq!(
+        run["rows"], 1001,
+        "5 s to 6 s at the default experiment's 1 ms"
+    );
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    assert!(
+        csv.lines().nth(1).unwrap().starts_with("5.0,"),
+        "{}",
+        csv.lines().nth(1).unwrap()
+    );
+    for bad in ["0", "2", "-0.5"] {
+        let o = hil(&[
+            "simulate",
+            path,
+            "--relative-tolerance",
+            bad,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            text(&o.stderr).contains(&format!(
+                "--relative-tolerance {bad}: must be a number between 0 and 1"
+            )),
+            "{}",
+            text(&o.stderr)
+        );
+    }
+}
