@@ -257,11 +257,6 @@ pub fn describe(info: &ModelInfo) -> String {
             let _ = writeln!(s, "default    (no default experiment)");
         }
     }
-    let _ = writeln!(
-        s,
-        "\n{:<22} {:>5} {:<11} {:<12} {:<11} {:>14} {:<8} {:<22} description",
-        "variable", "vr", "type", "causality", "variability", "start", "unit", "range"
-    );
     let order = |c: Causality| match c {
         Causality::Input => 0,
         Causality::Output => 1,
@@ -272,34 +267,68 @@ pub fn describe(info: &ModelInfo) -> String {
     };
     let mut vars: Vec<_> = info.variables.iter().collect();
     vars.sort_by_key(|v| (order(v.causality), v.vr));
-    for v in vars {
-        let (start, range) = shown(v);
+    let shown_vars: Vec<_> = vars.iter().map(|v| shown(v)).collect();
+    // Columns as wide as their longest entry: a long name keeps the table aligned.
+    let name_w = vars
+        .iter()
+        .map(|v| v.name.chars().count())
+        .max()
+        .unwrap_or(0)
+        .max(22);
+    let unit_w = shown_vars
+        .iter()
+        .map(|(_, _, u)| u.chars().count())
+        .max()
+        .unwrap_or(0)
+        .max(8);
+    let _ = writeln!(
+        s,
+        "\n{:<w$} {:>5} {:<11} {:<12} {:<11} {:>14} {:<u$} {:<22} description",
+        "variable",
+        "vr",
+        "type",
+        "causality",
+        "variability",
+        "start",
+        "unit",
+        "range",
+        w = name_w,
+        u = unit_w,
+    );
+    for (v, (start, range, unit)) in vars.iter().zip(&shown_vars) {
         let _ = writeln!(
             s,
-            "{:<22} {:>5} {:<11} {:<12} {:<11} {:>14} {:<8} {:<22} {}",
+            "{:<w$} {:>5} {:<11} {:<12} {:<11} {:>14} {:<u$} {:<22} {}",
             v.name,
             v.vr,
             format!("{:?}", v.ty),
             format!("{:?}", v.causality),
             format!("{:?}", v.variability),
             start,
-            v.unit.as_deref().unwrap_or(""),
+            unit,
             range,
-            v.description.as_deref().unwrap_or("")
+            v.description.as_deref().unwrap_or(""),
+            w = name_w,
+            u = unit_w,
         );
     }
     s
 }
 
-/// A variable's start and range as a user gives them: a Real in its display unit (`-45 deg`,
-/// `[-90, 90] deg`), an Enumeration's start with its item's name and its items as the range.
-fn shown(v: &experiment::fmi::VarInfo) -> (String, String) {
+/// A variable's start, range and unit as a user gives them: a Real in its display unit (start
+/// `-45`, range `[-90, 90]`, unit `deg (rad)`: shown in deg, rad underneath), an Enumeration's
+/// start with its item's name and its items as the range.
+fn shown(v: &experiment::fmi::VarInfo) -> (String, String, String) {
     let display = v.display_unit.as_deref().and_then(|d| v.display(d));
     let num = |x: f64| match display {
         Some(d) => format!("{}", (d.show(x) * 1e9).round() / 1e9),
         None => format!("{x}"),
     };
-    let suffix = display.map_or(String::new(), |d| format!(" {}", d.name));
+    let base = v.unit.clone().unwrap_or_default();
+    let unit = match display {
+        Some(d) if d.name != base => format!("{} ({base})", d.name),
+        _ => base,
+    };
     if !v.items.is_empty() {
         let start = v.start.as_deref().unwrap_or("-");
         let name = start.trim().parse().ok().and_then(|i| v.item_name(i));
@@ -311,12 +340,13 @@ fn shown(v: &experiment::fmi::VarInfo) -> (String, String) {
         return (
             name.map_or(start.to_string(), |n| format!("{start} ({n})")),
             items.join(" "),
+            unit,
         );
     }
     let start = match (v.start.as_deref(), v.ty) {
         (None, _) => "-".to_string(),
         (Some(t), experiment::fmi::VarType::Real) => match t.trim().parse::<f64>() {
-            Ok(x) => format!("{}{suffix}", num(x)),
+            Ok(x) => num(x),
             Err(_) => t.to_string(),
         },
         (Some(t), _) => t.to_string(),
@@ -324,12 +354,12 @@ fn shown(v: &experiment::fmi::VarInfo) -> (String, String) {
     let range = match (v.min, v.max) {
         (None, None) => String::new(),
         (lo, hi) => format!(
-            "[{}, {}]{suffix}",
+            "[{}, {}]",
             lo.map_or("-inf".to_string(), num),
             hi.map_or("inf".to_string(), num)
         ),
     };
-    (start, range)
+    (start, range, unit)
 }
 
 /// `info`.

@@ -139,6 +139,20 @@ fn info_lists_variables_and_interfaces() {
     for want in ["CoSim      yes", "ModelExch  yes", "psi", "u1", "a_psi"] {
         assert!(s.contains(want), "missing {want} in\n{s}");
     }
+    // A start in its display unit says so once, the base unit beside it, never mixed.
+    let psi_min = s.lines().find(|l| l.starts_with("psi_min ")).unwrap();
+    assert!(psi_min.contains(" -45 deg (rad) "), "{psi_min}");
+    assert!(!s.contains("deg rad") && !s.contains("] deg"), "{s}");
+    // Every row's columns where the header's are.
+    let header = s.lines().find(|l| l.starts_with("variable")).unwrap();
+    let at = header.find("causality").unwrap();
+    for row in s.lines().skip_while(|l| !l.starts_with("variable")).skip(1) {
+        assert_eq!(&row[at - 1..at], " ", "{row}");
+        assert!(
+            row[at..].starts_with(|c: char| c.is_ascii_uppercase()),
+            "{row}"
+        );
+    }
 }
 
 #[test]
