@@ -134,6 +134,7 @@ impl RunHook for Metrics {
 /// What a scored run produced. `metrics.error` is set when it stopped early.
 #[derive(Debug, Clone)]
 pub struct RunOutcome {
+    /// The run's figures, as metrics.json holds them.
     pub metrics: RunMetrics,
     /// Every row with [`RunOptions::keep_trace`], else the extreme rows the figures need.
     pub trace: cosim::results::Trace,

@@ -20,17 +20,24 @@ pub const MIN_SEGMENT_S: f64 = 2.0 * STEADY_STATE_WINDOW_S;
 /// Figures of one reference step (from one reference change to the next).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SegmentMetrics {
+    /// Time of the reference change that opens the segment \[s\].
     pub start_s: f64,
+    /// Time of the next reference change, or of the last sample \[s\].
     pub end_s: f64,
     /// Value before the step: the previous reference, or the output at the start of the run.
     pub from: f64,
     /// The reference held during the segment.
     pub to: f64,
+    /// Largest excursion of the output past `to`, in the step's direction, as a percentage
+    /// of the step size (0 when it never passes `to`, or the segment has no step).
     pub overshoot_pct: f64,
     /// Time from the segment start until |e| stays within 2 % of the step; the segment's
     /// length when it never does (then `settled` is false).
     pub settling_time_s: f64,
+    /// Whether |e| was within the band at the segment's end.
     pub settled: bool,
+    /// Mean |e| over the last [`STEADY_STATE_WINDOW_S`] of the segment, as a percentage of
+    /// the step size.
     pub steady_state_error_pct: f64,
     /// Shorter than the axis's shortest assessable segment (the run stopped before this step
     /// could settle): reported, but left out of the axis figures.
@@ -43,12 +50,19 @@ pub struct SegmentMetrics {
 /// has a step. A figure with no segment to take it from is `None` (JSON `null`), never 0.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AxisMetrics {
+    /// Integral of the absolute error ∫|e| dt over the whole run.
     pub iae: f64,
+    /// Integral of the squared error ∫e² dt over the whole run.
     pub ise: f64,
+    /// Largest |e| of the assessed segments' samples.
     pub max_abs_error: Option<f64>,
+    /// The worst assessed step's [`SegmentMetrics::overshoot_pct`].
     pub overshoot_pct: Option<f64>,
+    /// The worst assessed step's [`SegmentMetrics::settling_time_s`] \[s\].
     pub settling_time_s: Option<f64>,
+    /// The worst assessed step's [`SegmentMetrics::steady_state_error_pct`].
     pub steady_state_error_pct: Option<f64>,
+    /// Every segment of the run in time order, the too-short ones included.
     pub segments: Vec<SegmentMetrics>,
 }
 
@@ -80,6 +94,7 @@ impl MotorMetrics {
     /// The figures' names, as metrics.json keys them, in the order of [`Self::figures`].
     pub const FIGURES: [&str; 2] = ["effort", "strain"];
 
+    /// The figures, in the order of [`Self::FIGURES`].
     pub fn figures(&self) -> [f64; 2] {
         [self.effort, self.strain]
     }
@@ -88,19 +103,28 @@ impl MotorMetrics {
 /// Per-motor figures: "power consumption" ∫u² dt and "motor strain" ∫|du/dt| dt.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MotorMetrics {
+    /// ∫u² dt, trapezoidal (in the input's unit squared times seconds).
     pub effort: f64,
+    /// ∫|du/dt| dt, the sampled input's total variation (in the input's unit).
     pub strain: f64,
 }
 
 /// The `metrics.json` document.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunMetrics {
+    /// The experiment's scenario name.
     pub scenario: String,
+    /// The run's mode label (the experiment's `mode`, or the label its mode variable selects).
     pub mode: String,
+    /// The stop time the run was set for \[s\].
     pub stop_time: f64,
+    /// The communication step \[s\].
     pub step: f64,
+    /// How long the run took on the wall clock \[s\].
     pub wall_time_s: f64,
+    /// The figures of each axis of the experiment, by name.
     pub axes: BTreeMap<String, AxisMetrics>,
+    /// The figures of each motor of the experiment, by name.
     pub motors: BTreeMap<String, MotorMetrics>,
     /// Set when the run stopped early; the figures then cover the part that ran.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -171,6 +195,7 @@ pub struct MotorAccumulator {
 }
 
 impl MotorAccumulator {
+    /// One sample of the input `u` at time `t` (times increasing).
     pub fn add(&mut self, t: f64, u: f64) {
         if let Some((t0, u0)) = self.prev {
             self.effort += 0.5 * (t - t0) * (u0 * u0 + u * u);
@@ -180,6 +205,7 @@ impl MotorAccumulator {
         self.prev = Some((t, u));
     }
 
+    /// The figures of the samples so far.
     pub fn finish(&self) -> MotorMetrics {
         MotorMetrics {
             effort: self.effort,
@@ -310,6 +336,8 @@ impl OpenSegment {
 }
 
 impl AxisAccumulator {
+    /// An empty accumulator; segments shorter than `min_segment_s` \[s\] are marked
+    /// `too_short` (see [`axis_metrics`]).
     pub fn new(min_segment_s: f64) -> Self {
         AxisAccumulator {
             min_segment_s,
