@@ -32,18 +32,24 @@ const COLORS: [RGBColor; 6] = [
 /// One curve of a panel.
 #[derive(Debug, Clone)]
 pub struct Series<'a> {
+    /// The curve's name in the panel's legend.
     pub label: String,
+    /// The sample times (borrowed: a panel's curves often share one time column).
     pub t: &'a [f64],
+    /// The values at `t`, in the panel's display unit; drawn up to the shorter of the two.
     pub y: Vec<f64>,
 }
 
 /// One panel: curves over time with a common y axis.
 #[derive(Debug, Clone)]
 pub struct Panel<'a> {
+    /// The caption above the panel.
     pub title: String,
+    /// The y axis's label, unit included (`psi [deg]`).
     pub y_label: String,
     /// The x axis's label; `None`: time \[s\].
     pub x_label: Option<String>,
+    /// The curves, coloured in order.
     pub series: Vec<Series<'a>>,
 }
 
@@ -51,7 +57,9 @@ pub struct Panel<'a> {
 #[derive(Debug, Clone, thiserror::Error)]
 #[error("plot {path}: {message}")]
 pub struct PlotError {
+    /// The file that was being drawn.
     pub path: String,
+    /// What the drawing backend said.
     pub message: String,
 }
 
@@ -245,20 +253,30 @@ fn write_png_svg(
 /// One box of a box plot: the p5–p95 whiskers, the quartile box, the median, the maximum.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BoxStats {
+    /// The box's label on the x axis.
     pub label: String,
+    /// 5th percentile: the lower whisker's end.
     pub p5: f64,
+    /// 25th percentile: the box's bottom.
     pub p25: f64,
+    /// The median: the line across the box.
     pub p50: f64,
+    /// 75th percentile: the box's top.
     pub p75: f64,
+    /// 95th percentile: the upper whisker's end.
     pub p95: f64,
+    /// The largest value, marked with a cross (the worst case beyond the whisker).
     pub max: f64,
 }
 
 /// A panel of boxes side by side (e.g. one per controller mode).
 #[derive(Debug, Clone)]
 pub struct BoxPanel {
+    /// The caption above the panel.
     pub title: String,
+    /// The y axis's label, unit included.
     pub y_label: String,
+    /// The boxes, left to right.
     pub boxes: Vec<BoxStats>,
 }
 
