@@ -77,6 +77,7 @@ impl Token {
         Ok(Token(t.to_string()))
     }
 
+    /// The token's text, as the page's URL carries it.
     pub fn as_str(&self) -> &str {
         &self.0
     }
@@ -91,6 +92,7 @@ impl Token {
 /// The settings of `--live-token`, `--live-allow-host`, `--live-public-view`.
 #[derive(Debug, Clone)]
 pub struct Access {
+    /// The run's secret, needed to steer and (unless the view is public) to watch.
     pub token: Token,
     /// Host names accepted besides the bound address and loopback's names (lower case).
     pub allow_hosts: Vec<String>,
@@ -101,9 +103,11 @@ pub struct Access {
 /// Why a request was refused: its HTTP status and the reason told to the client and logged.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Refusal {
+    /// The HTTP status to answer with (400, 401, 403, 415, 421).
     pub status: u16,
     /// A short name of the kind, so each kind is logged once.
     pub kind: &'static str,
+    /// What was wrong and what the request needs instead.
     pub reason: String,
 }
 

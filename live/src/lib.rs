@@ -1,3 +1,5 @@
+#![warn(missing_docs)]
+
 //! Watching and steering a run while it goes: a progress line on the terminal and, with
 //! `--live [ADDR]`, a page in the browser (live plots, the run's state, reference and
 //! tunable-parameter changes, STOP).
@@ -9,6 +11,55 @@
 //! ([`cosim::steer`]), each logged in results.csv's `live_change` column. The server
 //! ([`server`]) and the terminal line ([`terminal`]) run on threads of their own, kept off the
 //! loop's CPU when it is pinned.
+//!
+//! The command line's request becomes a view only when it names an address; its token is then
+//! read from a file (at least [`access::MIN_TOKEN_CHARS`] URL-safe characters) or drawn, and
+//! every request is checked by [`access::Access`] before it is served:
+//!
+//! ```
+//! use live::LiveRequest;
+//! use live::access::Need;
+//! use std::io::Write;
+//!
+//! // No address: no page.
+//! assert!(LiveRequest::default().options("paced".into()).unwrap().is_none());
+//!
+//! // A token too short to guess is refused.
+//! let mut short = tempfile::NamedTempFile::new().unwrap();
+//! writeln!(short, "secret").unwrap();
+//! let req = LiveRequest {
+//!     addr: Some(live::DEFAULT_ADDR.into()),
+//!     token_file: Some(short.path().into()),
+//!     ..LiveRequest::default()
+//! };
+//! assert!(req.options("paced".into()).is_err());
+//!
+//! let token = "0123456789abcdef0123456789abcdef";
+//! let mut file = tempfile::NamedTempFile::new().unwrap();
+//! writeln!(file, "{token}").unwrap();
+//! let req = LiveRequest { token_file: Some(file.path().into()), ..req };
+//! let live = req.options("paced".into()).unwrap().expect("an address was given");
+//! assert_eq!(live.addr, "127.0.0.1:8050");
+//!
+//! // The page needs the right Host only; steering needs the token and a JSON body too.
+//! let bound = live.addr.parse().unwrap();
+//! let bearer = format!("Bearer {token}");
+//! let headers = |auth: Option<&str>| {
+//!     let auth = auth.map(str::to_string);
+//!     move |name: &str| match name {
+//!         "host" => Some("localhost:8050".to_string()),
+//!         "content-type" => Some("application/json".to_string()),
+//!         "authorization" => auth.clone(),
+//!         _ => None,
+//!     }
+//! };
+//! assert!(live.access.check(bound, Need::Page, &headers(None)).is_ok());
+//! assert_eq!(live.access.check(bound, Need::Steer, &headers(None)).unwrap_err().status, 401);
+//! assert!(live.access.check(bound, Need::Steer, &headers(Some(&bearer))).is_ok());
+//! // A name that only resolves here (DNS rebinding) is not this server's.
+//! let rebound = |name: &str| (name == "host").then(|| "evil.example:8050".to_string());
+//! assert_eq!(live.access.check(bound, Need::Page, &rebound).unwrap_err().status, 421);
+//! ```
 
 pub mod access;
 mod http;
@@ -68,6 +119,7 @@ impl LiveRequest {
 /// What a run needs to serve its live view.
 #[derive(Debug, Clone)]
 pub struct LiveOptions {
+    /// The address to serve at (`HOST:PORT`).
     pub addr: String,
     /// How the run is paced, for the page's header.
     pub about: String,

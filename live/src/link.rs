@@ -17,21 +17,32 @@ pub const MAX_COLUMNS: usize = 15;
 /// One row's live columns: `v[0]` the time, then `n` values.
 #[derive(Debug, Clone, Copy)]
 pub struct Sample {
+    /// How many values follow the time in `v`.
     pub n: u8,
+    /// The time \[s\], then the values (in the variables' units); NaN past `n`.
     pub v: [f64; MAX_COLUMNS + 1],
 }
 
 /// A validated change the page asked for (STOP does not queue: it sets the stop flag).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Command {
-    Change { id: u64, change: Change },
+    /// Apply `change` at the next communication point.
+    Change {
+        /// The server's number of the command, which its [`Outcome`] carries back.
+        id: u64,
+        /// The reference step or ramp, or the parameter's new value.
+        change: Change,
+    },
 }
 
 /// What became of command `id` at time `t`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
+    /// The command's [`Command::Change`] id.
     pub id: u64,
+    /// The communication point it was applied at (or refused) \[s\].
     pub t: f64,
+    /// What the master did (as results.csv's `live_change` logs it), or why it refused.
     pub result: Result<String, String>,
 }
 
@@ -42,14 +53,19 @@ const COMMAND_RING: usize = 256;
 
 /// The loop's ends.
 pub struct LoopEnd {
+    /// The row observer that feeds the samples.
     pub tap: SampleTap,
+    /// The master's steering that takes the page's commands.
     pub steering: LiveSteering,
 }
 
 /// The server's ends.
 pub struct ServerEnd {
+    /// The recorded rows' live columns, oldest first.
     pub samples: Consumer<Sample>,
+    /// The page's checked commands, to the loop.
     pub commands: Producer<Command>,
+    /// What became of each command, from the loop.
     pub outcomes: Consumer<Outcome>,
     /// Samples the loop dropped because the ring was full.
     pub dropped: Arc<AtomicU64>,
@@ -103,6 +119,7 @@ pub struct SampleTap {
 }
 
 impl SampleTap {
+    /// One recorded row (time first): never blocks; a full ring drops the sample and counts it.
     pub fn row(&mut self, row: &[f64]) {
         let mut s = Sample {
             n: self.columns.len().min(MAX_COLUMNS) as u8,

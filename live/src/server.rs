@@ -35,6 +35,7 @@ pub const MAX_CLIENTS: usize = 8;
 pub const MAX_CONNECTIONS: usize = 64;
 /// Commands let through: a burst of this many, refilled at [`COMMANDS_PER_S`].
 pub const COMMAND_BURST: f64 = 10.0;
+/// The rate the command allowance refills at \[1/s\].
 pub const COMMANDS_PER_S: f64 = 5.0;
 /// A write to a page that does not finish in this time drops the page.
 pub const STREAM_WRITE_TIMEOUT: Duration = Duration::from_secs(2);
@@ -86,6 +87,7 @@ struct Shared {
 pub struct LiveServer {
     shared: Arc<Shared>,
     threads: Vec<JoinHandle<()>>,
+    /// The address it listens at (the port resolved when `:0` was asked for).
     pub addr: SocketAddr,
 }
 

@@ -26,14 +26,19 @@ pub fn display_of(var: Option<&VarInfo>) -> DisplayUnit {
 /// One plotted column.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Column {
+    /// The results column's name (`instance.variable`, or a source's name).
     pub name: String,
     /// Its index in a recorded row (time at 0).
     pub row_index: usize,
+    /// The unit the page shows it in.
     pub scale: DisplayUnit,
 }
 
+/// One plot of the page: an axis against its reference, the motors, or a `[[live]]` plot of
+/// the experiment.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plot {
+    /// The plot's caption (the axis's name, `Motors`, or the `[[live]]` entry's title).
     pub title: String,
     /// Indices into [`LiveSpec::columns`].
     pub columns: Vec<usize>,
@@ -42,12 +47,18 @@ pub struct Plot {
 /// A value the page may change: a source or a tunable parameter.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Setting {
+    /// The source's name or the parameter's `instance.variable`.
     pub name: String,
+    /// The unit the page shows and takes it in.
     pub scale: DisplayUnit,
-    /// In the variable's unit.
+    /// The lowest value accepted, in the variable's unit (for a source, the tightest over the
+    /// inputs it drives).
     pub min: Option<f64>,
+    /// The highest value accepted, in the variable's unit.
     pub max: Option<f64>,
+    /// The value at the start of the run, in the variable's unit.
     pub value: Option<f64>,
+    /// The model description's text for the variable.
     pub description: Option<String>,
     /// Integer or Enumeration: whole numbers only.
     pub integer: bool,
@@ -102,18 +113,26 @@ impl Setting {
 /// Everything the page needs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LiveSpec {
+    /// The page's title: the experiment's scenario.
     pub title: String,
     /// How the run is paced (device, clock), for the page's header.
     pub about: String,
+    /// The communication step \[s\].
     pub period_s: f64,
+    /// The run's stop time \[s\].
     pub stop_time: f64,
+    /// The plotted columns, each once (at most [`MAX_COLUMNS`]).
     pub columns: Vec<Column>,
+    /// The plots, in the page's order.
     pub plots: Vec<Plot>,
+    /// The references the page may step or ramp.
     pub sources: Vec<Setting>,
+    /// The units' tunable parameters the page may set.
     pub parameters: Vec<Setting>,
 }
 
 impl LiveSpec {
+    /// The spec as `/api/info` sends it: ranges and values in display units.
     pub fn json(&self) -> Value {
         json!({
             "title": self.title, "about": self.about, "period_s": self.period_s,
@@ -130,10 +149,12 @@ impl LiveSpec {
         self.columns.iter().map(|c| c.row_index).collect()
     }
 
+    /// The source `name`, if the page may change it.
     pub fn source(&self, name: &str) -> Option<&Setting> {
         self.sources.iter().find(|s| s.name == name)
     }
 
+    /// The tunable parameter `name` (`instance.variable`), if the page may set it.
     pub fn parameter(&self, name: &str) -> Option<&Setting> {
         self.parameters.iter().find(|s| s.name == name)
     }

@@ -82,6 +82,7 @@ impl ProgressLine {
         ProgressLine { stop, thread }
     }
 
+    /// Stops the drawing thread and clears the line.
     pub fn finish(mut self) {
         self.stop.store(true, Ordering::Relaxed);
         if let Some(t) = self.thread.take() {
