@@ -113,6 +113,7 @@ pub struct Fingerprint {
     pub ssp_sha256: Option<String>,
     /// The command line's `--stop` (else the spec's or the experiment's stop time).
     pub stop: Option<f64>,
+    /// The command line's `--step` \[s\].
     pub step: Option<f64>,
     /// Every `--set`, as given and in order (a later one wins).
     pub sets: Vec<String>,
@@ -120,9 +121,13 @@ pub struct Fingerprint {
     pub params_sha256: Option<String>,
     /// SHA-256 of the `--input` file.
     pub input_sha256: Option<String>,
+    /// The command line's `--mismatch` (the built-in loop's plant-parameter mismatch).
     pub mismatch: Option<f64>,
+    /// The command line's `--interface` (`cs` or `me`).
     pub interface: Option<String>,
+    /// The command line's `--order` (`gauss-seidel` or `jacobi`).
     pub order: Option<String>,
+    /// The command line's `--preset` (a controller preset of the built-in loop).
     pub preset: Option<String>,
     /// Per instance, the SHA-256 of its FMU (the archive, or an unpacked one's files).
     pub fmus: BTreeMap<String, String>,

@@ -1,3 +1,5 @@
+#![warn(missing_docs)]
+
 //! `hil-runner sweep SPEC.toml`: the experiment run many times with varied parameters, on every
 //! core, each run scored as metrics.json scores it; and `sweep merge` for shards run elsewhere
 //! (a Slurm job array, a Kubernetes Indexed Job).
@@ -9,6 +11,61 @@
 //! shards sorts rows back by index and gives the same bytes. Each shard's `sweep.json`
 //! carries the fingerprint of what decided its runs (`fingerprint`); merge combines only
 //! shards whose fingerprints agree.
+//!
+//! A spec parsed from text and planned (no FMU needed: the base values and ranges a sweep reads
+//! from the experiment and its model descriptions are given by hand here):
+//!
+//! ```
+//! use experiment::config::ModeEntry;
+//! use sweep::plan::Plan;
+//! use sweep::sample::Param;
+//! use sweep::spec::Spec;
+//!
+//! let spec = Spec::from_toml(
+//!     r#"
+//!     samples = 2
+//!     seed = 7
+//!     [[vary]]
+//!     name = "plant.a_psi"
+//!     dist = "uniform"
+//!     spread = 0.3
+//!     [[vary]]
+//!     name = "plant.T2"
+//!     dist = "grid"
+//!     values = [0.2, 0.25, 0.3]
+//!     "#,
+//!     "sweep.toml".as_ref(),
+//! )
+//! .unwrap();
+//! assert_eq!((spec.grid_len(), spec.draws), (3, 6));
+//!
+//! let params: Vec<Param> = spec
+//!     .varied
+//!     .iter()
+//!     .map(|v| Param { varied: v.clone(), base: 2.0, min: Some(0.0), max: None })
+//!     .collect();
+//! params.iter().try_for_each(Param::check).unwrap();
+//! let modes = ["dob", "pd"].map(|l| ModeEntry { label: l.into(), value: 0 });
+//! let plan = Plan::new(&spec, &params, &modes, None).unwrap();
+//! assert_eq!(plan.total(), 12); // 3 grid points × 2 samples × 2 modes
+//!
+//! // Run i = draw·modes + mode: both modes of a draw get the same values (a paired comparison).
+//! let (dob, pd) = (plan.run(6), plan.run(7));
+//! assert_eq!((dob.draw, dob.mode.label.as_str(), pd.mode.label.as_str()), (3, "dob", "pd"));
+//! assert_eq!(dob.values, pd.values);
+//! // Draw 3 is grid point 1 (T2 = 0.25); a_psi is within 2 ± 30 %.
+//! assert_eq!(dob.values[1], 0.25);
+//! assert!((1.4..=2.6).contains(&dob.values[0]));
+//!
+//! // Shard 1/4 runs indices 1, 5, 9, drawing exactly what the whole sweep draws for them.
+//! let shard = sweep::parse_shard("1/4").unwrap();
+//! assert_eq!(shard, (1, 4));
+//! assert!(sweep::parse_shard("4/4").is_err());
+//! let part = Plan::new(&spec, &params, &modes, Some(shard)).unwrap();
+//! let indices: Vec<u64> = (0..part.runs()).map(|k| part.get(k).unwrap().index).collect();
+//! assert_eq!(indices, [1, 5, 9]);
+//! assert_eq!(part.get(1).unwrap().values, plan.run(5).values);
+//! ```
 
 pub mod figures;
 pub mod fingerprint;

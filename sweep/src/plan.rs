@@ -10,9 +10,13 @@ use experiment::config::ModeEntry;
 /// One planned run.
 #[derive(Debug, Clone)]
 pub struct Planned {
+    /// The run index i = d·modes + m.
     pub index: u64,
+    /// The draw d = g·samples + s, shared by every mode.
     pub draw: u64,
+    /// The mode it runs in.
     pub mode: ModeEntry,
+    /// The varied parameters' values, in spec order (in the variables' units).
     pub values: Vec<f64>,
 }
 

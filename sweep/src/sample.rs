@@ -10,10 +10,13 @@ use rand_distr::{Distribution, Normal, StandardNormal, Uniform};
 /// One varied parameter with its base value and declared range.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Param {
+    /// How the spec varies it.
     pub varied: Varied,
     /// The value without variation: the experiment's start value, else the model's.
     pub base: f64,
+    /// The model description's `min`.
     pub min: Option<f64>,
+    /// The model description's `max`.
     pub max: Option<f64>,
 }
 

@@ -33,15 +33,20 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Dist {
+    /// Uniform on the start value ± the spread.
     Uniform,
+    /// Normal around the start value, σ the spread.
     Normal,
+    /// The start value times exp(σ z), z standard normal, σ the spread (relative only).
     Lognormal,
+    /// Each of the listed values, every grid point run `samples` times.
     Grid,
 }
 
+/// One `[[vary]]` table as written.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct VaryEntry {
+pub(crate) struct VaryEntry {
     #[serde(default)]
     pub name: Option<String>,
     #[serde(default)]
@@ -55,9 +60,10 @@ pub struct VaryEntry {
     pub values: Vec<f64>,
 }
 
+/// The spec file as written, before it is checked into a [`Spec`].
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct SpecFile {
+pub(crate) struct SpecFile {
     #[serde(default)]
     pub config: Option<PathBuf>,
     #[serde(default)]
@@ -79,8 +85,11 @@ pub struct SpecFile {
 pub struct Varied {
     /// `instance.variable`.
     pub name: String,
+    /// How it is varied.
     pub dist: Dist,
+    /// The spread as given (0 for a grid): relative to the start value unless `absolute`.
     pub spread: f64,
+    /// The spread is in the variable's unit, not a fraction of its start value.
     pub absolute: bool,
     /// Grid values.
     pub values: Vec<f64>,
@@ -89,13 +98,21 @@ pub struct Varied {
 /// A parsed spec; paths are resolved against the spec file's directory.
 #[derive(Debug, Clone)]
 pub struct Spec {
+    /// The spec file (what errors and sweep.json name).
     pub path: PathBuf,
+    /// The base experiment file, if the spec names one.
     pub config: Option<PathBuf>,
+    /// The base SSP package or SSD file, if the spec names one.
     pub ssp: Option<PathBuf>,
+    /// The mode labels to run (each listed once); `None`: every mode of the experiment.
     pub modes: Option<Vec<String>>,
+    /// Monte Carlo draws per grid point (at least 1).
     pub samples: u64,
+    /// The seed every draw's stream derives from.
     pub seed: u64,
+    /// Overrides the experiment's stop time \[s\].
     pub stop_time: Option<f64>,
+    /// The varied parameters, one per name, in spec order.
     pub varied: Vec<Varied>,
     /// Grid points × samples: the draws every mode runs (at most [`MAX_RUNS`]).
     pub draws: u64,
@@ -107,12 +124,15 @@ pub struct Spec {
 pub const MAX_RUNS: u64 = 10_000_000;
 
 impl Spec {
+    /// Reads and checks the spec file at `path` (see [`Spec::from_toml`]).
     pub fn load(path: &Path) -> Result<Spec, String> {
         let text = cosim::file::read_text(path, cosim::file::SETTINGS_LIMIT)
             .map_err(|e| format!("sweep spec {}: {e}", path.display()))?;
         Spec::from_toml(&text, path)
     }
 
+    /// Parses and checks a spec's text; `path` names it in errors and resolves its relative
+    /// `config` and `ssp`. The error names the file and the item at fault.
     pub fn from_toml(text: &str, path: &Path) -> Result<Spec, String> {
         let at = |m: String| format!("sweep spec {}: {m}", path.display());
         let file: SpecFile = toml::from_str(text).map_err(|e| at(e.to_string()))?;

@@ -18,34 +18,48 @@ use std::collections::BTreeMap;
 use std::fs::File;
 use std::path::{Path, PathBuf};
 
+/// One row per run, sorted by index.
 pub const RUNS_CSV: &str = "runs.csv";
+/// The statistics per mode and figure ([`ModeSummary`]).
 pub const SUMMARY_JSON: &str = "summary.json";
+/// What was planned and ran ([`SweepMeta`]).
 pub const SWEEP_JSON: &str = "sweep.json";
 const PARTIAL: &str = "runs.csv.partial";
 /// The paper's steady-state criterion (its Fig. 8: "about 1.5 %").
 pub const CRITERION_PCT: f64 = 1.5;
 
+/// How a run ended, as runs.csv's `status` column says it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Status {
+    /// It ran to its end and was scored.
     Ok,
+    /// It could not be built or stopped early; its figures stay out of the statistics.
     Failed,
 }
 
 /// One run's line.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Row {
+    /// The run index ([`Planned::index`]).
     pub index: u64,
+    /// The draw ([`Planned::draw`]).
     pub draw: u64,
+    /// The mode's label.
     pub mode: String,
+    /// The drawn values, in [`Columns::varied`] order.
     pub values: Vec<f64>,
     /// In [`Columns::metrics`] order; `None` where the run gave none.
     pub metrics: Vec<Option<f64>>,
+    /// How the run ended.
     pub status: Status,
+    /// Why a failed run failed; empty for one that did not.
     pub message: String,
 }
 
 impl Row {
+    /// The row of a planned run that failed without figures: it could not be set up or run,
+    /// or its figures could not be drawn.
     pub fn failed(p: &Planned, message: String) -> Row {
         Row {
             index: p.index,
@@ -58,6 +72,9 @@ impl Row {
         }
     }
 
+    /// The row of a scored run: its figures in the order of [`Columns::new`] of the same
+    /// `axes` and `motors`; a run that stopped early (metrics' `error`) is a failure without
+    /// figures.
     pub fn from_metrics(
         p: &Planned,
         m: &RunMetrics,
@@ -114,13 +131,16 @@ impl Row {
 /// The column layout of one sweep.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Columns {
+    /// The varied parameters' names.
     pub varied: Vec<String>,
+    /// The figures' names, `axis.figure` per axis then `motor.figure` per motor.
     pub metrics: Vec<String>,
     /// Positions in `metrics` of each axis's steady-state error.
     steady_state: Vec<usize>,
 }
 
 impl Columns {
+    /// The layout of a sweep of `params` scored on `axes` and `motors`.
     pub fn new(params: &[Param], axes: &[AxisEntry], motors: &[MotorEntry]) -> Columns {
         let mut metrics = Vec::new();
         let mut steady_state = Vec::new();
@@ -215,19 +235,29 @@ fn record(row: &Row, seed: u64, columns: &Columns) -> Vec<String> {
 /// What a sweep planned and ran (`sweep.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepMeta {
+    /// The spec file's path.
     pub spec: String,
+    /// The spec's seed.
     pub seed: u64,
+    /// Draws per grid point.
     pub samples: u64,
+    /// The labels of the modes run, in run-index order.
     pub modes: Vec<String>,
+    /// The varied parameters' names (the first columns after `mode` in runs.csv).
     pub varied: Vec<String>,
+    /// Runs of the whole plan, every shard's together.
     pub planned_runs: u64,
+    /// `K/N` when this directory holds one shard's runs.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shard: Option<String>,
+    /// Rows in runs.csv.
     pub runs: u64,
+    /// The sweep was stopped by a signal before every run of its plan finished.
     pub interrupted: bool,
     /// Runs of this directory's plan (its shard's, or the whole) have no row.
     #[serde(default)]
     pub partial: bool,
+    /// How many runs of this directory's plan have no row.
     #[serde(default)]
     pub missing_runs: u64,
     /// What decides the runs; `None` only in a file of a version that wrote none.
@@ -246,6 +276,8 @@ pub struct Sink {
 }
 
 impl Sink {
+    /// Starts `dir`'s partial file with the header of `columns`, after removing every file an
+    /// earlier sweep left in `dir`.
     pub fn create(dir: &Path, columns: &Columns, seed: u64) -> Result<Sink> {
         // Nothing of an earlier sweep in this directory may pass for this one's.
         for stale in [RUNS_CSV, SUMMARY_JSON, SWEEP_JSON, PARTIAL] {
@@ -270,6 +302,7 @@ impl Sink {
         })
     }
 
+    /// Writes one finished run's row and flushes it.
     pub fn append(&mut self, row: &Row) -> Result<()> {
         self.writer
             .write_record(record(row, self.seed, &self.columns))?;
@@ -285,14 +318,22 @@ pub fn percentile(sorted: &[f64], q: f64) -> f64 {
     sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64)
 }
 
+/// The statistics of one figure over a mode's runs (summary.json).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Stats {
+    /// How many runs gave the figure.
     pub n: usize,
+    /// The mean.
     pub mean: f64,
+    /// The sample standard deviation (n − 1; 0 for a single value).
     pub std: f64,
+    /// The 5th percentile (linear interpolation, as numpy's default).
     pub p5: f64,
+    /// The median.
     pub p50: f64,
+    /// The 95th percentile.
     pub p95: f64,
+    /// The largest value.
     pub max: f64,
 }
 
@@ -331,20 +372,25 @@ fn is_zero(n: &u64) -> bool {
     *n == 0
 }
 
+/// One mode's part of summary.json.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ModeSummary {
+    /// The mode's rows.
     pub runs: usize,
+    /// The rows with status `failed`.
     pub failed: usize,
     /// `null` for a mode none of whose runs is there (a partial merge).
     pub failed_fraction: Option<f64>,
     /// Runs (of all, failed ones included) whose every axis settles within 1.5 %.
     pub meets_criterion_fraction: Option<f64>,
+    /// The steady-state criterion applied \[%\] ([`CRITERION_PCT`]).
     pub criterion_pct: f64,
     /// Per figure over the runs that gave it; `null` when none did.
     pub metrics: BTreeMap<String, Option<Stats>>,
     /// Planned runs of this mode have no row: the statistics are of the others only.
     #[serde(skip_serializing_if = "is_false")]
     pub partial: bool,
+    /// How many planned runs of this mode have no row.
     #[serde(skip_serializing_if = "is_zero")]
     pub missing_runs: u64,
 }
