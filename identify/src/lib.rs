@@ -1,3 +1,5 @@
+#![warn(missing_docs)]
+
 //! `hil-runner identify --data RUN.csv --param NAME=LO:HI ...`: estimates plant parameters from
 //! a logged run by simulating the plant FMU on the logged inputs and minimising the output
 //! error with CMA-ES (the `cmaes` crate), a generation's candidates evaluated in parallel, from
@@ -14,6 +16,49 @@
 //! be simulated as one long interval on held inputs), and so are bounds that make the plant
 //! take more than [`MAX_PLANT_STEPS`] internal steps over the log (`solver_step` far below
 //! the logged step).
+//!
+//! The parameters and the log, read as the command reads them:
+//!
+//! ```
+//! use identify::{Bounded, Data, parse_param};
+//!
+//! let p = parse_param("plant.a_psi=0.003:0.008").unwrap();
+//! assert_eq!(p, Bounded { name: "a_psi".into(), lo: 0.003, hi: 0.008 });
+//! assert!(parse_param("a_psi=0.008:0.003").is_err()); // LO < HI
+//!
+//! // A results.csv serves as it is: `controller.u1`, `plant.psi`, … are found by their names.
+//! let mut csv = String::from("time,controller.u1,controller.u2,plant.psi,plant.phi\n");
+//! for i in 0..20 {
+//!     let t = i as f64 * 0.01;
+//!     csv += &format!("{t},0.5,0.0,{},0.0\n", 0.1 * t);
+//! }
+//! let dir = tempfile::tempdir().unwrap();
+//! let path = dir.path().join("run.csv");
+//! std::fs::write(&path, csv).unwrap();
+//! let data = Data::read(&path).unwrap();
+//! assert_eq!((data.t.len(), data.u1[3], data.d_psi.is_none()), (20, 0.5, true));
+//!
+//! // The objective: RMS output error in degrees. ψ off by 0.01 rad, φ exact.
+//! let sim = [data.psi.iter().map(|x| x + 0.01).collect(), data.phi.clone()];
+//! let (psi, phi, both) = identify::rms_deg(&data, &sim);
+//! let deg = 0.01_f64.to_degrees();
+//! assert!((psi - deg).abs() < 1e-12 && phi == 0.0);
+//! assert!((both - deg / 2f64.sqrt()).abs() < 1e-12);
+//! ```
+//!
+//! The fit itself simulates the plant FMU (needs it packed):
+//!
+//! ```no_run
+//! use experiment::loader::{PathOrigin, load_fmu};
+//!
+//! let data = identify::Data::read("run.csv".as_ref())?;
+//! let params = [identify::parse_param("a_psi=0.003:0.008").map_err(anyhow::Error::msg)?];
+//! let fmu = load_fmu("plant", "dist/CE150Plant.fmu".as_ref(), &PathOrigin::BuiltIn)?;
+//! let report = identify::identify(&fmu, &data, &params, 3, 1, 2000)?;
+//! let a = &report.params["plant.a_psi"];
+//! println!("a_psi = {} ± {} (RMS {} deg)", a.estimate, a.std_over_restarts, report.rms_deg);
+//! # Ok::<(), anyhow::Error>(())
+//! ```
 
 use anyhow::{Context, Result, anyhow, bail};
 use cmaes::{CMAESOptions, DVector};
@@ -53,12 +98,19 @@ pub const MAX_PLANT_STEPS: f64 = 1e7;
 /// A logged run: time and the columns the fit uses.
 #[derive(Debug, Clone)]
 pub struct Data {
+    /// The logged times, strictly increasing \[s\].
     pub t: Vec<f64>,
+    /// The main motor's input, held from each time to the next \[MU\].
     pub u1: Vec<f64>,
+    /// The side motor's input, held likewise \[MU\].
     pub u2: Vec<f64>,
+    /// The disturbance torque on the elevation axis, if logged \[N·m\].
     pub d_psi: Option<Vec<f64>>,
+    /// The disturbance torque on the azimuth axis, if logged \[N·m\].
     pub d_phi: Option<Vec<f64>>,
+    /// The measured elevation \[rad\].
     pub psi: Vec<f64>,
+    /// The measured azimuth \[rad\].
     pub phi: Vec<f64>,
 }
 
@@ -173,8 +225,11 @@ impl Data {
 /// One parameter to estimate.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Bounded {
+    /// The plant's variable, without `plant.`.
     pub name: String,
+    /// The lower bound of the search (in the variable's unit).
     pub lo: f64,
+    /// The upper bound, above `lo`.
     pub hi: f64,
 }
 
@@ -326,24 +381,37 @@ pub fn rms_deg(data: &Data, sim: &[Vec<f64>; 2]) -> (f64, f64, f64) {
     (p.sqrt() * d, f.sqrt() * d, ((p + f) / 2.0).sqrt() * d)
 }
 
+/// One parameter's result in identify.json.
 #[derive(Debug, Clone, Serialize)]
 pub struct Estimate {
+    /// The value of the best restart (lowest RMS error).
     pub estimate: f64,
     /// Standard deviation over the restarts' results (0 with one restart).
     pub std_over_restarts: f64,
+    /// The search's lower bound.
     pub lo: f64,
+    /// The search's upper bound.
     pub hi: f64,
+    /// Each restart's best value, in restart order.
     pub restarts: Vec<f64>,
 }
 
+/// A fit's result, as identify.json holds it.
 #[derive(Debug, Clone, Serialize)]
 pub struct Report {
+    /// The logged run's path (empty until [`command`] fills it in).
     pub data: String,
+    /// The logged rows fitted.
     pub samples: usize,
+    /// The estimates by `plant.NAME`.
     pub params: std::collections::BTreeMap<String, Estimate>,
+    /// RMS error of ψ with the estimates \[deg\].
     pub rms_deg_psi: f64,
+    /// RMS error of φ with the estimates \[deg\].
     pub rms_deg_phi: f64,
+    /// RMS error of both axes together, the objective minimised \[deg\].
     pub rms_deg: f64,
+    /// Objective evaluations (each a simulation of the whole log) over every restart.
     pub evaluations: usize,
 }
 
