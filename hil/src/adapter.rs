@@ -78,8 +78,11 @@ pub const RATE_FILTER_TAU_S: f64 = 0.02;
 /// What the adapter leaves behind for the command: filled when the card is shut down.
 #[derive(Debug, Clone, Default)]
 pub struct HilReport {
+    /// Why the loop ended.
     pub stop: Option<StopReason>,
+    /// The pacer's wake-up latency and jitter over the run.
     pub timing: Option<TimingStats>,
+    /// The card's registers after the shutdown zeroed it (`card_final.json`).
     pub snapshot: Option<CardSnapshot>,
     /// Master time of the last sample the adapter delivered.
     pub last_sample_time: Option<f64>,
@@ -271,6 +274,7 @@ impl<B: CardBackend> Mf624Plant<B> {
         &self.dev
     }
 
+    /// The driver, mutable (e.g. to change an emulated card's world in tests).
     pub fn device_mut(&mut self) -> &mut Mf624<B> {
         &mut self.dev
     }

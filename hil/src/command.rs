@@ -101,6 +101,7 @@ pub struct HilOptions {
 /// Which card.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Device {
+    /// The emulated card with the plant FMU behind it ([`EmulatedBackend`]).
     Emulated,
     /// `/dev/uioN`.
     Uio(u32),
@@ -122,7 +123,10 @@ impl std::str::FromStr for Device {
 /// `plant.*` settings that belong to the emulated plant rather than the adapter.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct WorldSettings {
+    /// Start values of the emulated plant's variables (names without `plant.`), in the order
+    /// given (a later one wins).
     pub values: Vec<(String, StartValue)>,
+    /// Factors on the emulated plant's parameters (names without `plant.`).
     pub scales: Vec<(String, f64)>,
 }
 
@@ -296,6 +300,7 @@ impl UnitLoader for HilLoader {
 pub struct RealtimeReport {
     /// `None` on the virtual clock.
     pub status: Option<RealtimeStatus>,
+    /// The busy-wait before each deadline the loop ran with (`--spin-us`) \[µs\].
     pub spin_us: u64,
     /// Steal time of the loop's CPU (summed over all CPUs when not pinned) during the run \[ms\]: the
     /// hypervisor ran something else while the machine had work.
@@ -350,9 +355,10 @@ pub fn timing_objects(
     (timing, hil)
 }
 
-/// Runs `hil`; returns the exit status. The steps: the clock ([`clock_for`]), the experiment
-/// made ready for the card ([`prepare`]), the loop on its own thread ([`run_loop`]), then
-/// metrics.json with the timing, figures and the terminal's report ([`report`]).
+/// Runs `hil`; returns the exit status. The steps: the clock (`clock_for`), the experiment
+/// made ready for the card (`prepare`), the loop on its own thread (`run_loop`), then
+/// metrics.json with the timing, figures and the terminal's report (`report`). `print` takes
+/// what goes to standard output: the metrics table, or the metrics JSON with `json`.
 pub fn hil(args: &HilOptions, print: &mut dyn FnMut(&str) -> Result<()>) -> Result<i32> {
     let device: Device = args.device.parse().map_err(anyhow::Error::msg)?;
     if !supervisor::attach()? && !args.no_supervisor {

@@ -32,6 +32,8 @@ pub struct SafetyConfig {
     /// axis's encoder moves by at most one count is taken as a stuck encoder (or a blocked
     /// axis): full thrust always moves the CE 150 within a fraction of a second.
     pub stall_time_s: f64,
+    /// The share of the DAC full scale from which a motor command counts as full thrust for
+    /// the stall check, in (0, 1].
     pub stall_fraction: f64,
     /// ADC inputs that read back the u1 and u2 DAC outputs. When given, every period checks
     /// the read-back voltage against the one written, which catches a dead DAC or amplifier
@@ -47,6 +49,8 @@ pub struct SafetyConfig {
     /// with the paper's disturbance torque (d_ψ = 0.01 N·m: down to 0.24) and the gyroscopic
     /// torque of a turning azimuth.
     pub hold_u1: [f64; 2],
+    /// How long a main-motor command outside `hold_u1` may leave the elevation encoder
+    /// still before it is taken as stuck \[s\].
     pub hold_time_s: f64,
 }
 
@@ -89,8 +93,11 @@ impl Default for CardConfig {
 #[derive(Debug, Clone, PartialEq, Default, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct HilConfig {
+    /// `[wiring]`: channels, signs, scales, zero offsets and the envelope of each axis.
     pub wiring: WiringConfig,
+    /// `[safety]`: the run-time plausibility checks.
     pub safety: SafetyConfig,
+    /// `[card]`: driver settings.
     pub card: CardConfig,
 }
 

@@ -17,6 +17,7 @@ use std::time::{Duration, Instant};
 /// One DAC channel at the end of a run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct DacState {
+    /// The DAC channel, 0 to 7.
     pub channel: u8,
     /// The data register: read from the emulated card, or the code the driver last wrote
     /// on a real card (whose DAC registers cannot be read).
@@ -30,11 +31,16 @@ pub struct DacState {
 /// The card's state after the run (`card_final.json`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CardSnapshot {
+    /// The card's label ([`CardBackend::label`]).
     pub device: String,
     /// GPIOC as read back from the card.
     pub gpioc: u32,
+    /// GPIOC's DAC enable bit: whether the outputs are driven (false: 0 V at every pin).
     pub dacen: bool,
+    /// GPIOC's LDAC bit: whether the outputs hold their value instead of following the
+    /// data registers.
     pub ldac_hold: bool,
+    /// Every DAC channel, 0 to 7.
     pub dac: Vec<DacState>,
 }
 
@@ -112,6 +118,8 @@ pub struct EmulatedBackend<W: HilWorld> {
 }
 
 impl<W: HilWorld> EmulatedBackend<W> {
+    /// The emulated card around `world`, switching on `faults` at their times; a `delay`
+    /// fault's latency is spent on `latency`.
     pub fn new(world: W, faults: Vec<FaultSpec>, latency: LatencyClock) -> Self {
         EmulatedBackend {
             card: EmulatedCard::with_world(world),
@@ -121,10 +129,12 @@ impl<W: HilWorld> EmulatedBackend<W> {
         }
     }
 
+    /// The emulated card (its registers and world), e.g. for tests.
     pub fn card(&self) -> &EmulatedCard<W> {
         &self.card
     }
 
+    /// The emulated card, mutable.
     pub fn card_mut(&mut self) -> &mut EmulatedCard<W> {
         &mut self.card
     }

@@ -18,19 +18,26 @@ use std::fmt;
 /// What goes wrong.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FaultKind {
+    /// The axis's IRC counter stops counting.
     EncoderStuck(Axis),
+    /// The axis's counter jumps by this many spurious counts, once.
     EncoderJump(Axis, i64),
+    /// The motor's DAC output stays at 0 V whatever is written.
     DacDead(Motor),
+    /// The ADC's end-of-conversion flag never clears.
     AdcTimeout,
     /// Extra latency of every register access \[µs\].
     Delay(f64),
+    /// The control loop panics (to test that unwinding zeroes the card).
     Panic,
 }
 
 /// A fault and the master time it starts at.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FaultSpec {
+    /// What goes wrong.
     pub kind: FaultKind,
+    /// The master time it starts at \[s\].
     pub at: f64,
 }
 
@@ -118,6 +125,7 @@ pub struct FaultSchedule {
 }
 
 impl FaultSchedule {
+    /// The schedule of `faults`, in time order.
     pub fn new(mut faults: Vec<FaultSpec>) -> Self {
         faults.sort_by(|a, b| a.at.total_cmp(&b.at));
         FaultSchedule { pending: faults }
@@ -129,6 +137,7 @@ impl FaultSchedule {
         self.pending.drain(..n).collect()
     }
 
+    /// Whether every fault has been handed out.
     pub fn is_empty(&self) -> bool {
         self.pending.is_empty()
     }
