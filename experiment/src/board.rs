@@ -7,14 +7,18 @@ use std::sync::atomic::{AtomicU8, AtomicU64, Ordering};
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[repr(u8)]
 pub enum RunState {
+    /// Before the first step (the units loading and initializing).
     Starting = 0,
+    /// The loop is stepping.
     Running = 1,
     /// A stop was asked for (STOP, Ctrl-C); the loop is bringing the card to 0 V.
     Stopping = 2,
+    /// The loop has ended.
     Finished = 3,
 }
 
 impl RunState {
+    /// The state's name as the page shows it.
     pub fn label(self) -> &'static str {
         match self {
             RunState::Starting => "starting",
@@ -44,12 +48,20 @@ pub struct Board {
 /// A consistent-enough copy of a [`Board`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Reading {
+    /// The latest row's time \[s\].
     pub time: f64,
+    /// Each axis's error (output − reference) at that row, in the output's unit; 0 past the
+    /// run's axes.
     pub errors: [f64; MAX_AXES],
+    /// Paced periods so far.
     pub periods: u64,
+    /// Deadlines missed so far.
     pub missed: u64,
+    /// The last wake-up's latency \[ns\] (0: not paced by a wall clock).
     pub latency_ns: u64,
+    /// The largest wake-up latency so far \[ns\].
     pub latency_max_ns: u64,
+    /// Where the run is.
     pub state: RunState,
 }
 
@@ -71,10 +83,12 @@ impl Board {
         self.latency_max_ns.fetch_max(latency_ns, Ordering::Relaxed);
     }
 
+    /// The run's state, for the page.
     pub fn set_state(&self, s: RunState) {
         self.state.store(s as u8, Ordering::Relaxed);
     }
 
+    /// The latest figures, each as last stored.
     pub fn read(&self) -> Reading {
         let f = |a: &AtomicU64| f64::from_bits(a.load(Ordering::Relaxed));
         Reading {

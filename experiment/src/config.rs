@@ -63,8 +63,10 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum InterfaceKind {
+    /// Co-Simulation: the FMU steps itself.
     #[default]
     Cs,
+    /// Model Exchange: the master integrates the FMU's derivatives.
     Me,
 }
 
@@ -83,7 +85,10 @@ impl std::str::FromStr for InterfaceKind {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FmuEntry {
+    /// The `.fmu` archive or an unpacked FMU's directory (relative paths: to the experiment
+    /// file, once [`Config::load`] has read it).
     pub path: PathBuf,
+    /// Which of its interfaces to run.
     #[serde(default)]
     pub interface: InterfaceKind,
 }
@@ -92,7 +97,9 @@ pub struct FmuEntry {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ConnectionEntry {
+    /// The output, `instance.variable`.
     pub from: String,
+    /// The input it feeds, `instance.variable`.
     pub to: String,
 }
 
@@ -100,15 +107,19 @@ pub struct ConnectionEntry {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SignalEntry {
+    /// The source's name: its results column and what axes and `--set` call it.
     pub name: String,
+    /// The inputs it drives, `instance.variable` each.
     #[serde(default)]
     pub to: Vec<String>,
     /// Non-decreasing; two equal times make a jump (the later value holds from then on).
     pub times: Vec<f64>,
+    /// The value at each of `times`.
     pub values: Vec<f64>,
     /// `"deg"` converts the values to radians.
     #[serde(default)]
     pub unit: Option<String>,
+    /// How the table is read between its times.
     #[serde(default)]
     pub interpolation: SignalInterpolation,
 }
@@ -120,6 +131,7 @@ pub enum SignalInterpolation {
     /// Piecewise constant.
     #[default]
     Hold,
+    /// Piecewise linear between the breakpoints.
     Linear,
     /// Linear when every target is a continuous Real input, else held (input files).
     Auto,
@@ -196,8 +208,11 @@ where
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AxisEntry {
+    /// The axis's name in metrics.json and the figures.
     pub name: String,
+    /// The tracked output's column (`plant.psi`).
     pub output: String,
+    /// The reference's column (a signal's name, or `instance.variable`).
     pub reference: String,
     /// `"rad"` plots the axis in degrees.
     #[serde(default)]
@@ -212,7 +227,9 @@ pub struct AxisEntry {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MotorEntry {
+    /// The motor's name in metrics.json and the figures.
     pub name: String,
+    /// The recorded column of its input (`controller.u1`).
     pub signal: String,
 }
 
@@ -220,7 +237,9 @@ pub struct MotorEntry {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ModeEntry {
+    /// The mode's name (`dob`, `pd`): metrics.json's `mode`, `--mode`'s value.
     pub label: String,
+    /// The mode variable's value that selects it.
     pub value: i64,
 }
 
@@ -228,6 +247,7 @@ pub struct ModeEntry {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Config {
+    /// The run's name in metrics.json and the figures' titles (default `custom`).
     #[serde(default = "default_scenario")]
     pub scenario: String,
     /// Label for metrics.json; derived from the mode variable's value when absent.
@@ -236,38 +256,58 @@ pub struct Config {
     /// The parameter that selects a mode (`controller.mode`), and its labelled values.
     #[serde(default)]
     pub mode_variable: Option<String>,
+    /// The mode variable's labelled values.
     #[serde(default)]
     pub modes: Vec<ModeEntry>,
+    /// \[s\]; `--stop` wins, else the first FMU's default experiment.
     #[serde(default)]
     pub stop_time: Option<f64>,
+    /// The communication step \[s\]; `--step` wins, else the first FMU's default experiment,
+    /// else [`crate::run::DEFAULT_STEP`].
     #[serde(default)]
     pub step: Option<f64>,
+    /// \[s\]; else the first FMU's default experiment, else 0.
     #[serde(default)]
     pub start_time: Option<f64>,
+    /// Relative tolerance in (0, 1): given to every FMU's setup and to the integrator of
+    /// Model Exchange units.
     #[serde(default)]
     pub tolerance: Option<f64>,
+    /// `gauss-seidel` (default) or `jacobi`.
     #[serde(default = "default_order")]
     pub order: String,
+    /// The Gauss–Seidel order by instance name; instances not listed follow in name order.
     #[serde(default)]
     pub sequence: Vec<String>,
+    /// The FMU instances, by instance name.
     pub fmus: BTreeMap<String, FmuEntry>,
+    /// Output → input connections.
     #[serde(default)]
     pub connections: Vec<ConnectionEntry>,
+    /// Start values and parameters by `instance.variable` (`[start]`).
     #[serde(default)]
     pub start: BTreeMap<String, toml::Value>,
+    /// Factors on start values by `instance.variable` (`[scale]`): start = factor × (given
+    /// or model-description start).
     #[serde(default)]
     pub scale: BTreeMap<String, f64>,
+    /// The sources computed by the master.
     #[serde(default)]
     pub signals: Vec<SignalEntry>,
+    /// The columns of results.csv (names or glob patterns; `--record` wins); `None`: every
+    /// signal and every unit's outputs, as FMPy records.
     #[serde(default)]
     pub record: Option<Vec<String>>,
     /// Drop recorded columns the FMUs lack instead of failing (the built-in loop).
     #[serde(skip)]
     pub record_optional: bool,
+    /// Tunable parameters changed during the run, in the file's order.
     #[serde(default)]
     pub events: Vec<EventEntry>,
+    /// The tracked axes metrics.json scores.
     #[serde(default)]
     pub axes: Vec<AxisEntry>,
+    /// The motor inputs metrics.json scores.
     #[serde(default)]
     pub motors: Vec<MotorEntry>,
     /// Plots of the live view besides one per axis and one of the motors (`[[live]]`).
@@ -279,7 +319,9 @@ pub struct Config {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LivePlotEntry {
+    /// The plot's caption.
     pub title: String,
+    /// The recorded columns it shows.
     pub columns: Vec<String>,
 }
 
@@ -294,10 +336,24 @@ fn default_order() -> String {
 /// The experiment file could not be used.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
+    /// The file could not be read.
     #[error("cannot read {path}: {cause}")]
-    Read { path: String, cause: std::io::Error },
+    Read {
+        /// The file.
+        path: String,
+        /// What the system said.
+        cause: std::io::Error,
+    },
+    /// The text is not TOML of an experiment, or fails a check the file alone can tell.
     #[error("{path}: {message}")]
-    Parse { path: String, message: String },
+    Parse {
+        /// The file (or the name given to [`Config::from_toml`]).
+        path: String,
+        /// What is wrong, naming the item.
+        message: String,
+    },
+    /// A value cannot be used where it stands (a start value that is a table, a signal
+    /// table that does not fit).
     #[error("{0}")]
     Invalid(String),
 }

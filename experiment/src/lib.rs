@@ -1,3 +1,5 @@
+#![warn(missing_docs)]
+
 //! Experiments over the [`cosim`] master: what `hil-runner simulate` does, as a library.
 //!
 //! - [`config`] / [`ssp`] / [`input`]: a system described by a TOML experiment file, an SSP
@@ -34,7 +36,46 @@
 //! assert_eq!((u1.signal.value(0.5), u1.signal.value(1.5)), (0.0, 0.6));
 //! ```
 //!
-//! And a run of it (needs the packed FMU), its results read by column name:
+//! A run takes its units from a [`UnitLoader`]: [`FmuLoader`] loads FMUs, and any other
+//! [`cosim::unit::CoSimUnit`] serves as well (here `cosim`'s scripted integrator, y' = u, so
+//! no FMU is needed). Without an output directory the run stays in memory:
+//!
+//! ```
+//! use experiment::config::FmuEntry;
+//! use experiment::fmi::CoSimUnit;
+//! use experiment::{Config, RunOptions, UnitLoader};
+//!
+//! struct Scripted;
+//! impl UnitLoader for Scripted {
+//!     fn load(&mut self, instance: &str, _: &FmuEntry) -> anyhow::Result<Box<dyn CoSimUnit>> {
+//!         Ok(Box::new(cosim::testing::integrator(instance)))
+//!     }
+//! }
+//!
+//! let cfg = Config::from_toml(
+//!     r#"
+//!     stop_time = 1.0
+//!     step = 0.25
+//!     [fmus.int]
+//!     path = "unused.fmu"
+//!     [[signals]]
+//!     name = "rate"
+//!     to = ["int.u"]
+//!     times = [0.0, 0.5]
+//!     values = [2.0, 4.0]
+//!     "#,
+//!     "inline",
+//! )
+//! .unwrap();
+//! let done = experiment::run(&cfg, &mut Scripted, &RunOptions::default(), &mut []).unwrap();
+//! assert_eq!(done.end.error, None);
+//! // y(1) = 2·0.5 + 4·0.5, the rate held over each step.
+//! let y = done.trace.column("int.y").expect("every unit output is recorded");
+//! assert_eq!((done.end.rows, y[y.len() - 1]), (5, 3.0));
+//! ```
+//!
+//! And a run of the paper's experiment file (needs the packed FMUs), its results read by column
+//! name:
 //!
 //! ```no_run
 //! use experiment::{Config, FmuLoader, PathOrigin, RunOptions};

@@ -18,8 +18,10 @@ pub struct Invocation {
     /// `--ssp`, when the experiment came from an SSP package.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ssp: Option<String>,
+    /// `--preset`, the built-in loop's controller preset.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub preset: Option<String>,
+    /// `--mismatch`, the built-in loop's plant-parameter mismatch (a fraction).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mismatch: Option<f64>,
     /// `--input`.
@@ -34,9 +36,13 @@ pub struct Invocation {
 pub struct UnitProvenance {
     /// The FMU file (absolute where it could be resolved), or what backs the unit.
     pub path: String,
+    /// The model description's `modelName`.
     pub model_name: String,
+    /// The model description's `guid`: which build of the model ran.
     pub guid: String,
+    /// `cs` or `me`.
     pub interface: String,
+    /// The model description's `generationTool`, if it names one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub generation_tool: Option<String>,
 }
@@ -46,17 +52,25 @@ pub struct UnitProvenance {
 pub struct Provenance {
     /// `hil-runner 0.1.0`.
     pub tool: String,
+    /// What the command line added.
     #[serde(flatten)]
     pub invocation: Invocation,
+    /// Each unit, by instance name.
     pub units: BTreeMap<String, UnitProvenance>,
+    /// `gauss-seidel` or `jacobi`.
     pub order: String,
     /// The units in stepping order.
     pub sequence: Vec<String>,
+    /// \[s\]
     pub start_time: f64,
+    /// \[s\]
     pub stop_time: f64,
+    /// The communication step \[s\].
     pub step: f64,
+    /// The experiment's relative tolerance, if it gave one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tolerance: Option<f64>,
+    /// The interval of results.csv's rows, if not every step \[s\].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub output_interval: Option<f64>,
     /// The start values the run applied (experiment file, then `--set`, then scaling), the
@@ -73,7 +87,9 @@ pub struct Provenance {
 /// One parameter change, as run.json gives it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EventProvenance {
+    /// When it applies \[s\].
     pub at: f64,
+    /// `instance.variable`.
     pub name: String,
     /// As given (a number, `true`/`false`, text such as `30 deg`).
     pub value: String,
@@ -86,6 +102,7 @@ pub struct EventProvenance {
 pub struct Events(pub Arc<[TimedSet]>);
 
 impl Events {
+    /// Whether the run changed no parameter.
     pub fn is_empty(&self) -> bool {
         self.0.is_empty()
     }

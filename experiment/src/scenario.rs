@@ -5,9 +5,13 @@ pub use cosim::signal::{Interpolation, InterpolationRule, Signal, SignalError, S
 /// Stop time, communication step and sources of one experiment.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
+    /// The scenario's name (metrics.json's `scenario`).
     pub name: String,
+    /// \[s\]
     pub stop_time: f64,
+    /// The communication step \[s\].
     pub step: f64,
+    /// The references and disturbances the master computes.
     pub sources: Vec<Source>,
 }
 

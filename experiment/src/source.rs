@@ -31,7 +31,9 @@ pub struct Source {
     pub params: Option<PathBuf>,
     /// An input file (CSV as FMPy reads it).
     pub input: Option<PathBuf>,
+    /// The stop time \[s\].
     pub stop: Option<f64>,
+    /// The communication step \[s\].
     pub step: Option<f64>,
     /// `gauss-seidel` or `jacobi`.
     pub order: Option<String>,

@@ -45,8 +45,11 @@ pub trait UnitLoader {
 pub struct RunOptions {
     /// Where results.csv and run.json go (and the hooks' files); none: in memory only.
     pub out_dir: Option<PathBuf>,
+    /// The stop time, over the config's \[s\].
     pub stop: Option<f64>,
+    /// The communication step, over the config's \[s\].
     pub step: Option<f64>,
+    /// The stepping order, over the config's.
     pub order: Option<Order>,
     /// `--set` values; they win over the config's.
     pub sets: Vec<(String, StartValue)>,
@@ -89,15 +92,21 @@ pub struct RunOptions {
 
 /// What the units and the experiment made of a run before it starts, as the hooks see it.
 pub struct Built<'a> {
+    /// The experiment being run (its adjustments are in `opts`).
     pub cfg: &'a Config,
     /// The units' model descriptions, in the order of `cfg.fmus`.
     pub units: &'a [ModelInfo],
+    /// The run's options.
     pub opts: &'a RunOptions,
     /// The mode label of metrics.json.
     pub mode: &'a str,
+    /// The start time \[s\].
     pub start: f64,
+    /// The stop time \[s\].
     pub stop: f64,
+    /// The communication step \[s\].
     pub step: f64,
+    /// What made the run, as run.json will record it.
     pub provenance: &'a Provenance,
     /// The board the run reports on ([`RunOptions::board`] or its own).
     pub board: &'a Arc<Board>,
@@ -115,14 +124,19 @@ impl Built<'_> {
 /// How a run ended, as run.json and metrics.json record it; hooks may amend it.
 #[derive(Debug, Clone)]
 pub struct RunEnd {
+    /// The mode label of metrics.json.
     pub mode: String,
+    /// The stop time the run was set for \[s\].
     pub stop_time: f64,
+    /// The communication step \[s\].
     pub step: f64,
+    /// How long the run took on the wall clock \[s\].
     pub wall_time_s: f64,
     /// Why it stopped early (the run's error), if it did.
     pub error: Option<String>,
     /// A unit's terminate request, if it ended the run.
     pub note: Option<String>,
+    /// What made the run.
     pub provenance: Provenance,
     /// The recorded rows.
     pub rows: u64,
@@ -162,6 +176,7 @@ pub trait RunHook {
 /// What a run produced.
 #[derive(Debug, Clone)]
 pub struct Finished {
+    /// How the run ended.
     pub end: RunEnd,
     /// Every row with [`RunOptions::keep_trace`], else the extreme rows the figures need.
     pub trace: Trace,

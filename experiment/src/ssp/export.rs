@@ -18,14 +18,19 @@ use std::path::Path;
 
 /// What the package holds besides the FMUs.
 pub struct Export<'a> {
+    /// The experiment to describe.
     pub cfg: &'a Config,
     /// The start values the run would apply, in order (a later one wins).
     pub starts: &'a [(String, StartValue)],
     /// Each instance's model description.
     pub infos: &'a BTreeMap<String, ModelInfo>,
+    /// The run's start time \[s\] (the SSD's DefaultExperiment).
     pub start_time: f64,
+    /// The run's stop time \[s\].
     pub stop_time: f64,
+    /// The communication step \[s\].
     pub step: f64,
+    /// The stepping order.
     pub order: Order,
 }
 

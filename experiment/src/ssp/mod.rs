@@ -56,6 +56,7 @@ pub const PARAMETER_FILES_LIMIT: u64 = 4 * SETTINGS_LIMIT;
 /// An experiment read from an SSP, with the folder its FMUs were extracted to.
 #[derive(Debug)]
 pub struct Imported {
+    /// The experiment the SSD describes.
     pub config: Config,
     /// The extracted package (None for a bare `.ssd`): the FMU paths point into it, so it must
     /// live as long as the run.

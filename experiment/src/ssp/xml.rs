@@ -18,7 +18,9 @@ pub struct Node {
     pub name: String,
     /// The namespace its prefix (or the default namespace) is bound to; None for none.
     pub namespace: Option<Arc<str>>,
+    /// The attributes by local name, their values unescaped and normalized.
     pub attrs: HashMap<String, String>,
+    /// The child elements, in document order.
     pub children: Vec<Node>,
     /// Line of its start tag, for messages.
     pub line: usize,
@@ -35,6 +37,7 @@ impl Node {
         self.children.iter().find(|c| c.name == name)
     }
 
+    /// The attribute of local name `key`, if present.
     pub fn attr(&self, key: &str) -> Option<&str> {
         self.attrs.get(key).map(String::as_str)
     }
