@@ -70,6 +70,10 @@ fn callbacks() -> fmi2CallbackFunctions {
 }
 
 fn instantiate(name: &str, ty: fmi2Type, guid: &str) -> fmi2Component {
+    instantiate_logging(name, ty, guid, false)
+}
+
+fn instantiate_logging(name: &str, ty: fmi2Type, guid: &str, logging_on: bool) -> fmi2Component {
     let n = CString::new(name).unwrap();
     let g = CString::new(guid).unwrap();
     let cb = callbacks();
@@ -82,7 +86,7 @@ fn instantiate(name: &str, ty: fmi2Type, guid: &str) -> fmi2Component {
             c"file:///tmp".as_ptr(),
             &cb,
             0,
-            0,
+            logging_on as fmi2Boolean,
         )
     }
 }
@@ -435,6 +439,87 @@ fn debug_logging_categories() {
         has("cats", &["unknown log category 'noSuchCategory'"]);
         fmi2FreeInstance(c);
     }
+}
+
+/// The per-call trace of `instance`: its `fmi2OK` records (level Info) that are a bare function
+/// name, as category logCalls writes them.
+fn calls(instance: &str) -> Vec<String> {
+    LOG.lock()
+        .unwrap()
+        .iter()
+        .filter(|(t, l, m)| t == instance && *l == log::Level::Info && m.starts_with("fmi2"))
+        .map(|(_, _, m)| m.clone())
+        .collect()
+}
+
+/// One communication step as a master makes it: three FMI calls.
+fn exchange(c: fmi2Component, t: f64) {
+    assert_eq!(set(c, VR_U, 0.5), fmi2OK);
+    // SAFETY: live instance.
+    assert_eq!(unsafe { fmi2DoStep(c, t, 0.01, 1) }, fmi2OK);
+    get(c, VR_X);
+}
+
+const STEP_CALLS: [&str; 3] = ["fmi2SetReal", "fmi2DoStep", "fmi2GetReal"];
+
+#[test]
+fn logging_on_leaves_the_call_trace_off_until_an_importer_names_it() {
+    // loggingOn = true, as libcosim instantiates every FMU: debug logging is on, but not the
+    // message per call, which costs more than the call.
+    let c = instantiate_logging("trace", fmi2CoSimulation, GUID, true);
+    let calls_cat = [c"logCalls".as_ptr()];
+    // SAFETY: live instance, arrays of the given lengths.
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+        assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(c), fmi2OK);
+        for k in 0..10 {
+            exchange(c, k as f64 * 0.01);
+        }
+        assert_eq!(calls("trace"), [] as [&str; 0]);
+
+        // named: every call from the next one on, once each
+        assert_eq!(fmi2SetDebugLogging(c, 1, 1, calls_cat.as_ptr()), fmi2OK);
+        exchange(c, 0.10);
+        exchange(c, 0.11);
+        assert_eq!(calls("trace"), [STEP_CALLS, STEP_CALLS].concat());
+
+        // named off again: the call that turns it off is the last one traced
+        assert_eq!(fmi2SetDebugLogging(c, 0, 1, calls_cat.as_ptr()), fmi2OK);
+        exchange(c, 0.12);
+        assert_eq!(calls("trace").len(), 7);
+        assert_eq!(calls("trace")[6], "fmi2SetDebugLogging");
+
+        // no category named: FMI 2.0 §2.1.5 "if nCategories = 0, loggingOn applies to all log
+        // categories", so the trace too
+        assert_eq!(fmi2SetDebugLogging(c, 1, 0, null()), fmi2OK);
+        exchange(c, 0.13);
+        assert_eq!(calls("trace")[7..], STEP_CALLS);
+
+        // all off: no trace, but an error still reaches the logger
+        assert_eq!(fmi2SetDebugLogging(c, 0, 0, null()), fmi2OK);
+        exchange(c, 0.14);
+        assert_eq!(calls("trace").len(), 11);
+        let unknown = 999;
+        assert_eq!(fmi2SetReal(c, &unknown, 1, &1.0), fmi2Error);
+        assert_eq!(
+            levels("trace", "fmi2SetReal: unknown value reference 999"),
+            [log::Level::Error]
+        );
+        fmi2FreeInstance(c);
+    }
+    // With loggingOn = true and nothing changed, errors are passed on as well.
+    let c = instantiate_logging("trace-err", fmi2CoSimulation, GUID, true);
+    // SAFETY: live instance.
+    unsafe {
+        assert_eq!(fmi2DoStep(c, 0.0, 0.01, 1), fmi2Error);
+        fmi2FreeInstance(c);
+    }
+    assert_eq!(
+        levels("trace-err", "fmi2DoStep: Illegal call sequence"),
+        [log::Level::Error]
+    );
+    assert_eq!(calls("trace-err"), [] as [&str; 0]);
 }
 
 #[test]

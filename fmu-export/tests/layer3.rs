@@ -54,6 +54,10 @@ const F: fmi3Boolean = fmi3False;
 const T: fmi3Boolean = fmi3True;
 
 fn cs(name: &str, token: &str) -> fmi3Instance {
+    cs_logging(name, token, F)
+}
+
+fn cs_logging(name: &str, token: &str, logging_on: fmi3Boolean) -> fmi3Instance {
     let n = CString::new(name).unwrap();
     let g = CString::new(token).unwrap();
     // SAFETY: valid strings and callback for the duration of the call.
@@ -63,7 +67,7 @@ fn cs(name: &str, token: &str) -> fmi3Instance {
             g.as_ptr(),
             c"/tmp/resources/".as_ptr(),
             F,
-            F,
+            logging_on,
             F,
             F,
             null(),
@@ -727,6 +731,88 @@ fn features_not_offered_answer_error_with_the_reason() {
         &["fmi3GetClock", "'x' is a Float64 variable, not Clock"],
     );
     free(c);
+}
+
+/// (status, category) of each record of `instance`, in order.
+fn records(instance: &str) -> Vec<(fmi3Status, String)> {
+    let prefix = format!("{instance}: ");
+    LOG.lock()
+        .unwrap()
+        .iter()
+        .filter(|(_, _, m)| m.starts_with(&prefix))
+        .map(|(s, c, _)| (*s, c.clone()))
+        .collect()
+}
+
+/// The per-call trace of `instance`: the function each logCalls record names.
+fn calls(instance: &str) -> Vec<String> {
+    let prefix = format!("{instance}: ");
+    LOG.lock()
+        .unwrap()
+        .iter()
+        .filter(|(_, c, m)| c == "logCalls" && m.starts_with(&prefix))
+        .map(|(_, _, m)| m[prefix.len()..].to_string())
+        .collect()
+}
+
+/// One communication step as a master makes it: three FMI calls.
+fn exchange(c: fmi3Instance, t: f64) {
+    assert_eq!(set(c, VR_U, 0.5), fmi3OK);
+    assert_eq!(step(c, t, 0.01).status, fmi3OK);
+    get(c, VR_X);
+}
+
+const STEP_CALLS: [&str; 3] = ["fmi3SetFloat64", "fmi3DoStep", "fmi3GetFloat64"];
+
+#[test]
+fn logging_on_leaves_the_call_trace_off_until_an_importer_names_it() {
+    let c = cs_logging("trace", GUID, T);
+    assert!(!c.is_null());
+    let calls_cat = [c"logCalls".as_ptr()];
+    // SAFETY: live instance, arrays of the given lengths.
+    unsafe {
+        assert_eq!(fmi3EnterInitializationMode(c, F, 0.0, 0.0, F, 0.0), fmi3OK);
+        assert_eq!(fmi3ExitInitializationMode(c), fmi3OK);
+        for k in 0..10 {
+            exchange(c, k as f64 * 0.01);
+        }
+        assert!(records("trace").is_empty(), "{:?}", records("trace"));
+
+        assert_eq!(fmi3SetDebugLogging(c, T, 1, calls_cat.as_ptr()), fmi3OK);
+        exchange(c, 0.10);
+        exchange(c, 0.11);
+        assert_eq!(calls("trace"), [STEP_CALLS, STEP_CALLS].concat());
+
+        assert_eq!(fmi3SetDebugLogging(c, F, 1, calls_cat.as_ptr()), fmi3OK);
+        exchange(c, 0.12);
+        assert_eq!(calls("trace").len(), 7);
+
+        // FMI 3.0: "if nCategories = 0, loggingOn applies to all log categories" (categories NULL)
+        assert_eq!(fmi3SetDebugLogging(c, T, 0, null()), fmi3OK);
+        exchange(c, 0.13);
+        assert_eq!(calls("trace")[7..], STEP_CALLS);
+
+        assert_eq!(fmi3SetDebugLogging(c, F, 0, null()), fmi3OK);
+        exchange(c, 0.14);
+        assert_eq!(calls("trace").len(), 11);
+        // errors reach the logger whatever the settings
+        assert_eq!(set(c, 999_999, 1.0), fmi3Error);
+        assert_eq!(
+            records("trace").last().unwrap(),
+            &(fmi3Error, "logStatusError".to_string())
+        );
+        has("trace", &["fmi3SetFloat64", "999999"]);
+    }
+    free(c);
+    // With loggingOn = true and nothing changed, errors are passed on as well.
+    let c = cs_logging("trace-err", GUID, T);
+    assert_eq!(step(c, 0.0, 0.01).status, fmi3Error);
+    free(c);
+    assert_eq!(
+        records("trace-err"),
+        [(fmi3Error, "logStatusError".to_string())]
+    );
+    has("trace-err", &["fmi3DoStep", "Illegal call sequence"]);
 }
 
 #[test]

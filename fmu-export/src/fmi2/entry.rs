@@ -11,7 +11,7 @@ use crate::fmi2::abi::*;
 use crate::fmi2::instance::{
     CallResult, Failure, INSTANCE_MAGIC, Instance, Interface, Phase, Snapshot, allowed,
 };
-use crate::fmi2::logger::{LOG_CALLS, Logger};
+use crate::fmi2::logger::{LOG_CALLS, LOG_STATUS_ERROR, Logger};
 use crate::model::Model;
 use crate::uri::resource_path;
 
@@ -47,7 +47,7 @@ unsafe fn with<M: Model>(
         return fmi2Error;
     }
     if inst.logger.log_calls() {
-        inst.logger.log(fmi2OK, LOG_CALLS, func);
+        inst.logger.log(fmi2OK, LOG_CALLS, format_args!("{func}"));
     }
     match catch_unwind(AssertUnwindSafe(|| f(inst))) {
         Ok(Ok(status)) => status,
@@ -63,7 +63,7 @@ fn failed<M: Model>(inst: &mut Instance<M>, func: &str, fail: Failure) -> fmi2St
     inst.logger.log(
         status,
         Logger::category_for(status),
-        &format!("{func}: {}", fail.message),
+        format_args!("{func}: {}", fail.message),
     );
     if status == fmi2Fatal {
         inst.phase = Phase::Fatal;
@@ -84,7 +84,7 @@ fn panicked<M: Model>(
     inst.logger.log(
         fmi2Fatal,
         Logger::category_for(fmi2Fatal),
-        &format!("{func}: internal error (panic): {}", panic_text(p)),
+        format_args!("{func}: internal error (panic): {}", panic_text(p)),
     );
     fmi2Fatal
 }
@@ -182,8 +182,8 @@ pub unsafe fn instantiate<M: Model>(
         let fail = |msg: String| {
             logger.log(
                 fmi2Error,
-                "logStatusError",
-                &format!("fmi2Instantiate: {msg}"),
+                LOG_STATUS_ERROR,
+                format_args!("fmi2Instantiate: {msg}"),
             );
             ptr::null_mut()
         };
@@ -268,7 +268,7 @@ pub unsafe fn set_debug_logging<M: Model>(
                 }
                 cats.push(cat);
             }
-            i.logger.set_debug_logging(on != fmi2False, cats);
+            i.logger.set_debug_logging(on != fmi2False, &cats);
             Ok(fmi2OK)
         })
     }

@@ -234,7 +234,8 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    fn log_event(&self, msg: &str) {
+    /// Formatted only when `logEvents` is on.
+    fn log_event(&self, msg: std::fmt::Arguments<'_>) {
         self.logger.log(fmi2OK, LOG_EVENTS, msg);
     }
 
@@ -531,7 +532,7 @@ impl<M: Model> Instance<M> {
         self.check(allowed::EVENT)?;
         let u = self.model.update_discrete();
         if u.states_changed {
-            self.log_event(&format!(
+            self.log_event(format_args!(
                 "event at t = {}: states re-initialised",
                 self.time
             ));

@@ -13,7 +13,7 @@ use crate::fmi3::instance::{
     Allowed, CallResult, Failure, INSTANCE_MAGIC, Instance, Interface, Kind, Phase, Snapshot,
     allowed,
 };
-use crate::fmi3::logger::{LOG_CALLS, Logger};
+use crate::fmi3::logger::{LOG_CALLS, LOG_STATUS_ERROR, Logger};
 use crate::fmi3::vr;
 use crate::model::Model;
 use crate::uri::resource_path;
@@ -45,7 +45,7 @@ unsafe fn with<M: Model>(
         return fmi3Error;
     }
     if inst.logger.log_calls() {
-        inst.logger.log(fmi3OK, LOG_CALLS, func);
+        inst.logger.log(fmi3OK, LOG_CALLS, format_args!("{func}"));
     }
     match catch_unwind(AssertUnwindSafe(|| f(inst))) {
         Ok(Ok(status)) => status,
@@ -61,7 +61,7 @@ fn failed<M: Model>(inst: &mut Instance<M>, func: &str, fail: Failure) -> fmi3St
     inst.logger.log(
         status,
         Logger::category_for(status),
-        &format!("{func}: {}", fail.message),
+        format_args!("{func}: {}", fail.message),
     );
     if status == fmi3Fatal {
         inst.phase = Phase::Fatal;
@@ -82,7 +82,7 @@ fn panicked<M: Model>(
     inst.logger.log(
         fmi3Fatal,
         Logger::category_for(fmi3Fatal),
-        &format!("{func}: internal error (panic): {}", panic_text(p)),
+        format_args!("{func}: internal error (panic): {}", panic_text(p)),
     );
     fmi3Fatal
 }
@@ -189,7 +189,7 @@ unsafe fn instantiate<M: Model>(
             logging_on != fmi3False,
         );
         let fail = |msg: String| {
-            logger.log(fmi3Error, "logStatusError", &format!("{func}: {msg}"));
+            logger.log(fmi3Error, LOG_STATUS_ERROR, format_args!("{func}: {msg}"));
             ptr::null_mut()
         };
         let Some(name) = name else {
@@ -427,7 +427,7 @@ pub unsafe fn set_debug_logging<M: Model>(
                 }
                 cats.push(cat);
             }
-            i.logger.set_debug_logging(on != fmi3False, cats);
+            i.logger.set_debug_logging(on != fmi3False, &cats);
             Ok(fmi3OK)
         })
     }

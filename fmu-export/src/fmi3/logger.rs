@@ -1,12 +1,23 @@
-//! Logging through the importer's `fmi3LogMessageCallback` (not variadic: the text goes as it is).
+//! Logging through the importer's `fmi3LogMessageCallback` (not variadic: the text goes as it is),
+//! under the categories policy of [`crate::categories`].
 
-use std::ffi::CString;
+use std::fmt;
+use std::fmt::Write as _;
 
-use crate::fmi2::logger::c_string;
-pub use crate::fmi2::logger::{
+use crate::categories::DebugCategories;
+pub use crate::categories::{
     LOG_CALLS, LOG_EVENTS, LOG_STATUS_ERROR, LOG_STATUS_FATAL, LOG_STATUS_WARNING,
 };
+use crate::fmi2::logger::c_string;
 use crate::fmi3::abi::*;
+
+/// Whether a message of `status` reaches the importer whatever the debug settings: FMI 3.0.3
+/// ("Status Returned by Functions and Logging Mechanism", §2.2.4) asks for errors and fatal
+/// errors always and lets warnings and discards respect the logging settings ("if loggingOn is false [...] the FMU must not call logMessage, except for
+/// fmi3Error and fmi3Fatal").
+pub(crate) fn always_fmi3(status: fmi3Status) -> bool {
+    matches!(status, fmi3Error | fmi3Fatal)
+}
 
 /// The importer's logger plus the debug-logging settings of one instance.
 #[derive(Clone)]
@@ -14,11 +25,7 @@ pub struct Logger {
     /// NULL is allowed by FMI 3.0: the instance then logs nothing.
     callback: fmi3LogMessageCallback,
     env: fmi3InstanceEnvironment,
-    logging_on: bool,
-    /// Enabled categories; empty with `logging_on` means all.
-    enabled: Vec<String>,
-    /// `enabled(LOG_CALLS)`, cached: it is asked on every call.
-    log_calls: bool,
+    debug: DebugCategories,
     /// The instance name, prefixed to every message: FMI 3.0's callback has no argument for it.
     prefix: String,
 }
@@ -37,56 +44,33 @@ impl Logger {
         Logger {
             callback,
             env,
-            logging_on,
-            enabled: Vec::new(),
-            log_calls: logging_on,
+            debug: DebugCategories::at_instantiation(logging_on),
             prefix: format!("{instance_name}: "),
         }
     }
 
+    /// Whether every FMI call is to be logged (category `logCalls`).
     #[inline]
     pub fn log_calls(&self) -> bool {
-        self.log_calls
+        self.debug.calls()
     }
 
-    /// `fmi3SetDebugLogging`: on or off for the given categories (all if none), as in FMI 2.0.
-    pub fn set_debug_logging(&mut self, on: bool, categories: Vec<String>) {
-        if categories.is_empty() {
-            self.logging_on = on;
-            self.enabled.clear();
-        } else if on {
-            if !self.logging_on {
-                self.enabled.clear();
-            }
-            self.logging_on = true;
-            for c in categories {
-                if !self.enabled.contains(&c) {
-                    self.enabled.push(c);
-                }
-            }
-        } else {
-            self.enabled.retain(|e| !categories.contains(e));
-            if self.enabled.is_empty() {
-                self.logging_on = false;
-            }
-        }
-        self.log_calls = self.enabled(LOG_CALLS);
+    /// `fmi3SetDebugLogging`: `on` for the given categories, for all if none is given.
+    pub fn set_debug_logging<S: AsRef<str>>(&mut self, on: bool, categories: &[S]) {
+        self.debug.set(on, categories);
     }
 
-    pub fn enabled(&self, category: &str) -> bool {
-        self.logging_on && (self.enabled.is_empty() || self.enabled.iter().any(|c| c == category))
-    }
-
-    /// Emit a message. Warnings, errors and fatal messages always reach the importer; other
-    /// categories only when debug logging enables them.
-    pub fn log(&self, status: fmi3Status, category: &str, message: &str) {
-        let always = matches!(status, fmi3Warning | fmi3Discard | fmi3Error | fmi3Fatal);
-        if !always && !self.enabled(category) {
+    /// Emit a message. Errors and fatal messages always reach the importer; other statuses and
+    /// categories only when debug logging enables them, and only then is the text formatted.
+    pub fn log(&self, status: fmi3Status, category: &str, message: fmt::Arguments<'_>) {
+        if !always_fmi3(status) && !self.debug.enabled(category) {
             return;
         }
         let Some(cb) = self.callback else { return };
-        let cat: CString = c_string(category);
-        let msg = c_string(&format!("{}{message}", self.prefix));
+        let mut text = self.prefix.clone();
+        let _ = text.write_fmt(message);
+        let cat = c_string(category);
+        let msg = c_string(&text);
         // SAFETY: `cb` is the importer's callback given at instantiation; both strings are valid
         // NUL-terminated C strings that outlive the call.
         unsafe { cb(self.env, status, cat.as_ptr(), msg.as_ptr()) };
@@ -100,5 +84,82 @@ impl Logger {
             fmi3Error | fmi3Discard => LOG_STATUS_ERROR,
             _ => LOG_EVENTS,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::ffi::{CStr, c_char, c_void};
+
+    /// What one logger received: (status, category, message), through the environment pointer.
+    type Seen = Vec<(fmi3Status, String, String)>;
+
+    unsafe extern "C" fn counting(
+        env: *mut c_void,
+        status: fmi3Status,
+        category: *const c_char,
+        message: *const c_char,
+    ) {
+        // SAFETY: the tests pass a live `Seen` as the environment, and valid C strings.
+        unsafe {
+            (*(env as *mut Seen)).push((
+                status,
+                CStr::from_ptr(category).to_string_lossy().into_owned(),
+                CStr::from_ptr(message).to_string_lossy().into_owned(),
+            ))
+        };
+    }
+
+    #[test]
+    fn with_logging_off_only_errors_pass_and_debug_text_is_not_formatted() {
+        let mut seen = Seen::new();
+        let env = &mut seen as *mut Seen as *mut c_void;
+        let l = Logger::new(Some(counting), env, "i", false);
+        struct Panics;
+        impl fmt::Display for Panics {
+            fn fmt(&self, _: &mut fmt::Formatter<'_>) -> fmt::Result {
+                panic!("a disabled message was formatted")
+            }
+        }
+        l.log(fmi3OK, LOG_CALLS, format_args!("{Panics}"));
+        l.log(fmi3OK, LOG_EVENTS, format_args!("{Panics}"));
+        l.log(fmi3Warning, LOG_STATUS_WARNING, format_args!("{Panics}"));
+        l.log(fmi3Discard, LOG_STATUS_ERROR, format_args!("{Panics}"));
+        l.log(fmi3Error, LOG_STATUS_ERROR, format_args!("bad {}", 1));
+        l.log(fmi3Fatal, LOG_STATUS_FATAL, format_args!("worse"));
+        assert_eq!(
+            seen,
+            [
+                (fmi3Error, LOG_STATUS_ERROR.into(), "i: bad 1".into()),
+                (fmi3Fatal, LOG_STATUS_FATAL.into(), "i: worse".into()),
+            ]
+        );
+    }
+
+    #[test]
+    fn with_logging_on_warnings_pass_and_calls_wait_to_be_named() {
+        let mut seen = Seen::new();
+        let env = &mut seen as *mut Seen as *mut c_void;
+        let mut l = Logger::new(Some(counting), env, "i", true);
+        l.log(fmi3OK, LOG_CALLS, format_args!("fmi3DoStep"));
+        l.log(fmi3Warning, LOG_STATUS_WARNING, format_args!("w"));
+        l.set_debug_logging(true, &[LOG_CALLS]);
+        l.log(fmi3OK, LOG_CALLS, format_args!("fmi3DoStep"));
+        let got: Vec<_> = seen.iter().map(|(s, c, _)| (*s, c.as_str())).collect();
+        assert_eq!(
+            got,
+            [(fmi3Warning, LOG_STATUS_WARNING), (fmi3OK, LOG_CALLS)]
+        );
+    }
+
+    #[test]
+    fn a_null_callback_logs_nothing() {
+        let l = Logger::new(None, std::ptr::null_mut(), "i", true);
+        l.log(
+            fmi3Error,
+            LOG_STATUS_ERROR,
+            format_args!("nobody hears this"),
+        );
     }
 }
