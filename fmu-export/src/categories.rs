@@ -19,6 +19,8 @@
 pub const LOG_EVENTS: &str = "logEvents";
 /// One message per FMI call, naming the function (this project's category, not the standard's).
 pub const LOG_CALLS: &str = "logCalls";
+/// [`LOG_CALLS`] as the C string the per-call messages pass (built once, not per message).
+pub const LOG_CALLS_C: &std::ffi::CStr = c"logCalls";
 pub const LOG_STATUS_WARNING: &str = "logStatusWarning";
 pub const LOG_STATUS_ERROR: &str = "logStatusError";
 pub const LOG_STATUS_FATAL: &str = "logStatusFatal";
@@ -86,6 +88,11 @@ mod tests {
 
     fn on(d: DebugCategories) -> Vec<&'static str> {
         LAYER.into_iter().filter(|c| d.enabled(c)).collect()
+    }
+
+    #[test]
+    fn the_c_name_of_the_call_trace_is_its_name() {
+        assert_eq!(LOG_CALLS_C.to_str(), Ok(LOG_CALLS));
     }
 
     #[test]

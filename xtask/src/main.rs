@@ -4,6 +4,7 @@
 mod catalog;
 mod fmi3_description;
 mod glibc;
+mod logging_doc;
 mod model_identifier;
 mod pack;
 mod process;

@@ -11,7 +11,7 @@ use crate::fmi2::abi::*;
 use crate::fmi2::instance::{
     CallResult, Failure, INSTANCE_MAGIC, Instance, Interface, Phase, Snapshot, allowed,
 };
-use crate::fmi2::logger::{LOG_CALLS, LOG_STATUS_ERROR, Logger};
+use crate::fmi2::logger::{LOG_STATUS_ERROR, Logger};
 use crate::model::Model;
 use crate::uri::resource_path;
 
@@ -47,7 +47,7 @@ unsafe fn with<M: Model>(
         return fmi2Error;
     }
     if inst.logger.log_calls() {
-        inst.logger.log(fmi2OK, LOG_CALLS, format_args!("{func}"));
+        inst.logger.log_call(func);
     }
     match catch_unwind(AssertUnwindSafe(|| f(inst))) {
         Ok(Ok(status)) => status,

@@ -4,10 +4,8 @@
 use std::ffi::CString;
 use std::fmt;
 
-use crate::categories::DebugCategories;
-pub use crate::categories::{
-    LOG_CALLS, LOG_EVENTS, LOG_STATUS_ERROR, LOG_STATUS_FATAL, LOG_STATUS_WARNING,
-};
+use crate::categories::{DebugCategories, LOG_CALLS_C};
+pub use crate::categories::{LOG_EVENTS, LOG_STATUS_ERROR, LOG_STATUS_FATAL, LOG_STATUS_WARNING};
 use crate::fmi2::abi::*;
 
 /// Escape `%` so the text is safe as a printf format string with no arguments.
@@ -93,6 +91,27 @@ impl Logger {
         };
     }
 
+    /// The message of category `logCalls` for a call of `func`, when [`Logger::log_calls`]
+    /// says so. Out of line, so the check is all an untraced call pays; `func` is one of the
+    /// layer's function names, which hold neither `%` nor NUL.
+    #[cold]
+    #[inline(never)]
+    pub fn log_call(&self, func: &'static str) {
+        let Some(cb) = self.callback else { return };
+        debug_assert!(!func.contains(['%', '\0']), "{func}");
+        let msg = c_string(func);
+        // SAFETY: as in `log`; the format string is a function name, without conversions.
+        unsafe {
+            cb(
+                self.env,
+                self.instance_name.as_ptr(),
+                fmi2OK,
+                LOG_CALLS_C.as_ptr(),
+                msg.as_ptr(),
+            )
+        };
+    }
+
     /// Category that carries a message of the given status.
     pub fn category_for(status: fmi2Status) -> &'static str {
         match status {
@@ -107,6 +126,7 @@ impl Logger {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::categories::LOG_CALLS;
     use std::collections::HashMap;
     use std::ffi::c_void;
     use std::sync::Mutex;

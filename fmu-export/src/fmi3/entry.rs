@@ -13,7 +13,7 @@ use crate::fmi3::instance::{
     Allowed, CallResult, Failure, INSTANCE_MAGIC, Instance, Interface, Kind, Phase, Snapshot,
     allowed,
 };
-use crate::fmi3::logger::{LOG_CALLS, LOG_STATUS_ERROR, Logger};
+use crate::fmi3::logger::{LOG_STATUS_ERROR, Logger};
 use crate::fmi3::vr;
 use crate::model::Model;
 use crate::uri::resource_path;
@@ -45,7 +45,7 @@ unsafe fn with<M: Model>(
         return fmi3Error;
     }
     if inst.logger.log_calls() {
-        inst.logger.log(fmi3OK, LOG_CALLS, format_args!("{func}"));
+        inst.logger.log_call(func);
     }
     match catch_unwind(AssertUnwindSafe(|| f(inst))) {
         Ok(Ok(status)) => status,

@@ -4,10 +4,8 @@
 use std::fmt;
 use std::fmt::Write as _;
 
-use crate::categories::DebugCategories;
-pub use crate::categories::{
-    LOG_CALLS, LOG_EVENTS, LOG_STATUS_ERROR, LOG_STATUS_FATAL, LOG_STATUS_WARNING,
-};
+use crate::categories::{DebugCategories, LOG_CALLS_C};
+pub use crate::categories::{LOG_EVENTS, LOG_STATUS_ERROR, LOG_STATUS_FATAL, LOG_STATUS_WARNING};
 use crate::fmi2::logger::c_string;
 use crate::fmi3::abi::*;
 
@@ -76,6 +74,20 @@ impl Logger {
         unsafe { cb(self.env, status, cat.as_ptr(), msg.as_ptr()) };
     }
 
+    /// The message of category `logCalls` for a call of `func`, when [`Logger::log_calls`]
+    /// says so. Out of line, so the check is all an untraced call pays.
+    #[cold]
+    #[inline(never)]
+    pub fn log_call(&self, func: &'static str) {
+        let Some(cb) = self.callback else { return };
+        let mut text = String::with_capacity(self.prefix.len() + func.len() + 1);
+        text.push_str(&self.prefix);
+        text.push_str(func);
+        let msg = c_string(&text);
+        // SAFETY: as in `log`.
+        unsafe { cb(self.env, fmi3OK, LOG_CALLS_C.as_ptr(), msg.as_ptr()) };
+    }
+
     /// Category that carries a message of the given status.
     pub fn category_for(status: fmi3Status) -> &'static str {
         match status {
@@ -90,6 +102,7 @@ impl Logger {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::categories::LOG_CALLS;
     use std::ffi::{CStr, c_char, c_void};
 
     /// What one logger received: (status, category, message), through the environment pointer.

@@ -75,18 +75,32 @@ fn build(root: &Path, tools: &Path, version: Version) -> Result<()> {
 }
 
 /// The FMU's `index.html` with its `<!-- VARIABLES -->` placeholder replaced by the table of the
-/// model description, written below the target directory.
+/// model description and its `<!-- LOGGING -->` placeholder by the log categories and how they
+/// are switched (from the description `xml` and the export layer's policy), written below the
+/// target directory.
 fn documentation_page(
     root: &Path,
     spec: &FmuSpec,
     md: &fmu_build::Description,
+    xml: &str,
     version: Version,
     archive: &str,
 ) -> Result<PathBuf> {
     let source = root.join(spec.doc_dir).join("index.html");
     let html =
         fs::read_to_string(&source).with_context(|| format!("reading {}", source.display()))?;
-    let mut page = html.replace("<!-- VARIABLES -->", &fmu_build::variables_html(md));
+    if !html.contains(crate::logging_doc::PLACEHOLDER) {
+        anyhow::bail!(
+            "{} has no {} placeholder for its logging section",
+            source.display(),
+            crate::logging_doc::PLACEHOLDER
+        );
+    }
+    let logging =
+        crate::logging_doc::logging_html(xml).map_err(|e| anyhow::anyhow!("{}: {e}", spec.xml))?;
+    let mut page = html
+        .replace("<!-- VARIABLES -->", &fmu_build::variables_html(md))
+        .replace(crate::logging_doc::PLACEHOLDER, &logging);
     if version == Version::Fmi3 {
         page = with_fmi3_note(&page)?;
     }
@@ -259,7 +273,7 @@ fn pack_one(
         "modelDescription.xml".into(),
         stamped_description(root, spec, &text, version, &archive)?,
     );
-    let page = documentation_page(root, spec, &md, version, &archive)?;
+    let page = documentation_page(root, spec, &md, &text, version, &archive)?;
     contents.insert("documentation/index.html".into(), page);
     let out = dist.join(format!("{archive}.fmu"));
     pack::write_archive(&contents, &out)?;

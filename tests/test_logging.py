@@ -1,0 +1,99 @@
+"""The packed FMUs' debug logging as FMPy meets it: `loggingOn = True` at instantiation (FMPy's
+`debug_logging`, libcosim's default) gives the events and every error but not the message per
+FMI call (`logCalls`), which an importer turns on by naming it in `fmi2SetDebugLogging` /
+`fmi3SetDebugLogging`, or with no category named (the standard: all categories). Counted by
+the logger callbacks FMPy passes, for both FMUs and both FMI versions."""
+
+import pytest
+from fmpy import simulate_fmu
+from fmpy.fmi1 import FMICallException
+
+from fmi3_session import Slave3
+from fmu_session import Slave
+
+# The inputs and outputs one communication step exchanges, per FMU.
+EXCHANGE = {
+    "plant": ({"u1": 0.6, "u2": 0.1}, ("psi", "phi")),
+    "controller": ({"psi_ref": -0.3, "phi_ref": 0.5, "psi": -0.78, "phi": 0.0}, ("u1", "u2")),
+}
+NAMES = {2: ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal"),
+         3: ("fmi3SetFloat64", "fmi3DoStep", "fmi3GetFloat64")}
+
+
+def step_calls(which, version):
+    """The calls of one `exchange`: a setter per input (as the session sets them), the step,
+    one getter."""
+    set_, step, get = NAMES[version]
+    return [set_] * len(EXCHANGE[which][0]) + [step, get]
+
+
+def traced(slave, version):
+    """The functions the logCalls messages name, in order (FMI 3.0 puts the instance first)."""
+    prefix = "test: " if version == 3 else ""
+    return [m.removeprefix(prefix) for _, c, m in slave.messages if c == "logCalls"]
+
+
+def exchange(slave, which, t, h=1e-3):
+    inputs, outputs = EXCHANGE[which]
+    slave.set(**inputs)
+    slave.step(t, h)
+    slave.get(*outputs)
+
+
+@pytest.mark.parametrize("version", [2, 3])
+@pytest.mark.parametrize("which", ["plant", "controller"])
+def test_logging_on_gives_no_call_trace_until_it_is_named(which, version, request):
+    suffix = "3" if version == 3 else ""
+    md = request.getfixturevalue(f"{which}{suffix}_md")
+    unzip = request.getfixturevalue(f"{which}{suffix}_dir")
+    slave = (Slave3 if version == 3 else Slave)(md, unzip)
+    slave.instantiate(logging_on=True)
+    slave.initialize()
+    for k in range(100):
+        exchange(slave, which, k * 1e-3)
+    assert traced(slave, version) == []
+    assert not [m for m in slave.messages if m[1] == "logCalls"]
+
+    calls = step_calls(which, version)
+    n = len(calls)
+    slave.fmu.setDebugLogging(True, ["logCalls"])
+    exchange(slave, which, 0.100)
+    exchange(slave, which, 0.101)
+    assert traced(slave, version) == calls * 2
+
+    slave.fmu.setDebugLogging(False, ["logCalls"])
+    exchange(slave, which, 0.102)
+    # the call that turned it off is the last one traced
+    assert traced(slave, version)[2 * n:] == [f"fmi{version}SetDebugLogging"]
+
+    # No category named: every category, the trace included (FMI 2.0 §2.1.5, FMI 3.0).
+    slave.fmu.setDebugLogging(True, [])
+    exchange(slave, which, 0.103)
+    assert traced(slave, version)[2 * n + 1:] == calls
+
+    # Everything off: still, an error reaches the logger, naming the function and the variable.
+    slave.fmu.setDebugLogging(False, [])
+    exchange(slave, which, 0.104)
+    assert len(traced(slave, version)) == 3 * n + 2
+    name = "u1" if which == "plant" else "psi_ref"
+    with pytest.raises(FMICallException):
+        slave.set(**{name: 1e6})
+    errors = [m for s, _, m in slave.messages if s == 3]  # fmi2Error = fmi3Error = 3
+    assert len(errors) == 1 and name in errors[0] and "range" in errors[0], slave.messages
+    slave.free()
+
+
+def test_debug_logging_in_fmpy_shows_the_events_and_not_the_calls(plant_fmu):
+    """`simulate_fmu(debug_logging=True)` instantiates with loggingOn = True: the ME run's
+    mode changes (lift-off, stick) are logged, no call is."""
+    messages = []
+
+    def logger(_env, _instance, status, category, message):
+        messages.append((status, category.decode(), message.decode()))
+
+    simulate_fmu(str(plant_fmu), fmi_type="ModelExchange", stop_time=5.0,
+                 start_values={"u1": 0.6}, output=["psi"], debug_logging=True, logger=logger)
+    categories = {c for _, c, _ in messages}
+    assert "logCalls" not in categories
+    events = [m for _, c, m in messages if c == "logEvents"]
+    assert events and all("states re-initialised" in m for m in events), messages[:5]
