@@ -4,6 +4,9 @@ FMI call (`logCalls`), which an importer turns on by naming it in `fmi2SetDebugL
 `fmi3SetDebugLogging`, or with no category named (the standard: all categories). Counted by
 the logger callbacks FMPy passes, for both FMUs and both FMI versions."""
 
+import xml.etree.ElementTree as ET
+import zipfile
+
 import pytest
 from fmpy import simulate_fmu
 from fmpy.fmi1 import FMICallException
@@ -97,3 +100,20 @@ def test_debug_logging_in_fmpy_shows_the_events_and_not_the_calls(plant_fmu):
     assert "logCalls" not in categories
     events = [m for _, c, m in messages if c == "logEvents"]
     assert events and all("states re-initialised" in m for m in events), messages[:5]
+
+
+@pytest.mark.parametrize("which", ["plant_fmu", "controller_fmu", "plant3_fmu", "controller3_fmu"])
+def test_the_documentation_page_says_so(which, request):
+    """Each archive's page lists every category of its description with its setting after
+    loggingOn = true, the call trace off until named."""
+    fmu = request.getfixturevalue(which)
+    with zipfile.ZipFile(fmu) as z:
+        page = z.read("documentation/index.html").decode()
+        root = ET.fromstring(z.read("modelDescription.xml"))
+    assert "<h2>Logging</h2>" in page and "<!-- LOGGING -->" not in page
+    for category in root.find("LogCategories"):
+        assert f"<tr><td><code>{category.get('name')}</code></td>" in page, category.get("name")
+    row = next(line for line in page.splitlines() if line.startswith("<tr><td><code>logCalls"))
+    assert "<strong>off</strong>" in row
+    events = next(line for line in page.splitlines() if line.startswith("<tr><td><code>logEvents"))
+    assert events.endswith("<td>on</td></tr>")
