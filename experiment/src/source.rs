@@ -14,6 +14,9 @@ use std::path::PathBuf;
 /// gives it (`None`: not given).
 #[derive(Debug, Clone, Default)]
 pub struct Source {
+    /// FMUs run alone, each with no connections (`simulate X.fmu [Y.fmu …]`), replacing the
+    /// built-in loop: every output recorded, the first one's default experiment.
+    pub fmus: Vec<PathBuf>,
     /// The built-in loop's plant FMU [default: [`ce150::default_fmu`]].
     pub plant: Option<PathBuf>,
     /// The built-in loop's controller FMU.
@@ -28,8 +31,13 @@ pub struct Source {
     pub params: Option<PathBuf>,
     /// An input file (CSV as FMPy reads it).
     pub input: Option<PathBuf>,
+    /// The start time \[s\] (`--start-time`), over the file's and the FMUs' default.
+    pub start_time: Option<f64>,
     pub stop: Option<f64>,
     pub step: Option<f64>,
+    /// The relative tolerance of the master's Model Exchange solver and of FMUs that take one
+    /// (`--relative-tolerance`), over the file's `tolerance`.
+    pub relative_tolerance: Option<f64>,
     /// `gauss-seidel` or `jacobi`.
     pub order: Option<String>,
     /// The interface of instance `plant`: `cs` or `me`.
@@ -51,9 +59,11 @@ pub struct Source {
 impl Source {
     /// Where the experiment's FMU paths come from.
     pub fn origin(&self) -> PathOrigin {
-        self.config
-            .clone()
-            .map_or(PathOrigin::BuiltIn, PathOrigin::Config)
+        match (&self.config, self.fmus.is_empty()) {
+            (Some(file), _) => PathOrigin::Config(file.clone()),
+            (None, false) => PathOrigin::Given,
+            (None, true) => PathOrigin::BuiltIn,
+        }
     }
 }
 
@@ -66,6 +76,7 @@ pub fn resolve(args: &Source) -> Result<(Config, RunOptions)> {
     };
     let mut resources = None;
     let mut cfg = match (&args.config, &args.ssp) {
+        _ if !args.fmus.is_empty() => of_fmus(&args.fmus)?,
         (Some(path), _) => Config::load(path)?,
         (None, Some(path)) => {
             let imported = crate::ssp::import(path, input.as_ref()).map_err(anyhow::Error::msg)?;
@@ -86,10 +97,13 @@ pub fn resolve(args: &Source) -> Result<(Config, RunOptions)> {
     };
     if let Some(i) = &args.interface {
         let kind: InterfaceKind = i.parse().map_err(anyhow::Error::msg)?;
-        match cfg.fmus.get_mut("plant") {
-            Some(p) => p.interface = kind,
+        // The instance 'plant', or an experiment's one FMU.
+        let single = cfg.fmus.len() == 1;
+        match cfg.fmus.iter_mut().find(|(n, _)| *n == "plant" || single) {
+            Some((_, p)) => p.interface = kind,
             None => bail!(
-                "--interface applies to the instance 'plant', which the experiment does not have"
+                "--interface applies to the instance 'plant' (or to an experiment's one FMU), \
+                 which the experiment does not have"
             ),
         }
     }
@@ -117,6 +131,12 @@ pub fn resolve(args: &Source) -> Result<(Config, RunOptions)> {
             .collect::<Result<Vec<_>, _>>()
             .map_err(anyhow::Error::msg)?,
     );
+    // With one FMU a variable may be named alone, as FMPy names it.
+    for (name, _) in &mut sets {
+        if let Some(full) = cfg.qualify(name) {
+            *name = full;
+        }
+    }
     let order = args
         .order
         .as_deref()
@@ -133,6 +153,18 @@ pub fn resolve(args: &Source) -> Result<(Config, RunOptions)> {
         {
             bail!("{what} {v}: must be a positive number");
         }
+    }
+    if let Some(t) = args.start_time {
+        if !t.is_finite() {
+            bail!("--start-time {t}: must be a finite number of seconds");
+        }
+        cfg.start_time = Some(t);
+    }
+    if let Some(tol) = args.relative_tolerance {
+        if !(tol.is_finite() && tol > 0.0 && tol < 1.0) {
+            bail!("--relative-tolerance {tol}: must be a number between 0 and 1");
+        }
+        cfg.tolerance = Some(tol);
     }
     let call_timeout = match args.call_timeout {
         Some(s) if s.is_finite() && s > 0.0 => Some(std::time::Duration::from_secs_f64(s)),
@@ -167,4 +199,70 @@ pub fn resolve(args: &Source) -> Result<(Config, RunOptions)> {
         realtime: false,
     };
     Ok((cfg, opts))
+}
+
+/// An experiment of FMUs alone: each an instance named after its model (`_2`, `_3` … for a
+/// model given twice), in Co-Simulation where it has it, else Model Exchange.
+pub fn of_fmus(paths: &[PathBuf]) -> Result<Config> {
+    let mut text = String::new();
+    let mut names: Vec<String> = Vec::new();
+    let mut scenario = Vec::new();
+    let mut timing = String::new();
+    for path in paths {
+        if !path.exists() {
+            bail!("{} does not exist", path.display());
+        }
+        let info = crate::fmi::Fmu::read_info(path)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        let stem: String = info
+            .model_name
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '_' {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        let stem = if stem.is_empty() {
+            "fmu".to_string()
+        } else {
+            stem
+        };
+        let mut name = stem.clone();
+        let mut k = 1;
+        while names.contains(&name) {
+            k += 1;
+            name = format!("{stem}_{k}");
+        }
+        let interface = match info.cs_model_identifier {
+            Some(_) => "cs",
+            None => "me",
+        };
+        let path = toml::Value::String(path.display().to_string());
+        text.push_str(&format!(
+            "[fmus.{name}]\npath = {path}\ninterface = \"{interface}\"\n"
+        ));
+        // The first FMU's default experiment is the run's (as the instances' alphabetical order
+        // would not keep it).
+        if names.is_empty()
+            && let Some(d) = &info.default_experiment
+        {
+            for (key, v) in [
+                ("start_time", d.start),
+                ("stop_time", d.stop),
+                ("step", d.step),
+            ] {
+                if let Some(v) = v {
+                    timing.push_str(&format!("{key} = {}\n", toml::Value::Float(v)));
+                }
+            }
+        }
+        scenario.push(info.model_name.clone());
+        names.push(name);
+    }
+    let scenario = toml::Value::String(scenario.join(" + "));
+    let text = format!("scenario = {scenario}\n{timing}{text}");
+    Ok(Config::from_toml(&text, "the FMUs given")?)
 }

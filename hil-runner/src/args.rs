@@ -36,7 +36,8 @@ pub enum Command {
     },
     /// Run the experiment against the MF624 card, real or emulated (hardware in the loop).
     Hil(HilArgs),
-    /// Time the closed-loop paper scenario: this master, a direct Rust loop, an FMPy script.
+    /// Time the closed-loop paper scenario: this master (in memory, with its CSV file, with
+    /// --isolate) and an FMPy script; the direct Rust loop is cargo bench -p hil-runner.
     Bench(BenchArgs),
     /// Run the experiment many times with varied parameters (grid or Monte Carlo) on every
     /// core, and score every run; "sweep merge" combines shards run elsewhere.
@@ -74,20 +75,27 @@ pub struct ExperimentArgs {
     /// Start value or parameter, instance.variable=value (repeatable).
     #[arg(long = "set", value_name = "INSTANCE.VAR=VALUE")]
     pub sets: Vec<String>,
-    /// A parameter file: a TOML `[start]` table of "instance.variable" = value (as identify
-    /// writes one); --set values win over it.
+    /// A parameter file: TOML whose start table maps "instance.variable" to a value (as
+    /// identify writes one); --set values win over it.
     #[arg(long, value_name = "TOML")]
     pub params: Option<PathBuf>,
     /// Input file (CSV as FMPy and fmusim read it): a time column, then columns named
     /// instance.variable (or a signal of the experiment, whose table they replace).
     #[arg(long, value_name = "CSV")]
     pub input: Option<PathBuf>,
+    /// Start time in seconds [default: the experiment's, else the FMU's default experiment, else 0].
+    #[arg(long, allow_negative_numbers = true, value_name = "SECONDS")]
+    pub start_time: Option<f64>,
     /// Stop time in seconds.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub stop: Option<f64>,
     /// Communication step in seconds.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub step: Option<f64>,
+    /// Relative tolerance of the Model Exchange solver (and of FMUs that take one) [default:
+    /// the experiment's tolerance, else the solver's].
+    #[arg(long, allow_negative_numbers = true, value_name = "TOL")]
+    pub relative_tolerance: Option<f64>,
     /// Evaluation order of the units.
     #[arg(long, value_parser = ["gauss-seidel", "jacobi"])]
     pub order: Option<String>,
@@ -99,7 +107,7 @@ pub struct ExperimentArgs {
     #[arg(long, value_parser = ["paper"])]
     pub preset: Option<String>,
     /// Scale the plant's a_psi, a_phi, tau_g, B_*, C_* by (1 + FRACTION).
-    #[arg(long, value_name = "FRACTION")]
+    #[arg(long, allow_negative_numbers = true, value_name = "FRACTION")]
     pub mismatch: Option<f64>,
     /// Columns of results.csv, comma-separated instance.variable names or glob patterns
     /// ("plant.*", "controller.u?"), and signal names [default: the experiment's own list].
@@ -107,7 +115,7 @@ pub struct ExperimentArgs {
     pub record: Option<Vec<String>>,
     /// Interval of the rows of results.csv in seconds, a whole number of communication steps
     /// [default: every step]; metrics and figures still use every step.
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, allow_negative_numbers = true, value_name = "SECONDS")]
     pub output_interval: Option<f64>,
     /// Output directory.
     #[arg(long, default_value = "out")]
@@ -120,7 +128,7 @@ pub struct ExperimentArgs {
     pub no_plot: bool,
     /// End the run when a call into an FMU does not return within this many seconds, with
     /// the results so far (every row is then written through at once).
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, allow_negative_numbers = true, value_name = "SECONDS")]
     pub call_timeout: Option<f64>,
     /// Run each FMU in a process of its own: an FMU that crashes is reported with the results
     /// up to then, instead of ending the master.
@@ -130,6 +138,10 @@ pub struct ExperimentArgs {
 
 #[derive(Debug, Clone, Args)]
 pub struct SimulateArgs {
+    /// FMUs to run alone (no connections), each with every output recorded and the first
+    /// one's default experiment, instead of the built-in loop (as fmpy simulate X.fmu).
+    #[arg(value_name = "FMU", conflicts_with_all = ["config", "ssp", "plant", "controller"])]
+    pub fmus: Vec<PathBuf>,
     #[command(flatten)]
     pub exp: ExperimentArgs,
     /// Pace the run by the wall clock, one communication step per step of time (with a
@@ -192,18 +204,28 @@ pub struct HilArgs {
     #[arg(long = "fault", value_name = "SPEC")]
     pub faults: Vec<String>,
     /// SCHED_FIFO priority of the loop on the wall clock.
-    #[arg(long, default_value_t = 80)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 80)]
     pub priority: i32,
     /// Pin the loop's thread to this CPU (wall clock).
-    #[arg(long, value_name = "N")]
+    #[arg(long, allow_negative_numbers = true, value_name = "N")]
     pub cpu: Option<usize>,
     /// Busy-wait this many microseconds before each deadline instead of sleeping to it (wall clock):
     /// hides the kernel timer's wake-up latency up to that margin, keeping one core busy.
-    #[arg(long, value_name = "US", default_value_t = 0)]
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        value_name = "US",
+        default_value_t = 0
+    )]
     pub spin_us: u64,
     /// Longest silence of the loop's heartbeat before the supervisor stops the loop and zeroes
     /// the card, in milliseconds (longer than the stalls a virtual machine's host causes).
-    #[arg(long, value_name = "MS", default_value_t = 250)]
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        value_name = "MS",
+        default_value_t = 250
+    )]
     pub watchdog_ms: u64,
     /// Run the loop in this process, without the supervisor that zeroes the card when the loop
     /// process crashes, hangs or is killed.
@@ -223,7 +245,7 @@ pub struct SweepArgs {
     #[arg(value_name = "SPEC")]
     pub spec: Option<PathBuf>,
     /// Worker threads [default: every core].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub jobs: Option<usize>,
     /// Run only the slice K/N of the plan (the runs whose index is K modulo N).
     #[arg(long, value_name = "K/N")]
@@ -233,7 +255,12 @@ pub struct SweepArgs {
     pub keep_traces: bool,
     /// Run the K runs with the largest steady-state errors again, with their results.csv,
     /// metrics.json and figures in OUT/worst/run-INDEX.
-    #[arg(long, value_name = "K", default_value_t = 1)]
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        value_name = "K",
+        default_value_t = 1
+    )]
     pub keep_worst: usize,
     /// The base experiment, as for simulate (a spec's config or ssp fills --config or --ssp).
     #[command(flatten)]
@@ -270,14 +297,15 @@ pub struct IdentifyArgs {
     #[arg(long, value_name = "FMU")]
     pub plant: Option<PathBuf>,
     /// Independent CMA-ES runs from different seeds (the estimates' spread).
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 3)]
     pub restarts: usize,
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1)]
     pub seed: u64,
     /// Function evaluations per restart at most.
-    #[arg(long, default_value_t = 600)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 600)]
     pub max_evals: usize,
-    #[arg(long, default_value = "out/identify")]
+    /// Output directory (identify.json, params.toml, fitted.csv, fit.png), as for the other commands.
+    #[arg(long, default_value = "out")]
     pub out: PathBuf,
     /// Do not draw fit.png.
     #[arg(long)]
@@ -288,6 +316,7 @@ impl ExperimentArgs {
     /// The experiment these name, for the experiment library.
     pub fn source(&self) -> Source {
         Source {
+            fmus: Vec::new(),
             plant: self.plant.clone(),
             controller: self.controller.clone(),
             config: self.config.clone(),
@@ -295,8 +324,10 @@ impl ExperimentArgs {
             sets: self.sets.clone(),
             params: self.params.clone(),
             input: self.input.clone(),
+            start_time: self.start_time,
             stop: self.stop,
             step: self.step,
+            relative_tolerance: self.relative_tolerance,
             order: self.order.clone(),
             interface: self.interface.clone(),
             preset: self.preset.clone(),
@@ -392,13 +423,13 @@ impl IdentifyArgs {
 #[derive(Debug, Clone, Args)]
 pub struct BenchArgs {
     /// Plant FMU [default: as for simulate]
-    #[arg(long, value_name = "FMU", default_value_os_t = experiment::ce150::default_fmu(experiment::ce150::PLANT_FILE))]
+    #[arg(long, value_name = "FMU", hide_default_value = true, default_value_os_t = experiment::ce150::default_fmu(experiment::ce150::PLANT_FILE))]
     pub plant: PathBuf,
     /// Controller FMU [default: as for simulate]
-    #[arg(long, value_name = "FMU", default_value_os_t = experiment::ce150::default_fmu(experiment::ce150::CONTROLLER_FILE))]
+    #[arg(long, value_name = "FMU", hide_default_value = true, default_value_os_t = experiment::ce150::default_fmu(experiment::ce150::CONTROLLER_FILE))]
     pub controller: PathBuf,
     /// Timed runs of each master; the best one counts.
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 3)]
     pub runs: usize,
     /// Skip the FMPy script.
     #[arg(long)]
@@ -410,7 +441,7 @@ pub struct BenchArgs {
     #[arg(long, default_value = "tests/tools/fmpy_master.py")]
     pub fmpy_script: PathBuf,
     /// Stop time in seconds (the paper scenario lasts 60 s).
-    #[arg(long, default_value_t = 60.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 60.0)]
     pub stop: f64,
     /// Time the sweep of this spec (as hil-runner sweep SPEC runs it, on every core) against
     /// runs of the FMPy script before and after it, instead of the single-run masters.
