@@ -612,18 +612,7 @@ fn an_isolated_fmu_that_crashes_is_reported_with_the_results_up_to_then() {
             ),
         ] {
             let dir = scratch(&format!("isolate-{mode}"));
-            let fmu = dir.join("probe.fmu");
-            zip_dir(probe, &fmu);
-            let cfg = dir.join("crash.toml");
-            std::fs::write(
-                &cfg,
-                format!(
-                    "stop_time = 1.0\nstep = 0.01\nrecord = [\"probe.x\"]\n[fmus.probe]\npath = \"{}\"\n\
-                     [start]\n\"probe.level\" = -1.0\n\"probe.fail\" = {mode}\n",
-                    fmu.display()
-                ),
-            )
-            .unwrap();
+            let cfg = failing_probe(probe, &dir, mode);
             let out_dir = dir.join("out");
             let out = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
                 .args([
@@ -659,19 +648,7 @@ fn an_isolated_fmu_that_crashes_is_reported_with_the_results_up_to_then() {
 fn a_crash_in_an_fmu_without_isolate_says_how_to_contain_it() {
     with_probe(Build::Full, |probe| {
         let dir = scratch("crash-unisolated");
-        let fmu = dir.join("probe.fmu");
-        zip_dir(probe, &fmu);
-        let cfg = dir.join("crash.toml");
-        std::fs::write(
-            &cfg,
-            format!(
-                "stop_time = 1.0\nstep = 0.01\nrecord = [\"probe.x\"]\n[fmus.probe]\npath = \"{}\"\n\
-                 [start]\n\"probe.level\" = -1.0\n\"probe.fail\" = {}\n",
-                fmu.display(),
-                fail::SEGFAULT_FROM_T_EVENT
-            ),
-        )
-        .unwrap();
+        let cfg = failing_probe(probe, &dir, fail::SEGFAULT_FROM_T_EVENT);
         let out = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
             .args([
                 "simulate",
@@ -692,4 +669,22 @@ fn a_crash_in_an_fmu_without_isolate_says_how_to_contain_it() {
             "{err}"
         );
     });
+}
+
+/// An experiment of the probe packed into `dir`, failing in `mode` from t = 0.25 s (its
+/// output x = e^-t recorded every 10 ms); returns the experiment file.
+fn failing_probe(probe: &std::path::Path, dir: &std::path::Path, mode: i64) -> std::path::PathBuf {
+    let fmu = dir.join("probe.fmu");
+    zip_dir(probe, &fmu);
+    let cfg = dir.join("crash.toml");
+    std::fs::write(
+        &cfg,
+        format!(
+            "stop_time = 1.0\nstep = 0.01\nrecord = [\"probe.x\"]\n[fmus.probe]\npath = \"{}\"\n\
+             [start]\n\"probe.level\" = -1.0\n\"probe.fail\" = {mode}\n",
+            fmu.display()
+        ),
+    )
+    .unwrap();
+    cfg
 }
