@@ -2,7 +2,8 @@
 # Installs what building and testing this project need, and nothing that is already there:
 #   - Debian packages: libclang-dev (bindgen in fmi-sys), a TTF font (the plots' text), munge
 #     and Slurm (the sweep's cluster test), chromium (the live view's browser test), valgrind
-#     (the test that commands run under a profiler);
+#     (the test that commands run under a profiler), libtbb12 (the Ecos engine that the SSP
+#     tests run exported packages in);
 #   - the live view's uPlot from the npm registry into live/web/node_modules (npm ci, at
 #     the version and integrity live/web/package-lock.json pins; the live crate's build
 #     embeds it);
@@ -24,8 +25,8 @@ esac
 
 # munge, slurmctld, slurmd, slurm-client: the one-node Slurm cluster the sweep test starts.
 # chromium: the headless browser the live-view test drives. valgrind: the test that every
-# command runs under a profiler.
-debian_packages=(libclang-dev fonts-dejavu-core munge slurmctld slurmd slurm-client chromium valgrind)
+# command runs under a profiler. libtbb12: the threading library PyPI's ecospy links against.
+debian_packages=(libclang-dev fonts-dejavu-core munge slurmctld slurmd slurm-client chromium valgrind libtbb12)
 
 installed() { dpkg-query -W -f='${Status}' "$1" 2>/dev/null | grep -q 'install ok installed'; }
 
