@@ -637,3 +637,153 @@ impl Export<'_> {
 /// The name of every component's parameter set: Ecos applies the sets of one name to all the
 /// components that bind one, libcosim the first set of each component.
 pub const PARAMETER_SET: &str = "initialValues";
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fmi::{EnumItem, Variability};
+    use crate::scenario::{InterpolationRule, Signal};
+
+    fn source(name: &str, targets: &[&str]) -> Source {
+        Source {
+            name: name.into(),
+            signal: Signal::new(vec![0.0], vec![1.0]).unwrap(),
+            targets: targets.iter().map(|t| t.to_string()).collect(),
+            rule: InterpolationRule::Given,
+        }
+    }
+
+    fn var(name: &str, ty: VarType, causality: Causality, items: &[(&str, i32)]) -> VarInfo {
+        VarInfo {
+            name: name.into(),
+            vr: 0,
+            ty,
+            causality,
+            variability: Variability::Discrete,
+            initial: None,
+            start: None,
+            unit: None,
+            display_unit: None,
+            display_units: Vec::new(),
+            min: None,
+            max: None,
+            description: None,
+            items: items
+                .iter()
+                .map(|(n, v)| EnumItem {
+                    name: n.to_string(),
+                    value: *v,
+                    description: None,
+                })
+                .collect(),
+            derivative: None,
+        }
+    }
+
+    #[test]
+    fn connector_names_are_plain_names_unique_and_not_time() {
+        let sources: Vec<Source> = ["psi_ref", "ft.n", "ft_n", "time", "a.b.c"]
+            .iter()
+            .map(|n| source(n, &[]))
+            .collect();
+        assert_eq!(
+            connector_names(&sources),
+            ["psi_ref", "ft_n_2", "ft_n", "time_signal", "a_b_c"]
+        );
+    }
+
+    /// An Enumeration connector names its type (after the first variable of it), declared once in
+    /// `<ssd:Enumerations>` with
+    /// the items of the variables, between the system and the default experiment.
+    #[test]
+    fn an_enumeration_connector_names_its_type_with_the_variables_items() {
+        let cfg = Config::from_toml(
+            "[fmus.c]\npath = \"c.fmu\"\n[fmus.d]\npath = \"d.fmu\"\n\
+             [[connections]]\nfrom = \"c.level\"\nto = \"d.level\"\n",
+            "test",
+        )
+        .unwrap();
+        let items = [("low", 1), ("high", 2)];
+        let model = |vars: Vec<VarInfo>| ModelInfo {
+            model_name: "m".into(),
+            guid: "g".into(),
+            fmi_version: "2.0".into(),
+            description: None,
+            generation_tool: None,
+            cs_model_identifier: Some("m".into()),
+            cs_variable_step: true,
+            me_model_identifier: None,
+            once_per_process: false,
+            variables: vars,
+            default_experiment: None,
+            n_states: 0,
+            n_event_indicators: 0,
+            outputs: Vec::new(),
+        };
+        let infos = BTreeMap::from([
+            (
+                "c".to_string(),
+                model(vec![
+                    var("mode", VarType::Enumeration, Causality::Input, &items),
+                    var("level", VarType::Enumeration, Causality::Output, &items),
+                ]),
+            ),
+            (
+                "d".to_string(),
+                model(vec![var(
+                    "level",
+                    VarType::Enumeration,
+                    Causality::Input,
+                    &items,
+                )]),
+            ),
+        ]);
+        let export = Export {
+            cfg: &cfg,
+            starts: &[],
+            infos: &infos,
+            start_time: 0.0,
+            stop_time: 1.0,
+            step: 0.1,
+            order: Order::Jacobi,
+            columns: None,
+            output_interval: None,
+            profile: Profile::Standard,
+        };
+        let sources = [source("m", &["c.mode"])];
+        let ssd = export.ssd(&sources, &connector_names(&sources)).unwrap();
+        for line in [
+            r#"<ssd:Connector name="m" kind="input"><ssc:Enumeration name="levelType"/></ssd:Connector>"#,
+            r#"<ssd:Connector name="level" kind="output"><ssc:Enumeration name="levelType"/></ssd:Connector>"#,
+            "</ssd:System>\n  <ssd:Enumerations>\n    <ssc:Enumeration name=\"levelType\">\n      \
+             <ssc:Item name=\"low\" value=\"1\"/>\n      <ssc:Item name=\"high\" value=\"2\"/>\n    \
+             </ssc:Enumeration>\n  </ssd:Enumerations>\n  <ssd:DefaultExperiment",
+        ] {
+            assert!(ssd.contains(line), "{line}\n{ssd}");
+        }
+        // Four connectors and the declaration.
+        assert_eq!(ssd.matches("<ssc:Enumeration name=").count(), 5, "{ssd}");
+        super::super::xml::parse(&ssd).unwrap();
+
+        // One connector, one type: a signal into an Integer and a Real input is refused.
+        let mut mixed = infos.clone();
+        mixed
+            .get_mut("c")
+            .unwrap()
+            .variables
+            .push(var("u", VarType::Real, Causality::Input, &[]));
+        let export = Export {
+            infos: &mixed,
+            ..export
+        };
+        let sources = [source("m", &["c.mode", "c.u"])];
+        let err = export
+            .ssd(&sources, &connector_names(&sources))
+            .unwrap_err();
+        assert_eq!(
+            err,
+            "signal 'm' drives 'c.mode' (Enumeration) and 'c.u' (Real): an SSP connector has \
+             one type; give each its own signal"
+        );
+    }
+}
