@@ -1,57 +1,10 @@
 //! The experiment file (TOML): FMUs, connections, start values, sources, timing,
 //! ordering, recorded columns and the signals metrics are computed on.
 //!
-//! ```toml
-//! scenario = "my-run"                 # name written to metrics.json
-//! stop_time = 60.0                    # \[s\]; else --stop, else the first FMU's default experiment
-//! step = 0.001                        # communication step \[s\]
-//! order = "gauss-seidel"              # or "jacobi"
-//! sequence = ["controller", "plant"]  # Gauss–Seidel order
-//! record = ["psi_ref", "plant.psi"]   # columns; default: every signal and connected output
-//!
-//! [fmus.plant]
-//! path = "dist/CE150Plant.fmu"        # relative to this file
-//! interface = "cs"                    # or "me" (integrated by the master)
-//! [fmus.controller]
-//! path = "dist/DOBController.fmu"
-//!
-//! [[connections]]
-//! from = "controller.u1"
-//! to = "plant.u1"
-//!
-//! mode_variable = "controller.mode"   # the parameter `compare` varies, and its values
-//! [[modes]]
-//! label = "dob"
-//! value = 1
-//!
-//! [start]                             # start values and parameters
-//! "controller.mode" = 2
-//! [scale]                             # start = factor × (given or model-description start)
-//! "plant.a_psi" = 1.3
-//!
-//! [[signals]]                         # sources computed by the master
-//! name = "psi_ref"
-//! to = ["controller.psi_ref"]
-//! times = [0, 15, 30, 45]
-//! values = [-20, 10, -30, 0]
-//! unit = "deg"                        # values given in degrees (stored in rad)
-//! interpolation = "hold"              # default; "linear", or "auto" (by the targets'
-//!                                     # variability, as for --input files)
-//!
-//!
-//! [[events]]                          # tunable parameters changed during the run
-//! at = 20.0                           # \[s\], at the first communication point from then
-//! set = { "controller.k_psi" = 3.0 }
-//!
-//! [[axes]]                            # tracking metrics: output vs. reference signal
-//! name = "psi"
-//! output = "plant.psi"
-//! reference = "psi_ref"
-//! min_segment_s = 2.0                 # shorter reference segments are not assessed
-//! [[motors]]                          # effort and strain of a recorded input
-//! name = "u1"
-//! signal = "controller.u1"
-//! ```
+//! Every key, its type, default and meaning, with examples the test suite parses and runs:
+//! `docs/experiment.md` (`hil-runner/tests/experiment_doc.rs` checks the page against this
+//! parser's keys). What decides the timing: the command line, then the file, then the FMUs'
+//! default experiment.
 
 use crate::scenario::{Interpolation, InterpolationRule, Signal, Source};
 use cosim::system::{Order, StartValue, TimedSet};
@@ -317,6 +270,21 @@ pub fn start_value(name: &str, v: &toml::Value) -> Result<StartValue, ConfigErro
 }
 
 impl Config {
+    /// `instance.variable` of a name: as given when its instance exists, else the variable of
+    /// the experiment's one FMU (as FMPy names variables alone); `None` with several FMUs.
+    pub fn qualify(&self, name: &str) -> Option<String> {
+        if let Some((inst, _)) = name.split_once('.')
+            && self.fmus.contains_key(inst)
+        {
+            return Some(name.to_string());
+        }
+        let mut instances = self.fmus.keys();
+        match (instances.next(), instances.next()) {
+            (Some(only), None) => Some(format!("{only}.{name}")),
+            _ => None,
+        }
+    }
+
     /// Parses a TOML text; `path` only names the file in messages.
     pub fn from_toml(text: &str, path: &str) -> Result<Config, ConfigError> {
         let cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
@@ -537,10 +505,8 @@ pub fn parse_set(arg: &str) -> Result<(String, StartValue), String> {
         .split_once('=')
         .ok_or_else(|| format!("--set '{arg}': expected instance.variable=value"))?;
     let (name, value) = (name.trim(), value.trim());
-    if !name.contains('.') {
-        return Err(format!(
-            "--set '{arg}': '{name}' is not of the form instance.variable"
-        ));
+    if name.is_empty() {
+        return Err(format!("--set '{arg}': expected instance.variable=value"));
     }
     let v = if let Ok(i) = value.parse::<i64>() {
         StartValue::Integer(i)
@@ -769,6 +735,27 @@ reference = "ref"
                 .unwrap_err()
                 .contains("expected instance.variable=value")
         );
-        assert!(parse_set("mode=2").unwrap_err().contains("'mode'"));
+        // A bare name is taken: with one FMU it is that FMU's variable (Config::qualify).
+        assert_eq!(
+            parse_set("mode=2").unwrap(),
+            ("mode".into(), StartValue::Integer(2))
+        );
+        assert!(parse_set("=2").is_err());
+    }
+
+    #[test]
+    fn a_bare_name_is_the_variable_of_the_one_fmu() {
+        let one = Config::from_toml("[fmus.ball]\npath = \"b.fmu\"\n", "t").unwrap();
+        assert_eq!(one.qualify("h").as_deref(), Some("ball.h"));
+        assert_eq!(one.qualify("ball.h").as_deref(), Some("ball.h"));
+        // A variable whose name has a dot (a Modelica component's): still the one FMU's.
+        assert_eq!(one.qualify("spring.s").as_deref(), Some("ball.spring.s"));
+        let two = Config::from_toml(
+            "[fmus.a]\npath = \"a.fmu\"\n[fmus.b]\npath = \"b.fmu\"\n",
+            "t",
+        )
+        .unwrap();
+        assert_eq!(two.qualify("h"), None);
+        assert_eq!(two.qualify("b.h").as_deref(), Some("b.h"));
     }
 }
