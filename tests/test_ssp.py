@@ -118,13 +118,15 @@ def test_integer_boolean_and_string_inputs_travel_typed_and_run_in_fmpy(hil_runn
         h * 2.5 * (31 * 0.5 + 10 * -1.25 + 30 * -5 + 28 * 2.5 + 48), abs=1e-12)
 
 
-def test_the_exported_paper_loop_runs_in_fmpy_with_its_parameters(hil_runner, tmp_path):
+def test_the_exported_paper_loop_runs_in_fmpy_with_its_parameters(hil_runner, plant_fmu,
+                                                                  controller_fmu, tmp_path):
     """The paper loop from ψ = φ = 0 with a 20 % plant mismatch: FMPy's run follows ours to
     a few hundredths of a degree, the controller's first output (0 in FMPy's connector, the
     FMU's initial output in ours) the only difference; without the mismatch parameters the
     runs would be tens of degrees apart."""
     stop, h = 3.0, 1e-3
-    base = ["--stop", stop, "--set", "plant.psi0=0", "--set", "plant.phi0=0"]
+    base = ["--plant", plant_fmu, "--controller", controller_fmu, "--stop", stop,
+            "--set", "plant.psi0=0", "--set", "plant.phi0=0"]
     package = engines.export(hil_runner, [*base, "--mismatch", "0.2"], tmp_path / "paper.ssp")
     ssd = read_ssd(str(package), validate=True)
     assert sorted(c.name for c in ssd.system.elements) == ["controller", "plant"]

@@ -17,11 +17,12 @@ PAPER = ["plant.psi", "plant.phi", "controller.u1", "controller.u2"]
 
 
 @pytest.fixture(scope="module")
-def paper_packages(hil_runner, tmp_path_factory):
+def paper_packages(hil_runner, plant_fmu, controller_fmu, tmp_path_factory):
     """The paper loop for 3 s with a 10 % plant mismatch (parameters every engine must apply),
     for each profile, and our Jacobi run of it."""
     d = tmp_path_factory.mktemp("paper")
-    args = ["--stop", "3", "--mismatch", "0.1", "--set", "plant.psi0=-40deg"]
+    args = ["--plant", plant_fmu, "--controller", controller_fmu, "--stop", "3",
+            "--mismatch", "0.1", "--set", "plant.psi0=-40deg"]
     standard = engines.export(hil_runner, args, d / "paper.ssp")
     bare = engines.export(hil_runner, [*args, "--profile", "no-system-connectors"],
                           d / "paper-bare.ssp")
@@ -83,15 +84,16 @@ def test_ecos_applies_parameters_and_inputs_of_every_type(typed_packages):
     assert theirs["ft.length"][-1] == 9 and theirs["ft.count"][-1] == 1
 
 
-def test_fmucontainer_makes_the_export_one_fmu_that_runs_in_fmpy_as_ours(hil_runner,
-                                                                         tmp_path):
+def test_fmucontainer_makes_the_export_one_fmu_that_runs_in_fmpy_as_ours(
+        hil_runner, plant_fmu, controller_fmu, tmp_path):
     """fmucontainer reads the system connectors as the container's inputs and applies no
     parameter binding: the paper loop without parameters, its container fed signals.csv."""
     import subprocess
     import sys
     from pathlib import Path
 
-    package = engines.export(hil_runner, ["--stop", "3"], tmp_path / "paper.ssp")
+    package = engines.export(hil_runner, ["--plant", plant_fmu, "--controller", controller_fmu,
+                                          "--stop", "3"], tmp_path / "paper.ssp")
     tool = Path(sys.executable).parent / "fmucontainer"
     r = subprocess.run([str(tool), "-container", f"{package.name}:0.001",
                         "-fmu-directory", str(tmp_path)], capture_output=True, text=True,
