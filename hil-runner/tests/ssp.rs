@@ -776,3 +776,50 @@ fn the_exported_paper_loop_comes_back_with_its_mode_axes_motors_and_figures() {
     let labels: Vec<&String> = modes.as_object().unwrap().keys().collect();
     assert_eq!(labels, ["dob", "pd", "pid"]);
 }
+
+/// One FMU with no recorded list: the run records every output, and so does the run of its
+/// package (before, the package ran back recording only time); a variable named alone is the
+/// one FMU's.
+#[test]
+fn a_one_fmu_export_runs_back_recording_every_output_or_the_names_given_alone() {
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("ssp-export-alone");
+        let fmu = dir.join("probe.fmu");
+        zip_dir(probe, &fmu);
+        let cfg = dir.join("alone.toml");
+        std::fs::write(
+            &cfg,
+            format!(
+                "stop_time = 0.5\nstep = 0.01\n[fmus.p]\npath = \"{}\"\n",
+                fmu.display()
+            ),
+        )
+        .unwrap();
+        for record in [None, Some("x,crossings")] {
+            let mut given = vec!["--config", cfg.to_str().unwrap()];
+            if let Some(r) = record {
+                given.extend(["--record", r]);
+            }
+            let ssp = dir.join("alone.ssp");
+            let o = hil(&[&["export-ssp"][..], &given[..], &[ssp.to_str().unwrap()]].concat());
+            assert!(o.status.success(), "{}", text(&o.stderr));
+            let run = |args: &[&str], out: &str| {
+                let out = dir.join(out);
+                let o = hil(&[args, &["--no-plot", "--out", out.to_str().unwrap()]].concat());
+                assert!(o.status.success(), "{}", text(&o.stderr));
+                std::fs::read_to_string(out.join("results.csv")).unwrap()
+            };
+            let direct = run(&[&["simulate"][..], &given[..]].concat(), "direct");
+            let back = run(&["simulate", "--ssp", ssp.to_str().unwrap()], "back");
+            assert_eq!(back, direct, "{record:?}");
+            let header = back.lines().next().unwrap();
+            match record {
+                None => assert!(
+                    header.contains(r#""p.x","p.crossings","p.ticked""#),
+                    "{header}"
+                ),
+                Some(_) => assert_eq!(header, r#""time","p.x","p.crossings""#),
+            }
+        }
+    });
+}

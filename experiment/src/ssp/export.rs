@@ -262,6 +262,15 @@ impl Export<'_> {
             .ok_or_else(|| format!("'{full}': no such variable"))
     }
 
+    /// `instance.variable` of a recorded name: as given, or with one FMU the variable alone.
+    fn qualified(&self, name: &str) -> String {
+        let mut instances = self.cfg.fmus.keys();
+        match (instances.next(), instances.next()) {
+            (Some(only), None) if self.var(name).is_err() => format!("{only}.{name}"),
+            _ => name.to_string(),
+        }
+    }
+
     /// The type every target of `s` has: one system connector has one type.
     fn source_type(&self, s: &Source) -> Result<Option<&VarInfo>, String> {
         let mut first: Option<(&str, &VarInfo)> = None;
@@ -346,11 +355,12 @@ impl Export<'_> {
                 .iter()
                 .flat_map(|c| c.iter().map(String::as_str)),
         ) {
+            let full = self.qualified(name);
             if self
-                .var(name)
+                .var(&full)
                 .is_ok_and(|v| v.causality == Causality::Output)
             {
-                add(name, "output", &mut enumerations)?;
+                add(&full, "output", &mut enumerations)?;
             }
         }
         let system_io = self.profile == Profile::Standard;

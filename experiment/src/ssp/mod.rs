@@ -181,6 +181,8 @@ struct Settings {
     live: Vec<LivePlotEntry>,
     /// Signals without system connectors: name, targets, line.
     signals: Vec<(String, Vec<String>, usize)>,
+    /// Whether the package has this program's annotation (an export of it).
+    annotated: bool,
 }
 
 /// Reads one SSD document into an experiment.
@@ -453,10 +455,12 @@ impl Reader<'_> {
                 .extend(targets.iter().cloned());
         }
         let signals = self.signals(system, &inputs, input)?;
-        let record = match settings.recorded {
-            // This program's export names what the experiment recorded.
-            Some(list) => Some(list),
-            None => {
+        let record = match (settings.recorded, settings.annotated) {
+            // This program's export names what the experiment recorded, or that it named
+            // nothing: the run's own default then applies, as it did to the experiment.
+            (Some(list), _) => Some(list),
+            (None, true) => None,
+            (None, false) => {
                 let mut record: Vec<String> = signals.iter().map(|s| s.name.clone()).collect();
                 record.extend(connections.iter().map(|c| c.from.clone()));
                 record.extend(recorded);
@@ -532,6 +536,7 @@ impl Reader<'_> {
             .flat_map(|a| a.all("Annotation"))
             .filter(|a| a.attr("type") == Some(ANNOTATION));
         for x in ours.filter_map(|a| a.child("Experiment")) {
+            out.annotated = true;
             out.step = self.number(x, "step")?;
             out.tolerance = self.number(x, "tolerance")?;
             out.output_interval = self.number(x, "outputInterval")?;
