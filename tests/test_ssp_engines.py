@@ -8,6 +8,7 @@ their APIs (tests/ssp_engines.py)."""
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
+from fmpy.ssp.ssd import read_ssd
 from fmpy.util import read_csv
 
 import ssp_engines as engines
@@ -26,6 +27,7 @@ def paper_packages(hil_runner, plant_fmu, controller_fmu, tmp_path_factory):
     standard = engines.export(hil_runner, args, d / "paper.ssp")
     bare = engines.export(hil_runner, [*args, "--profile", "no-system-connectors"],
                           d / "paper-bare.ssp")
+    read_ssd(str(bare), validate=True)  # still SSP 1.0, without system connectors
     return standard, bare, engines.ours(hil_runner, bare, d / "ours")
 
 
@@ -35,6 +37,8 @@ def typed_packages(hil_runner, tmp_path_factory):
     config, table = engines.typed_experiment(d, engines.build_typed(d))
     bare = engines.export(hil_runner, ["--config", config, "--input", table,
                                        "--profile", "no-system-connectors"], d / "typed.ssp")
+    # Valid with no connection at all (the schema wants none rather than an empty list).
+    assert read_ssd(str(bare), validate=True).system.connections == []
     return bare, engines.ours(hil_runner, bare, d / "ours")
 
 

@@ -422,7 +422,12 @@ impl Export<'_> {
             let _ = writeln!(x, "      </ssd:Component>");
         }
         let _ = writeln!(x, "    </ssd:Elements>");
-        let _ = writeln!(x, "    <ssd:Connections>");
+        // The schema wants at least one connection in <ssd:Connections>.
+        let signal_connections = system_io && sources.iter().any(|s| !s.targets.is_empty());
+        let any_connection = signal_connections || !cfg.connections.is_empty();
+        if any_connection {
+            let _ = writeln!(x, "    <ssd:Connections>");
+        }
         if system_io {
             for (s, name) in sources.iter().zip(names) {
                 for t in &s.targets {
@@ -449,7 +454,9 @@ impl Export<'_> {
                 e(bc)
             );
         }
-        let _ = writeln!(x, "    </ssd:Connections>");
+        if any_connection {
+            let _ = writeln!(x, "    </ssd:Connections>");
+        }
         let _ = writeln!(x, "  </ssd:System>");
         enumerations.write(&mut x);
         let _ = writeln!(
