@@ -210,6 +210,23 @@ impl Export<'_> {
                 ));
             }
         }
+        if self.profile == Profile::NoSystemConnectors {
+            // Both engines of this profile register no FMI 2.0 Enumeration variable: they
+            // would skip such a value with a warning of their own (Ecos) or none (libcosim).
+            let enums: Vec<&str> = self
+                .starts
+                .iter()
+                .filter(|(n, _)| self.var(n).is_ok_and(|v| v.ty == VarType::Enumeration))
+                .map(|(n, _)| n.as_str())
+                .collect();
+            if !enums.is_empty() {
+                log::warn!(
+                    "libcosim and Ecos do not apply values of Enumeration variables: {} \
+                     will keep the FMU's start there (this program and FMPy apply them)",
+                    enums.join(", ")
+                );
+            }
+        }
         let names = connector_names(&sources);
         let ssd = self.ssd(&sources, &names)?;
         let sets = self.parameter_sets()?;
