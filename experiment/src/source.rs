@@ -33,7 +33,9 @@ pub struct Source {
     pub input: Option<PathBuf>,
     /// The start time \[s\] (`--start-time`), over the file's and the FMUs' default.
     pub start_time: Option<f64>,
+    /// The stop time \[s\].
     pub stop: Option<f64>,
+    /// The communication step \[s\].
     pub step: Option<f64>,
     /// The relative tolerance of the master's Model Exchange solver and of FMUs that take one
     /// (`--relative-tolerance`), over the file's `tolerance`.

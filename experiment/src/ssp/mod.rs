@@ -66,6 +66,7 @@ pub const PARAMETER_FILES_LIMIT: u64 = 4 * SETTINGS_LIMIT;
 /// An experiment read from an SSP, with the folder its FMUs were extracted to.
 #[derive(Debug)]
 pub struct Imported {
+    /// The experiment the SSD describes.
     pub config: Config,
     /// The columns of results.csv the package names (`--record` when it was written).
     pub columns: Option<Vec<String>>,
