@@ -71,6 +71,7 @@ pub struct Export<'a> {
     pub columns: Option<&'a [String]>,
     /// `--output-interval` \[s\], if given.
     pub output_interval: Option<f64>,
+    /// The engines the package is written for.
     pub profile: Profile,
 }
 
