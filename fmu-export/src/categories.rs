@@ -21,8 +21,11 @@ pub const LOG_EVENTS: &str = "logEvents";
 pub const LOG_CALLS: &str = "logCalls";
 /// [`LOG_CALLS`] as the C string the per-call messages pass (built once, not per message).
 pub const LOG_CALLS_C: &std::ffi::CStr = c"logCalls";
+/// The reason behind a warning status.
 pub const LOG_STATUS_WARNING: &str = "logStatusWarning";
+/// The reason behind an error (or discard) status: the function, and the variable if any.
 pub const LOG_STATUS_ERROR: &str = "logStatusError";
+/// The reason behind a fatal status, such as a panic caught at the boundary.
 pub const LOG_STATUS_FATAL: &str = "logStatusFatal";
 
 /// The categories the layer logs in, in the order of their bits.
