@@ -14,6 +14,7 @@
 // The C constants keep the standard's spelling (`fmi2OK`, …), also where they are matched.
 #![allow(non_upper_case_globals)]
 
+mod c_args;
 pub mod categories;
 pub mod description;
 pub mod fmi2;

@@ -236,6 +236,64 @@ impl<'a> StateReader<'a> {
     }
 }
 
+/// The phase of a binding's state machine as a serialized state records it.
+pub trait StoredPhase: Copy + Sized {
+    /// The field the phase is stored under: each binding its own, so a state serialized by
+    /// one binding is refused by the other, naming the field.
+    const FIELD: &'static str;
+    /// The phase's code.
+    fn code(self) -> i64;
+    /// The phase of a code, if it names one a state may be restored into (not Error/Fatal).
+    fn restorable(code: i64) -> Option<Self>;
+}
+
+/// An FMU state (`fmi2GetFMUstate`, `fmi3GetFMUState`): the model and the instance's clock and
+/// phase, in the binding's own phase type `P`.
+#[derive(Clone)]
+pub struct Snapshot<M, P> {
+    pub model: M,
+    pub phase: P,
+    pub time: f64,
+    pub start_time: f64,
+    pub stop_time: Option<f64>,
+}
+
+impl<M: crate::model::Model, P: StoredPhase> Snapshot<M, P> {
+    /// The state as bytes, in this module's format.
+    pub fn serialize(&self) -> Vec<u8> {
+        let mut w = StateWriter::new();
+        w.i64(P::FIELD, self.phase.code());
+        w.f64("time", self.time);
+        w.f64("start_time", self.start_time);
+        w.bool("stop_time_defined", self.stop_time.is_some());
+        w.f64("stop_time", self.stop_time.unwrap_or(0.0));
+        self.model.save(&mut w);
+        w.finish(M::DESCRIPTION.guid)
+    }
+
+    /// A state from bytes [`Snapshot::serialize`] wrote for the same model, or why not.
+    pub fn deserialize(bytes: &[u8]) -> Result<Self, StateError> {
+        let mut r = StateReader::open(bytes, M::DESCRIPTION.guid)?;
+        let code = r.i64(P::FIELD)?;
+        let phase = P::restorable(code)
+            .ok_or_else(|| StateError(format!("serialized state has invalid phase {code}")))?;
+        let time = r.f64("time")?;
+        let start_time = r.f64("start_time")?;
+        let defined = r.bool("stop_time_defined")?;
+        let stop = r.f64("stop_time")?;
+        let mut model = M::new();
+        model.restore(&mut r)?;
+        r.close()?;
+        Ok(Snapshot {
+            model,
+            phase,
+            time,
+            start_time,
+            stop_time: defined.then_some(stop),
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

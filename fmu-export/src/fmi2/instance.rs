@@ -10,7 +10,6 @@ use crate::description::{Causality, Initial, VarType, Variability, Variable, VrI
 use crate::fmi2::abi::*;
 use crate::fmi2::logger::{LOG_EVENTS, Logger};
 use crate::model::{EventUpdate, Model};
-use crate::state::{StateError, StateReader, StateWriter};
 use cosim_unit::number_text;
 
 /// States of the FMI 2.0 state machines (CS section 4.2.4, ME section 3.2.3).
@@ -113,6 +112,13 @@ impl Failure {
     }
 }
 
+impl From<crate::c_args::BadArgument> for Failure {
+    #[cold]
+    fn from(e: crate::c_args::BadArgument) -> Self {
+        Failure::error(e.0)
+    }
+}
+
 pub type CallResult = Result<fmi2Status, Failure>;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -121,14 +127,17 @@ pub enum Interface {
     CoSimulation,
 }
 
-/// Everything the future of an instance depends on: an in-memory FMU state is one of these.
-#[derive(Clone)]
-pub struct Snapshot<M> {
-    pub model: M,
-    pub phase: Phase,
-    pub time: f64,
-    pub start_time: f64,
-    pub stop_time: Option<f64>,
+/// An FMU state of this binding.
+pub type Snapshot<M> = crate::state::Snapshot<M, Phase>;
+
+impl crate::state::StoredPhase for Phase {
+    const FIELD: &'static str = "phase";
+    fn code(self) -> i64 {
+        Phase::code(self)
+    }
+    fn restorable(code: i64) -> Option<Phase> {
+        Phase::from_code(code).filter(|p| !matches!(p, Phase::Error | Phase::Fatal))
+    }
 }
 
 /// Recognises a live instance behind a `fmi2Component` (best effort against stale pointers).
@@ -617,40 +626,5 @@ impl<M: Model> Instance<M> {
         self.check_len("nominals", x.len(), self.n_states())?;
         self.model.nominals(x);
         Ok(fmi2OK)
-    }
-
-    // ---- serialized state ----
-
-    pub fn serialize(s: &Snapshot<M>) -> Vec<u8> {
-        let mut w = StateWriter::new();
-        w.i64("phase", s.phase.code());
-        w.f64("time", s.time);
-        w.f64("start_time", s.start_time);
-        w.bool("stop_time_defined", s.stop_time.is_some());
-        w.f64("stop_time", s.stop_time.unwrap_or(0.0));
-        s.model.save(&mut w);
-        w.finish(M::DESCRIPTION.guid)
-    }
-
-    pub fn deserialize(bytes: &[u8]) -> Result<Snapshot<M>, StateError> {
-        let mut r = StateReader::open(bytes, M::DESCRIPTION.guid)?;
-        let code = r.i64("phase")?;
-        let phase = Phase::from_code(code)
-            .filter(|p| !matches!(p, Phase::Error | Phase::Fatal))
-            .ok_or_else(|| StateError(format!("serialized state has invalid phase {code}")))?;
-        let time = r.f64("time")?;
-        let start_time = r.f64("start_time")?;
-        let defined = r.bool("stop_time_defined")?;
-        let stop = r.f64("stop_time")?;
-        let mut model = M::new();
-        model.restore(&mut r)?;
-        r.close()?;
-        Ok(Snapshot {
-            model,
-            phase,
-            time,
-            start_time,
-            stop_time: defined.then_some(stop),
-        })
     }
 }

@@ -3,11 +3,12 @@
 //! call runs under `catch_unwind`, so a panic becomes `fmi3Fatal` with a logged reason instead
 //! of an abort of the importer.
 
-use std::ffi::{CStr, c_char};
+use std::ffi::c_char;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
 use std::ptr;
 
+use crate::c_args::{out, panic_text, slice, slice_mut, text};
 use crate::fmi3::abi::*;
 use crate::fmi3::instance::{
     Allowed, CallResult, Failure, INSTANCE_MAGIC, Instance, Interface, Kind, Phase, Snapshot,
@@ -17,13 +18,6 @@ use crate::fmi3::logger::{LOG_STATUS_ERROR, Logger};
 use crate::fmi3::vr;
 use crate::model::Model;
 use crate::uri::resource_path;
-
-fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
-    p.downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| p.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "unknown panic payload".into())
-}
 
 /// Runs `f` on the instance behind `c`, with the uniform error and panic handling.
 ///
@@ -85,64 +79,6 @@ fn panicked<M: Model>(
         format_args!("{func}: internal error (panic): {}", panic_text(p)),
     );
     fmi3Fatal
-}
-
-/// A slice from an importer's array: length 0 may come with NULL, NULL with a length is an error.
-///
-/// # Safety
-/// If non-NULL, `p` must point to `n` valid `T`.
-#[inline]
-unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], Failure> {
-    if n == 0 {
-        return Ok(&[]);
-    }
-    if p.is_null() {
-        return Err(Failure::error(format!(
-            "{what} is NULL but its length is {n}"
-        )));
-    }
-    if n > isize::MAX as usize / size_of::<T>().max(1) {
-        return Err(Failure::error(format!("{what} length {n} is implausible")));
-    }
-    // SAFETY: non-NULL, and the importer promises `n` elements.
-    Ok(unsafe { std::slice::from_raw_parts(p, n) })
-}
-
-/// Mutable counterpart of [`slice`].
-///
-/// # Safety
-/// If non-NULL, `p` must point to `n` writable `T` not aliased by other arguments.
-#[inline]
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T], Failure> {
-    if n == 0 {
-        return Ok(&mut []);
-    }
-    if p.is_null() {
-        return Err(Failure::error(format!(
-            "{what} is NULL but its length is {n}"
-        )));
-    }
-    if n > isize::MAX as usize / size_of::<T>().max(1) {
-        return Err(Failure::error(format!("{what} length {n} is implausible")));
-    }
-    // SAFETY: non-NULL, and the importer promises `n` writable elements.
-    Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
-}
-
-/// Checks an output pointer for a single value.
-///
-/// # Safety
-/// `p` must be NULL or point to a writable `T` that outlives `'a`.
-unsafe fn out<'a, T>(p: *mut T, what: &str) -> Result<&'a mut T, Failure> {
-    // SAFETY: per the contract, a non-NULL `p` points to a writable `T`.
-    unsafe { p.as_mut() }.ok_or_else(|| Failure::error(format!("{what} is NULL")))
-}
-
-/// # Safety
-/// `s` must be NULL or a NUL-terminated string.
-unsafe fn text(s: *const c_char) -> Option<String> {
-    // SAFETY: non-NULL strings from the importer are NUL-terminated.
-    (!s.is_null()).then(|| unsafe { CStr::from_ptr(s) }.to_string_lossy().into_owned())
 }
 
 pub fn version() -> *const c_char {
@@ -766,7 +702,7 @@ pub unsafe fn serialized_size<M: Model>(
             let p = registered(i, state)?;
             let o = out(size, "size")?;
             // SAFETY: registered pointers are live boxes owned by this instance.
-            *o = Instance::<M>::serialize(&*p).len();
+            *o = (*p).serialize().len();
             Ok(fmi3OK)
         })
     }
@@ -785,7 +721,7 @@ pub unsafe fn serialize<M: Model>(
         with::<M>(c, "fmi3SerializeFMUState", |i| {
             i.check(allowed::ANY_BUT_FATAL)?;
             let p = registered(i, state)?;
-            let data = Instance::<M>::serialize(&*p);
+            let data = (*p).serialize();
             if size < data.len() {
                 return Err(Failure::error(format!(
                     "buffer of {size} bytes is smaller than the state's {} bytes",
@@ -813,7 +749,7 @@ pub unsafe fn deserialize<M: Model>(
             i.check(allowed::ANY_BUT_FATAL)?;
             let data = slice(bytes, size, "serializedState")?;
             let slot = out(state, "FMUState")?;
-            let snap = Instance::<M>::deserialize(data).map_err(|e| Failure::error(e.0))?;
+            let snap = Snapshot::<M>::deserialize(data).map_err(|e| Failure::error(e.0))?;
             store(i, slot, snap);
             Ok(fmi3OK)
         })

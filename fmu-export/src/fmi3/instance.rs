@@ -13,7 +13,6 @@ use crate::fmi3::abi::*;
 use crate::fmi3::logger::{LOG_EVENTS, Logger};
 use crate::fmi3::vr::{self, Target};
 use crate::model::{EventUpdate, Model};
-use crate::state::{StateError, StateReader, StateWriter};
 use cosim_unit::number_text;
 
 /// States of the FMI 3.0 state machines (§3.2 Model Exchange, §4.2 Co-Simulation, §5.2
@@ -142,6 +141,13 @@ impl Failure {
     }
 }
 
+impl From<crate::c_args::BadArgument> for Failure {
+    #[cold]
+    fn from(e: crate::c_args::BadArgument) -> Self {
+        Failure::error(e.0)
+    }
+}
+
 pub type CallResult = Result<fmi3Status, Failure>;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -151,14 +157,17 @@ pub enum Interface {
     ScheduledExecution,
 }
 
-/// Everything the future of an instance depends on: an in-memory FMU state is one of these.
-#[derive(Clone)]
-pub struct Snapshot<M> {
-    pub model: M,
-    pub phase: Phase,
-    pub time: f64,
-    pub start_time: f64,
-    pub stop_time: Option<f64>,
+/// An FMU state of this binding.
+pub type Snapshot<M> = crate::state::Snapshot<M, Phase>;
+
+impl crate::state::StoredPhase for Phase {
+    const FIELD: &'static str = "fmi3_phase";
+    fn code(self) -> i64 {
+        Phase::code(self)
+    }
+    fn restorable(code: i64) -> Option<Phase> {
+        Phase::from_code(code).filter(|p| !matches!(p, Phase::Error | Phase::Fatal))
+    }
 }
 
 /// Recognises a live instance behind a `fmi3Instance` (best effort against stale pointers);
@@ -878,42 +887,5 @@ impl<M: Model> Instance<M> {
         self.check_len("nominals", x.len(), self.n_states())?;
         self.model.nominals(x);
         Ok(fmi3OK)
-    }
-
-    // ---- serialized state ----
-
-    /// The FMI 2.0 binding's format with this binding's phase field (`fmi3_phase`), so a state
-    /// serialized by one binding is refused by the other, naming the field.
-    pub fn serialize(s: &Snapshot<M>) -> Vec<u8> {
-        let mut w = StateWriter::new();
-        w.i64("fmi3_phase", s.phase.code());
-        w.f64("time", s.time);
-        w.f64("start_time", s.start_time);
-        w.bool("stop_time_defined", s.stop_time.is_some());
-        w.f64("stop_time", s.stop_time.unwrap_or(0.0));
-        s.model.save(&mut w);
-        w.finish(M::DESCRIPTION.guid)
-    }
-
-    pub fn deserialize(bytes: &[u8]) -> Result<Snapshot<M>, StateError> {
-        let mut r = StateReader::open(bytes, M::DESCRIPTION.guid)?;
-        let code = r.i64("fmi3_phase")?;
-        let phase = Phase::from_code(code)
-            .filter(|p| !matches!(p, Phase::Error | Phase::Fatal))
-            .ok_or_else(|| StateError(format!("serialized state has invalid phase {code}")))?;
-        let time = r.f64("time")?;
-        let start_time = r.f64("start_time")?;
-        let defined = r.bool("stop_time_defined")?;
-        let stop = r.f64("stop_time")?;
-        let mut model = M::new();
-        model.restore(&mut r)?;
-        r.close()?;
-        Ok(Snapshot {
-            model,
-            phase,
-            time,
-            start_time,
-            stop_time: defined.then_some(stop),
-        })
     }
 }
