@@ -266,18 +266,25 @@ fn modes(spec: &Spec, cfg: &Config) -> Result<Vec<ModeEntry>> {
 }
 
 /// One run: the base experiment in `mode` with the drawn values set.
-/// One planned run, scored; into `out_dir` (else `traces/run-INDEX` when kept), with its
-/// figures when `plots`.
-#[allow(clippy::too_many_arguments)]
+/// Where a run's files go.
+#[derive(Clone, Copy)]
+enum Files<'a> {
+    /// Nowhere: the run is scored by its metrics alone.
+    None,
+    /// `run-INDEX` under this folder (`--keep-traces`): results.csv, metrics.json, run.json.
+    Traces(&'a Path),
+    /// This folder, with the figures when `plots` (the worst runs again).
+    Dir { dir: &'a Path, plots: bool },
+}
+
+/// One planned run, scored, its files as `files` says.
 fn run_one(
     base: &Config,
     opts: &RunOptions,
     loader: &SharedFmus,
     params: &[Param],
     p: &Planned,
-    traces: Option<&Path>,
-    out_dir: Option<&Path>,
-    plots: bool,
+    files: Files<'_>,
 ) -> Row {
     let mut cfg = base.clone();
     if p.mode.value != i64::MIN
@@ -286,9 +293,11 @@ fn run_one(
         return Row::failed(p, e);
     }
     let mut o = opts.clone();
-    o.out_dir = out_dir
-        .map(Path::to_path_buf)
-        .or_else(|| traces.map(|d| d.join(format!("run-{}", p.index))));
+    o.out_dir = match files {
+        Files::None => None,
+        Files::Traces(d) => Some(d.join(format!("run-{}", p.index))),
+        Files::Dir { dir, .. } => Some(dir.to_path_buf()),
+    };
     for (param, v) in params.iter().zip(&p.values) {
         o.sets
             .push((param.varied.name.clone(), StartValue::Real(*v)));
@@ -298,7 +307,7 @@ fn run_one(
         Ok(out) => out,
         Err(e) => return Row::failed(p, format!("{e:#}")),
     };
-    if let (true, Some(dir)) = (plots, &o.out_dir)
+    if let Files::Dir { dir, plots: true } = files
         && let Err(e) = ::figures::draw_run(dir, &cfg, &out.metrics.mode, &out.trace)
     {
         return Row::failed(p, format!("{e:#}"));
@@ -403,13 +412,13 @@ pub fn sweep(args: &SweepOptions) -> Result<i32> {
         for fmus in &worker_fmus {
             let tx = tx.clone();
             let (cfg, opts, params, plan, next) = (&cfg, &opts, &params, &plan, &next);
-            let traces = traces.as_deref();
+            let files = traces.as_deref().map_or(Files::None, Files::Traces);
             scope.spawn(move || {
                 while realtime::signals::pending().is_none() {
                     let k = next.fetch_add(1, Ordering::Relaxed);
                     let Some(p) = plan.get(k as u64) else { break };
                     if tx
-                        .send(run_one(cfg, opts, fmus, params, &p, traces, None, false))
+                        .send(run_one(cfg, opts, fmus, params, &p, files))
                         .is_err()
                     {
                         break;
@@ -460,7 +469,17 @@ pub fn sweep(args: &SweepOptions) -> Result<i32> {
         o.no_trace = false;
         o.record.clone_from(&full_record);
         let dir = exp.out.join("worst").join(format!("run-{worst}"));
-        let row = run_one(&cfg, &o, &fmus, &params, &p, None, Some(&dir), args.plots);
+        let row = run_one(
+            &cfg,
+            &o,
+            &fmus,
+            &params,
+            &p,
+            Files::Dir {
+                dir: &dir,
+                plots: args.plots,
+            },
+        );
         if row.status == Status::Failed {
             eprintln!(
                 "warning: worst run #{} (run {worst}) failed when run again: {}",
