@@ -339,7 +339,7 @@ pub fn timing_objects(
     let stop = r.stop.clone();
     let hil = serde_json::json!({
         "device": device,
-        "clock": if clock == ClockKind::Wall { "wall" } else { "virtual" },
+        "clock": clock.as_str(),
         "overrun_policy": args_overrun,
         "stop_reason": stop.as_ref().map(|s| s.to_string()),
         "exit_code": stop.as_ref().map_or(2, |s| s.exit_code()),
@@ -497,21 +497,13 @@ fn prepare(args: &HilOptions, device: &Device, clock: ClockKind) -> Result<HilRu
     opts.progress = clock == ClockKind::Virtual;
     let board = std::sync::Arc::new(experiment::board::Board::default());
     opts.board = Some(board.clone());
-    let mut watch = live::Watch::new(
-        None,
+    let about = format!("HIL on the {} card, {} clock", args.device, clock.as_str());
+    let watch = live::Watch::new(
+        args.live.options(about)?,
         clock == ClockKind::Wall && !args.live.quiet,
         true,
         args.cpu,
     );
-    watch.live = args.live.options(format!(
-        "HIL on the {} card, {} clock",
-        args.device,
-        if clock == ClockKind::Wall {
-            "wall"
-        } else {
-            "virtual"
-        }
-    ))?;
     let out: &Path = &args.exp.out;
     std::fs::create_dir_all(out)
         .with_context(|| format!("creating output directory {}", out.display()))?;

@@ -12,6 +12,16 @@ pub enum ClockKind {
     Wall,
 }
 
+impl ClockKind {
+    /// The name `--clock` takes and metrics.json records.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ClockKind::Virtual => "virtual",
+            ClockKind::Wall => "wall",
+        }
+    }
+}
+
 impl std::str::FromStr for ClockKind {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
