@@ -339,11 +339,11 @@ impl ExperimentArgs {
         }
     }
 
-    /// How these load the experiment's FMUs.
-    pub fn loader(&self, tolerance: Option<f64>) -> experiment::FmuLoader {
+    /// How these load the FMUs of the experiment `source` names (its paths' origin).
+    pub fn loader(&self, source: &Source, tolerance: Option<f64>) -> experiment::FmuLoader {
         experiment::FmuLoader {
             tolerance,
-            origin: self.source().origin(),
+            origin: source.origin(),
             isolate: self.isolate,
         }
     }

@@ -94,10 +94,7 @@ pub fn simulate(args: &SimulateArgs) -> Result<i32> {
             None,
         );
     }
-    let mut loader = experiment::FmuLoader {
-        origin: source.origin(),
-        ..args.exp.loader(cfg.tolerance)
-    };
+    let mut loader = args.exp.loader(&source, cfg.tolerance);
     let mut outcome = metrics::run(&cfg, &mut loader, &opts, &mut [&mut watch])?;
     outcome.not_started()?;
     if !args.exp.no_plot {
@@ -139,7 +136,8 @@ fn exit_code(m: &RunMetrics) -> i32 {
 /// `compare`; returns the exit status.
 pub fn compare(args: &CompareArgs) -> Result<i32> {
     stop_on_signal()?;
-    let (base, opts) = experiment::resolve(&args.exp.source())?;
+    let source = args.exp.source();
+    let (base, opts) = experiment::resolve(&source)?;
     let Some(variable) = base
         .mode_variable
         .as_deref()
@@ -158,7 +156,7 @@ pub fn compare(args: &CompareArgs) -> Result<i32> {
             labels.join(", ")
         );
     }
-    let mut loader = args.exp.loader(base.tolerance);
+    let mut loader = args.exp.loader(&source, base.tolerance);
     let mut results = Vec::new();
     for mode in &base.modes {
         let label = mode.label.as_str();

@@ -1251,6 +1251,9 @@ fn a_negative_mismatch_runs_as_the_plant_scaled_down() {
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let run = json(&out_dir.join("run.json"));
     assert_eq!(run["mismatch"], -0.3);
+    // The plant's inertia applied at 0.7 of its model-description start (0.005435 kg m2).
+    let a_psi: f64 = run["start_values"]["plant.a_psi"].as_str().unwrap().parse().unwrap();
+    assert!((a_psi - 0.7 * 0.005435).abs() < 1e-15, "{a_psi}");
 }
 
 /// `bench` checks the FMPy interpreter before it measures anything (a missing one costs no
