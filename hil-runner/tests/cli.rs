@@ -1252,7 +1252,11 @@ fn a_negative_mismatch_runs_as_the_plant_scaled_down() {
     let run = json(&out_dir.join("run.json"));
     assert_eq!(run["mismatch"], -0.3);
     // The plant's inertia applied at 0.7 of its model-description start (0.005435 kg m2).
-    let a_psi: f64 = run["start_values"]["plant.a_psi"].as_str().unwrap().parse().unwrap();
+    let a_psi: f64 = run["start_values"]["plant.a_psi"]
+        .as_str()
+        .unwrap()
+        .parse()
+        .unwrap();
     assert!((a_psi - 0.7 * 0.005435).abs() < 1e-15, "{a_psi}");
 }
 
