@@ -2,7 +2,8 @@
 # Installs what building and testing this project need, and nothing that is already there:
 #   - Debian packages: libclang-dev (bindgen in fmi-sys) and a TTF font (the plots' text) for
 #     the main job; for the tests also munge and Slurm (the sweep's cluster test), chromium (the
-#     live view's browser test), valgrind (the test that commands run under a profiler);
+#     live view's browser test), valgrind (the test that commands run under a profiler),
+#     libtbb12 (the Ecos engine that the SSP tests run exported packages in);
 #   - the live view's uPlot from the npm registry into live/web/node_modules (npm ci, at
 #     the version and integrity live/web/package-lock.json pins; the live crate's build
 #     embeds it);
@@ -27,9 +28,10 @@ esac
 debian_packages=(libclang-dev fonts-dejavu-core)
 # What only the tests use. munge, slurmctld, slurmd, slurm-client: the one-node Slurm cluster
 # the sweep test starts. chromium: the headless browser the live-view test drives. valgrind:
-# the test that every command runs under a profiler.
+# the test that every command runs under a profiler. libtbb12: the threading library PyPI's
+# ecospy links against (the SSP tests' Ecos engine).
 if [ "$python_part" -eq 1 ]; then
-  debian_packages+=(munge slurmctld slurmd slurm-client chromium valgrind)
+  debian_packages+=(munge slurmctld slurmd slurm-client chromium valgrind libtbb12)
 fi
 
 installed() { dpkg-query -W -f='${Status}' "$1" 2>/dev/null | grep -q 'install ok installed'; }

@@ -77,12 +77,15 @@ pub fn resolve(args: &Source) -> Result<(Config, RunOptions)> {
         None => None,
     };
     let mut resources = None;
+    // What a package says of its results (the options win over it).
+    let (mut columns, mut output_interval) = (None, None);
     let mut cfg = match (&args.config, &args.ssp) {
         _ if !args.fmus.is_empty() => of_fmus(&args.fmus)?,
         (Some(path), _) => Config::load(path)?,
         (None, Some(path)) => {
             let imported = crate::ssp::import(path, input.as_ref()).map_err(anyhow::Error::msg)?;
             resources = imported.dir.map(std::sync::Arc::new);
+            (columns, output_interval) = (imported.columns, imported.output_interval);
             imported.config
         }
         (None, None) => ce150::paper_config(
@@ -185,8 +188,8 @@ pub fn resolve(args: &Source) -> Result<(Config, RunOptions)> {
         keep_trace: false,
         no_trace: false,
         call_timeout,
-        record: args.record.clone(),
-        output_interval: args.output_interval,
+        record: args.record.clone().or(columns),
+        output_interval: args.output_interval.or(output_interval),
         resources,
         invocation: crate::provenance::Invocation {
             command: std::env::args().collect(),

@@ -20,11 +20,19 @@ pub enum Command {
     Simulate(SimulateArgs),
     /// Run the dob, pd and pid controller modes on the same experiment.
     Compare(CompareArgs),
-    /// Write the experiment as an SSP 1.0 package: its FMUs, connections, start values
-    /// (resources/parameters.ssv) and signals (system inputs, tables in resources/signals.csv).
+    /// Write the experiment as an SSP 1.0 package: its FMUs, connections, start values (a
+    /// parameter set per component, resources/INSTANCE.ssv), signals (typed system inputs,
+    /// tables in resources/signals.csv), and the step, order, recorded columns, output
+    /// interval, modes, axes and motors in an annotation. Options of how a run is executed or
+    /// reported (--isolate, --call-timeout, --json, --no-plot, --out) are refused.
     ExportSsp {
         #[command(flatten)]
         exp: ExperimentArgs,
+        /// standard: the signals as system input connectors (FMPy, fmucontainer, this
+        /// program); no-system-connectors: none at system level, for libcosim and Ecos, the
+        /// signals named in the annotation with their tables in resources/signals.csv.
+        #[arg(long, value_parser = ["standard", "no-system-connectors"], default_value = "standard")]
+        profile: String,
         /// The .ssp file to write.
         #[arg(value_name = "SSP")]
         package: PathBuf,
@@ -54,6 +62,9 @@ pub enum Command {
         tolerance: Option<f64>,
     },
 }
+
+/// The output directory of a run when `--out` is not given.
+pub const DEFAULT_OUT: &str = "out";
 
 /// Options shared by `simulate` and `compare`.
 #[derive(Debug, Clone, Args)]
@@ -118,7 +129,7 @@ pub struct ExperimentArgs {
     #[arg(long, allow_negative_numbers = true, value_name = "SECONDS")]
     pub output_interval: Option<f64>,
     /// Output directory.
-    #[arg(long, default_value = "out")]
+    #[arg(long, default_value = DEFAULT_OUT)]
     pub out: PathBuf,
     /// Also print the metrics JSON on stdout (the table then goes to stderr).
     #[arg(long)]
@@ -313,6 +324,19 @@ pub struct IdentifyArgs {
 }
 
 impl ExperimentArgs {
+    /// The options given that say how a run is executed or reported, not what it is: an SSP
+    /// package has no place for them (`export-ssp` refuses them rather than drop them).
+    pub fn run_only_options(&self) -> Vec<&'static str> {
+        let given = [
+            ("--out", self.out != std::path::Path::new(DEFAULT_OUT)),
+            ("--json", self.json),
+            ("--no-plot", self.no_plot),
+            ("--call-timeout", self.call_timeout.is_some()),
+            ("--isolate", self.isolate),
+        ];
+        given.iter().filter(|(_, g)| *g).map(|(n, _)| *n).collect()
+    }
+
     /// The experiment these name, for the experiment library.
     pub fn source(&self) -> Source {
         Source {

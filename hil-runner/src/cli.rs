@@ -25,8 +25,21 @@ fn print_report(json: bool, table: &str, doc: &impl serde::Serialize) -> Result<
     Ok(())
 }
 
-/// `export-ssp`: the experiment the arguments describe, as a package at `package`.
-pub fn export_ssp(args: &ExperimentArgs, package: &Path) -> Result<i32> {
+/// `export-ssp`: the experiment the arguments describe, as a package at `package` written
+/// for the engines of `profile`. Options a package cannot carry are refused by name.
+pub fn export_ssp(args: &ExperimentArgs, profile: &str, package: &Path) -> Result<i32> {
+    let refused = args.run_only_options();
+    if !refused.is_empty() {
+        anyhow::bail!(
+            "export-ssp cannot carry {}: an SSP package describes the experiment, not how a \
+             run of it is executed or reported; give {} to the run (`hil-runner simulate --ssp \
+             {} …`)",
+            refused.join(", "),
+            if refused.len() == 1 { "it" } else { "them" },
+            package.display()
+        );
+    }
+    let profile: experiment::ssp::export::Profile = profile.parse().map_err(anyhow::Error::msg)?;
     let source = args.source();
     let (cfg, opts) = experiment::resolve(&source)?;
     let mut infos = std::collections::BTreeMap::new();
@@ -53,6 +66,9 @@ pub fn export_ssp(args: &ExperimentArgs, package: &Path) -> Result<i32> {
         stop_time,
         step,
         order: opts.order.unwrap_or_else(|| cfg.order()),
+        columns: opts.record.as_deref(),
+        output_interval: opts.output_interval,
+        profile,
     }
     .write(package)
     .map_err(anyhow::Error::msg)?;
@@ -374,7 +390,11 @@ pub fn main_with(cli: &Cli) -> Result<i32> {
         Command::Simulate(a) => simulate(a),
         Command::Compare(a) => compare(a),
         Command::Info { fmu } => info(fmu),
-        Command::ExportSsp { exp, package } => export_ssp(exp, package),
+        Command::ExportSsp {
+            exp,
+            profile,
+            package,
+        } => export_ssp(exp, profile, package),
         Command::Hil(a) => hil::hil(&a.options(), &mut |text| output::print(text)),
         Command::Bench(a) => crate::bench::bench(a),
         Command::Sweep(a) => match &a.merge {

@@ -6,7 +6,7 @@ mod common;
 #[path = "../../tests/fixtures/probe_fmu.rs"]
 mod probe_fmu;
 
-use common::{hil, text};
+use common::{hil, json, require_fmus, text};
 use probe_fmu::{Build, scratch, with_probe, zip_dir};
 use std::path::{Path, PathBuf};
 
@@ -492,4 +492,334 @@ fn a_stop_signal_while_a_package_is_read_leaves_no_temporary_folder() {
     }
     let left: Vec<_> = std::fs::read_dir(&tmp).unwrap().collect();
     assert!(left.is_empty(), "temporary folders left: {left:?}");
+}
+
+/// The issue's command: every option that says how a run is executed or reported is refused,
+/// all of them named, before anything is loaded or written.
+#[test]
+fn export_refuses_the_options_a_package_cannot_carry_naming_every_one() {
+    let dir = scratch("ssp-export-refused");
+    let ssp = dir.join("x.ssp");
+    let o = hil(&[
+        "export-ssp",
+        "--record",
+        "plant.psi",
+        "--output-interval",
+        "0.5",
+        "--isolate",
+        "--call-timeout",
+        "1",
+        "--json",
+        ssp.to_str().unwrap(),
+    ]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("export-ssp cannot carry --json, --call-timeout, --isolate:"),
+        "{err}"
+    );
+    assert!(!ssp.exists());
+    for (flag, value) in [("--no-plot", None), ("--out", Some("elsewhere"))] {
+        let mut args = vec!["export-ssp", flag];
+        args.extend(value);
+        args.push(ssp.to_str().unwrap());
+        let err = text(&hil(&args).stderr);
+        assert!(
+            err.contains(&format!("export-ssp cannot carry {flag}: ")),
+            "{err}"
+        );
+    }
+}
+
+/// Two probes, a → b, with a String connection, b's rate a parameter, a driven from an input
+/// file whose column names the input `a.u`.
+fn chain(dir: &Path, fmu: &Path) -> (PathBuf, PathBuf) {
+    let cfg = dir.join("chain.toml");
+    std::fs::write(
+        &cfg,
+        format!(
+            r#"
+scenario = "chain"
+stop_time = 1.0
+step = 0.01
+[fmus.a]
+path = "{0}"
+[fmus.b]
+path = "{0}"
+interface = "me"
+[[connections]]
+from = "a.x"
+to = "b.u"
+[[connections]]
+from = "a.tag_out"
+to = "b.tag_in"
+[start]
+"b.k" = 3.0
+"a.label" = "first"
+"#,
+            fmu.display()
+        ),
+    )
+    .unwrap();
+    let input = dir.join("drive.csv");
+    std::fs::write(&input, "time,a.u\n0,0\n0.5,0\n0.5,2\n1,2\n").unwrap();
+    (cfg, input)
+}
+
+#[test]
+fn an_export_runs_back_recording_what_it_recorded_at_its_interval() {
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("ssp-export-record");
+        let fmu = dir.join("probe.fmu");
+        zip_dir(probe, &fmu);
+        let (cfg, input) = chain(&dir, &fmu);
+        let given = [
+            "--config",
+            cfg.to_str().unwrap(),
+            "--input",
+            input.to_str().unwrap(),
+            "--record",
+            "b.x,a.crossings,a.ticked,b.tag_out",
+            "--output-interval",
+            "0.05",
+        ];
+        let ssp = dir.join("chain.ssp");
+        let o = hil(&[&["export-ssp"][..], &given[..], &[ssp.to_str().unwrap()]].concat());
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        let run = |args: &[&str], out: &Path| {
+            let o = hil(&[args, &["--no-plot", "--out", out.to_str().unwrap()]].concat());
+            assert!(o.status.success(), "{}", text(&o.stderr));
+            std::fs::read_to_string(out.join("results.csv")).unwrap()
+        };
+        let direct = run(
+            &[&["simulate"][..], &given[..]].concat(),
+            &dir.join("direct"),
+        );
+        let back = run(
+            &["simulate", "--ssp", ssp.to_str().unwrap()],
+            &dir.join("back"),
+        );
+        // The same columns at the same rows, every value the same.
+        assert_eq!(back, direct);
+        let header = back.lines().next().unwrap();
+        assert_eq!(
+            header,
+            r#""time","b.x","a.crossings","a.ticked","b.tag_out""#
+        );
+        assert_eq!(back.lines().count(), 1 + 21, "rows every 0.05 s of 1 s");
+
+        // The connectors are typed as their variables; the input-file column `a.u` is the
+        // system connector `a_u` (SSP tools read a dotted name as a component's connector).
+        let unpacked = dir.join("unpacked");
+        zip::ZipArchive::new(std::fs::File::open(&ssp).unwrap())
+            .unwrap()
+            .extract(&unpacked)
+            .unwrap();
+        let ssd = std::fs::read_to_string(unpacked.join("SystemStructure.ssd")).unwrap();
+        for line in [
+            r#"<ssd:Connector name="a_u" kind="input"><ssc:Real/></ssd:Connector>"#,
+            r#"<ssd:Connector name="crossings" kind="output"><ssc:Integer/></ssd:Connector>"#,
+            r#"<ssd:Connector name="ticked" kind="output"><ssc:Boolean/></ssd:Connector>"#,
+            r#"<ssd:Connector name="tag_out" kind="output"><ssc:String/></ssd:Connector>"#,
+            r#"<ssd:Connector name="tag_in" kind="input"><ssc:String/></ssd:Connector>"#,
+            r#"<ssd:Connection startConnector="a_u" endElement="a" endConnector="u"/>"#,
+            r#"<ssd:ParameterBinding source="resources/b.ssv"/>"#,
+            r#"<ResultColumns><Column name="b.x"/><Column name="a.crossings"/>"#,
+            r#"outputInterval="0.05""#,
+        ] {
+            assert!(ssd.contains(line), "{line}\n{ssd}");
+        }
+        let b = std::fs::read_to_string(unpacked.join("resources/b.ssv")).unwrap();
+        assert!(
+            b.contains(r#"<ssv:Parameter name="k"><ssv:Real value="3.0"/></ssv:Parameter>"#),
+            "{b}"
+        );
+        let a = std::fs::read_to_string(unpacked.join("resources/a.ssv")).unwrap();
+        assert!(a.contains(r#"<ssv:String value="first"/>"#), "{a}");
+
+        // Options given to the run still win over the package's.
+        let o = hil(&[
+            "simulate",
+            "--ssp",
+            ssp.to_str().unwrap(),
+            "--record",
+            "a.x",
+            "--output-interval",
+            "0.5",
+            "--no-plot",
+            "--out",
+            dir.join("over").to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        let over = std::fs::read_to_string(dir.join("over/results.csv")).unwrap();
+        assert_eq!(over.lines().next(), Some(r#""time","a.x""#));
+        assert_eq!(over.lines().count(), 1 + 3);
+    });
+}
+
+#[test]
+fn the_profile_without_system_connectors_runs_back_as_the_standard_one() {
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("ssp-export-profile");
+        let fmu = dir.join("probe.fmu");
+        zip_dir(probe, &fmu);
+        let (cfg, input) = chain(&dir, &fmu);
+        let mut results = Vec::new();
+        for profile in ["standard", "no-system-connectors"] {
+            let ssp = dir.join(format!("{profile}.ssp"));
+            let o = hil(&[
+                "export-ssp",
+                "--config",
+                cfg.to_str().unwrap(),
+                "--input",
+                input.to_str().unwrap(),
+                "--profile",
+                profile,
+                ssp.to_str().unwrap(),
+            ]);
+            assert!(o.status.success(), "{}", text(&o.stderr));
+            let mut ssd = String::new();
+            use std::io::Read as _;
+            zip::ZipArchive::new(std::fs::File::open(&ssp).unwrap())
+                .unwrap()
+                .by_name("SystemStructure.ssd")
+                .unwrap()
+                .read_to_string(&mut ssd)
+                .unwrap();
+            // Without system connectors the signal and its target are the annotation's.
+            let bare = profile == "no-system-connectors";
+            assert_eq!(ssd.contains("startConnector=\"a_u\""), !bare, "{ssd}");
+            assert_eq!(
+                ssd.contains(r#"<Signal name="a_u"><Target name="a.u"/></Signal>"#),
+                bare,
+                "{ssd}"
+            );
+            let out = dir.join(profile);
+            let o = hil(&[
+                "simulate",
+                "--ssp",
+                ssp.to_str().unwrap(),
+                "--no-plot",
+                "--out",
+                out.to_str().unwrap(),
+            ]);
+            assert!(o.status.success(), "{}", text(&o.stderr));
+            results.push(std::fs::read_to_string(out.join("results.csv")).unwrap());
+        }
+        assert_eq!(results[0], results[1]);
+        assert!(results[0].lines().next().unwrap().contains("\"a_u\""));
+    });
+}
+
+/// The paper loop comes back as its mode, with its axes' metrics and figures and its modes
+/// for `compare`: identical to the built-in run.
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn the_exported_paper_loop_comes_back_with_its_mode_axes_motors_and_figures() {
+    require_fmus();
+    let dir = scratch("ssp-export-paper");
+    let ssp = dir.join("paper.ssp");
+    let o = hil(&[
+        "export-ssp",
+        "--stop",
+        "2",
+        "--set",
+        "controller.mode=pd",
+        ssp.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let (a, b) = (dir.join("built-in"), dir.join("back"));
+    for (args, out) in [
+        (vec!["--stop", "2", "--set", "controller.mode=pd"], &a),
+        (vec!["--ssp", ssp.to_str().unwrap()], &b),
+    ] {
+        let o = hil(&[&["simulate", "--out", out.to_str().unwrap()][..], &args[..]].concat());
+        assert!(o.status.success(), "{}", text(&o.stderr));
+    }
+    let (ma, mb) = (json(&a.join("metrics.json")), json(&b.join("metrics.json")));
+    assert_eq!(mb["mode"], "pd");
+    for key in ["mode", "axes", "motors"] {
+        assert_eq!(ma[key], mb[key], "{key}");
+    }
+    assert!(mb["axes"]["psi"]["iae"].as_f64().unwrap() > 0.0);
+    let files = |d: &Path| {
+        let mut f: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        f.sort();
+        f
+    };
+    // Every figure of the built-in run, and the recorded variables' (a package's run draws).
+    let mut want = files(&a);
+    want.extend(["recorded.png".to_string(), "recorded.svg".to_string()]);
+    want.sort();
+    assert_eq!(files(&b), want);
+    assert_eq!(
+        std::fs::read_to_string(a.join("results.csv")).unwrap(),
+        std::fs::read_to_string(b.join("results.csv")).unwrap()
+    );
+    // Its modes: compare runs the package's three.
+    let c = dir.join("compare");
+    let o = hil(&[
+        "compare",
+        "--ssp",
+        ssp.to_str().unwrap(),
+        "--stop",
+        "1",
+        "--no-plot",
+        "--out",
+        c.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let modes = json(&c.join("compare.json"));
+    let labels: Vec<&String> = modes.as_object().unwrap().keys().collect();
+    assert_eq!(labels, ["dob", "pd", "pid"]);
+}
+
+/// One FMU with no recorded list: the run records every output, and so does the run of its
+/// package (before, the package ran back recording only time); a variable named alone is the
+/// one FMU's.
+#[test]
+fn a_one_fmu_export_runs_back_recording_every_output_or_the_names_given_alone() {
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("ssp-export-alone");
+        let fmu = dir.join("probe.fmu");
+        zip_dir(probe, &fmu);
+        let cfg = dir.join("alone.toml");
+        std::fs::write(
+            &cfg,
+            format!(
+                "stop_time = 0.5\nstep = 0.01\n[fmus.p]\npath = \"{}\"\n",
+                fmu.display()
+            ),
+        )
+        .unwrap();
+        for record in [None, Some("x,crossings")] {
+            let mut given = vec!["--config", cfg.to_str().unwrap()];
+            if let Some(r) = record {
+                given.extend(["--record", r]);
+            }
+            let ssp = dir.join("alone.ssp");
+            let o = hil(&[&["export-ssp"][..], &given[..], &[ssp.to_str().unwrap()]].concat());
+            assert!(o.status.success(), "{}", text(&o.stderr));
+            let run = |args: &[&str], out: &str| {
+                let out = dir.join(out);
+                let o = hil(&[args, &["--no-plot", "--out", out.to_str().unwrap()]].concat());
+                assert!(o.status.success(), "{}", text(&o.stderr));
+                std::fs::read_to_string(out.join("results.csv")).unwrap()
+            };
+            let direct = run(&[&["simulate"][..], &given[..]].concat(), "direct");
+            let back = run(&["simulate", "--ssp", ssp.to_str().unwrap()], "back");
+            assert_eq!(back, direct, "{record:?}");
+            let header = back.lines().next().unwrap();
+            match record {
+                None => assert!(
+                    header.contains(r#""p.x","p.crossings","p.ticked""#),
+                    "{header}"
+                ),
+                Some(_) => assert_eq!(header, r#""time","p.x","p.crossings""#),
+            }
+        }
+    });
 }

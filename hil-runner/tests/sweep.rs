@@ -633,7 +633,7 @@ fn merge_refuses_shards_of_other_settings_naming_what_differs() {
         &SMALL.replace("modes = [\"dob\", \"pd\"]", ""),
     );
     let a = shard(dir.path(), &no_modes, 0, &["--ssp", ssd], "ssd0");
-    let ssv = unpacked.join("resources/parameters.ssv");
+    let ssv = unpacked.join("resources/plant.ssv");
     let set = std::fs::read_to_string(&ssv).unwrap();
     assert!(set.contains("\"0.071\""), "{set}");
     std::fs::write(&ssv, set.replace("\"0.071\"", "\"0.072\"")).unwrap();

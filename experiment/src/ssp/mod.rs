@@ -21,7 +21,10 @@ pub mod export;
 pub mod xml;
 
 use crate::config::SignalInterpolation;
-use crate::config::{Config, ConnectionEntry, FmuEntry, InterfaceKind, SignalEntry};
+use crate::config::{
+    AxisEntry, Config, ConnectionEntry, FmuEntry, InterfaceKind, LivePlotEntry, ModeEntry,
+    MotorEntry, SignalEntry,
+};
 use crate::input::InputFile;
 use cosim::file::{SETTINGS_LIMIT, human_bytes};
 use cosim::system::StartValue;
@@ -35,7 +38,14 @@ use xml::Node;
 pub const SSD: &str = "SystemStructure.ssd";
 /// Where this program keeps an exported system's signal tables (an FMPy input file).
 pub const SIGNALS_CSV: &str = "resources/signals.csv";
-/// Annotation type of the settings SSP 1.0 has no place for (step, order, sequence).
+/// Annotation type of the settings SSP 1.0 has no place for, on `<ssd:DefaultExperiment>`:
+/// one `<Experiment>` element in the namespace `urn:` + this, with the attributes `step`,
+/// `order`, `sequence`, `tolerance`, `outputInterval`, `mode` and `modeVariable`, and the
+/// children `<Recorded>` (the experiment's recorded columns), `<ResultColumns>` (`--record`:
+/// the columns of results.csv), each a list of `<Column name>`; `<Mode label value>`,
+/// `<Axis name output reference unit minSegment>`, `<Motor name signal>`, `<LivePlot
+/// title>` with its `<Column name>`s, and `<Signal name>` with its `<Target name>`s (the
+/// signals of a package without system connectors). The README's SSP section documents it.
 pub const ANNOTATION: &str = "org.ce150-fmi.experiment";
 
 /// The SSP 1.0 namespaces of the files read and written (the standard's schemas' target
@@ -58,6 +68,10 @@ pub const PARAMETER_FILES_LIMIT: u64 = 4 * SETTINGS_LIMIT;
 pub struct Imported {
     /// The experiment the SSD describes.
     pub config: Config,
+    /// The columns of results.csv the package names (`--record` when it was written).
+    pub columns: Option<Vec<String>>,
+    /// The interval of results.csv's rows \[s\] the package names.
+    pub output_interval: Option<f64>,
     /// The extracted package (None for a bare `.ssd`): the FMU paths point into it, so it must
     /// live as long as the run.
     pub dir: Option<tempfile::TempDir>,
@@ -131,14 +145,45 @@ fn read(path: &Path, shown: &str, input: Option<&InputFile>) -> Result<Imported,
     let root = xml::parse(&text).map_err(|e| format!("{ssd_name}: {e}"))?;
     drop(text);
     not_stopped(shown)?;
-    let config = Reader {
+    let (config, settings) = Reader {
         file: &ssd_name,
         package: shown,
         base: &base,
         parameter_bytes: Cell::new(0),
     }
     .experiment(&root, input)?;
-    Ok(Imported { config, dir })
+    Ok(Imported {
+        config,
+        columns: settings.columns,
+        output_interval: settings.output_interval,
+        dir,
+    })
+}
+
+/// What `<ssd:DefaultExperiment>` and this program's annotation on it say.
+#[derive(Debug, Default)]
+struct Settings {
+    start_time: Option<f64>,
+    stop_time: Option<f64>,
+    step: Option<f64>,
+    tolerance: Option<f64>,
+    order: String,
+    sequence: Vec<String>,
+    output_interval: Option<f64>,
+    mode: Option<String>,
+    mode_variable: Option<String>,
+    modes: Vec<ModeEntry>,
+    /// The experiment's recorded columns; None: what the system's connectors say.
+    recorded: Option<Vec<String>>,
+    /// The columns of results.csv.
+    columns: Option<Vec<String>>,
+    axes: Vec<AxisEntry>,
+    motors: Vec<MotorEntry>,
+    live: Vec<LivePlotEntry>,
+    /// Signals without system connectors: name, targets, line.
+    signals: Vec<(String, Vec<String>, usize)>,
+    /// Whether the package has this program's annotation (an export of it).
+    annotated: bool,
 }
 
 /// Reads one SSD document into an experiment.
@@ -196,7 +241,11 @@ impl Reader<'_> {
         Ok(path)
     }
 
-    fn experiment(&self, root: &Node, input: Option<&InputFile>) -> Result<Config, String> {
+    fn experiment(
+        &self,
+        root: &Node,
+        input: Option<&InputFile>,
+    ) -> Result<(Config, Settings), String> {
         if root.name != "SystemStructureDescription" {
             return Err(self.err(
                 root,
@@ -387,60 +436,42 @@ impl Reader<'_> {
             }
         }
 
-        let signals = self.signals(system, &inputs, input)?;
-        let (mut start_time, mut stop_time, mut step, mut tolerance) = (None, None, None, None);
-        let (mut order, mut sequence) = ("gauss-seidel".to_string(), Vec::new());
-        if let Some(d) = root.child("DefaultExperiment") {
-            let number = |key: &str| -> Result<Option<f64>, String> {
-                d.attr(key)
-                    .map(|v| {
-                        v.trim()
-                            .parse::<f64>()
-                            .map_err(|_| self.err(d, format!("{key}=\"{v}\" is not a number")))
-                    })
-                    .transpose()
-            };
-            start_time = number("startTime")?;
-            stop_time = number("stopTime")?;
-            for a in d
-                .child("Annotations")
-                .into_iter()
-                .flat_map(|a| a.all("Annotation"))
-            {
-                if a.attr("type") != Some(ANNOTATION) {
-                    continue;
-                }
-                if let Some(x) = a.child("Experiment") {
-                    step = x
-                        .attr("step")
-                        .map(|v| {
-                            v.parse::<f64>()
-                                .map_err(|_| self.err(x, format!("step=\"{v}\" is not a number")))
-                        })
-                        .transpose()?;
-                    tolerance = x
-                        .attr("tolerance")
-                        .map(|v| {
-                            v.parse::<f64>().map_err(|_| {
-                                self.err(x, format!("tolerance=\"{v}\" is not a number"))
-                            })
-                        })
-                        .transpose()?;
-                    if let Some(o) = x.attr("order") {
-                        order = o.to_string();
-                    }
-                    if let Some(s) = x.attr("sequence") {
-                        sequence = s.split_whitespace().map(String::from).collect();
-                    }
+        let settings = self.settings(root)?;
+        for (name, targets, at) in &settings.signals {
+            for t in targets {
+                let known = t
+                    .split_once('.')
+                    .is_some_and(|(inst, _)| fmus.contains_key(inst));
+                if !known {
+                    return Err(format!(
+                        "{} line {at}: signal '{name}' drives '{t}', which is no \
+                         component.variable of the system",
+                        self.file
+                    ));
                 }
             }
+            inputs
+                .entry(name.clone())
+                .or_default()
+                .extend(targets.iter().cloned());
         }
-        let mut record: Vec<String> = signals.iter().map(|s| s.name.clone()).collect();
-        record.extend(connections.iter().map(|c| c.from.clone()));
-        record.extend(recorded);
-        record.extend(outputs);
-        let mut seen = std::collections::HashSet::new();
-        record.retain(|n| seen.insert(n.clone()));
+        let signals = self.signals(system, &inputs, input)?;
+        let record = match (settings.recorded, settings.annotated) {
+            // This program's export names what the experiment recorded, or that it named
+            // nothing: the run's own default then applies, as it did to the experiment.
+            (Some(list), _) => Some(list),
+            (None, true) => None,
+            (None, false) => {
+                let mut record: Vec<String> = signals.iter().map(|s| s.name.clone()).collect();
+                record.extend(connections.iter().map(|c| c.from.clone()));
+                record.extend(recorded);
+                record.extend(outputs);
+                let mut seen = std::collections::HashSet::new();
+                record.retain(|n| seen.insert(n.clone()));
+                Some(record)
+            }
+        };
+        let (start_time, stop_time) = (settings.start_time, settings.stop_time);
         let start = starts
             .into_iter()
             .map(|(name, v)| {
@@ -459,29 +490,119 @@ impl Reader<'_> {
                 .or(root.attr("name"))
                 .unwrap_or("ssp")
                 .to_string(),
-            mode: None,
-            mode_variable: None,
-            modes: Vec::new(),
+            mode: settings.mode,
+            mode_variable: settings.mode_variable,
+            modes: settings.modes,
             stop_time,
-            step,
+            step: settings.step,
             start_time,
-            tolerance,
-            order,
-            sequence,
+            tolerance: settings.tolerance,
+            order: settings.order,
+            sequence: settings.sequence,
             fmus,
             connections,
             start,
             scale: BTreeMap::new(),
             signals,
-            record: Some(record),
+            record,
             record_optional: false,
             events: Vec::new(),
-            axes: Vec::new(),
-            motors: Vec::new(),
-            live: Vec::new(),
+            axes: settings.axes,
+            motors: settings.motors,
+            live: settings.live,
         };
         cfg.validate().map_err(|e| format!("{}: {e}", self.file))?;
-        Ok(cfg)
+        let rest = Settings {
+            columns: settings.columns,
+            output_interval: settings.output_interval,
+            ..Settings::default()
+        };
+        Ok((cfg, rest))
+    }
+
+    /// `<ssd:DefaultExperiment>` and the annotation of this program on it ([`ANNOTATION`]).
+    fn settings(&self, root: &Node) -> Result<Settings, String> {
+        let mut out = Settings {
+            order: "gauss-seidel".to_string(),
+            ..Settings::default()
+        };
+        let Some(d) = root.child("DefaultExperiment") else {
+            return Ok(out);
+        };
+        out.start_time = self.number(d, "startTime")?;
+        out.stop_time = self.number(d, "stopTime")?;
+        let ours = d
+            .child("Annotations")
+            .into_iter()
+            .flat_map(|a| a.all("Annotation"))
+            .filter(|a| a.attr("type") == Some(ANNOTATION));
+        for x in ours.filter_map(|a| a.child("Experiment")) {
+            out.annotated = true;
+            out.step = self.number(x, "step")?;
+            out.tolerance = self.number(x, "tolerance")?;
+            out.output_interval = self.number(x, "outputInterval")?;
+            if let Some(o) = x.attr("order") {
+                out.order = o.to_string();
+            }
+            if let Some(s) = x.attr("sequence") {
+                out.sequence = s.split_whitespace().map(String::from).collect();
+            }
+            out.mode = x.attr("mode").map(String::from);
+            out.mode_variable = x.attr("modeVariable").map(String::from);
+            let names = |n: &Node, child: &str| -> Result<Vec<String>, String> {
+                n.all(child)
+                    .map(|c| self.required(c, "name").map(String::from))
+                    .collect()
+            };
+            for c in &x.children {
+                match c.name.as_str() {
+                    "Recorded" => out.recorded = Some(names(c, "Column")?),
+                    "ResultColumns" => out.columns = Some(names(c, "Column")?),
+                    "Mode" => {
+                        let value = self.required(c, "value")?;
+                        out.modes.push(ModeEntry {
+                            label: self.required(c, "label")?.to_string(),
+                            value: value.trim().parse().map_err(|_| {
+                                self.err(c, format!("value=\"{value}\" is not an integer"))
+                            })?,
+                        });
+                    }
+                    "Axis" => out.axes.push(AxisEntry {
+                        name: self.required(c, "name")?.to_string(),
+                        output: self.required(c, "output")?.to_string(),
+                        reference: self.required(c, "reference")?.to_string(),
+                        unit: c.attr("unit").map(String::from),
+                        min_segment_s: self.number(c, "minSegment")?,
+                    }),
+                    "Motor" => out.motors.push(MotorEntry {
+                        name: self.required(c, "name")?.to_string(),
+                        signal: self.required(c, "signal")?.to_string(),
+                    }),
+                    "LivePlot" => out.live.push(LivePlotEntry {
+                        title: self.required(c, "title")?.to_string(),
+                        columns: names(c, "Column")?,
+                    }),
+                    "Signal" => out.signals.push((
+                        self.required(c, "name")?.to_string(),
+                        names(c, "Target")?,
+                        c.line,
+                    )),
+                    _ => {}
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// The number in attribute `key` of `node`, if it has one.
+    fn number(&self, node: &Node, key: &str) -> Result<Option<f64>, String> {
+        node.attr(key)
+            .map(|v| {
+                v.trim()
+                    .parse::<f64>()
+                    .map_err(|_| self.err(node, format!("{key}=\"{v}\" is not a number")))
+            })
+            .transpose()
     }
 
     /// The tables of the system inputs: `input`'s column of the connector's name, else the
