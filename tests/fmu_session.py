@@ -1,7 +1,11 @@
 """A thin layer over FMPy's FMU2Slave for step-by-step tests: variables by name, and every
-message the FMU sends to its logger kept for assertions."""
+message the FMU sends to its logger kept for assertions; and `simulate_logged`, FMPy's
+`simulate_fmu` with a logger of the test's own that leaves FMPy's logging as it found it."""
 
-from fmpy.fmi1 import FMICallException
+from ctypes import byref
+
+from fmpy import calloc, free, simulate_fmu
+from fmpy.fmi1 import FMICallException, printLogMessage
 from fmpy.fmi2 import (
     FMU2Slave,
     fmi2CallbackAllocateMemoryTYPE,
@@ -9,9 +13,37 @@ from fmpy.fmi2 import (
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
 )
-from fmpy import calloc, free
+from fmpy.logging import addLoggerProxy
 
-__all__ = ["Slave", "FMICallException"]
+__all__ = ["Slave", "FMICallException", "simulate_logged"]
+
+# FMPy's printer as a C callback that lives as long as the process (see simulate_logged).
+_FMPY_PRINTER = fmi2CallbackLoggerTYPE(printLogMessage)
+
+
+def simulate_logged(fmu, **kwargs):
+    """`simulate_fmu(fmu, logger=…, **kwargs)`, every (status, category, message) kept; returns
+    (result, messages).
+
+    FMPy formats an FMI 1/2 FMU's variadic log messages in its native `logging` library, which
+    forwards them to one process-wide logger: `simulate_fmu(logger=…)` makes that the ctypes
+    callback of the given function and never puts the default back, while every FMU FMPy later
+    instantiates with its default callbacks still logs through it. Once `simulate_fmu` returns
+    the callback is freed, and the next such FMU that logs calls freed code (an exported SSP
+    package's fmucontainer FMU, which logs while it instantiates, crashed the suite so). Here
+    the process-wide logger is FMPy's printer again when the run ends."""
+    messages = []
+
+    def logger(_env, _instance, status, category, message):
+        messages.append((status, (category or b"").decode(), (message or b"").decode()))
+
+    try:
+        result = simulate_fmu(str(fmu), logger=logger, **kwargs)
+    finally:
+        default = fmi2CallbackFunctions()
+        default.logger = _FMPY_PRINTER
+        addLoggerProxy(byref(default))
+    return result, messages
 
 
 class Slave:

@@ -43,6 +43,7 @@ from fmpy.fmi2 import (
 from lxml import etree
 
 import ce150_reference as ref
+from fmu_session import simulate_logged
 
 SCHEMA = Path(fmpy.__file__).parent / "schema" / "fmi2" / "fmi2ModelDescription.xsd"
 FMI2_ERROR = 3
@@ -168,14 +169,9 @@ def test_the_logger_gets_the_environment_and_a_copy_of_the_instance_name(which, 
 
 
 def run_logged(fmu, **kwargs):
-    """simulate_fmu with debug logging on; returns the result and every (status, message)."""
-    messages = []
-
-    def logger(_env, _instance, status, _category, message):
-        messages.append((status, message.decode()))
-
-    result = simulate_fmu(str(fmu), debug_logging=True, logger=logger, **kwargs)
-    return result, messages
+    """simulate_fmu with debug logging on; returns the result and every (status, category,
+    message)."""
+    return simulate_logged(fmu, debug_logging=True, **kwargs)
 
 
 @pytest.mark.parametrize("interface, solver", [

@@ -8,11 +8,11 @@ import xml.etree.ElementTree as ET
 import zipfile
 
 import pytest
-from fmpy import simulate_fmu
 from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave
 
 from fmi3_session import Slave3
-from fmu_session import Slave
+from fmu_session import Slave, simulate_logged
 
 # The inputs and outputs one communication step exchanges, per FMU.
 EXCHANGE = {
@@ -89,17 +89,29 @@ def test_logging_on_gives_no_call_trace_until_it_is_named(which, version, reques
 def test_debug_logging_in_fmpy_shows_the_events_and_not_the_calls(plant_fmu):
     """`simulate_fmu(debug_logging=True)` instantiates with loggingOn = True: the ME run's
     mode changes (lift-off, stick) are logged, no call is."""
-    messages = []
-
-    def logger(_env, _instance, status, category, message):
-        messages.append((status, category.decode(), message.decode()))
-
-    simulate_fmu(str(plant_fmu), fmi_type="ModelExchange", stop_time=5.0,
-                 start_values={"u1": 0.6}, output=["psi"], debug_logging=True, logger=logger)
+    _, messages = simulate_logged(plant_fmu, fmi_type="ModelExchange", stop_time=5.0,
+                                  start_values={"u1": 0.6}, output=["psi"], debug_logging=True)
     categories = {c for _, c, _ in messages}
     assert "logCalls" not in categories
     events = [m for _, c, m in messages if c == "logEvents"]
     assert events and all("states re-initialised" in m for m in events), messages[:5]
+
+
+def test_fmpy_prints_what_the_next_fmu_logs_after_a_run_with_a_logger_of_its_own(
+        plant_fmu, plant_md, plant_dir, capsys):
+    """After a run with a logger of the test's own, an FMU that FMPy instantiates with its
+    default callbacks logs through FMPy's printer again (fmu_session.simulate_logged): not
+    through the freed callback of that run, which crashed the suite's next FMU that logged."""
+    simulate_logged(plant_fmu, stop_time=0.01, output=["psi"])
+    unit = FMU2Slave(guid=plant_md.guid, unzipDirectory=str(plant_dir),
+                     modelIdentifier=plant_md.coSimulation.modelIdentifier, instanceName="after")
+    unit.instantiate()
+    u1 = next(v.valueReference for v in plant_md.modelVariables if v.name == "u1")
+    with pytest.raises(FMICallException):
+        unit.setReal([u1], [1e6])  # out of range: the FMU logs an error
+    unit.freeInstance()
+    printed = [line for line in capsys.readouterr().out.splitlines() if line.startswith("[ERROR]")]
+    assert len(printed) == 1 and "u1" in printed[0] and "range" in printed[0], printed
 
 
 @pytest.mark.parametrize("which", ["plant_fmu", "controller_fmu", "plant3_fmu", "controller3_fmu"])
