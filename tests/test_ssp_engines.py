@@ -22,13 +22,22 @@ def paper_packages(hil_runner, plant_fmu, controller_fmu, tmp_path_factory):
     """The paper loop for 3 s with a 10 % plant mismatch (parameters every engine must apply),
     for each profile, and our Jacobi run of it."""
     d = tmp_path_factory.mktemp("paper")
-    args = ["--plant", plant_fmu, "--controller", controller_fmu, "--stop", "3",
-            "--mismatch", "0.1", "--set", "plant.psi0=-40deg"]
+    loop = ["--plant", plant_fmu, "--controller", controller_fmu, "--stop", "3",
+            "--set", "plant.psi0=-40deg"]
+    args = [*loop, "--mismatch", "0.1"]
     standard = engines.export(hil_runner, args, d / "paper.ssp")
     bare = engines.export(hil_runner, [*args, "--profile", "no-system-connectors"],
                           d / "paper-bare.ssp")
     read_ssd(str(bare), validate=True)  # still SSP 1.0, without system connectors
-    return standard, bare, engines.ours(hil_runner, bare, d / "ours")
+    ours = engines.ours(hil_runner, bare, d / "ours")
+    # Without the mismatch the loop moves by degrees (tens in φ): an engine that agrees with
+    # ours to 1e-8° has applied the mismatch parameters.
+    nominal = engines.export(hil_runner, [*loop, "--profile", "no-system-connectors"],
+                             d / "nominal.ssp")
+    other = engines.ours(hil_runner, nominal, d / "nominal")
+    for name in PAPER[:2]:
+        assert np.max(np.abs(ours[name] - other[name])) > np.radians(5), name
+    return standard, bare, ours
 
 
 @pytest.fixture(scope="module")
