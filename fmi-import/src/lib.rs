@@ -36,6 +36,7 @@ mod library;
 mod loaded;
 mod logger;
 mod me;
+mod me_instance;
 mod python;
 
 pub use cosim_unit;

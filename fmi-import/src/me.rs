@@ -25,6 +25,7 @@ use hybrid_ode::{DormandPrince45, EventOutcome, HybridSystem, SolverError};
 use crate::error::{FmuError, ImportError, Status};
 use crate::instance::RawInstance;
 use crate::loaded::Shared;
+use crate::me_instance::MeInstance;
 use crate::model_info::{ModelInfo, VarType, Variability};
 use crate::unit::{CoSimUnit, Interface, StepEnd, UnitOptions};
 
@@ -47,8 +48,8 @@ enum Mode {
     Terminated,
 }
 
-pub(crate) struct MeUnit {
-    model: MeModel,
+pub(crate) struct MeUnit<R: MeInstance = RawInstance> {
+    model: MeModel<R>,
     solver: DormandPrince45,
     /// Continuous states at `t`.
     x: Vec<f64>,
@@ -66,8 +67,8 @@ pub(crate) struct MeUnit {
 }
 
 /// The FMU seen as a [`HybridSystem`]; caches the (t, x) last sent to it.
-struct MeModel {
-    raw: RawInstance,
+struct MeModel<R> {
+    raw: R,
     n_x: usize,
     n_z: usize,
     sent_t: Option<f64>,
@@ -77,7 +78,7 @@ struct MeModel {
     nominals: Vec<f64>,
 }
 
-impl MeModel {
+impl<R: MeInstance> MeModel<R> {
     fn send(&mut self, t: f64, x: &[f64]) -> Result<(), FmuError> {
         if self.sent_t != Some(t) {
             self.raw.set_time(t)?;
@@ -105,19 +106,18 @@ impl MeModel {
         let mut converged = false;
         for _ in 0..MAX_EVENT_ITERATIONS {
             let info = self.raw.new_discrete_states()?;
-            outcome.terminate |= info.terminateSimulation != 0;
-            outcome.states_changed |= info.valuesOfContinuousStatesChanged != 0;
-            nominals_changed |= info.nominalsOfContinuousStatesChanged != 0;
-            outcome.next_time_event =
-                (info.nextEventTimeDefined != 0).then_some(info.nextEventTime);
-            if info.newDiscreteStatesNeeded == 0 || outcome.terminate {
+            outcome.terminate |= info.terminate_simulation;
+            outcome.states_changed |= info.values_changed;
+            nominals_changed |= info.nominals_changed;
+            outcome.next_time_event = info.next_event_time;
+            if !info.new_discrete_states_needed || outcome.terminate {
                 converged = true;
                 break;
             }
         }
         if !converged {
             return Err(self.raw.refuse(
-                "fmi2NewDiscreteStates",
+                self.raw.event_call(),
                 format!(
                     "newDiscreteStatesNeeded is still true after {MAX_EVENT_ITERATIONS} iterations"
                 ),
@@ -146,7 +146,7 @@ impl MeModel {
     }
 }
 
-impl HybridSystem for MeModel {
+impl<R: MeInstance> HybridSystem for MeModel<R> {
     type Error = FmuError;
 
     fn n_states(&self) -> usize {
@@ -184,7 +184,7 @@ fn crossed(z0: f64, z1: f64) -> bool {
     }
 }
 
-impl MeUnit {
+impl MeUnit<RawInstance> {
     pub fn new(fmu: Arc<Shared>, name: &str, opts: &UnitOptions) -> Result<MeUnit, ImportError> {
         let info = &fmu.desc.info;
         let (n_x, n_z) = (info.n_states, info.n_event_indicators);
@@ -194,9 +194,23 @@ impl MeUnit {
             .filter(|v| v.ty == VarType::Real && v.variability == Variability::Continuous)
             .map(|v| v.vr)
             .collect();
-        let completed_step_needed = !fmu.desc.me_completed_step_not_needed;
         let raw = RawInstance::new(fmu, name, Interface::ModelExchange, opts.logging_on)?;
-        Ok(MeUnit {
+        Ok(MeUnit::with_instance(raw, n_x, n_z, continuous_reals, opts))
+    }
+}
+
+impl<R: MeInstance> MeUnit<R> {
+    /// The unit over an instantiated `raw` with `n_x` states and `n_z` event indicators;
+    /// `continuous_reals` are the references settable in continuous-time mode.
+    pub fn with_instance(
+        raw: R,
+        n_x: usize,
+        n_z: usize,
+        continuous_reals: HashSet<u32>,
+        opts: &UnitOptions,
+    ) -> MeUnit<R> {
+        let completed_step_needed = raw.completed_step_needed();
+        MeUnit {
             model: MeModel {
                 raw,
                 n_x,
@@ -216,10 +230,10 @@ impl MeUnit {
             inputs_changed: false,
             continuous_reals,
             completed_step_needed,
-        })
+        }
     }
 
-    fn raw(&mut self) -> &mut RawInstance {
+    fn raw(&mut self) -> &mut R {
         &mut self.model.raw
     }
 
@@ -236,14 +250,7 @@ impl MeUnit {
 
     /// Configures the solver from the options, the setup tolerance and the default experiment.
     fn configure_solver(&mut self) {
-        let de = self
-            .model
-            .raw
-            .fmu
-            .desc
-            .info
-            .default_experiment
-            .unwrap_or_default();
+        let de = self.model.raw.info().default_experiment.unwrap_or_default();
         let rtol = [self.opts.tolerance, self.setup_tolerance, de.tolerance]
             .into_iter()
             .flatten()
@@ -300,7 +307,7 @@ impl MeUnit {
     /// Sets values in event mode with an event iteration (discrete variables, parameters).
     fn set_in_event_mode(
         &mut self,
-        set: impl FnOnce(&mut RawInstance) -> Result<(), FmuError>,
+        set: impl FnOnce(&mut R) -> Result<(), FmuError>,
     ) -> Result<(), FmuError> {
         let (t, mut x) = (self.t, std::mem::take(&mut self.x));
         let r = (|| {
@@ -320,7 +327,7 @@ impl MeUnit {
     fn set_values(
         &mut self,
         all_continuous: bool,
-        set: impl FnOnce(&mut RawInstance) -> Result<(), FmuError>,
+        set: impl FnOnce(&mut R) -> Result<(), FmuError>,
     ) -> Result<(), FmuError> {
         match self.mode {
             Mode::ContinuousTime if all_continuous => {
@@ -357,7 +364,7 @@ impl MeUnit {
             Mode::Stopped => return Ok(StepEnd::Terminated { time: self.t }),
             other => {
                 return Err(self.model.raw.refuse(
-                    "fmi2DoStep",
+                    self.model.raw.step_call(),
                     format!(
                         "illegal call sequence: the unit is in mode {other:?}, not after \
                          exit_initialization"
@@ -382,7 +389,7 @@ impl MeUnit {
             ));
         }
         self.t = t;
-        self.model.raw.time = Some(t);
+        self.model.raw.set_message_time(t);
         let mut x = std::mem::take(&mut self.x);
         let r = self.step_inner(t, t + h, &mut x);
         self.x = x;
@@ -454,13 +461,13 @@ impl MeUnit {
     }
 }
 
-impl CoSimUnit for MeUnit {
+impl<R: MeInstance> CoSimUnit for MeUnit<R> {
     fn instance_name(&self) -> &str {
         self.model.raw.name()
     }
 
     fn info(&self) -> &ModelInfo {
-        &self.model.raw.fmu.desc.info
+        self.model.raw.info()
     }
 
     fn setup_experiment(
