@@ -75,19 +75,19 @@ pub enum ImportError {
         message: String,
     },
 
+    #[error("'{}': {feature}", path.display())]
+    UnsupportedFeature { path: PathBuf, feature: String },
+
     #[error("invalid argument for '{}': {reason}", path.display())]
     InvalidArgument { path: PathBuf, reason: String },
 }
 
 /// Why a model description of another FMI version is refused, named by its major version.
 fn unsupported_version(version: Option<&str>) -> String {
-    const ONLY: &str = "this master imports FMI 2.0";
+    const ONLY: &str = "this master imports FMI 2.0 and FMI 3.0";
     match version {
-        Some(v @ ("1.0" | "3.0")) => format!("FMI {v} is not supported ({ONLY})"),
-        Some(v) if v.starts_with("3.") => {
-            format!("FMI 3.0 is not supported ({ONLY}; fmiVersion \"{v}\")")
-        }
-        Some(v) => format!("fmiVersion \"{v}\" is not FMI 2.0 (\"2.0\"); {ONLY}"),
+        Some(v @ "1.0") => format!("FMI {v} is not supported ({ONLY})"),
+        Some(v) => format!("fmiVersion \"{v}\" is neither FMI 2.0 (\"2.0\") nor 3.0; {ONLY}"),
         None => format!("the model description declares no fmiVersion; {ONLY}"),
     }
 }
@@ -106,14 +106,10 @@ mod tests {
             .to_string()
         };
         assert_eq!(
-            msg(Some("3.0")),
-            "'/x/Stair.fmu': FMI 3.0 is not supported (this master imports FMI 2.0)"
-        );
-        assert_eq!(
             msg(Some("1.0")),
-            "'/x/Stair.fmu': FMI 1.0 is not supported (this master imports FMI 2.0)"
+            "'/x/Stair.fmu': FMI 1.0 is not supported (this master imports FMI 2.0 and FMI 3.0)"
         );
-        assert!(msg(Some("2.banana")).contains("fmiVersion \"2.banana\" is not FMI 2.0"));
+        assert!(msg(Some("2.banana")).contains("fmiVersion \"2.banana\" is neither FMI 2.0"));
         assert!(msg(None).contains("declares no fmiVersion"));
     }
 

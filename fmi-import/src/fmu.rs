@@ -6,6 +6,7 @@ use std::sync::Arc;
 
 use crate::cs::CsUnit;
 use crate::error::ImportError;
+use crate::fmi3::{self, Shared3};
 use crate::library::{Library, Needs, library_relpath};
 use crate::loaded::{Extraction, LIVE_EXTRACTIONS, Shared, VrSet};
 use crate::me::MeUnit;
@@ -13,20 +14,41 @@ use crate::model_info::ModelInfo;
 use crate::unit::{CoSimUnit, Interface, UnitOptions};
 use fmi_schema::{self as model_description, Description, ParseError};
 
+/// A model description of either version.
+enum Described {
+    V2(Box<Description>),
+    V3(Box<fmi_schema::fmi3::Description>),
+}
+
+impl Described {
+    fn into_info(self) -> ModelInfo {
+        match self {
+            Described::V2(d) => d.info,
+            Described::V3(d) => d.info,
+        }
+    }
+}
+
+/// What a loaded FMU of either version shares with its instances.
+enum Inner {
+    V2(Arc<Shared>),
+    V3(Arc<Shared3>),
+}
+
 const MODEL_DESCRIPTION: &str = "modelDescription.xml";
 
 /// A loaded FMU: a `.fmu` archive (unpacked to a temporary directory it owns) or an already
 /// unpacked FMU directory. Instances keep what they need alive, so the `Fmu` may be dropped
 /// before them. `Send + Sync`: one `Fmu` can serve instances on several threads.
 pub struct Fmu {
-    shared: Arc<Shared>,
+    inner: Inner,
 }
 
 impl std::fmt::Debug for Fmu {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Fmu")
-            .field("path", &self.shared.path)
-            .field("model_name", &self.shared.desc.info.model_name)
+            .field("path", &self.path())
+            .field("model_name", &self.info().model_name)
             .finish()
     }
 }
@@ -48,18 +70,32 @@ impl Fmu {
         } else {
             // The description first, straight from the archive: it says which binary to take.
             let desc = describe(&path, read_from_archive(&path)?)?;
-            let dir = unpack(&path, &desc.info)?;
+            let dir = match &desc {
+                Described::V2(d) => unpack(&path, &d.info)?,
+                Described::V3(d) => {
+                    unpack_archive(&path, &|name| fmi3::needed(name, &d.info), "fmi-import-")?
+                }
+            };
             if let Ok(mut live) = LIVE_EXTRACTIONS.lock() {
                 live.push(dir.path().to_owned());
             }
             (dir.path().to_owned(), Some(Extraction(dir)), desc)
+        };
+        let desc = match desc {
+            Described::V2(d) => *d,
+            Described::V3(d) => {
+                let shared = fmi3::load(path, root, *d, unpacked)?;
+                return Ok(Fmu {
+                    inner: Inner::V3(Arc::new(shared)),
+                });
+            }
         };
         let info = &desc.info;
 
         let (cs_lib, me_lib) = load_libraries(&path, &root, info)?;
         let vrs = VrSet::new(info.variables.iter().map(|v| (v.ty.value_kind(), v.vr)));
         Ok(Fmu {
-            shared: Arc::new(Shared {
+            inner: Inner::V2(Arc::new(Shared {
                 path,
                 root,
                 desc,
@@ -67,12 +103,36 @@ impl Fmu {
                 cs_lib,
                 me_lib,
                 _unpacked: unpacked,
-            }),
+            })),
         })
     }
 
     pub fn info(&self) -> &ModelInfo {
-        &self.shared.desc.info
+        match &self.inner {
+            Inner::V2(s) => &s.desc.info,
+            Inner::V3(s) => &s.desc.info,
+        }
+    }
+
+    /// The FMI 3.0 model description as declared (types, arrays, clocks), for an FMI 3.0 FMU.
+    pub fn fmi3_description(&self) -> Option<&fmi_schema::fmi3::Description> {
+        match &self.inner {
+            Inner::V2(_) => None,
+            Inner::V3(s) => Some(&s.desc),
+        }
+    }
+
+    /// The FMI 3.0 model description of a `.fmu` archive or FMU directory, read without
+    /// loading it; `None` for an FMI 2.0 FMU. What `hil-runner info` shows of FMI 3.0 types.
+    pub fn read_fmi3_description(
+        path: impl AsRef<Path>,
+    ) -> Result<Option<fmi_schema::fmi3::Description>, ImportError> {
+        let path = path.as_ref();
+        let xml = read_xml(path)?;
+        Ok(match describe(path, xml)? {
+            Described::V2(_) => None,
+            Described::V3(d) => Some(*d),
+        })
     }
 
     /// The model description of a `.fmu` archive or an FMU directory, read without unpacking
@@ -80,26 +140,24 @@ impl Fmu {
     /// `hil-runner info` shows.
     pub fn read_info(path: impl AsRef<Path>) -> Result<ModelInfo, ImportError> {
         let path = path.as_ref();
-        let meta = fs::metadata(path).map_err(|cause| ImportError::Io {
-            path: path.to_owned(),
-            cause,
-        })?;
-        let xml = if meta.is_dir() {
-            read_from_directory(path, path)?
-        } else {
-            read_from_archive(path)?
-        };
-        Ok(describe(path, xml)?.info)
+        let xml = read_xml(path)?;
+        Ok(describe(path, xml)?.into_info())
     }
 
     /// The path the FMU was loaded from.
     pub fn path(&self) -> &Path {
-        &self.shared.path
+        match &self.inner {
+            Inner::V2(s) => &s.path,
+            Inner::V3(s) => &s.path,
+        }
     }
 
     /// The unpacked FMU directory (the temporary one for a `.fmu` archive).
     pub fn directory(&self) -> &Path {
-        &self.shared.root
+        match &self.inner {
+            Inner::V2(s) => &s.root,
+            Inner::V3(s) => &s.root,
+        }
     }
 
     /// Instantiates the FMU through `interface`. For ModelExchange the unit integrates the
@@ -122,14 +180,27 @@ impl Fmu {
         interface: Interface,
         opts: &UnitOptions,
     ) -> Result<Box<dyn CoSimUnit + Send>, ImportError> {
+        let shared = match &self.inner {
+            Inner::V2(s) => s,
+            Inner::V3(s) => return fmi3::instantiate(s.clone(), instance_name, interface, opts),
+        };
         Ok(match interface {
-            Interface::CoSimulation => {
-                Box::new(CsUnit::new(self.shared.clone(), instance_name, opts)?)
-            }
-            Interface::ModelExchange => {
-                Box::new(MeUnit::new(self.shared.clone(), instance_name, opts)?)
-            }
+            Interface::CoSimulation => Box::new(CsUnit::new(shared.clone(), instance_name, opts)?),
+            Interface::ModelExchange => Box::new(MeUnit::new(shared.clone(), instance_name, opts)?),
         })
+    }
+}
+
+/// The model description's bytes of a `.fmu` archive or an FMU directory.
+fn read_xml(path: &Path) -> Result<Vec<u8>, ImportError> {
+    let meta = fs::metadata(path).map_err(|cause| ImportError::Io {
+        path: path.to_owned(),
+        cause,
+    })?;
+    if meta.is_dir() {
+        read_from_directory(path, path)
+    } else {
+        read_from_archive(path)
     }
 }
 
@@ -209,23 +280,32 @@ fn too_big(path: &Path, size: u64) -> ImportError {
 /// (`path` only names it in errors): for a description kept outside an FMU, such as the
 /// plant's that the hardware adapter shares.
 pub fn read_model_description(path: &Path, xml: &str) -> Result<ModelInfo, ImportError> {
-    Ok(describe(path, xml.as_bytes().to_vec())?.info)
+    Ok(describe(path, xml.as_bytes().to_vec())?.into_info())
 }
 
 /// Parses the model description read from the FMU at `path`.
-fn describe(path: &Path, xml: Vec<u8>) -> Result<Description, ImportError> {
+fn describe(path: &Path, xml: Vec<u8>) -> Result<Described, ImportError> {
     let invalid = |reason| ImportError::InvalidModelDescription {
         path: path.to_owned(),
         reason,
     };
     let xml = String::from_utf8(xml).map_err(|e| invalid(format!("not UTF-8: {e}")))?;
-    model_description::parse(&xml).map_err(|e| match e {
+    let to_import = |e| match e {
         ParseError::Version(version) => ImportError::UnsupportedFmiVersion {
             path: path.to_owned(),
             version,
         },
         ParseError::Invalid(reason) => invalid(reason),
-    })
+    };
+    match model_description::parse(&xml) {
+        Ok(d) => Ok(Described::V2(Box::new(d))),
+        Err(ParseError::Version(Some(v))) if fmi_schema::fmi3::is_fmi3_version(&v) => {
+            fmi_schema::fmi3::parse(&xml)
+                .map(|d| Described::V3(Box::new(d)))
+                .map_err(to_import)
+        }
+        Err(e) => Err(to_import(e)),
+    }
 }
 
 /// Limits of what is extracted from an archive: an FMU is a model, not a file system; a zip bomb

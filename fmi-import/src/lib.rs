@@ -30,6 +30,7 @@ pub(crate) use cosim_unit::unit;
 
 mod cs;
 mod error;
+mod fmi3;
 mod fmu;
 mod instance;
 mod library;
@@ -41,6 +42,7 @@ mod python;
 
 pub use cosim_unit;
 pub use error::{FmuError, ImportError, Status};
+pub use fmi3::refusal as fmi3_refusal;
 pub use fmu::{Fmu, read_model_description, unpack_archive};
 pub use loaded::extractions;
 pub use model_info::{

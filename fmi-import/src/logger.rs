@@ -112,7 +112,7 @@ impl LogEnv {
             .map(|m| format!("no message in this call; the FMU's last problem before it: {m}"))
     }
 
-    fn record(&self, status: i32, category: &str, message: &str) {
+    pub(crate) fn record(&self, status: i32, category: &str, message: &str) {
         let level = match status {
             code::OK | code::PENDING => log::Level::Info,
             code::ERROR | code::FATAL => log::Level::Error,

@@ -478,7 +478,8 @@ fn import_errors_name_the_file_and_the_problem() {
             );
         }
 
-        // An FMI 3.0 description is refused for its version, before its missing guid.
+        // An FMI 2.0 document that declares fmiVersion 3.0 is read as FMI 3.0, and refused
+        // for the first FMI 2.0 element it holds.
         let fmi3 = root.join("fmi3");
         copy_dir(dir, &fmi3);
         let md = fmi3.join("modelDescription.xml");
@@ -492,7 +493,9 @@ fn import_errors_name_the_file_and_the_problem() {
         .unwrap();
         let e = text(Fmu::load(&fmi3));
         assert!(
-            e.ends_with("fmi3': FMI 3.0 is not supported (this master imports FMI 2.0)"),
+            e.contains(
+                "<ModelVariables> holds <ScalarVariable>, which is no FMI 3.0 variable type"
+            ),
             "{e}"
         );
 
