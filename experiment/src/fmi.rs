@@ -6,4 +6,4 @@ pub use cosim_unit::{
     Causality, CoSimUnit, DefaultExperiment, DisplayUnit, EnumItem, FmuError, Initial, Interface,
     ModelInfo, OutputDependencies, Status, StepEnd, UnitOptions, VarInfo, VarType, Variability,
 };
-pub use fmi_import::{Fmu, ImportError, extractions};
+pub use fmi_import::{Fmu, ImportError, extractions, fmi_schema, fmi3_refusal};

@@ -42,6 +42,7 @@ mod python;
 
 pub use cosim_unit;
 pub use error::{FmuError, ImportError, Status};
+pub use fmi_schema;
 pub use fmi3::refusal as fmi3_refusal;
 pub use fmu::{Fmu, read_model_description, unpack_archive};
 pub use loaded::extractions;

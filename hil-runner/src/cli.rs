@@ -364,7 +364,11 @@ fn shown(v: &experiment::fmi::VarInfo) -> (String, String, String) {
 pub fn info(path: &Path) -> Result<i32> {
     // The model description only: no binary is loaded (a library's constructor runs code).
     let info = Fmu::read_info(path)?;
-    output::print(&describe(&info))?;
+    let mut text = describe(&info);
+    if let Some(d) = Fmu::read_fmi3_description(path)? {
+        text.push_str(&crate::info3::describe_fmi3(&d));
+    }
+    output::print(&text)?;
     Ok(0)
 }
 

@@ -7,4 +7,5 @@
 pub mod args;
 pub mod bench;
 pub mod cli;
+pub mod info3;
 pub mod output;

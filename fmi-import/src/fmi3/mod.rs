@@ -61,6 +61,13 @@ impl Shared3 {
 
 /// Why this master cannot run the FMU, if it cannot: the feature and the variable named.
 pub fn refusal(desc: &Description) -> Option<String> {
+    if desc.co_simulation.is_none() && desc.model_exchange.is_none() {
+        return Some(
+            "Scheduled Execution is not supported by this master, and the FMU offers neither \
+             Co-Simulation nor Model Exchange"
+                .into(),
+        );
+    }
     if let Some(v) = desc.variables.iter().find(|v| v.ty == Fmi3Type::Clock) {
         return Some(format!(
             "clocks (variable '{}' is a Clock) are not supported in Co-Simulation or Model \
@@ -73,13 +80,6 @@ pub fn refusal(desc: &Description) -> Option<String> {
             "clocked variables ('{}' has clocks=\"...\") are not supported by this master",
             v.name
         ));
-    }
-    if desc.co_simulation.is_none() && desc.model_exchange.is_none() {
-        return Some(
-            "Scheduled Execution is not supported by this master, and the FMU offers neither \
-             Co-Simulation nor Model Exchange"
-                .into(),
-        );
     }
     None
 }
