@@ -30,16 +30,20 @@ pub(crate) use cosim_unit::unit;
 
 mod cs;
 mod error;
+mod fmi3;
 mod fmu;
 mod instance;
 mod library;
 mod loaded;
 mod logger;
 mod me;
+mod me_instance;
 mod python;
 
 pub use cosim_unit;
 pub use error::{FmuError, ImportError, Status};
+pub use fmi_schema;
+pub use fmi3::refusal as fmi3_refusal;
 pub use fmu::{Fmu, read_model_description, unpack_archive};
 pub use loaded::extractions;
 pub use model_info::{
