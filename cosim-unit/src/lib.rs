@@ -15,4 +15,6 @@ pub use model_info::{
     ValueKind, VarInfo, VarType, Variability,
 };
 pub use number::number_text;
-pub use unit::{CoSimUnit, Interface, StepEnd, UnitOptions};
+pub use unit::{
+    CoSimUnit, EventSample, EventWatch, Interface, StepEnd, UnitOptions, WatchedValues,
+};

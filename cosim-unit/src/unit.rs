@@ -43,6 +43,44 @@ pub enum StepEnd {
     Terminated { time: f64 },
 }
 
+/// The variables a unit reads just before and just after each event inside its steps (Model
+/// Exchange), so that the results hold a row either side of the event, as FMPy records them.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct EventWatch {
+    pub reals: Vec<u32>,
+    pub integers: Vec<u32>,
+    pub booleans: Vec<u32>,
+    pub strings: Vec<u32>,
+}
+
+impl EventWatch {
+    /// Nothing to read.
+    pub fn is_empty(&self) -> bool {
+        self.reals.is_empty()
+            && self.integers.is_empty()
+            && self.booleans.is_empty()
+            && self.strings.is_empty()
+    }
+}
+
+/// The values of an [`EventWatch`]'s variables, in its order.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct WatchedValues {
+    pub reals: Vec<f64>,
+    pub integers: Vec<i32>,
+    pub booleans: Vec<bool>,
+    pub strings: Vec<String>,
+}
+
+/// One event inside a step: when, and the watched values just before it (the left limit, the
+/// FMU still in its old mode) and just after it (the event iteration done).
+#[derive(Debug, Clone, PartialEq)]
+pub struct EventSample {
+    pub time: f64,
+    pub before: WatchedValues,
+    pub after: WatchedValues,
+}
+
 /// One co-simulation unit: a CS FMU, or an ME FMU integrated by the master's own solver.
 ///
 /// The call sequence is FMI 2.0 co-simulation's: `setup_experiment`, `enter_initialization`,
@@ -79,6 +117,17 @@ pub trait CoSimUnit {
     /// the simulation.
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepEnd, FmuError>;
     fn terminate(&mut self) -> Result<(), FmuError>;
+    /// Reads `watch` just before and just after every event inside the steps that follow
+    /// (for Model Exchange: state, time and step events), for [`CoSimUnit::take_events`]. A
+    /// unit whose steps hold no events the master could see (Co-Simulation) ignores it.
+    fn watch_events(&mut self, watch: &EventWatch) -> Result<(), FmuError> {
+        let _ = watch;
+        Ok(())
+    }
+    /// The events inside the steps since the last call, oldest first.
+    fn take_events(&mut self) -> Vec<EventSample> {
+        Vec::new()
+    }
     /// Whether communication steps may differ in length (a CS FMU's
     /// `canHandleVariableCommunicationStepSize`; always for ME behind the master's solver). A
     /// master then may shorten the last step to end exactly at the stop time.

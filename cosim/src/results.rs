@@ -1,6 +1,7 @@
 //! Recorded results: an in-memory trace for metrics and plots, and an incremental CSV
-//! file in FMPy's result conventions (first column `time`, quoted variable names,
-//! one row per communication point).
+//! file in FMPy's result conventions (first column `time`, quoted variable names, one row per
+//! communication point, and in Model Exchange one just before and one just after each event;
+//! Integers written `3`, Booleans `True`/`False`, as `fmpy.util.write_csv` writes them).
 
 use std::fs::File;
 use std::io::{self, Seek, Write};
@@ -72,6 +73,21 @@ impl Trace {
     }
 }
 
+/// How a numeric column is written: FMPy's `write_csv` writes each value with Python's
+/// `str()` of its NumPy type, so an Integer (and an Enumeration, which FMPy records as an
+/// Integer) is `3` and a Boolean `True`/`False`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CellFormat {
+    /// The shortest decimal that reads back to the same bits.
+    #[default]
+    Real,
+    /// A whole number, `-3` (a value that is not one, which the master does not record in an
+    /// Integer column, is written as a Real).
+    Integer,
+    /// `True` for any value but zero, else `False`.
+    Boolean,
+}
+
 /// Writes rows to a CSV file as they come; every row is complete on disk after `flush`. A
 /// failed write (a full disk) leaves whole rows only, and its error says how many reached the
 /// file.
@@ -79,6 +95,8 @@ pub struct CsvWriter {
     path: PathBuf,
     out: File,
     width: usize,
+    /// How each numeric column (`time` first) is written.
+    formats: Vec<CellFormat>,
     /// Text (String variable) columns after the numbers.
     text_width: usize,
     /// Formatted rows not yet written, and how many.
@@ -94,7 +112,8 @@ pub struct CsvWriter {
 /// Bytes gathered before a write to the file.
 const WRITE_CHUNK: usize = 64 * 1024;
 
-/// Quotes a header name as FMPy does, doubling embedded quotes.
+/// Quotes a header name as FMPy does, and a String cell, doubling embedded quotes: Python's
+/// `csv` module reads such a field back whole, commas, quotes and line breaks included.
 fn quote(name: &str) -> String {
     format!("\"{}\"", name.replace('"', "\"\""))
 }
@@ -123,6 +142,7 @@ impl CsvWriter {
             path: path.to_path_buf(),
             out: file,
             width: names.len() + 1,
+            formats: vec![CellFormat::Real; names.len() + 1],
             text_width: text_names.len(),
             pending: Vec::with_capacity(2 * WRITE_CHUNK),
             pending_rows: 0,
@@ -140,6 +160,25 @@ impl CsvWriter {
     /// The file being written.
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// How the numeric columns after `time` are written (one format each; every column is a
+    /// Real until this is called).
+    pub fn set_formats(&mut self, formats: &[CellFormat]) -> io::Result<()> {
+        if formats.len() + 1 != self.width {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!(
+                    "{} formats for {} columns of {}",
+                    formats.len(),
+                    self.width - 1,
+                    self.path.display()
+                ),
+            ));
+        }
+        self.formats.truncate(1);
+        self.formats.extend_from_slice(formats);
+        Ok(())
     }
 
     /// Appends one row (`time` first). Numbers are written in the shortest form that reads back
@@ -175,11 +214,19 @@ impl CsvWriter {
         // One line formatted in a reused buffer, then one write: cheaper than a
         // formatted write per value through the io adapter.
         self.line.clear();
-        for (i, v) in row.iter().enumerate() {
+        for (i, (v, f)) in row.iter().zip(&self.formats).enumerate() {
             if i > 0 {
                 self.line.push(',');
             }
-            self.line.push_str(self.digits.format(*v));
+            match f {
+                CellFormat::Boolean => self.line.push_str(if *v != 0.0 { "True" } else { "False" }),
+                // Integer values are exact in an f64 up to 2^53; i32 and i64 ones alike.
+                CellFormat::Integer if v.fract() == 0.0 && v.abs() < 9.0e15 => {
+                    use std::fmt::Write as _;
+                    let _ = write!(self.line, "{}", *v as i64);
+                }
+                _ => self.line.push_str(self.digits.format(*v)),
+            }
         }
         for t in texts {
             self.line.push(',');
@@ -353,6 +400,31 @@ impl ResultSink {
         Ok(sink)
     }
 
+    /// How each column of `names` (as given to the constructor, `time` excluded) is written
+    /// to the CSV file; columns the file leaves out are skipped. Without a file, nothing.
+    pub fn set_column_formats(&mut self, formats: &[CellFormat]) -> io::Result<()> {
+        let Some(csv) = &mut self.csv else {
+            return Ok(());
+        };
+        if formats.len() + 1 != self.trace.names().len() {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!(
+                    "{} formats for {} columns",
+                    formats.len(),
+                    self.trace.names().len() - 1
+                ),
+            ));
+        }
+        match &self.csv_columns {
+            Some(cols) => {
+                let chosen: Vec<CellFormat> = cols[1..].iter().map(|&i| formats[i - 1]).collect();
+                csv.set_formats(&chosen)
+            }
+            None => csv.set_formats(formats),
+        }
+    }
+
     /// Writes to the CSV file only the first row at or after each `t0 + k·dt`, and the last
     /// row (the metrics and figures still see every row).
     pub fn set_output_interval(&mut self, t0: f64, dt: f64) {
@@ -437,6 +509,39 @@ impl ResultSink {
         let written = self.write_csv(row, &texts);
         self.texts = texts;
         written
+    }
+
+    /// Records a row just before or just after an event inside a step (Model Exchange), at
+    /// the event's time: into the trace and the CSV file, whatever the output interval (FMPy
+    /// records every event), but not to the observers, whose figures (the metrics) stay those
+    /// of the communication points.
+    pub fn record_event(&mut self, row: &[f64], texts: &[String]) -> io::Result<()> {
+        if row.len() != self.trace.names().len() {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!(
+                    "row has {} values for {} columns",
+                    row.len(),
+                    self.trace.names().len()
+                ),
+            ));
+        }
+        self.rows += 1;
+        match &mut self.envelope {
+            Some(env) => env.add(row, &mut self.trace)?,
+            None if self.keep_rows => self.trace.push(row)?,
+            None => {}
+        }
+        // A row held back as possibly the last one is not the last any more.
+        if let Some((held, _)) = &mut self.unwritten {
+            held.clear();
+        }
+        self.write_csv(row, texts)
+    }
+
+    /// Whether rows at events would be kept anywhere (the trace or a file).
+    pub fn takes_event_rows(&self) -> bool {
+        self.keep_rows || self.csv.is_some()
     }
 
     fn write_csv(&mut self, row: &[f64], texts: &[String]) -> io::Result<()> {

@@ -10,11 +10,12 @@
 //! without any start value is a model error.
 
 use crate::graph::Graph;
-use crate::results::ResultSink;
+use crate::results::{CellFormat, ResultSink};
 use crate::signal::{Interpolation, InterpolationRule, Signal, Source};
 use crate::steer::{Change, Ramp, Steering};
 use crate::unit::{
-    Causality, CoSimUnit, FmuError, Initial, StepEnd, VarInfo, VarType, Variability,
+    Causality, CoSimUnit, EventSample, EventWatch, FmuError, Initial, StepEnd, VarInfo, VarType,
+    Variability, WatchedValues,
 };
 use std::collections::HashMap;
 use std::fmt;
@@ -584,6 +585,10 @@ pub struct System {
     text_column_names: Vec<String>,
     /// The latest value of each text column.
     text_values: Vec<String>,
+    /// The events inside the current step, with their unit, for the rows either side of each.
+    pending_events: Vec<(usize, EventSample)>,
+    /// The event row being recorded.
+    event_row: Vec<f64>,
 }
 
 /// The units in the order of their connections (a unit before those it feeds; the units of a
@@ -1104,6 +1109,8 @@ impl System {
             text_values: vec![String::new(); text_columns.len()],
             text_columns,
             text_column_names,
+            pending_events: Vec::new(),
+            event_row: Vec::new(),
         })
     }
 
@@ -1186,6 +1193,22 @@ impl System {
     /// The recorded column names after `time`.
     pub fn column_names(&self) -> &[String] {
         &self.column_names
+    }
+
+    /// How each column of [`System::column_names`] is written to a results file: as its
+    /// variable's type (a source's column, a signal, as a Real).
+    pub fn column_formats(&self) -> Vec<CellFormat> {
+        self.columns
+            .iter()
+            .map(|c| match c {
+                Column::Probe(_, slot) => match slot.kind {
+                    Kind::Real => CellFormat::Real,
+                    Kind::Integer => CellFormat::Integer,
+                    Kind::Boolean => CellFormat::Boolean,
+                },
+                Column::Source(_) => CellFormat::Real,
+            })
+            .collect()
     }
 
     /// The instance name of every unit in stepping order.
@@ -1412,6 +1435,130 @@ impl System {
         Ok(())
     }
 
+    /// Asks each unit to read its recorded variables and the outputs it drives (its
+    /// [`Readout`] and its text columns) either side of each event inside its steps.
+    fn watch_events(&mut self, t0: f64) -> Result<(), RunError> {
+        for u in 0..self.units.len() {
+            let r = &self.readouts[u];
+            let watch = EventWatch {
+                reals: r.real_vrs.clone(),
+                integers: r.int_vrs.clone(),
+                booleans: r.bool_vrs.clone(),
+                strings: self
+                    .text_columns
+                    .iter()
+                    .filter(|c| c.unit == u)
+                    .map(|c| c.vr)
+                    .collect(),
+            };
+            self.units[u]
+                .watch_events(&watch)
+                .map_err(|e| Self::at(e, t0))?;
+        }
+        Ok(())
+    }
+
+    /// Records the rows either side of each event of the step from `t` (FMPy's rows at
+    /// events: the same time twice, the values before and after), in time order, before the
+    /// row of `t_end` that ends the step. A row at the step's start or end is not repeated:
+    /// the row of `t` holds the values before an event at `t`, the row of `t_end` those after
+    /// an event at `t_end`. The other units' columns are those of the row of `t`. Returns the
+    /// rows recorded.
+    fn record_events(
+        &mut self,
+        t: f64,
+        t_end: f64,
+        h: f64,
+        sink: &mut ResultSink,
+    ) -> Result<usize, RunError> {
+        if self.pending_events.is_empty() {
+            return Ok(0);
+        }
+        let mut events = std::mem::take(&mut self.pending_events);
+        // Stable: the events of one unit stay in their order.
+        events.sort_by(|a, b| a.1.time.total_cmp(&b.1.time));
+        let near = |a: f64, b: f64| (a - b).abs() <= 1e-9 * h + 4.0 * f64::EPSILON * b.abs();
+        let mut rows = 0;
+        let mut result = Ok(());
+        'events: for (u, e) in &events {
+            for (values, repeated) in [
+                (&e.before, near(e.time, t)),
+                (&e.after, near(e.time, t_end)),
+            ] {
+                if repeated {
+                    continue;
+                }
+                result = self.record_event_row(*u, e.time, values, sink);
+                if result.is_err() {
+                    break 'events;
+                }
+                rows += 1;
+            }
+        }
+        events.clear();
+        self.pending_events = events;
+        result.map(|()| rows)
+    }
+
+    /// One row at event time `te`: unit `u`'s columns from `values`, the sources at `te`, the
+    /// other columns as in the last row.
+    fn record_event_row(
+        &mut self,
+        u: usize,
+        te: f64,
+        values: &WatchedValues,
+        sink: &mut ResultSink,
+    ) -> Result<(), RunError> {
+        self.event_row.clone_from(&self.row_buf);
+        self.event_row[0] = te;
+        for (j, c) in self.columns.iter().enumerate() {
+            let v = match *c {
+                Column::Source(s) => source_at(
+                    &self.sources[s],
+                    &mut self.source_hints[s],
+                    &self.overrides[s],
+                    te,
+                )?,
+                Column::Probe(v, slot) if v == u => {
+                    let x = match slot.kind {
+                        Kind::Real => values.reals.get(slot.index).copied(),
+                        Kind::Integer => values.integers.get(slot.index).map(|&i| f64::from(i)),
+                        Kind::Boolean => values
+                            .booleans
+                            .get(slot.index)
+                            .map(|&b| f64::from(u8::from(b))),
+                    }
+                    .unwrap_or(f64::NAN);
+                    if !x.is_finite() {
+                        return Err(RunError::NonFinite {
+                            instance: self.units[u].instance_name().to_string(),
+                            variable: self.column_names[j].clone(),
+                            value: x,
+                            time: te,
+                        });
+                    }
+                    x
+                }
+                Column::Probe(..) => continue,
+            };
+            self.event_row[j + 1] = v;
+        }
+        let mut texts = sink.texts.clone();
+        if let Some(c) = self.change_column {
+            texts[c].clear();
+        }
+        let mut own = values.strings.iter();
+        for (k, c) in self.text_columns.iter().enumerate() {
+            if c.unit == u
+                && let Some(s) = own.next()
+            {
+                texts[k].clone_from(s);
+            }
+        }
+        sink.record_event(&self.event_row, &texts)?;
+        Ok(())
+    }
+
     fn initialize(&mut self, t0: f64, stop: f64) -> Result<(), RunError> {
         let tol = self.tolerance;
         for u in 0..self.units.len() {
@@ -1517,6 +1664,9 @@ impl System {
             self.read_unit(u, read_at)?;
             self.read_texts(u, read_at)?;
             self.leave();
+            let events = self.units[u].take_events();
+            self.pending_events
+                .extend(events.into_iter().map(|e| (u, e)));
             if self.order == Order::GaussSeidel {
                 self.publish(u);
                 self.publish_texts(u);
@@ -1779,6 +1929,9 @@ impl System {
     ) -> Result<RunStats, RunError> {
         let t0 = plan.t0;
         self.initialize(t0, plan.end())?;
+        if sink.takes_event_rows() {
+            self.watch_events(t0)?;
+        }
         self.record(t0, sink)?;
         let mut stats = RunStats {
             steps: 0,
@@ -1792,12 +1945,16 @@ impl System {
             self.steer(t)?;
             let stop = self.step(t, h, t_next)?;
             stats.steps += 1;
+            let near = |a: f64, b: f64| (a - b).abs() <= 1e-9 * h + 4.0 * f64::EPSILON * b.abs();
+            let row_end = match stop {
+                Some((_, time)) if !near(time, t_next) => time,
+                _ => t_next,
+            };
+            stats.rows += self.record_events(t, row_end, h, sink)?;
             if let Some((u, time)) = stop {
                 // On the communication point, the row is complete; inside the step only a
                 // lone unit's row is consistent (the others are at t or t_next); at the step's
                 // start the row of t is there already.
-                let near =
-                    |a: f64, b: f64| (a - b).abs() <= 1e-9 * h + 4.0 * f64::EPSILON * b.abs();
                 let (on_point, at_start) = (near(time, t_next), near(time, t));
                 let recorded = on_point || at_start || self.units.len() == 1;
                 if recorded && !at_start {

@@ -9,6 +9,7 @@
 
 use crate::fmi::{CoSimUnit, Fmu, FmuError, Interface, ModelInfo, Status, StepEnd, UnitOptions};
 use anyhow::{Context, Result};
+use cosim::unit::{EventSample, EventWatch, WatchedValues};
 use std::io::{BufReader, BufWriter, Read, Write};
 use std::path::Path;
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
@@ -26,6 +27,9 @@ const GET_BOOL: u8 = 10;
 const DO_STEP: u8 = 11;
 const SET_STRING: u8 = 17;
 const GET_STRING: u8 = 18;
+/// The variables to read at events; the answer to every later `DO_STEP` then carries the
+/// step's events.
+const WATCH_EVENTS: u8 = 19;
 
 /// The FMI calls a worker may name in an error (an error carries a `&'static str`).
 const CALLS: [&str; 18] = [
@@ -78,6 +82,8 @@ pub struct IsolatedUnit {
     /// The simulation time of the latest call, for a crash report.
     time: Option<f64>,
     buf: Vec<u8>,
+    /// The events the last steps' answers carried, until taken.
+    events: Vec<EventSample>,
 }
 
 impl IsolatedUnit {
@@ -120,6 +126,7 @@ impl IsolatedUnit {
             from,
             time: None,
             buf: Vec::new(),
+            events: Vec::new(),
         };
         // The worker answers once with the outcome of loading and instantiating.
         let mut ok = [0u8; 1];
@@ -328,10 +335,42 @@ impl CoSimUnit for IsolatedUnit {
                 f64::from_le_bytes(b[1..9].try_into().unwrap_or([0; 8])),
             );
         })?;
+        let events = (|| -> std::io::Result<()> {
+            let n = read_u32(&mut self.from)?;
+            for _ in 0..n {
+                let time = read_f64(&mut self.from)?;
+                let before = read_values(&mut self.from)?;
+                let after = read_values(&mut self.from)?;
+                self.events.push(EventSample {
+                    time,
+                    before,
+                    after,
+                });
+            }
+            Ok(())
+        })();
+        if events.is_err() {
+            return Err(self.crashed("fmi2DoStep"));
+        }
         Ok(match end {
             (1, time) => StepEnd::Terminated { time },
             _ => StepEnd::Completed,
         })
+    }
+    fn watch_events(&mut self, watch: &EventWatch) -> Result<(), FmuError> {
+        self.request(WATCH_EVENTS);
+        for vrs in [
+            &watch.reals,
+            &watch.integers,
+            &watch.booleans,
+            &watch.strings,
+        ] {
+            self.put_vrs(vrs);
+        }
+        self.call(WATCH_EVENTS)
+    }
+    fn take_events(&mut self) -> Vec<EventSample> {
+        std::mem::take(&mut self.events)
     }
     fn terminate(&mut self) -> Result<(), FmuError> {
         self.request(TERMINATE);
@@ -378,6 +417,50 @@ fn read_string(r: &mut impl Read) -> std::io::Result<String> {
     r.read_exact(&mut b)?;
     Ok(String::from_utf8_lossy(&b).into_owned())
 }
+/// Watched values on the wire: each type's count and values (Booleans as bytes, strings as
+/// [`put_string`] writes them).
+fn put_values(buf: &mut Vec<u8>, v: &WatchedValues) {
+    buf.extend_from_slice(&(v.reals.len() as u32).to_le_bytes());
+    v.reals
+        .iter()
+        .for_each(|x| buf.extend_from_slice(&x.to_le_bytes()));
+    buf.extend_from_slice(&(v.integers.len() as u32).to_le_bytes());
+    v.integers
+        .iter()
+        .for_each(|x| buf.extend_from_slice(&x.to_le_bytes()));
+    buf.extend_from_slice(&(v.booleans.len() as u32).to_le_bytes());
+    buf.extend(v.booleans.iter().map(|&b| u8::from(b)));
+    buf.extend_from_slice(&(v.strings.len() as u32).to_le_bytes());
+    v.strings.iter().for_each(|s| put_string(buf, s));
+}
+
+fn read_values(r: &mut impl Read) -> std::io::Result<WatchedValues> {
+    // Bounded like a request's list: a garbled answer must not allocate without end.
+    let count = |r: &mut _| -> std::io::Result<usize> {
+        let n = read_u32(r)? as usize;
+        if n > 1 << 24 {
+            return Err(std::io::Error::other("too many values"));
+        }
+        Ok(n)
+    };
+    let n = count(r)?;
+    let reals = (0..n).map(|_| read_f64(r)).collect::<Result<_, _>>()?;
+    let n = count(r)?;
+    let integers = (0..n).map(|_| read_i32(r)).collect::<Result<_, _>>()?;
+    let n = count(r)?;
+    let booleans = (0..n)
+        .map(|_| read_u8(r).map(|b| b != 0))
+        .collect::<Result<_, _>>()?;
+    let n = count(r)?;
+    let strings = (0..n).map(|_| read_string(r)).collect::<Result<_, _>>()?;
+    Ok(WatchedValues {
+        reals,
+        integers,
+        booleans,
+        strings,
+    })
+}
+
 /// A request's value-reference list, bounded (a garbled request must not allocate without end).
 fn read_vrs(r: &mut impl Read) -> std::io::Result<Vec<u32>> {
     let n = read_u32(r)? as usize;
@@ -527,7 +610,23 @@ fn serve(
                 };
                 answer.push(kind);
                 answer.extend_from_slice(&time.to_le_bytes());
+                let events = unit.take_events();
+                answer.extend_from_slice(&(events.len() as u32).to_le_bytes());
+                for e in &events {
+                    answer.extend_from_slice(&e.time.to_le_bytes());
+                    put_values(answer, &e.before);
+                    put_values(answer, &e.after);
+                }
             })
+        }
+        WATCH_EVENTS => {
+            let watch = EventWatch {
+                reals: read_vrs(input)?,
+                integers: read_vrs(input)?,
+                booleans: read_vrs(input)?,
+                strings: read_vrs(input)?,
+            };
+            unit.watch_events(&watch)
         }
         _ => return Err(std::io::Error::other("unknown request")),
     })

@@ -187,6 +187,7 @@ pub fn resolve(args: &Source) -> Result<(Config, RunOptions)> {
         call_timeout,
         record: args.record.clone(),
         output_interval: args.output_interval,
+        output_file: None,
         resources,
         invocation: crate::provenance::Invocation {
             command: std::env::args().collect(),

@@ -26,7 +26,9 @@ use crate::error::{FmuError, ImportError, Status};
 use crate::instance::RawInstance;
 use crate::loaded::Shared;
 use crate::model_info::{ModelInfo, VarType, Variability};
-use crate::unit::{CoSimUnit, Interface, StepEnd, UnitOptions};
+use crate::unit::{
+    CoSimUnit, EventSample, EventWatch, Interface, StepEnd, UnitOptions, WatchedValues,
+};
 
 /// Relative tolerance when neither the master nor the default experiment gives one.
 const DEFAULT_TOLERANCE: f64 = 1e-6;
@@ -75,6 +77,10 @@ struct MeModel {
     sent_x: Vec<f64>,
     sent_x_valid: bool,
     nominals: Vec<f64>,
+    /// What to read either side of each event, when the master asked (see
+    /// [`CoSimUnit::watch_events`]), and the events seen since it last took them.
+    watch: Option<EventWatch>,
+    samples: Vec<EventSample>,
 }
 
 impl MeModel {
@@ -141,8 +147,50 @@ impl MeModel {
     /// Enters event mode at `(t, x)` and runs the event iteration.
     fn event_at(&mut self, t: f64, x: &mut [f64]) -> Result<EventOutcome, FmuError> {
         self.send(t, x)?;
+        self.event_here(t, x)
+    }
+
+    /// Enters event mode where the FMU is (time `t`, states `x` sent) and runs the event
+    /// iteration, reading the watched variables before and after it.
+    fn event_here(&mut self, t: f64, x: &mut [f64]) -> Result<EventOutcome, FmuError> {
+        let before = self.read_watched()?;
         self.raw.enter_event_mode()?;
-        self.event_iteration(x)
+        let outcome = self.event_iteration(x)?;
+        if let Some(before) = before {
+            let after = self.read_watched()?.unwrap_or_default();
+            self.samples.push(EventSample {
+                time: t,
+                before,
+                after,
+            });
+        }
+        Ok(outcome)
+    }
+
+    /// The watched variables' values now, if any are watched.
+    fn read_watched(&mut self) -> Result<Option<WatchedValues>, FmuError> {
+        let Some(w) = &self.watch else {
+            return Ok(None);
+        };
+        let mut v = WatchedValues {
+            reals: vec![0.0; w.reals.len()],
+            integers: vec![0; w.integers.len()],
+            booleans: vec![false; w.booleans.len()],
+            strings: vec![String::new(); w.strings.len()],
+        };
+        if !w.reals.is_empty() {
+            self.raw.get_real(&w.reals, &mut v.reals)?;
+        }
+        if !w.integers.is_empty() {
+            self.raw.get_integer(&w.integers, &mut v.integers)?;
+        }
+        if !w.booleans.is_empty() {
+            self.raw.get_boolean(&w.booleans, &mut v.booleans)?;
+        }
+        if !w.strings.is_empty() {
+            self.raw.get_string(&w.strings, &mut v.strings)?;
+        }
+        Ok(Some(v))
     }
 }
 
@@ -205,6 +253,8 @@ impl MeUnit {
                 sent_x: Vec::with_capacity(n_x),
                 sent_x_valid: false,
                 nominals: vec![1.0; n_x],
+                watch: None,
+                samples: Vec::new(),
             },
             solver: DormandPrince45::default(),
             x: vec![0.0; n_x],
@@ -422,8 +472,7 @@ impl MeUnit {
                 return Ok(self.stop());
             }
             if enter_event {
-                self.model.raw.enter_event_mode()?;
-                let outcome = self.model.event_iteration(x)?;
+                let outcome = self.model.event_here(t1, x)?;
                 if self.after_master_event(outcome) {
                     return Ok(StepEnd::Terminated { time: t1 });
                 }
@@ -523,6 +572,15 @@ impl CoSimUnit for MeUnit {
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepEnd, FmuError> {
         self.step(t, h)
+    }
+
+    fn watch_events(&mut self, watch: &EventWatch) -> Result<(), FmuError> {
+        self.model.watch = (!watch.is_empty()).then(|| watch.clone());
+        Ok(())
+    }
+
+    fn take_events(&mut self) -> Vec<EventSample> {
+        std::mem::take(&mut self.model.samples)
     }
 
     fn terminate(&mut self) -> Result<(), FmuError> {

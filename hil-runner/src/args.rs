@@ -144,6 +144,10 @@ pub struct SimulateArgs {
     pub fmus: Vec<PathBuf>,
     #[command(flatten)]
     pub exp: ExperimentArgs,
+    /// The results file, as fmpy simulate --output-file names it [default: results.csv in
+    /// --out, where the metrics and figures go in either case].
+    #[arg(long, value_name = "CSV")]
+    pub output_file: Option<PathBuf>,
     /// Pace the run by the wall clock, one communication step per step of time (with a
     /// progress line; --live serves a view of it).
     #[arg(long)]

@@ -75,6 +75,7 @@ pub fn simulate(args: &SimulateArgs) -> Result<i32> {
         ..args.exp.source()
     };
     let (cfg, mut opts) = experiment::resolve(&source)?;
+    opts.output_file.clone_from(&args.output_file);
     if args.live.live.is_some() && !args.realtime {
         anyhow::bail!(
             "--live needs --realtime for simulate: a run at full speed is over before a page \

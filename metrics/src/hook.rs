@@ -53,13 +53,13 @@ impl RunHook for Metrics {
 
     fn on_timeout(&self, run: &Built<'_>) -> Option<TimeoutWriter> {
         let dir = run.opts.out_dir.clone()?;
+        let csv = run.opts.results_file()?;
         let cfg = run.cfg.clone();
         let (mode, stop, h) = (run.mode.to_string(), run.stop, run.step);
         let provenance = run.provenance.clone();
         let started = std::time::Instant::now();
         Some(Box::new(move |why: &str| {
             // The rows on disk give the figures (the hung thread keeps its own).
-            let csv = dir.join(products::RESULTS_CSV);
             let trace = match experiment::results::read_csv(&csv) {
                 Ok(t) => t,
                 Err(e) => return eprintln!("error: reading the results back: {e:#}"),

@@ -74,6 +74,9 @@ pub struct RunOptions {
     pub record: Option<Vec<String>>,
     /// Rows of results.csv only at multiples of this (a whole number of steps) and the last.
     pub output_interval: Option<f64>,
+    /// The results file instead of results.csv in `out_dir` (FMPy's `--output-file`); the
+    /// other files still go to `out_dir`.
+    pub output_file: Option<PathBuf>,
     /// Files the experiment's FMU paths point into (an extracted SSP package): kept until
     /// the run is over.
     pub resources: Option<Arc<tempfile::TempDir>>,
@@ -88,6 +91,16 @@ pub struct RunOptions {
     /// Pace the steps by the wall clock, one communication step per step of time
     /// (`simulate --realtime`).
     pub realtime: bool,
+}
+
+impl RunOptions {
+    /// Where the results CSV goes: [`RunOptions::output_file`], else results.csv in the
+    /// output directory; none for a run in memory.
+    pub fn results_file(&self) -> Option<PathBuf> {
+        self.output_file
+            .clone()
+            .or_else(|| Some(self.out_dir.as_ref()?.join(products::RESULTS_CSV)))
+    }
 }
 
 /// What the units and the experiment made of a run before it starts, as the hooks see it.
@@ -460,10 +473,7 @@ impl Prepared<'_> {
             end_time: sink.trace.time().last().copied(),
         };
         let dir = opts.out_dir.as_deref();
-        let mut files: Vec<PathBuf> = dir
-            .map(|d| d.join(products::RESULTS_CSV))
-            .into_iter()
-            .collect();
+        let mut files: Vec<PathBuf> = opts.results_file().into_iter().collect();
         for hook in hooks.iter_mut() {
             files.extend(hook.finish(&mut end, dir)?);
         }
@@ -481,22 +491,29 @@ impl Prepared<'_> {
     /// experiment is valid), or rows in memory only.
     fn open_sink(&self) -> Result<ResultSink> {
         let columns = self.system.column_names();
-        let Some(dir) = &self.opts.out_dir else {
+        let Some(path) = self.opts.results_file() else {
             return Ok(ResultSink::in_memory(columns));
         };
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("creating output directory {}", dir.display()))?;
-        products::clear(dir, products::is_run_product)?;
+        if let Some(dir) = &self.opts.out_dir {
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("creating output directory {}", dir.display()))?;
+            products::clear(dir, products::is_run_product)?;
+        }
+        if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent)
+                .with_context(|| format!("creating directory {}", parent.display()))?;
+        }
         let selection = self
             .chosen
             .as_ref()
             .map(|c| setup::selection_of(c, columns));
         let mut sink = ResultSink::with_csv_columns(
             columns,
-            &dir.join(products::RESULTS_CSV),
+            &path,
             selection.as_deref(),
             self.system.text_column_names(),
         )?;
+        sink.set_column_formats(&self.system.column_formats())?;
         if let Some(dt) = self.opts.output_interval {
             sink.set_output_interval(self.timing.0, dt);
         }
