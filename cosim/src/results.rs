@@ -286,6 +286,19 @@ impl CsvWriter {
     }
 }
 
+/// Which row of a communication point an event row repeats: the values before an event on
+/// the communication point that starts a step are that point's row, the values after one on
+/// the point that ends it the next row.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Repeats {
+    /// A row of its own (an event inside the step).
+    Nothing,
+    /// The row recorded last.
+    Previous,
+    /// The row recorded next.
+    Next,
+}
+
 /// A callback that sees each recorded row.
 type RowObserver = Box<dyn FnMut(&[f64])>;
 
@@ -312,6 +325,8 @@ pub struct ResultSink {
     observers: Vec<RowObserver>,
     /// Rows go to `trace` (or its envelope); see [`ResultSink::keep_no_rows`].
     keep_rows: bool,
+    /// Whether the file took the row recorded last (an output interval may leave it out).
+    last_written: bool,
 }
 
 /// Which rows the CSV file takes: the first at or after each t0 + k·dt.
@@ -323,6 +338,11 @@ struct OutputInterval {
 }
 
 impl OutputInterval {
+    /// Whether the row of `t` would be due.
+    fn peek(mut self, t: f64) -> bool {
+        self.due(t)
+    }
+
     /// Whether the row of `t` is due, and if so the next one's index.
     fn due(&mut self, t: f64) -> bool {
         // Communication points are t0 + i·h, computed without accumulation; a little slack
@@ -352,6 +372,7 @@ impl ResultSink {
             texts: Vec::new(),
             observers: Vec::new(),
             keep_rows: true,
+            last_written: true,
         }
     }
 
@@ -489,9 +510,11 @@ impl ResultSink {
         if self.csv.is_none() {
             return Ok(());
         }
+        self.last_written = true;
         if let Some(interval) = &mut self.interval
             && !interval.due(row[0])
         {
+            self.last_written = false;
             match &mut self.unwritten {
                 Some((held, texts)) => {
                     held.clear();
@@ -514,8 +537,15 @@ impl ResultSink {
     /// Records a row just before or just after an event inside a step (Model Exchange), at
     /// the event's time: into the trace and the CSV file, whatever the output interval (FMPy
     /// records every event), but not to the observers, whose figures (the metrics) stay those
-    /// of the communication points.
-    pub fn record_event(&mut self, row: &[f64], texts: &[String]) -> io::Result<()> {
+    /// of the communication points. A row that `repeats` the communication point's row of the
+    /// same time (an event on a communication point) goes to the file only when that row does
+    /// not (an output interval left it out). Returns whether it was a row of its own.
+    pub fn record_event(
+        &mut self,
+        row: &[f64],
+        texts: &[String],
+        repeats: Repeats,
+    ) -> io::Result<bool> {
         if row.len() != self.trace.names().len() {
             return Err(io::Error::new(
                 io::ErrorKind::InvalidInput,
@@ -526,17 +556,28 @@ impl ResultSink {
                 ),
             ));
         }
-        self.rows += 1;
-        match &mut self.envelope {
-            Some(env) => env.add(row, &mut self.trace)?,
-            None if self.keep_rows => self.trace.push(row)?,
-            None => {}
+        let own = repeats == Repeats::Nothing;
+        if own {
+            self.rows += 1;
+            match &mut self.envelope {
+                Some(env) => env.add(row, &mut self.trace)?,
+                None if self.keep_rows => self.trace.push(row)?,
+                None => {}
+            }
         }
-        // A row held back as possibly the last one is not the last any more.
-        if let Some((held, _)) = &mut self.unwritten {
-            held.clear();
+        let in_file = match repeats {
+            Repeats::Nothing => true,
+            Repeats::Previous => !self.last_written,
+            Repeats::Next => self.interval.is_some_and(|i| !i.peek(row[0])),
+        };
+        if in_file && self.csv.is_some() {
+            // A row held back as possibly the last one is not the last any more.
+            if let Some((held, _)) = &mut self.unwritten {
+                held.clear();
+            }
+            self.write_csv(row, texts)?;
         }
-        self.write_csv(row, texts)
+        Ok(own)
     }
 
     /// Whether rows at events would be kept anywhere (the trace or a file).

@@ -10,7 +10,7 @@
 //! without any start value is a model error.
 
 use crate::graph::Graph;
-use crate::results::{CellFormat, ResultSink};
+use crate::results::{CellFormat, Repeats, ResultSink};
 use crate::signal::{Interpolation, InterpolationRule, Signal, Source};
 use crate::steer::{Change, Ramp, Steering};
 use crate::unit::{
@@ -1460,10 +1460,10 @@ impl System {
 
     /// Records the rows either side of each event of the step from `t` (FMPy's rows at
     /// events: the same time twice, the values before and after), in time order, before the
-    /// row of `t_end` that ends the step. A row at the step's start or end is not repeated:
-    /// the row of `t` holds the values before an event at `t`, the row of `t_end` those after
-    /// an event at `t_end`. The other units' columns are those of the row of `t`. Returns the
-    /// rows recorded.
+    /// row of `t_end` that ends the step. A communication point's row is not repeated: the row
+    /// of `t` holds the values before an event at `t`, the row of `t_end` those after an event
+    /// at `t_end` (see [`Repeats`]). The other units' columns are those of the row of `t`.
+    /// Returns the rows of their own recorded.
     fn record_events(
         &mut self,
         t: f64,
@@ -1481,18 +1481,24 @@ impl System {
         let mut rows = 0;
         let mut result = Ok(());
         'events: for (u, e) in &events {
-            for (values, repeated) in [
-                (&e.before, near(e.time, t)),
-                (&e.after, near(e.time, t_end)),
-            ] {
-                if repeated {
-                    continue;
+            let before = if near(e.time, t) {
+                Repeats::Previous
+            } else {
+                Repeats::Nothing
+            };
+            let after = if near(e.time, t_end) {
+                Repeats::Next
+            } else {
+                Repeats::Nothing
+            };
+            for (values, repeats) in [(&e.before, before), (&e.after, after)] {
+                match self.record_event_row(*u, e.time, values, repeats, sink) {
+                    Ok(own) => rows += usize::from(own),
+                    Err(err) => {
+                        result = Err(err);
+                        break 'events;
+                    }
                 }
-                result = self.record_event_row(*u, e.time, values, sink);
-                if result.is_err() {
-                    break 'events;
-                }
-                rows += 1;
             }
         }
         events.clear();
@@ -1507,8 +1513,9 @@ impl System {
         u: usize,
         te: f64,
         values: &WatchedValues,
+        repeats: Repeats,
         sink: &mut ResultSink,
-    ) -> Result<(), RunError> {
+    ) -> Result<bool, RunError> {
         self.event_row.clone_from(&self.row_buf);
         self.event_row[0] = te;
         for (j, c) in self.columns.iter().enumerate() {
@@ -1555,8 +1562,7 @@ impl System {
                 texts[k].clone_from(s);
             }
         }
-        sink.record_event(&self.event_row, &texts)?;
-        Ok(())
+        Ok(sink.record_event(&self.event_row, &texts, repeats)?)
     }
 
     fn initialize(&mut self, t0: f64, stop: f64) -> Result<(), RunError> {

@@ -50,6 +50,15 @@ fn simulate(dir: &Path, toml: &str) -> Trace {
     experiment::results::read_csv(&out_dir.join("results.csv")).unwrap()
 }
 
+/// The row of communication point `t` (the last one at that time).
+fn row_of(trace: &Trace, t: f64) -> usize {
+    trace
+        .time()
+        .iter()
+        .rposition(|&ti| (ti - t).abs() < 1e-12)
+        .unwrap_or_else(|| panic!("no row at {t}"))
+}
+
 fn probe_archive(dir: &Path, probe: &Path) -> PathBuf {
     let fmu = dir.join("probe.fmu");
     zip_dir(probe, &fmu);
@@ -86,7 +95,13 @@ values = [0, 3]
                     fmu.display()
                 ),
             );
-            assert_eq!(trace.len(), 101);
+            // In ME the time event at t_event = 0.25 s (ticked) has a row just before and one
+            // just after it, at the same time, as FMPy records events.
+            assert_eq!(
+                trace.len(),
+                if iface == "me" { 102 } else { 101 },
+                "{iface}"
+            );
             let x = trace.column("probe.x").unwrap();
             for (i, (&t, &xi)) in trace.time().iter().zip(x).enumerate() {
                 let want = if t <= 0.5 {
@@ -99,7 +114,11 @@ values = [0, 3]
                     "{iface}: x[{i}] at t = {t}: {xi} vs {want}"
                 );
             }
-            assert_eq!(trace.column("u_src").unwrap()[50], 3.0, "u(0.5) = 3");
+            assert_eq!(
+                trace.column("u_src").unwrap()[row_of(&trace, 0.5)],
+                3.0,
+                "u(0.5) = 3"
+            );
         }
     });
 }
@@ -135,7 +154,11 @@ set = {{ "probe.k" = 0.5 }}
                     fmu.display()
                 ),
             );
-            assert_eq!(trace.len(), 101);
+            assert_eq!(
+                trace.len(),
+                if iface == "me" { 102 } else { 101 },
+                "{iface}"
+            );
             let x = trace.column("probe.x").unwrap();
             let k = trace.column("probe.k").unwrap();
             let (x05, x08) = ((-0.5f64).exp(), (-0.5f64).exp() * (-0.9f64).exp());
@@ -155,8 +178,9 @@ set = {{ "probe.k" = 0.5 }}
             }
             // A row ends the step that led to its time, so the row of a change still shows the
             // value before it; the next row, the new one (as with inputs).
+            let (at05, at08) = (row_of(&trace, 0.5), row_of(&trace, 0.8));
             assert_eq!(
-                (k[50], k[51], k[80], k[81]),
+                (k[at05], k[at05 + 1], k[at08], k[at08 + 1]),
                 (1.0, 3.0, 3.0, 0.5),
                 "{iface}"
             );
@@ -209,21 +233,45 @@ interface = "me"
                 fmu.display()
             ),
         );
-        assert_eq!(trace.len(), 201);
+        // A row at each communication point, and one just before and one just after each
+        // event, at its time (as FMPy records events): the time event at 0.25 s (a
+        // communication point: one row more) and the resets at ln 2 and 2 ln 2 (two more each).
+        assert_eq!(trace.len(), 201 + 1 + 2 * 2);
         let period = 2f64.ln();
+        let t = trace.time();
         let x = trace.column("probe.x").unwrap();
         let n = trace.column("probe.crossings").unwrap();
         let ticked = trace.column("probe.ticked").unwrap();
-        for (i, &t) in trace.time().iter().enumerate() {
-            let resets = (t / period).floor();
-            let want = (-(t - resets * period)).exp();
-            assert!((x[i] - want).abs() < 1e-6, "x({t}) = {} vs {want}", x[i]);
-            assert_eq!(n[i], resets, "crossings at t = {t}");
-            assert_eq!(
-                ticked[i],
-                if t >= 0.25 { 1.0 } else { 0.0 },
-                "ticked at {t}"
+        let twice: Vec<f64> = t
+            .windows(2)
+            .filter(|w| w[0] == w[1])
+            .map(|w| w[0])
+            .collect();
+        assert_eq!(twice.len(), 3, "{twice:?}");
+        assert_eq!(twice[0], 0.25);
+        for (k, &te) in twice[1..].iter().enumerate() {
+            let want = (k + 1) as f64 * period;
+            assert!((te - want).abs() < 1e-9, "reset {k} at {te}, not {want}");
+        }
+        for i in 0..t.len() {
+            // The row just before an event: the state and counters of the left limit.
+            let before = i + 1 < t.len() && t[i + 1] == t[i];
+            let reset_here = before && t[i] != 0.25;
+            let resets = ((t[i] + 1e-9) / period).floor() - f64::from(u8::from(reset_here));
+            let want = if reset_here {
+                0.5
+            } else {
+                (-(t[i] - resets * period)).exp()
+            };
+            assert!(
+                (x[i] - want).abs() < 1e-6,
+                "x({}) = {} vs {want}",
+                t[i],
+                x[i]
             );
+            assert_eq!(n[i], resets, "crossings at row {i}, t = {}", t[i]);
+            let on = t[i] > 0.25 || (t[i] == 0.25 && !before);
+            assert_eq!(ticked[i], f64::from(u8::from(on)), "ticked at row {i}");
         }
     });
 }
@@ -259,14 +307,21 @@ fn a_request_to_terminate_ends_the_run_normally_with_its_last_row() {
             );
             assert!(!stderr.contains("fmi2Discard"), "{iface}: {stderr}");
             let trace = experiment::results::read_csv(&out_dir.join("results.csv")).unwrap();
-            assert_eq!(trace.len(), 6, "{iface}: rows at 0, 0.05, …, 0.25");
-            assert_eq!(trace.time()[5], 0.25);
-            let x = trace.column("probe.x").unwrap()[5];
+            // In ME the ending time event has its row just before it (ticked still false)
+            // too, as FMPy records events; the last row is the state the FMU ended in.
+            let last = if iface == "me" { 6 } else { 5 };
+            assert_eq!(trace.len(), last + 1, "{iface}: rows at 0, 0.05, …, 0.25");
+            assert_eq!(trace.time()[last], 0.25);
+            let x = trace.column("probe.x").unwrap()[last];
             assert!(
                 (x - (-0.25f64).exp()).abs() < 1e-7,
                 "{iface}: x(0.25) = {x}"
             );
-            assert_eq!(trace.column("probe.ticked").unwrap()[5], 1.0);
+            let ticked = trace.column("probe.ticked").unwrap();
+            assert_eq!(ticked[last], 1.0);
+            if iface == "me" {
+                assert_eq!((trace.time()[5], ticked[5]), (0.25, 0.0));
+            }
             let metrics: serde_json::Value = serde_json::from_str(
                 &std::fs::read_to_string(out_dir.join("metrics.json")).unwrap(),
             )
@@ -507,5 +562,59 @@ fn string_variables_cross_the_isolation_boundary_unchanged() {
         assert_eq!(direct, isolated);
         // The label's quotes are doubled in the CSV, as in FMPy's files.
         assert!(direct.contains(r#""probe:left ""quoted"":""#), "{direct}");
+    });
+}
+
+/// The rows at events are kept with `--output-interval` (FMPy records every event whatever
+/// its output interval), come the same from an FMU in a process of its own (`--isolate`), and
+/// go with the others to the file `--output-file` names, the rest staying in `--out`.
+#[test]
+fn me_event_rows_with_an_output_interval_isolated_and_in_the_output_file() {
+    with_probe(Build::Full, |probe| {
+        let dir = scratch("events-me-options");
+        let fmu = probe_archive(&dir, probe);
+        let run = |name: &str, extra: &[&str]| {
+            let file = dir.join(name).join("r.csv");
+            let out = Command::new(env!("CARGO_BIN_EXE_hil-runner"))
+                .arg("simulate")
+                .arg(&fmu)
+                .args(["--interface", "me", "--stop", "1", "--step", "0.01"])
+                .args(["--relative-tolerance", "1e-10", "--no-plot"])
+                .args(["--output-interval", "0.1", "--out"])
+                .arg(dir.join(name).join("out"))
+                .arg("--output-file")
+                .arg(&file)
+                .args(extra)
+                .output()
+                .unwrap();
+            assert!(
+                out.status.success(),
+                "{name}: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            let out_dir = dir.join(name).join("out");
+            assert!(!out_dir.join("results.csv").exists(), "{name}");
+            assert!(out_dir.join("metrics.json").is_file(), "{name}");
+            assert!(out_dir.join("run.json").is_file(), "{name}");
+            std::fs::read_to_string(file).unwrap()
+        };
+        let plain = run("plain", &[]);
+        let isolated = run("isolated", &["--isolate"]);
+        assert_eq!(plain, isolated, "the same file under --isolate");
+        let trace = experiment::results::read_csv(&dir.join("plain/r.csv")).unwrap();
+        let t = trace.time();
+        // 0, 0.1, …, 1, and the rows either side of the time event at 0.25 s and of the reset
+        // at ln 2.
+        let period = 2f64.ln();
+        let mut want: Vec<f64> = (0..=10).map(|i| i as f64 * 0.1).collect();
+        want.extend([0.25, 0.25, period, period]);
+        want.sort_by(f64::total_cmp);
+        assert_eq!(t.len(), want.len(), "{t:?}");
+        for (a, b) in t.iter().zip(&want) {
+            assert!((a - b).abs() < 1e-9, "{t:?}");
+        }
+        let x = trace.column("Probe.x").unwrap();
+        let k = t.iter().position(|&ti| (ti - period).abs() < 1e-9).unwrap();
+        assert!((x[k] - 0.5).abs() < 1e-9 && (x[k + 1] - 1.0).abs() < 1e-12);
     });
 }
