@@ -949,4 +949,61 @@ mod tests {
         assert_eq!(sink.rows(), 12);
         assert_eq!(sink.trace.len(), 12);
     }
+
+    /// Event rows go to the file whatever the output interval, but not to the observers; one
+    /// that repeats a communication point's row goes to the file only when that row does not.
+    #[test]
+    fn event_rows_fill_the_file_and_the_trace_but_not_the_observers() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("r.csv");
+        let names = ["n".to_string(), "on".to_string()];
+        let mut sink = ResultSink::with_csv(&names, &path).unwrap();
+        sink.set_column_formats(&[CellFormat::Integer, CellFormat::Boolean])
+            .unwrap();
+        sink.set_output_interval(0.0, 0.2);
+        let seen = std::rc::Rc::new(std::cell::RefCell::new(Vec::new()));
+        let tap = std::rc::Rc::clone(&seen);
+        sink.observe(move |row| tap.borrow_mut().push(row[0]));
+        sink.record(&[0.0, 0.0, 0.0]).unwrap();
+        // Steps of 0.1 s: an event inside the first (n 0 → 1) and one on its end (n 1 → 2, the
+        // point's row left out by the interval), then one on the end of the second (on
+        // false → true, the point's row written).
+        assert!(
+            sink.record_event(&[0.05, 0.0, 0.0], &[], Repeats::Nothing)
+                .unwrap()
+        );
+        assert!(
+            sink.record_event(&[0.05, 1.0, 0.0], &[], Repeats::Nothing)
+                .unwrap()
+        );
+        assert!(
+            sink.record_event(&[0.1, 1.0, 0.0], &[], Repeats::Nothing)
+                .unwrap()
+        );
+        assert!(
+            !sink
+                .record_event(&[0.1, 2.0, 0.0], &[], Repeats::Next)
+                .unwrap()
+        );
+        sink.record(&[0.1, 2.0, 0.0]).unwrap();
+        assert!(
+            sink.record_event(&[0.2, 2.0, 0.0], &[], Repeats::Nothing)
+                .unwrap()
+        );
+        assert!(
+            !sink
+                .record_event(&[0.2, 2.0, 1.0], &[], Repeats::Next)
+                .unwrap()
+        );
+        sink.record(&[0.2, 2.0, 1.0]).unwrap();
+        sink.flush().unwrap();
+        assert_eq!(
+            std::fs::read_to_string(&path).unwrap(),
+            "\"time\",\"n\",\"on\"\n0.0,0,False\n0.05,0,False\n0.05,1,False\n0.1,1,False\n\
+             0.1,2,False\n0.2,2,False\n0.2,2,True\n"
+        );
+        assert_eq!(*seen.borrow(), [0.0, 0.1, 0.2], "communication points only");
+        assert_eq!(sink.trace.time(), [0.0, 0.05, 0.05, 0.1, 0.1, 0.2, 0.2]);
+        assert_eq!(sink.rows(), 7);
+    }
 }

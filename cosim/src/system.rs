@@ -1550,16 +1550,17 @@ impl System {
             };
             self.event_row[j + 1] = v;
         }
+        // The last row's texts (the change column's entry belongs to the next row).
         let mut texts = sink.texts.clone();
-        if let Some(c) = self.change_column {
-            texts[c].clear();
+        if let Some(t) = self.change_column.and_then(|c| texts.get_mut(c)) {
+            t.clear();
         }
         let mut own = values.strings.iter();
         for (k, c) in self.text_columns.iter().enumerate() {
             if c.unit == u
-                && let Some(s) = own.next()
+                && let (Some(s), Some(t)) = (own.next(), texts.get_mut(k))
             {
-                texts[k].clone_from(s);
+                t.clone_from(s);
             }
         }
         Ok(sink.record_event(&self.event_row, &texts, repeats)?)

@@ -209,6 +209,18 @@ fn simulate_writes_results_metrics_and_figures() {
     }
 }
 
+/// A column's values at the communication points of step `h` only: without the rows a Model
+/// Exchange FMU adds at events (inside a step, or the second row of a point's time).
+fn grid_column(dir: &std::path::Path, name: &str, h: f64) -> Vec<f64> {
+    let trace = experiment::results::read_csv(&dir.join("results.csv")).unwrap();
+    let (t, v) = (trace.time(), trace.column(name).unwrap());
+    (0..t.len())
+        .filter(|&i| ((t[i] / h).round() * h - t[i]).abs() < 1e-9 * h.max(t[i]))
+        .filter(|&i| i == 0 || t[i - 1] != t[i])
+        .map(|i| v[i])
+        .collect()
+}
+
 #[test]
 #[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
 fn simulate_model_exchange_and_jacobi() {
@@ -228,7 +240,7 @@ fn simulate_model_exchange_and_jacobi() {
         let out = hil(&args);
         assert!(out.status.success(), "{name}: {}", text(&out.stderr));
         assert_metrics_schema(&json(&out_dir.join("metrics.json")));
-        psi.push(results_column(&out_dir, "plant.psi"));
+        psi.push(grid_column(&out_dir, "plant.psi", 1e-3));
     }
     let max_diff = |a: &[f64], b: &[f64]| {
         a.iter()
@@ -391,7 +403,31 @@ values = [0.0, 0.62]
             .skip(1)
             .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
             .collect();
-        assert_eq!(rows.len(), 4001);
+        // In ME a row just before and one just after each event (as FMPy records them): the
+        // input step at 1 s, on a communication point (one row more: the point's row holds
+        // the values before), and the lift-off from the stop, inside a step. psi is
+        // continuous: the stop's angle in both rows of each.
+        let twice: Vec<&Vec<f64>> = rows
+            .windows(2)
+            .filter(|w| w[0][0] == w[1][0])
+            .map(|w| &w[1])
+            .collect();
+        if iface == "cs" {
+            assert_eq!(rows.len(), 4001);
+            assert!(twice.is_empty(), "{iface}: {twice:?}");
+        } else {
+            assert_eq!(rows.len(), 4001 + 1 + 2, "{iface}");
+            assert_eq!(twice.len(), 2, "{iface}: {twice:?}");
+            assert_eq!(twice[0][0], 1.0);
+            assert!(
+                twice[1][0] > 1.0 && twice[1][0] < 4.0,
+                "lift-off at {}",
+                twice[1][0]
+            );
+            for r in &twice {
+                assert!((r[2] + std::f64::consts::FRAC_PI_4).abs() < 1e-9, "{r:?}");
+            }
+        }
         let at_1s = &rows[1000];
         assert_eq!(at_1s[0], 1.0);
         assert!(
@@ -1021,9 +1057,18 @@ fn run_json_and_metrics_name_the_tool_the_fmus_and_every_setting() {
         (a_psi - 1.1 * nominal).abs() < 1e-15 * nominal,
         "{a_psi} vs 1.1 × {nominal}"
     );
+    // The rows of results.csv: 501 communication points, and the ME plant's rows at events.
+    let lines = std::fs::read_to_string(out_dir.join("results.csv"))
+        .unwrap()
+        .lines()
+        .count() as u64;
     assert_eq!(
         (run["stop_time"].as_f64(), run["rows"].as_u64()),
-        (Some(0.5), Some(501))
+        (Some(0.5), Some(lines - 1))
+    );
+    assert!(
+        lines - 1 > 501,
+        "{lines} lines: the plant's events have rows"
     );
     assert!(run.get("error").is_none());
 }

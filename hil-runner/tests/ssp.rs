@@ -167,12 +167,16 @@ interpolation = "auto"
         // The bindings took effect: b starts at its x0 from the parameter file, and a decays
         // from 1 at its rate 2 while the drive is 0.
         let (t, ax, bx) = (column(&a, "time"), column(&a, "a.x"), column(&a, "b.x"));
-        assert_eq!((t.len(), t[150]), (151, 1.5));
+        // 151 communication points, and b's time event at t_event = 0.25 s (ME: a row just
+        // before it as well, as FMPy records events).
+        assert_eq!((t.len(), t[151]), (152, 1.5));
+        assert_eq!((t[25], t[26]), (0.25, 0.25));
         assert_eq!(bx[0], 0.25);
+        let at05 = t.iter().position(|&ti| ti == 0.5).unwrap();
         assert!(
-            (ax[50] - (-1.0f64).exp()).abs() < 1e-12,
+            (ax[at05] - (-1.0f64).exp()).abs() < 1e-12,
             "a.x(0.5) = {}",
-            ax[50]
+            ax[at05]
         );
         let run = std::fs::read_to_string(out_ssp.join("run.json")).unwrap();
         assert!(run.contains("\"interface\": \"me\""), "{run}");
