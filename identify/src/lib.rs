@@ -98,7 +98,8 @@ pub const MAX_PLANT_STEPS: f64 = 1e7;
 /// A logged run: time and the columns the fit uses.
 #[derive(Debug, Clone)]
 pub struct Data {
-    /// The logged times, strictly increasing \[s\].
+    /// The logged times, strictly increasing \[s\] (of two rows at one time, a Model Exchange
+    /// run's rows either side of an event, the later one is kept).
     pub t: Vec<f64>,
     /// The main motor's input, held from each time to the next \[MU\].
     pub u1: Vec<f64>,
@@ -184,9 +185,21 @@ impl Data {
             if let Some(&last) = d.t.last()
                 && t <= last
             {
-                return Err(at(format!(
-                    "line {line}: time {t} does not increase (previous {last})"
-                )));
+                if t < last {
+                    return Err(at(format!(
+                        "line {line}: time {t} does not increase (previous {last})"
+                    )));
+                }
+                // The same time twice: the rows a Model Exchange run records just before and
+                // just after an event (as FMPy does); the one after it stands.
+                d.t.pop();
+                lines.pop();
+                for v in [&mut d.u1, &mut d.u2, &mut d.psi, &mut d.phi] {
+                    v.pop();
+                }
+                for v in [d.d_psi.as_mut(), d.d_phi.as_mut()].into_iter().flatten() {
+                    v.pop();
+                }
             }
             d.t.push(t);
             lines.push(line);
@@ -670,5 +683,27 @@ mod tests {
                 .contains("LO < HI")
         );
         assert!(parse_param("a_psi").unwrap_err().contains("NAME=LO:HI"));
+    }
+
+    /// A results.csv of a Model Exchange run holds two rows at each event's time (before and
+    /// after it, as FMPy records them): the log keeps the one after it.
+    #[test]
+    fn rows_either_side_of_an_event_leave_the_one_after_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("me.csv");
+        let mut text = String::from("\"time\",\"plant.u1\",\"u2\",\"plant.psi\",\"phi\"\n");
+        for i in 0..12 {
+            let t = i as f64 * 0.01;
+            text.push_str(&format!("{t},0.5,0,{},0\n", -0.7 + t));
+            if i == 5 {
+                text.push_str(&format!("{t},0.5,0,{},0\n", -0.6 + t));
+            }
+        }
+        std::fs::write(&p, text).unwrap();
+        let d = Data::read(&p).unwrap();
+        assert_eq!(d.t.len(), 12);
+        assert!(d.t.windows(2).all(|w| w[0] < w[1]));
+        assert_eq!(d.psi[5], -0.6 + 0.05);
+        assert_eq!(d.psi[6], -0.7 + 0.06);
     }
 }
