@@ -114,11 +114,19 @@ pub fn simulate(args: &SimulateArgs) -> Result<i32> {
     if let Some(line) = report::stopped_early(None, &outcome.metrics) {
         eprintln!("{line}");
     }
-    eprintln!(
-        "wrote {} file(s) to {}",
-        outcome.files.len(),
-        args.exp.out.display()
-    );
+    match &args.output_file {
+        Some(file) => eprintln!(
+            "wrote {} file(s) to {}, the results to {}",
+            outcome.files.len().saturating_sub(1),
+            args.exp.out.display(),
+            file.display()
+        ),
+        None => eprintln!(
+            "wrote {} file(s) to {}",
+            outcome.files.len(),
+            args.exp.out.display()
+        ),
+    }
     Ok(exit_code(&outcome.metrics))
 }
 
