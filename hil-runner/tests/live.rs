@@ -1,8 +1,12 @@
 //! The live view in a real browser: headless Chromium (Debian's `chromium`, installed by the
-//! bootstrap) opens the page of an emulated HIL run on the wall clock, sees the plots update,
-//! is refused an out-of-range reference with a visible message, steps a reference and presses
-//! STOP; the run's results.csv logs the change and card_final.json shows the card safe. And
-//! the server against bad and excessive input without a browser.
+//! bootstrap) opens the page of an emulated HIL run on the wall clock seconds after it began
+//! and is sent its history, sees the plots update with signed full-precision ticks and legends
+//! that show current values, lays out without horizontal scroll at 1280 and 1400 px, is refused
+//! an out-of-range reference with a visible message, shows the reference in force after a step,
+//! steps a reference and presses STOP; the run's results.csv logs the change and
+//! card_final.json shows the card safe. A run that completes reads as finished, calmly, and one
+//! a safety check stops as an alarm. And the server against bad and excessive input without a
+//! browser.
 
 mod common;
 
@@ -284,6 +288,17 @@ impl Browser {
         std::fs::write(path, png).unwrap();
     }
 
+    /// Lays the page out at `width` x `height` CSS pixels, as a window of that size.
+    fn viewport(&mut self, width: u32, height: u32) {
+        self.call(
+            "Emulation.setDeviceMetricsOverride",
+            serde_json::json!({"width": width, "height": height, "deviceScaleFactor": 1,
+                               "mobile": false}),
+        );
+        // Two frames: the resize observed and the plots redrawn at the new width.
+        self.eval("new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))");
+    }
+
     /// Waits until `expr` is true in the page.
     fn wait_for(&mut self, expr: &str, what: &str) {
         let deadline = Instant::now() + Duration::from_secs(30);
@@ -301,19 +316,104 @@ impl Drop for Browser {
     }
 }
 
+/// What the layout check finds wrong at the page's present size: a horizontal scrollbar, a
+/// control row whose content overflows it, a button cut by its row or the window.
+const LAYOUT_FAULTS: &str = "(() => {
+  const faults = [];
+  const root = document.documentElement;
+  if (root.scrollWidth > root.clientWidth)
+    faults.push(`horizontal scroll: ${root.scrollWidth} > ${root.clientWidth}`);
+  for (const row of document.querySelectorAll('aside .row')) {
+    if (row.scrollWidth > row.clientWidth + 1)
+      faults.push(`${row.id} overflows: ${row.scrollWidth} > ${row.clientWidth}`);
+    const r = row.getBoundingClientRect();
+    for (const b of row.querySelectorAll('button')) {
+      const q = b.getBoundingClientRect();
+      if (q.right > r.right + 0.5 || q.right > root.clientWidth || b.scrollWidth > b.clientWidth + 1)
+        faults.push(`${row.id}: its ${b.textContent} button is cut (${q.left}..${q.right} in ${r.left}..${r.right})`);
+    }
+  }
+  for (const id of ['pause', 'stop']) {
+    const q = document.getElementById(id).getBoundingClientRect();
+    if (q.right > root.clientWidth) faults.push(`${id} is cut at ${q.right}`);
+  }
+  return faults;
+})()";
+
+/// The tick labels of the value axis of plot `k`, their splits, and how many of them do not
+/// fit the axis (a label wider than the axis minus its ticks and gap is cut at the canvas's
+/// edge, as the minus sign of "-19.96" was), measured in the axis's font.
+fn ticks(k: usize) -> String {
+    format!(
+        "(() => {{
+  const u = live.charts[{k}].chart, a = u.axes[1];
+  const ctx = document.createElement('canvas').getContext('2d');
+  ctx.font = a.font[0];
+  const room = a._size - a.ticks.size - a.gap;
+  const cut = a._values.filter(v => ctx.measureText(v).width / devicePixelRatio > room);
+  return {{labels: a._values, splits: a._splits, cut, room}};
+}})()"
+    )
+}
+
+/// Every label is its split written exactly (to the step's decimals) with its sign, and none
+/// is cut.
+fn assert_signed_full_precision(t: &serde_json::Value) {
+    let labels: Vec<&str> = t["labels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    let splits: Vec<f64> = t["splits"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert!(labels.len() >= 3, "{t}");
+    let step = (splits[1] - splits[0]).abs();
+    for (label, split) in labels.iter().zip(&splits) {
+        let x: f64 = label
+            .parse()
+            .unwrap_or_else(|_| panic!("a tick label {label:?} is no number: {t}"));
+        assert!(
+            (x - split).abs() < step * 1e-6,
+            "{label} for the split {split}: {t}"
+        );
+        assert_eq!(
+            label.starts_with('-'),
+            *split < 0.0 && x != 0.0,
+            "{label}'s sign: {t}"
+        );
+    }
+    assert_eq!(t["cut"], serde_json::json!([]), "labels cut: {t}");
+}
+
 #[test]
 #[ignore = "needs dist/*.fmu (cargo xtask fmus) and chromium; cargo xtask test runs it"]
 fn a_browser_watches_the_run_changes_a_reference_and_stops_it_safely() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("live");
     let mut run = start_run(&out, "30");
+    // The page opens seconds into the run: the stream's first event is the run's past.
+    std::thread::sleep(Duration::from_secs(3));
     let mut b = Browser::open(&run.url());
     b.wait_for("window.live && live.charts.length >= 3", "its plots");
+    b.wait_for("live.history > 0", "the run's history");
+    let past = b.eval("[live.history, live.t[0], live.t[live.history - 1]]");
+    let n = |v: &serde_json::Value, k: usize| v[k].as_f64().unwrap();
+    // 50 rows a second from the run's start to the moment the page connected.
+    assert!(
+        n(&past, 0) >= 100.0 && n(&past, 1) < 0.1 && n(&past, 2) > 2.0,
+        "a late page's history: {past}"
+    );
+    let rate = n(&past, 0) / (n(&past, 2) - n(&past, 1));
+    assert!((rate - 50.0).abs() < 2.0, "{rate} rows a second: {past}");
     b.wait_for("live.samples > 50", "samples");
     let first = b.eval("[live.updates, live.t.length, live.t[live.t.length - 1]]");
     std::thread::sleep(Duration::from_millis(1500));
     let later = b.eval("[live.updates, live.t.length, live.t[live.t.length - 1]]");
-    let n = |v: &serde_json::Value, k: usize| v[k].as_f64().unwrap();
     assert!(
         n(&later, 0) > n(&first, 0) + 5.0,
         "the plots did not redraw: {first} {later}"
@@ -322,6 +422,32 @@ fn a_browser_watches_the_run_changes_a_reference_and_stops_it_safely() {
         n(&later, 2) > n(&first, 2) + 0.5,
         "time did not advance: {first} {later}"
     );
+
+    // No horizontal scroll, no cut button at 1400 and at 1280 x 800; STOP stays on its row.
+    let stop_top = "document.getElementById('stop').getBoundingClientRect().top";
+    let mut stop_at = Vec::new();
+    for (w, h) in [(1400, 1000), (1280, 800)] {
+        b.viewport(w, h);
+        assert_eq!(b.eval(LAYOUT_FAULTS), serde_json::json!([]), "at {w} px");
+        stop_at.push((w, h, b.eval(stop_top)));
+    }
+
+    // The elevation's ticks: the plant lies on its lower stop (about -45 deg), each label
+    // signed and whole. Zoomed to the 0.04 deg a late page once autoscaled to, still whole.
+    assert_signed_full_precision(&b.eval(&ticks(0)));
+    b.eval("document.getElementById('pause').click()");
+    b.eval("live.charts[0].chart.setScale('y', {min: -19.99, max: -19.95})");
+    let narrow = b.eval(&ticks(0));
+    assert_signed_full_precision(&narrow);
+    assert!(
+        narrow["labels"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|l| l.as_str().unwrap().starts_with("-19.9")),
+        "{narrow}"
+    );
+    b.eval("document.getElementById('pause').click()");
 
     // Out of range: refused on the page, visibly, and nothing reaches the loop.
     b.eval(
@@ -332,6 +458,14 @@ fn a_browser_watches_the_run_changes_a_reference_and_stops_it_safely() {
         "document.getElementById('messages').textContent.includes('outside its range')",
         "the refusal",
     );
+    // A step of the azimuth reference sent by another client: the page's field shows it (the
+    // value in force, not the table's first, 0).
+    let (code, reply) = run.command(r#"{"kind": "reference", "name": "phi_ref", "value": -30}"#);
+    assert_eq!(code, 202, "{reply}");
+    b.wait_for(
+        "document.querySelector('#src-phi_ref input').value === '-30'",
+        "the azimuth reference in force",
+    );
     // A step of the elevation reference to 10 degrees, applied by the loop.
     b.eval(
         "(() => { const r = document.getElementById('src-psi_ref');
@@ -341,16 +475,59 @@ fn a_browser_watches_the_run_changes_a_reference_and_stops_it_safely() {
         "Object.values(live.outcomes).some(o => o.ok && o.text.includes('psi_ref steps to'))",
         "the change applied",
     );
+    // The legends show the latest values (the cursor is off the plots): the references as
+    // set, the angle as last sampled, no "--".
+    let legend = "(() => { const v = {};
+        live.charts.forEach((c, k) => c.chart.root.querySelectorAll('.u-series').forEach(s => {
+          const l = s.querySelector('.u-label'), x = s.querySelector('.u-value');
+          if (l && x) v[l.textContent] = x.textContent; }));
+        return v; })()";
+    b.wait_for(
+        "document.querySelector('#src-psi_ref input').value === '10'",
+        "the elevation reference in force",
+    );
+    std::thread::sleep(Duration::from_millis(300));
+    let shown = b.eval(legend);
+    assert_eq!(shown["psi_ref [deg]"], "10", "{shown}");
+    assert_eq!(shown["phi_ref [deg]"], "-30", "{shown}");
+    assert!(
+        shown.as_object().unwrap().values().all(|v| v != "--"),
+        "{shown}"
+    );
+    let psi: f64 = shown["plant.psi [deg]"].as_str().unwrap().parse().unwrap();
+    assert!((-50.0..15.0).contains(&psi), "{shown}");
     // LIVE_SCREENSHOT=FILE: the page a few seconds after the change (the README's picture).
     if let Some(path) = std::env::var_os("LIVE_SCREENSHOT") {
+        b.viewport(1400, 1000);
         std::thread::sleep(Duration::from_secs(4));
         b.screenshot(Path::new(&path));
+        b.viewport(1280, 800);
     }
     b.eval("document.getElementById('stop').click()");
     b.wait_for(
         "live.state === 'stopping' || live.state === 'finished'",
         "the stop",
     );
+    // A stop that was asked for reads as such: no alarm; and STOP kept its place.
+    b.wait_for("live.end", "how the run ended");
+    let end = b.eval(
+        "[live.end.kind, document.getElementById('state').textContent,
+          getComputedStyle(document.getElementById('alarm')).display]",
+    );
+    assert_eq!(
+        end,
+        serde_json::json!(["stopped", "stopped", "none"]),
+        "{end}"
+    );
+    for (w, h, top) in stop_at {
+        b.viewport(w, h);
+        assert_eq!(b.eval(stop_top), top, "STOP moved at {w} px");
+        assert_eq!(
+            b.eval(LAYOUT_FAULTS),
+            serde_json::json!([]),
+            "at {w} px, ended"
+        );
+    }
     // results.csv: the change in its row, the reference at 10° from there on; the run ended
     // well before its 30 s.
     let (c, rows) = stopped_results(&mut run, &out, &["time", "psi_ref", "live_change"]);
@@ -377,6 +554,77 @@ fn a_browser_watches_the_run_changes_a_reference_and_stops_it_safely() {
     for d in card["card"]["dac"].as_array().unwrap() {
         assert_eq!(d["output_volts"].as_f64(), Some(0.0), "{card}");
     }
+}
+
+/// The page's end of a run: the `end` object, the state badge's words and colour, and
+/// whether the alarm banner shows, with its text.
+const ENDING: &str =
+    "(() => { const st = document.getElementById('state'), al = document.getElementById('alarm');
+  return {kind: live.end.kind, state: st.textContent, badge: getComputedStyle(st).backgroundColor,
+          alarm: getComputedStyle(al).display !== 'none', alarm_text: al.textContent,
+          status: document.getElementById('status').textContent}; })()";
+
+/// A run that reaches its stop time ends calmly: "finished", a green badge, no alarm. One that
+/// a safety check stops (a spurious encoder jump) ends in a red banner headed SAFETY STOP.
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus) and chromium; cargo xtask test runs it"]
+fn a_completed_run_reads_as_finished_and_a_safety_stop_as_an_alarm() {
+    let dir = tempfile::tempdir().unwrap();
+    // The browser first, so that it is up before the short runs end.
+    let mut b = Browser::open("about:blank");
+    let out = dir.path().join("complete");
+    let mut run = start_run(&out, "4");
+    b.call("Page.navigate", serde_json::json!({"url": run.url()}));
+    b.wait_for("window.live && live.end", "the run's end");
+    let (code, stderr) = wait_exit(&mut run);
+    assert_eq!(code, 0, "{stderr}");
+    let end = b.eval(ENDING);
+    assert_eq!(end["kind"], "complete", "{end}");
+    assert_eq!(end["state"], "finished", "{end}");
+    assert_eq!(end["badge"], "rgb(226, 243, 228)", "a calm green: {end}");
+    assert_eq!(end["alarm"], false, "{end}");
+    let status = end["status"].as_str().unwrap();
+    let t: f64 = status
+        .strip_prefix("the run is complete · t = ")
+        .and_then(|r| r.split(' ').next())
+        .and_then(|t| t.parse().ok())
+        .unwrap_or_else(|| panic!("{end}"));
+    assert!((t - 4.0).abs() < 0.01, "{end}");
+
+    let out = dir.path().join("safety");
+    let mut run = spawn_live(&[
+        "hil",
+        "--device",
+        "emulated",
+        "--stop",
+        "20",
+        "--fault",
+        "encoder-jump@3",
+        "--live",
+        "127.0.0.1:0",
+        "--no-plot",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    b.call("Page.navigate", serde_json::json!({"url": run.url()}));
+    b.wait_for("window.live && live.end", "the run's end");
+    let (code, stderr) = wait_exit(&mut run);
+    assert_eq!(code, 2, "{stderr}");
+    let end = b.eval(ENDING);
+    assert_eq!(end["kind"], "alarm", "{end}");
+    assert_eq!(end["state"], "SAFETY STOP", "{end}");
+    assert_eq!(end["badge"], "rgb(187, 0, 0)", "{end}");
+    assert_eq!(end["alarm"], true, "{end}");
+    let text = end["alarm_text"].as_str().unwrap();
+    assert!(
+        text.starts_with("SAFETY STOP") && text.contains("safety stop:"),
+        "{end}"
+    );
+    // The banner says what the run's log says.
+    let card = json(&out.join("card_final.json"));
+    let why = card["stop_reason"].as_str().unwrap();
+    assert!(why.starts_with("safety stop: "), "{card}");
+    assert!(text.contains(why), "{text} / {why}");
 }
 
 #[test]

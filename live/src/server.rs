@@ -1,6 +1,8 @@
 //! The live view's HTTP side, on threads of its own kept off the loop's CPU: the page and its
-//! assets, `/api/info` (the [`LiveSpec`]), `/events` (Server-Sent Events: samples at most
-//! every 40 ms, the run's state, the outcome of each command), and `POST /api/command` (a
+//! assets, `/api/info` (the [`LiveSpec`]), `/events` (Server-Sent Events: first the last
+//! [`HISTORY_S`] of samples, so that a page opened mid-run starts with the run's recent past,
+//! then new samples at most every 40 ms, the run's state, the outcome of each command, and
+//! how the run ended), and `POST /api/command` (a
 //! reference step or ramp, a tunable parameter: checked against the spec and rate-limited
 //! before it is queued for the loop; STOP: the stop flag at once).
 //!
@@ -52,6 +54,108 @@ const DISPLAY_RATE: f64 = 200.0;
 const CLIENT_BACKLOG: usize = 64;
 /// The longest ramp a command may ask for \[s\].
 const MAX_RAMP_S: f64 = 3600.0;
+/// The span of samples a page gets when it connects \[s\]: the plots' visible window.
+pub const HISTORY_S: f64 = 30.0;
+/// Samples a second the history keeps: a late page's window is drawn from these (1500 rows,
+/// some 300 kB of JSON), finer than a plot's pixels and a fixed bound on what is held.
+const HISTORY_RATE: f64 = 50.0;
+/// Rows the history holds at most.
+pub const HISTORY_ROWS: usize = (HISTORY_S * HISTORY_RATE) as usize;
+
+/// How a run ended, as the page tells it: a calm end, a stop that was asked for, or an alarm.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Ending {
+    /// The run reached its stop time (or a unit ended it, as it may: the text says so).
+    Complete(String),
+    /// Stopped early because someone asked (the page's STOP, Ctrl-C, a terminating signal).
+    Stopped(String),
+    /// Stopped early by a safety check, a card or unit failure, an overrun: the page shows an
+    /// alarm, headed `SAFETY STOP` when a safety check stopped it.
+    Alarm(String),
+}
+
+impl Ending {
+    /// The ending of a run whose error (why it stopped early) and terminate note are these.
+    /// An early stop is one that was asked for when the stop flag is up and the error is the
+    /// stop it asked for; any other is an alarm.
+    pub fn of(error: Option<&str>, note: Option<&str>) -> Ending {
+        match error {
+            None => Ending::Complete(match note {
+                Some(n) => format!("the run is complete ({n})"),
+                None => "the run is complete".into(),
+            }),
+            Some(e) => match realtime::signals::pending() {
+                Some(sig)
+                    if e.contains(&format!("stopped by {}", realtime::signals::name(sig))) =>
+                {
+                    Ending::Stopped(e.to_string())
+                }
+                _ => Ending::Alarm(e.to_string()),
+            },
+        }
+    }
+
+    /// The page's `end` object: `kind` (complete, stopped, alarm), a `headline` in a word or
+    /// two, and the `text`.
+    fn json(&self) -> Value {
+        let (kind, headline, text) = match self {
+            Ending::Complete(t) => ("complete", "finished", t),
+            Ending::Stopped(t) => ("stopped", "stopped", t),
+            Ending::Alarm(t) if t.contains("safety stop") => ("alarm", "SAFETY STOP", t),
+            Ending::Alarm(t) => ("alarm", "STOPPED EARLY", t),
+        };
+        json!({"kind": kind, "headline": headline, "text": text})
+    }
+}
+
+/// The last [`HISTORY_S`] of samples (in display units), thinned to [`HISTORY_RATE`]: what a
+/// page that connects mid-run is sent first. Its rows are allocated once, at the start.
+struct History {
+    /// Each row: the time, then the columns' values.
+    rows: std::collections::VecDeque<[f64; crate::link::MAX_COLUMNS + 1]>,
+    columns: usize,
+    last: f64,
+}
+
+impl History {
+    fn new(columns: usize) -> History {
+        History {
+            rows: std::collections::VecDeque::with_capacity(HISTORY_ROWS),
+            columns: columns.min(crate::link::MAX_COLUMNS),
+            last: f64::NEG_INFINITY,
+        }
+    }
+
+    /// The samples a tick sends (`t` and, per column, its values), thinned; the oldest rows
+    /// make room.
+    fn extend(&mut self, t: &[f64], cols: &[Vec<f64>]) {
+        for (i, &ti) in t.iter().enumerate() {
+            if ti < self.last + 1.0 / HISTORY_RATE - 1e-9 {
+                continue;
+            }
+            self.last = ti;
+            if self.rows.len() == HISTORY_ROWS {
+                self.rows.pop_front();
+            }
+            let mut row = [f64::NAN; crate::link::MAX_COLUMNS + 1];
+            row[0] = ti;
+            for (slot, c) in row[1..=self.columns].iter_mut().zip(cols) {
+                *slot = c[i];
+            }
+            self.rows.push_back(row);
+        }
+    }
+
+    /// The history as a `history` event: the shape of a `samples` event, which the page
+    /// takes in place of what it had (a page that reconnects starts afresh from it).
+    fn event(&self) -> String {
+        let t: Vec<f64> = self.rows.iter().map(|r| r[0]).collect();
+        let v: Vec<Vec<f64>> = (1..=self.columns)
+            .map(|k| self.rows.iter().map(|r| r[k]).collect())
+            .collect();
+        sse("history", &json!({"t": t, "v": v}))
+    }
+}
 
 struct Bucket {
     tokens: f64,
@@ -65,6 +169,9 @@ struct Shared {
     bound: SocketAddr,
     commands: Mutex<rtrb::Producer<Command>>,
     clients: Mutex<Vec<SyncSender<Arc<str>>>>,
+    /// What a new page is sent first; updated and read under `clients`' lock, so a page gets
+    /// every sample once: those before it joined in the history, the rest in the stream.
+    history: Mutex<History>,
     /// Stream threads alive, counted until they end: one stuck writing to a page that stopped
     /// reading still holds its place, so they stay bounded.
     streams: Arc<AtomicUsize>,
@@ -78,7 +185,7 @@ struct Shared {
     refused_kinds: Mutex<HashSet<&'static str>>,
     refusals: AtomicU64,
     /// Set by [`LiveServer::finish`]: the hub sends the final state and closes the streams.
-    finished: Mutex<Option<String>>,
+    finished: Mutex<Option<Ending>>,
     done: AtomicBool,
 }
 
@@ -96,7 +203,7 @@ impl Drop for LiveServer {
         if let Ok(mut f) = self.shared.finished.lock()
             && f.is_none()
         {
-            *f = Some("the run ended before it started".into());
+            *f = Some(Ending::Alarm("the run ended before it started".into()));
         }
     }
 }
@@ -137,6 +244,7 @@ pub fn start(
         dropped,
     } = end;
     let shared = Arc::new(Shared {
+        history: Mutex::new(History::new(spec.columns.len())),
         info: spec.json().to_string(),
         spec,
         access,
@@ -189,11 +297,11 @@ impl LiveServer {
         )
     }
 
-    /// Sends the pages the run's last state (`note`: how it ended), closes their streams and
-    /// stops the server.
-    pub fn finish(mut self, note: &str) {
+    /// Sends the pages the run's last state and how it ended, closes their streams and stops
+    /// the server.
+    pub fn finish(mut self, ending: Ending) {
         if let Ok(mut f) = self.shared.finished.lock() {
-            *f = Some(note.to_string());
+            *f = Some(ending);
         }
         // Both end within a tick and an accept poll: neither waits on a page.
         for t in std::mem::take(&mut self.threads) {
@@ -387,6 +495,11 @@ fn subscribe(s: &Arc<Shared>, mut stream: TcpStream) {
             let why = format!("at most {MAX_CLIENTS} pages at once");
             return answer_error(&mut stream, 503, &why);
         }
+        // The page's first message: the run's recent past (the channel is empty, so it fits).
+        let Ok(history) = s.history.lock().map(|h| h.event()) else {
+            return;
+        };
+        let _ = tx.try_send(history.into());
         list.push(tx);
         s.streams.fetch_add(1, Ordering::Relaxed);
     }
@@ -493,12 +606,16 @@ fn hub(
                 "time": r.time, "periods": r.periods, "missed": r.missed,
                 "latency_us": r.latency_ns as f64 / 1e3,
                 "latency_max_us": r.latency_max_ns as f64 / 1e3,
-                "errors": r.errors, "state": state.label(), "note": finished,
+                "errors": r.errors, "state": state.label(),
+                "end": finished.as_ref().map(Ending::json),
                 "dropped": dropped.load(Ordering::Relaxed), "clients": clients,
             }),
         ));
         let msg: Arc<str> = msg.into();
         if let Ok(mut list) = s.clients.lock() {
+            if let Ok(mut h) = s.history.lock() {
+                h.extend(&t, &cols);
+            }
             list.retain(|c| match c.try_send(msg.clone()) {
                 Ok(()) => true,
                 // A page that cannot keep up is let go (it reconnects and starts afresh).
@@ -639,5 +756,69 @@ fn command(s: &Shared, body: &[u8]) -> (u16, Value) {
             503,
             json!({"error": "the loop has not taken the earlier commands yet"}),
         ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A page that connects after a minute of a run streamed at 200 rows a second gets the
+    /// last 30 s at 50 rows a second: 1500 rows from t = 30 s to 59.98 s, whatever the run's
+    /// length, each as it was streamed.
+    #[test]
+    fn the_history_keeps_the_last_window_of_samples_at_a_fixed_count() {
+        let mut h = History::new(2);
+        let allocated = h.rows.capacity();
+        // 60 s in ticks of 40 ms, as the hub sends them (already thinned to 200/s).
+        for tick in 0..1500 {
+            let t: Vec<f64> = (0..8).map(|i| (tick * 8 + i) as f64 * 0.005).collect();
+            let cols = vec![
+                t.iter().map(|x| -x).collect(),
+                t.iter().map(|x| 2.0 * x).collect(),
+            ];
+            h.extend(&t, &cols);
+            assert!(h.rows.len() <= HISTORY_ROWS);
+        }
+        assert_eq!(h.rows.len(), HISTORY_ROWS);
+        assert_eq!(
+            h.rows.capacity(),
+            allocated,
+            "the history grew its allocation"
+        );
+        let event = h.event();
+        let data = event
+            .strip_prefix("event: history\ndata: ")
+            .and_then(|d| d.strip_suffix("\n\n"))
+            .unwrap();
+        let v: Value = serde_json::from_str(data).unwrap();
+        let t: Vec<f64> = serde_json::from_value(v["t"].clone()).unwrap();
+        assert_eq!(t.len(), 1500);
+        // Kept: every fourth sample from t = 0 (20 ms apart), the last of them at 59.98 s.
+        let last = 59.98;
+        assert!((t[1499] - last).abs() < 1e-9, "{}", t[1499]);
+        // Every 20 ms back to 30 s before the last.
+        for (k, w) in t.windows(2).enumerate() {
+            assert!((w[1] - w[0] - 0.02).abs() < 1e-9, "row {k}: {w:?}");
+        }
+        assert!((t[0] - (last - 1499.0 * 0.02)).abs() < 1e-9, "{}", t[0]);
+        assert_eq!(v["v"][0][0].as_f64(), Some(-t[0]));
+        assert_eq!(v["v"][1][1499].as_f64(), Some(2.0 * t[1499]));
+        assert_eq!(v["v"].as_array().unwrap().len(), 2);
+    }
+
+    #[test]
+    fn an_ending_is_calm_when_complete_and_an_alarm_when_a_safety_check_stopped_it() {
+        assert_eq!(
+            Ending::of(None, None).json(),
+            json!({"kind": "complete", "headline": "finished", "text": "the run is complete"})
+        );
+        let e = "plant: fmi2DoStep at t = 2.5 s: safety stop: psi outside its envelope";
+        assert_eq!(Ending::of(Some(e), None).json()["headline"], "SAFETY STOP");
+        let e = Ending::of(Some("controller: fmi2DoStep failed"), None).json();
+        assert_eq!(
+            (&e["kind"], &e["headline"]),
+            (&json!("alarm"), &json!("STOPPED EARLY"))
+        );
     }
 }

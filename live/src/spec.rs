@@ -62,6 +62,9 @@ pub struct Setting {
     pub description: Option<String>,
     /// Integer or Enumeration: whole numbers only.
     pub integer: bool,
+    /// For a source: its index in [`LiveSpec::columns`], whose samples carry its value as the
+    /// run goes (the page's field shows the reference in force, not the table's first value).
+    pub column: Option<usize>,
 }
 
 impl Setting {
@@ -106,6 +109,7 @@ impl Setting {
         json!({
             "name": self.name, "unit": self.scale.name, "min": s(self.min), "max": s(self.max),
             "value": s(self.value), "description": self.description, "integer": self.integer,
+            "column": self.column,
         })
     }
 }
@@ -121,7 +125,8 @@ pub struct LiveSpec {
     pub period_s: f64,
     /// The run's stop time \[s\].
     pub stop_time: f64,
-    /// The plotted columns, each once (at most [`MAX_COLUMNS`]).
+    /// The columns the samples carry, each once (at most [`MAX_COLUMNS`]): the plotted ones,
+    /// then the sources' that no plot shows.
     pub columns: Vec<Column>,
     /// The plots, in the page's order.
     pub plots: Vec<Plot>,
@@ -158,6 +163,34 @@ impl LiveSpec {
     pub fn parameter(&self, name: &str) -> Option<&Setting> {
         self.parameters.iter().find(|s| s.name == name)
     }
+}
+
+/// The index in `spec_columns` of source `name`'s column, added when no plot has it and there
+/// is room; `None` when the run does not record it or the samples are full (the page's field
+/// then follows the changes it applies only).
+fn source_column(
+    spec_columns: &mut Vec<Column>,
+    columns: &[String],
+    name: &str,
+    scale: DisplayUnit,
+) -> Option<usize> {
+    if let Some(k) = spec_columns.iter().position(|c| c.name == name) {
+        return Some(k);
+    }
+    let pos = columns.iter().position(|c| c == name)?;
+    if spec_columns.len() >= MAX_COLUMNS {
+        log::warn!(
+            "live view: no room in a sample for source '{name}' (at most {MAX_COLUMNS} columns): \
+             its field shows the values set from the page only"
+        );
+        return None;
+    }
+    spec_columns.push(Column {
+        name: name.to_string(),
+        row_index: pos + 1,
+        scale,
+    });
+    Some(spec_columns.len() - 1)
 }
 
 fn var<'a>(cfg: &Config, infos: &'a [ModelInfo], full: &str) -> Option<&'a VarInfo> {
@@ -258,6 +291,7 @@ pub fn build(
             value: s.values.first().map(|v| v * factor),
             description: None,
             integer: targets.iter().any(|v| !matches!(v.ty, VarType::Real)),
+            column: source_column(&mut spec_columns, columns, &s.name, scale_of(&s.name)),
         });
     }
     let mut parameters = Vec::new();
@@ -286,6 +320,7 @@ pub fn build(
                 value: start,
                 description: v.description.clone(),
                 integer: v.ty != VarType::Real,
+                column: None,
             });
         }
     }
@@ -320,6 +355,7 @@ mod tests {
             value: None,
             description: None,
             integer: false,
+            column: None,
         };
         let v = s.check(45.0).unwrap();
         assert!((v - std::f64::consts::FRAC_PI_4).abs() < 1e-15);
@@ -416,5 +452,54 @@ mod tests {
             "controller.l1_psi = 1e308 1/s2 is outside its range [0.01, 10000] 1/s2"
         );
         assert!(l1.check(1e300).is_err() && l1.check(0.0).is_err());
+    }
+
+    /// Each source's field follows a column of the samples: a plotted reference's own, else
+    /// one added after the plotted ones; a source the run does not record has none.
+    #[test]
+    fn every_recorded_source_has_a_column_in_the_samples() {
+        let cfg = experiment::ce150::paper_config(
+            std::path::Path::new("P.fmu"),
+            std::path::Path::new("C.fmu"),
+            experiment::config::InterfaceKind::Cs,
+        );
+        let row: Vec<String> = [
+            "psi_ref",
+            "phi_ref",
+            "d_psi",
+            "plant.psi",
+            "plant.phi",
+            "controller.u1",
+            "controller.u2",
+            "controller.tau_dis_hat_psi",
+            "controller.tau_dis_hat_phi",
+        ]
+        .map(String::from)
+        .to_vec();
+        let spec = build(&cfg, &[], &row, String::new(), 1e-3, 60.0).unwrap();
+        let names: Vec<&str> = spec.columns.iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "plant.psi",
+                "psi_ref",
+                "plant.phi",
+                "phi_ref",
+                "controller.u1",
+                "controller.u2",
+                "controller.tau_dis_hat_psi",
+                "controller.tau_dis_hat_phi",
+                "d_psi"
+            ]
+        );
+        let column = |n: &str| spec.source(n).unwrap().column;
+        assert_eq!(
+            [column("psi_ref"), column("phi_ref"), column("d_psi")],
+            [Some(1), Some(3), Some(8)]
+        );
+        assert_eq!(column("d_phi"), None, "not recorded");
+        // d_psi is the row's third column (time at 0).
+        assert_eq!(spec.columns[8].row_index, 3);
+        assert_eq!(spec.json()["sources"][2]["column"], 8);
     }
 }

@@ -2,7 +2,7 @@
 
 use crate::LiveOptions;
 use crate::link::SampleTap;
-use crate::server::LiveServer;
+use crate::server::{Ending, LiveServer};
 use crate::terminal::ProgressLine;
 use anyhow::{Result, bail};
 use cosim::results::ResultSink;
@@ -59,12 +59,14 @@ fn axis_columns(cfg: &Config, columns: &[String]) -> Vec<(usize, usize)> {
 
 impl RunHook for Watch {
     fn columns(&self, cfg: &Config) -> Vec<String> {
-        // The live view's plots are recorded too when it is on.
+        // The live view's plots are recorded too when it is on, and the sources, whose values
+        // in force the page's reference fields show.
         match self.live {
             Some(_) => cfg
                 .live
                 .iter()
                 .flat_map(|p| p.columns.iter().cloned())
+                .chain(cfg.signals.iter().map(|s| s.name.clone()))
                 .collect(),
             None => Vec::new(),
         }
@@ -159,11 +161,7 @@ impl RunHook for Watch {
             l.finish();
         }
         if let Some(server) = self.server.take() {
-            let note = match &end.error {
-                None => "the run is complete".to_string(),
-                Some(e) => e.clone(),
-            };
-            server.finish(&note);
+            server.finish(Ending::of(end.error.as_deref(), end.note.as_deref()));
         }
         Ok(Vec::new())
     }

@@ -18,7 +18,8 @@ const auth = () => (TOKEN ? {"Authorization": "Bearer " + TOKEN} : {});
 const WINDOW_S = 30;
 const COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"];
 const live = {info: null, t: [], cols: [], charts: [], paused: false, zoomed: false,
-              samples: 0, updates: 0, outcomes: {}, state: "connecting", ended: false};
+              samples: 0, history: 0, updates: 0, outcomes: {}, state: "connecting", end: null,
+              ended: false, fields: []};
 window.live = live;
 
 function el(tag, attrs, ...children) {
@@ -33,6 +34,41 @@ function say(text, ok) {
   box.prepend(el("div", {class: ok ? "ok" : "err"}, text));
 }
 
+// A value as the legends and fields show it: five significant digits, no trailing zeros,
+// the sign always written ("-0" shown as "0").
+function fmtValue(v) {
+  if (v === null || v === undefined || !Number.isFinite(v)) return "--";
+  const s = String(Number(v.toPrecision(5)));
+  return s === "-0" ? "0" : s;
+}
+
+// The decimals a tick step needs to be written exactly (0.02 needs 2, 2.5 needs 1).
+function decimals(incr) {
+  for (let d = 0; d <= 15; d++) {
+    const x = incr * 10 ** d;
+    if (Math.abs(x - Math.round(x)) <= 1e-9 * Math.max(1, Math.abs(x))) return d;
+  }
+  return 15;
+}
+
+// Tick labels at the step's full precision, signed: -19.96, -19.98, -20 (uPlot's default
+// rounds to three decimals and groups thousands by the browser's locale).
+function fmtTick(v, incr) {
+  const s = v.toFixed(decimals(incr));
+  return /^-0(\.0*)?$/.test(s) ? s.slice(1) : s;
+}
+
+// An axis as wide as its widest label (uPlot's default is a fixed 50 px, which cut the minus
+// sign off "-19.96"); measured in the axis's own font.
+function axisSize(u, values, axisIdx, cycleNum) {
+  const axis = u.axes[axisIdx];
+  if (cycleNum > 1) return axis._size;  // settle: uPlot recomputes until the size converges
+  let w = 0;
+  u.ctx.font = axis.font[0];
+  for (const v of values || []) w = Math.max(w, u.ctx.measureText(v).width / devicePixelRatio);
+  return Math.ceil(w + axis.ticks.size + axis.gap + 4);
+}
+
 async function send(cmd) {
   try {
     const r = await fetch("/api/command", {method: "POST", body: JSON.stringify(cmd),
@@ -43,61 +79,117 @@ async function send(cmd) {
     const entry = live.outcomes[v.id] || {pending: true};
     entry.cmd = cmd;
     live.outcomes[v.id] = entry;
+    if (entry.pending === false) applied(entry);
     return v.id;
   } catch (e) { say("not sent: " + e, false); return null; }
 }
 
+// A setting's row: its value in force (a reference's from the run's samples, a parameter's
+// as last applied) until the operator types a new one, which stays marked until it is sent.
 function settingRow(s, kind) {
   const id = (kind === "reference" ? "src-" : "par-") + s.name.replace(/\W/g, "_");
-  const value = el("input", {type: "number", step: "any", value: s.value ?? "", "data-name": s.name});
+  const value = el("input", {type: "number", step: "any", value: fmtValue(s.value), "data-name": s.name,
+                             title: "the value in force; type a new one to send it"});
+  if (s.value === null || s.value === undefined) value.value = "";
   const row = el("div", {class: "row", id}, el("label", {title: s.description || s.name},
       s.name + (s.unit ? " [" + s.unit + "]" : "")), value);
-  const range = [s.min, s.max].map(x => x === null || x === undefined ? "" : x.toPrecision(4));
+  const range = [s.min, s.max].map(x => x === null || x === undefined ? "" : fmtValue(x));
   if (range.join("")) row.title = "range [" + range.join(", ") + "]";
+  const field = {name: s.name, kind, input: value, column: s.column ?? null, edited: false};
+  value.addEventListener("input", () => { field.edited = true; value.classList.add("edited"); });
+  value.addEventListener("keydown", e => {
+    if (e.key === "Escape") { field.edited = false; value.classList.remove("edited"); showCurrent(field); }
+  });
+  const sent = () => { field.edited = false; value.classList.remove("edited"); };
   if (kind === "reference") {
-    const ramp = el("input", {type: "number", step: "any", min: "0", value: "0", class: "ramp"});
+    const ramp = el("input", {type: "number", step: "any", min: "0", value: "0", class: "ramp",
+                              title: "ramp time [s] (0: a step)"});
     const step = el("button", {class: "apply"}, "Go");
-    step.onclick = () => send({kind, name: s.name, value: parseFloat(value.value),
-                               ramp_s: parseFloat(ramp.value) || 0});
+    step.onclick = () => { sent(); send({kind, name: s.name, value: parseFloat(value.value),
+                                         ramp_s: parseFloat(ramp.value) || 0}); };
     row.append(ramp, step);
   } else {
     const set = el("button", {class: "apply"}, "Set");
-    set.onclick = () => send({kind, name: s.name, value: parseFloat(value.value)});
+    set.onclick = () => { sent(); send({kind, name: s.name, value: parseFloat(value.value)}); };
     row.append(set);
   }
+  live.fields.push(field);
   return row;
+}
+
+// The field shows the value in force, unless the operator is typing a new one.
+function showCurrent(field, v) {
+  if (field.edited) return;
+  if (v === undefined) {
+    if (field.column === null) return;
+    const c = live.cols[field.column];
+    v = c && c.length ? c[c.length - 1] : undefined;
+    if (v === undefined || v === null) return;
+  }
+  field.current = v;
+  field.input.value = fmtValue(v);
+}
+
+// The latest value of column `k` (the legend's value when the cursor is off the plot).
+function latest(k) {
+  const c = k === null ? live.t : live.cols[k];
+  return c && c.length ? c[c.length - 1] : null;
 }
 
 function makeCharts() {
   const info = live.info;
   const host = document.getElementById("plots");
-  const width = Math.max(400, host.clientWidth - 10);
+  const width = Math.max(300, host.clientWidth);
+  const values = (u, splits, i, space, incr) => splits.map(v => fmtTick(v, incr));
   for (const p of info.plots) {
-    const series = [{label: "t [s]"}].concat(p.columns.map((c, k) => ({
+    const columns = p.columns;
+    // Off the plot, each legend shows its curve's latest value; over it, the value at the cursor.
+    const value = k => (u, v, sidx, idx) => fmtValue(idx == null ? latest(k) : v);
+    const series = [{label: "t [s]", value: value(null)}].concat(columns.map((c, k) => ({
       label: info.columns[c].name + (info.columns[c].unit ? " [" + info.columns[c].unit + "]" : ""),
-      stroke: COLORS[k % COLORS.length], width: 1.5})));
+      stroke: COLORS[k % COLORS.length], width: 1.5, value: value(c)})));
     const div = el("div", {class: "plot"});
     host.append(div);
-    const chart = new uPlot({title: p.title, width, height: 210, series,
+    const chart = new uPlot({title: p.title, width, height: 190, series,
       scales: {x: {time: false}},
+      axes: [{values}, {values, size: axisSize}],
       cursor: {drag: {x: true, y: false}},
       hooks: {setSelect: [u => { if (u.select.width > 0) live.zoomed = true; }]},
-    }, [[]].concat(p.columns.map(() => [])), div);
+    }, [[]].concat(columns.map(() => [])), div);
     div.ondblclick = () => { live.zoomed = false; redraw(true); };
-    live.charts.push({chart, columns: p.columns});
+    live.charts.push({chart, columns});
   }
+  // The plots follow the window's width (the side panel keeps its own).
+  new ResizeObserver(() => {
+    const w = Math.max(300, host.clientWidth);
+    for (const c of live.charts) if (c.chart.width !== w) c.chart.setSize({width: w, height: 190});
+  }).observe(host);
+}
+
+function legends() {
+  for (const c of live.charts) if (c.chart.cursor.left < 0 || c.chart.cursor.left === undefined) c.chart.setLegend({idx: null});
 }
 
 function redraw(force) {
-  if ((live.paused || live.zoomed) && !force) return;
   const n = live.t.length;
   if (!n) return;
+  for (const f of live.fields) if (f.column !== null) showCurrent(f);
+  if ((live.paused || live.zoomed) && !force) { legends(); return; }
   const tEnd = live.t[n - 1];
   for (const c of live.charts) {
     c.chart.setData([live.t].concat(c.columns.map(k => live.cols[k])), false);
     c.chart.setScale("x", {min: Math.max(live.t[0], tEnd - WINDOW_S), max: Math.max(tEnd, live.t[0] + 1e-9)});
   }
+  legends();
   live.updates++;
+}
+
+// The run's recent past, the first thing the stream sends: it replaces what the page had.
+function onHistory(d) {
+  live.t = d.t.slice();
+  live.cols = live.info.columns.map((_, k) => (d.v[k] || []).slice());
+  live.history = d.t.length;
+  redraw(false);
 }
 
 function onSamples(d) {
@@ -116,19 +208,40 @@ function onSamples(d) {
 
 function onStatus(s) {
   live.state = s.state;
-  const lat = s.latency_max_us > 0 ? `, wake-up latency ${s.latency_us.toFixed(0)} µs (max ${s.latency_max_us.toFixed(0)} µs)` : "";
+  live.end = s.end || null;
+  const lat = s.latency_max_us > 0 ? ` · wake-up latency ${s.latency_us.toFixed(0)} µs (max ${s.latency_max_us.toFixed(0)} µs)` : "";
+  const missed = `${s.missed} missed deadline${s.missed === 1 ? "" : "s"}`;
+  const figures = `t = ${s.time.toFixed(3)} s · ${s.periods} periods · ${missed}${lat}`;
   const st = document.getElementById("status");
-  st.textContent = `t = ${s.time.toFixed(3)} s, ${s.periods} periods, ${s.missed} missed deadline(s)${lat}, ` +
-                   `${s.state}${s.note ? ": " + s.note : ""}`;
-  st.className = "state-" + s.state;
+  const state = document.getElementById("state");
+  if (s.end) {
+    state.textContent = s.end.headline;
+    st.textContent = `${s.end.text} · ${figures}`;
+    document.body.className = "state-finished end-" + s.end.kind;
+    const alarm = document.getElementById("alarm");
+    alarm.replaceChildren(el("strong", {}, s.end.headline), s.end.text);
+  } else {
+    state.textContent = s.state === "stopping" ? "stopping…" : s.state;
+    st.textContent = figures;
+    document.body.className = "state-" + s.state;
+  }
+  st.title = st.textContent;
   if (s.state === "finished" || s.state === "stopping") document.getElementById("stop").disabled = true;
   if (s.state === "finished") live.ended = true;
+}
+
+// An applied change puts its value in the field (a parameter's only way to learn it).
+function applied(entry) {
+  if (!entry.ok || !entry.cmd || entry.cmd.kind === "stop") return;
+  const f = live.fields.find(f => f.kind === entry.cmd.kind && f.name === entry.cmd.name);
+  if (f && (f.column === null || entry.cmd.kind === "parameter")) showCurrent(f, entry.cmd.value);
 }
 
 function onOutcome(o) {
   const entry = live.outcomes[o.id] || {};
   entry.pending = false; entry.ok = o.ok; entry.text = o.text; entry.t = o.t;
   live.outcomes[o.id] = entry;
+  applied(entry);
   say(`t = ${o.t.toFixed(3)} s: ${o.ok ? "applied: " : "refused: "}${o.text}`, o.ok);
 }
 
@@ -144,6 +257,7 @@ function dispatch(block) {
   if (!data) return;
   const v = JSON.parse(data);
   if (event === "samples") onSamples(v);
+  else if (event === "history") onHistory(v);
   else if (event === "status") onStatus(v);
   else if (event === "outcome") onOutcome(v);
 }
@@ -157,7 +271,7 @@ async function follow() {
       if (r.status === 401 || r.status === 403 || r.status === 421) {
         const v = await r.json().catch(() => ({}));
         say("not allowed to watch: " + (v.error || ("HTTP " + r.status)), false);
-        document.getElementById("status").textContent = "not allowed";
+        document.getElementById("state").textContent = "not allowed";
         return;
       }
       if (r.ok) {
@@ -173,9 +287,11 @@ async function follow() {
         }
       }
     } catch (e) { /* the server went away or the page's stream was let go: retry */ }
-    if (!live.ended) await sleep(1000);
+    if (!live.ended) {
+      document.getElementById("state").textContent = "reconnecting…";
+      await sleep(1000);
+    }
   }
-  document.getElementById("status").textContent += " (the run is over)";
 }
 
 async function main() {
@@ -183,7 +299,8 @@ async function main() {
   const info = await r.json();
   if (!r.ok) {
     say("not allowed: " + (info.error || ("HTTP " + r.status)), false);
-    document.getElementById("status").textContent = "not allowed: open the URL with ?token=… that the terminal printed";
+    document.getElementById("state").textContent = "not allowed";
+    document.getElementById("status").textContent = "open the URL with ?token=… that the terminal printed";
     return;
   }
   live.info = info;
