@@ -395,7 +395,7 @@ fn assert_signed_full_precision(t: &serde_json::Value) {
 fn a_browser_watches_the_run_changes_a_reference_and_stops_it_safely() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("live");
-    let mut run = start_run(&out, "30");
+    let mut run = start_run(&out, "60");
     // The page opens seconds into the run: the stream's first event is the run's past.
     std::thread::sleep(Duration::from_secs(3));
     let mut b = Browser::open(&run.url());
@@ -528,18 +528,23 @@ fn a_browser_watches_the_run_changes_a_reference_and_stops_it_safely() {
             "at {w} px, ended"
         );
     }
-    // results.csv: the change in its row, the reference at 10° from there on; the run ended
-    // well before its 30 s.
+    // results.csv: each change in its row (the azimuth's, then the elevation's), the
+    // elevation reference at 10° from there on; the run ended well before its 60 s.
     let (c, rows) = stopped_results(&mut run, &out, &["time", "psi_ref", "live_change"]);
     let (t, psi_ref, change) = (c[0], c[1], c[2]);
     let logged: Vec<&csv::StringRecord> = rows.iter().filter(|x| !x[change].is_empty()).collect();
-    assert_eq!(logged.len(), 1, "{logged:?}");
+    assert_eq!(logged.len(), 2, "{logged:?}");
     assert!(
-        logged[0][change].contains("psi_ref steps to 0.1745329251"),
+        logged[0][change].contains("phi_ref steps to -0.523598775598"),
         "{:?}",
         logged[0]
     );
-    let at: f64 = logged[0][t].parse().unwrap();
+    assert!(
+        logged[1][change].contains("psi_ref steps to 0.1745329251"),
+        "{:?}",
+        logged[1]
+    );
+    let at: f64 = logged[1][t].parse().unwrap();
     let ten = 10f64.to_radians();
     for x in rows.iter().filter(|x| x[t].parse::<f64>().unwrap() >= at) {
         assert!(
@@ -548,7 +553,7 @@ fn a_browser_watches_the_run_changes_a_reference_and_stops_it_safely() {
         );
     }
     let end: f64 = rows.last().unwrap()[t].parse().unwrap();
-    assert!(end > at && end < 29.0, "the run went on to {end} s");
+    assert!(end > at && end < 59.0, "the run went on to {end} s");
     let card = json(&out.join("card_final.json"));
     assert_eq!(card["card"]["dacen"], false, "{card}");
     for d in card["card"]["dac"].as_array().unwrap() {

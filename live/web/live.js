@@ -58,15 +58,16 @@ function fmtTick(v, incr) {
   return /^-0(\.0*)?$/.test(s) ? s.slice(1) : s;
 }
 
-// An axis as wide as its widest label (uPlot's default is a fixed 50 px, which cut the minus
-// sign off "-19.96"); measured in the axis's own font.
+// An axis as wide as its widest label, and at least uPlot's default 50 px, so that plots whose
+// labels are short keep their time axes aligned (the fixed 50 px cut the minus sign off
+// "-19.96"); measured in the axis's own font.
 function axisSize(u, values, axisIdx, cycleNum) {
   const axis = u.axes[axisIdx];
   if (cycleNum > 1) return axis._size;  // settle: uPlot recomputes until the size converges
   let w = 0;
   u.ctx.font = axis.font[0];
   for (const v of values || []) w = Math.max(w, u.ctx.measureText(v).width / devicePixelRatio);
-  return Math.ceil(w + axis.ticks.size + axis.gap + 4);
+  return Math.max(50, Math.ceil(w + axis.ticks.size + axis.gap + 4));
 }
 
 async function send(cmd) {
