@@ -149,7 +149,7 @@ impl LiveSpec {
         })
     }
 
-    /// Row indices of the plotted columns, in order.
+    /// Row indices of the columns the samples carry, in order.
     pub fn row_indices(&self) -> Vec<usize> {
         self.columns.iter().map(|c| c.row_index).collect()
     }
