@@ -57,7 +57,8 @@ const MAX_RAMP_S: f64 = 3600.0;
 /// The span of samples a page gets when it connects \[s\]: the plots' visible window.
 pub const HISTORY_S: f64 = 30.0;
 /// Samples a second the history keeps: a late page's window is drawn from these (1500 rows,
-/// some 300 kB of JSON), finer than a plot's pixels and a fixed bound on what is held.
+/// 198 kB of JSON for the built-in loop's ten columns), finer than a plot's pixels and a fixed
+/// bound on what is held.
 const HISTORY_RATE: f64 = 50.0;
 /// Rows the history holds at most.
 pub const HISTORY_ROWS: usize = (HISTORY_S * HISTORY_RATE) as usize;
