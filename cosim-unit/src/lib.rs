@@ -12,7 +12,7 @@ pub mod unit;
 pub use error::{FmuError, Status};
 pub use model_info::{
     Causality, DefaultExperiment, DisplayUnit, EnumItem, Initial, ModelInfo, OutputDependencies,
-    ValueKind, VarInfo, VarType, Variability,
+    ValueKind, VarInfo, VarType, Variability, reading,
 };
 pub use number::number_text;
 pub use unit::{CoSimUnit, Interface, StepEnd, UnitOptions};

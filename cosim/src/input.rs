@@ -4,18 +4,45 @@
 //!
 //! Rows at one time twice make a jump, as FMPy writes them. Between rows a column is read
 //! as its inputs' variability requires (see [`crate::signal::InterpolationRule`]).
+//!
+//! A header may give a column's unit after its name in brackets, `psi_ref [deg]` (FMPy reads
+//! no units: its columns are in the variables' units, as a column without one is here).
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// A parsed input file: one value per column and row.
 #[derive(Debug, Clone, PartialEq)]
 pub struct InputFile {
     pub path: PathBuf,
-    /// The column names after `time`.
+    /// The column names after `time`, without their units.
     pub names: Vec<String>,
+    /// The unit of each column that its header gives (`psi_ref [deg]`), else `None`.
+    pub units: Vec<Option<String>>,
     pub times: Vec<f64>,
+    /// The file's line of each row (`lines[i]` holds `times[i]`), for messages about a value.
+    pub lines: Arc<[u64]>,
     /// `columns[j][i]`: column `j` at `times[i]`.
     pub columns: Vec<Vec<f64>>,
+}
+
+/// A header cell as its name and the unit in brackets after it, if any: `psi_ref [deg]`.
+fn name_and_unit(cell: &str) -> Result<(String, Option<String>), String> {
+    let Some(open) = cell.find('[') else {
+        return match cell.contains(']') {
+            true => Err(format!("'{cell}' has a ']' without a '['")),
+            false => Ok((cell.to_string(), None)),
+        };
+    };
+    let (name, rest) = (cell[..open].trim_end(), &cell[open + 1..]);
+    match rest.strip_suffix(']') {
+        Some(unit) if !unit.contains(['[', ']']) && !name.is_empty() => {
+            Ok((name.to_string(), Some(unit.trim().to_string())))
+        }
+        _ => Err(format!(
+            "'{cell}' is not a name followed by its unit in brackets ('psi_ref [deg]')"
+        )),
+    }
 }
 
 /// A cell as a number: a decimal or `true`/`false` (Boolean inputs).
@@ -49,6 +76,13 @@ impl InputFile {
         if names.is_empty() {
             return Err(at("line 1: no column after 'time' to drive an input".into()));
         }
+        let mut units = Vec::with_capacity(names.len());
+        for (j, n) in names.iter_mut().enumerate() {
+            let (name, unit) =
+                name_and_unit(n).map_err(|e| at(format!("line 1, column {}: {e}", j + 2)))?;
+            *n = name;
+            units.push(unit);
+        }
         let mut seen = std::collections::HashSet::with_capacity(names.len());
         for (j, n) in names.iter().enumerate() {
             if n.is_empty() {
@@ -59,6 +93,7 @@ impl InputFile {
             }
         }
         let mut times = Vec::new();
+        let mut lines = Vec::new();
         let mut columns = vec![Vec::new(); names.len()];
         for record in reader.records() {
             let record = record.map_err(|e| at(e.to_string()))?;
@@ -88,6 +123,7 @@ impl InputFile {
                 )));
             }
             times.push(t);
+            lines.push(line);
             for (j, column) in columns.iter_mut().enumerate() {
                 column.push(cell(j + 1)?);
             }
@@ -98,7 +134,9 @@ impl InputFile {
         Ok(InputFile {
             path: path.to_path_buf(),
             names,
+            units,
             times,
+            lines: lines.into(),
             columns,
         })
     }
@@ -122,6 +160,42 @@ mod tests {
         assert_eq!(input.names, ["u", "b"]);
         assert_eq!(input.times, [0.0, 1.0, 1.0]);
         assert_eq!(input.columns, [vec![1.5, 1.5, -2e-3], vec![0.0, 0.0, 1.0]]);
+        assert_eq!(input.units, [None, None]);
+        assert_eq!(&input.lines[..], [2, 3, 4]);
+    }
+
+    #[test]
+    fn a_header_gives_a_column_its_unit_in_brackets() {
+        let f = file("time,psi_ref [deg],\"plant.u1[MU]\",k [ ]\n0,-20,0.5,1\n\n15,10,0.5,1\n");
+        let input = InputFile::read(f.path()).unwrap();
+        assert_eq!(input.names, ["psi_ref", "plant.u1", "k"]);
+        assert_eq!(
+            input.units,
+            [
+                Some("deg".to_string()),
+                Some("MU".to_string()),
+                Some(String::new())
+            ]
+        );
+        // The blank line is skipped: the second row is on line 4.
+        assert_eq!(&input.lines[..], [2, 4]);
+        for (header, want) in [
+            (
+                "u [deg",
+                "'u [deg' is not a name followed by its unit in brackets",
+            ),
+            ("u deg]", "'u deg]' has a ']' without a '['"),
+            ("[deg]", "'[deg]' is not a name followed by its unit"),
+            ("u [a][b]", "'u [a][b]' is not a name followed by its unit"),
+            ("u,u [deg]", "two columns are named 'u'"),
+        ] {
+            let f = file(&format!("time,{header}\n0,1,1\n"));
+            let err = InputFile::read(f.path()).unwrap_err();
+            assert!(
+                err.contains(want) && err.contains("line 1"),
+                "{header}: {err}"
+            );
+        }
     }
 
     #[test]

@@ -182,6 +182,16 @@ impl Signal {
         &self.values
     }
 
+    /// The same table with every value passed through `f` (a unit conversion); the caller
+    /// checks that the values stay finite.
+    pub fn mapped(&self, f: impl Fn(f64) -> f64) -> Signal {
+        Signal {
+            times: self.times.clone(),
+            values: self.values.iter().map(|&v| f(v)).collect(),
+            interpolation: self.interpolation,
+        }
+    }
+
     /// The same table with every value multiplied by `factor` (unit conversion).
     pub fn scaled(&self, factor: f64) -> Signal {
         Signal {

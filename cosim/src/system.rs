@@ -765,10 +765,7 @@ fn with_unit(var: &VarInfo, full: &str, text: &str) -> Result<f64, String> {
     names.sort_by_key(|n| std::cmp::Reverse(n.len()));
     for name in names {
         if let Some(x) = text.strip_suffix(name).and_then(number) {
-            let read = match var.display(name) {
-                Some(d) if Some(name) != unit => d.read(x),
-                _ => x,
-            };
+            let read = var.reading(name).map_or(x, |d| d.read(x));
             // A display unit's factor or offset can carry a finite number beyond any.
             return match read.is_finite() {
                 true => Ok(read),
@@ -795,8 +792,8 @@ fn with_unit(var: &VarInfo, full: &str, text: &str) -> Result<f64, String> {
 }
 
 /// Refuses a value outside the variable's `min`/`max`, naming the range in its unit and in
-/// its display unit.
-fn in_range(var: &VarInfo, full: &str, x: f64) -> Result<f64, String> {
+/// its display unit (start values, and the experiment's tables before a run).
+pub fn in_range(var: &VarInfo, full: &str, x: f64) -> Result<f64, String> {
     if var.min.is_none_or(|m| x >= m) && var.max.is_none_or(|m| x <= m) {
         return Ok(x);
     }

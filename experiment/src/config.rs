@@ -6,6 +6,7 @@
 //! parser's keys). What decides the timing: the command line, then the file, then the FMUs'
 //! default experiment.
 
+use crate::fmi::{DisplayUnit, VarInfo, VarType};
 use crate::scenario::{Interpolation, InterpolationRule, Signal, Source};
 use cosim::system::{Order, StartValue, TimedSet};
 use serde::Deserialize;
@@ -69,12 +70,110 @@ pub struct SignalEntry {
     pub times: Vec<f64>,
     /// The value at each of `times`.
     pub values: Vec<f64>,
-    /// `"deg"` converts the values to radians.
+    /// The unit of `values`: the targets' own unit, one of their display units or an angle
+    /// unit (`deg`, `rad`), read into the targets' unit by [`cosim::unit::reading`]; none:
+    /// the values are in the targets' unit.
     #[serde(default)]
     pub unit: Option<String>,
     /// How the table is read between its times.
     #[serde(default)]
     pub interpolation: SignalInterpolation,
+    /// The input file column the table came from, for messages; none: the experiment's own.
+    #[serde(skip)]
+    pub origin: Option<TableOrigin>,
+}
+
+/// Where a signal's table was read from: an input file's column (each row's line for
+/// messages that name a value).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TableOrigin {
+    /// The input file.
+    pub file: PathBuf,
+    /// The column's header, as written (`psi_ref [deg]`).
+    pub column: String,
+    /// The line of each value of the table.
+    pub lines: std::sync::Arc<[u64]>,
+}
+
+impl TableOrigin {
+    /// Column `j` of `input`.
+    pub fn column_of(input: &cosim::input::InputFile, j: usize) -> TableOrigin {
+        let name = &input.names[j];
+        TableOrigin {
+            file: input.path.clone(),
+            column: match &input.units[j] {
+                Some(u) => format!("{name} [{u}]"),
+                None => name.clone(),
+            },
+            lines: input.lines.clone(),
+        }
+    }
+}
+
+impl SignalEntry {
+    /// Where the table stands, for messages: `input file F: column 'C'` or `signal 'S'`.
+    pub fn described(&self) -> String {
+        match &self.origin {
+            Some(o) => format!("input file {}: column '{}'", o.file.display(), o.column),
+            None => format!("signal '{}'", self.name),
+        }
+    }
+
+    /// Where value `i` of the table stands: its line in the input file, or its index.
+    fn value_described(&self, i: usize) -> String {
+        let t = cosim::unit::number_text(self.times[i]);
+        match self.origin.as_ref().and_then(|o| o.lines.get(i)) {
+            Some(line) => format!("{}, line {line} (t = {t} s)", self.described()),
+            None => format!("{}, value #{} (t = {t} s)", self.described(), i + 1),
+        }
+    }
+
+    /// How the table's values are read into the unit of the inputs it drives (`targets`, the
+    /// model description of each, where known): one conversion for all of them, or why there
+    /// is none (a unit one of them lacks, or targets in different units).
+    pub fn reading(&self, targets: &[(&str, Option<&VarInfo>)]) -> Result<DisplayUnit, String> {
+        let unit = self.unit.as_deref().unwrap_or("");
+        let mut found: Option<(&str, DisplayUnit)> = None;
+        let known: Vec<(&str, &VarInfo)> = targets
+            .iter()
+            .filter_map(|&(name, v)| Some((name, v?)))
+            .collect();
+        if known.is_empty() {
+            return cosim::unit::reading(unit, None).ok_or_else(|| {
+                format!(
+                    "{}: unit '{unit}' is not known without a variable to go by (deg or rad \
+                     are)",
+                    self.described()
+                )
+            });
+        }
+        for (name, var) in known {
+            let d = var.reading(unit).ok_or_else(|| {
+                format!(
+                    "{}: '{name}' cannot be given in '{unit}': it is {}",
+                    self.described(),
+                    match var.ty {
+                        VarType::Real => format!("a Real in {}", var.units_text()),
+                        VarType::Integer => "an Integer, which has no unit".into(),
+                        VarType::Enumeration => "an Enumeration, which has no unit".into(),
+                        ty => format!("a {ty:?}, which has no unit"),
+                    }
+                )
+            })?;
+            match &found {
+                Some((first, f)) if (f.factor, f.offset) != (d.factor, d.offset) => {
+                    return Err(format!(
+                        "{}: '{unit}' reads differently into '{first}' and '{name}' (their \
+                         units differ); drive them from signals of their own",
+                        self.described()
+                    ));
+                }
+                Some(_) => {}
+                None => found = Some((name, d)),
+            }
+        }
+        Ok(found.map(|(_, d)| d).expect("a known target"))
+    }
 }
 
 /// How a signal's table is read between its breakpoints.
@@ -460,43 +559,74 @@ impl Config {
         Ok(())
     }
 
+    /// A signal's table as given (in its own unit), checked (times, finite values).
     pub(crate) fn signal_of(&self, s: &SignalEntry) -> Result<Signal, String> {
-        let factor = match s.unit.as_deref() {
-            None | Some("rad") | Some("") => 1.0,
-            Some("deg") => std::f64::consts::PI / 180.0,
-            Some(u) => {
-                return Err(format!(
-                    "signal '{}': unknown unit '{u}' (expected deg or rad)",
-                    s.name
-                ));
-            }
-        };
         let interpolation = match s.interpolation {
             SignalInterpolation::Linear => Interpolation::Linear,
             SignalInterpolation::Hold | SignalInterpolation::Auto => Interpolation::Hold,
         };
         Signal::with_jumps(s.times.clone(), s.values.clone())
-            .map(|sig| sig.scaled(factor).interpolated(interpolation))
+            .map(|sig| sig.interpolated(interpolation))
             .map_err(|e| format!("signal '{}': {e}", s.name))
     }
 
-    /// The master-side sources.
+    /// The master-side sources without the units' model descriptions: a table's unit can
+    /// only be an angle unit then (`deg` read into radians, `rad`).
     pub fn sources(&self) -> Result<Vec<Source>, ConfigError> {
-        self.signals
-            .iter()
-            .map(|s| {
-                Ok(Source {
-                    name: s.name.clone(),
-                    signal: self.signal_of(s).map_err(ConfigError::Invalid)?,
-                    targets: s.to.clone(),
-                    rule: if s.interpolation == SignalInterpolation::Auto {
-                        InterpolationRule::ByTarget
-                    } else {
-                        InterpolationRule::Given
-                    },
-                })
-            })
-            .collect()
+        let (sources, problems) = self.sources_for(&|_| None);
+        match problems.is_empty() {
+            true => Ok(sources),
+            false => Err(ConfigError::Invalid(problems.join("\n"))),
+        }
+    }
+
+    /// The master-side sources, each table read into the unit of the inputs it drives and
+    /// checked against their `min`/`max` (`var` gives an input's model description): what
+    /// the run would refuse at its first step is refused before it, once per table, naming
+    /// the table (an input file's column and line, or the signal and value) and the range.
+    /// The problems come beside the sources, so that a run lists them with the model's own.
+    pub fn sources_for<'v>(
+        &self,
+        var: &dyn Fn(&str) -> Option<&'v VarInfo>,
+    ) -> (Vec<Source>, Vec<String>) {
+        let mut problems = Vec::new();
+        let mut sources = Vec::with_capacity(self.signals.len());
+        for s in &self.signals {
+            let signal = match self.signal_of(s) {
+                Ok(signal) => signal,
+                Err(e) => {
+                    problems.push(e);
+                    continue;
+                }
+            };
+            let targets: Vec<(&str, Option<&VarInfo>)> =
+                s.to.iter().map(|t| (t.as_str(), var(t))).collect();
+            let signal = match s.reading(&targets) {
+                Ok(d) => {
+                    let read = match (d.factor, d.offset) == (1.0, 0.0) {
+                        true => signal,
+                        false => signal.mapped(|v| d.read(v)),
+                    };
+                    problems.extend(out_of_range(s, &read, &d, &targets));
+                    read
+                }
+                Err(e) => {
+                    problems.push(e);
+                    signal
+                }
+            };
+            sources.push(Source {
+                name: s.name.clone(),
+                signal,
+                targets: s.to.clone(),
+                rule: if s.interpolation == SignalInterpolation::Auto {
+                    InterpolationRule::ByTarget
+                } else {
+                    InterpolationRule::Given
+                },
+            });
+        }
+        (sources, problems)
     }
 
     /// The start values, in file order.
@@ -553,6 +683,65 @@ impl Config {
     pub fn order(&self) -> Order {
         self.order.parse().unwrap_or(Order::GaussSeidel)
     }
+}
+
+/// The first value of a table (read into its targets' unit by `reading`) that a target cannot
+/// take: not finite once converted, or outside the target's range, which is named in the unit
+/// the table is given in and in the target's own. Between breakpoints a table is held or
+/// interpolated, so it stays within the range of its breakpoints.
+fn out_of_range(
+    s: &SignalEntry,
+    read: &Signal,
+    reading: &DisplayUnit,
+    targets: &[(&str, Option<&VarInfo>)],
+) -> Option<String> {
+    let n = cosim::unit::number_text;
+    let unit = s.unit.as_deref().unwrap_or_default();
+    let values = read.values();
+    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+        return Some(format!(
+            "{}: {} {unit} is {} in the inputs' unit",
+            s.value_described(i),
+            n(s.values[i]),
+            values[i]
+        ));
+    }
+    for &(name, var) in targets {
+        let Some(var) = var.filter(|v| v.min.is_some() || v.max.is_some()) else {
+            continue;
+        };
+        let Some(i) = values
+            .iter()
+            .position(|&v| cosim::system::in_range(var, name, v).is_err())
+        else {
+            continue;
+        };
+        let own = var.unit.as_deref().unwrap_or_default();
+        // In the variable's unit the start values' message says it (with the display unit).
+        if unit.is_empty() || unit == own {
+            let e = cosim::system::in_range(var, name, values[i]).unwrap_err();
+            return Some(format!("{}: {e}", s.value_described(i)));
+        }
+        let (lo, hi) = (
+            var.min.unwrap_or(f64::NEG_INFINITY),
+            var.max.unwrap_or(f64::INFINITY),
+        );
+        let (a, b) = (reading.show(lo), reading.show(hi));
+        let own = match own {
+            "" => String::new(),
+            u => format!(" {u}"),
+        };
+        return Some(format!(
+            "{}: '{name}' = {} {unit} is outside its range [{}, {}] {unit} ([{}, {}]{own})",
+            s.value_described(i),
+            n(s.values[i]),
+            n(a.min(b)),
+            n(a.max(b)),
+            n(lo),
+            n(hi)
+        ));
+    }
+    None
 }
 
 /// Parses `instance.var=value` of `--set`: numbers, `true`/`false`, else text.
@@ -797,6 +986,146 @@ reference = "ref"
             ("mode".into(), StartValue::Integer(2))
         );
         assert!(parse_set("=2").is_err());
+    }
+
+    /// `a.r`: a Real input in rad (display unit deg) within ±45°; `a.m`: one in m, unbounded;
+    /// `a.d`: one in deg.
+    fn angle_inputs() -> Vec<(String, VarInfo)> {
+        use cosim::testing::var;
+        use cosim::unit::{Causality, DisplayUnit};
+        let mut r = var("r", 0, VarType::Real, Causality::Input, Some("0"));
+        r.unit = Some("rad".into());
+        r.display_unit = Some("deg".into());
+        r.display_units = vec![DisplayUnit {
+            name: "deg".into(),
+            factor: 57.29577951308232,
+            offset: 0.0,
+        }];
+        (r.min, r.max) = (
+            Some(-std::f64::consts::FRAC_PI_4),
+            Some(std::f64::consts::FRAC_PI_4),
+        );
+        let mut m = var("m", 1, VarType::Real, Causality::Input, Some("0"));
+        m.unit = Some("m".into());
+        let mut d = var("d", 2, VarType::Real, Causality::Input, Some("0"));
+        d.unit = Some("deg".into());
+        vec![("a.r".into(), r), ("a.m".into(), m), ("a.d".into(), d)]
+    }
+
+    fn signal(to: &[&str], values: &[f64], unit: Option<&str>) -> Config {
+        let mut c = Config::from_toml("[fmus.a]\npath = \"a.fmu\"\n", "t").unwrap();
+        c.signals.push(SignalEntry {
+            name: "ref".into(),
+            to: to.iter().map(|t| t.to_string()).collect(),
+            times: (0..values.len()).map(|i| i as f64).collect(),
+            values: values.to_vec(),
+            unit: unit.map(String::from),
+            interpolation: SignalInterpolation::Hold,
+            origin: None,
+        });
+        c
+    }
+
+    #[test]
+    fn a_table_is_read_into_its_targets_unit_and_refused_outside_their_range() {
+        let vars = angle_inputs();
+        let lookup = |full: &str| vars.iter().find(|(n, _)| n == full).map(|(_, v)| v);
+        let run = |c: &Config| c.sources_for(&lookup);
+        // -20° and 10° through a.r's display unit: the same numbers as Rust's own radians.
+        let (src, problems) = run(&signal(&["a.r"], &[-20.0, 10.0], Some("deg")));
+        assert_eq!(problems, Vec::<String>::new());
+        assert_eq!(
+            src[0].signal.values(),
+            [-20f64.to_radians(), 10f64.to_radians()]
+        );
+        // Into a variable in degrees, degrees are read as they are and radians converted.
+        let (src, _) = run(&signal(&["a.d"], &[std::f64::consts::PI], Some("rad")));
+        assert!((src[0].signal.values()[0] - 180.0).abs() < 1e-12);
+        // The first value out of range, once, with its index, time and the range in both units.
+        let (_, problems) = run(&signal(&["a.r"], &[-20.0, 60.0, 70.0], Some("deg")));
+        assert_eq!(
+            problems,
+            [
+                "signal 'ref', value #2 (t = 1 s): 'a.r' = 60 deg is outside its range [-45, 45] \
+              deg ([-0.7853981633974483, 0.7853981633974483] rad)"
+            ]
+        );
+        // Without a unit the table is in the variable's: 2 is 2 rad.
+        let (_, problems) = run(&signal(&["a.r"], &[2.0], None));
+        assert!(problems[0].starts_with("signal 'ref', value #1 (t = 0 s): 'a.r' = 2 rad"));
+        for (to, unit, want) in [
+            (
+                &["a.r"][..],
+                "mm",
+                "signal 'ref': 'a.r' cannot be given in 'mm': it is a Real in \
+                              rad (or deg)",
+            ),
+            (
+                &["a.m"][..],
+                "deg",
+                "signal 'ref': 'a.m' cannot be given in 'deg': it is a Real \
+                               in m",
+            ),
+            (
+                &["a.r", "a.d"][..],
+                "deg",
+                "signal 'ref': 'deg' reads differently into 'a.r' and \
+                                      'a.d' (their units differ)",
+            ),
+        ] {
+            let (_, problems) = run(&signal(to, &[1.0], Some(unit)));
+            assert!(
+                problems.len() == 1 && problems[0].starts_with(want),
+                "{problems:?}"
+            );
+        }
+        // Without model descriptions only the angle units are known.
+        let c = signal(&["a.r"], &[90.0], Some("deg"));
+        assert_eq!(
+            c.sources().unwrap()[0].signal.values(),
+            [std::f64::consts::FRAC_PI_2]
+        );
+        let e = signal(&["a.r"], &[1.0], Some("mm"))
+            .sources()
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("unit 'mm' is not known without a variable to go by"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn an_input_files_column_is_named_by_file_column_and_line() {
+        use std::io::Write;
+        let vars = angle_inputs();
+        let lookup = |full: &str| vars.iter().find(|(n, _)| n == full).map(|(_, v)| v);
+        let mut f = tempfile::NamedTempFile::new().unwrap();
+        // A blank line before the last row: the row's line is the file's, not its index.
+        f.write_all(b"time,ref,a.m [m]\n0,-20,1\n\n5,50,2\n")
+            .unwrap();
+        let input = crate::input::InputFile::read(f.path()).unwrap();
+        let mut c = signal(&["a.r"], &[0.0], Some("deg"));
+        c.apply_input(&input).unwrap();
+        // `ref` keeps its unit (deg): 50° is out of range; `a.m [m]` is in range.
+        let (_, problems) = c.sources_for(&lookup);
+        let file = f.path().display();
+        assert_eq!(
+            problems,
+            [format!(
+                "input file {file}: column 'ref', line 4 (t = 5 s): 'a.r' = 50 deg is outside \
+                 its range [-45, 45] deg ([-0.7853981633974483, 0.7853981633974483] rad)"
+            )]
+        );
+        // A header's unit wins over the signal's.
+        let mut f = tempfile::NamedTempFile::new().unwrap();
+        f.write_all(b"time,ref [rad]\n0,0.5\n").unwrap();
+        let mut c = signal(&["a.r"], &[0.0], Some("deg"));
+        c.apply_input(&crate::input::InputFile::read(f.path()).unwrap())
+            .unwrap();
+        let (src, problems) = c.sources_for(&lookup);
+        assert!(problems.is_empty(), "{problems:?}");
+        assert_eq!(src[0].signal.values(), [0.5]);
     }
 
     #[test]

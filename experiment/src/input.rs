@@ -1,11 +1,15 @@
 //! Input files (`--input`, see [`cosim::input`]) applied to an experiment: a column named after
-//! a signal of the experiment replaces its table (its targets, recorded column and metrics stay
-//! as they are); any other column, `instance.variable` or the variable alone when the
-//! experiment has one FMU, becomes a signal driving that input.
+//! a signal of the experiment replaces its table (its targets, unit, recorded column and
+//! metrics stay as they are); any other column, `instance.variable` or the variable alone when
+//! the experiment has one FMU, becomes a signal driving that input, in the input's unit.
+//!
+//! A header's unit (`psi_ref [deg]`, `plant.u1 [MU]`) wins over the signal's; the run reads
+//! each column into its inputs' unit and checks it against their ranges before it starts
+//! ([`Config::sources_for`]), naming the file, the column and the line.
 
 pub use cosim::input::InputFile;
 
-use crate::config::{Config, SignalEntry, SignalInterpolation};
+use crate::config::{Config, SignalEntry, SignalInterpolation, TableOrigin};
 use std::collections::HashMap;
 
 impl Config {
@@ -30,15 +34,18 @@ impl Config {
             .rev()
             .map(|c| (c.to.as_str(), c.from.as_str()))
             .collect();
-        let table = |entry: &mut SignalEntry, values: &Vec<f64>| {
+        let table = |entry: &mut SignalEntry, j: usize| {
             entry.times = input.times.clone();
-            entry.values = values.clone();
-            entry.unit = None;
+            entry.values = input.columns[j].clone();
+            if input.units[j].is_some() {
+                entry.unit = input.units[j].clone();
+            }
             entry.interpolation = SignalInterpolation::Auto;
+            entry.origin = Some(TableOrigin::column_of(input, j));
         };
-        for (name, values) in input.names.iter().zip(&input.columns) {
+        for (j, name) in input.names.iter().enumerate() {
             if let Some(&k) = by_name.get(name) {
-                table(&mut self.signals[k], values);
+                table(&mut self.signals[k], j);
                 continue;
             }
             let full = self.qualify(name).ok_or_else(|| {
@@ -75,16 +82,19 @@ impl Config {
                 values: Vec::new(),
                 unit: None,
                 interpolation: SignalInterpolation::Auto,
+                origin: None,
             };
-            table(&mut entry, values);
+            table(&mut entry, j);
             by_name.entry(full.clone()).or_insert(self.signals.len());
             driven.insert(full, self.signals.len());
             self.signals.push(entry);
         }
         // The tables are checked as the experiment file's are (time jumps, finite values).
         for s in &self.signals {
-            self.signal_of(s)
-                .map_err(|e| format!("input file {file}: {e}"))?;
+            self.signal_of(s).map_err(|e| match &s.origin {
+                Some(_) => format!("input file {file}: {e}"),
+                None => e,
+            })?;
         }
         Ok(())
     }

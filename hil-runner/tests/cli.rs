@@ -820,9 +820,10 @@ fn an_input_file_replaces_a_signal_by_name_and_refuses_a_second_driver() {
     require_fmus();
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("refs.csv");
-    // psi_ref by name: a ramp from -20° to 0° over 2 s (controller.psi_ref is continuous).
+    // psi_ref by name, in the signal's degrees: a ramp from -20° to 0° over 2 s
+    // (controller.psi_ref is continuous).
     let (a, b) = ((-20f64).to_radians(), 0.0);
-    std::fs::write(&csv, format!("time,psi_ref\n0,{a}\n2,{b}\n")).unwrap();
+    std::fs::write(&csv, "time,psi_ref\n0,-20\n2,0\n").unwrap();
     let out_dir = dir.path().join("out");
     let args = |extra: &[&str]| {
         let mut v = vec![
@@ -849,9 +850,16 @@ fn an_input_file_replaces_a_signal_by_name_and_refuses_a_second_driver() {
             "psi_ref({ti}) = {ri}, want {want}"
         );
     }
-    // The metrics follow the file's reference: the ramp's samples are no settled steps.
+    // The metrics follow the file's reference: the ramp is one segment, then the hold.
     let m = json(&out_dir.join("metrics.json"));
-    assert!(m["axes"]["psi"]["segments"].as_array().unwrap().len() > 100);
+    let psi = &m["axes"]["psi"];
+    assert_eq!(psi["reference_piecewise_constant"], false, "{psi}");
+    let segments = psi["segments"].as_array().unwrap();
+    assert_eq!(segments.len(), 2, "{psi}");
+    assert_eq!(
+        (&segments[0]["ramp"], segments[0]["start_s"].as_f64()),
+        (&true.into(), Some(0.0))
+    );
 
     // A column on an input a signal drives, one on a connected input, one naming nothing.
     for (header, want) in [

@@ -11,16 +11,63 @@ fn page() -> String {
 
 /// The page's ```toml blocks.
 fn examples() -> Vec<String> {
+    blocks("toml")
+}
+
+/// The page's blocks of `language`.
+fn blocks(language: &str) -> Vec<String> {
     let page = page();
     let mut out = Vec::new();
     let mut rest = page.as_str();
-    while let Some(at) = rest.find("```toml\n") {
-        let body = &rest[at + 8..];
+    let fence = format!("```{language}\n");
+    while let Some(at) = rest.find(&fence) {
+        let body = &rest[at + fence.len()..];
         let end = body.find("```").unwrap();
         out.push(body[..end].to_string());
         rest = &body[end + 3..];
     }
     out
+}
+
+#[test]
+fn every_input_file_example_parses() {
+    let dir = tempfile::tempdir().unwrap();
+    let examples = blocks("csv");
+    assert!(!examples.is_empty());
+    for (k, e) in examples.iter().enumerate() {
+        let file = dir.path().join(format!("input{k}.csv"));
+        std::fs::write(&file, e).unwrap();
+        experiment::input::InputFile::read(&file).unwrap_or_else(|err| panic!("{err}\n{e}"));
+    }
+}
+
+/// The page's input files drive the built-in loop (the paper's experiment) for 20 s.
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn every_input_file_example_runs() {
+    require_fmus();
+    let dir = tempfile::tempdir().unwrap();
+    for (k, e) in blocks("csv").iter().enumerate() {
+        let file = dir.path().join(format!("input{k}.csv"));
+        std::fs::write(&file, e).unwrap();
+        let out = dir.path().join(format!("out{k}"));
+        let o = hil(&[
+            "simulate",
+            "--stop",
+            "20",
+            "--input",
+            file.to_str().unwrap(),
+            "--no-plot",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "input {k}: {}\n{e}",
+            text(&o.stderr)
+        );
+    }
 }
 
 /// The keys serde expects where `toml` puts an unknown one, from its own error message

@@ -819,7 +819,7 @@ fn a_hil_run_takes_an_input_file_a_record_list_and_an_output_interval() {
     require_fmus();
     let dir = tempfile::tempdir().unwrap();
     let input = dir.path().join("refs.csv");
-    std::fs::write(&input, "time,psi_ref\n0,-0.3\n1,-0.3\n1,0.1\n").unwrap();
+    std::fs::write(&input, "time,psi_ref [rad]\n0,-0.3\n1,-0.3\n1,0.1\n").unwrap();
     let out = dir.path().join("out");
     let o = run(&[
         "hil",

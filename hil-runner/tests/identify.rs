@@ -124,7 +124,7 @@ fn identified_parameters_predict_a_fresh_run_within_half_a_degree() {
     let refs = dir.path().join("refs.csv");
     std::fs::write(
         &refs,
-        "time,psi_ref,phi_ref\n0,-0.2,0.3\n8,-0.2,0.3\n8,0.05,-0.4\n20,0.05,-0.4\n",
+        "time,psi_ref [rad],phi_ref [rad]\n0,-0.2,0.3\n8,-0.2,0.3\n8,0.05,-0.4\n20,0.05,-0.4\n",
     )
     .unwrap();
     let fresh = Data::read(Path::new(&closed_loop(

@@ -245,17 +245,19 @@ pub fn build(
         let targets: Vec<&VarInfo> = s.to.iter().filter_map(|t| var(cfg, infos, t)).collect();
         let min = targets.iter().filter_map(|v| v.min).reduce(f64::max);
         let max = targets.iter().filter_map(|v| v.max).reduce(f64::min);
-        let factor = if s.unit.as_deref() == Some("deg") {
-            std::f64::consts::PI / 180.0
-        } else {
-            1.0
-        };
+        // The table's first value in its targets' unit, read as the run reads it (the run
+        // was refused already if it cannot be).
+        let known: Vec<(&str, Option<&VarInfo>)> =
+            s.to.iter()
+                .map(|t| (t.as_str(), var(cfg, infos, t)))
+                .collect();
+        let reading = s.reading(&known).ok();
         sources.push(Setting {
             name: s.name.clone(),
             scale: scale_of(&s.name),
             min,
             max,
-            value: s.values.first().map(|v| v * factor),
+            value: s.values.first().zip(reading).map(|(&v, d)| d.read(v)),
             description: None,
             integer: targets.iter().any(|v| !matches!(v.ty, VarType::Real)),
         });
@@ -416,5 +418,17 @@ mod tests {
             "controller.l1_psi = 1e308 1/s2 is outside its range [0.01, 10000] 1/s2"
         );
         assert!(l1.check(1e300).is_err() && l1.check(0.0).is_err());
+        // The references: the experiment's table (in degrees) read as the run reads it, and
+        // shown in the input's display unit: -20° at the start, within ±45°.
+        let psi_ref = spec.source("psi_ref").unwrap();
+        assert_eq!(psi_ref.value, Some((-20f64).to_radians()));
+        assert_eq!(psi_ref.scale.name, "deg");
+        assert!((psi_ref.scale.show(psi_ref.value.unwrap()) + 20.0).abs() < 1e-12);
+        assert!(
+            psi_ref
+                .check(-50.0)
+                .unwrap_err()
+                .contains("outside its range [-45, 45] deg")
+        );
     }
 }

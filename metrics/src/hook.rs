@@ -98,6 +98,11 @@ impl RunHook for Metrics {
 
     fn finish(&mut self, end: &mut RunEnd, dir: Option<&Path>) -> Result<Vec<PathBuf>> {
         let (axes, motors) = self.recorder.borrow().finish();
+        for (name, a) in &axes {
+            if let Some(note) = crate::report::ramp_note(a) {
+                log::warn!("axis '{name}': {note}");
+            }
+        }
         let mut metrics = RunMetrics {
             scenario: self.scenario.clone(),
             mode: end.mode.clone(),

@@ -43,6 +43,14 @@ pub struct SegmentMetrics {
     /// could settle): reported, but left out of the axis figures.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub too_short: bool,
+    /// The reference changed at every sample of the segment (a ramp, or a curve sampled at
+    /// the step), not once at its start: `from` is the value before it started changing, `to`
+    /// the value it reached. A ramp has no step figures: its overshoot, settling time and
+    /// steady-state error are 0, `settled` is false, and it is left out of the axis's step
+    /// figures (its samples count in max |e|). The held segment after it takes the ramp's
+    /// whole change as its step.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub ramp: bool,
 }
 
 /// Per-axis figures. IAE and ISE cover the whole run; the others are taken over the segments
@@ -64,6 +72,16 @@ pub struct AxisMetrics {
     pub steady_state_error_pct: Option<f64>,
     /// Every segment of the run in time order, the too-short ones included.
     pub segments: Vec<SegmentMetrics>,
+    /// Whether the reference was piecewise constant (it changed by steps only). False when it
+    /// ramped somewhere ([`SegmentMetrics::ramp`]): the step figures then come from its
+    /// held segments alone.
+    #[serde(default = "piecewise_constant")]
+    pub reference_piecewise_constant: bool,
+}
+
+/// What a metrics.json written before the field existed had: step references only.
+fn piecewise_constant() -> bool {
+    true
 }
 
 impl AxisMetrics {
@@ -248,6 +266,11 @@ struct OpenSegment {
     start_s: f64,
     from: f64,
     to: f64,
+    /// The samples added so far.
+    samples: usize,
+    /// The reference has changed at every sample since the second (see
+    /// [`SegmentMetrics::ramp`]).
+    ramp: bool,
     /// Largest dir·(y − to) (overshoot), largest |e|.
     peak: f64,
     max_abs_e: f64,
@@ -266,6 +289,8 @@ impl OpenSegment {
             start_s,
             from,
             to,
+            samples: 0,
+            ramp: false,
             peak: 0.0,
             max_abs_e: 0.0,
             any_out: false,
@@ -276,6 +301,7 @@ impl OpenSegment {
     }
 
     fn add(&mut self, t: f64, y: f64, abs_e: f64) {
+        self.samples += 1;
         let step = self.to - self.from;
         self.max_abs_e = self.max_abs_e.max(abs_e);
         self.peak = self.peak.max(step.signum() * (y - self.to));
@@ -311,8 +337,11 @@ impl OpenSegment {
             steady_state_error_pct: 0.0,
             // A little slack: a segment of exactly the minimum on a sampled grid still counts.
             too_short: end_s - self.start_s < min_segment_s * (1.0 - 1e-9),
+            ramp: self.ramp,
         };
-        if size > MIN_STEP {
+        if self.ramp {
+            seg.settled = false;
+        } else if size > MIN_STEP {
             seg.overshoot_pct = 100.0 * self.peak / size;
             if self.last_out {
                 seg.settled = false;
@@ -358,11 +387,27 @@ impl AxisAccumulator {
             Some((t0, abs0, sq0, r0)) => {
                 self.iae += 0.5 * (t - t0) * (abs0 + abs_e);
                 self.ise += 0.5 * (t - t0) * (sq0 + sq_e);
-                if r != r0 {
-                    if let Some(seg) = self.open.take() {
-                        self.done.push(seg.close(t, self.min_segment_s));
+                match self.open.as_mut() {
+                    // A change one sample after the segment opened, or during a ramp: the
+                    // reference is moving, and the segment is (still) a ramp towards `r`.
+                    Some(seg) if r != r0 && (seg.ramp || seg.samples == 1) => {
+                        seg.ramp = true;
+                        seg.to = r;
                     }
-                    self.open = Some(OpenSegment::new(t, r0, r));
+                    // A ramp that stops: the hold after it takes the whole ramp as its step.
+                    Some(seg) if r == r0 && seg.ramp => {
+                        let from = seg.from;
+                        let seg = self.open.take().expect("matched");
+                        self.done.push(seg.close(t, self.min_segment_s));
+                        self.open = Some(OpenSegment::new(t, from, r));
+                    }
+                    _ if r != r0 => {
+                        if let Some(seg) = self.open.take() {
+                            self.done.push(seg.close(t, self.min_segment_s));
+                        }
+                        self.open = Some(OpenSegment::new(t, r0, r));
+                    }
+                    _ => {}
                 }
             }
         }
@@ -379,7 +424,7 @@ impl AxisAccumulator {
             done.push(seg.close(t_last, self.min_segment_s));
         }
         let assessed = || done.iter().filter(|(s, _)| !s.too_short);
-        let stepped = || assessed().filter(|(s, _)| (s.to - s.from).abs() > MIN_STEP);
+        let stepped = || assessed().filter(|(s, _)| !s.ramp && (s.to - s.from).abs() > MIN_STEP);
         let worst = |f: fn(&SegmentMetrics) -> f64| stepped().map(|(s, _)| f(s)).reduce(f64::max);
         AxisMetrics {
             iae: self.iae,
@@ -388,6 +433,7 @@ impl AxisAccumulator {
             overshoot_pct: worst(|s| s.overshoot_pct),
             settling_time_s: worst(|s| s.settling_time_s),
             steady_state_error_pct: worst(|s| s.steady_state_error_pct),
+            reference_piecewise_constant: !done.iter().any(|(s, _)| s.ramp),
             segments: done.into_iter().map(|(s, _)| s).collect(),
         }
     }
@@ -461,6 +507,7 @@ mod tests {
             settling_time_s: None,
             steady_state_error_pct: Some(6.0),
             segments: vec![],
+            reference_piecewise_constant: true,
         };
         let json = serde_json::to_value(&a).unwrap();
         for (name, value) in AxisMetrics::FIGURES.iter().zip(a.figures()) {
@@ -480,7 +527,7 @@ mod tests {
             .as_object()
             .unwrap()
             .keys()
-            .filter(|k| *k != "segments")
+            .filter(|k| !["segments", "reference_piecewise_constant"].contains(&k.as_str()))
             .count();
         assert_eq!(scalars, AxisMetrics::FIGURES.len());
     }
@@ -660,6 +707,82 @@ mod tests {
         let json = serde_json::to_value(&m).unwrap();
         assert!(json["steady_state_error_pct"].is_null());
         assert_eq!(json["segments"][0]["too_short"], true);
+    }
+
+    #[test]
+    fn a_ramped_reference_is_one_segment_without_step_figures() {
+        // r ramps from 0 to 1 over 5 s (a two-row input file read linearly), then holds 1 to
+        // 10 s; y follows the ramp exactly and holds 0.01 above 1. Sampled at 1 ms, every sample
+        // of the ramp is a change: one ramp segment, then a hold whose step is the whole ramp.
+        let h = 1e-3;
+        let t = grid(10.0, h);
+        let r: Vec<f64> = t.iter().map(|&t| (t / 5.0).min(1.0)).collect();
+        let y: Vec<f64> = t
+            .iter()
+            .zip(&r)
+            .map(|(&t, &r)| if t <= 5.0 { r } else { r + 0.01 })
+            .collect();
+        let m = axis_metrics(&t, &y, &r, MIN_SEGMENT_S);
+        assert!(!m.reference_piecewise_constant);
+        assert_eq!(
+            m.segments.len(),
+            2,
+            "{:?}",
+            &m.segments[..3.min(m.segments.len())]
+        );
+        let (ramp, hold) = (&m.segments[0], &m.segments[1]);
+        assert!(ramp.ramp && !ramp.too_short && !ramp.settled);
+        assert_eq!((ramp.start_s, ramp.from, ramp.to), (0.0, 0.0, 1.0));
+        // The first sample on the held value after the ramp (t = 5 s reaches 1) opens the hold.
+        assert!(close(ramp.end_s, 5.0 + h, 1e-9), "{}", ramp.end_s);
+        assert_eq!(
+            (
+                ramp.overshoot_pct,
+                ramp.settling_time_s,
+                ramp.steady_state_error_pct
+            ),
+            (0.0, 0.0, 0.0)
+        );
+        assert!(!hold.ramp && hold.start_s == ramp.end_s && hold.end_s == 10.0);
+        assert_eq!((hold.from, hold.to), (0.0, 1.0));
+        // 0.01 above the target of a step of 1: 1 % overshoot and steady-state error, inside
+        // the 2 % band throughout.
+        assert!(close(m.overshoot_pct.unwrap(), 1.0, 1e-9));
+        assert!(close(m.steady_state_error_pct.unwrap(), 1.0, 1e-9));
+        assert_eq!(m.settling_time_s, Some(0.0));
+        assert!(close(m.max_abs_error.unwrap(), 0.01, 1e-12));
+        let json = serde_json::to_value(&m).unwrap();
+        assert_eq!(json["reference_piecewise_constant"], false);
+        assert_eq!(json["segments"][0]["ramp"], true);
+        assert!(json["segments"][1].get("ramp").is_none());
+
+        // A ramp over the whole run: no step figures at all, tracking figures still.
+        let t = grid(3.0, h);
+        let r: Vec<f64> = t.iter().map(|&t| -0.35 + 0.1 * t).collect();
+        let y: Vec<f64> = r.iter().map(|r| r - 0.02).collect();
+        let m = axis_metrics(&t, &y, &r, MIN_SEGMENT_S);
+        assert_eq!(m.segments.len(), 1);
+        assert!(m.segments[0].ramp && !m.reference_piecewise_constant);
+        assert_eq!(
+            (m.overshoot_pct, m.settling_time_s, m.steady_state_error_pct),
+            (None, None, None)
+        );
+        assert!(close(m.max_abs_error.unwrap(), 0.02, 1e-12));
+        assert!(close(m.iae, 0.02 * 3.0, 1e-12));
+
+        // Steps stay steps: the paper's kind of reference is piecewise constant.
+        let t = grid(10.0, h);
+        let r: Vec<f64> = t.iter().map(|&t| if t < 5.0 { 1.0 } else { 2.0 }).collect();
+        let m = axis_metrics(&t, &r, &r, MIN_SEGMENT_S);
+        assert!(m.reference_piecewise_constant && m.segments.iter().all(|g| !g.ramp));
+        assert_eq!(m.segments.len(), 2);
+        // An old metrics.json, without the field, had step references only.
+        let mut old = serde_json::to_value(&m).unwrap();
+        old.as_object_mut()
+            .unwrap()
+            .remove("reference_piecewise_constant");
+        let back: AxisMetrics = serde_json::from_value(old).unwrap();
+        assert!(back.reference_piecewise_constant);
     }
 
     #[test]

@@ -83,18 +83,54 @@ fn axis_rows(
         }
     }
     for (label, m) in runs {
+        let label = label.map_or(String::new(), |l| format!("{l}: "));
         for (name, a) in axes_in_order(m) {
-            for seg in a.segments.iter().filter(|g| g.too_short) {
-                let _ = writeln!(
+            // One line per axis, however many segments: a reference that changes often (a
+            // staircase of short steps) would otherwise print one per step.
+            let short: Vec<_> = a.segments.iter().filter(|g| g.too_short).collect();
+            let span = |g: &crate::SegmentMetrics| format!("from {} s to {} s", g.start_s, g.end_s);
+            let _ = match short[..] {
+                [] => Ok(()),
+                [one] => writeln!(
                     s,
-                    "{}{name}: the segment from {} s to {} s is too short to settle; not counted",
-                    label.map_or(String::new(), |l| format!("{l}: ")),
-                    seg.start_s,
-                    seg.end_s
-                );
-            }
+                    "{label}{name}: the segment {} is too short to settle; not counted",
+                    span(one)
+                ),
+                [first, .., last] => writeln!(
+                    s,
+                    "{label}{name}: {} segments are too short to settle (the first {}, the last \
+                     {}); not counted",
+                    short.len(),
+                    span(first),
+                    span(last)
+                ),
+            };
         }
     }
+}
+
+/// What an axis whose reference is not piecewise constant says, once (the run's warning):
+/// which of its segments ramp, and that they have no step figures.
+pub fn ramp_note(a: &AxisMetrics) -> Option<String> {
+    if a.reference_piecewise_constant {
+        return None;
+    }
+    let ramps: Vec<_> = a.segments.iter().filter(|g| g.ramp).collect();
+    let spans: Vec<String> = ramps
+        .iter()
+        .take(3)
+        .map(|g| format!("{} s to {} s", g.start_s, g.end_s))
+        .collect();
+    let more = match ramps.len() {
+        n if n > 3 => format!(" and {} more", n - 3),
+        _ => String::new(),
+    };
+    Some(format!(
+        "the reference is not piecewise constant: it ramps from {}{more}; a ramp is one \
+         segment without step figures (overshoot, settling, steady-state error come from the \
+         held segments only)",
+        spans.join(", ")
+    ))
 }
 
 /// The line for standard error when a run (of `label`) stopped early: the figures then cover
@@ -143,6 +179,7 @@ mod tests {
             settling_time_s: Some(3.0),
             steady_state_error_pct: Some(0.4),
             segments: vec![],
+            reference_piecewise_constant: true,
         };
         RunMetrics {
             scenario: "paper".into(),
@@ -183,6 +220,37 @@ mod tests {
         assert_eq!(
             lines[5].split_whitespace().collect::<Vec<_>>(),
             ["u1", "2.0000", "0.5000"]
+        );
+    }
+
+    #[test]
+    fn short_segments_are_one_line_per_axis_and_a_ramp_one_note() {
+        // A staircase of 0.5 s steps over 3 s: six segments, each too short to settle.
+        let t: Vec<f64> = (0..=3000).map(|i| f64::from(i) / 1000.0).collect();
+        let r: Vec<f64> = t.iter().map(|&t| (t / 0.5).floor().min(5.0)).collect();
+        let mut m = run(1.0);
+        m.axes = [(
+            "psi".to_string(),
+            crate::axis_metrics(&t, &r, &r, crate::MIN_SEGMENT_S),
+        )]
+        .into();
+        let text = table(&m);
+        let short: Vec<&str> = text.lines().filter(|l| l.contains("too short")).collect();
+        assert_eq!(
+            short,
+            [
+                "psi: 6 segments are too short to settle (the first from 0 s to 0.5 s, the last \
+              from 2.5 s to 3 s); not counted"
+            ]
+        );
+        assert_eq!(ramp_note(&m.axes["psi"]), None);
+        // A ramp from 0 to 3 s: said once, with where it ramps.
+        let ramp: Vec<f64> = t.clone();
+        let a = crate::axis_metrics(&t, &ramp, &ramp, crate::MIN_SEGMENT_S);
+        let note = ramp_note(&a).unwrap();
+        assert!(
+            note.starts_with("the reference is not piecewise constant: it ramps from 0 s to 3 s;"),
+            "{note}"
         );
     }
 

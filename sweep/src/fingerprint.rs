@@ -155,6 +155,10 @@ impl Fingerprint {
         let mut fmus = BTreeMap::new();
         let mut paths = BTreeMap::new();
         let mut resolved = cfg.clone();
+        // An input file's path names its tables in messages only: its contents are hashed.
+        for s in &mut resolved.signals {
+            s.origin = None;
+        }
         for (instance, entry) in &cfg.fmus {
             let digest = match by_path.get(entry.path.as_path()) {
                 Some(d) => d.clone(),

@@ -238,6 +238,9 @@ pub fn prepare<'a>(
     let infos: Vec<ModelInfo> = units.iter().map(|u| u.info().clone()).collect();
     let starts_given = starts.clone();
     let events: Arc<[cosim::system::TimedSet]> = cfg.events().into();
+    // The tables in their inputs' units and ranges, checked with the rest of the model: every
+    // problem is said at once, before the run.
+    let (sources, mut problems) = cfg.sources_for(&|full| setup::find_var(&units, full));
     let system = System::new(SystemSpec {
         units,
         connections: cfg
@@ -245,14 +248,22 @@ pub fn prepare<'a>(
             .iter()
             .map(|c| (c.from.clone(), c.to.clone()))
             .collect(),
-        sources: cfg.sources()?,
+        sources,
         start_values: starts,
         order,
         sequence: cfg.sequence.clone(),
         record,
         tolerance: cfg.tolerance,
         events: events.clone(),
-    })?;
+    });
+    let system = match system {
+        Ok(system) if problems.is_empty() => system,
+        Ok(_) => return Err(cosim::system::ModelError { problems }.into()),
+        Err(e) => {
+            problems.extend(e.problems);
+            return Err(cosim::system::ModelError { problems }.into());
+        }
+    };
     for cycle in system.algebraic_loops() {
         log::warn!(
             "algebraic loop: {} (an output depends at the same instant on an input that \

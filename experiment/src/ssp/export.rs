@@ -57,7 +57,10 @@ impl Export<'_> {
                     .into(),
             );
         }
-        let sources = self.cfg.sources().map_err(|e| e.to_string())?;
+        let (sources, problems) = self.cfg.sources_for(&|t| self.var(t).ok());
+        if !problems.is_empty() {
+            return Err(problems.join("\n"));
+        }
         for s in &sources {
             // The importer reads every table by its targets' variability (FMPy's rule): a
             // linear table into anything but continuous Real inputs would come back held.

@@ -509,10 +509,10 @@ impl Reader<'_> {
             .collect();
         let mut out = Vec::new();
         for (name, targets) in inputs {
-            let Some((times, values)) = tables.iter().find_map(|(f, columns)| {
-                let j = *columns.get(name.as_str())?;
-                Some((f.times.clone(), f.columns[j].clone()))
-            }) else {
+            let Some((file, j)) = tables
+                .iter()
+                .find_map(|(f, columns)| Some((*f, *columns.get(name.as_str())?)))
+            else {
                 return Err(self.err(
                     system,
                     format!(
@@ -524,10 +524,11 @@ impl Reader<'_> {
             out.push(SignalEntry {
                 name: name.clone(),
                 to: targets.clone(),
-                times,
-                values,
-                unit: None,
+                times: file.times.clone(),
+                values: file.columns[j].clone(),
+                unit: file.units[j].clone(),
                 interpolation: SignalInterpolation::Auto,
+                origin: Some(crate::config::TableOrigin::column_of(file, j)),
             });
         }
         Ok(out)
