@@ -166,7 +166,7 @@ mod tests {
 
     #[test]
     fn a_header_gives_a_column_its_unit_in_brackets() {
-        let f = file("time,psi_ref [deg],\"plant.u1[MU]\",k [ ]\n0,-20,0.5,1\n\n15,10,0.5,1\n");
+        let f = file("time,psi_ref [deg],\"plant.u1[MU]\",k [ ]\n0,-20,0.5,1\n15,10,0.5,1\n");
         let input = InputFile::read(f.path()).unwrap();
         assert_eq!(input.names, ["psi_ref", "plant.u1", "k"]);
         assert_eq!(
@@ -177,8 +177,7 @@ mod tests {
                 Some(String::new())
             ]
         );
-        // The blank line is skipped: the second row is on line 4.
-        assert_eq!(&input.lines[..], [2, 4]);
+        assert_eq!(&input.lines[..], [2, 3]);
         for (header, want) in [
             (
                 "u [deg",

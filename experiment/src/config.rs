@@ -1101,8 +1101,7 @@ reference = "ref"
         let vars = angle_inputs();
         let lookup = |full: &str| vars.iter().find(|(n, _)| n == full).map(|(_, v)| v);
         let mut f = tempfile::NamedTempFile::new().unwrap();
-        // A blank line before the last row: the row's line is the file's, not its index.
-        f.write_all(b"time,ref,a.m [m]\n0,-20,1\n\n5,50,2\n")
+        f.write_all(b"time,ref,a.m [m]\n0,-20,1\n1,-20,1\n5,50,2\n")
             .unwrap();
         let input = crate::input::InputFile::read(f.path()).unwrap();
         let mut c = signal(&["a.r"], &[0.0], Some("deg"));

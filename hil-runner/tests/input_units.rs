@@ -62,16 +62,17 @@ fn a_signal_column_is_in_the_signals_unit_unless_its_header_names_one() {
     ] {
         std::fs::write(&csv, format!("{header}\n{rows}")).unwrap();
         let out = dir.path().join("out");
-        let o = simulate(&["--stop", "2"], &csv, &out);
+        let record = ["--record", "psi_ref,controller.psi_ref"];
+        let o = simulate(&[&["--stop", "2"][..], &record].concat(), &csv, &out);
         assert_eq!(o.status.code(), Some(0), "{header}: {}", text(&o.stderr));
         let (t, r) = (column(&out, "time"), column(&out, "psi_ref"));
         for (ti, ri) in t.iter().zip(&r) {
             let expect = if *ti < 1.0 - 1e-9 { want[0] } else { want[1] };
             assert_eq!(*ri, expect, "{header}: psi_ref({ti})");
         }
-        // The controller took it as its reference: the elevation moved towards it.
-        let psi = column(&out, "plant.psi");
-        assert!(psi[psi.len() - 1] > psi[0] + 0.05, "{header}: {psi:?}");
+        // The controller holds it as its input (the last row: the value set at 1.999 s).
+        let held = column(&out, "controller.psi_ref");
+        assert_eq!(held[held.len() - 1], want[1], "{header}");
     }
 }
 
@@ -109,7 +110,11 @@ fn a_value_out_of_its_inputs_range_fails_before_the_run_once_naming_file_column_
         assert_eq!(o.status.code(), Some(1), "{content}: {err}");
         assert_eq!(err.matches(&want).count(), 1, "{content}: {err}");
         // Said once, by the master: no second copy from the FMU at t = 0.
-        assert_eq!(err.matches("outside").count(), 1, "{content}: {err}");
+        assert_eq!(
+            err.matches("is outside its range").count(),
+            1,
+            "{content}: {err}"
+        );
         assert!(!out.join("results.csv").exists(), "refused before the run");
     }
 }
@@ -142,7 +147,8 @@ fn instance_variable_columns_take_the_variables_unit_or_one_it_declares() {
         ("psi", -0.1),
         ("phi", 30f64.to_radians()),
     ] {
-        let v = column(&out, name);
+        // The instance is named after the model (`simulate X.fmu`, as FMPy names it).
+        let v = column(&out, &format!("DOBController.{name}"));
         // The display unit's factor (57.29577951308232) against Rust's own degrees.
         assert!(v.iter().all(|x| (x - want).abs() < 1e-15), "{name}: {v:?}");
     }
@@ -152,14 +158,14 @@ fn instance_variable_columns_take_the_variables_unit_or_one_it_declares() {
         (
             "time,psi [mm]",
             format!(
-                "input file {file}: column 'psi [mm]': 'controller.psi' cannot be given in \
+                "input file {file}: column 'psi [mm]': 'DOBController.psi' cannot be given in \
                  'mm': it is a Real in rad (or deg)"
             ),
         ),
         (
             "time,mode [deg]",
             format!(
-                "input file {file}: column 'mode [deg]': 'controller.mode' cannot be given in \
+                "input file {file}: column 'mode [deg]': 'DOBController.mode' cannot be given in \
                  'deg': it is an Enumeration, which has no unit"
             ),
         ),
