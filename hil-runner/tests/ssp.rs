@@ -610,7 +610,18 @@ fn an_export_runs_back_recording_what_it_recorded_at_its_interval() {
             header,
             r#""time","b.x","a.crossings","a.ticked","b.tag_out""#
         );
-        assert_eq!(back.lines().count(), 1 + 21, "rows every 0.05 s of 1 s");
+        // Rows every 0.05 s of 1 s, and b's (Model Exchange) time event at 0.25 s recorded
+        // before and after it as FMPy records events: that point's row is one side of it.
+        let times: Vec<&str> = back
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap())
+            .collect();
+        let mut distinct = times.clone();
+        distinct.dedup();
+        assert_eq!(distinct.len(), 21, "rows every 0.05 s of 1 s: {times:?}");
+        assert_eq!(times.len(), 22, "one event row: {times:?}");
+        assert_eq!(times[5..7], ["0.25", "0.25"], "{times:?}");
 
         // The connectors are typed as their variables; the input-file column `a.u` is the
         // system connector `a_u` (SSP tools read a dotted name as a component's connector).
