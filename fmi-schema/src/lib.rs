@@ -9,6 +9,8 @@
 
 use std::collections::HashMap;
 
+pub mod validate;
+
 use quick_xml::Reader;
 use quick_xml::events::{BytesStart, Event};
 
