@@ -15,4 +15,4 @@ pub use model_info::{
     ValueKind, VarInfo, VarType, Variability,
 };
 pub use number::number_text;
-pub use unit::{CoSimUnit, Interface, StepEnd, UnitOptions};
+pub use unit::{CallLog, CoSimUnit, Interface, MeSolver, StepEnd, UnitOptions};

@@ -19,17 +19,93 @@ impl Interface {
     }
 }
 
+/// The master's solver for a Model Exchange unit (`--solver`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MeSolver {
+    /// Adaptive Dormand–Prince 5(4) with dense output and event location, under the
+    /// relative tolerance: the default.
+    #[default]
+    Dopri,
+    /// Classical fixed-step Runge–Kutta 4 with event location: one step per communication
+    /// step (or per `max_solver_step`, or the default experiment's `stepSize`, whichever is
+    /// shortest); the tolerance only bounds event location.
+    Rk4,
+}
+
+impl MeSolver {
+    /// Every solver, by its command-line name.
+    pub const ALL: [MeSolver; 2] = [MeSolver::Dopri, MeSolver::Rk4];
+
+    /// The command-line name (`dopri`, `rk4`).
+    pub fn name(self) -> &'static str {
+        match self {
+            MeSolver::Dopri => "dopri",
+            MeSolver::Rk4 => "rk4",
+        }
+    }
+
+    /// The solver of that name.
+    pub fn from_name(name: &str) -> Option<MeSolver> {
+        MeSolver::ALL.into_iter().find(|s| s.name() == name)
+    }
+}
+
+/// Where every FMI call of a unit is written, one line each, as FMPy's `fmi_call_logger`
+/// receives them (`fmi2DoStep(c=0x…, currentCommunicationPoint=0.0, …) -> OK`). Shared by the
+/// units of one run (one file, calls in the order they were made); a failed write is ignored,
+/// since a log must not end a run.
+#[derive(Clone)]
+pub struct CallLog(std::sync::Arc<std::sync::Mutex<Box<dyn std::io::Write + Send>>>);
+
+impl CallLog {
+    /// A log writing to `out` (a file, standard error).
+    pub fn new(out: impl std::io::Write + Send + 'static) -> CallLog {
+        CallLog(std::sync::Arc::new(std::sync::Mutex::new(Box::new(out))))
+    }
+
+    /// Writes one line (the newline added) and flushes it: a crash keeps the calls up to it.
+    pub fn line(&self, text: &str) {
+        use std::io::Write;
+        let mut out = self.0.lock().unwrap_or_else(|p| p.into_inner());
+        // One write per line: processes that append to one file (--isolate) never split one.
+        let mut line = String::with_capacity(text.len() + 1);
+        line.push_str(text);
+        line.push('\n');
+        let _ = out.write_all(line.as_bytes()).and_then(|()| out.flush());
+    }
+}
+
+impl std::fmt::Debug for CallLog {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("CallLog")
+    }
+}
+
+impl PartialEq for CallLog {
+    fn eq(&self, other: &CallLog) -> bool {
+        std::sync::Arc::ptr_eq(&self.0, &other.0)
+    }
+}
+
 /// Per-instance settings.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct UnitOptions {
     /// Passed to `fmi2Instantiate`: lets the FMU log debug messages.
     pub logging_on: bool,
+    /// `fmi2SetDebugLogging(loggingOn = true)` for every category right after instantiation,
+    /// and every message the FMU's logger callback receives written to standard error
+    /// (`--debug-logging`), whatever `RUST_LOG` says.
+    pub debug_logging: bool,
     /// Relative tolerance: for ME the master's solver tolerance, for CS the value handed to
     /// `fmi2SetupExperiment` when the master gives none. Falls back to the default experiment.
     pub tolerance: Option<f64>,
     /// Largest step of the master's ME solver (falls back to the default experiment's
     /// `stepSize`). A CS FMU chooses its own internal step, so CS ignores it.
     pub max_solver_step: Option<f64>,
+    /// The ME solver (CS ignores it).
+    pub solver: MeSolver,
+    /// Every FMI call logged here (`--fmi-logging`); `None` costs one test per call.
+    pub call_log: Option<CallLog>,
 }
 
 /// How a communication step ended.

@@ -17,7 +17,7 @@ pub(crate) struct CsUnit {
 impl CsUnit {
     pub fn new(fmu: Arc<Shared>, name: &str, opts: &UnitOptions) -> Result<CsUnit, ImportError> {
         let tolerance = opts.tolerance;
-        let raw = RawInstance::new(fmu, name, Interface::CoSimulation, opts.logging_on)?;
+        let raw = RawInstance::new(fmu, name, Interface::CoSimulation, opts)?;
         Ok(CsUnit { raw, tolerance })
     }
 }

@@ -13,7 +13,7 @@ use crate::model_info::ModelInfo;
 use crate::unit::{CoSimUnit, Interface, UnitOptions};
 use fmi_schema::{self as model_description, Description, ParseError};
 
-const MODEL_DESCRIPTION: &str = "modelDescription.xml";
+pub(crate) const MODEL_DESCRIPTION: &str = "modelDescription.xml";
 
 /// A loaded FMU: a `.fmu` archive (unpacked to a temporary directory it owns) or an already
 /// unpacked FMU directory. Instances keep what they need alive, so the `Fmu` may be dropped
@@ -137,7 +137,7 @@ impl Fmu {
 const MAX_DESCRIPTION_BYTES: u64 = 64 << 20;
 
 /// `root/modelDescription.xml`; `path` is the FMU the user gave.
-fn read_from_directory(path: &Path, root: &Path) -> Result<Vec<u8>, ImportError> {
+pub(crate) fn read_from_directory(path: &Path, root: &Path) -> Result<Vec<u8>, ImportError> {
     let file = root.join(MODEL_DESCRIPTION);
     match fs::metadata(&file) {
         Ok(m) if m.len() > MAX_DESCRIPTION_BYTES => Err(too_big(path, m.len())),
@@ -159,7 +159,7 @@ fn corrupt(path: &Path, reason: String) -> ImportError {
     }
 }
 
-fn open_archive(path: &Path) -> Result<zip::ZipArchive<fs::File>, ImportError> {
+pub(crate) fn open_archive(path: &Path) -> Result<zip::ZipArchive<fs::File>, ImportError> {
     let file = fs::File::open(path).map_err(|cause| ImportError::Io {
         path: path.to_owned(),
         cause,
@@ -168,7 +168,7 @@ fn open_archive(path: &Path) -> Result<zip::ZipArchive<fs::File>, ImportError> {
 }
 
 /// modelDescription.xml straight out of a `.fmu` archive, nothing extracted.
-fn read_from_archive(path: &Path) -> Result<Vec<u8>, ImportError> {
+pub(crate) fn read_from_archive(path: &Path) -> Result<Vec<u8>, ImportError> {
     use std::io::Read;
     let corrupt = |reason: String| corrupt(path, reason);
     let mut archive = open_archive(path)?;
@@ -260,7 +260,7 @@ fn needed(name: &str, binaries: &[PathBuf]) -> bool {
 /// Extracts what running the FMU needs (see [`needed`]) into a fresh temporary directory,
 /// within the size and count limits, refusing entries that would land outside it or are
 /// symbolic links.
-fn unpack(path: &Path, info: &ModelInfo) -> Result<tempfile::TempDir, ImportError> {
+pub(crate) fn unpack(path: &Path, info: &ModelInfo) -> Result<tempfile::TempDir, ImportError> {
     unpack_within(path, info, LIMITS)
 }
 

@@ -7,13 +7,14 @@ use std::sync::Arc;
 
 use fmi::fmi2::binding as b;
 
+use crate::calls::{Calls, List, Py, Texts, trace};
 use crate::error::{FmuError, ImportError, Status};
 use crate::library::ExclusiveClaim;
 use crate::library::Library;
 use crate::loaded::Shared;
 use crate::logger::LogEnv;
 use crate::model_info::ValueKind;
-use crate::unit::Interface;
+use crate::unit::{Interface, UnitOptions};
 
 /// Calls `$name` of the instance's library with the component as first argument. The symbol
 /// was verified at load, so the `Err` arm is unreachable in practice but still no panic.
@@ -32,7 +33,7 @@ macro_rules! ffi {
 
 /// A Model Exchange getter of one array whose length the model description fixes.
 macro_rules! me_array_getter {
-    ($name:ident, $fmi:ident, $what:literal, $len:ident) => {
+    ($name:ident, $fmi:ident, $what:literal, $len:ident, $args:literal) => {
         pub fn $name(&mut self, out: &mut [f64]) -> Result<(), FmuError> {
             const CALL: &str = stringify!($fmi);
             self.check_len(CALL, $what, out.len(), self.fmu.desc.info.$len)?;
@@ -40,6 +41,7 @@ macro_rules! me_array_getter {
                 return Ok(());
             }
             let raw = ffi!(self, $fmi(out.as_mut_ptr(), out.len()))?;
+            trace!(self, CALL, raw, $args, List(out), out.len());
             self.status(CALL, raw)
         }
     };
@@ -64,6 +66,8 @@ pub(crate) struct RawInstance {
     checked: [[Vec<u32>; 2]; 4],
     /// Held while the instance lives, for an FMU that allows one instance per process.
     exclusive: Option<ExclusiveClaim>,
+    /// Every call written here (`--fmi-logging`); `None` costs one test per call.
+    calls: Option<Box<Calls>>,
 }
 
 // SAFETY: an FMI 2.0 instance may be called from any thread as long as calls do not overlap;
@@ -76,8 +80,9 @@ impl RawInstance {
         fmu: Arc<Shared>,
         name: &str,
         interface: Interface,
-        logging_on: bool,
+        opts: &UnitOptions,
     ) -> Result<RawInstance, ImportError> {
+        let logging_on = opts.logging_on || opts.debug_logging;
         let lib = match interface {
             Interface::CoSimulation => fmu.cs_lib.clone(),
             Interface::ModelExchange => fmu.me_lib.clone(),
@@ -110,7 +115,13 @@ impl RawInstance {
         } else {
             None
         };
-        let log = LogEnv::new(name);
+        let calls = opts.call_log.clone().map(|log| {
+            Box::new(Calls {
+                log,
+                instance: name.to_owned(),
+            })
+        });
+        let log = LogEnv::new(name, opts.debug_logging, opts.call_log.clone());
         let callbacks = Box::new(log.callbacks());
         let fmu_type = match interface {
             Interface::CoSimulation => b::fmi2Type_fmi2CoSimulation,
@@ -139,6 +150,22 @@ impl RawInstance {
                 logging_on as b::fmi2Boolean,
             )
         };
+        if let Some(calls) = &calls {
+            calls.text(format_args!(
+                "fmi2Instantiate(instanceName={name:?}, fmuType={fmu_type}, guid={:?}, \
+                 resourceLocation={:?}, callbacks=fmi2CallbackFunctions(logger={:#x}, \
+                 allocateMemory={:#x}, freeMemory={:#x}, stepFinished=0x0, \
+                 componentEnvironment={:#x}), visible=0, loggingOn={}) -> {:#x}",
+                info.guid,
+                fmu.resource_uri(),
+                callbacks.logger.map_or(0, |f| f as usize),
+                callbacks.allocateMemory.map_or(0, |f| f as usize),
+                callbacks.freeMemory.map_or(0, |f| f as usize),
+                callbacks.componentEnvironment as usize,
+                logging_on as i32,
+                component as usize,
+            ));
+        }
         if component.is_null() {
             let message = log.take_problem().unwrap_or_else(|| {
                 "it returned NULL without a message (a GUID that differs from the one compiled \
@@ -152,7 +179,7 @@ impl RawInstance {
                 message: format!("{message} [GUID in modelDescription.xml: {}]", info.guid),
             });
         }
-        Ok(RawInstance {
+        let mut instance = RawInstance {
             component,
             lib,
             log,
@@ -163,7 +190,33 @@ impl RawInstance {
             broken: None,
             checked: Default::default(),
             exclusive,
-        })
+            calls,
+        };
+        if opts.debug_logging {
+            instance.debug_logging_on();
+        }
+        Ok(instance)
+    }
+
+    /// `fmi2SetDebugLogging(loggingOn = true)` with no category named, which turns on every
+    /// category (FMI 2.0 §2.1.5). An FMU that lacks the function or refuses is warned about:
+    /// its messages still reach the logger, as `loggingOn` at instantiation allows.
+    fn debug_logging_on(&mut self) {
+        const CALL: &str = "fmi2SetDebugLogging";
+        let raw = match ffi!(self, fmi2SetDebugLogging(1, 0, std::ptr::null())) {
+            Ok(raw) => raw,
+            Err(_) => {
+                log::warn!(
+                    "instance '{}': --debug-logging: the FMU does not export {CALL}",
+                    self.name
+                );
+                return;
+            }
+        };
+        trace!(self, CALL, raw, "loggingOn=1, nCategories=0, categories=[]");
+        if let Err(e) = self.status(CALL, raw) {
+            log::warn!("instance '{}': --debug-logging: {e}", self.name);
+        }
     }
 
     pub fn name(&self) -> &str {
@@ -304,6 +357,17 @@ impl RawInstance {
                 stop.unwrap_or(0.0),
             )
         )?;
+        trace!(
+            self,
+            CALL,
+            raw,
+            "toleranceDefined={}, tolerance={}, startTime={}, stopTimeDefined={}, stopTime={}",
+            tolerance.is_some() as i32,
+            Py(tolerance.unwrap_or(0.0)),
+            Py(start),
+            stop.is_some() as i32,
+            Py(stop.unwrap_or(0.0))
+        );
         self.status(CALL, raw)
     }
 
@@ -311,6 +375,7 @@ impl RawInstance {
         const CALL: &str = "fmi2EnterInitializationMode";
         self.usable(CALL)?;
         let raw = ffi!(self, fmi2EnterInitializationMode())?;
+        trace!(self, CALL, raw);
         self.status(CALL, raw)
     }
 
@@ -318,6 +383,7 @@ impl RawInstance {
         const CALL: &str = "fmi2ExitInitializationMode";
         self.usable(CALL)?;
         let raw = ffi!(self, fmi2ExitInitializationMode())?;
+        trace!(self, CALL, raw);
         self.status(CALL, raw)
     }
 
@@ -327,6 +393,7 @@ impl RawInstance {
             return Ok(());
         }
         let raw = ffi!(self, fmi2Terminate())?;
+        trace!(self, "fmi2Terminate", raw);
         self.status("fmi2Terminate", raw)
     }
 
@@ -336,6 +403,15 @@ impl RawInstance {
         self.time = Some(t);
         // noSetFMUStatePriorToCurrentPoint = true: this master never rolls back.
         let raw = ffi!(self, fmi2DoStep(t, h, 1))?;
+        trace!(
+            self,
+            CALL,
+            raw,
+            "currentCommunicationPoint={}, communicationStepSize={}, \
+             noSetFMUStatePriorToCurrentPoint=1",
+            Py(t),
+            Py(h)
+        );
         self.status(CALL, raw)
     }
 
@@ -349,6 +425,7 @@ impl RawInstance {
             self,
             fmi2GetBooleanStatus(b::fmi2StatusKind_fmi2Terminated, &mut value)
         )?;
+        trace!(self, CALL, raw, "s=fmi2Terminated, value={value}");
         self.status(CALL, raw)?;
         Ok(value != 0)
     }
@@ -362,6 +439,13 @@ impl RawInstance {
             self,
             fmi2GetRealStatus(b::fmi2StatusKind_fmi2LastSuccessfulTime, &mut value)
         )?;
+        trace!(
+            self,
+            CALL,
+            raw,
+            "s=fmi2LastSuccessfulTime, value={}",
+            Py(value)
+        );
         self.status(CALL, raw)?;
         Ok(value)
     }
@@ -373,6 +457,15 @@ impl RawInstance {
             return Ok(());
         }
         let raw = ffi!(self, fmi2SetReal(vrs.as_ptr(), vrs.len(), values.as_ptr()))?;
+        trace!(
+            self,
+            CALL,
+            raw,
+            "vr={}, nvr={}, value={}",
+            List(vrs),
+            vrs.len(),
+            List(values)
+        );
         self.status(CALL, raw)
     }
 
@@ -386,6 +479,15 @@ impl RawInstance {
             self,
             fmi2GetReal(vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
         )?;
+        trace!(
+            self,
+            CALL,
+            raw,
+            "vr={}, nvr={}, value={}",
+            List(vrs),
+            vrs.len(),
+            List(&*values)
+        );
         self.status(CALL, raw)
     }
 
@@ -399,6 +501,15 @@ impl RawInstance {
             self,
             fmi2SetInteger(vrs.as_ptr(), vrs.len(), values.as_ptr())
         )?;
+        trace!(
+            self,
+            CALL,
+            raw,
+            "vr={}, nvr={}, value={}",
+            List(vrs),
+            vrs.len(),
+            List(values)
+        );
         self.status(CALL, raw)
     }
 
@@ -412,6 +523,15 @@ impl RawInstance {
             self,
             fmi2GetInteger(vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
         )?;
+        trace!(
+            self,
+            CALL,
+            raw,
+            "vr={}, nvr={}, value={}",
+            List(vrs),
+            vrs.len(),
+            List(&*values)
+        );
         self.status(CALL, raw)
     }
 
@@ -423,6 +543,15 @@ impl RawInstance {
         }
         let ints: Vec<b::fmi2Boolean> = values.iter().map(|&v| v as b::fmi2Boolean).collect();
         let raw = ffi!(self, fmi2SetBoolean(vrs.as_ptr(), vrs.len(), ints.as_ptr()))?;
+        trace!(
+            self,
+            CALL,
+            raw,
+            "vr={}, nvr={}, value={}",
+            List(vrs),
+            vrs.len(),
+            List(&ints[..])
+        );
         self.status(CALL, raw)
     }
 
@@ -437,6 +566,15 @@ impl RawInstance {
             self,
             fmi2GetBoolean(vrs.as_ptr(), vrs.len(), ints.as_mut_ptr())
         )?;
+        trace!(
+            self,
+            CALL,
+            raw,
+            "vr={}, nvr={}, value={}",
+            List(vrs),
+            vrs.len(),
+            List(&ints[..])
+        );
         self.status(CALL, raw)?;
         for (v, i) in values.iter_mut().zip(ints) {
             *v = i != 0;
@@ -457,6 +595,15 @@ impl RawInstance {
             .map_err(|_| self.refuse(CALL, "a value contains a NUL byte".into()))?;
         let ptrs: Vec<b::fmi2String> = owned.iter().map(|c| c.as_ptr()).collect();
         let raw = ffi!(self, fmi2SetString(vrs.as_ptr(), vrs.len(), ptrs.as_ptr()))?;
+        trace!(
+            self,
+            CALL,
+            raw,
+            "vr={}, nvr={}, value={}",
+            List(vrs),
+            vrs.len(),
+            Texts(values)
+        );
         self.status(CALL, raw)
     }
 
@@ -472,6 +619,9 @@ impl RawInstance {
             self,
             fmi2GetString(vrs.as_ptr(), vrs.len(), ptrs.as_mut_ptr())
         )?;
+        if raw != b::fmi2Status_fmi2OK {
+            trace!(self, CALL, raw, "vr={}, nvr={}", List(vrs), vrs.len());
+        }
         self.status(CALL, raw)?;
         for (v, p) in values.iter_mut().zip(ptrs) {
             if p.is_null() {
@@ -482,6 +632,15 @@ impl RawInstance {
             let text = unsafe { std::ffi::CStr::from_ptr(p) };
             *v = text.to_string_lossy().into_owned();
         }
+        trace!(
+            self,
+            CALL,
+            raw,
+            "vr={}, nvr={}, value={}",
+            List(vrs),
+            vrs.len(),
+            Texts(&*values)
+        );
         Ok(())
     }
 
@@ -492,6 +651,7 @@ impl RawInstance {
         self.usable(CALL)?;
         self.time = Some(t);
         let raw = ffi!(self, fmi2SetTime(t))?;
+        trace!(self, CALL, raw, "time={}", Py(t));
         self.status(CALL, raw)
     }
 
@@ -507,6 +667,7 @@ impl RawInstance {
             return Ok(());
         }
         let raw = ffi!(self, fmi2SetContinuousStates(x.as_ptr(), x.len()))?;
+        trace!(self, CALL, raw, "x={}, nx={}", List(x), x.len());
         self.status(CALL, raw)
     }
 
@@ -514,31 +675,36 @@ impl RawInstance {
         get_continuous_states,
         fmi2GetContinuousStates,
         "the state vector",
-        n_states
+        n_states,
+        "x={}, nx={}"
     );
     me_array_getter!(
         get_nominals,
         fmi2GetNominalsOfContinuousStates,
         "the nominal vector",
-        n_states
+        n_states,
+        "x_nominal={}, nx={}"
     );
     me_array_getter!(
         get_derivatives,
         fmi2GetDerivatives,
         "the derivative vector",
-        n_states
+        n_states,
+        "derivatives={}, nx={}"
     );
     me_array_getter!(
         get_event_indicators,
         fmi2GetEventIndicators,
         "the indicator vector",
-        n_event_indicators
+        n_event_indicators,
+        "eventIndicators={}, ni={}"
     );
 
     pub fn enter_event_mode(&mut self) -> Result<(), FmuError> {
         const CALL: &str = "fmi2EnterEventMode";
         self.usable(CALL)?;
         let raw = ffi!(self, fmi2EnterEventMode())?;
+        trace!(self, CALL, raw);
         self.status(CALL, raw)
     }
 
@@ -547,6 +713,20 @@ impl RawInstance {
         self.usable(CALL)?;
         let mut info = b::fmi2EventInfo::default();
         let raw = ffi!(self, fmi2NewDiscreteStates(&mut info))?;
+        trace!(
+            self,
+            CALL,
+            raw,
+            "eventInfo=fmi2EventInfo(newDiscreteStatesNeeded={}, terminateSimulation={}, \
+             nominalsOfContinuousStatesChanged={}, valuesOfContinuousStatesChanged={}, \
+             nextEventTimeDefined={}, nextEventTime={})",
+            info.newDiscreteStatesNeeded,
+            info.terminateSimulation,
+            info.nominalsOfContinuousStatesChanged,
+            info.valuesOfContinuousStatesChanged,
+            info.nextEventTimeDefined,
+            Py(info.nextEventTime)
+        );
         self.status(CALL, raw)?;
         Ok(info)
     }
@@ -555,6 +735,7 @@ impl RawInstance {
         const CALL: &str = "fmi2EnterContinuousTimeMode";
         self.usable(CALL)?;
         let raw = ffi!(self, fmi2EnterContinuousTimeMode())?;
+        trace!(self, CALL, raw);
         self.status(CALL, raw)
     }
 
@@ -567,6 +748,13 @@ impl RawInstance {
             self,
             fmi2CompletedIntegratorStep(1, &mut enter, &mut terminate)
         )?;
+        trace!(
+            self,
+            CALL,
+            raw,
+            "noSetFMUStatePriorToCurrentPoint=1, enterEventMode={enter}, \
+             terminateSimulation={terminate}"
+        );
         self.status(CALL, raw)?;
         Ok((enter != 0, terminate != 0))
     }
@@ -590,6 +778,9 @@ impl Drop for RawInstance {
             // SAFETY: the component is live and freed exactly once; the callbacks it may use
             // while freeing are still owned by `self`.
             unsafe { free(self.component) };
+            if let Some(calls) = &self.calls {
+                calls.call(self.component, "fmi2FreeInstance", None, format_args!(""));
+            }
         }
     }
 }

@@ -28,6 +28,7 @@ pub(crate) use cosim_unit::model_info;
 /// The unit crate's trait, under the name the modules here use.
 pub(crate) use cosim_unit::unit;
 
+mod calls;
 mod cs;
 mod error;
 mod fmu;
@@ -37,6 +38,7 @@ mod loaded;
 mod logger;
 mod me;
 mod python;
+mod validate;
 
 pub use cosim_unit;
 pub use error::{FmuError, ImportError, Status};
@@ -46,4 +48,5 @@ pub use model_info::{
     Causality, DefaultExperiment, DisplayUnit, EnumItem, Initial, ModelInfo, OutputDependencies,
     VarInfo, VarType, Variability,
 };
-pub use unit::{CoSimUnit, Interface, StepEnd, UnitOptions};
+pub use unit::{CallLog, CoSimUnit, Interface, MeSolver, StepEnd, UnitOptions};
+pub use validate::{Finding, Report, validate};

@@ -10,7 +10,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use fmi::fmi2::binding as b;
 
+use crate::calls::status_text;
 use crate::error::code;
+use crate::unit::CallLog;
 
 unsafe extern "C" {
     /// Defined in `csrc/logger.c`.
@@ -35,14 +37,20 @@ type Sink = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_cha
 pub(crate) struct LogEnv {
     sink: Sink,
     instance: String,
-    log: Mutex<CallLog>,
+    log: Mutex<Messages>,
     /// Whether `log.this_call` holds something: lets `clear` skip the lock on every call.
     has_messages: AtomicBool,
+    /// `--debug-logging`: every message printed to standard error (instead of the `log`
+    /// crate, which would print warnings twice).
+    echo: bool,
+    /// `--fmi-logging`: every message also written into the call log, where it falls
+    /// between the calls that caused it.
+    calls: Option<CallLog>,
 }
 
 /// What the FMU logged, kept to explain a failed call.
 #[derive(Default)]
-struct CallLog {
+struct Messages {
     /// `(status, text)` of the messages since [`LogEnv::clear`] (the current call), at most
     /// [`KEPT_MESSAGES`].
     this_call: Vec<(i32, String)>,
@@ -54,12 +62,16 @@ struct CallLog {
 const KEPT_MESSAGES: usize = 8;
 
 impl LogEnv {
-    pub fn new(instance: &str) -> Box<LogEnv> {
+    /// The logger of `instance`; `echo` prints every message on standard error, `calls`
+    /// writes them into the call log too.
+    pub fn new(instance: &str, echo: bool, calls: Option<CallLog>) -> Box<LogEnv> {
         Box::new(LogEnv {
             sink,
             instance: instance.to_owned(),
-            log: Mutex::new(CallLog::default()),
+            log: Mutex::new(Messages::default()),
             has_messages: AtomicBool::new(false),
+            echo,
+            calls,
         })
     }
 
@@ -118,7 +130,22 @@ impl LogEnv {
             code::ERROR | code::FATAL => log::Level::Error,
             _ => log::Level::Warn,
         };
-        log::log!(target: "fmu", level, "[{}] [{}] {}", self.instance, category, message);
+        if self.echo || self.calls.is_some() {
+            let line = format!(
+                "[{}] [{}] [{category}] {message}",
+                self.instance,
+                status_text(status)
+            );
+            if let Some(calls) = &self.calls {
+                calls.line(&line);
+            }
+            if self.echo {
+                eprintln!("{line}");
+            }
+        }
+        if !self.echo {
+            log::log!(target: "fmu", level, "[{}] [{}] {}", self.instance, category, message);
+        }
         if let Ok(mut log) = self.log.lock() {
             if log.this_call.len() == KEPT_MESSAGES {
                 log.this_call.remove(0);
@@ -176,7 +203,7 @@ mod tests {
 
     #[test]
     fn formats_printf_arguments_and_records_problems() {
-        let env = LogEnv::new("plant");
+        let env = LogEnv::new("plant", false, None);
         let cb = env.callbacks();
         let logger = cb.logger.unwrap();
         let fmt = CString::new("value %d of '%s' is %.2f").unwrap();
@@ -208,7 +235,7 @@ mod tests {
 
     #[test]
     fn a_failed_call_is_explained_by_what_the_fmu_logged() {
-        let env = LogEnv::new("x");
+        let env = LogEnv::new("x", false, None);
         let cb = env.callbacks();
         let logger = cb.logger.unwrap();
         let say = |status: u32, text: &str| {
@@ -256,7 +283,7 @@ mod tests {
 
     #[test]
     fn survives_null_strings_and_invalid_status() {
-        let env = LogEnv::new("x");
+        let env = LogEnv::new("x", false, None);
         let cb = env.callbacks();
         let logger = cb.logger.unwrap();
         let long = CString::new("y".repeat(2000)).unwrap();

@@ -1,4 +1,5 @@
-//! A Model Exchange FMU as a [`CoSimUnit`], integrated by `hybrid-ode`'s [`DormandPrince45`].
+//! A Model Exchange FMU as a [`CoSimUnit`], integrated by `hybrid-ode`'s [`DormandPrince45`]
+//! (the default) or [`FixedStepRk4`], as [`UnitOptions::solver`] says.
 //!
 //! FMI 2.0 ME calling sequence (standard §3.2.1):
 //! - after `fmi2ExitInitializationMode` the FMU is in event mode: `fmi2NewDiscreteStates` until
@@ -20,13 +21,13 @@
 use std::collections::HashSet;
 use std::sync::Arc;
 
-use hybrid_ode::{DormandPrince45, EventOutcome, HybridSystem, SolverError};
+use hybrid_ode::{DormandPrince45, EventOutcome, FixedStepRk4, HybridSystem, Outcome, SolverError};
 
 use crate::error::{FmuError, ImportError, Status};
 use crate::instance::RawInstance;
 use crate::loaded::Shared;
 use crate::model_info::{ModelInfo, VarType, Variability};
-use crate::unit::{CoSimUnit, Interface, StepEnd, UnitOptions};
+use crate::unit::{CoSimUnit, Interface, MeSolver, StepEnd, UnitOptions};
 
 /// Relative tolerance when neither the master nor the default experiment gives one.
 const DEFAULT_TOLERANCE: f64 = 1e-6;
@@ -47,9 +48,54 @@ enum Mode {
     Terminated,
 }
 
+/// The master's solver of one unit.
+enum Solver {
+    Dopri(DormandPrince45),
+    /// With the longest internal step allowed (the options' or the default experiment's), if
+    /// any: each communication step is one RK4 step unless that is shorter.
+    Rk4(FixedStepRk4, f64),
+}
+
+impl Solver {
+    fn integrate(
+        &mut self,
+        sys: &mut MeModel,
+        t0: f64,
+        t1: f64,
+        x: &mut [f64],
+    ) -> Result<Outcome, SolverError<FmuError>> {
+        match self {
+            Solver::Dopri(s) => s.integrate(sys, t0, t1, x),
+            Solver::Rk4(s, h_max) => {
+                let h = (t1 - t0).min(*h_max);
+                if h > 0.0 {
+                    s.set_step_size(h);
+                }
+                s.integrate(sys, t0, t1, x)
+            }
+        }
+    }
+
+    fn set_time_event(&mut self, t: Option<f64>) {
+        match self {
+            Solver::Dopri(s) => s.set_time_event(t),
+            Solver::Rk4(s, _) => s.set_time_event(t),
+        }
+    }
+
+    /// After a discontinuity: the adaptive solver searches its step size again.
+    fn reset_step_size(&mut self) {
+        if let Solver::Dopri(s) = self {
+            s.reset_step_size();
+        }
+    }
+}
+
 pub(crate) struct MeUnit {
     model: MeModel,
-    solver: DormandPrince45,
+    solver: Solver,
+    /// The relative tolerance in force (the solver's, and the one given to the FMU).
+    rtol: f64,
     /// Continuous states at `t`.
     x: Vec<f64>,
     t: f64,
@@ -195,7 +241,7 @@ impl MeUnit {
             .map(|v| v.vr)
             .collect();
         let completed_step_needed = !fmu.desc.me_completed_step_not_needed;
-        let raw = RawInstance::new(fmu, name, Interface::ModelExchange, opts.logging_on)?;
+        let raw = RawInstance::new(fmu, name, Interface::ModelExchange, opts)?;
         Ok(MeUnit {
             model: MeModel {
                 raw,
@@ -206,11 +252,15 @@ impl MeUnit {
                 sent_x_valid: false,
                 nominals: vec![1.0; n_x],
             },
-            solver: DormandPrince45::default(),
+            solver: match opts.solver {
+                MeSolver::Dopri => Solver::Dopri(DormandPrince45::default()),
+                MeSolver::Rk4 => Solver::Rk4(FixedStepRk4::new(1.0), f64::INFINITY),
+            },
+            rtol: DEFAULT_TOLERANCE,
             x: vec![0.0; n_x],
             t: 0.0,
             mode: Mode::Instantiated,
-            opts: *opts,
+            opts: opts.clone(),
             setup_tolerance: None,
             z_before_inputs: vec![0.0; n_z],
             inputs_changed: false,
@@ -254,10 +304,17 @@ impl MeUnit {
             .flatten()
             .find(|h| h.is_finite() && *h > 0.0)
             .unwrap_or(f64::INFINITY);
-        self.solver.rtol = rtol;
-        self.solver.atol = rtol * self.nominal_scale();
-        self.solver.h_max = h_max;
-        self.solver.h_min = self.solver.h_min.min(h_max);
+        self.rtol = rtol;
+        let atol = rtol * self.nominal_scale();
+        match &mut self.solver {
+            Solver::Dopri(s) => {
+                s.rtol = rtol;
+                s.atol = atol;
+                s.h_max = h_max;
+                s.h_min = s.h_min.min(h_max);
+            }
+            Solver::Rk4(_, longest) => *longest = h_max,
+        }
     }
 
     /// The solver has one absolute tolerance: `rtol` times the smallest state nominal, so the
@@ -472,7 +529,7 @@ impl CoSimUnit for MeUnit {
         self.t = start;
         self.setup_tolerance = tolerance;
         self.configure_solver();
-        let rtol = self.solver.rtol;
+        let rtol = self.rtol;
         self.raw().setup_experiment(Some(rtol), start, stop)
     }
 

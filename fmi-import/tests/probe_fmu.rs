@@ -636,3 +636,148 @@ fn refused_named(r: Result<Box<dyn CoSimUnit>, ImportError>, live: &str) {
         "{e}"
     );
 }
+
+/// x(t) of the probe with its events out of reach (`level` far below, `t_event` after the
+/// run), integrated by `solver`
+/// to t = 1 s in communication steps of `h`, the solver's own step at most `h` too.
+fn decay_with(solver: fmi_import::MeSolver, h: f64, tolerance: f64) -> f64 {
+    let mut x = f64::NAN;
+    with_probe(|dir| {
+        let fmu = Fmu::load(dir).unwrap();
+        let opts = UnitOptions {
+            tolerance: Some(tolerance),
+            max_solver_step: Some(h),
+            solver,
+            ..Default::default()
+        };
+        let mut u = fmu
+            .instantiate("dahlquist", Interface::ModelExchange, &opts)
+            .unwrap();
+        u.setup_experiment(0.0, None, None).unwrap();
+        u.enter_initialization().unwrap();
+        // t_event (vr 6) beyond the run: its time event would split a step.
+        u.set_real(&[LEVEL, 6], &[-1e9, 10.0]).unwrap();
+        u.exit_initialization().unwrap();
+        let n = (1.0 / h).round() as usize;
+        run(u.as_mut(), h, 0, n);
+        x = real(u.as_mut(), X);
+    });
+    x
+}
+
+#[test]
+fn rk4_and_dopri_integrate_the_decay_each_to_its_order() {
+    use fmi_import::MeSolver;
+    // dx/dt = -x, x(0) = 1: one classical RK4 step multiplies x by the degree-4 Taylor
+    // polynomial of e^-h, so n steps give exactly R(-h)^n; its error is O(h^4).
+    let stability = |h: f64| 1.0 - h + h * h / 2.0 - h.powi(3) / 6.0 + h.powi(4) / 24.0;
+    let mut errors = Vec::new();
+    for h in [0.1, 0.05, 0.025] {
+        let x = decay_with(MeSolver::Rk4, h, 1e-6);
+        let n = (1.0 / h).round() as i32;
+        let expected = stability(h).powi(n);
+        assert!(
+            (x - expected).abs() <= 1e-14,
+            "rk4, h = {h}: x(1) = {x}, R(-h)^n = {expected}"
+        );
+        errors.push((x - (-1.0f64).exp()).abs());
+    }
+    // Halving h divides the error by 2^4 = 16 (fourth order).
+    for w in errors.windows(2) {
+        let ratio = w[0] / w[1];
+        assert!(
+            (14.0..18.0).contains(&ratio),
+            "rk4 error ratio {ratio}: {errors:?}"
+        );
+    }
+    // Dormand-Prince under its tolerance, whatever the step: far more exact than RK4 at
+    // h = 0.1 (error ~3e-7), within 1e-8 of e^-1 at rtol 1e-10.
+    let x = decay_with(MeSolver::Dopri, 0.1, 1e-10);
+    assert!(
+        (x - (-1.0f64).exp()).abs() < 1e-8 && errors[0] > 1e-7,
+        "dopri x(1) = {x}, rk4 error at h = 0.1: {}",
+        errors[0]
+    );
+    assert_eq!(MeSolver::from_name("rk4"), Some(MeSolver::Rk4));
+    assert_eq!(MeSolver::default().name(), "dopri");
+}
+
+#[test]
+fn every_call_is_logged_with_arguments_and_status_as_fmpy_prints_them() {
+    #[derive(Clone, Default)]
+    struct Buf(std::sync::Arc<Mutex<Vec<u8>>>);
+    impl std::io::Write for Buf {
+        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+            self.0.lock().unwrap().extend_from_slice(b);
+            Ok(b.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+    let buf = Buf::default();
+    with_probe(|dir| {
+        let fmu = Fmu::load(dir).unwrap();
+        let opts = UnitOptions {
+            call_log: Some(fmi_import::CallLog::new(buf.clone())),
+            ..Default::default()
+        };
+        let mut u = fmu
+            .instantiate("p", Interface::CoSimulation, &opts)
+            .unwrap();
+        u.setup_experiment(0.0, Some(0.2), None).unwrap();
+        u.enter_initialization().unwrap();
+        u.set_real(&[K], &[2.0]).unwrap();
+        u.exit_initialization().unwrap();
+        u.do_step(0.0, 0.1).unwrap();
+        real(u.as_mut(), X);
+        u.terminate().unwrap();
+    });
+    let text = String::from_utf8(buf.0.lock().unwrap().clone()).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    // The component's address differs each run; everything else is fixed.
+    let c = lines[1]
+        .split_once("(c=")
+        .and_then(|(_, r)| r.split_once(','))
+        .map(|(c, _)| c)
+        .expect("a component");
+    assert!(
+        lines[0].starts_with(
+            "[p] fmi2Instantiate(instanceName=\"p\", fmuType=1, guid=\"{probe-guid-1}\""
+        ) && lines[0].ends_with(&format!("-> {c}")),
+        "{text}"
+    );
+    let x1 = (-0.2f64).exp(); // the probe's CS step is exact: x(0.1) = e^(-k 0.1), k = 2
+    let mut got = vec![];
+    for l in &lines[1..] {
+        got.push(l.replace(c, "C"));
+    }
+    let expected = [
+        "[p] fmi2SetupExperiment(c=C, toleranceDefined=0, tolerance=0.0, startTime=0.0, stopTimeDefined=1, stopTime=0.2) -> OK".to_string(),
+        "[p] fmi2EnterInitializationMode(c=C) -> OK".into(),
+        "[p] fmi2SetReal(c=C, vr=[3], nvr=1, value=[2.0]) -> OK".into(),
+        "[p] fmi2ExitInitializationMode(c=C) -> OK".into(),
+        "[p] fmi2DoStep(c=C, currentCommunicationPoint=0.0, communicationStepSize=0.1, noSetFMUStatePriorToCurrentPoint=1) -> OK".into(),
+        format!("[p] fmi2GetReal(c=C, vr=[0], nvr=1, value=[{x1:?}]) -> OK"),
+        "[p] fmi2Terminate(c=C) -> OK".into(),
+        "[p] fmi2FreeInstance(c=C)".into(),
+    ];
+    assert_eq!(got.len(), expected.len(), "{text}");
+    for (g, e) in got.iter().zip(&expected) {
+        if e.contains("fmi2GetReal") {
+            // The probe's step is exact to rounding: compare the value as a number.
+            let v: f64 = g
+                .rsplit_once("value=[")
+                .unwrap()
+                .1
+                .split(']')
+                .next()
+                .unwrap()
+                .parse()
+                .unwrap();
+            assert!((v - x1).abs() < 1e-12, "{g}");
+        } else {
+            assert_eq!(g, e);
+        }
+    }
+}
