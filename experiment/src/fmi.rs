@@ -3,7 +3,8 @@
 //! unit). The rest of the crate names `crate::fmi::…` only, so either is swapped in one place.
 
 pub use cosim_unit::{
-    Causality, CoSimUnit, DefaultExperiment, DisplayUnit, EnumItem, FmuError, Initial, Interface,
-    ModelInfo, OutputDependencies, Status, StepEnd, UnitOptions, VarInfo, VarType, Variability,
+    CallLog, Causality, CoSimUnit, DefaultExperiment, DisplayUnit, EnumItem, FmuError, Initial,
+    Interface, MeSolver, ModelInfo, OutputDependencies, Status, StepEnd, UnitOptions, VarInfo,
+    VarType, Variability,
 };
-pub use fmi_import::{Fmu, ImportError, extractions};
+pub use fmi_import::{Finding, Fmu, ImportError, Report, extractions, validate as validate_fmu};

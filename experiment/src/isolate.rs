@@ -7,7 +7,10 @@
 //! request and one answer at a time (little-endian, no allocation per call on either side
 //! beyond the value arrays).
 
-use crate::fmi::{CoSimUnit, Fmu, FmuError, Interface, ModelInfo, Status, StepEnd, UnitOptions};
+use crate::fmi::{
+    CoSimUnit, Fmu, FmuError, Interface, MeSolver, ModelInfo, Status, StepEnd, UnitOptions,
+};
+use crate::loader::CallLogTarget;
 use anyhow::{Context, Result};
 use std::io::{BufReader, BufWriter, Read, Write};
 use std::path::Path;
@@ -67,6 +70,19 @@ fn status_code(s: Status) -> i32 {
     }
 }
 
+/// What the master passes to a worker besides the FMU: its `UnitOptions` as arguments.
+#[derive(Debug, Clone, Default)]
+pub struct WorkerOptions {
+    /// The master's tolerance.
+    pub tolerance: Option<f64>,
+    /// The ME solver.
+    pub solver: MeSolver,
+    /// `--debug-logging`.
+    pub debug_logging: bool,
+    /// The FMI call log, a file to append to or `-` for standard error.
+    pub fmi_log: Option<std::path::PathBuf>,
+}
+
 /// A unit whose FMU runs in a worker process.
 pub struct IsolatedUnit {
     name: String,
@@ -86,7 +102,8 @@ impl IsolatedUnit {
         path: &Path,
         instance: &str,
         interface: Interface,
-        opts: &UnitOptions,
+        tolerance: Option<f64>,
+        calls: &crate::loader::CallSettings,
     ) -> Result<IsolatedUnit> {
         // The model description is read here, without loading the binary.
         let info =
@@ -103,8 +120,15 @@ impl IsolatedUnit {
             })
             .stdin(Stdio::piped())
             .stdout(Stdio::piped());
-        if let Some(t) = opts.tolerance {
+        if let Some(t) = tolerance {
             cmd.arg("--tolerance").arg(t.to_string());
+        }
+        cmd.arg("--solver").arg(calls.solver.name());
+        if calls.debug_logging {
+            cmd.arg("--debug-logging");
+        }
+        if let Some(target) = &calls.call_log {
+            cmd.arg("--fmi-log").arg(target.arg());
         }
         let mut child = cmd
             .spawn()
@@ -388,7 +412,7 @@ fn read_vrs(r: &mut impl Read) -> std::io::Result<Vec<u32>> {
 }
 
 /// The worker: loads the FMU, answers requests until its input closes. Returns the exit code.
-pub fn worker(path: &Path, instance: &str, interface: &str, tolerance: Option<f64>) -> i32 {
+pub fn worker(path: &Path, instance: &str, interface: &str, opts: &WorkerOptions) -> i32 {
     let stdin = std::io::stdin();
     let stdout = std::io::stdout();
     let (mut input, mut out) = (BufReader::new(stdin.lock()), BufWriter::new(stdout.lock()));
@@ -397,10 +421,24 @@ pub fn worker(path: &Path, instance: &str, interface: &str, tolerance: Option<f6
     } else {
         Interface::CoSimulation
     };
+    let call_log = match opts.fmi_log.as_deref().map(CallLogTarget::from_arg) {
+        None => None,
+        Some(target) => match target.open(true) {
+            Ok(log) => Some(log),
+            Err(e) => {
+                eprintln!("error: instance '{instance}': {e:#}");
+                let _ = out.write_all(&[1]).and_then(|()| out.flush());
+                return 1;
+            }
+        },
+    };
     let opts = UnitOptions {
         logging_on: log::log_enabled!(target: "fmu", log::Level::Debug),
-        tolerance,
+        debug_logging: opts.debug_logging,
+        tolerance: opts.tolerance,
         max_solver_step: None,
+        solver: opts.solver,
+        call_log,
     };
     let unit = Fmu::load(path).and_then(|f| f.instantiate(instance, interface, &opts));
     let mut unit = match unit {

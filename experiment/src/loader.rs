@@ -3,7 +3,7 @@
 //! do when its file is missing.
 
 use crate::config::{FmuEntry, InterfaceKind};
-use crate::fmi::{CoSimUnit, Fmu, Interface, UnitOptions};
+use crate::fmi::{CallLog, CoSimUnit, Fmu, Interface, MeSolver, UnitOptions};
 use crate::run::UnitLoader;
 use anyhow::{Context, Result, bail};
 use cosim::system::StartValue;
@@ -50,6 +50,107 @@ pub struct FmuLoader {
     pub origin: PathOrigin,
     /// Each FMU in a process of its own (`--isolate`).
     pub isolate: bool,
+    /// The ME solver, debug logging and FMI call log of every unit.
+    pub calls: CallSettings,
+}
+
+/// How every unit of a run is integrated and logged: `simulate`'s `--solver`,
+/// `--debug-logging` and `--fmi-logging`.
+#[derive(Debug, Clone, Default)]
+pub struct CallSettings {
+    /// The master's solver of Model Exchange units.
+    pub solver: MeSolver,
+    /// Every category of every FMU on, and each message the logger callback receives printed
+    /// on standard error.
+    pub debug_logging: bool,
+    /// Every FMI call of every unit written here.
+    pub call_log: Option<CallLogTarget>,
+    /// The open log, shared by the units this process loads (opened at the first).
+    open: Option<CallLog>,
+}
+
+/// Where the FMI call log goes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CallLogTarget {
+    /// Standard error, as FMPy prints it (its lines prefixed `[FMI]` there, the instance here).
+    Stderr,
+    /// A file, written anew by each run.
+    File(PathBuf),
+}
+
+impl CallLogTarget {
+    /// The worker's command-line form of it (`-` for standard error).
+    pub fn arg(&self) -> std::ffi::OsString {
+        match self {
+            CallLogTarget::Stderr => "-".into(),
+            CallLogTarget::File(p) => p.clone().into_os_string(),
+        }
+    }
+
+    /// The target that [`CallLogTarget::arg`] wrote.
+    pub fn from_arg(arg: &Path) -> CallLogTarget {
+        if arg == Path::new("-") {
+            CallLogTarget::Stderr
+        } else {
+            CallLogTarget::File(arg.to_owned())
+        }
+    }
+
+    /// Opens the log: a file is truncated unless `append` (a worker process of `--isolate`
+    /// appends to the file its master created).
+    pub fn open(&self, append: bool) -> Result<CallLog> {
+        match self {
+            CallLogTarget::Stderr => Ok(CallLog::new(std::io::stderr())),
+            CallLogTarget::File(path) => {
+                if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                    std::fs::create_dir_all(dir)
+                        .with_context(|| format!("creating {}", dir.display()))?;
+                }
+                let file = std::fs::OpenOptions::new()
+                    .create(true)
+                    .write(true)
+                    .append(append)
+                    .truncate(!append)
+                    .open(path)
+                    .with_context(|| format!("opening the FMI call log {}", path.display()))?;
+                Ok(CallLog::new(file))
+            }
+        }
+    }
+}
+
+impl CallSettings {
+    /// These settings, the log not opened yet.
+    pub fn new(
+        solver: MeSolver,
+        debug_logging: bool,
+        call_log: Option<CallLogTarget>,
+    ) -> CallSettings {
+        CallSettings {
+            solver,
+            debug_logging,
+            call_log,
+            open: None,
+        }
+    }
+
+    /// The unit options these give, with the master's `tolerance`; the call log opened (and a
+    /// file truncated) at the first call.
+    pub fn unit_options(&mut self, tolerance: Option<f64>) -> Result<UnitOptions> {
+        if self.open.is_none()
+            && let Some(target) = &self.call_log
+        {
+            self.open = Some(target.open(false)?);
+        }
+        Ok(UnitOptions {
+            logging_on: log::log_enabled!(target: "fmu", log::Level::Debug),
+            debug_logging: self.debug_logging,
+            tolerance,
+            max_solver_step: None,
+            solver: self.solver,
+            call_log: self.open.clone(),
+        })
+    }
 }
 
 impl FmuLoader {
@@ -59,6 +160,7 @@ impl FmuLoader {
             tolerance: None,
             origin,
             isolate: false,
+            calls: CallSettings::default(),
         }
     }
 }
@@ -73,19 +175,21 @@ impl UnitLoader for FmuLoader {
                 InterfaceKind::Cs => Interface::CoSimulation,
                 InterfaceKind::Me => Interface::ModelExchange,
             };
-            let opts = UnitOptions {
-                tolerance: self.tolerance,
-                ..UnitOptions::default()
-            };
+            if self.calls.call_log.is_some() {
+                // The file created (truncated) here, appended to by the workers.
+                self.calls.unit_options(None)?;
+            }
             return Ok(Box::new(crate::isolate::IsolatedUnit::spawn(
                 &entry.path,
                 instance,
                 interface,
-                &opts,
+                self.tolerance,
+                &self.calls,
             )?));
         }
         let fmu = load_fmu(instance, &entry.path, &self.origin)?;
-        instantiate(&fmu, instance, entry, self.tolerance)
+        let opts = self.calls.unit_options(self.tolerance)?;
+        instantiate_with(&fmu, instance, entry, &opts)
     }
 }
 
@@ -97,16 +201,26 @@ pub fn instantiate(
     entry: &FmuEntry,
     tolerance: Option<f64>,
 ) -> Result<Box<dyn CoSimUnit>> {
+    let opts = UnitOptions {
+        logging_on: log::log_enabled!(target: "fmu", log::Level::Debug),
+        tolerance,
+        ..UnitOptions::default()
+    };
+    instantiate_with(fmu, instance, entry, &opts)
+}
+
+/// A unit of `fmu` as `entry` asks (its interface), with these options.
+pub fn instantiate_with(
+    fmu: &Fmu,
+    instance: &str,
+    entry: &FmuEntry,
+    opts: &UnitOptions,
+) -> Result<Box<dyn CoSimUnit>> {
     let interface = match entry.interface {
         InterfaceKind::Cs => Interface::CoSimulation,
         InterfaceKind::Me => Interface::ModelExchange,
     };
-    let opts = UnitOptions {
-        logging_on: log::log_enabled!(target: "fmu", log::Level::Debug),
-        tolerance,
-        max_solver_step: None,
-    };
-    fmu.instantiate(instance, interface, &opts)
+    fmu.instantiate(instance, interface, opts)
         .map_err(|e| anyhow::anyhow!("instance '{instance}': {e}"))
 }
 

@@ -52,6 +52,20 @@ pub enum Command {
         interface: String,
         #[arg(long)]
         tolerance: Option<f64>,
+        #[arg(long, default_value = "dopri")]
+        solver: String,
+        #[arg(long)]
+        debug_logging: bool,
+        #[arg(long)]
+        fmi_log: Option<PathBuf>,
+    },
+    /// Check FMUs as the importer would, reporting every problem at once: the archive, the
+    /// model description (the FMI 2.0 schema's rules and the standard's), this platform's
+    /// binaries and the functions they export. Exit status 1 when any FMU has a problem.
+    Validate {
+        /// .fmu files or unpacked FMU directories.
+        #[arg(required = true, value_name = "FMU")]
+        fmus: Vec<PathBuf>,
     },
 }
 
@@ -150,7 +164,63 @@ pub struct SimulateArgs {
     pub realtime: bool,
     #[command(flatten)]
     pub live: LiveArgs,
+    #[command(flatten)]
+    pub fmi: FmiArgs,
 }
+
+/// FMPy's simulate options for the FMUs themselves: the Model Exchange solver and the logging
+/// of the FMUs' calls and messages.
+#[derive(Debug, Clone, Default, Args)]
+pub struct FmiArgs {
+    /// The master's solver for Model Exchange units: dopri, adaptive Dormand-Prince 5(4) under
+    /// --relative-tolerance with event location; rk4, classical fixed-step Runge-Kutta 4 with
+    /// event location, one step per communication step (shorter when the FMU's default
+    /// experiment gives a shorter stepSize) [default: dopri]. Refused when no unit runs as
+    /// Model Exchange (--interface me).
+    #[arg(long, value_name = "NAME", value_parser = ["dopri", "rk4"])]
+    pub solver: Option<String>,
+    /// Log every FMI call of every FMU with its arguments and status, as FMPy's --fmi-logging
+    /// prints them: into OUT/fmi_calls.log, or --fmi-logging=FILE, or --fmi-logging=- for
+    /// standard error. The FMUs' log messages are written between the calls.
+    #[arg(long, value_name = "FILE", num_args = 0..=1, require_equals = true, default_missing_value = DEFAULT_CALL_LOG)]
+    pub fmi_logging: Option<PathBuf>,
+    /// Turn on every log category of every FMU (fmi2SetDebugLogging with loggingOn = true and
+    /// no category named) and print each message the FMUs log on standard error, as FMPy's
+    /// --debug-logging (RUST_LOG is not needed).
+    #[arg(long)]
+    pub debug_logging: bool,
+}
+
+impl FmiArgs {
+    /// Where the call log goes, `out` the run's output directory.
+    pub fn call_log(&self, out: &std::path::Path) -> Option<experiment::loader::CallLogTarget> {
+        use experiment::loader::CallLogTarget;
+        let given = self.fmi_logging.as_ref()?;
+        Some(if given.as_os_str() == DEFAULT_CALL_LOG {
+            CallLogTarget::File(out.join(FMI_CALL_LOG))
+        } else {
+            CallLogTarget::from_arg(given)
+        })
+    }
+
+    /// The settings of every unit these ask for.
+    pub fn settings(&self, out: &std::path::Path) -> experiment::loader::CallSettings {
+        experiment::loader::CallSettings::new(
+            self.solver
+                .as_deref()
+                .and_then(experiment::fmi::MeSolver::from_name)
+                .unwrap_or_default(),
+            self.debug_logging,
+            self.call_log(out),
+        )
+    }
+}
+
+/// The call log's file in the output directory (`--fmi-logging` without a file).
+pub const FMI_CALL_LOG: &str = "fmi_calls.log";
+
+/// `--fmi-logging` without a value: the file in the output directory, as --help shows it.
+const DEFAULT_CALL_LOG: &str = "OUT/fmi_calls.log";
 
 #[derive(Debug, Clone, Args)]
 pub struct CompareArgs {
@@ -345,6 +415,7 @@ impl ExperimentArgs {
             tolerance,
             origin: source.origin(),
             isolate: self.isolate,
+            calls: Default::default(),
         }
     }
 }

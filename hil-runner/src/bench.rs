@@ -135,6 +135,7 @@ pub fn master_loop_with(
         tolerance: cfg.tolerance,
         origin: PathOrigin::BuiltIn,
         isolate,
+        calls: Default::default(),
     };
     let out = metrics::run(cfg, &mut loader, &opts, &mut [])?;
     if let Some(e) = out.metrics.error {

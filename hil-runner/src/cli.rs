@@ -95,6 +95,10 @@ pub fn simulate(args: &SimulateArgs) -> Result<i32> {
         );
     }
     let mut loader = args.exp.loader(&source, cfg.tolerance);
+    loader.calls = args.fmi.settings(&args.exp.out);
+    if let Some(solver) = &args.fmi.solver {
+        refuse_solver_without_me(solver, &cfg)?;
+    }
     let mut outcome = metrics::run(&cfg, &mut loader, &opts, &mut [&mut watch])?;
     outcome.not_started()?;
     if !args.exp.no_plot {
@@ -119,6 +123,22 @@ pub fn simulate(args: &SimulateArgs) -> Result<i32> {
         args.exp.out.display()
     );
     Ok(exit_code(&outcome.metrics))
+}
+
+/// `--solver` names the master's Model Exchange solver: a run without such a unit has none
+/// to choose, which the user is told instead of a choice silently ignored.
+fn refuse_solver_without_me(solver: &str, cfg: &experiment::Config) -> Result<()> {
+    use experiment::config::InterfaceKind;
+    if cfg.fmus.values().any(|e| e.interface == InterfaceKind::Me) {
+        return Ok(());
+    }
+    let names: Vec<String> = cfg.fmus.keys().map(|n| format!("'{n}'")).collect();
+    anyhow::bail!(
+        "--solver {solver}: no unit of this run is integrated by the master (every one, {}, \
+         runs as Co-Simulation with its own solver); --solver chooses the Model Exchange \
+         solver: add --interface me (or interface = \"me\" in the experiment file)",
+        names.join(", ")
+    )
 }
 
 /// 0 for a complete run; 128 + the signal for one a signal stopped (the shell's convention);
@@ -368,6 +388,41 @@ pub fn info(path: &Path) -> Result<i32> {
     Ok(0)
 }
 
+/// `validate`: each FMU checked as the importer loads it, every problem listed with its
+/// location; 1 when any FMU has one.
+pub fn validate(fmus: &[std::path::PathBuf]) -> Result<i32> {
+    let mut text = String::new();
+    let mut failed = 0;
+    for path in fmus {
+        let report = experiment::fmi::validate_fmu(path);
+        let about = report
+            .summary
+            .as_deref()
+            .map(|s| format!(" ({s})"))
+            .unwrap_or_default();
+        if report.problems.is_empty() {
+            let _ = writeln!(text, "{}: valid{about}", path.display());
+            continue;
+        }
+        failed += 1;
+        let n = report.problems.len();
+        let _ = writeln!(
+            text,
+            "{}: {n} problem{}{about}",
+            path.display(),
+            if n == 1 { "" } else { "s" }
+        );
+        for p in &report.problems {
+            let _ = writeln!(text, "  {}: {}", p.location, p.message);
+        }
+    }
+    output::print(&text)?;
+    if failed > 0 && fmus.len() > 1 {
+        eprintln!("{failed} of {} FMUs have problems", fmus.len());
+    }
+    Ok(if failed > 0 { 1 } else { 0 })
+}
+
 /// Runs a parsed command line; returns the exit status.
 pub fn main_with(cli: &Cli) -> Result<i32> {
     match &cli.command {
@@ -390,8 +445,20 @@ pub fn main_with(cli: &Cli) -> Result<i32> {
             instance,
             interface,
             tolerance,
+            solver,
+            debug_logging,
+            fmi_log,
         } => Ok(experiment::isolate::worker(
-            fmu, instance, interface, *tolerance,
+            fmu,
+            instance,
+            interface,
+            &experiment::isolate::WorkerOptions {
+                tolerance: *tolerance,
+                solver: experiment::fmi::MeSolver::from_name(solver).unwrap_or_default(),
+                debug_logging: *debug_logging,
+                fmi_log: fmi_log.clone(),
+            },
         )),
+        Command::Validate { fmus } => validate(fmus),
     }
 }

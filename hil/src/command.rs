@@ -517,6 +517,7 @@ fn prepare(args: &HilOptions, device: &Device, clock: ClockKind) -> Result<HilRu
             tolerance: cfg.tolerance,
             origin: origin.clone(),
             isolate: args.isolate,
+            calls: Default::default(),
         },
         plant: PlantSetup {
             device: device.clone(),
