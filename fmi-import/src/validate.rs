@@ -88,8 +88,43 @@ pub fn validate(path: &Path) -> Report {
         };
         say(&location, p.message);
     }
-    // The binaries need a description the importer reads.
+    // The binaries need a description the importer reads; without one, only whether the
+    // model identifiers' libraries are there at all.
     let Ok(desc) = fmi_schema::parse(&xml) else {
+        let folder = platform_folder().unwrap_or("?");
+        let names: Vec<String> = if meta.is_dir() {
+            Vec::new()
+        } else {
+            open_archive(path)
+                .map(|z| z.file_names().flatten().map(|n| n.into_owned()).collect())
+                .unwrap_or_default()
+        };
+        let mut ids: Vec<&str> = xml
+            .split("modelIdentifier=\"")
+            .skip(1)
+            .filter_map(|r| r.split('"').next())
+            .collect();
+        ids.dedup();
+        for id in ids {
+            let Some(rel) = library_relpath(id) else {
+                continue;
+            };
+            let rel_text = rel.to_string_lossy().replace('\\', "/");
+            let there = if meta.is_dir() {
+                path.join(&rel).is_file()
+            } else {
+                names.iter().any(|n| *n == rel_text)
+            };
+            if !there {
+                say(
+                    &rel_text,
+                    format!(
+                        "missing: the FMU has no binary for this platform ({folder}) named after \
+                         its modelIdentifier '{id}'"
+                    ),
+                );
+            }
+        }
         return report;
     };
     let info = &desc.info;

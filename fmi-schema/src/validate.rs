@@ -670,6 +670,27 @@ fn variables<'a>(
                 _ => Initial::Calculated,
             });
         at.boolean(e, &what, "canHandleMultipleSetPerTimeInstant");
+        // An unreadable causality or variability: the rules that depend on them would judge
+        // a guess.
+        let readable = |key: &str, values: &[&str]| {
+            e.attrs
+                .get(key)
+                .is_none_or(|v| values.contains(&v.as_str()))
+        };
+        let judged = readable(
+            "causality",
+            &[
+                "parameter",
+                "calculatedParameter",
+                "input",
+                "output",
+                "local",
+                "independent",
+            ],
+        ) && readable(
+            "variability",
+            &["constant", "fixed", "tunable", "discrete", "continuous"],
+        ) && readable("initial", &["exact", "approx", "calculated"]);
         if v.types.len() != 1 {
             at.say(
                 e.line,
@@ -702,7 +723,9 @@ fn variables<'a>(
             let kind = v.types[0].0.as_str();
             let tw = format!("the <{kind}> of {what}");
             // The declared type: defined, of this kind; its attributes fill the variable's.
+            // Problems of the variable at its <ScalarVariable>'s line, as FMPy names them.
             let mut merged = (*te).clone();
+            merged.line = e.line;
             match te.attrs.get("declaredType") {
                 Some(dt) => match types.get(dt.as_str()) {
                     None => at.say(
@@ -745,7 +768,7 @@ fn variables<'a>(
                 && (min.is_some_and(|lo| x < lo) || max.is_some_and(|hi| x > hi))
             {
                 at.say(
-                    te.line,
+                    e.line,
                     format!(
                         "{tw}: start {x} is outside its range [{}, {}]",
                         min.map_or("-inf".into(), |m| m.to_string()),
@@ -777,6 +800,17 @@ fn variables<'a>(
                         Some(_) => {}
                     }
                 }
+            }
+            if !judged {
+                seen.push(Seen {
+                    line: e.line,
+                    name,
+                    causality,
+                    variability,
+                    initial,
+                    ty,
+                });
+                continue;
             }
             if variability == Variability::Continuous && t != VarType::Real {
                 at.say(
