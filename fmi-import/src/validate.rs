@@ -113,7 +113,7 @@ pub fn validate(path: &Path) -> Report {
             let there = if meta.is_dir() {
                 path.join(&rel).is_file()
             } else {
-                names.iter().any(|n| *n == rel_text)
+                names.contains(&rel_text)
             };
             if !there {
                 say(

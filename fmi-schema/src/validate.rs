@@ -39,6 +39,9 @@ struct Var {
     types: Vec<(String, Elem)>,
 }
 
+/// A `<SimpleType>`, its type elements (by name) and an Enumeration's items.
+type SimpleType = (Elem, Vec<(String, Elem)>, Vec<Elem>);
+
 #[derive(Debug, Default)]
 struct Doc {
     root: Option<(String, Elem)>,
@@ -47,7 +50,7 @@ struct Doc {
     experiment: Option<Elem>,
     units: Vec<(Elem, Vec<Elem>)>,
     /// `<SimpleType>` with its type elements and, for an Enumeration, its items.
-    types: Vec<(Elem, Vec<(String, Elem)>, Vec<Elem>)>,
+    types: Vec<SimpleType>,
     categories: Vec<Elem>,
     vars: Vec<Var>,
     outputs: Vec<Elem>,
@@ -559,23 +562,16 @@ fn type_attrs(
                 format!("{what}: unit \"{u}\" is not defined in <UnitDefinitions>"),
             );
         }
-        if let Some(d) = e.attrs.get("displayUnit") {
-            match e.attrs.get("unit") {
-                None => {}
-                Some(u) => {
-                    if units
-                        .get(u.as_str())
-                        .is_some_and(|(_, ds)| !ds.contains(d.as_str()))
-                    {
-                        at.say(
-                            e.line,
-                            format!(
-                                "{what}: displayUnit \"{d}\" is not a display unit of unit \"{u}\""
-                            ),
-                        );
-                    }
-                }
-            }
+        if let Some(d) = e.attrs.get("displayUnit")
+            && let Some(u) = e.attrs.get("unit")
+            && units
+                .get(u.as_str())
+                .is_some_and(|(_, ds)| !ds.contains(d.as_str()))
+        {
+            at.say(
+                e.line,
+                format!("{what}: displayUnit \"{d}\" is not a display unit of unit \"{u}\""),
+            );
         }
     }
     (min, max)
