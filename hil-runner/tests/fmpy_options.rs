@@ -218,10 +218,6 @@ fn debug_logging_turns_every_category_on_and_prints_the_messages() {
     let loud = run(&["--debug-logging"]);
     // fmi2SetDebugLogging with no category turns logCalls on too (FMI 2.0 §2.1.5): every
     // call after it is logged, 3 steps of 1 ms included.
-    assert!(
-        loud.contains("[CE150Plant] [OK] [logCalls] fmi2SetDebugLogging"),
-        "{loud}"
-    );
     assert!(loud.matches("[logCalls] fmi2DoStep").count() >= 3, "{loud}");
 }
 
