@@ -16,5 +16,6 @@ pub use model_info::{
 };
 pub use number::number_text;
 pub use unit::{
-    CoSimUnit, EventSample, EventWatch, Interface, StepEnd, UnitOptions, WatchedValues,
+    CallLog, CoSimUnit, EventSample, EventWatch, Interface, MeSolver, StepEnd, UnitOptions,
+    WatchedValues,
 };

@@ -20,7 +20,7 @@ pub use cosim_unit::{
 pub mod fmi2;
 pub mod fmi3;
 
-pub use fmi2::{Description, FMI2_VERSION, parse};
+pub use fmi2::{Description, FMI2_VERSION, parse, validate};
 
 /// The `initial` a variable has when its attribute is absent (the standard's table).
 pub fn default_initial(causality: Causality, variability: Variability) -> Initial {

@@ -16,7 +16,7 @@ use super::library::Library3;
 use crate::error::{FmuError, ImportError, Status};
 use crate::logger::LogEnv;
 use crate::model_info::{ModelInfo, ValueKind};
-use crate::unit::Interface;
+use crate::unit::{Interface, UnitOptions};
 
 /// Calls `$name` of the instance's library with the instance as first argument. The symbol
 /// was verified at load, so the `Err` arm is unreachable in practice but still no panic.
@@ -178,8 +178,20 @@ impl Raw3 {
         fmu: Arc<Shared3>,
         name: &str,
         interface: Interface,
-        logging_on: bool,
+        opts: &UnitOptions,
     ) -> Result<Raw3, ImportError> {
+        if opts.call_log.is_some() {
+            // A dropped setting would be a silent gap in the log the user asked for.
+            return Err(ImportError::UnsupportedFeature {
+                path: fmu.path.clone(),
+                feature: format!(
+                    "--fmi-logging does not log FMI 3.0 calls yet (instance '{name}' is FMI 3.0; \
+                     --debug-logging shows its messages)"
+                ),
+            });
+        }
+        // With loggingOn the FMU logs every category (FMI 3.0 §2.3.1), as --debug-logging asks.
+        let logging_on = opts.logging_on || opts.debug_logging;
         let lib = match interface {
             Interface::CoSimulation => fmu.cs_lib.clone(),
             Interface::ModelExchange => fmu.me_lib.clone(),
@@ -198,7 +210,7 @@ impl Raw3 {
             .map_err(|_| bad_arg("the instantiationToken contains a NUL byte".into()))?;
         let resources = CString::new(fmu.resource_path())
             .map_err(|_| bad_arg("the FMU path contains a NUL byte".into()))?;
-        let log = LogEnv::new(name);
+        let log = LogEnv::new(name, opts.debug_logging, None);
         let env = &*log as *const LogEnv as b::fmi3InstanceEnvironment;
         let instance = match interface {
             Interface::CoSimulation => {

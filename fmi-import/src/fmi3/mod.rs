@@ -175,7 +175,7 @@ pub(crate) fn instantiate(
     interface: Interface,
     opts: &UnitOptions,
 ) -> Result<Box<dyn CoSimUnit + Send>, ImportError> {
-    let raw = Raw3::new(shared.clone(), name, interface, opts.logging_on)?;
+    let raw = Raw3::new(shared.clone(), name, interface, opts)?;
     Ok(match interface {
         Interface::CoSimulation => Box::new(Cs3Unit {
             raw,

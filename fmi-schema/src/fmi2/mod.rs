@@ -1,6 +1,8 @@
 //! The FMI 2.0 reader: `modelDescription.xml` into a [`ModelInfo`] plus what an exporter and
 //! an importer act on ([`Description`]).
 
+pub mod validate;
+
 use std::collections::HashMap;
 
 use quick_xml::Reader;
