@@ -97,3 +97,33 @@ fn scheduled_execution_is_refused_before_the_run_naming_it() {
     assert!(e.contains("Scheduled Execution is not supported"), "{e}");
     assert!(!out.path().join("results.csv").exists(), "nothing ran");
 }
+
+#[test]
+#[ignore = "needs dist/ and dist/fmi3/ (cargo xtask fmus)"]
+fn fmi_logging_of_an_fmi3_instance_is_refused_naming_it() {
+    let out = tempfile::tempdir().unwrap();
+    let run = hil(&[
+        "simulate",
+        "--stop",
+        "0.01",
+        "--no-plot",
+        "--fmi-logging",
+        "--out",
+        out.path().to_str().unwrap(),
+        "--plant",
+        &dist("fmi3/CE150Plant.fmu"),
+        "--controller",
+        &dist("DOBController.fmu"),
+    ]);
+    let err = text(&run.stderr);
+    assert!(!run.status.success(), "{err}");
+    assert!(
+        err.contains("--fmi-logging does not log FMI 3.0 calls")
+            && err.contains("instance 'plant'"),
+        "{err}"
+    );
+    assert!(
+        !out.path().join("results.csv").exists(),
+        "refused before the run"
+    );
+}
