@@ -25,7 +25,8 @@ pub fn recorder(cfg: &Config, columns: &[String]) -> MetricsRecorder {
     let mut m = MetricsRecorder::default();
     for a in &cfg.axes {
         if let (Some(y), Some(r)) = (col(&a.output), col(&a.reference)) {
-            m.axis(&a.name, y, r, a.min_segment_s.unwrap_or(MIN_SEGMENT_S));
+            let min = a.min_segment_s.unwrap_or(MIN_SEGMENT_S);
+            m.axis(&a.name, y, r, min, a.unit.as_deref());
         }
     }
     for mo in &cfg.motors {

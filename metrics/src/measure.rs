@@ -77,6 +77,11 @@ pub struct AxisMetrics {
     /// held segments alone.
     #[serde(default = "piecewise_constant")]
     pub reference_piecewise_constant: bool,
+    /// The axis's unit as the experiment declares it (`[[axes]] unit`): the figures are in it
+    /// (`"rad"`: radians, shown in degrees on the terminal); none, the values' own unit,
+    /// which the terminal then names not.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unit: Option<String>,
 }
 
 /// What a metrics.json written before the field existed had: step references only.
@@ -435,6 +440,7 @@ impl AxisAccumulator {
             steady_state_error_pct: worst(|s| s.steady_state_error_pct),
             reference_piecewise_constant: !done.iter().any(|(s, _)| s.ramp),
             segments: done.into_iter().map(|(s, _)| s).collect(),
+            unit: None,
         }
     }
 }
@@ -443,17 +449,20 @@ impl AxisAccumulator {
 /// with the run's length.
 #[derive(Debug, Clone, Default)]
 pub struct MetricsRecorder {
-    /// Name, output column, reference column (indices into a row) and the accumulator.
-    axes: Vec<(String, usize, usize, AxisAccumulator)>,
+    /// Name, output column, reference column (indices into a row), the accumulator and the
+    /// axis's unit.
+    axes: Vec<(String, usize, usize, AxisAccumulator, Option<String>)>,
     /// Name, input column, accumulator.
     motors: Vec<(String, usize, MotorAccumulator)>,
 }
 
 impl MetricsRecorder {
-    /// An axis whose output and reference are columns `y` and `r` of a row (time is column 0).
-    pub fn axis(&mut self, name: &str, y: usize, r: usize, min_segment_s: f64) {
+    /// An axis whose output and reference are columns `y` and `r` of a row (time is column 0),
+    /// in `unit` (see [`AxisMetrics::unit`]).
+    pub fn axis(&mut self, name: &str, y: usize, r: usize, min_segment_s: f64, unit: Option<&str>) {
+        let acc = AxisAccumulator::new(min_segment_s);
         self.axes
-            .push((name.into(), y, r, AxisAccumulator::new(min_segment_s)));
+            .push((name.into(), y, r, acc, unit.map(str::to_string)));
     }
 
     /// A motor whose input is column `u` of a row.
@@ -465,7 +474,7 @@ impl MetricsRecorder {
     /// One recorded row (`time` first).
     pub fn add(&mut self, row: &[f64]) {
         let t = row[0];
-        for (_, y, r, acc) in &mut self.axes {
+        for (_, y, r, acc, _) in &mut self.axes {
             acc.add(t, row[*y], row[*r]);
         }
         for (_, u, acc) in &mut self.motors {
@@ -483,7 +492,13 @@ impl MetricsRecorder {
         (
             self.axes
                 .iter()
-                .map(|(n, _, _, a)| (n.clone(), a.finish()))
+                .map(|(n, _, _, a, unit)| {
+                    let m = AxisMetrics {
+                        unit: unit.clone(),
+                        ..a.finish()
+                    };
+                    (n.clone(), m)
+                })
                 .collect(),
             self.motors
                 .iter()
@@ -508,6 +523,7 @@ mod tests {
             steady_state_error_pct: Some(6.0),
             segments: vec![],
             reference_piecewise_constant: true,
+            unit: None,
         };
         let json = serde_json::to_value(&a).unwrap();
         for (name, value) in AxisMetrics::FIGURES.iter().zip(a.figures()) {

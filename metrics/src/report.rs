@@ -54,32 +54,57 @@ fn axis_rows(
     runs: &[(Option<&str>, &RunMetrics)],
     lead: &dyn Fn(&mut String, &str),
 ) {
-    lead(s, "mode");
-    let _ = writeln!(
-        s,
-        "{:<6} {:>12} {:>12} {:>12} {:>11} {:>11} {:>11}",
-        "axis",
-        "IAE [rad s]",
-        "ISE [rad2 s]",
-        "max|e| [deg]",
-        "overshoot%",
-        "settle [s]",
-        "steady %"
-    );
-    for (label, m) in runs {
-        for (name, a) in axes_in_order(m) {
-            lead(s, label.unwrap_or(""));
-            let _ = writeln!(
-                s,
-                "{:<6} {:>12.5} {:>12.6} {:>12} {:>11} {:>11} {:>11}",
-                name,
-                a.iae,
-                a.ise,
-                figure(a.max_abs_error.map(|e| e * DEG), 3),
-                figure(a.overshoot_pct, 2),
-                figure(a.settling_time_s, 3),
-                figure(a.steady_state_error_pct, 3)
-            );
+    // One table a unit: a header names its figures' units, so axes of other units (or of
+    // none) never sit under a header that is wrong for them.
+    let mut units: Vec<Option<&str>> = Vec::new();
+    for (_, m) in runs {
+        for (_, a) in axes_in_order(m) {
+            if !units.contains(&a.unit.as_deref()) {
+                units.push(a.unit.as_deref());
+            }
+        }
+    }
+    for unit in units {
+        // Radians are shown in degrees where a reader compares them with a reference.
+        let (iae, ise, max, scale) = match unit {
+            Some("rad") => (
+                "IAE [rad s]".into(),
+                "ISE [rad2 s]".into(),
+                "max|e| [deg]".into(),
+                DEG,
+            ),
+            Some(u) => (
+                format!("IAE [{u} s]"),
+                format!("ISE [{u}2 s]"),
+                format!("max|e| [{u}]"),
+                1.0,
+            ),
+            None => ("IAE".into(), "ISE".into(), "max|e|".into(), 1.0),
+        };
+        lead(s, "mode");
+        let _ = writeln!(
+            s,
+            "{:<6} {:>12} {:>12} {:>12} {:>11} {:>11} {:>11}",
+            "axis", iae, ise, max, "overshoot%", "settle [s]", "steady %"
+        );
+        for (label, m) in runs {
+            for (name, a) in axes_in_order(m) {
+                if a.unit.as_deref() != unit {
+                    continue;
+                }
+                lead(s, label.unwrap_or(""));
+                let _ = writeln!(
+                    s,
+                    "{:<6} {:>12.5} {:>12.6} {:>12} {:>11} {:>11} {:>11}",
+                    name,
+                    a.iae,
+                    a.ise,
+                    figure(a.max_abs_error.map(|e| e * scale), 3),
+                    figure(a.overshoot_pct, 2),
+                    figure(a.settling_time_s, 3),
+                    figure(a.steady_state_error_pct, 3)
+                );
+            }
         }
     }
     for (label, m) in runs {
@@ -180,6 +205,7 @@ mod tests {
             steady_state_error_pct: Some(0.4),
             segments: vec![],
             reference_piecewise_constant: true,
+            unit: Some("rad".into()),
         };
         RunMetrics {
             scenario: "paper".into(),
@@ -220,6 +246,53 @@ mod tests {
         assert_eq!(
             lines[5].split_whitespace().collect::<Vec<_>>(),
             ["u1", "2.0000", "0.5000"]
+        );
+    }
+
+    #[test]
+    fn an_axis_of_another_unit_or_none_gets_a_header_of_its_own_and_no_degrees() {
+        // A generic loop's axis (no unit) beside a radian one and one in metres: 0.5 stays 0.5
+        // where it is not in radians, under a header that names no wrong unit.
+        let mut m = run(1.5);
+        let rad = m.axes["psi"].clone();
+        let plain = AxisMetrics {
+            unit: None,
+            ..rad.clone()
+        };
+        let metres = AxisMetrics {
+            unit: Some("m".into()),
+            ..rad
+        };
+        m.axes = [
+            ("psi".to_string(), m.axes["psi"].clone()),
+            ("y".to_string(), plain),
+            ("x".to_string(), metres),
+        ]
+        .into();
+        let t = table(&m);
+        let lines: Vec<Vec<&str>> = t.lines().map(|l| l.split_whitespace().collect()).collect();
+        let at = |name: &str| lines.iter().position(|l| l.first() == Some(&name)).unwrap();
+        let header_of = |name: &str| {
+            let i = at(name);
+            lines[..i]
+                .iter()
+                .rposition(|l| l.first() == Some(&"axis"))
+                .unwrap()
+        };
+        assert_eq!(lines[at("psi")][3], "28.648", "{t}");
+        assert!(lines[header_of("psi")].contains(&"[deg]"), "{t}");
+        assert_eq!(lines[at("y")][3], "0.500", "{t}");
+        assert_eq!(
+            lines[header_of("y")][..4],
+            ["axis", "IAE", "ISE", "max|e|"],
+            "{t}"
+        );
+        assert_eq!(lines[at("x")][3], "0.500", "{t}");
+        assert!(lines[header_of("x")].contains(&"[m]"), "{t}");
+        assert_eq!(
+            lines.iter().filter(|l| l.first() == Some(&"axis")).count(),
+            3,
+            "{t}"
         );
     }
 
