@@ -119,6 +119,7 @@ pub fn simulate(args: &SimulateArgs) -> Result<i32> {
             &cfg,
             &outcome.metrics.mode,
             &outcome.trace,
+            &outcome.units,
         )?);
     }
     print_report(

@@ -315,7 +315,7 @@ fn ce150_fmus_in_the_master_equal_the_direct_rust_loop() {
 }
 
 #[test]
-fn an_experiment_file_run_draws_its_recorded_variables_one_panel_per_unit() {
+fn an_experiment_file_run_draws_its_recorded_variables_one_panel_per_unit_or_instance() {
     with_probe(Build::Full, |probe| {
         let dir = scratch("recorded-figure");
         let fmu = probe_archive(&dir, probe);
@@ -357,11 +357,13 @@ values = [0, 3]
         );
         assert!(out_dir.join("recorded.png").is_file());
         let svg = std::fs::read_to_string(out_dir.join("recorded.svg")).unwrap();
-        // Three panels (the signals, unit a, unit b) and every recorded column in a legend.
+        // The probe declares no units: one panel per instance and one for the signals, and
+        // every recorded column in a legend.
         for text in [
-            "signals",
-            "unit a",
-            "unit b",
+            "signals (no unit declared)",
+            "instance a (no unit declared)",
+            "instance b (no unit declared)",
+            "value (no unit)",
             "u_src",
             "a.x",
             "b.x",

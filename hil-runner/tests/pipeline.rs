@@ -351,8 +351,13 @@ fn invalid_configs_fail_before_running() {
 fn run(cfg: &Config, loader: &mut dyn UnitLoader, opts: &RunOptions) -> Result<RunOutcome> {
     let mut out = scored(cfg, loader, opts, &mut [])?;
     if let Some(dir) = &opts.out_dir {
-        out.files
-            .extend(figures::draw_run(dir, cfg, &out.metrics.mode, &out.trace)?);
+        out.files.extend(figures::draw_run(
+            dir,
+            cfg,
+            &out.metrics.mode,
+            &out.trace,
+            &out.units,
+        )?);
     }
     Ok(out)
 }

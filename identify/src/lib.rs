@@ -601,31 +601,69 @@ pub fn command(args: &IdentifyOptions) -> Result<i32> {
     if args.plots {
         let d = 180.0 / std::f64::consts::PI;
         let deg = |v: &[f64]| v.iter().map(|x| x * d).collect::<Vec<f64>>();
-        let panel = |axis: &str, measured: &[f64], fitted: &[f64]| figures::plot::Panel {
-            title: format!("{axis}: measured and fitted"),
-            y_label: format!("{axis} [deg]"),
-            x_label: None,
+        use figures::plot::{PALETTE, Panel, Series, Style};
+        // The fit dashed beneath, the measurement solid above it: where they agree both show.
+        let panel = |axis: &str, measured: &[f64], fitted: &[f64]| Panel {
+            title: format!("{}: measured and fitted", figures::run::quantity(axis)),
+            y_label: format!("{} [deg]", figures::run::quantity(axis)),
             series: vec![
-                figures::plot::Series {
+                Series {
+                    label: "fitted (identified plant)".into(),
+                    t: &data.t,
+                    y: deg(fitted),
+                    style: Style {
+                        color: Some(PALETTE[1]),
+                        dashed: true,
+                        width: 3,
+                    },
+                },
+                Series {
                     label: "measured".into(),
                     t: &data.t,
                     y: deg(measured),
-                },
-                figures::plot::Series {
-                    label: "fitted".into(),
-                    t: &data.t,
-                    y: deg(fitted),
+                    style: Style {
+                        width: 2,
+                        ..Style::solid(PALETTE[0])
+                    },
                 },
             ],
+            ..Panel::default()
         };
-        figures::plot::write_figure(
+        let residual = |axis: &str, measured: &[f64], fitted: &[f64]| {
+            let sym = figures::run::symbol(axis);
+            Panel {
+                title: format!("residual, {}", figures::run::quantity(axis)),
+                y_label: format!("{sym} − {sym}_fit [deg]"),
+                series: vec![Series {
+                    label: format!("measured − fitted {sym}"),
+                    t: &data.t,
+                    y: measured
+                        .iter()
+                        .zip(fitted)
+                        .map(|(m, f)| (m - f) * d)
+                        .collect(),
+                    style: Style {
+                        width: 2,
+                        ..Style::solid(PALETTE[3])
+                    },
+                }],
+                ..Panel::default()
+            }
+        };
+        figures::plot::write_figure_grid(
             &args.out,
             "fit",
-            &format!("identification: RMS {:.3} deg", report.rms_deg),
+            &format!(
+                "identification: measured and fitted angles, RMS {:.3} deg",
+                report.rms_deg
+            ),
             &[
                 panel("psi", &data.psi, &sim[0]),
                 panel("phi", &data.phi, &sim[1]),
+                residual("psi", &data.psi, &sim[0]),
+                residual("phi", &data.phi, &sim[1]),
             ],
+            2,
         )?;
     }
     for (name, e) in &report.params {

@@ -142,6 +142,8 @@ pub struct RunOutcome {
     pub rows: u64,
     /// results.csv, metrics.json, run.json (in that order), where written.
     pub files: Vec<PathBuf>,
+    /// The unit each column of `trace` is shown in (`experiment::run::column_units`).
+    pub units: std::collections::BTreeMap<String, experiment::fmi::DisplayUnit>,
 }
 
 impl RunOutcome {
@@ -170,7 +172,12 @@ pub fn run(
         all.push(&mut **h);
     }
     all.push(&mut metrics);
-    let Finished { end, trace, files } = experiment::run(cfg, loader, opts, &mut all)?;
+    let Finished {
+        end,
+        trace,
+        files,
+        units,
+    } = experiment::run(cfg, loader, opts, &mut all)?;
     let metrics = metrics
         .take()
         .expect("the metrics hook finishes with every run that returns");
@@ -179,5 +186,6 @@ pub fn run(
         trace,
         rows: end.rows,
         files,
+        units,
     })
 }

@@ -308,7 +308,7 @@ fn run_one(
         Err(e) => return Row::failed(p, format!("{e:#}")),
     };
     if let Files::Dir { dir, plots: true } = files
-        && let Err(e) = ::figures::draw_run(dir, &cfg, &out.metrics.mode, &out.trace)
+        && let Err(e) = ::figures::draw_run(dir, &cfg, &out.metrics.mode, &out.trace, &out.units)
     {
         return Row::failed(p, format!("{e:#}"));
     }

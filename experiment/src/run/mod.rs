@@ -17,12 +17,13 @@ pub use watchdog::TimeoutWriter;
 
 use crate::board::{Board, RunState};
 use crate::config::{Config, FmuEntry, InterfaceKind};
-use crate::fmi::{CoSimUnit, ModelInfo};
+use crate::fmi::{CoSimUnit, DisplayUnit, ModelInfo};
 use crate::products;
 use crate::provenance::{Provenance, UnitProvenance};
 use anyhow::{Context, Result, bail};
 use cosim::results::{ResultSink, Trace};
 use cosim::system::{Order, RunError, RunStats, StartValue, StepPlan, System, SystemSpec};
+use std::collections::BTreeMap;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -182,6 +183,61 @@ pub struct Finished {
     pub trace: Trace,
     /// The files written: results.csv, the hooks', run.json.
     pub files: Vec<PathBuf>,
+    /// The unit each column of `trace` is shown in ([`column_units`]): what a figure groups
+    /// curves by and labels its axes with.
+    pub units: BTreeMap<String, DisplayUnit>,
+}
+
+/// The unit each of `columns` (`instance.variable`, or a signal's name) is shown in: its
+/// variable's display unit if it declares one (rad shown in deg), else the variable's own
+/// unit (factor 1); a signal takes the unit of the first input it drives, else deg for a
+/// signal given in deg (the master keeps it in rad). A column of no known unit is absent.
+pub fn column_units(
+    cfg: &Config,
+    infos: &[ModelInfo],
+    columns: &[String],
+) -> BTreeMap<String, DisplayUnit> {
+    let var = |full: &str| {
+        let (inst, name) = full.split_once('.')?;
+        let k = cfg.fmus.keys().position(|i| i == inst)?;
+        infos.get(k)?.variable(name)
+    };
+    let shown = |v: &crate::fmi::VarInfo| {
+        let own = v.unit.clone().filter(|u| !u.is_empty())?;
+        Some(
+            v.display_unit
+                .as_deref()
+                .and_then(|d| v.display(d))
+                .cloned()
+                .unwrap_or(DisplayUnit {
+                    name: own,
+                    factor: 1.0,
+                    offset: 0.0,
+                }),
+        )
+    };
+    let mut out = BTreeMap::new();
+    for c in columns {
+        let unit = match cfg.signals.iter().find(|s| s.name == *c) {
+            Some(s) => {
+                s.to.iter()
+                    .filter_map(|t| var(t))
+                    .find_map(shown)
+                    .or_else(|| {
+                        (s.unit.as_deref() == Some("deg")).then(|| DisplayUnit {
+                            name: "deg".into(),
+                            factor: 180.0 / std::f64::consts::PI,
+                            offset: 0.0,
+                        })
+                    })
+            }
+            None => var(c).and_then(shown),
+        };
+        if let Some(u) = unit {
+            out.insert(c.clone(), u);
+        }
+    }
+    out
 }
 
 /// A run ready to start: its units loaded into a checked system, and what it records.
@@ -470,10 +526,12 @@ impl Prepared<'_> {
         if let Some(dir) = dir {
             files.push(write_run_json(dir, &end)?);
         }
+        let units = column_units(self.cfg, &self.infos, sink.trace.names());
         Ok(Finished {
             end,
             trace: sink.trace,
             files,
+            units,
         })
     }
 
