@@ -599,72 +599,7 @@ pub fn command(args: &IdentifyOptions) -> Result<i32> {
     }
     w.flush()?;
     if args.plots {
-        let d = 180.0 / std::f64::consts::PI;
-        let deg = |v: &[f64]| v.iter().map(|x| x * d).collect::<Vec<f64>>();
-        use figures::plot::{PALETTE, Panel, Series, Style};
-        // The fit dashed beneath, the measurement solid above it: where they agree both show.
-        let panel = |axis: &str, measured: &[f64], fitted: &[f64]| Panel {
-            title: format!("{}: measured and fitted", figures::run::quantity(axis)),
-            y_label: format!("{} [deg]", figures::run::quantity(axis)),
-            series: vec![
-                Series {
-                    label: "fitted (identified plant)".into(),
-                    t: &data.t,
-                    y: deg(fitted),
-                    style: Style {
-                        color: Some(PALETTE[1]),
-                        dashed: true,
-                        width: 3,
-                    },
-                },
-                Series {
-                    label: "measured".into(),
-                    t: &data.t,
-                    y: deg(measured),
-                    style: Style {
-                        width: 2,
-                        ..Style::solid(PALETTE[0])
-                    },
-                },
-            ],
-            ..Panel::default()
-        };
-        let residual = |axis: &str, measured: &[f64], fitted: &[f64]| {
-            let sym = figures::run::symbol(axis);
-            Panel {
-                title: format!("residual, {}", figures::run::quantity(axis)),
-                y_label: format!("{sym} − {sym}_fit [deg]"),
-                series: vec![Series {
-                    label: format!("measured − fitted {sym}"),
-                    t: &data.t,
-                    y: measured
-                        .iter()
-                        .zip(fitted)
-                        .map(|(m, f)| (m - f) * d)
-                        .collect(),
-                    style: Style {
-                        width: 2,
-                        ..Style::solid(PALETTE[3])
-                    },
-                }],
-                ..Panel::default()
-            }
-        };
-        figures::plot::write_figure_grid(
-            &args.out,
-            "fit",
-            &format!(
-                "identification: measured and fitted angles, RMS {:.3} deg",
-                report.rms_deg
-            ),
-            &[
-                panel("psi", &data.psi, &sim[0]),
-                panel("phi", &data.phi, &sim[1]),
-                residual("psi", &data.psi, &sim[0]),
-                residual("phi", &data.phi, &sim[1]),
-            ],
-            2,
-        )?;
+        fit_figure(&args.out, &data, &sim, report.rms_deg)?;
     }
     for (name, e) in &report.params {
         println!(
@@ -688,6 +623,79 @@ pub fn command(args: &IdentifyOptions) -> Result<i32> {
     Ok(0)
 }
 
+/// `fit.png` and `fit.svg` in `dir`: per axis the measured angle (solid, above) over the fitted
+/// one (dashed, beneath: where they agree both still show), and below them the residual
+/// measured − fitted, all in degrees.
+pub fn fit_figure(
+    dir: &Path,
+    data: &Data,
+    sim: &[Vec<f64>; 2],
+    rms_deg: f64,
+) -> Result<Vec<PathBuf>, figures::PlotError> {
+    use figures::plot::{PALETTE, Panel, Series, Style};
+    let d = 180.0 / std::f64::consts::PI;
+    let deg = |v: &[f64]| v.iter().map(|x| x * d).collect::<Vec<f64>>();
+    let panel = |axis: &str, measured: &[f64], fitted: &[f64]| Panel {
+        title: format!("{}: measured and fitted", figures::run::quantity(axis)),
+        y_label: format!("{} [deg]", figures::run::quantity(axis)),
+        series: vec![
+            Series {
+                label: "fitted".into(),
+                t: &data.t,
+                y: deg(fitted),
+                style: Style {
+                    color: Some(PALETTE[1]),
+                    dashed: true,
+                    width: 3,
+                },
+            },
+            Series {
+                label: "measured".into(),
+                t: &data.t,
+                y: deg(measured),
+                style: Style {
+                    width: 2,
+                    ..Style::solid(PALETTE[0])
+                },
+            },
+        ],
+        ..Panel::default()
+    };
+    let residual = |axis: &str, measured: &[f64], fitted: &[f64]| {
+        let sym = figures::run::symbol(axis);
+        Panel {
+            title: format!("residual, {}", figures::run::quantity(axis)),
+            y_label: format!("{sym} − {sym}_fit [deg]"),
+            series: vec![Series {
+                label: "measured − fit".into(),
+                t: &data.t,
+                y: measured
+                    .iter()
+                    .zip(fitted)
+                    .map(|(m, f)| (m - f) * d)
+                    .collect(),
+                style: Style {
+                    width: 2,
+                    ..Style::solid(PALETTE[3])
+                },
+            }],
+            ..Panel::default()
+        }
+    };
+    figures::plot::write_figure_grid(
+        dir,
+        "fit",
+        &format!("identification: measured and fitted angles, RMS {rms_deg:.3} deg"),
+        &[
+            panel("psi", &data.psi, &sim[0]),
+            panel("phi", &data.phi, &sim[1]),
+            residual("psi", &data.psi, &sim[0]),
+            residual("phi", &data.phi, &sim[1]),
+        ],
+        2,
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -708,5 +716,56 @@ mod tests {
                 .contains("LO < HI")
         );
         assert!(parse_param("a_psi").unwrap_err().contains("NAME=LO:HI"));
+    }
+
+    #[test]
+    fn the_fit_figure_shows_the_measurement_above_the_fit_and_the_residuals() {
+        use figures::plot::{PALETTE, svg::Svg};
+        let t: Vec<f64> = (0..400).map(|i| i as f64 * 0.05).collect();
+        let psi: Vec<f64> = t.iter().map(|t| 0.2 * (1.0 - (-t).exp())).collect();
+        let phi: Vec<f64> = t.iter().map(|t| 0.1 * t.sin()).collect();
+        // The fit 0.01 rad (0.573 deg) below the measurement throughout.
+        let sim = [
+            psi.iter().map(|v| v - 0.01).collect(),
+            phi.iter().map(|v| v - 0.01).collect(),
+        ];
+        let data = Data {
+            u1: vec![0.0; t.len()],
+            u2: vec![0.0; t.len()],
+            d_psi: None,
+            d_phi: None,
+            t,
+            psi,
+            phi,
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let files = fit_figure(dir.path(), &data, &sim, 0.573).unwrap();
+        let svg = Svg::read(&files[1]);
+        if !figures::fonts_available() {
+            return;
+        }
+        for text in [
+            "elevation ψ [deg]",
+            "azimuth φ [deg]",
+            "ψ − ψ_fit [deg]",
+            "φ − φ_fit [deg]",
+            "measured",
+            "fitted",
+            "measured − fit",
+        ] {
+            assert!(svg.has_text(text), "{text:?} in {:?}", svg.texts);
+        }
+        // The measured curve (solid) is drawn after the dashed fit of its panel: above it.
+        let (measured, fitted) = (PALETTE[0].hex(), PALETTE[1].hex());
+        let first = |c: &str| svg.strokes.iter().position(|(s, _, _)| s == c).unwrap();
+        assert!(first(&fitted) < first(&measured));
+        assert!(svg.curve_colors(100).contains(&measured));
+        // The residual, 0.573 deg everywhere: its axis reads 0.573 +- 5 %, ticks at 0.56 ..
+        assert!(svg.signed_zeros().is_empty());
+        assert!(
+            svg.texts.iter().any(|t| t.starts_with("0.5")),
+            "{:?}",
+            svg.texts
+        );
     }
 }
