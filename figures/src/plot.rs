@@ -270,6 +270,7 @@ struct Axis {
     lo: f64,
     hi: f64,
     ticks: Vec<f64>,
+    /// The decimals of the ticks' text; `usize::MAX` on a log axis of decade ticks.
     decimals: usize,
     /// Where a value ≤ 0 goes on a log axis.
     floor: f64,
@@ -302,7 +303,17 @@ impl Axis {
             }
         };
         let (ticks, decimals) = if log {
-            (log_ticks(lo, hi), 0)
+            let ticks = log_ticks(lo, hi);
+            if ticks.len() >= 3 {
+                (ticks, usize::MAX)
+            } else {
+                // Less than a factor of about three: round values, as on a linear axis.
+                let (t, d) = linear_ticks(10f64.powf(lo), 10f64.powf(hi));
+                (
+                    t.into_iter().filter(|v| *v > 0.0).map(f64::log10).collect(),
+                    d,
+                )
+            }
         } else {
             linear_ticks(lo, hi)
         };
@@ -336,8 +347,10 @@ impl Axis {
     }
 
     fn text(&self, v: f64) -> String {
-        if self.log {
+        if self.log && self.decimals == usize::MAX {
             log_tick_text(v)
+        } else if self.log {
+            tick_text(10f64.powf(v), self.decimals)
         } else {
             tick_text(v, self.decimals)
         }
@@ -1276,6 +1289,17 @@ mod tests {
             l.iter().map(|v| log_tick_text(*v)).collect::<Vec<_>>(),
             ["0.5", "1", "2", "5"]
         );
+    }
+
+    #[test]
+    fn a_short_log_axis_has_round_ticks_all_the_same() {
+        // 39.7 .. 56.5 deg (a sweep's max |e|): no decade and only 50 of 1-2-3-5-7 inside.
+        let a = Axis::new([39.7, 56.5].into_iter(), true, true);
+        let texts: Vec<String> = a.ticks.iter().map(|v| a.text(*v)).collect();
+        assert_eq!(texts, ["40", "45", "50", "55"]);
+        let a = Axis::new([0.02, 30.0].into_iter(), true, true);
+        let texts: Vec<String> = a.ticks.iter().map(|v| a.text(*v)).collect();
+        assert_eq!(texts, ["0.1", "1", "10"], "three decades: decade ticks");
     }
 
     #[test]

@@ -109,7 +109,7 @@ pub fn write(dir: &Path, columns: &Columns, rows: &[Row]) -> Result<Vec<PathBuf>
             }
             let met = x.iter().filter(|v| **v <= CRITERION_PCT).count();
             format!(
-                "{mode}: {:.0} % of runs ≤ {CRITERION_PCT} %",
+                "{mode}: {:.0} % ≤ {CRITERION_PCT} %",
                 100.0 * met as f64 / x.len().max(1) as f64
             )
         };
@@ -341,8 +341,8 @@ mod tests {
             "criterion 1.5 %",
             "fraction of runs ≤ x",
             // 6 of dob's 8 runs meet the criterion
-            "dob: 75 % of runs ≤ 1.5 %",
-            "pd: 0 % of runs ≤ 1.5 %",
+            "dob: 75 % ≤ 1.5 %",
+            "pd: 0 % ≤ 1.5 %",
         ] {
             assert!(ss.has_text(t), "{t:?} in {:?}", ss.texts);
         }
