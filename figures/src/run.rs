@@ -342,6 +342,10 @@ pub fn run_figures(
     Ok(files)
 }
 
+/// A panel of the recorded figure: a unit's name, and for columns of no declared unit their
+/// instance (`Some("")`: the master's signals).
+type Group<'a> = (String, Option<&'a str>);
+
 /// The recorded variables of any experiment, one panel per unit (so an axis has one unit;
 /// the columns of no declared unit one panel per instance, and one for the signals),
 /// each column in its display unit ([`Units`]; radians in degrees), at most `MAX_SERIES`
@@ -356,7 +360,7 @@ pub fn recorded_figure(
     let t = trace.time();
     // (unit, and for a column of no declared unit its instance: such values of different
     // units need not be alike) → columns.
-    let mut groups: Vec<((String, Option<&str>), Vec<&str>)> = Vec::new();
+    let mut groups: Vec<(Group, Vec<&str>)> = Vec::new();
     for name in &trace.names()[1..] {
         let key = match units.get(name) {
             Some(u) => (u.name.clone(), None),
