@@ -1,5 +1,5 @@
-//! [`FmuError`] for calls into a running unit, and [`Status`], the non-OK FMI 2.0 status
-//! codes.
+//! [`FmuError`] for calls into a running unit, and [`Status`], the non-OK status codes
+//! (FMI 2.0's; FMI 3.0 has the same numbers without `Pending`).
 
 use std::fmt;
 
@@ -41,6 +41,24 @@ impl Status {
         }
     }
 
+    /// The status as the standard of `call` spells it: `fmi3Error` for an `fmi3…` call (FMI 3.0
+    /// has the same codes under its own names), `fmi2Error` otherwise, so that a message never
+    /// names a status the function it quotes cannot return.
+    pub fn spelled_for(self, call: &str) -> String {
+        if !call.starts_with("fmi3") {
+            return self.to_string();
+        }
+        match self {
+            Status::Warning => "fmi3Warning".into(),
+            Status::Discard => "fmi3Discard".into(),
+            Status::Error => "fmi3Error".into(),
+            Status::Fatal => "fmi3Fatal".into(),
+            // FMI 3.0 has no pending status: its code 5 is an invalid one.
+            Status::Pending => "the invalid status code 5".into(),
+            Status::Invalid(code) => format!("the invalid status code {code}"),
+        }
+    }
+
     /// Whether the call failed. Only `fmi2Warning` lets the computation continue; `fmi2Pending`
     /// is a failure too, because this importer never requests asynchronous steps.
     pub fn is_failure(self) -> bool {
@@ -73,10 +91,10 @@ pub struct FmuError {
 }
 
 impl FmuError {
-    /// Whether the failure is a call into the FMU (an `fmi2…` function), rather than the
-    /// master's own part of a unit (its ME solver, a hardware adapter).
+    /// Whether the failure is a call into the FMU (an `fmi2…` or `fmi3…` function), rather
+    /// than the master's own part of a unit (its ME solver, a hardware adapter).
     pub fn is_fmi_call(&self) -> bool {
-        self.call.starts_with("fmi2")
+        self.call.starts_with("fmi2") || self.call.starts_with("fmi3")
     }
 }
 
@@ -90,7 +108,10 @@ impl fmt::Display for FmuError {
             write!(
                 f,
                 "instance '{}': {}{at} returned {}: {}",
-                self.instance, self.call, self.status, self.message
+                self.instance,
+                self.call,
+                self.status.spelled_for(self.call),
+                self.message
             )
         } else {
             // No FMI status to report: `call` names the part of the unit that stopped.
@@ -160,6 +181,26 @@ mod tests {
             e.to_string(),
             "instance 'plant': fmi2Terminate returned the invalid status code 42: solver diverged"
         );
+        // An FMI 3.0 call: its status in FMI 3.0's names.
+        let e3 = FmuError {
+            call: "fmi3DoStep",
+            time: Some(0.5),
+            status: Status::Error,
+            ..e.clone()
+        };
+        assert_eq!(
+            e3.to_string(),
+            "instance 'plant': fmi3DoStep at t = 0.5 s returned fmi3Error: solver diverged"
+        );
+        for (s, name) in [
+            (Status::Warning, "fmi3Warning"),
+            (Status::Discard, "fmi3Discard"),
+            (Status::Fatal, "fmi3Fatal"),
+            (Status::Pending, "the invalid status code 5"),
+        ] {
+            assert_eq!(s.spelled_for("fmi3Terminate"), name);
+            assert!(s.spelled_for("fmi2Terminate").starts_with("fmi2"), "{s:?}");
+        }
         // Not an FMI call: no status to claim.
         let e = FmuError {
             time: Some(2.0),

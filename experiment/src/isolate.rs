@@ -27,8 +27,9 @@ const DO_STEP: u8 = 11;
 const SET_STRING: u8 = 17;
 const GET_STRING: u8 = 18;
 
-/// The FMI calls a worker may name in an error (an error carries a `&'static str`).
-const CALLS: [&str; 18] = [
+/// The FMI calls a worker may name in an error (an error carries a `&'static str`); new
+/// names go at the end, so that a code keeps its meaning.
+const CALLS: [&str; 58] = [
     "fmi2SetupExperiment",
     "fmi2EnterInitializationMode",
     "fmi2ExitInitializationMode",
@@ -47,6 +48,47 @@ const CALLS: [&str; 18] = [
     "ModelExchange solver",
     "fmi2SetString",
     "fmi2GetString",
+    // FMI 3.0: an FMI 3.0 unit's errors keep their call, so they print fmi3 status names.
+    "fmi3EnterInitializationMode",
+    "fmi3ExitInitializationMode",
+    "fmi3Terminate",
+    "fmi3DoStep",
+    "fmi3UpdateDiscreteStates",
+    "fmi3EnterEventMode",
+    "fmi3EnterContinuousTimeMode",
+    "fmi3CompletedIntegratorStep",
+    "fmi3GetContinuousStateDerivatives",
+    "fmi3GetEventIndicators",
+    "fmi3SetTime",
+    "fmi3SetContinuousStates",
+    "fmi3GetContinuousStates",
+    "fmi3GetNominalsOfContinuousStates",
+    "fmi3SetFloat64",
+    "fmi3GetFloat64",
+    "fmi3SetFloat32",
+    "fmi3GetFloat32",
+    "fmi3SetInt32",
+    "fmi3GetInt32",
+    "fmi3SetInt64",
+    "fmi3GetInt64",
+    "fmi3SetBoolean",
+    "fmi3GetBoolean",
+    "fmi3SetString",
+    "fmi3GetString",
+    "fmi3SetInt8",
+    "fmi3GetInt8",
+    "fmi3SetUInt8",
+    "fmi3GetUInt8",
+    "fmi3SetInt16",
+    "fmi3GetInt16",
+    "fmi3SetUInt16",
+    "fmi3GetUInt16",
+    "fmi3SetUInt32",
+    "fmi3GetUInt32",
+    "fmi3SetUInt64",
+    "fmi3GetUInt64",
+    "fmi3SetBinary",
+    "fmi3GetBinary",
 ];
 
 fn call_name(op: u8) -> &'static str {

@@ -313,7 +313,7 @@ impl Raw3 {
                 call,
                 format!(
                     "the instance is unusable after {earlier} returned {}",
-                    status_name(status)
+                    status.spelled_for(earlier)
                 ),
             )),
         }
@@ -359,11 +359,8 @@ impl Raw3 {
             call,
             time: self.time,
             status,
-            message: format!(
-                "{} ({})",
-                message.unwrap_or_else(|| "the FMU logged no message".into()),
-                status_name(status)
-            ),
+            // The status itself is named by the error's display, in FMI 3.0's spelling.
+            message: message.unwrap_or_else(|| "the FMU logged no message".into()),
         })
     }
 
@@ -1095,17 +1092,6 @@ impl Raw3 {
             }
         }
         Ok(())
-    }
-}
-
-/// The FMI 3.0 spelling of a status, for messages.
-pub(crate) fn status_name(s: Status) -> String {
-    match s {
-        Status::Warning => "fmi3Warning".into(),
-        Status::Discard => "fmi3Discard".into(),
-        Status::Error => "fmi3Error".into(),
-        Status::Fatal => "fmi3Fatal".into(),
-        other => other.to_string(),
     }
 }
 
