@@ -104,16 +104,28 @@ pub(super) fn mode_label(
 /// matches, in declaration order — with one FMU matched against the variable's own name too
 /// (`--record 'h*'`). The independent variable (time, already the first column) is no match;
 /// String variables are (they go to the file's text columns). A pattern that matches nothing
-/// is an error naming it.
+/// is an error naming it. A name that is exactly a signal's or a variable's is that one, not a
+/// pattern: an FMI 3.0 array element (`osc.y[2]`) would otherwise be the class `[2]`.
 fn expand_patterns(
     patterns: &[String],
     cfg: &Config,
     units: &[Box<dyn CoSimUnit>],
 ) -> Result<Vec<String>> {
     let single = units.len() == 1;
+    let exact = |p: &str| {
+        cfg.signals.iter().any(|s| s.name == p)
+            || units.iter().any(|u| {
+                u.info().variables.iter().any(|v| {
+                    (single && v.name == p)
+                        || p.strip_prefix(u.instance_name())
+                            .and_then(|rest| rest.strip_prefix('.'))
+                            == Some(v.name.as_str())
+                })
+            })
+    };
     let mut out = Vec::new();
     for p in patterns {
-        if !p.contains(['*', '?', '[']) {
+        if !p.contains(['*', '?', '[']) || exact(p) {
             let signal = cfg.signals.iter().any(|s| &s.name == p);
             out.push(match signal {
                 true => p.clone(),

@@ -1103,10 +1103,33 @@ pub(crate) fn master_var(v: &Variable, k: usize, vr: u32) -> Option<VarInfo> {
         unit: v.unit.clone(),
         display_unit: v.display_unit.clone(),
         display_units: Vec::new(),
-        min: v.min,
-        max: v.max,
+        min: tighter(v.min, type_bounds(v.ty).0, f64::max),
+        max: tighter(v.max, type_bounds(v.ty).1, f64::min),
         description: v.description.clone(),
         items: v.items.clone(),
         derivative: None,
     })
+}
+
+/// The ends of an integer type's range that are narrower than the master's 32-bit Integer
+/// (Int8's both, a UInt's 0; none of Int32's or Int64's): as the variable's `min`/`max` where
+/// it declares none tighter, a start value or input the type cannot hold is refused before the
+/// run, with the other range checks, rather than by the call that would set it.
+fn type_bounds(ty: Fmi3Type) -> (Option<f64>, Option<f64>) {
+    let Some((lo, hi)) = ty.integer_range() else {
+        return (None, None);
+    };
+    let inside = |x: i128| i128::from(i32::MIN) < x && x < i128::from(i32::MAX);
+    (
+        inside(lo).then_some(lo as f64),
+        inside(hi).then_some(hi as f64),
+    )
+}
+
+/// The tighter of a declared bound and a type's (`pick`: `f64::max` for a minimum).
+fn tighter(declared: Option<f64>, of_type: Option<f64>, pick: fn(f64, f64) -> f64) -> Option<f64> {
+    match (declared, of_type) {
+        (Some(d), Some(t)) => Some(pick(d, t)),
+        (d, t) => d.or(t),
+    }
 }

@@ -134,6 +134,13 @@ fn every_type_is_read_as_declared_and_mapped_for_the_master() {
     assert_eq!(m("mode").ty, VarType::Enumeration);
     assert_eq!(m("mode").item("on"), Some(7));
     assert_eq!(m("u8").max, Some(200.0));
+    // A type narrower than the master's Integer bounds it where the declaration does not.
+    assert_eq!((m("i8").min, m("i8").max), (Some(-128.0), Some(127.0)));
+    assert_eq!((m("u8").min, m("u8").max), (Some(0.0), Some(200.0)));
+    assert_eq!((m("u16").min, m("u16").max), (Some(0.0), Some(65535.0)));
+    assert_eq!((m("u32").min, m("u32").max), (Some(0.0), None));
+    assert_eq!((m("i32").min, m("i32").max), (None, None));
+    assert_eq!(m("i64").max, None);
     assert_eq!(m("i64").start.as_deref(), Some("-9000000000"));
     // Defaults: Float continuous, others discrete; a structural parameter is never set.
     assert_eq!(m("z").variability, Variability::Continuous);
