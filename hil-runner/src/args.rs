@@ -452,6 +452,16 @@ pub struct BenchArgs {
     /// Controller FMU [default: as for simulate]
     #[arg(long, value_name = "FMU", hide_default_value = true, default_value_os_t = experiment::ce150::default_fmu(experiment::ce150::CONTROLLER_FILE))]
     pub controller: PathBuf,
+    /// FMI 3.0 plant FMU of the FMI 3.0 row [default: fmi3/CE150Plant.fmu where simulate
+    /// finds the FMUs]
+    #[arg(long, value_name = "FMU", hide_default_value = true, default_value_os_t = experiment::ce150::default_fmu(&format!("fmi3/{}", experiment::ce150::PLANT_FILE)))]
+    pub plant3: PathBuf,
+    /// FMI 3.0 controller FMU of the FMI 3.0 row [default: fmi3/DOBController.fmu]
+    #[arg(long, value_name = "FMU", hide_default_value = true, default_value_os_t = experiment::ce150::default_fmu(&format!("fmi3/{}", experiment::ce150::CONTROLLER_FILE)))]
+    pub controller3: PathBuf,
+    /// Skip the FMI 3.0 row.
+    #[arg(long)]
+    pub no_fmi3: bool,
     /// Timed runs of each master; the best one counts.
     #[arg(long, allow_negative_numbers = true, default_value_t = 3)]
     pub runs: usize,

@@ -4,6 +4,8 @@
 //!
 //! - this master, through [`metrics::run`] exactly as `simulate` drives it, in memory, writing
 //!   the CSV, and with `--isolate`;
+//! - this master in memory on the FMI 3.0 archives of the same models (`dist/fmi3/`), whose
+//!   trace must be the FMI 2.0 one bit for bit;
 //! - an FMPy script stepping `FMU2Slave`s (`tests/tools/fmpy_master.py`).
 //!
 //! The direct Rust loop over the models without FMI (the physical limit of this design) is
@@ -290,13 +292,35 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
         label: "hil-runner --isolate".into(),
         walls: vec![],
     };
+    // The FMI 3.0 row when its archives are there: a tree with only the FMI 2.0 archives still
+    // benches, with a note.
+    let fmi3 = !args.no_fmi3 && (args.plant3.is_file() && args.controller3.is_file());
+    if !args.no_fmi3 && !fmi3 {
+        eprintln!(
+            "note: no FMI 3.0 row: {} or {} is missing (cargo xtask fmus builds them)",
+            args.plant3.display(),
+            args.controller3.display()
+        );
+    }
+    let cfg3 = bench_config(&args.plant3, &args.controller3, args.stop);
+    let mut memory3 = Timing {
+        label: "hil-runner, FMI 3.0 FMUs (in memory)".into(),
+        walls: vec![],
+    };
     let mut isolated_trace = None;
     let mut master_trace = None;
+    let mut fmi3_trace = None;
     for run in 0..args.runs {
         eprintln!("run {}/{} ...", run + 1, args.runs);
         let (tr, w) = master_loop(&cfg, None)?;
         memory.walls.push(w);
         master_trace = Some(tr);
+        if fmi3 {
+            // right after the FMI 2.0 run, so that both see the same load
+            let (tr, w) = master_loop(&cfg3, None)?;
+            memory3.walls.push(w);
+            fmi3_trace = Some(tr);
+        }
         let (_, w) = master_loop(&cfg, Some(tmp.path()))?;
         csv.walls.push(w);
         let (tr, w) = master_loop_with(&cfg, None, true)?;
@@ -305,6 +329,10 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
     }
     let master_trace = master_trace.ok_or_else(|| anyhow!("no run"))?;
     let mut timings = vec![memory, csv, isolated];
+    let fmi3_row = fmi3.then(|| timings.len());
+    if fmi3 {
+        timings.push(memory3);
+    }
     let mut fmpy_trace = None;
     if !args.no_fmpy {
         let mut fmpy = Timing {
@@ -324,7 +352,14 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
 
     let mut text = table(steps, args.runs, &timings);
     let master = timings[0].best();
-    if let Some(f) = timings.get(3) {
+    if let Some(row) = fmi3_row {
+        text.push_str(&format!(
+            "FMI 3.0 loop / FMI 2.0 loop time = {:.3}",
+            timings[row].best() / master
+        ));
+        text.push('\n');
+    }
+    if let Some(f) = timings.iter().find(|t| t.label.starts_with("FMPy")) {
         text.push_str(&format!(
             "hil-runner / FMPy script speed = {:.1}x",
             f.best() / master
@@ -332,22 +367,29 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
         text.push('\n');
     }
     let mut agree = true;
-    let mut check = |what: &str, other: &Trace| -> Result<()> {
+    let mut check = |what: &str, other: &Trace, tolerance: f64| -> Result<()> {
         let d = max_differences(&master_trace, other)?;
-        agree &= d.iter().all(|(_, x)| *x <= 1e-9);
+        agree &= d.iter().all(|(_, x)| *x <= tolerance);
         text.push_str(&agreement_line(what, &d));
         text.push('\n');
         Ok(())
     };
     if let Some(i) = &isolated_trace {
-        check("hil-runner vs hil-runner --isolate", i)?;
+        check("hil-runner vs hil-runner --isolate", i, 1e-9)?;
+    }
+    if let Some(t) = &fmi3_trace {
+        // one plain-Rust model behind both bindings: the same numbers, bit for bit
+        check("FMI 2.0 vs FMI 3.0 FMUs", t, 0.0)?;
     }
     if let Some(f) = &fmpy_trace {
-        check("hil-runner vs FMPy script", f)?;
+        check("hil-runner vs FMPy script", f, 1e-9)?;
     }
     crate::output::print(&text)?;
     if !agree {
-        eprintln!("error: the masters computed different trajectories (tolerance 1e-9)");
+        eprintln!(
+            "error: the masters computed different trajectories (tolerance 1e-9; 0 between \
+             the FMI 2.0 and FMI 3.0 FMUs)"
+        );
         return Ok(1);
     }
     Ok(0)
