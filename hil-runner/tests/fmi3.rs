@@ -171,9 +171,10 @@ fn bench_times_the_fmi3_loop_beside_the_fmi2_one_on_the_same_trace() {
     ]);
     let s = text(&o.stdout);
     assert!(o.status.success(), "{s}{}", text(&o.stderr));
+    const LABEL: &str = "hil-runner, FMI 3.0 FMUs (in memory)";
     let row = s
         .lines()
-        .find(|l| l.starts_with("hil-runner, FMI 3.0 FMUs (in memory)"))
+        .find_map(|l| l.strip_prefix(LABEL))
         .unwrap_or_else(|| panic!("no FMI 3.0 row: {s}"));
     // best, median, per step and relative: four figures
     let figures: Vec<f64> = row
