@@ -294,7 +294,7 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
     };
     // The FMI 3.0 row when its archives are there: a tree with only the FMI 2.0 archives still
     // benches, with a note.
-    let fmi3 = !args.no_fmi3 && (args.plant3.is_file() && args.controller3.is_file());
+    let fmi3 = !args.no_fmi3 && args.plant3.is_file() && args.controller3.is_file();
     if !args.no_fmi3 && !fmi3 {
         eprintln!(
             "note: no FMI 3.0 row: {} or {} is missing (cargo xtask fmus builds them)",
@@ -329,7 +329,7 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
     }
     let master_trace = master_trace.ok_or_else(|| anyhow!("no run"))?;
     let mut timings = vec![memory, csv, isolated];
-    let fmi3_row = fmi3.then(|| timings.len());
+    let fmi3_row = fmi3.then_some(timings.len());
     if fmi3 {
         timings.push(memory3);
     }
