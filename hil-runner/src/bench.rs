@@ -304,7 +304,7 @@ pub fn bench(args: &BenchArgs) -> Result<i32> {
     }
     let cfg3 = bench_config(&args.plant3, &args.controller3, args.stop);
     let mut memory3 = Timing {
-        label: "hil-runner, FMI 3.0 FMUs (in memory)".into(),
+        label: "hil-runner, FMI 3.0 (in memory)".into(),
         walls: vec![],
     };
     let mut isolated_trace = None;

@@ -171,7 +171,7 @@ fn bench_times_the_fmi3_loop_beside_the_fmi2_one_on_the_same_trace() {
     ]);
     let s = text(&o.stdout);
     assert!(o.status.success(), "{s}{}", text(&o.stderr));
-    const LABEL: &str = "hil-runner, FMI 3.0 FMUs (in memory)";
+    const LABEL: &str = "hil-runner, FMI 3.0 (in memory)";
     let row = s
         .lines()
         .find_map(|l| l.strip_prefix(LABEL))
