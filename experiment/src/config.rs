@@ -256,6 +256,25 @@ where
     d.deserialize_map(Visit)
 }
 
+/// The `[fmus.NAME]` instances in the order `text` declares them (a map keeps them by name).
+fn declared_order(text: &str) -> Vec<String> {
+    #[derive(Deserialize)]
+    struct Spans {
+        #[serde(default)]
+        fmus: BTreeMap<String, toml::Spanned<toml::Value>>,
+    }
+    let Ok(spans) = toml::from_str::<Spans>(text) else {
+        return Vec::new();
+    };
+    let mut named: Vec<(usize, String)> = spans
+        .fmus
+        .into_iter()
+        .map(|(name, v)| (v.span().start, name))
+        .collect();
+    named.sort();
+    named.into_iter().map(|(_, name)| name).collect()
+}
+
 /// A tracked axis for the metrics.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -333,6 +352,10 @@ pub struct Config {
     pub sequence: Vec<String>,
     /// The FMU instances, by instance name.
     pub fmus: BTreeMap<String, FmuEntry>,
+    /// The instances in the order the file declares them (empty when the experiment does not
+    /// come from a file): the first of them with a default experiment gives the run's timing.
+    #[serde(skip)]
+    pub declared: Vec<String>,
     /// Output → input connections.
     #[serde(default)]
     pub connections: Vec<ConnectionEntry>,
@@ -442,10 +465,11 @@ impl Config {
 
     /// Parses a TOML text; `path` only names the file in messages.
     pub fn from_toml(text: &str, path: &str) -> Result<Config, ConfigError> {
-        let cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
+        let mut cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
             path: path.into(),
             message: e.to_string(),
         })?;
+        cfg.declared = declared_order(text);
         cfg.check().map_err(|m| ConfigError::Parse {
             path: path.into(),
             message: m,

@@ -224,3 +224,60 @@ fn start_time_and_relative_tolerance_as_fmpy_takes_them() {
         );
     }
 }
+
+/// The stop time of an experiment file of the two FMUs declared in `order` (instance names
+/// chosen so that alphabetical order is the other one), run without a stop time of its own.
+fn stop_of_declared(order: [(&str, &std::path::Path); 2]) -> (f64, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let mut toml = String::new();
+    for (name, path) in order {
+        toml.push_str(&format!(
+            "[fmus.{name}]\npath = {:?}\n",
+            path.display().to_string()
+        ));
+    }
+    let cfg = dir.path().join("two.toml");
+    std::fs::write(&cfg, toml).unwrap();
+    let out = dir.path().join("out");
+    let o = hil(&[
+        "simulate",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--step",
+        "0.5",
+        "--no-plot",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let m = json(&out.join("metrics.json"));
+    (m["stop_time"].as_f64().unwrap(), text(&o.stderr))
+}
+
+#[test]
+#[ignore = "needs dist/*.fmu (cargo xtask fmus); cargo xtask test runs it"]
+fn a_system_takes_the_default_experiment_of_its_first_declared_instance_and_says_so_once() {
+    // The plant's default experiment stops at 30 s, the controller's at 60 s (read from
+    // their model descriptions here, not assumed).
+    let [plant, controller] = require_fmus();
+    let stop = |model: &str| {
+        let xml =
+            std::fs::read_to_string(workspace().join(format!("modelDescription/{model}.xml")))
+                .unwrap();
+        let at = xml.find("<DefaultExperiment").unwrap();
+        let attr = &xml[at..][xml[at..].find("stopTime=\"").unwrap() + 10..];
+        attr[..attr.find('"').unwrap()].parse::<f64>().unwrap()
+    };
+    let (p, c) = (stop("CE150Plant"), stop("DOBController"));
+    assert_ne!(p, c);
+    // "zz" declared first is not the first by name.
+    let (got, err) = stop_of_declared([("zz", &plant), ("aa", &controller)]);
+    assert_eq!(got, p, "{err}");
+    assert_eq!(
+        err.matches("default experiments differ").count(),
+        1,
+        "{err}"
+    );
+    let (got, _) = stop_of_declared([("zz", &controller), ("aa", &plant)]);
+    assert_eq!(got, c);
+}

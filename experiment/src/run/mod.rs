@@ -286,7 +286,18 @@ pub fn prepare<'a>(
     })?;
     let mode = setup::mode_label(cfg, &starts, &units)?;
     let (record, chosen) = setup::record_list(cfg, opts, &units, extra)?;
-    let info_refs: Vec<&ModelInfo> = units.iter().map(|u| u.info()).collect();
+    // The FMUs' default experiments in the order the file declares the instances.
+    let mut info_refs: Vec<(usize, &ModelInfo)> = cfg
+        .fmus
+        .keys()
+        .zip(&units)
+        .map(|(name, u)| {
+            let at = cfg.declared.iter().position(|d| d == name);
+            (at.unwrap_or(usize::MAX), u.info())
+        })
+        .collect();
+    info_refs.sort_by_key(|&(at, _)| at);
+    let info_refs: Vec<&ModelInfo> = info_refs.into_iter().map(|(_, i)| i).collect();
     let (t0, stop, h) = timing(cfg, opts, &info_refs)?;
     if opts.call_timeout.is_some() && (chosen.is_some() || opts.output_interval.is_some()) {
         bail!(

@@ -269,6 +269,9 @@ impl Reader<'_> {
         };
 
         let mut fmus = BTreeMap::new();
+        // The components in the order the SSD lists them (the first one's default experiment
+        // is the run's where the package gives no timing).
+        let mut declared = Vec::new();
         let mut connectors = std::collections::BTreeSet::new();
         // Every output connector is recorded, as SSP tools record connectors.
         let mut outputs = Vec::new();
@@ -320,6 +323,7 @@ impl Reader<'_> {
                         {
                             return Err(self.err(e, format!("two components are named '{name}'")));
                         }
+                        declared.push(name.clone());
                         for c in e
                             .child("Connectors")
                             .into_iter()
@@ -500,6 +504,7 @@ impl Reader<'_> {
             order: settings.order,
             sequence: settings.sequence,
             fmus,
+            declared,
             connections,
             start,
             scale: BTreeMap::new(),
