@@ -30,7 +30,7 @@ from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.util import read_csv
 
 import ssp_engines as engines
-from test_master import hil_runner, python_first_on_path, read_results  # noqa: F401 (fixture)
+from test_master import grid_rows, hil_runner, python_first_on_path, read_results  # noqa: F401 (fixture)
 
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
 
@@ -164,7 +164,7 @@ def test_pythonfmu3_model_exchange_matches_fmpy_and_the_exact_solution(hil_runne
     run_ours(hil_runner, [fmu, "--set", f"w={w}", "--set", f"x={x0}", "--input", table, "--stop", stop,
                           "--step", h, "--relative-tolerance", rtol, "--out", out],
              env=python_env())
-    ours = read_results(out / "results.csv")
+    ours = grid_rows(read_results(out / "results.csv"), h)
     theirs = simulate_fmu(str(fmu), stop_time=stop, output_interval=h, relative_tolerance=rtol,
                           start_values={"w": w, "x": x0}, input=read_csv(str(table)))
     # FMPy adds rows at events (before and after): compare on our grid, the rows after.
@@ -297,7 +297,7 @@ def test_probe_co_simulation_equals_fmpy_exactly_with_every_type(hil_runner, pro
 
 
 def test_probe_model_exchange_state_and_time_events_match_fmpy(hil_runner, probe3, tmp_path):
-    ours = probe_run(hil_runner, probe3, tmp_path, "me", 0.01)
+    ours = grid_rows(probe_run(hil_runner, probe3, tmp_path, "me", 0.01), 0.01)
     theirs = simulate_fmu(str(probe3), fmi_type="ModelExchange", stop_time=2.0, output_interval=0.01,
                           relative_tolerance=1e-8, start_values=probe_starts(), output=PROBE_OUT)
     t = ours["time"]

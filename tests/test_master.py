@@ -46,11 +46,31 @@ def hil_runner() -> Path:
 
 
 def read_results(path: Path) -> dict:
-    """A results CSV (quoted header, first column time) as {name: array}."""
-    with open(path) as f:
-        names = [h.strip().strip('"') for h in f.readline().split(",")]
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    return {n: data[:, i] for i, n in enumerate(names)}
+    """A results CSV (quoted header, first column time) as {name: array}: numbers and
+    Booleans (`True`/`False`, as fmpy.util.write_csv writes them) as floats, a String column
+    (quoted) as an array of str."""
+    import csv
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    names, body = rows[0], rows[1:]
+    flags = {"True": 1.0, "False": 0.0}
+
+    def column(i):
+        cells = [r[i] for r in body]
+        try:
+            return np.array([flags[c] if c in flags else float(c) for c in cells])
+        except ValueError:
+            return np.array(cells, dtype=object)
+    return {n: column(i) for i, n in enumerate(names)}
+
+
+def grid_rows(results: dict, h: float) -> dict:
+    """The rows of a Model Exchange run on its communication grid (multiples of h), the one
+    after an event where the run recorded both sides of it (as FMPy records events)."""
+    t = results["time"]
+    keep = [i for i in range(len(t))
+            if abs(t[i] / h - round(t[i] / h)) < 1e-6 and (i + 1 == len(t) or t[i + 1] - t[i] > 1e-9)]
+    return {k: v[keep] for k, v in results.items()}
 
 
 def simulate(exe: Path, config: Path, out_dir: Path, env=None) -> dict:
